@@ -1,0 +1,28 @@
+# The two commands of the README: `make demo` and `make test`. Both bootstrap first.
+PY := .venv/bin/python
+
+.PHONY: bootstrap demo test lint typecheck unit bench clean
+
+bootstrap:
+	@./bootstrap.sh
+
+demo: bootstrap
+	$(PY) -m app demo
+
+lint: bootstrap
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+typecheck: bootstrap
+	$(PY) -m mypy
+
+unit: bootstrap
+	$(PY) -m pytest -q
+
+test: lint typecheck unit
+
+bench: bootstrap
+	$(PY) -m app bench refinery
+
+clean:
+	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -1,0 +1,1 @@
+"""Benchmarks (`python -m app bench ...`): figures, not pass/fail tests."""

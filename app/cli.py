@@ -1,0 +1,108 @@
+"""The command line: `python -m app <command> ...`. Each command lives in its own module."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from app.images import InputError
+from modalities.calibration import CalibrationError
+from modalities.schema import ConfigError
+from modalities.workplane import WorkplaneError
+
+DEFAULT_CELL = Path(__file__).resolve().parent.parent / "config" / "cell.yaml"
+
+# Errors that mean "the user's input is wrong": reported in one line, exit status 2.
+USER_ERRORS = (ConfigError, CalibrationError, WorkplaneError, InputError)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m app",
+        description="Voice-and-gesture target selection for a collaborative robot cell.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    demo = sub.add_parser("demo", help="run the main job on the simulated default cell")
+    demo.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file (default: %(default)s)")
+    demo.add_argument("--seed", type=int, default=1, help="seed of every random generator")
+    demo.add_argument("--out", default="out/demo", help="folder for the pictures (default: %(default)s)")
+    demo.set_defaults(run=_run("app.demo"))
+
+    calibrate = sub.add_parser("calibrate", help="calibrate the workplane (ArUco markers or clicked corners)")
+    cal = calibrate.add_subparsers(dest="method", required=True, metavar="METHOD")
+    aruco = cal.add_parser("aruco", help="corners from 4 ArUco markers centred on them")
+    aruco.add_argument("--image", action="append", required=True, help="colour image (repeat to average)")
+    aruco.add_argument("--depth", action="append", default=[], help="aligned 16-bit depth PNG (one, or one per image)")
+    aruco.add_argument("--intrinsics", required=True, help="camera_info or RealSense-style YAML")
+    aruco.add_argument("--dictionary", default="DICT_ARUCO_ORIGINAL")
+    aruco.add_argument("--ids", type=int, nargs=4, default=[100, 101, 102, 103], metavar="ID",
+                       help="lower-left, upper-left, upper-right, lower-right (default: 100 101 102 103)")
+    aruco.add_argument("--marker-size", type=float, default=0.08, help="marker side in metres")
+    _calibration_outputs(aruco)
+    aruco.set_defaults(run=_run("app.calibrate"))
+    corners = cal.add_parser("corners", help="corners from 4 clicked pixels on RGB-D")
+    corners.add_argument("--color", required=True, help="colour image the pixels were clicked on")
+    corners.add_argument("--depth", required=True, help="aligned 16-bit depth PNG")
+    corners.add_argument("--intrinsics", required=True, help="camera_info or RealSense-style YAML")
+    corners.add_argument("--pixels", nargs=4, required=True, metavar="U,V",
+                         help="lower-left, upper-left, upper-right, lower-right")
+    _calibration_outputs(corners)
+    corners.set_defaults(run=_run("app.calibrate"))
+
+    point = sub.add_parser("point", help="where each arm points in one RGB-D frame")
+    point.add_argument("--workplane", required=True, help="workplane YAML (from calibrate)")
+    point.add_argument("--intrinsics", required=True, help="camera_info or RealSense-style YAML")
+    point.add_argument("--depth", required=True, help="aligned 16-bit depth PNG")
+    point.add_argument("--depth-scale", type=float, default=0.001, help="metres per depth unit")
+    point.add_argument("--keypoints", required=True, help="OpenPose JSON (people[].pose_keypoints_2d)")
+    point.add_argument("--layout", required=True, choices=["openpose18", "body25", "coco17", "blazepose33"])
+    point.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file for the refinery settings")
+    point.add_argument("--json", action="store_true", help="print JSON")
+    point.set_defaults(run=_run("app.point"))
+
+    bench = sub.add_parser("bench", help="benchmarks that print figures")
+    bench.add_argument("what", choices=["refinery"])
+    bench.add_argument("--cell", default=str(DEFAULT_CELL))
+    bench.add_argument("--frames", type=int, default=3000)
+    bench.add_argument("--json", action="store_true", help="print JSON")
+    bench.set_defaults(run=_run("app.bench_cmd"))
+    return parser
+
+
+def _calibration_outputs(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--depth-scale", type=float, default=0.001, help="metres per depth unit (default 0.001)")
+    p.add_argument("--frame", default="st_cam_color_optical_frame", help="camera frame name")
+    p.add_argument("--out", help="write the workplane YAML here")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _run(module: str) -> Callable[[argparse.Namespace], int]:
+    """Import a command's module only when it runs (keeps `--help` fast)."""
+
+    def run(args: argparse.Namespace) -> int:
+        import importlib
+
+        result: int = importlib.import_module(module).main(args)
+        return result
+
+    return run
+
+
+def print_json(data: Any) -> None:
+    json.dump(data, sys.stdout, indent=2)
+    sys.stdout.write("\n")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        code: int = args.run(args)
+        return code
+    except USER_ERRORS as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2

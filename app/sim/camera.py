@@ -1,0 +1,189 @@
+"""A simulated RGB-D camera over the board: depth of the table and the operator's body,
+colour images of the ArUco calibration board, and 2-D keypoints of 3-D joints.
+
+The table is the infinite plane z = 0 of the workplane frame (the board lies on it); rays
+that never meet it return no depth (0), like a RealSense looking at a far wall.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from modalities.cell import Board
+from modalities.geometry.depth import DepthImage
+from modalities.geometry.intrinsics import CameraIntrinsics
+from modalities.geometry.transform import RigidTransform
+from modalities.keypoints import KeypointLayout, Pose2D
+
+FloatArray = NDArray[np.float64]
+
+# Body segments drawn into the depth image, with their radius in metres.
+_LIMBS = (
+    ("right_shoulder", "right_elbow", 0.045),
+    ("right_elbow", "right_wrist", 0.035),
+    ("left_shoulder", "left_elbow", 0.045),
+    ("left_elbow", "left_wrist", 0.035),
+    ("right_shoulder", "left_shoulder", 0.06),
+    ("neck", "nose", 0.07),
+)
+_TORSO_RADIUS_M = 0.16
+_JOINT_PATCH_M = 0.015
+
+
+@dataclass
+class SimulatedCamera:
+    """Renders what a camera at ``camera_from_workplane`` sees.
+
+    Attributes:
+        intrinsics: the colour stream (depth is aligned to it); distortion is not rendered.
+        camera_from_workplane: the workplane frame in the camera frame.
+        depth_scale_m: metres per unit of the 16-bit depth image.
+    """
+
+    intrinsics: CameraIntrinsics
+    camera_from_workplane: RigidTransform
+    depth_scale_m: float = 0.001
+
+    def table_depth_m(self) -> FloatArray:
+        """(H, W) depth in metres of the table plane z = 0 (NaN where a ray misses it)."""
+        k = self.intrinsics
+        u, v = np.meshgrid(np.arange(k.width, dtype=np.float64), np.arange(k.height, dtype=np.float64))
+        rays = np.stack([(u - k.ppx) / k.fx, (v - k.ppy) / k.fy, np.ones_like(u)], axis=-1)
+        workplane_from_camera = self.camera_from_workplane.inverse()
+        origin_z = workplane_from_camera.translation[2]
+        ray_z = rays @ workplane_from_camera.rotation[2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            depth = -origin_z / ray_z
+        depth[~(depth > 0)] = np.nan
+        return depth
+
+    def render_depth(
+        self,
+        joints_workplane: Mapping[str, FloatArray] | None = None,
+        *,
+        table: FloatArray | None = None,
+        noise_m: float = 0.0,
+        rng: np.random.Generator | None = None,
+    ) -> DepthImage:
+        """The aligned 16-bit depth image of the table and, if given, a body (joint name ->
+        (3,) position in the workplane frame), nearer surfaces hiding farther ones.
+
+        Joints are drawn at their own depth (the skeleton, not the skin in front of it), so
+        that exact keypoints recover exact joints.
+        """
+        depth = (self.table_depth_m() if table is None else table).copy()
+        if joints_workplane:
+            self._draw_body(depth, joints_workplane)
+        if noise_m > 0:
+            gen = rng if rng is not None else np.random.default_rng(0)
+            depth = depth + noise_m * gen.standard_normal(depth.shape, dtype=np.float32)
+        raw = np.nan_to_num(np.rint(depth / self.depth_scale_m), nan=0.0)
+        return DepthImage(np.clip(raw, 0, 65535).astype(np.uint16), self.depth_scale_m)
+
+    def _draw_body(self, depth: FloatArray, joints: Mapping[str, FloatArray]) -> None:
+        discs: list[tuple[float, FloatArray, float]] = []  # (depth, centre px, radius m)
+        p_cam = {name: self.camera_from_workplane.apply(p) for name, p in joints.items()}
+        for a, b, radius in _LIMBS:
+            if a in p_cam and b in p_cam:
+                for s in np.linspace(0.0, 1.0, 24):
+                    p = (1 - s) * p_cam[a] + s * p_cam[b]
+                    discs.append((float(p[2]), p, radius))
+        if {"right_shoulder", "left_shoulder", "right_hip", "left_hip"} <= set(p_cam):
+            for s in np.linspace(0.0, 1.0, 12):
+                top = 0.5 * (p_cam["right_shoulder"] + p_cam["left_shoulder"])
+                bottom = 0.5 * (p_cam["right_hip"] + p_cam["left_hip"])
+                p = (1 - s) * top + s * bottom
+                discs.append((float(p[2]) + _TORSO_RADIUS_M * 0.5, p, _TORSO_RADIUS_M))
+        # Each joint's own surface patch is seen (drawn last), as a sensor sees the skin over it.
+        joint_patches = [(float(p[2]), p, _JOINT_PATCH_M) for p in p_cam.values()]
+        ordered = sorted(discs, key=lambda d: -d[0]) + sorted(joint_patches, key=lambda d: -d[0])
+        for z, p, radius in ordered:  # painter's algorithm: far first
+            if z <= 0.05:
+                continue
+            uv = self.intrinsics.project(p)
+            r_px = max(1, round(radius * self.intrinsics.fx / z))
+            if np.all(np.isfinite(uv)):
+                cv2.circle(depth, (round(uv[0]), round(uv[1])), r_px, z, thickness=-1)
+
+    def keypoints(
+        self,
+        joints_workplane: Mapping[str, FloatArray],
+        layout: KeypointLayout,
+        *,
+        confidence: float = 0.9,
+        noise_px: float = 0.0,
+        rng: np.random.Generator | None = None,
+        person_id: int | None = None,
+    ) -> Pose2D:
+        """The 2-D pose a perfect estimator gives for these joints (missing ones (-1, -1, 0))."""
+        kp = np.tile([-1.0, -1.0, 0.0], (layout.size, 1))
+        gen = rng if rng is not None else np.random.default_rng(0)
+        for i, name in enumerate(layout.names):
+            if name in joints_workplane:
+                uv = self.intrinsics.project(self.camera_from_workplane.apply(joints_workplane[name]))
+                if noise_px > 0:
+                    uv = uv + gen.normal(0.0, noise_px, 2)
+                k = self.intrinsics
+                if np.all(np.isfinite(uv)) and 0 <= uv[0] < k.width and 0 <= uv[1] < k.height:
+                    kp[i] = (uv[0], uv[1], confidence)
+        return Pose2D(layout, kp, person_id)
+
+    # -- colour -----------------------------------------------------------------------------
+    def render_board(
+        self,
+        board: Board,
+        *,
+        blur_px: float = 0.0,
+        noise: float = 0.0,
+        rng: np.random.Generator | None = None,
+        px_per_m: float = 2000.0,
+    ) -> NDArray[np.uint8]:
+        """(H, W, 3) BGR image of the board with its four ArUco markers centred on the corners.
+
+        Markers are drawn in the board plane, their top edge towards +y (away from the camera).
+        """
+        dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, board.marker_dictionary))
+        margin = board.marker_size_m
+        w, h = board.size
+        tex_w, tex_h = round((w + 2 * margin) * px_per_m), round((h + 2 * margin) * px_per_m)
+        texture = np.full((tex_h, tex_w), 200, np.uint8)  # grey table
+        inner = (round(margin * px_per_m), round(margin * px_per_m))
+        cv2.rectangle(texture, inner, (tex_w - inner[0], tex_h - inner[1]), 235, -1)  # board
+        side = round(board.marker_size_m * px_per_m)
+        quiet = side // 6
+        for marker_id, corner in zip(board.marker_ids, board.corners_workplane, strict=True):
+            marker = cv2.aruco.generateImageMarker(dictionary, marker_id, side)
+            cu = round((corner[0] + margin) * px_per_m)
+            cv = round((h + margin - corner[1]) * px_per_m)  # texture rows grow towards -y
+            top, left = cv - side // 2, cu - side // 2
+            texture[top - quiet : top + side + quiet, left - quiet : left + side + quiet] = 255
+            texture[top : top + side, left : left + side] = marker
+        # texture pixel (c, r) -> workplane (c/ppm - margin, h + margin - r/ppm, 0)
+        texture_to_workplane = np.array(
+            [[1 / px_per_m, 0, -margin], [0, -1 / px_per_m, h + margin], [0, 0, 1]]
+        )
+        r, t = self.camera_from_workplane.rotation, self.camera_from_workplane.translation
+        workplane_to_image = self.intrinsics.camera_matrix @ np.column_stack([r[:, 0], r[:, 1], t])
+        # Render at 4x and average down, so that edges are anti-aliased like a real sensor's.
+        ss = 4
+        supersample = np.array([[ss, 0, (ss - 1) / 2], [0, ss, (ss - 1) / 2], [0, 0, 1]])
+        k = self.intrinsics
+        fine = cv2.warpPerspective(
+            texture,
+            supersample @ workplane_to_image @ texture_to_workplane,
+            (k.width * ss, k.height * ss),
+            flags=cv2.INTER_LINEAR,
+            borderValue=(90,),
+        )
+        image = cv2.resize(fine, (k.width, k.height), interpolation=cv2.INTER_AREA)
+        if blur_px > 0:
+            image = cv2.GaussianBlur(image, (0, 0), blur_px)
+        if noise > 0:
+            gen = rng if rng is not None else np.random.default_rng(0)
+            image = np.clip(image + gen.normal(0.0, noise, image.shape), 0, 255).astype(np.uint8)
+        return np.asarray(cv2.cvtColor(image, cv2.COLOR_GRAY2BGR), dtype=np.uint8)

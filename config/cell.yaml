@@ -1,0 +1,124 @@
+# The default demo cell, modelled on the paper's (Sassali & Pieters, gesture_pointer):
+# a 60 x 80 cm board on a table, a RealSense D415 facing the operator across the table,
+# a Franka Emika Panda beside the board.
+#
+# Units: metres, radians, seconds. Positions on the board are [x, y] in the workplane frame:
+# origin at the lower-left corner as the camera sees it (the camera-side edge is "lower"),
+# x along the lower edge towards the lower-right corner, y away from the camera, z up.
+# The operator faces the camera, so their right hand is on the low-x side of the board.
+name: demo cell
+
+board:
+  size: [0.80, 0.60]            # x (lower edge), y (left edge)
+  markers:                      # ArUco markers centred on the corners (aruco_ros' dictionary)
+    dictionary: DICT_ARUCO_ORIGINAL
+    ids: [100, 101, 102, 103]   # lower-left, upper-left, upper-right, lower-right
+    size: 0.08
+
+camera:
+  frame: st_cam_color_optical_frame
+  intrinsics:                   # D415 colour stream at 1280 x 720 (RealSense layout)
+    width: 1280
+    height: 720
+    fx: 920.0
+    fy: 920.0
+    ppx: 639.5
+    ppy: 359.5
+    model: inverse_brown_conrady
+    coeffs: [0.0, 0.0, 0.0, 0.0, 0.0]
+  depth_scale: 0.001            # metres per unit of the aligned 16-bit depth image
+  pose:                         # in the workplane frame (used by the simulated camera)
+    position: [0.40, -0.90, 1.00]
+    look_at: [0.40, 0.68, 0.10]
+
+robot:
+  base_frame: panda_link0
+  workplane_in_base:            # the workplane frame seen from the robot base
+    translation: [0.20, 0.40, 0.0]
+    rpy: [0.0, 0.0, -1.5707963267948966]   # board centre -> base (0.50, 0.00)
+
+operator:                       # the simulated operator, standing across the table
+  position: [0.40, 0.85]
+  shoulder_height: 0.65         # above the board
+  shoulder_width: 0.38
+  upper_arm: 0.30
+  forearm: 0.28
+  handedness: right
+
+gesture:                        # the gesturing refinery
+  ray: shoulder_wrist           # shoulder_wrist | elbow_wrist | eye_wrist
+  buffer: 5                     # running mean of the last 5 hits on the board (the paper's)
+  min_samples: 5                # hits needed before a point is given
+  stale_after: 0.5              # a longer gap without hits clears the buffer
+  min_confidence: 0.3           # keypoints below this confidence are missing
+  depth_window: 5               # robust depth: median of valid depths in a 5 x 5 window
+  depth_range: [0.2, 6.0]
+  min_ray_length: 0.08          # shoulder and wrist closer than this make no ray
+  track_gate: 120.0             # pixels; poses without ids join the nearest track within this
+
+groups:
+  - {id: bolt, names: [bolt, bolts]}
+  - {id: tool, names: [tool, tools]}
+  - {id: target, names: [target, targets]}
+
+classes:                        # the reference's targets, snake_case ids; first name is spoken
+  - {id: allen_key, names: [allen key, hex key], groups: [tool], grasp_width: 0.008, grasp_force: 20}
+  - {id: screwdriver, names: [screwdriver, screw driver], groups: [tool], grasp_width: 0.02, grasp_force: 20}
+  - {id: big_bolt, names: [big bolt, large bolt], groups: [bolt], grasp_width: 0.022, grasp_force: 30}
+  - {id: pipe, names: [pipe, tube], grasp_width: 0.03, grasp_force: 30}
+  - {id: medium_bolt, names: [medium bolt], groups: [bolt], grasp_width: 0.016, grasp_force: 25}
+  - {id: small_bolt, names: [small bolt, little bolt], groups: [bolt], grasp_width: 0.012, grasp_force: 20}
+  - {id: bolt_hole, names: [bolt hole], groups: [target], graspable: false}
+  - {id: cover, names: [cover, lid], grasp_width: 0.05, grasp_force: 30}
+  - {id: elbow, names: [elbow, elbow joint], grasp_width: 0.04, grasp_force: 30}
+  - {id: elbow_target, names: [elbow target], groups: [target], graspable: false}
+  - {id: cover_target, names: [cover target], groups: [target], graspable: false}
+  - {id: metallic_box, names: [metallic box, metal box, box], grasp_width: 0.07, grasp_force: 40}
+
+areas:                          # place areas, 20 x 20 cm, near the operator on each side
+  - {id: right_area, names: [right area, right side, right], center: [0.12, 0.45], size: [0.20, 0.20]}
+  - {id: left_area, names: [left area, left side, left], center: [0.68, 0.45], size: [0.20, 0.20]}
+
+objects:                        # what lies on the board in the demo (T1: bolts 10 cm apart)
+  - {id: bb1, class: big_bolt, at: [0.25, 0.30]}
+  - {id: bb2, class: big_bolt, at: [0.35, 0.30]}
+  - {id: bb3, class: big_bolt, at: [0.45, 0.30]}
+  - {id: bb4, class: big_bolt, at: [0.55, 0.30]}
+  - {id: sb1, class: small_bolt, at: [0.25, 0.18]}
+  - {id: sb2, class: small_bolt, at: [0.35, 0.18]}
+  - {id: sb3, class: small_bolt, at: [0.45, 0.18]}
+  - {id: sb4, class: small_bolt, at: [0.55, 0.18]}
+  - {id: sd1, class: screwdriver, at: [0.40, 0.07]}
+
+vocabulary:
+  commands:
+    pick: [pick, pick up, grab, take, big up]     # "big up": a transcription of "pick up"
+    place: [place, put, put down, drop]
+    give: [give, hand, hand over, bring]
+    stop: [stop, cancel, halt, abort]
+    repeat: [repeat, excuse me, say again, pardon]
+  yes: [yes, yeah, yep, correct, confirm]
+  no: [no, nope, wrong, incorrect]
+  fillers: [please, the, it, me, a, an, that, this, one, to, in, on, now, robot, can you, could you]
+
+feedback:                       # what the cell says; {placeholders} are filled in
+  stopped: "Stop received. Task aborted."
+  no_object_seen: "No object seen."
+  point_at_object: "Point at the object."
+  i_see: "I see: {objects}. Which item should be picked?"
+  point_at_area: "Point at the place area."
+  snapped_object: "Snapped to object {object}."
+  snapped_group: "Snapped to group {group}. Point at the one you want."
+  snapped_area: "Snapped to the {area}."
+  confirm: "Confirm?"
+  picking: "Picking the {object}."
+  picked: "Picked the {object}."
+  placing: "Placing the {object} in the {area}."
+  placed: "Placed the {object} in the {area}."
+  giving: "Handing over the {object}."
+  given: "Here is the {object}."
+  holding_already: "I am already holding the {object}. Placing it first."
+  nothing_held: "I am not holding anything. Picking first."
+  failed: "Sorry, that failed: {reason}."
+  not_understood: "Sorry, I did not understand: {text}."
+  nothing_to_repeat: "I have not said anything yet."

@@ -1,0 +1,269 @@
+"""Pinhole camera intrinsics with RealSense's Brown-Conrady distortion models.
+
+Pixels are ``(u, v)``: u to the right, v down, the centre of the top-left pixel at (0, 0).
+Camera-frame points are optical: z forward (metres), x right, y down.
+
+Distortion models (coefficients ``k1, k2, p1, p2, k3``):
+
+- ``none``: pure pinhole.
+- ``brown_conrady``: distortion applied when projecting, inverted iteratively when
+  deprojecting (OpenCV's and ROS's ``plumb_bob``).
+- ``inverse_brown_conrady``: RealSense colour streams; the coefficients map distorted to
+  undistorted coordinates, so deprojection is direct and projection iterative in librealsense
+  (we follow librealsense's formulas exactly).
+- ``modified_brown_conrady``: librealsense's variant, projection like ``inverse_brown_conrady``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from modalities.schema import ConfigError, Section, load_yaml
+
+FloatArray = NDArray[np.float64]
+_ITERATIONS = 10  # librealsense's empirically chosen count
+
+
+class DistortionModel(Enum):
+    NONE = "none"
+    BROWN_CONRADY = "brown_conrady"
+    INVERSE_BROWN_CONRADY = "inverse_brown_conrady"
+    MODIFIED_BROWN_CONRADY = "modified_brown_conrady"
+
+
+# Names other tools write for the same models.
+_MODEL_ALIASES = {
+    "none": DistortionModel.NONE,
+    "brown_conrady": DistortionModel.BROWN_CONRADY,
+    "plumb_bob": DistortionModel.BROWN_CONRADY,
+    "rational_polynomial": None,  # recognised, refused with a clear message
+    "inverse_brown_conrady": DistortionModel.INVERSE_BROWN_CONRADY,
+    "modified_brown_conrady": DistortionModel.MODIFIED_BROWN_CONRADY,
+}
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    """Intrinsics of one image stream.
+
+    Attributes:
+        width, height: image size in pixels.
+        fx, fy: focal lengths in pixels; ppx, ppy: principal point in pixels.
+        model: the distortion model; coeffs: (k1, k2, p1, p2, k3).
+    """
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    ppx: float
+    ppy: float
+    model: DistortionModel = DistortionModel.NONE
+    coeffs: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
+    distorted: bool = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.width <= 0 or self.height <= 0:
+            raise ValueError(f"image size must be positive, got {self.width}x{self.height}")
+        for name in ("fx", "fy", "ppx", "ppy"):
+            value = getattr(self, name)
+            if not np.isfinite(value):
+                raise ValueError(f"{name} must be finite, got {value}")
+        if self.fx <= 0 or self.fy <= 0:
+            raise ValueError(f"focal lengths must be positive, got fx={self.fx}, fy={self.fy}")
+        coeffs = tuple(float(c) for c in self.coeffs)
+        if len(coeffs) != 5 or not all(np.isfinite(coeffs)):
+            raise ValueError(f"coeffs must be 5 finite numbers (k1 k2 p1 p2 k3), got {coeffs}")
+        object.__setattr__(self, "coeffs", coeffs)
+        distorted = self.model is not DistortionModel.NONE and any(c != 0.0 for c in coeffs)
+        object.__setattr__(self, "distorted", distorted)
+
+    @property
+    def camera_matrix(self) -> FloatArray:
+        """(3, 3) matrix K."""
+        return np.array([[self.fx, 0, self.ppx], [0, self.fy, self.ppy], [0, 0, 1.0]])
+
+    def scaled(self, factor: float) -> CameraIntrinsics:
+        """The same camera at another resolution (e.g. 0.5 for 640x360 from 1280x720)."""
+        return CameraIntrinsics(
+            round(self.width * factor),
+            round(self.height * factor),
+            self.fx * factor,
+            self.fy * factor,
+            (self.ppx + 0.5) * factor - 0.5,
+            (self.ppy + 0.5) * factor - 0.5,
+            self.model,
+            self.coeffs,
+        )
+
+    # -- projection -------------------------------------------------------------------------
+    def project(self, p_camera: ArrayLike) -> FloatArray:
+        """Pixels (..., 2) of camera-frame points (..., 3); points need z > 0 (NaN otherwise)."""
+        p = np.asarray(p_camera, dtype=np.float64)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = np.where(p[..., 2] > 0, p[..., 2], np.nan)
+            x = p[..., 0] / z
+            y = p[..., 1] / z
+        if self.distorted:
+            x, y = self._distort(x, y)
+        return np.stack([x * self.fx + self.ppx, y * self.fy + self.ppy], axis=-1)
+
+    def deproject(self, pixels: ArrayLike, depth_m: ArrayLike) -> FloatArray:
+        """Camera-frame points (..., 3) of pixels (..., 2) at depths (...) along the z axis."""
+        uv = np.asarray(pixels, dtype=np.float64)
+        x, y = self.normalised(uv)
+        z = np.asarray(depth_m, dtype=np.float64)
+        return np.stack([x * z, y * z, np.broadcast_to(z, x.shape)], axis=-1)
+
+    def normalised(self, pixels: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Undistorted normalised coordinates ``(x/z, y/z)`` of pixels (..., 2)."""
+        uv = np.asarray(pixels, dtype=np.float64)
+        x = (uv[..., 0] - self.ppx) / self.fx
+        y = (uv[..., 1] - self.ppy) / self.fy
+        if self.distorted:
+            x, y = self._undistort(x, y)
+        return x, y
+
+    def _distort(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
+        k1, k2, p1, p2, k3 = self.coeffs
+        r2 = x * x + y * y
+        f = 1 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2
+        if self.model is DistortionModel.BROWN_CONRADY:
+            xd = x * f + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
+            yd = y * f + 2 * p2 * x * y + p1 * (r2 + 2 * y * y)
+            return xd, yd
+        if self.model is DistortionModel.MODIFIED_BROWN_CONRADY:
+            xf, yf = x * f, y * f
+            return xf + 2 * p1 * xf * yf + p2 * (r2 + 2 * xf * xf), yf + 2 * p2 * xf * yf + p1 * (
+                r2 + 2 * yf * yf
+            )
+        # inverse Brown-Conrady: invert the undistortion below by fixed-point iteration
+        xd, yd = x.copy(), y.copy()
+        for _ in range(_ITERATIONS):
+            ux, uy = self._undistort(xd, yd)
+            xd, yd = xd + (x - ux), yd + (y - uy)
+        return xd, yd
+
+    def _undistort(self, xd: FloatArray, yd: FloatArray) -> tuple[FloatArray, FloatArray]:
+        k1, k2, p1, p2, k3 = self.coeffs
+        if self.model is DistortionModel.INVERSE_BROWN_CONRADY:
+            r2 = xd * xd + yd * yd
+            f = 1 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2
+            ux = xd * f + 2 * p1 * xd * yd + p2 * (r2 + 2 * xd * xd)
+            uy = yd * f + 2 * p2 * xd * yd + p1 * (r2 + 2 * yd * yd)
+            return ux, uy
+        # Brown-Conrady (and modified): invert the distortion iteratively
+        x, y = xd.copy(), yd.copy()
+        for _ in range(_ITERATIONS):
+            dx, dy = self._distort(x, y)
+            x, y = x + (xd - dx), y + (yd - dy)
+        return x, y
+
+    # -- files ------------------------------------------------------------------------------
+    @staticmethod
+    def from_file(path: str | Path) -> CameraIntrinsics:
+        """Read a ROS ``camera_info`` YAML (camera_calibration's layout) or a flat
+        RealSense-style YAML (``width, height, fx, fy, ppx, ppy, model, coeffs``)."""
+        return CameraIntrinsics.from_section(load_yaml(path))
+
+    @staticmethod
+    def from_section(section: Section) -> CameraIntrinsics:
+        if "camera_matrix" in section:
+            return _from_camera_info(section)
+        return _from_flat(section)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The flat layout, as :meth:`from_section` reads it."""
+        return {
+            "width": self.width,
+            "height": self.height,
+            "fx": self.fx,
+            "fy": self.fy,
+            "ppx": self.ppx,
+            "ppy": self.ppy,
+            "model": self.model.value,
+            "coeffs": list(self.coeffs),
+        }
+
+
+def _model(section: Section, key: str, default: str) -> DistortionModel:
+    name = section.str(key, default).lower()
+    if name not in _MODEL_ALIASES or _MODEL_ALIASES[name] is None:
+        known = ", ".join(k for k, v in _MODEL_ALIASES.items() if v is not None)
+        raise section.error(key, f"a distortion model ({known})", name)
+    model = _MODEL_ALIASES[name]
+    assert model is not None
+    return model
+
+
+def _coeffs(section: Section, key: str, values: Any) -> tuple[float, float, float, float, float]:
+    if not isinstance(values, list | tuple) or len(values) not in (4, 5):
+        raise section.error(key, "4 or 5 distortion coefficients (k1 k2 p1 p2 [k3])", values)
+    coeffs = [float(v) for v in values] + [0.0] * (5 - len(values))
+    return coeffs[0], coeffs[1], coeffs[2], coeffs[3], coeffs[4]
+
+
+def _build(section: Section, **kwargs: Any) -> CameraIntrinsics:
+    try:
+        return CameraIntrinsics(**kwargs)
+    except ValueError as exc:
+        raise ConfigError(section.source, section.path, f"valid intrinsics ({exc})") from exc
+
+
+def _from_flat(s: Section) -> CameraIntrinsics:
+    coeffs = _coeffs(s, "coeffs", list(s.floats("coeffs", default=[0.0] * 5)))
+    intrinsics = _build(
+        s,
+        width=s.int("width", min=1),
+        height=s.int("height", min=1),
+        fx=s.float("fx", exclusive_min=True, min=0),
+        fy=s.float("fy", exclusive_min=True, min=0),
+        ppx=s.float("ppx"),
+        ppy=s.float("ppy"),
+        model=_model(s, "model", "none"),
+        coeffs=coeffs,
+    )
+    s.done()
+    return intrinsics
+
+
+def _matrix(s: Section, key: str, rows: int, cols: int | None) -> list[float]:
+    m = s.section(key)
+    data = m.floats("data")
+    got_rows = m.int("rows", rows)
+    got_cols = m.int("cols", cols if cols is not None else len(data))
+    if got_rows != rows or (cols is not None and got_cols != cols):
+        raise m.error("rows", f"a {rows}x{cols} matrix", f"{got_rows}x{got_cols}")
+    if len(data) != got_rows * got_cols:
+        raise m.error("data", f"{got_rows * got_cols} numbers", len(data))
+    m.done()
+    return list(data)
+
+
+def _from_camera_info(s: Section) -> CameraIntrinsics:
+    k = _matrix(s, "camera_matrix", 3, 3)
+    d = _matrix(s, "distortion_coefficients", 1, None) if "distortion_coefficients" in s else []
+    model = _model(s, "distortion_model", "plumb_bob")
+    for optional in ("camera_name", "rectification_matrix", "projection_matrix"):
+        s.raw(optional, None)
+    if model is DistortionModel.BROWN_CONRADY and len(d) not in (0, 4, 5):
+        raise s.error("distortion_coefficients", "4 or 5 plumb_bob coefficients", len(d))
+    intrinsics = _build(
+        s,
+        width=s.int("image_width", min=1),
+        height=s.int("image_height", min=1),
+        fx=k[0],
+        fy=k[4],
+        ppx=k[2],
+        ppy=k[5],
+        model=model if d and any(d) else DistortionModel.NONE,
+        coeffs=_coeffs(s, "distortion_coefficients", d or [0.0] * 5),
+    )
+    s.done()
+    return intrinsics

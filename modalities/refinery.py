@@ -1,0 +1,421 @@
+"""The gesturing refinery: keypoints + depth -> 3-D joints -> ray -> plane hit -> GesturePoint.
+
+Per person and per arm, every frame:
+
+1. the ray's two joints (shoulder->wrist by default) are looked up in the pose's layout;
+   a joint that is absent, (-1, -1), below the confidence threshold or outside the image is
+   missing (the reference used (-1, -1) keypoints: its check was always true);
+2. each joint's depth is the median of the valid depths in a small window (the reference
+   read one pixel, so holes and edges gave wild points), then the joint is deprojected;
+3. the ray meets the workplane's plane; parallel rays, rays pointing away from the plane and
+   too-short rays are dropped;
+4. the hit is kept only inside the board's polygon (the reference used the axis-aligned box
+   of the corners in the camera frame);
+5. hits go into that person's and arm's own buffer (the reference mixed people), which is
+   cleared after a gap longer than ``stale_after_s`` (the reference kept a stale mean alive
+   through up to 10 misses); with ``min_samples`` hits buffered the running mean is a
+   :class:`GesturePoint`.
+
+Every dropped sample is counted by :class:`DropReason`; nothing raises on bad data.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter, deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import Enum
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from modalities.geometry.depth import DepthImage, robust_depths_at
+from modalities.geometry.intrinsics import CameraIntrinsics
+from modalities.geometry.plane import RayOutcome, intersect_ray_xyz
+from modalities.geometry.polygon import point_in_polygon
+from modalities.geometry.transform import RigidTransform
+from modalities.keypoints import KeypointLayout, Pose2D
+from modalities.schema import Section
+from modalities.workplane import Workplane
+
+FloatArray = NDArray[np.float64]
+ARMS = ("right", "left")
+
+
+class RayKind(Enum):
+    """Which joints define the pointing ray (origin -> through)."""
+
+    SHOULDER_WRIST = "shoulder_wrist"
+    ELBOW_WRIST = "elbow_wrist"
+    EYE_WRIST = "eye_wrist"
+
+    def joints(self, arm: str) -> tuple[str, str]:
+        origin = {"shoulder_wrist": "shoulder", "elbow_wrist": "elbow", "eye_wrist": "eye"}
+        return f"{arm}_{origin[self.value]}", f"{arm}_wrist"
+
+
+class DropReason(Enum):
+    """Why one arm's sample in one frame gave no hit."""
+
+    MISSING_KEYPOINT = "missing_keypoint"
+    NO_DEPTH = "no_depth"
+    DEGENERATE_RAY = "degenerate_ray"
+    PARALLEL_RAY = "parallel_ray"
+    POINTING_AWAY = "pointing_away"
+    OUTSIDE_WORKPLANE = "outside_workplane"
+
+
+@dataclass(frozen=True)
+class RefineryParams:
+    """Settings of the refinery (``gesture:`` in the cell configuration).
+
+    Attributes:
+        ray: the joints of the pointing ray.
+        buffer_size: hits averaged into a GesturePoint (the paper: 5).
+        min_samples: hits needed before a GesturePoint is given (at most ``buffer_size``).
+        stale_after_s: a gap without hits longer than this clears the buffer.
+        min_confidence: keypoints below this confidence are missing.
+        depth_window_px: side of the square window of the robust depth (odd).
+        depth_min_m, depth_max_m: valid depth range.
+        min_ray_length_m: origin and through joints closer than this make no ray.
+        track_gate_px: a pose without a track id joins the nearest track within this distance.
+    """
+
+    ray: RayKind = RayKind.SHOULDER_WRIST
+    buffer_size: int = 5
+    min_samples: int = 5
+    stale_after_s: float = 0.5
+    min_confidence: float = 0.3
+    depth_window_px: int = 5
+    depth_min_m: float = 0.2
+    depth_max_m: float = 6.0
+    min_ray_length_m: float = 0.08
+    track_gate_px: float = 120.0
+
+    def __post_init__(self) -> None:
+        if self.buffer_size < 1:
+            raise ValueError(f"buffer_size must be at least 1, got {self.buffer_size}")
+        if not 1 <= self.min_samples <= self.buffer_size:
+            raise ValueError(f"min_samples must be in [1, buffer_size], got {self.min_samples}")
+        if self.depth_window_px < 1 or self.depth_window_px % 2 == 0:
+            raise ValueError(f"depth_window_px must be odd and positive, got {self.depth_window_px}")
+        if not 0 < self.depth_min_m < self.depth_max_m:
+            raise ValueError(f"depth range must be 0 < min < max, got {self.depth_min_m}, {self.depth_max_m}")
+
+    @staticmethod
+    def from_section(s: Section) -> RefineryParams:
+        ray = s.str("ray", "shoulder_wrist", choices=[r.value for r in RayKind])
+        buffer_size = s.int("buffer", 5, min=1, max=1000)
+        depth_range = s.floats("depth_range", 2, default=[0.2, 6.0], min=0.0)
+        params = dict(
+            ray=RayKind(ray),
+            buffer_size=buffer_size,
+            min_samples=s.int("min_samples", buffer_size, min=1, max=buffer_size),
+            stale_after_s=s.float("stale_after", 0.5, min=0.0, exclusive_min=True),
+            min_confidence=s.float("min_confidence", 0.3, min=0.0, max=1.0),
+            depth_window_px=s.int("depth_window", 5, min=1, max=99),
+            depth_min_m=depth_range[0],
+            depth_max_m=depth_range[1],
+            min_ray_length_m=s.float("min_ray_length", 0.08, min=0.0),
+            track_gate_px=s.float("track_gate", 120.0, min=0.0, exclusive_min=True),
+        )
+        if params["depth_window_px"] % 2 == 0:  # type: ignore[operator]
+            raise s.error("depth_window", "an odd number of pixels", params["depth_window_px"])
+        if depth_range[0] >= depth_range[1]:
+            raise s.error("depth_range", "[min, max] with min < max", list(depth_range))
+        s.done()
+        return RefineryParams(**params)  # type: ignore[arg-type]
+
+
+class GesturePoint(NamedTuple):
+    """The buffered pointed spot of one arm of one person.
+
+    Attributes:
+        p_workplane: mean hit (x, y, z) in the workplane frame (z = 0 on the board), metres.
+        p_camera: the same point in the camera frame.
+        p_base: in the robot base frame, when the cell gives the base's pose, else None.
+        stamp: time of the newest hit, seconds.
+        hits_workplane: the buffered hits averaged (workplane frame), oldest first.
+    """
+
+    person_id: int
+    arm: str
+    stamp: float
+    p_workplane: tuple[float, float, float]
+    p_camera: tuple[float, float, float]
+    p_base: tuple[float, float, float] | None
+    hits_workplane: tuple[tuple[float, float, float], ...]
+
+    @property
+    def xy(self) -> tuple[float, float]:
+        return self.p_workplane[0], self.p_workplane[1]
+
+    @property
+    def samples(self) -> int:
+        return len(self.hits_workplane)
+
+    @property
+    def spread_m(self) -> float:
+        """Largest distance of a buffered hit from their mean."""
+        return max(math.dist(h[:3], self.p_workplane) for h in self.hits_workplane)
+
+
+Vec3 = tuple[float, float, float]
+_NAN3: Vec3 = (math.nan, math.nan, math.nan)
+
+
+class ArmSample(NamedTuple):
+    """One arm in one frame: the joints, and the hit or why there is none.
+
+    ``origin_camera`` and ``through_camera`` are the ray's joints in the camera frame (NaN
+    where unknown); ``hit_workplane``/``hit_camera`` are set exactly when ``dropped`` is None.
+    """
+
+    arm: str
+    origin_camera: Vec3
+    through_camera: Vec3
+    hit_workplane: Vec3 | None
+    hit_camera: Vec3 | None
+    dropped: DropReason | None
+
+
+class PersonFrame(NamedTuple):
+    """One person in one frame: each arm's sample and its GesturePoint when one is ready."""
+
+    person_id: int
+    arms: dict[str, ArmSample]
+    points: dict[str, GesturePoint]
+
+
+class _ArmBuffer:
+    """The last hits (workplane frame) of one arm, with the newest stamp."""
+
+    def __init__(self, size: int) -> None:
+        self.rows: deque[Vec3] = deque(maxlen=size)
+        self.last_stamp = -math.inf
+
+    def add(self, stamp: float, row: Vec3, stale_after_s: float) -> None:
+        if stamp - self.last_stamp > stale_after_s:
+            self.rows.clear()
+        self.rows.append(row)
+        self.last_stamp = stamp
+
+    def mean(self) -> Vec3:
+        n = len(self.rows)
+        xs, ys, zs = zip(*self.rows, strict=True)
+        return sum(xs) / n, sum(ys) / n, sum(zs) / n
+
+
+class GesturingRefinery:
+    """Turns frames of 2-D poses and aligned depth into buffered GesturePoints per arm.
+
+    The per-frame path is plain Python over the few joints of a frame (NumPy's per-call cost
+    would dominate at this size); it computes exactly what the vectorised geometry functions
+    compute, which the tests check.
+
+    Args:
+        workplane: the calibrated workplane (camera frame).
+        intrinsics: the colour stream's intrinsics (depth aligned to it).
+        params: refinery settings.
+        base_from_workplane: the workplane in the robot base frame, for ``p_base``.
+    """
+
+    def __init__(
+        self,
+        workplane: Workplane,
+        intrinsics: CameraIntrinsics,
+        params: RefineryParams | None = None,
+        base_from_workplane: RigidTransform | None = None,
+    ) -> None:
+        self.workplane = workplane
+        self.intrinsics = intrinsics
+        self.params = params or RefineryParams()
+        self.base_from_workplane = base_from_workplane
+        t = workplane.camera_from_workplane
+        self._origin: Vec3 = _vec3(t.translation)
+        self._axes = [_vec3(t.rotation[:, i]) for i in range(3)]  # workplane axes in camera
+        self._normal = _vec3(workplane.plane_camera.normal)
+        self._offset = workplane.plane_camera.offset
+        self._camera = _rows(t)
+        self._base = None if base_from_workplane is None else _rows(base_from_workplane)
+        self._outline = [(float(x), float(y)) for x, y in workplane.outline_workplane]
+        self._joint_index: dict[str, tuple[NDArray[np.intp], tuple[bool, ...]]] = {}
+        self._buffers: dict[tuple[int, str], _ArmBuffer] = {}
+        self._tracks: dict[int, tuple[float, float, float]] = {}  # id -> (stamp, u, v)
+        self._next_track = 0
+        self.drops: Counter[DropReason] = Counter()
+        self.hits = 0
+
+    def reset(self) -> None:
+        """Forget all buffers, tracks and counts."""
+        self._buffers.clear()
+        self._tracks.clear()
+        self.drops.clear()
+        self.hits = 0
+
+    def latest(self, arm: str, stamp: float, person_id: int | None = None) -> GesturePoint | None:
+        """The freshest ready GesturePoint of ``arm`` at time ``stamp`` (None when stale)."""
+        best: tuple[int, _ArmBuffer] | None = None
+        p = self.params
+        for (pid, a), buf in self._buffers.items():
+            if a != arm or (person_id is not None and pid != person_id):
+                continue
+            fresh = stamp - buf.last_stamp <= p.stale_after_s
+            if fresh and len(buf.rows) >= p.min_samples:
+                if best is None or buf.last_stamp > best[1].last_stamp:
+                    best = (pid, buf)
+        return None if best is None else self._point(best[0], arm, best[1])
+
+    # -- the per-frame path -----------------------------------------------------------------
+    def process(self, stamp: float, poses: Sequence[Pose2D], depth: DepthImage) -> list[PersonFrame]:
+        """Refine one frame. Bad keypoints or depth never raise: those samples are dropped.
+
+        Raises:
+            ValueError: the depth image's size is not the intrinsics' (a wiring error).
+        """
+        k = self.intrinsics
+        if depth.shape != (k.height, k.width):
+            raise ValueError(f"depth image is {depth.shape[1]}x{depth.shape[0]}, intrinsics {k.width}x{k.height}")
+        frames = []
+        for pose in poses:
+            joints, pixels = self._joints(pose, depth)
+            pid = self._track(pose, stamp, pixels)
+            arms: dict[str, ArmSample] = {}
+            points: dict[str, GesturePoint] = {}
+            for a, arm in enumerate(ARMS):
+                origin, through = joints[2 * a], joints[2 * a + 1]
+                sample = self._arm(arm, origin, through)
+                arms[arm] = sample
+                if sample.dropped is not None:
+                    self.drops[sample.dropped] += 1
+                    continue
+                self.hits += 1
+                buf = self._buffers.get((pid, arm))
+                if buf is None:
+                    buf = self._buffers[(pid, arm)] = _ArmBuffer(self.params.buffer_size)
+                assert sample.hit_workplane is not None
+                buf.add(stamp, sample.hit_workplane, self.params.stale_after_s)
+                if len(buf.rows) >= self.params.min_samples:
+                    points[arm] = self._point(pid, arm, buf)
+            frames.append(PersonFrame(pid, arms, points))
+        return frames
+
+    def _joints(self, pose: Pose2D, depth: DepthImage) -> tuple[list[Vec3 | DropReason], list[tuple[float, float]]]:
+        """The ray joints (right origin, right through, left origin, left through) in the
+        camera frame, or why each is unknown; and the pixels of those that are present."""
+        p, k = self.params, self.intrinsics
+        index, absent = self._indices(pose.layout)
+        umax, vmax, min_conf = k.width - 0.5, k.height - 0.5, p.min_confidence
+        present: list[int] = []
+        pixels: list[tuple[float, float]] = []
+        j = 0
+        for u, v, c in pose.keypoints[index].tolist():
+            if c >= min_conf and 0 <= u <= umax and 0 <= v <= vmax and not absent[j]:
+                present.append(j)
+                pixels.append((u, v))
+            j += 1
+        out: list[Vec3 | DropReason] = [DropReason.MISSING_KEYPOINT] * len(absent)
+        depths = robust_depths_at(depth, pixels, p.depth_window_px, p.depth_min_m, p.depth_max_m)
+        if k.distorted:
+            uv = np.array(pixels, dtype=np.float64).reshape(-1, 2)
+            xs, ys = (a.tolist() for a in k.normalised(uv))
+        else:
+            xs = [(u - k.ppx) / k.fx for u, _ in pixels]
+            ys = [(v - k.ppy) / k.fy for _, v in pixels]
+        for j, x, y, z in zip(present, xs, ys, depths, strict=True):
+            out[j] = (x * z, y * z, z) if z == z else DropReason.NO_DEPTH
+        return out, pixels
+
+    def _arm(self, arm: str, origin: Vec3 | DropReason, through: Vec3 | DropReason) -> ArmSample:
+        if type(origin) is DropReason or type(through) is DropReason:
+            missing = DropReason.MISSING_KEYPOINT
+            reason = missing if missing in (origin, through) else DropReason.NO_DEPTH
+            o = origin if type(origin) is tuple else _NAN3
+            w = through if type(through) is tuple else _NAN3
+            return ArmSample(arm, o, w, None, None, reason)  # type: ignore[arg-type]
+        assert type(origin) is tuple and type(through) is tuple
+        outcome, hx, hy, hz = intersect_ray_xyz(self._normal, self._offset, origin, through)
+        if outcome is not RayOutcome.HIT:
+            return ArmSample(arm, origin, through, None, None, _OUTCOME_REASON[outcome])
+        if math.dist(origin, through) < self.params.min_ray_length_m:
+            return ArmSample(arm, origin, through, None, None, DropReason.DEGENERATE_RAY)
+        (ox, oy, oz), (ax, ay, az) = self._origin, self._axes
+        dx, dy, dz = hx - ox, hy - oy, hz - oz
+        wx = ax[0] * dx + ax[1] * dy + ax[2] * dz
+        wy = ay[0] * dx + ay[1] * dy + ay[2] * dz
+        wz = az[0] * dx + az[1] * dy + az[2] * dz
+        if not point_in_polygon(wx, wy, self._outline):
+            return ArmSample(arm, origin, through, None, None, DropReason.OUTSIDE_WORKPLANE)
+        return ArmSample(arm, origin, through, (wx, wy, wz), (hx, hy, hz), None)
+
+    def _point(self, person_id: int, arm: str, buf: _ArmBuffer) -> GesturePoint:
+        p = buf.mean()  # the mean commutes with rigid transforms: transform it, not each hit
+        p_base = None if self._base is None else _affine(self._base, p)
+        return GesturePoint(person_id, arm, buf.last_stamp, p, _affine(self._camera, p), p_base, tuple(buf.rows))
+
+    def _indices(self, layout: KeypointLayout) -> tuple[NDArray[np.intp], tuple[bool, ...]]:
+        """Rows of (right origin, right through, left origin, left through), and which of
+        them the layout lacks."""
+        cached = self._joint_index.get(layout.name)
+        if cached is None:
+            found = [layout.index(j) for arm in ARMS for j in self.params.ray.joints(arm)]
+            index = np.array([0 if f is None else f for f in found], dtype=np.intp)
+            cached = self._joint_index[layout.name] = (index, tuple(f is None for f in found))
+        return cached
+
+    def _track(self, pose: Pose2D, stamp: float, pixels: list[tuple[float, float]]) -> int:
+        """A stable id per person: the pose source's, else the nearest recent track."""
+        if pose.person_id is not None:
+            return pose.person_id
+        stale = self.params.stale_after_s
+        for t in [t for t, (s, _, _) in self._tracks.items() if stamp - s > stale]:
+            del self._tracks[t]
+        best = None
+        if pixels:
+            cu = sum(u for u, _ in pixels) / len(pixels)
+            cv = sum(v for _, v in pixels) / len(pixels)
+            best_d = self.params.track_gate_px
+            for t, (s, u, v) in self._tracks.items():
+                d = math.hypot(cu - u, cv - v)
+                if s < stamp and d <= best_d:  # s < stamp: one track per person per frame
+                    best, best_d = t, d
+        if best is None:
+            best = self._next_track
+            self._next_track += 1
+        if pixels:
+            self._tracks[best] = (stamp, cu, cv)
+        return best
+
+
+_Affine = tuple[tuple[Vec3, Vec3, Vec3], Vec3]
+
+
+def _rows(t: RigidTransform) -> _Affine:
+    r = t.rotation
+    return (_vec3(r[0]), _vec3(r[1]), _vec3(r[2])), _vec3(t.translation)
+
+
+def _affine(t: _Affine, p: Vec3) -> Vec3:
+    """``R @ p + t`` in plain Python."""
+    (r0, r1, r2), (tx, ty, tz) = t
+    x, y, z = p
+    return (
+        r0[0] * x + r0[1] * y + r0[2] * z + tx,
+        r1[0] * x + r1[1] * y + r1[2] * z + ty,
+        r2[0] * x + r2[1] * y + r2[2] * z + tz,
+    )
+
+
+def _vec3(a: ArrayLike) -> Vec3:
+    x, y, z = (float(v) for v in np.asarray(a, dtype=np.float64).reshape(3))
+    return x, y, z
+
+
+_OUTCOME_REASON = {
+    RayOutcome.NOT_FINITE: DropReason.NO_DEPTH,
+    RayOutcome.DEGENERATE: DropReason.DEGENERATE_RAY,
+    RayOutcome.PARALLEL: DropReason.PARALLEL_RAY,
+    RayOutcome.POINTING_AWAY: DropReason.POINTING_AWAY,
+}

@@ -1,0 +1,211 @@
+"""Reading validated values out of parsed YAML/JSON, with errors that say where.
+
+Every file the project reads (cell configuration, intrinsics, workplane, scenarios) goes
+through :class:`Section`, so a bad value always fails the same way: a :class:`ConfigError`
+naming the file, the dotted key and what was expected. Unknown keys are errors too, so a
+typo never silently falls back to a default.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+_MISSING: Any = object()
+
+
+class _Loader(yaml.SafeLoader):
+    """YAML 1.2 booleans: only true/false. YAML 1.1 would read ``yes``, ``no``, ``on`` and
+    ``off`` as booleans, which breaks vocabularies (``no: [no, nope]``)."""
+
+
+_Loader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+)
+
+
+def parse_yaml(text: str) -> Any:
+    """Parse YAML text with YAML 1.2 booleans (see :class:`_Loader`)."""
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+
+
+class ConfigError(ValueError):
+    """A value in a file is missing or not what was expected.
+
+    Attributes:
+        source: the file (or other origin) the value came from.
+        key: dotted path of the key, e.g. ``areas[1].size``.
+        expected: what would have been accepted.
+    """
+
+    def __init__(self, source: str, key: str, expected: str, got: Any = _MISSING) -> None:
+        self.source = source
+        self.key = key
+        self.expected = expected
+        where = f"{source}: key '{key}'" if key else f"{source}"
+        detail = f"expected {expected}"
+        if got is not _MISSING:
+            detail += f", got {got!r}"
+        super().__init__(f"{where}: {detail}")
+
+
+def load_yaml(path: str | Path) -> Section:
+    """Parse a YAML file into a :class:`Section`.
+
+    Raises:
+        ConfigError: the file is missing, unreadable, not YAML, or not a mapping.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(str(path), "", "a readable file", exc.strerror) from exc
+    try:
+        data = parse_yaml(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(str(path), "", f"valid YAML ({exc})") from exc
+    if not isinstance(data, Mapping):
+        raise ConfigError(str(path), "", "a mapping at the top level", data)
+    return Section(data, str(path))
+
+
+class Section:
+    """A mapping read from a file, remembering its origin and the keys it was asked for."""
+
+    def __init__(self, data: Mapping[str, Any], source: str, path: str = "") -> None:
+        self.data = data
+        self.source = source
+        self.path = path
+        self._used: set[str] = set()
+
+    # -- plumbing ---------------------------------------------------------------------------
+    def key(self, name: str) -> str:
+        """Dotted path of ``name`` inside this section."""
+        return f"{self.path}.{name}" if self.path else name
+
+    def error(self, name: str, expected: str, got: Any = _MISSING) -> ConfigError:
+        return ConfigError(self.source, self.key(name), expected, got)
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.data
+
+    def raw(self, name: str, default: Any = _MISSING) -> Any:
+        """The value under ``name`` as parsed; a missing key without default is an error."""
+        self._used.add(name)
+        if name not in self.data:
+            if default is _MISSING:
+                raise self.error(name, "this key to be present")
+            return default
+        return self.data[name]
+
+    def done(self) -> None:
+        """Raise on keys nobody asked for (typos, unsupported options)."""
+        unknown = sorted(set(map(str, self.data)) - self._used)
+        if unknown:
+            known = ", ".join(sorted(self._used)) or "none"
+            raise self.error(unknown[0], f"a known key (one of: {known})", unknown[0])
+
+    # -- typed readers ----------------------------------------------------------------------
+    def section(self, name: str, default: Any = _MISSING) -> Section:
+        value = self.raw(name, {} if default is not _MISSING else _MISSING)
+        if not isinstance(value, Mapping):
+            raise self.error(name, "a mapping", value)
+        return Section(value, self.source, self.key(name))
+
+    def sections(self, name: str, default: Any = _MISSING) -> list[Section]:
+        value = self.raw(name, default)
+        if not isinstance(value, list):
+            raise self.error(name, "a list of mappings", value)
+        out = []
+        for i, item in enumerate(value):
+            if not isinstance(item, Mapping):
+                raise ConfigError(self.source, f"{self.key(name)}[{i}]", "a mapping", item)
+            out.append(Section(item, self.source, f"{self.key(name)}[{i}]"))
+        return out
+
+    def float(
+        self,
+        name: str,
+        default: Any = _MISSING,
+        *,
+        min: float | None = None,
+        max: float | None = None,
+        exclusive_min: bool = False,
+    ) -> float:
+        value = self.raw(name, default)
+        return check_float(value, self.error, name, min=min, max=max, exclusive_min=exclusive_min)
+
+    def int(
+        self, name: str, default: Any = _MISSING, *, min: int | None = None, max: int | None = None
+    ) -> int:
+        value = self.raw(name, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(name, "an integer", value)
+        if (min is not None and value < min) or (max is not None and value > max):
+            raise self.error(name, f"an integer in [{min}, {max}]", value)
+        return value
+
+    def bool(self, name: str, default: Any = _MISSING) -> bool:
+        value = self.raw(name, default)
+        if not isinstance(value, bool):
+            raise self.error(name, "true or false", value)
+        return value
+
+    def str(self, name: str, default: Any = _MISSING, *, choices: Sequence[str] = ()) -> str:
+        value = self.raw(name, default)
+        if not isinstance(value, str) or not value.strip():
+            raise self.error(name, "a non-empty string", value)
+        if choices and value not in choices:
+            raise self.error(name, f"one of {', '.join(choices)}", value)
+        return value
+
+    def strs(self, name: str, default: Any = _MISSING) -> list[str]:
+        value = self.raw(name, default)
+        if isinstance(value, str):
+            value = [value]
+        if not isinstance(value, list) or not all(isinstance(v, str) and v.strip() for v in value):
+            raise self.error(name, "a list of non-empty strings", value)
+        return list(value)
+
+    def floats(
+        self, name: str, n: int | None = None, default: Any = _MISSING, *, min: float | None = None
+    ) -> tuple[float, ...]:
+        value = self.raw(name, default)
+        if not isinstance(value, list | tuple) or (n is not None and len(value) != n):
+            raise self.error(name, f"a list of {n if n is not None else 'some'} numbers", value)
+        return tuple(check_float(v, self.error, name, min=min) for v in value)
+
+    def items(self) -> Iterator[tuple[str, Any]]:
+        for k, v in self.data.items():
+            self._used.add(str(k))
+            yield str(k), v
+
+
+def check_float(
+    value: Any,
+    error: Any,
+    name: str,
+    *,
+    min: float | None = None,
+    max: float | None = None,
+    exclusive_min: bool = False,
+) -> float:
+    """Validate a finite number within bounds; ``error(name, expected, got)`` builds the error."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise error(name, "a finite number", value)
+    low_bad = min is not None and (value <= min if exclusive_min else value < min)
+    if low_bad or (max is not None and value > max):
+        lo = "-inf" if min is None else min
+        hi = "inf" if max is None else max
+        bracket = "(" if exclusive_min else "["
+        raise error(name, f"a number in {bracket}{lo}, {hi}]", value)
+    return float(value)
