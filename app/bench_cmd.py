@@ -12,14 +12,22 @@ from modalities.cell import CellConfig
 def main(args: argparse.Namespace) -> int:
     cell = CellConfig.load(args.cell)
     if not args.json:
-        print(f"timing the refinery and the reference-style baseline, {args.frames} frames x 5 ...", flush=True)
+        print(
+            f"timing the refinery and the reference-style baseline, {args.frames} frames x 5 ...",
+            flush=True,
+        )
     result = refinery_bench.run(cell, frames=args.frames)
     if args.json:
         print_json(result)
         return 0
     w, h = result["image"]
     print(f"refinery, one person, two arms, {w}x{h} depth, one core:")
-    print(f"  ours                    {result['us_per_frame']:8.1f} us/frame (goal <= {result['goal_us_per_frame']:.0f})")
+    print(
+        f"  ours                    {result['us_per_frame']:8.1f} us/frame (goal <= {result['goal_us_per_frame']:.0f})"
+    )
     print(f"  reference-style baseline {result['baseline_us_per_frame']:7.1f} us/frame")
-    print(f"  speedup                 {result['speedup']:8.1f} x   (results agree within {result['agreement_m'] * 1000:.3f} mm)")
+    print(
+        f"  speedup                 {result['speedup']:8.1f} x"
+        f"   (results agree within {result['agreement_m'] * 1000:.3f} mm)"
+    )
     return 0

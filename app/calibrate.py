@@ -36,7 +36,10 @@ def main(args: argparse.Namespace) -> int:
             image_names=args.image,
         )
         corners, source = found.corners_camera, f"aruco_{found.method}"
-        extra = {"detections": list(found.detections), "spread_m": [round(s, 6) for s in found.spread_m]}
+        extra = {
+            "detections": list(found.detections),
+            "spread_m": [round(s, 6) for s in found.spread_m],
+        }
     else:
         read_color(args.color, intrinsics)  # the pixels refer to it: it must exist and match
         depth = read_depth(args.depth, args.depth_scale, intrinsics)
@@ -50,8 +53,10 @@ def main(args: argparse.Namespace) -> int:
         print_json(report)
     else:
         w, h = workplane.size_m
-        print(f"workplane from {source}: {w * 100:.1f} x {h * 100:.1f} cm, "
-              f"planarity residual {workplane.rms_residual_m * 1000:.1f} mm rms")
+        print(
+            f"workplane from {source}: {w * 100:.1f} x {h * 100:.1f} cm, "
+            f"planarity residual {workplane.rms_residual_m * 1000:.1f} mm rms"
+        )
         for name, c in zip(report["corner_order"], report["corners_camera"], strict=True):
             print(f"  {name:12s} [{c[0]:+.4f}, {c[1]:+.4f}, {c[2]:+.4f}] m (camera frame)")
         if args.out:

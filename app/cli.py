@@ -37,11 +37,22 @@ def build_parser() -> argparse.ArgumentParser:
     cal = calibrate.add_subparsers(dest="method", required=True, metavar="METHOD")
     aruco = cal.add_parser("aruco", help="corners from 4 ArUco markers centred on them")
     aruco.add_argument("--image", action="append", required=True, help="colour image (repeat to average)")
-    aruco.add_argument("--depth", action="append", default=[], help="aligned 16-bit depth PNG (one, or one per image)")
+    aruco.add_argument(
+        "--depth",
+        action="append",
+        default=[],
+        help="aligned 16-bit depth PNG (one, or one per image)",
+    )
     aruco.add_argument("--intrinsics", required=True, help="camera_info or RealSense-style YAML")
     aruco.add_argument("--dictionary", default="DICT_ARUCO_ORIGINAL")
-    aruco.add_argument("--ids", type=int, nargs=4, default=[100, 101, 102, 103], metavar="ID",
-                       help="lower-left, upper-left, upper-right, lower-right (default: 100 101 102 103)")
+    aruco.add_argument(
+        "--ids",
+        type=int,
+        nargs=4,
+        default=[100, 101, 102, 103],
+        metavar="ID",
+        help="lower-left, upper-left, upper-right, lower-right (default: 100 101 102 103)",
+    )
     aruco.add_argument("--marker-size", type=float, default=0.08, help="marker side in metres")
     _calibration_outputs(aruco)
     aruco.set_defaults(run=_run("app.calibrate"))
@@ -49,8 +60,13 @@ def build_parser() -> argparse.ArgumentParser:
     corners.add_argument("--color", required=True, help="colour image the pixels were clicked on")
     corners.add_argument("--depth", required=True, help="aligned 16-bit depth PNG")
     corners.add_argument("--intrinsics", required=True, help="camera_info or RealSense-style YAML")
-    corners.add_argument("--pixels", nargs=4, required=True, metavar="U,V",
-                         help="lower-left, upper-left, upper-right, lower-right")
+    corners.add_argument(
+        "--pixels",
+        nargs=4,
+        required=True,
+        metavar="U,V",
+        help="lower-left, upper-left, upper-right, lower-right",
+    )
     _calibration_outputs(corners)
     corners.set_defaults(run=_run("app.calibrate"))
 

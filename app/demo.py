@@ -38,15 +38,23 @@ def main(args: argparse.Namespace) -> int:
     rng = np.random.default_rng(args.seed)
     mount = cell.camera
     camera = SimulatedCamera(mount.intrinsics, mount.camera_from_workplane, mount.depth_scale_m)
-    print(f"cell: {cell.name} ({cell.source}); board {cell.board.size[0] * 100:.0f} x {cell.board.size[1] * 100:.0f} cm, "
-          f"camera {mount.intrinsics.width}x{mount.intrinsics.height}")
+    print(
+        f"cell: {cell.name} ({cell.source}); board {cell.board.size[0] * 100:.0f} x {cell.board.size[1] * 100:.0f} cm, "
+        f"camera {mount.intrinsics.width}x{mount.intrinsics.height}"
+    )
 
     # 1. calibration from the rendered ArUco board
     images = [camera.render_board(cell.board, blur_px=0.8, noise=3.0, rng=rng) for _ in range(3)]
     table = camera.table_depth_m()
     depth = camera.render_depth(table=table, noise_m=DEPTH_NOISE_M, rng=rng)
-    found = corners_from_aruco(images, mount.intrinsics, depths=[depth], dictionary=cell.board.marker_dictionary,
-                               ids=cell.board.marker_ids, marker_size_m=cell.board.marker_size_m)
+    found = corners_from_aruco(
+        images,
+        mount.intrinsics,
+        depths=[depth],
+        dictionary=cell.board.marker_dictionary,
+        ids=cell.board.marker_ids,
+        marker_size_m=cell.board.marker_size_m,
+    )
     workplane = Workplane.from_corners(found.corners_camera, source="aruco_depth", camera_frame=mount.frame)
     truth = mount.camera_from_workplane.apply(cell.board.corners_workplane)
     errors_mm = np.linalg.norm(found.corners_camera - truth, axis=1) * 1000
@@ -63,8 +71,11 @@ def main(args: argparse.Namespace) -> int:
     stamp = 0.0
     last_frames: list[PersonFrame] = []
     shown: list[GesturePoint] = []
-    print(f"\n2. the operator points at {len(targets)} targets with each hand "
-          f"({FRAMES_PER_TARGET} frames each, keypoint noise {KEYPOINT_NOISE_PX} px, depth noise {DEPTH_NOISE_M * 1000:.0f} mm)")
+    print(
+        f"\n2. the operator points at {len(targets)} targets with each hand "
+        f"({FRAMES_PER_TARGET} frames each, keypoint noise {KEYPOINT_NOISE_PX} px, "
+        f"depth noise {DEPTH_NOISE_M * 1000:.0f} mm)"
+    )
     print("   hand   target       intended (m)      pointed (m)       error   spread  samples")
     errors: dict[str, list[float]] = {"right": [], "left": []}
     for arm in ("right", "left"):
@@ -87,8 +98,10 @@ def main(args: argparse.Namespace) -> int:
             err = math.dist(point.xy, at)
             errors[arm].append(err)
             shown.append(point)
-            print(f"   {arm:6s} {target_id:12s} ({at[0]:.3f}, {at[1]:.3f})    ({point.xy[0]:.3f}, {point.xy[1]:.3f})    "
-                  f"{err * 100:4.1f} cm  {point.spread_m * 100:4.1f} cm  {point.samples}")
+            print(
+                f"   {arm:6s} {target_id:12s} ({at[0]:.3f}, {at[1]:.3f})    ({point.xy[0]:.3f}, {point.xy[1]:.3f})    "
+                f"{err * 100:4.1f} cm  {point.spread_m * 100:4.1f} cm  {point.samples}"
+            )
     for arm, errs in errors.items():
         if errs:
             print(f"   {arm} hand: mean error {np.mean(errs) * 100:.2f} cm over {len(errs)} targets")
@@ -98,9 +111,17 @@ def main(args: argparse.Namespace) -> int:
 
     # 3. picture
     out = Path(args.out)
-    picture = draw_projection(images[0], workplane, mount.intrinsics, last_frames, shown,
-                              targets_camera=[mount.camera_from_workplane.apply([*at, 0.0]) for _, at in targets])
+    picture = draw_projection(
+        images[0],
+        workplane,
+        mount.intrinsics,
+        last_frames,
+        shown,
+        targets_camera=[mount.camera_from_workplane.apply([*at, 0.0]) for _, at in targets],
+    )
     write_image(out / "pointing.png", picture)
-    print(f"\n3. projection picture: {out / 'pointing.png'} (targets: black crosses; pointed: red right hand, "
-          "blue left hand; arrows: the last frame's rays)")
+    print(
+        f"\n3. projection picture: {out / 'pointing.png'} (targets: black crosses; pointed: red right hand, "
+        "blue left hand; arrows: the last frame's rays)"
+    )
     return 0

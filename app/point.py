@@ -30,10 +30,8 @@ def main(args: argparse.Namespace) -> int:
     poses = read_openpose_json(args.keypoints, args.layout)
     refinery = GesturingRefinery(workplane, intrinsics, cell.gesture)
     frames = refinery.process(0.0, poses, depth)
-    report = {
-        "people": [
-            {"person_id": f.person_id, "arms": {arm: arm_report(f.arms[arm]) for arm in ARMS}} for f in frames
-        ]
+    report: dict[str, list[dict[str, Any]]] = {
+        "people": [{"person_id": f.person_id, "arms": {arm: arm_report(f.arms[arm]) for arm in ARMS}} for f in frames]
     }
     if args.json:
         print_json(report)
@@ -42,6 +40,10 @@ def main(args: argparse.Namespace) -> int:
         print("no people in the keypoints file")
     for person in report["people"]:
         for arm, r in person["arms"].items():
-            where = f"board ({r['workplane_xy'][0]:.3f}, {r['workplane_xy'][1]:.3f}) m" if r["workplane_xy"] else f"dropped: {r['dropped']}"
+            where = (
+                f"board ({r['workplane_xy'][0]:.3f}, {r['workplane_xy'][1]:.3f}) m"
+                if r["workplane_xy"]
+                else f"dropped: {r['dropped']}"
+            )
             print(f"person {person['person_id']} {arm:5s} arm: {where}")
     return 0

@@ -44,7 +44,10 @@ def draw_projection(
     for frame in frames:
         for arm, sample in frame.arms.items():
             colour = ARM_COLOURS.get(arm, (200, 200, 200))
-            origin, through = _px(intrinsics, sample.origin_camera), _px(intrinsics, sample.through_camera)
+            origin, through = (
+                _px(intrinsics, sample.origin_camera),
+                _px(intrinsics, sample.through_camera),
+            )
             if origin and through:
                 cv2.arrowedLine(out, origin, through, colour, 2, cv2.LINE_AA, tipLength=0.15)
                 if sample.hit_camera is not None:

@@ -43,11 +43,15 @@ def corners_from_pixels(
     _check_size(depth, intrinsics)
     for name, (u, v) in zip(CORNER_NAMES, uv, strict=True):
         if not (0 <= u < intrinsics.width and 0 <= v < intrinsics.height):
-            raise CalibrationError(f"{name} corner pixel ({u:g}, {v:g}) is outside the {intrinsics.width}x{intrinsics.height} image")
+            raise CalibrationError(
+                f"{name} corner pixel ({u:g}, {v:g}) is outside the {intrinsics.width}x{intrinsics.height} image"
+            )
     z = robust_depth(depth, uv, window)
     for name, (u, v), d in zip(CORNER_NAMES, uv, z, strict=True):
         if not np.isfinite(d):
-            raise CalibrationError(f"{name} corner pixel ({u:g}, {v:g}) has no valid depth in a {window}x{window} window")
+            raise CalibrationError(
+                f"{name} corner pixel ({u:g}, {v:g}) has no valid depth in a {window}x{window} window"
+            )
     return intrinsics.deproject(uv, z)
 
 
@@ -63,7 +67,9 @@ def detect_markers(image: NDArray[np.uint8], dictionary: str = "DICT_ARUCO_ORIGI
     corners, ids, _ = detector.detectMarkers(grey)
     if ids is None:
         return {}
-    return {int(i): np.asarray(c, dtype=np.float64).reshape(4, 2) for i, c in zip(ids.reshape(-1), corners, strict=True)}
+    return {
+        int(i): np.asarray(c, dtype=np.float64).reshape(4, 2) for i, c in zip(ids.reshape(-1), corners, strict=True)
+    }
 
 
 def marker_centre(corners_px: ArrayLike) -> FloatArray:
@@ -122,14 +128,19 @@ def corners_from_aruco(
     if not images:
         raise CalibrationError("need at least one image")
     if len(ids) != 4 or len(set(ids)) != 4:
-        raise CalibrationError(f"need 4 different marker ids (lower-left, upper-left, upper-right, lower-right), got {list(ids)}")
+        raise CalibrationError(
+            f"need 4 different marker ids (lower-left, upper-left, upper-right, lower-right), got {list(ids)}"
+        )
     if len(depths) not in (0, 1, len(images)):
         raise CalibrationError(f"give no depth image, one, or one per image ({len(images)}), not {len(depths)}")
     names = list(image_names) or [f"image {i + 1}" for i in range(len(images))]
     estimates: list[list[FloatArray]] = [[] for _ in range(4)]
     for k, image in enumerate(images):
         if image.shape[:2] != (intrinsics.height, intrinsics.width):
-            raise CalibrationError(f"{names[k]} is {image.shape[1]}x{image.shape[0]}, the intrinsics are {intrinsics.width}x{intrinsics.height}")
+            raise CalibrationError(
+                f"{names[k]} is {image.shape[1]}x{image.shape[0]}, "
+                f"the intrinsics are {intrinsics.width}x{intrinsics.height}"
+            )
         found = detect_markers(image, dictionary)
         depth = depths[k if len(depths) > 1 else 0] if depths else None
         if depth is not None:
@@ -143,19 +154,32 @@ def corners_from_aruco(
             centre = marker_centre(found[marker_id])
             z = robust_depth(depth, centre[None], depth_window)[0]
             if not np.isfinite(z):
-                raise CalibrationError(f"{names[k]}: marker {marker_id} ({CORNER_NAMES[j]}) at pixel ({centre[0]:.0f}, {centre[1]:.0f}) has no valid depth")
+                raise CalibrationError(
+                    f"{names[k]}: marker {marker_id} ({CORNER_NAMES[j]}) at pixel "
+                    f"({centre[0]:.0f}, {centre[1]:.0f}) has no valid depth"
+                )
             estimates[j].append(intrinsics.deproject(centre, z))
     missing = [f"{marker_id} ({CORNER_NAMES[j]})" for j, marker_id in enumerate(ids) if not estimates[j]]
     if missing:
-        raise CalibrationError(f"marker {', '.join(missing)} not found in any of {len(images)} image(s) (dictionary {dictionary})")
+        raise CalibrationError(
+            f"marker {', '.join(missing)} not found in any of {len(images)} image(s) (dictionary {dictionary})"
+        )
     corners = np.array([np.mean(e, axis=0) for e in estimates])
-    spread = tuple(float(np.linalg.norm(np.asarray(e) - c, axis=1).max()) for e, c in zip(estimates, corners, strict=True))
+    spread = tuple(
+        float(np.linalg.norm(np.asarray(e) - c, axis=1).max()) for e, c in zip(estimates, corners, strict=True)
+    )
     counts = tuple(len(e) for e in estimates)
-    return ArucoCorners(corners, (counts[0], counts[1], counts[2], counts[3]), (spread[0], spread[1], spread[2], spread[3]), "pose" if not depths else "depth")
+    return ArucoCorners(
+        corners,
+        (counts[0], counts[1], counts[2], counts[3]),
+        (spread[0], spread[1], spread[2], spread[3]),
+        "pose" if not depths else "depth",
+    )
 
 
 def _check_size(depth: DepthImage, intrinsics: CameraIntrinsics) -> None:
     if depth.shape != (intrinsics.height, intrinsics.width):
         raise CalibrationError(
-            f"depth image is {depth.shape[1]}x{depth.shape[0]}, the intrinsics are {intrinsics.width}x{intrinsics.height}"
+            f"depth image is {depth.shape[1]}x{depth.shape[0]}, "
+            f"the intrinsics are {intrinsics.width}x{intrinsics.height}"
         )

@@ -179,7 +179,7 @@ class CellConfig:
 
 # -- parsing ---------------------------------------------------------------------------------
 def _parse(top: Section) -> CellConfig:
-    name = top.str("name", "cell")
+    name = top.text("name", "cell")
     board = _board(top.section("board"))
     camera = _camera(top.section("camera"))
     robot = _robot(top.section("robot"))
@@ -212,12 +212,12 @@ def _parse(top: Section) -> CellConfig:
 
 
 def _xy(s: Section, key: str, default: Any = ...) -> tuple[float, float]:
-    v = s.floats(key, 2) if default is ... else s.floats(key, 2, default)
+    v = s.numbers(key, 2) if default is ... else s.numbers(key, 2, default)
     return v[0], v[1]
 
 
 def _board(s: Section) -> Board:
-    size = s.floats("size", 2, min=0.05)
+    size = s.numbers("size", 2, min=0.05)
     m = s.section("markers", {})
     ids = m.raw("ids", [100, 101, 102, 103])
     if not (isinstance(ids, list) and len(ids) == 4 and all(isinstance(i, int) and i >= 0 for i in ids)):
@@ -226,9 +226,9 @@ def _board(s: Section) -> Board:
         raise m.error("ids", "4 different marker ids", ids)
     board = Board(
         (size[0], size[1]),
-        m.str("dictionary", "DICT_ARUCO_ORIGINAL"),
+        m.text("dictionary", "DICT_ARUCO_ORIGINAL"),
         (ids[0], ids[1], ids[2], ids[3]),
-        m.float("size", 0.08, min=0.0, exclusive_min=True),
+        m.number("size", 0.08, min=0.0, exclusive_min=True),
     )
     m.done()
     s.done()
@@ -236,15 +236,15 @@ def _board(s: Section) -> Board:
 
 
 def _transform(s: Section) -> RigidTransform:
-    translation = s.floats("translation", 3)
+    translation = s.numbers("translation", 3)
     has_q, has_rpy = "quaternion_xyzw" in s, "rpy" in s
     if has_q == has_rpy:
         raise s.error("rpy", "exactly one of rpy (radians) or quaternion_xyzw")
     try:
         if has_q:
-            t = RigidTransform.from_quaternion(translation, s.floats("quaternion_xyzw", 4))
+            t = RigidTransform.from_quaternion(translation, s.numbers("quaternion_xyzw", 4))
         else:
-            t = RigidTransform.from_rpy(translation, s.floats("rpy", 3))
+            t = RigidTransform.from_rpy(translation, s.numbers("rpy", 3))
     except ValueError as exc:
         raise ConfigError(s.source, s.path, f"a valid transform ({exc})") from exc
     s.done()
@@ -252,11 +252,11 @@ def _transform(s: Section) -> RigidTransform:
 
 
 def _camera(s: Section) -> CameraMount:
-    frame = s.str("frame", "camera_color_optical_frame")
+    frame = s.text("frame", "camera_color_optical_frame")
     intrinsics = CameraIntrinsics.from_section(s.section("intrinsics"))
-    depth_scale = s.float("depth_scale", 0.001, min=0.0, exclusive_min=True)
+    depth_scale = s.number("depth_scale", 0.001, min=0.0, exclusive_min=True)
     pose = s.section("pose")
-    position, target = pose.floats("position", 3), pose.floats("look_at", 3)
+    position, target = pose.numbers("position", 3), pose.numbers("look_at", 3)
     try:
         workplane_from_camera = look_at(position, target)
     except ValueError as exc:
@@ -267,7 +267,7 @@ def _camera(s: Section) -> CameraMount:
 
 
 def _robot(s: Section) -> RobotMount:
-    mount = RobotMount(s.str("base_frame", "panda_link0"), _transform(s.section("workplane_in_base")))
+    mount = RobotMount(s.text("base_frame", "panda_link0"), _transform(s.section("workplane_in_base")))
     s.done()
     return mount
 
@@ -275,25 +275,25 @@ def _robot(s: Section) -> RobotMount:
 def _operator(s: Section) -> OperatorBody:
     body = OperatorBody(
         _xy(s, "position"),
-        s.float("shoulder_height", min=0.1, max=2.0),
-        s.float("shoulder_width", 0.38, min=0.1, max=1.0),
-        s.float("upper_arm", 0.30, min=0.1, max=1.0),
-        s.float("forearm", 0.28, min=0.1, max=1.0),
-        s.str("handedness", "right", choices=("right", "left")),
+        s.number("shoulder_height", min=0.1, max=2.0),
+        s.number("shoulder_width", 0.38, min=0.1, max=1.0),
+        s.number("upper_arm", 0.30, min=0.1, max=1.0),
+        s.number("forearm", 0.28, min=0.1, max=1.0),
+        s.text("handedness", "right", choices=("right", "left")),
     )
     s.done()
     return body
 
 
 def _ident(s: Section, key: str = "id") -> str:
-    value = s.str(key)
+    value = s.text(key)
     if not value.isidentifier() or value != value.lower():
         raise s.error(key, "a snake_case id (lowercase letters, digits, _)", value)
     return value
 
 
 def _names(s: Section) -> tuple[str, ...]:
-    names = tuple(" ".join(n.lower().split()) for n in s.strs("names"))
+    names = tuple(" ".join(n.lower().split()) for n in s.texts("names"))
     if not names:
         raise s.error("names", "at least one spoken name", [])
     return names
@@ -307,7 +307,7 @@ def _group(s: Section) -> ObjectGroup:
 
 def _class(s: Section, groups: dict[str, ObjectGroup]) -> ObjectClass:
     cid = _ident(s)
-    member_of = tuple(s.strs("groups", []))
+    member_of = tuple(s.texts("groups", []))
     for g in member_of:
         if g not in groups:
             raise s.error("groups", f"ids of groups defined under 'groups' ({', '.join(groups)})", g)
@@ -315,9 +315,9 @@ def _class(s: Section, groups: dict[str, ObjectGroup]) -> ObjectClass:
         cid,
         _names(s),
         member_of,
-        s.bool("graspable", True),
-        s.float("grasp_width", 0.02, min=0.0, max=0.08),
-        s.float("grasp_force", 20.0, min=0.0, max=140.0),
+        s.boolean("graspable", True),
+        s.number("grasp_width", 0.02, min=0.0, max=0.08),
+        s.number("grasp_force", 20.0, min=0.0, max=140.0),
     )
     s.done()
     return c
@@ -334,8 +334,8 @@ def _area(s: Section, board: Board) -> PlaceArea:
 
 
 def _object(s: Section, classes: dict[str, ObjectClass], board: Board) -> WorldObject:
-    oid = s.str("id")
-    cls = s.str("class")
+    oid = s.text("id")
+    cls = s.text("class")
     if cls not in classes:
         raise s.error("class", f"a class id defined under 'classes' ({', '.join(classes)})", cls)
     at = _xy(s, "at")
@@ -355,7 +355,7 @@ def _unique(top: Section, key: str, items: list[Any]) -> dict[str, Any]:
 
 
 def _phrases(s: Section, key: str) -> tuple[str, ...]:
-    phrases = tuple(" ".join(p.lower().split()) for p in s.strs(key))
+    phrases = tuple(" ".join(p.lower().split()) for p in s.texts(key))
     if not phrases:
         raise s.error(key, "at least one phrase", [])
     return phrases
@@ -369,7 +369,7 @@ def _vocabulary(s: Section) -> Vocabulary:
         MappingProxyType(commands),
         _phrases(s, "yes"),
         _phrases(s, "no"),
-        tuple(" ".join(p.lower().split()) for p in s.strs("fillers", [])),
+        tuple(" ".join(p.lower().split()) for p in s.texts("fillers", [])),
     )
     s.done()
     return v
@@ -400,7 +400,7 @@ def _check_spoken_names(
 def _feedback(s: Section) -> dict[str, str]:
     out = {}
     for key, allowed in FEEDBACK_FIELDS.items():
-        text = s.str(key)
+        text = s.text(key)
         try:
             used = {f for _, f, _, _ in string.Formatter().parse(text) if f is not None}
         except ValueError as exc:

@@ -108,9 +108,7 @@ class Pose2D:
     def __post_init__(self) -> None:
         k = np.asarray(self.keypoints, dtype=np.float64)
         if k.shape != (self.layout.size, 3):
-            raise ValueError(
-                f"layout {self.layout.name} needs ({self.layout.size}, 3) keypoints, got {k.shape}"
-            )
+            raise ValueError(f"layout {self.layout.name} needs ({self.layout.size}, 3) keypoints, got {k.shape}")
         object.__setattr__(self, "keypoints", k)
 
 
@@ -139,14 +137,10 @@ def read_openpose_json(path: str | Path, layout_name: str) -> list[Pose2D]:
     for i, person in enumerate(people):
         key = f"people[{i}].pose_keypoints_2d"
         flat = person.get("pose_keypoints_2d") if isinstance(person, dict) else None
-        if not isinstance(flat, list) or not all(
-            isinstance(v, int | float) and not isinstance(v, bool) for v in flat
-        ):
+        if not isinstance(flat, list) or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in flat):
             raise ConfigError(source, key, "a flat list of numbers u, v, confidence", flat)
         if len(flat) != 3 * kp_layout.size:
-            raise ConfigError(
-                source, key, f"{3 * kp_layout.size} numbers for layout {kp_layout.name}", len(flat)
-            )
+            raise ConfigError(source, key, f"{3 * kp_layout.size} numbers for layout {kp_layout.name}", len(flat))
         pid = person.get("person_id")
         if isinstance(pid, list):
             pid = pid[0] if pid else None

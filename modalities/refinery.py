@@ -106,20 +106,20 @@ class RefineryParams:
 
     @staticmethod
     def from_section(s: Section) -> RefineryParams:
-        ray = s.str("ray", "shoulder_wrist", choices=[r.value for r in RayKind])
-        buffer_size = s.int("buffer", 5, min=1, max=1000)
-        depth_range = s.floats("depth_range", 2, default=[0.2, 6.0], min=0.0)
+        ray = s.text("ray", "shoulder_wrist", choices=[r.value for r in RayKind])
+        buffer_size = s.integer("buffer", 5, min=1, max=1000)
+        depth_range = s.numbers("depth_range", 2, default=[0.2, 6.0], min=0.0)
         params = dict(
             ray=RayKind(ray),
             buffer_size=buffer_size,
-            min_samples=s.int("min_samples", buffer_size, min=1, max=buffer_size),
-            stale_after_s=s.float("stale_after", 0.5, min=0.0, exclusive_min=True),
-            min_confidence=s.float("min_confidence", 0.3, min=0.0, max=1.0),
-            depth_window_px=s.int("depth_window", 5, min=1, max=99),
+            min_samples=s.integer("min_samples", buffer_size, min=1, max=buffer_size),
+            stale_after_s=s.number("stale_after", 0.5, min=0.0, exclusive_min=True),
+            min_confidence=s.number("min_confidence", 0.3, min=0.0, max=1.0),
+            depth_window_px=s.integer("depth_window", 5, min=1, max=99),
             depth_min_m=depth_range[0],
             depth_max_m=depth_range[1],
-            min_ray_length_m=s.float("min_ray_length", 0.08, min=0.0),
-            track_gate_px=s.float("track_gate", 120.0, min=0.0, exclusive_min=True),
+            min_ray_length_m=s.number("min_ray_length", 0.08, min=0.0),
+            track_gate_px=s.number("track_gate", 120.0, min=0.0, exclusive_min=True),
         )
         if params["depth_window_px"] % 2 == 0:  # type: ignore[operator]
             raise s.error("depth_window", "an odd number of pixels", params["depth_window_px"])
@@ -262,10 +262,9 @@ class GesturingRefinery:
         for (pid, a), buf in self._buffers.items():
             if a != arm or (person_id is not None and pid != person_id):
                 continue
-            fresh = stamp - buf.last_stamp <= p.stale_after_s
-            if fresh and len(buf.rows) >= p.min_samples:
-                if best is None or buf.last_stamp > best[1].last_stamp:
-                    best = (pid, buf)
+            ready = stamp - buf.last_stamp <= p.stale_after_s and len(buf.rows) >= p.min_samples
+            if ready and (best is None or buf.last_stamp > best[1].last_stamp):
+                best = (pid, buf)
         return None if best is None else self._point(best[0], arm, best[1])
 
     # -- the per-frame path -----------------------------------------------------------------
@@ -310,12 +309,10 @@ class GesturingRefinery:
         umax, vmax, min_conf = k.width - 0.5, k.height - 0.5, p.min_confidence
         present: list[int] = []
         pixels: list[tuple[float, float]] = []
-        j = 0
-        for u, v, c in pose.keypoints[index].tolist():
+        for j, (u, v, c) in enumerate(pose.keypoints[index].tolist()):
             if c >= min_conf and 0 <= u <= umax and 0 <= v <= vmax and not absent[j]:
                 present.append(j)
                 pixels.append((u, v))
-            j += 1
         out: list[Vec3 | DropReason] = [DropReason.MISSING_KEYPOINT] * len(absent)
         depths = robust_depths_at(depth, pixels, p.depth_window_px, p.depth_min_m, p.depth_max_m)
         if k.distorted:
@@ -334,7 +331,7 @@ class GesturingRefinery:
             reason = missing if missing in (origin, through) else DropReason.NO_DEPTH
             o = origin if type(origin) is tuple else _NAN3
             w = through if type(through) is tuple else _NAN3
-            return ArmSample(arm, o, w, None, None, reason)  # type: ignore[arg-type]
+            return ArmSample(arm, o, w, None, None, reason)
         assert type(origin) is tuple and type(through) is tuple
         outcome, hx, hy, hz = intersect_ray_xyz(self._normal, self._offset, origin, through)
         if outcome is not RayOutcome.HIT:

@@ -35,7 +35,7 @@ _Loader.add_implicit_resolver(
 
 def parse_yaml(text: str) -> Any:
     """Parse YAML text with YAML 1.2 booleans (see :class:`_Loader`)."""
-    return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    return yaml.load(text, Loader=_Loader)
 
 
 class ConfigError(ValueError):
@@ -132,7 +132,7 @@ class Section:
             out.append(Section(item, self.source, f"{self.key(name)}[{i}]"))
         return out
 
-    def float(
+    def number(
         self,
         name: str,
         default: Any = _MISSING,
@@ -144,9 +144,7 @@ class Section:
         value = self.raw(name, default)
         return check_float(value, self.error, name, min=min, max=max, exclusive_min=exclusive_min)
 
-    def int(
-        self, name: str, default: Any = _MISSING, *, min: int | None = None, max: int | None = None
-    ) -> int:
+    def integer(self, name: str, default: Any = _MISSING, *, min: int | None = None, max: int | None = None) -> int:
         value = self.raw(name, default)
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(name, "an integer", value)
@@ -154,13 +152,13 @@ class Section:
             raise self.error(name, f"an integer in [{min}, {max}]", value)
         return value
 
-    def bool(self, name: str, default: Any = _MISSING) -> bool:
+    def boolean(self, name: str, default: Any = _MISSING) -> bool:
         value = self.raw(name, default)
         if not isinstance(value, bool):
             raise self.error(name, "true or false", value)
         return value
 
-    def str(self, name: str, default: Any = _MISSING, *, choices: Sequence[str] = ()) -> str:
+    def text(self, name: str, default: Any = _MISSING, *, choices: Sequence[str] = ()) -> str:
         value = self.raw(name, default)
         if not isinstance(value, str) or not value.strip():
             raise self.error(name, "a non-empty string", value)
@@ -168,7 +166,7 @@ class Section:
             raise self.error(name, f"one of {', '.join(choices)}", value)
         return value
 
-    def strs(self, name: str, default: Any = _MISSING) -> list[str]:
+    def texts(self, name: str, default: Any = _MISSING) -> list[str]:
         value = self.raw(name, default)
         if isinstance(value, str):
             value = [value]
@@ -176,7 +174,7 @@ class Section:
             raise self.error(name, "a list of non-empty strings", value)
         return list(value)
 
-    def floats(
+    def numbers(
         self, name: str, n: int | None = None, default: Any = _MISSING, *, min: float | None = None
     ) -> tuple[float, ...]:
         value = self.raw(name, default)

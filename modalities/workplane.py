@@ -173,27 +173,34 @@ class Workplane:
         corners = s.raw("corners_camera")
         if not (isinstance(corners, list) and len(corners) == 4):
             raise s.error("corners_camera", "4 corners [x, y, z] in metres", corners)
-        order = s.strs("corner_order", list(CORNER_NAMES))
+        order = s.texts("corner_order", list(CORNER_NAMES))
         if tuple(order) != CORNER_NAMES:
             raise s.error("corner_order", f"{list(CORNER_NAMES)}", order)
         try:
             wp = Workplane.from_corners(
                 np.array(corners, dtype=np.float64),
-                source=s.str("source", "file"),
-                camera_frame=s.str("camera_frame", "camera_color_optical_frame"),
+                source=s.text("source", "file"),
+                camera_frame=s.text("camera_frame", "camera_color_optical_frame"),
                 tolerance=tolerance,
             )
         except (ValueError, TypeError) as exc:
             raise ConfigError(s.source, s.key("corners_camera"), f"a valid workplane ({exc})") from exc
-        if "normal_camera" in s and not np.allclose(s.floats("normal_camera", 3), wp.normal_camera, atol=1e-4):
-            raise s.error("normal_camera", f"the normal of the corners {_rounded(wp.normal_camera)}",
-                          s.raw("normal_camera"))
+        if "normal_camera" in s and not np.allclose(s.numbers("normal_camera", 3), wp.normal_camera, atol=1e-4):
+            raise s.error(
+                "normal_camera",
+                f"the normal of the corners {_rounded(wp.normal_camera)}",
+                s.raw("normal_camera"),
+            )
         if "camera_from_workplane" in s:
             f = s.section("camera_from_workplane")
-            saved = RigidTransform.from_quaternion(f.floats("translation", 3), f.floats("quaternion_xyzw", 4))
+            saved = RigidTransform.from_quaternion(f.numbers("translation", 3), f.numbers("quaternion_xyzw", 4))
             f.done()
             if not np.allclose(saved.as_matrix(), wp.camera_from_workplane.as_matrix(), atol=1e-4):
-                raise s.error("camera_from_workplane", "the frame the corners define", s.raw("camera_from_workplane"))
+                raise s.error(
+                    "camera_from_workplane",
+                    "the frame the corners define",
+                    s.raw("camera_from_workplane"),
+                )
         for informational in ("size_m", "planarity_rms_m", "planarity_max_m"):
             s.raw(informational, None)
         s.done()

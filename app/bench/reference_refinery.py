@@ -84,7 +84,7 @@ class ReferenceStyleRefinery:
 
     def depth_at(self, depth: DepthImage, u: float, v: float) -> float:
         r = self.params.depth_window_px // 2
-        ui, vi = int(round(u)), int(round(v))
+        ui, vi = round(u), round(v)
         window = depth.data[max(vi - r, 0) : vi + r + 1, max(ui - r, 0) : ui + r + 1].astype(np.float64)
         window = window * depth.scale_m
         valid = window[(window >= self.params.depth_min_m) & (window <= self.params.depth_max_m)]

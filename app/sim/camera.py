@@ -69,23 +69,34 @@ class SimulatedCamera:
         table: FloatArray | None = None,
         noise_m: float = 0.0,
         rng: np.random.Generator | None = None,
+        exact: bool = False,
     ) -> DepthImage:
         """The aligned 16-bit depth image of the table and, if given, a body (joint name ->
         (3,) position in the workplane frame), nearer surfaces hiding farther ones.
 
         Joints are drawn at their own depth (the skeleton, not the skin in front of it), so
-        that exact keypoints recover exact joints.
+        that exact keypoints recover exact joints. ``exact`` gives float64 metres instead
+        (no millimetre steps; NaN for no depth).
         """
-        depth = (self.table_depth_m() if table is None else table).copy()
+        depth: NDArray[np.floating] = (self.table_depth_m() if table is None else table).astype(
+            np.float64 if exact else np.float32
+        )
+        if exact:
+            if joints_workplane:
+                self._draw_body(depth, joints_workplane)
+            return DepthImage(depth, 1.0)
         if joints_workplane:
             self._draw_body(depth, joints_workplane)
         if noise_m > 0:
             gen = rng if rng is not None else np.random.default_rng(0)
-            depth = depth + noise_m * gen.standard_normal(depth.shape, dtype=np.float32)
-        raw = np.nan_to_num(np.rint(depth / self.depth_scale_m), nan=0.0)
-        return DepthImage(np.clip(raw, 0, 65535).astype(np.uint16), self.depth_scale_m)
+            depth += np.float32(noise_m) * gen.standard_normal(depth.shape, dtype=np.float32)
+        depth *= np.float32(1.0 / self.depth_scale_m)
+        np.rint(depth, out=depth)
+        depth[~(depth > 0)] = 0  # holes (NaN) and anything behind the camera
+        np.minimum(depth, 65535, out=depth)
+        return DepthImage(depth.astype(np.uint16), self.depth_scale_m)
 
-    def _draw_body(self, depth: FloatArray, joints: Mapping[str, FloatArray]) -> None:
+    def _draw_body(self, depth: NDArray[np.floating], joints: Mapping[str, FloatArray]) -> None:
         discs: list[tuple[float, FloatArray, float]] = []  # (depth, centre px, radius m)
         p_cam = {name: self.camera_from_workplane.apply(p) for name, p in joints.items()}
         for a, b, radius in _LIMBS:
@@ -164,9 +175,7 @@ class SimulatedCamera:
             texture[top - quiet : top + side + quiet, left - quiet : left + side + quiet] = 255
             texture[top : top + side, left : left + side] = marker
         # texture pixel (c, r) -> workplane (c/ppm - margin, h + margin - r/ppm, 0)
-        texture_to_workplane = np.array(
-            [[1 / px_per_m, 0, -margin], [0, -1 / px_per_m, h + margin], [0, 0, 1]]
-        )
+        texture_to_workplane = np.array([[1 / px_per_m, 0, -margin], [0, -1 / px_per_m, h + margin], [0, 0, 1]])
         r, t = self.camera_from_workplane.rotation, self.camera_from_workplane.translation
         workplane_to_image = self.intrinsics.camera_matrix @ np.column_stack([r[:, 0], r[:, 1], t])
         # Render at 4x and average down, so that edges are anti-aliased like a real sensor's.

@@ -71,7 +71,7 @@ def robust_depth(
         raise ValueError(f"depth window must be a positive odd number of pixels, got {window}")
     uv = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
     height, width = depth.shape
-    finite = np.isfinite(uv).all(axis=1)
+    finite = np.asarray(np.isfinite(uv).all(axis=1))
     centre = np.where(finite[:, None], np.rint(uv), -(10**6)).astype(np.intp)
     dv, du = _window_offsets(window)
     vv = centre[:, 1:2] + dv

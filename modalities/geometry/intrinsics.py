@@ -140,9 +140,7 @@ class CameraIntrinsics:
             return xd, yd
         if self.model is DistortionModel.MODIFIED_BROWN_CONRADY:
             xf, yf = x * f, y * f
-            return xf + 2 * p1 * xf * yf + p2 * (r2 + 2 * xf * xf), yf + 2 * p2 * xf * yf + p1 * (
-                r2 + 2 * yf * yf
-            )
+            return xf + 2 * p1 * xf * yf + p2 * (r2 + 2 * xf * xf), yf + 2 * p2 * xf * yf + p1 * (r2 + 2 * yf * yf)
         # inverse Brown-Conrady: invert the undistortion below by fixed-point iteration
         xd, yd = x.copy(), y.copy()
         for _ in range(_ITERATIONS):
@@ -193,7 +191,7 @@ class CameraIntrinsics:
 
 
 def _model(section: Section, key: str, default: str) -> DistortionModel:
-    name = section.str(key, default).lower()
+    name = section.text(key, default).lower()
     if name not in _MODEL_ALIASES or _MODEL_ALIASES[name] is None:
         known = ", ".join(k for k, v in _MODEL_ALIASES.items() if v is not None)
         raise section.error(key, f"a distortion model ({known})", name)
@@ -217,15 +215,15 @@ def _build(section: Section, **kwargs: Any) -> CameraIntrinsics:
 
 
 def _from_flat(s: Section) -> CameraIntrinsics:
-    coeffs = _coeffs(s, "coeffs", list(s.floats("coeffs", default=[0.0] * 5)))
+    coeffs = _coeffs(s, "coeffs", list(s.numbers("coeffs", default=[0.0] * 5)))
     intrinsics = _build(
         s,
-        width=s.int("width", min=1),
-        height=s.int("height", min=1),
-        fx=s.float("fx", exclusive_min=True, min=0),
-        fy=s.float("fy", exclusive_min=True, min=0),
-        ppx=s.float("ppx"),
-        ppy=s.float("ppy"),
+        width=s.integer("width", min=1),
+        height=s.integer("height", min=1),
+        fx=s.number("fx", exclusive_min=True, min=0),
+        fy=s.number("fy", exclusive_min=True, min=0),
+        ppx=s.number("ppx"),
+        ppy=s.number("ppy"),
         model=_model(s, "model", "none"),
         coeffs=coeffs,
     )
@@ -235,9 +233,9 @@ def _from_flat(s: Section) -> CameraIntrinsics:
 
 def _matrix(s: Section, key: str, rows: int, cols: int | None) -> list[float]:
     m = s.section(key)
-    data = m.floats("data")
-    got_rows = m.int("rows", rows)
-    got_cols = m.int("cols", cols if cols is not None else len(data))
+    data = m.numbers("data")
+    got_rows = m.integer("rows", rows)
+    got_cols = m.integer("cols", cols if cols is not None else len(data))
     if got_rows != rows or (cols is not None and got_cols != cols):
         raise m.error("rows", f"a {rows}x{cols} matrix", f"{got_rows}x{got_cols}")
     if len(data) != got_rows * got_cols:
@@ -256,8 +254,8 @@ def _from_camera_info(s: Section) -> CameraIntrinsics:
         raise s.error("distortion_coefficients", "4 or 5 plumb_bob coefficients", len(d))
     intrinsics = _build(
         s,
-        width=s.int("image_width", min=1),
-        height=s.int("image_height", min=1),
+        width=s.integer("image_width", min=1),
+        height=s.integer("image_height", min=1),
         fx=k[0],
         fy=k[4],
         ppx=k[2],

@@ -104,9 +104,7 @@ class RigidTransform:
 
     def __matmul__(self, other: RigidTransform) -> RigidTransform:
         """``A_from_B @ B_from_C -> A_from_C``."""
-        return RigidTransform(
-            self.rotation @ other.rotation, self.rotation @ other.translation + self.translation
-        )
+        return RigidTransform(self.rotation @ other.rotation, self.rotation @ other.translation + self.translation)
 
 
 def rotation_from_quaternion(quaternion_xyzw: ArrayLike) -> FloatArray:
@@ -156,7 +154,7 @@ def look_at(position: ArrayLike, target: ArrayLike, up: ArrayLike = (0, 0, 1)) -
     z /= np.linalg.norm(z)
     x = np.cross(z, np.asarray(up, dtype=np.float64))
     if np.linalg.norm(x) < 1e-9:
-        raise ValueError(f"look_at direction {z.tolist()} is parallel to up {up}")
+        raise ValueError(f"look_at direction {z.tolist()} is parallel to up {np.asarray(up).tolist()}")
     x /= np.linalg.norm(x)
     y = np.cross(z, x)
     return RigidTransform(np.column_stack([x, y, z]), p)

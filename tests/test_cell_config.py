@@ -1,0 +1,104 @@
+import re
+
+import pytest
+
+from modalities.cell import CellConfig
+from modalities.schema import ConfigError
+
+from .conftest import CELL_PATH
+
+DEFAULT = CELL_PATH.read_text()
+
+
+def test_default_cell_loads_as_the_paper_describes_it(cell):
+    assert cell.board.size == (0.8, 0.6)
+    assert cell.board.marker_ids == (100, 101, 102, 103) and cell.board.marker_size_m == 0.08
+    assert {"big_bolt", "small_bolt", "screwdriver", "allen_key", "metallic_box"} <= set(cell.classes)
+    assert len(cell.classes) == 12
+    assert all(a.size == (0.2, 0.2) for a in cell.areas.values()) and len(cell.areas) == 2
+    assert "pick up" in cell.vocabulary.commands["pick"]
+    assert cell.vocabulary.no[0] == "no" and cell.vocabulary.yes[0] == "yes"  # not YAML booleans
+    assert cell.gesture.buffer_size == 5
+    assert cell.phrase("snapped_object", object="big bolt") == "Snapped to object big bolt."
+    # the camera sees the whole board and the operator's shoulders
+    k = cell.camera.intrinsics
+    from app.sim.operator import skeleton
+
+    joints = skeleton(cell.operator)
+    pts = [*cell.board.corners_workplane, joints["right_shoulder"], joints["left_shoulder"]]
+    for uv in k.project(cell.camera.camera_from_workplane.apply(pts)):
+        assert 0 <= uv[0] < k.width and 0 <= uv[1] < k.height
+
+
+def load_edited(tmp_path, old, new):
+    text = DEFAULT.replace(old, new)
+    assert text != DEFAULT, f"test edit did not apply: {old!r}"
+    path = tmp_path / "cell.yaml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "expected"),
+    [
+        ("  size: [0.80, 0.60]  ", "  size: [0.80]  ", "board.size", "2 numbers"),
+        ("    fx: 920.0\n", "    fx: fast\n", "camera.intrinsics.fx", "finite number"),
+        ("  buffer: 5 ", "  bufer: 5 ", "gesture.bufer", "known key"),
+        ("  depth_window: 5 ", "  depth_window: 4 ", "gesture.depth_window", "odd"),
+        ("  ray: shoulder_wrist", "  ray: hip_wrist", "gesture.ray", "one of shoulder_wrist"),
+        (
+            "{id: bb2, class: big_bolt,",
+            "{id: bb2, class: huge_bolt,",
+            "objects[1].class",
+            "class id",
+        ),
+        (
+            "{id: bb2, class: big_bolt, at: [0.35, 0.30]}",
+            "{id: bb1, class: big_bolt, at: [0.35, 0.30]}",
+            "objects[1].id",
+            "not used before",
+        ),
+        ("at: [0.55, 0.30]}", "at: [1.55, 0.30]}", "objects[3].at", "on the 0.8 x 0.6 m board"),
+        (
+            "{id: pipe, names: [pipe, tube]",
+            "{id: Pipe, names: [pipe, tube]",
+            "classes[3].id",
+            "snake_case",
+        ),
+        (
+            "names: [left area, left side, left]",
+            "names: [left area, left side, pick]",
+            "areas.left_area.names",
+            "vocabulary.commands.pick",
+        ),
+        (
+            '  confirm: "Confirm?"',
+            '  confirm: "Confirm {object}?"',
+            "feedback.confirm",
+            "no placeholders",
+        ),
+        ('  no_object_seen: "No object seen."\n', "", "feedback.no_object_seen", "present"),
+        (
+            "    rpy: [0.0, 0.0, -1.5707963267948966]",
+            "    quaternion_xyzw: [0, 0, 0, 0]",
+            "robot.workplane_in_base",
+            "transform",
+        ),
+        ("  handedness: right", "  handedness: both", "operator.handedness", "one of right, left"),
+    ],
+)
+def test_invalid_cells_name_the_file_the_key_and_what_was_expected(tmp_path, old, new, key, expected):
+    path = load_edited(tmp_path, old, new)
+    with pytest.raises(ConfigError) as err:
+        CellConfig.load(path)
+    message = str(err.value)
+    assert str(path) in message
+    assert err.value.key == key, message
+    assert re.search(re.escape(expected), message), message
+
+
+def test_not_yaml_is_a_clear_error(tmp_path):
+    path = tmp_path / "cell.yaml"
+    path.write_text("board: [unclosed\n")
+    with pytest.raises(ConfigError, match="valid YAML"):
+        CellConfig.load(path)

@@ -1,0 +1,196 @@
+"""The command line, end to end, on files written from the simulated cell."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+from app.images import write_depth, write_image
+from app.sim.operator import skeleton
+from modalities.keypoints import layout, openpose_json
+
+from .conftest import ROOT
+
+
+def app(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "app", *args], cwd=ROOT, capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory, cell, camera):
+    d = tmp_path_factory.mktemp("cli")
+    rng = np.random.default_rng(5)
+    write_image(d / "board.png", camera.render_board(cell.board, blur_px=0.8, noise=3, rng=rng))
+    write_depth(d / "table.png", camera.render_depth(noise_m=0.001, rng=rng))
+    (d / "intrinsics.yaml").write_text(yaml.safe_dump(cell.camera.intrinsics.to_dict()))
+    joints = skeleton(cell.operator, {"right": (0.3, 0.2)})
+    write_depth(d / "frame.png", camera.render_depth(joints))
+    (d / "keypoints.json").write_text(json.dumps(openpose_json([camera.keypoints(joints, layout("body25"))])))
+    return d
+
+
+def test_help_lists_the_subcommands():
+    result = app("--help")
+    assert result.returncode == 0
+    for command in ("demo", "calibrate", "point", "bench"):
+        assert command in result.stdout
+
+
+def test_calibrate_aruco_then_point(files, cell):
+    result = app(
+        "calibrate",
+        "aruco",
+        "--image",
+        str(files / "board.png"),
+        "--depth",
+        str(files / "table.png"),
+        "--intrinsics",
+        str(files / "intrinsics.yaml"),
+        "--out",
+        str(files / "workplane.yaml"),
+        "--json",
+    )
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    truth = cell.camera.camera_from_workplane.apply(cell.board.corners_workplane)
+    assert np.linalg.norm(np.array(report["corners_camera"]) - truth, axis=1).max() < 0.005
+    assert report["source"] == "aruco_depth" and len(report["normal_camera"]) == 3
+    assert set(report["camera_from_workplane"]) == {"translation", "quaternion_xyzw"}
+    assert report["planarity_rms_m"] < 0.002
+
+    result = app(
+        "point",
+        "--workplane",
+        str(files / "workplane.yaml"),
+        "--intrinsics",
+        str(files / "intrinsics.yaml"),
+        "--depth",
+        str(files / "frame.png"),
+        "--keypoints",
+        str(files / "keypoints.json"),
+        "--layout",
+        "body25",
+        "--json",
+    )
+    assert result.returncode == 0, result.stderr
+    arms = json.loads(result.stdout)["people"][0]["arms"]
+    assert np.hypot(*(np.array(arms["right"]["workplane_xy"]) - (0.3, 0.2))) < 0.006
+    assert len(arms["right"]["camera_xyz"]) == 3 and arms["right"]["dropped"] is None
+    assert arms["left"] == {
+        "workplane_xy": None,
+        "camera_xyz": None,
+        "dropped": "outside_workplane",
+    }
+
+
+def test_calibrate_corners(files, cell):
+    truth = cell.camera.camera_from_workplane.apply(cell.board.corners_workplane)
+    pixels = [f"{u:.1f},{v:.1f}" for u, v in cell.camera.intrinsics.project(truth)]
+    result = app(
+        "calibrate",
+        "corners",
+        "--color",
+        str(files / "board.png"),
+        "--depth",
+        str(files / "table.png"),
+        "--intrinsics",
+        str(files / "intrinsics.yaml"),
+        "--pixels",
+        *pixels,
+        "--json",
+    )
+    assert result.returncode == 0, result.stderr
+    assert np.linalg.norm(np.array(json.loads(result.stdout)["corners_camera"]) - truth, axis=1).max() < 0.005
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            [
+                "calibrate",
+                "aruco",
+                "--image",
+                "{d}/table.png",
+                "--intrinsics",
+                "{d}/intrinsics.yaml",
+            ],
+            "not found in any",
+        ),
+        (
+            [
+                "calibrate",
+                "aruco",
+                "--image",
+                "{d}/missing.png",
+                "--intrinsics",
+                "{d}/intrinsics.yaml",
+            ],
+            "missing.png: no such image",
+        ),
+        (
+            [
+                "calibrate",
+                "aruco",
+                "--image",
+                "{d}/board.png",
+                "--intrinsics",
+                "{d}/keypoints.json",
+            ],
+            "keypoints.json",
+        ),
+        (
+            [
+                "calibrate",
+                "corners",
+                "--color",
+                "{d}/board.png",
+                "--depth",
+                "{d}/board.png",
+                "--intrinsics",
+                "{d}/intrinsics.yaml",
+                "--pixels",
+                "1,1",
+                "2,2",
+                "3,3",
+                "4,4",
+            ],
+            "16-bit single-channel",
+        ),
+        (
+            [
+                "calibrate",
+                "corners",
+                "--color",
+                "{d}/board.png",
+                "--depth",
+                "{d}/table.png",
+                "--intrinsics",
+                "{d}/intrinsics.yaml",
+                "--pixels",
+                "1;1",
+                "2,2",
+                "3,3",
+                "4,4",
+            ],
+            "expected U,V",
+        ),
+    ],
+)
+def test_bad_input_is_one_clear_line_and_exit_2(files, args, message):
+    result = app(*[a.format(d=files) for a in args])
+    assert result.returncode == 2
+    assert result.stderr.startswith("error: ") and message in result.stderr, result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_bench_refinery_prints_its_figures():
+    result = app("bench", "refinery", "--frames", "50", "--json")
+    assert result.returncode == 0, result.stderr
+    figures = json.loads(result.stdout)
+    assert {"us_per_frame", "baseline_us_per_frame", "speedup"} <= set(figures)
+    assert figures["us_per_frame"] > 0 and figures["speedup"] > 0
+    assert figures["agreement_m"] < 1e-9

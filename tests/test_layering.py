@@ -1,0 +1,37 @@
+"""The house rules on imports: domain code imports no middleware, and imports point one way
+(app -> trees -> skills -> modalities)."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+MIDDLEWARE = {"rospy", "actionlib", "tf2_ros", "roslaunch", "rosgraph", "genpy"}
+# package -> packages it must not import
+FORBIDDEN = {
+    "modalities": {"app", "trees", "skills"},
+    "skills": {"app", "trees"},
+    "trees": {"app"},
+}
+
+
+def imports(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text(), str(path))
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+@pytest.mark.parametrize("package", sorted(FORBIDDEN))
+def test_domain_packages_import_no_middleware_and_point_one_way(package):
+    files = list((ROOT / package).rglob("*.py"))
+    assert files, f"{package}/ has no modules"
+    for path in files:
+        found = imports(path)
+        assert not found & MIDDLEWARE, f"{path} imports {found & MIDDLEWARE}"
+        assert not found & FORBIDDEN[package], f"{path} imports {found & FORBIDDEN[package]}"

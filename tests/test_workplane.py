@@ -1,0 +1,111 @@
+import numpy as np
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from modalities.geometry.transform import look_at
+from modalities.schema import ConfigError
+from modalities.workplane import Workplane, WorkplaneError
+
+BOARD = np.array([[0, 0, 0], [0, 0.6, 0], [0.8, 0.6, 0], [0.8, 0, 0]], dtype=float)
+
+
+def test_frame_follows_the_corners(true_workplane, cell):
+    wp = true_workplane
+    t = wp.camera_from_workplane
+    assert np.allclose(t.translation, wp.corners_camera[0])
+    x, y, z = t.rotation.T
+    assert np.allclose(x, (wp.corners_camera[3] - wp.corners_camera[0]) / 0.8, atol=1e-9)
+    assert np.allclose(y, (wp.corners_camera[1] - wp.corners_camera[0]) / 0.6, atol=1e-9)
+    assert np.dot(z, -wp.corners_camera[0]) > 0  # the normal points at the camera
+    assert np.allclose(wp.outline_workplane, BOARD[:, :2], atol=1e-9)
+    assert wp.size_m == pytest.approx((0.8, 0.6))
+    # the frame as the cell defines it
+    assert np.allclose(t.as_matrix(), cell.camera.camera_from_workplane.as_matrix(), atol=1e-9)
+
+
+@st.composite
+def camera_poses(draw):
+    position = [draw(st.floats(-0.5, 1.3)), draw(st.floats(-1.5, -0.3)), draw(st.floats(0.5, 2.0))]
+    target = [draw(st.floats(0.1, 0.7)), draw(st.floats(0.1, 0.5)), 0.0]
+    return look_at(position, target).inverse()
+
+
+@given(camera_poses())
+@settings(max_examples=60)
+def test_board_corners_come_back_in_the_workplane_frame(camera_from_board):
+    wp = Workplane.from_corners(camera_from_board.apply(BOARD))
+    assert np.allclose(wp.workplane_from_camera(wp.corners_camera), BOARD, atol=1e-9)
+    q = wp.camera_from_workplane.quaternion_xyzw
+    assert np.isclose(np.linalg.norm(q), 1.0)
+    assert wp.contains([(0.4, 0.3), (0.79, 0.01)]).all()
+    assert not wp.contains([(-0.01, 0.3), (0.4, 0.61)]).any()
+
+
+def test_containment_uses_the_polygon_not_the_camera_box():
+    # A camera looking at the board from a corner: board points and points off the board share
+    # the camera-frame bounding box of the corners (what the reference tested).
+    camera_from_board = look_at([1.3, -0.7, 1.0], [0.4, 0.3, 0.0]).inverse()
+    wp = Workplane.from_corners(camera_from_board.apply(BOARD))
+    lo, hi = wp.corners_camera.min(axis=0), wp.corners_camera.max(axis=0)
+    xy = np.random.default_rng(0).uniform([-0.4, -0.4], [1.2, 1.0], (4000, 2))
+    off_board = xy[(xy[:, 0] < 0) | (xy[:, 0] > 0.8) | (xy[:, 1] < 0) | (xy[:, 1] > 0.6)]
+    p_camera = camera_from_board.apply(np.column_stack([off_board, np.zeros(len(off_board))]))
+    in_box = np.all((p_camera >= lo) & (p_camera <= hi), axis=1)
+    assert in_box.sum() > 10  # the box would accept these
+    assert not wp.contains(off_board[in_box]).any()
+
+
+def test_mirrored_corner_order_is_refused(true_workplane):
+    c = true_workplane.corners_camera
+    with pytest.raises(WorkplaneError, match="mirrored"):
+        Workplane.from_corners(c[[3, 2, 1, 0]])
+
+
+def test_non_planar_corners_are_refused(true_workplane):
+    c = true_workplane.corners_camera.copy()
+    c[2] += true_workplane.normal_camera * 0.08
+    with pytest.raises(WorkplaneError, match="not planar"):
+        Workplane.from_corners(c)
+
+
+def test_non_rectangular_corners_are_refused(true_workplane):
+    c = true_workplane.corners_camera.copy()
+    c[[1, 2]] = c[[2, 1]]  # a bow tie
+    with pytest.raises(WorkplaneError, match="rectangular"):
+        Workplane.from_corners(c)
+    c = true_workplane.corners_camera.copy()
+    c[2] = c[1] + 0.5 * (c[2] - c[1])  # upper edge half as long
+    with pytest.raises(WorkplaneError, match="upper edge"):
+        Workplane.from_corners(c)
+
+
+def test_save_and_load_round_trip(tmp_path, true_workplane):
+    path = tmp_path / "workplane.yaml"
+    true_workplane.save(path)
+    back = Workplane.load(path)
+    assert np.allclose(back.corners_camera, true_workplane.corners_camera, atol=1e-6)
+    assert np.allclose(
+        back.camera_from_workplane.as_matrix(),
+        true_workplane.camera_from_workplane.as_matrix(),
+        atol=1e-6,
+    )
+
+
+def test_a_file_edited_inconsistently_names_the_key(tmp_path, true_workplane):
+    data = {"workplane": true_workplane.to_dict()}
+    data["workplane"]["normal_camera"] = [0.0, 0.0, 1.0]
+    path = tmp_path / "edited.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError) as err:
+        Workplane.load(path)
+    assert err.value.key == "workplane.normal_camera" and str(path) in str(err.value)
+
+
+def test_a_file_with_three_corners_names_the_key(tmp_path, true_workplane):
+    path = tmp_path / "three.yaml"
+    path.write_text(yaml.safe_dump({"workplane": {"corners_camera": true_workplane.corners_camera[:3].tolist()}}))
+    with pytest.raises(ConfigError) as err:
+        Workplane.load(path)
+    assert err.value.key == "workplane.corners_camera"
