@@ -90,3 +90,21 @@ def test_clicked_corner_outside_the_image_or_without_depth(cell, camera):
     data[:20, :20] = 0
     with pytest.raises(CalibrationError, match=r"lower_left corner pixel .* no valid depth"):
         corners_from_pixels([(5, 5), (600, 600), (700, 600), (700, 650)], DepthImage(data), cell.camera.intrinsics)
+
+
+@pytest.mark.parametrize(
+    ("position", "look_at_point"),
+    [([0.4, -0.6, 1.2], [0.4, 0.35, 0.0]), ([1.1, -0.5, 0.9], [0.45, 0.3, 0.0]), ([-0.2, -0.7, 1.0], [0.35, 0.3, 0.0])],
+)
+def test_rgbd_aruco_at_other_camera_poses(cell, position, look_at_point):
+    from app.sim.camera import SimulatedCamera
+    from modalities.geometry.transform import look_at
+
+    camera_from_workplane = look_at(position, look_at_point).inverse()
+    camera = SimulatedCamera(cell.camera.intrinsics, camera_from_workplane)
+    rng = np.random.default_rng(11)
+    images = [camera.render_board(cell.board, blur_px=1.2, noise=5.0, rng=rng) for _ in range(2)]
+    depth = camera.render_depth(noise_m=0.002, rng=rng)
+    found = corners_from_aruco(images, cell.camera.intrinsics, depths=[depth])
+    truth = camera_from_workplane.apply(cell.board.corners_workplane)
+    assert np.linalg.norm(found.corners_camera - truth, axis=1).max() < 0.005

@@ -120,7 +120,7 @@ def intersect_rays(
     length = np.sqrt((direction * direction).sum(axis=1))
     denom = direction @ plane.normal
     numer = -(o @ plane.normal + plane.offset)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         t = numer / denom
         parallel = np.abs(denom) <= PARALLEL_EPS * length
     outcome = np.full(len(o), RayOutcome.HIT, dtype=np.int_)
