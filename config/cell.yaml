@@ -56,6 +56,25 @@ gesture:                        # the gesturing refinery
   min_ray_length: 0.08          # shoulder and wrist closer than this make no ray
   track_gate: 120.0             # pixels; poses without ids join the nearest track within this
 
+snap:                           # snap-to-target: which object or area is meant
+  samples: 15                   # gesture points averaged for a selection (the paper's N)
+  radius: 0.05                  # ... used only when every one is this close to their mean
+  max_object_distance: 0.10     # the nearest object must be this close to the mean
+  arm: both                     # right | left | both: which arm may select
+  timeout: 20.0                 # a selection not made by then is aborted (and said)
+  policy: first_valid           # first_valid | best_within_window
+  window: 0.5                   # best_within_window: answers this soon after the first compete
+  servers:                      # the strategies asked in parallel, per target type
+    object: [gesture_object, speech_object]
+    area: [gesture_area, speech_area]
+
+detection:                      # the detection filter (the reference's, bounds widened to this board)
+  accepted_classes: all
+  x_range: [0.20, 0.80]         # robot base frame
+  y_range: [-0.40, 0.40]
+  max_age: 1.0                  # seconds since a detection was last seen
+  merge_radius: 0.03            # same-class detections closer than this are one object
+
 groups:
   - {id: bolt, names: [bolt, bolts]}
   - {id: tool, names: [tool, tools]}

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import string
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from modalities.detection import DetectionFilterParams
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.geometry.transform import RigidTransform, look_at
 from modalities.refinery import RefineryParams
@@ -147,6 +148,35 @@ class Vocabulary:
     fillers: tuple[str, ...]
 
 
+SNAP_STRATEGIES = {"object": ("gesture_object", "speech_object"), "area": ("gesture_area", "speech_area")}
+SNAP_POLICIES = ("first_valid", "best_within_window")
+
+
+@dataclass(frozen=True)
+class SnapParams:
+    """``snap:`` in the cell configuration: the snap-to-target strategies and their dispatch.
+
+    Attributes:
+        samples: gesture points averaged for a selection (the paper: N = 15).
+        radius_m: every sample must lie this close to their mean (the paper: 5 cm).
+        max_object_distance_m: the nearest object must be this close to the mean.
+        arm: ``right``, ``left`` or ``both`` (either arm may select).
+        timeout_s: a selection not made by then is aborted.
+        policy: ``first_valid`` (the first valid answer wins) or ``best_within_window``
+            (answers within ``window_s`` of the first compete on confidence).
+        servers: per target type (``object``, ``area``), the strategies asked in parallel.
+    """
+
+    samples: int = 15
+    radius_m: float = 0.05
+    max_object_distance_m: float = 0.10
+    arm: str = "both"
+    timeout_s: float = 20.0
+    policy: str = "first_valid"
+    window_s: float = 0.5
+    servers: MappingProxyType[str, tuple[str, ...]] = field(default_factory=lambda: MappingProxyType(SNAP_STRATEGIES))
+
+
 @dataclass(frozen=True)
 class CellConfig:
     source: str
@@ -156,6 +186,8 @@ class CellConfig:
     robot: RobotMount
     operator: OperatorBody
     gesture: RefineryParams
+    snap: SnapParams
+    detection: DetectionFilterParams
     classes: MappingProxyType[str, ObjectClass]
     groups: MappingProxyType[str, ObjectGroup]
     areas: MappingProxyType[str, PlaceArea]
@@ -188,6 +220,8 @@ def _parse(top: Section) -> CellConfig:
     groups = _unique(top, "groups", [_group(s) for s in top.sections("groups", [])])
     classes = _unique(top, "classes", [_class(s, groups) for s in top.sections("classes")])
     areas = _unique(top, "areas", [_area(s, board) for s in top.sections("areas")])
+    snap = _snap(top.section("snap", {}))
+    detection = DetectionFilterParams.from_section(top.section("detection", {}), classes)
     objects = tuple(_object(s, classes, board) for s in top.sections("objects", []))
     _unique(top, "objects", list(objects))
     vocabulary = _vocabulary(top.section("vocabulary"))
@@ -202,6 +236,8 @@ def _parse(top: Section) -> CellConfig:
         robot,
         operator,
         gesture,
+        snap,
+        detection,
         MappingProxyType(classes),
         MappingProxyType(groups),
         MappingProxyType(areas),
@@ -283,6 +319,32 @@ def _operator(s: Section) -> OperatorBody:
     )
     s.done()
     return body
+
+
+def _snap(s: Section) -> SnapParams:
+    servers_section = s.section("servers", {})
+    servers = {}
+    for target, known in SNAP_STRATEGIES.items():
+        names = tuple(servers_section.texts(target, list(known)))
+        for name in names:
+            if name not in known:
+                raise servers_section.error(target, f"strategies among {', '.join(known)}", name)
+        if not names or len(set(names)) != len(names):
+            raise servers_section.error(target, "at least one strategy, none twice", list(names))
+        servers[target] = names
+    servers_section.done()
+    params = SnapParams(
+        s.integer("samples", 15, min=1, max=1000),
+        s.number("radius", 0.05, min=0.0, exclusive_min=True),
+        s.number("max_object_distance", 0.10, min=0.0, exclusive_min=True),
+        s.text("arm", "both", choices=("right", "left", "both")),
+        s.number("timeout", 20.0, min=0.0, exclusive_min=True),
+        s.text("policy", "first_valid", choices=SNAP_POLICIES),
+        s.number("window", 0.5, min=0.0),
+        MappingProxyType(servers),
+    )
+    s.done()
+    return params
 
 
 def _ident(s: Section, key: str = "id") -> str:

@@ -1,0 +1,66 @@
+"""The input streams every snap server reads: gesture points, detections and utterances.
+
+One writer (the data-gathering front of the application, or a ROS callback) adds to them;
+any number of strategies read them, each keeping its own cursor (a stamp). A lock makes the
+ROS callbacks safe; everything is stamped on the injected clock.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import deque
+from collections.abc import Iterable, Sequence
+
+from modalities.detection import Detection, DetectionFilter
+from modalities.refinery import GesturePoint
+from modalities.speech import Utterance
+
+
+class SnapInputs:
+    """Recent gesture points (per arm), the latest detections, and recent utterances.
+
+    Args:
+        detection_filter: applied when strategies read the detections (freshness needs ``now``).
+        history_s: how long gesture points and utterances are kept.
+    """
+
+    def __init__(self, detection_filter: DetectionFilter | None = None, history_s: float = 10.0) -> None:
+        self.detection_filter = detection_filter or DetectionFilter()
+        self.history_s = history_s
+        self._lock = threading.Lock()
+        self._gestures: deque[GesturePoint] = deque()
+        self._detections: list[Detection] = []
+        self._utterances: deque[tuple[float, Utterance]] = deque()
+
+    def add_gesture(self, point: GesturePoint) -> None:
+        with self._lock:
+            self._gestures.append(point)
+            while self._gestures and point.stamp - self._gestures[0].stamp > self.history_s:
+                self._gestures.popleft()
+
+    def set_detections(self, detections: Sequence[Detection]) -> None:
+        """Replace the detections with the detector's latest list."""
+        with self._lock:
+            self._detections = list(detections)
+
+    def add_utterance(self, stamp: float, utterance: Utterance) -> None:
+        with self._lock:
+            self._utterances.append((stamp, utterance))
+            while self._utterances and stamp - self._utterances[0][0] > self.history_s:
+                self._utterances.popleft()
+
+    def gestures_since(self, stamp: float, arms: Iterable[str]) -> list[GesturePoint]:
+        """Gesture points of ``arms`` newer than ``stamp``, oldest first."""
+        wanted = set(arms)
+        with self._lock:
+            return [p for p in self._gestures if p.stamp > stamp and p.arm in wanted]
+
+    def detections(self, now: float) -> list[Detection]:
+        """The filtered detections at time ``now``."""
+        with self._lock:
+            raw = list(self._detections)
+        return self.detection_filter(raw, now)
+
+    def utterances_since(self, stamp: float) -> list[tuple[float, Utterance]]:
+        with self._lock:
+            return [(t, u) for t, u in self._utterances if t > stamp]

@@ -1,0 +1,78 @@
+"""Speech strategies: an object class or a place area named by the operator."""
+
+from __future__ import annotations
+
+from skills.snap.goal import SnapFailure, SnapFeedback, SnapGoal, SnapResult, TargetType
+from skills.snap.strategy import SnapStrategy
+
+
+class SpeechToObject(SnapStrategy):
+    """The class named with the command (the goal's group) or said during the goal.
+
+    Exactly one detection of it: that object (confidence 1). Several: an ``is_group`` result
+    for the class, so that the caller lets the gesture decide among them. None: a failure.
+    """
+
+    name = "speech_object"
+
+    def reset(self, goal: SnapGoal, now: float) -> None:
+        self.goal = goal
+        self._since = now
+        self.feedback = SnapFeedback("Listening for an object name.")
+
+    def step(self, now: float) -> SnapResult | SnapFailure | None:
+        assert self.goal is not None, "step() before reset()"
+        ctx = self.context
+        group = self.goal.group
+        for _, utterance in ctx.inputs.utterances_since(self._since):
+            group = utterance.object_class or utterance.group or group
+        if group is None:
+            return None
+        wanted = ctx.classes_of(group)
+        found = [d for d in ctx.inputs.detections(now) if d.class_id in wanted]
+        if not found:
+            return SnapFailure(f"I see no {ctx.spoken(group)}")
+        if len(found) == 1:
+            d = found[0]
+            return SnapResult(
+                d.instance_id,
+                TargetType.OBJECT,
+                d.class_id,
+                d.p_base,
+                ctx.to_workplane(d.p_base),
+                False,
+                1.0,
+                self.name,
+            )
+        n = len(found)
+        centre = tuple(sum(d.p_base[i] for d in found) / n for i in range(3))
+        p_base = (centre[0], centre[1], centre[2])
+        confidence = 1.0 / n
+        return SnapResult(
+            group, TargetType.OBJECT, group, p_base, ctx.to_workplane(p_base), True, confidence, self.name
+        )
+
+
+class SpeechToArea(SnapStrategy):
+    """The place area named with the command (the goal's area) or said during the goal."""
+
+    name = "speech_area"
+
+    def reset(self, goal: SnapGoal, now: float) -> None:
+        self.goal = goal
+        self._since = now
+        self.feedback = SnapFeedback("Listening for an area name.")
+
+    def step(self, now: float) -> SnapResult | SnapFailure | None:
+        assert self.goal is not None, "step() before reset()"
+        ctx = self.context
+        area_id = self.goal.area
+        for _, utterance in ctx.inputs.utterances_since(self._since):
+            area_id = utterance.area or area_id
+        if area_id is None:
+            return None
+        area = ctx.areas.get(area_id)
+        if area is None:
+            return SnapFailure(f"there is no {area_id.replace('_', ' ')} here")
+        p_workplane = (area.center[0], area.center[1], 0.0)
+        return SnapResult(area.id, TargetType.AREA, None, ctx.to_base(p_workplane), p_workplane, False, 1.0, self.name)

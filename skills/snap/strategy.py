@@ -1,0 +1,134 @@
+"""The abstract :class:`SnapStrategy` and what strategies share: the cell's catalogue and a
+window of gesture samples with the paper's stability test."""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections import deque
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from modalities.cell import ObjectClass, ObjectGroup, PlaceArea, SnapParams
+from modalities.geometry.transform import RigidTransform
+from modalities.refinery import ARMS
+from skills.snap.goal import SnapFailure, SnapFeedback, SnapGoal, SnapResult
+from skills.snap.inputs import SnapInputs
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class SnapContext:
+    """What every strategy of a cell reads: its inputs, settings, catalogue and frames.
+
+    Attributes:
+        areas: the place areas (the cell's, or a scenario's world).
+        base_from_workplane: the workplane in the robot base frame.
+    """
+
+    inputs: SnapInputs
+    params: SnapParams
+    classes: Mapping[str, ObjectClass]
+    groups: Mapping[str, ObjectGroup]
+    areas: Mapping[str, PlaceArea]
+    base_from_workplane: RigidTransform
+
+    def classes_of(self, group: str) -> frozenset[str]:
+        """Class ids a goal's group means: the class itself, or a group's classes."""
+        if group in self.classes:
+            return frozenset({group})
+        return frozenset(c.id for c in self.classes.values() if group in c.groups)
+
+    def spoken(self, group: str) -> str:
+        """How the cell says a class or group ("big bolt")."""
+        named = self.classes.get(group) or self.groups.get(group)
+        return named.names[0] if named is not None else group.replace("_", " ")
+
+    def to_workplane(self, p_base: Vec3) -> Vec3:
+        x, y, z = self.base_from_workplane.inverse().apply(p_base).tolist()
+        return x, y, z
+
+    def to_base(self, p_workplane: Vec3) -> Vec3:
+        x, y, z = self.base_from_workplane.apply(p_workplane).tolist()
+        return x, y, z
+
+
+class SnapStrategy(ABC):
+    """One way of locking onto a target (the reference's ``SnapStrategy``).
+
+    ``reset`` starts a goal at time ``now``; ``step`` is called once per tick and returns a
+    result, a failure, or None for "not yet" (never blocks); ``feedback`` says how it goes.
+    """
+
+    name: str = "strategy"
+
+    def __init__(self, context: SnapContext) -> None:
+        self.context = context
+        self.goal: SnapGoal | None = None
+        self.feedback = SnapFeedback("idle")
+
+    @abstractmethod
+    def reset(self, goal: SnapGoal, now: float) -> None: ...
+
+    @abstractmethod
+    def step(self, now: float) -> SnapResult | SnapFailure | None: ...
+
+
+@dataclass(frozen=True)
+class StableGesture:
+    """A stable selection: the arm, the mean of its samples (workplane x, y), the samples."""
+
+    arm: str
+    mean: tuple[float, float]
+    samples: tuple[tuple[float, float], ...]
+
+
+class GestureWindow:
+    """The last N gesture points per arm since a goal started, and the paper's stability
+    test: every sample within ``radius`` of their mean. The window slides, so an operator who
+    moves on to a new spot is followed."""
+
+    def __init__(self, params: SnapParams) -> None:
+        self.params = params
+        self.arms = ARMS if params.arm == "both" else (params.arm,)
+        self._samples: dict[str, deque[tuple[float, float]]] = {}
+        self._cursor = -math.inf
+        self.spread_m: float | None = None
+
+    def reset(self, now: float) -> None:
+        self._samples = {arm: deque(maxlen=self.params.samples) for arm in self.arms}
+        self._cursor = now
+        self.spread_m = None
+
+    def update(self, inputs: SnapInputs) -> StableGesture | None:
+        """Take the new gesture points; the stable window with the least spread, or None."""
+        for point in inputs.gestures_since(self._cursor, self.arms):
+            self._samples[point.arm].append(point.xy)
+            self._cursor = max(self._cursor, point.stamp)
+        best: StableGesture | None = None
+        self.spread_m = None
+        for arm, window in self._samples.items():
+            if len(window) < self.params.samples:
+                continue
+            n = len(window)
+            mean = (sum(p[0] for p in window) / n, sum(p[1] for p in window) / n)
+            spread = max(math.dist(p, mean) for p in window)
+            if self.spread_m is None or spread < self.spread_m:
+                self.spread_m = spread
+                if spread <= self.params.radius_m:
+                    best = StableGesture(arm, mean, tuple(window))
+        return best
+
+    @property
+    def collected(self) -> int:
+        return max((len(w) for w in self._samples.values()), default=0)
+
+    def feedback(self, text: str | None = None) -> SnapFeedback:
+        needed = self.params.samples
+        if text is None:
+            if self.collected < needed:
+                text = f"Collecting gesture samples ({self.collected}/{needed})."
+            else:
+                text = f"Hold still: the samples spread {100 * (self.spread_m or 0):.1f} cm."
+        return SnapFeedback(text, self.collected, needed, self.spread_m)

@@ -1,0 +1,173 @@
+import math
+
+import pytest
+
+from modalities.speech import UtteranceParser
+from skills.snap.goal import SnapGoal, TargetType
+
+from .snap_helpers import Rig
+
+BOLTS = [
+    ("bb1", "big_bolt", (0.30, 0.30)),
+    ("bb2", "big_bolt", (0.40, 0.30)),
+    ("sb1", "small_bolt", (0.34, 0.30)),
+    ("sd1", "screwdriver", (0.60, 0.10)),
+]
+OBJECT = SnapGoal(TargetType.OBJECT)
+AREA = SnapGoal(TargetType.AREA)
+
+
+@pytest.fixture
+def rig(cell):
+    r = Rig(cell)
+    r.detect(BOLTS)
+    return r
+
+
+def test_stable_gesture_snaps_to_the_nearest_object(rig):
+    server = rig.servers["gesture_object"]
+    server.send(OBJECT)
+    status = rig.run(server, rig.hold((0.31, 0.29), 30, noise=0.004))
+    assert status.value == "succeeded"
+    r = server.result
+    assert (r.target_id, r.class_id, r.strategy, r.is_group) == ("bb1", "big_bolt", "gesture_object", False)
+    assert len(r.samples) == rig.cell.snap.samples
+    assert math.dist(r.p_workplane[:2], (0.30, 0.30)) < 1e-9
+    assert r.p_base == pytest.approx(tuple(rig.cell.robot.base_from_workplane.apply([0.30, 0.30, 0.0])))
+    assert 0 < r.confidence < 1
+
+
+def test_the_paper_needs_n_samples_all_within_the_radius(rig):
+    server = rig.servers["gesture_object"]
+    server.send(OBJECT)
+    n = rig.cell.snap.samples
+    assert rig.run(server, rig.hold((0.31, 0.29), n - 1)).value == "active"
+    assert server.feedback.samples == n - 1 and server.feedback.needed == n
+    assert rig.run(server, [(0.31, 0.29)]).value == "succeeded"
+
+
+def test_unstable_gesture_never_selects_and_times_out(rig):
+    server = rig.servers["gesture_object"]
+    server.send(SnapGoal(TargetType.OBJECT, timeout_s=3.0))
+    status = rig.run(server, rig.hold((0.35, 0.25), 200, noise=0.06))
+    assert status.value == "aborted"
+    assert "3 seconds" in server.failure.reason
+    assert server.feedback.spread_m > rig.cell.snap.radius_m
+
+
+def test_a_drifting_gesture_is_followed_until_it_holds(rig):
+    server = rig.servers["gesture_object"]
+    server.send(OBJECT)
+    drift = [(0.60 - 0.01 * i, 0.10 + 0.01 * i) for i in range(20)]  # 1 cm a frame towards (0.4, 0.3)
+    assert rig.run(server, drift).value == "active"  # 15 samples spread over 14 cm
+    assert rig.run(server, rig.hold((0.40, 0.30), 30)).value == "succeeded"
+    assert server.result.target_id == "bb2"
+
+
+def test_the_group_limits_the_candidates(rig):
+    server = rig.servers["gesture_object"]
+    server.send(SnapGoal(TargetType.OBJECT, group="big_bolt"))
+    assert rig.run(server, rig.hold((0.36, 0.30), 20)).value == "succeeded"  # sb1 is nearest
+    assert server.result.target_id == "bb2"
+    server.send(SnapGoal(TargetType.OBJECT, group="bolt"))  # a group of classes
+    assert rig.run(server, rig.hold((0.36, 0.30), 20)).value == "succeeded"
+    assert server.result.target_id == "sb1"
+
+
+def test_no_object_within_reach_keeps_watching(rig):
+    server = rig.servers["gesture_object"]
+    server.send(OBJECT)
+    assert rig.run(server, rig.hold((0.75, 0.55), 40)).value == "active"
+    assert "No object within 10 cm" in server.feedback.text
+
+
+@pytest.mark.parametrize(
+    ("detections", "age"),
+    [([], None), (BOLTS, 1.5), ([("far", "big_bolt", (0.4, 0.3))], None)],
+    ids=["empty", "stale", "outside-workspace"],
+)
+def test_no_usable_detection_fails_with_a_reason(rig, detections, age):
+    if detections and detections[0][0] == "far":  # a robot workspace that excludes the board
+        rig.inputs.detection_filter.params = type(rig.cell.detection)(None, (0.9, 1.0), (-0.1, 0.1))
+    rig.detect(detections, age=age)
+    server = rig.servers["gesture_object"]
+    server.send(OBJECT)
+    assert rig.run(server, rig.hold((0.4, 0.3), 20)).value == "aborted"
+    assert server.failure.reason == "I see no objects"
+
+
+def test_gesture_area_inside_and_fallback(rig):
+    server = rig.servers["gesture_area"]
+    server.send(AREA)
+    assert rig.run(server, rig.hold((0.15, 0.50), 20, noise=0.003)).value == "succeeded"
+    assert (server.result.target_id, server.result.fallback) == ("right_area", False)
+    server.send(AREA)
+    assert rig.run(server, rig.hold((0.55, 0.20), 20)).value == "succeeded"  # outside both areas
+    r = server.result
+    assert (r.target_id, r.fallback) == ("left_area", True)
+    assert r.confidence < 0.5
+    assert r.p_workplane == (0.68, 0.45, 0.0)
+
+
+def test_only_the_configured_arm_selects(cell):
+    import dataclasses
+
+    one_arm = dataclasses.replace(cell, snap=dataclasses.replace(cell.snap, arm="left"))
+    rig = Rig(one_arm)
+    rig.detect(BOLTS)
+    server = rig.servers["gesture_object"]
+    server.send(OBJECT)
+    assert rig.run(server, rig.hold((0.3, 0.3), 30), arm="right").value == "active"
+    assert rig.run(server, rig.hold((0.3, 0.3), 30), arm="left").value == "succeeded"
+
+
+def test_speech_object_one_several_none(rig):
+    parser = UtteranceParser(rig.cell)
+    server = rig.servers["speech_object"]
+    server.send(OBJECT)
+    assert server.poll().value == "active"  # nothing said yet
+    rig.inputs.add_utterance(rig.clock.advance(0.5), parser.parse("the screwdriver please"))
+    assert server.poll().value == "succeeded"
+    assert (server.result.target_id, server.result.confidence) == ("sd1", 1.0)
+
+    server.send(SnapGoal(TargetType.OBJECT, group="big_bolt"))  # "pick the big bolt"
+    assert server.poll().value == "succeeded"
+    r = server.result
+    assert (r.is_group, r.target_id, r.class_id) == (True, "big_bolt", "big_bolt")
+
+    server.send(OBJECT)
+    rig.inputs.add_utterance(rig.clock.advance(0.5), parser.parse("allen key"))
+    assert server.poll().value == "aborted"
+    assert server.failure.reason == "I see no allen key"
+
+
+def test_speech_area(rig):
+    parser = UtteranceParser(rig.cell)
+    server = rig.servers["speech_area"]
+    server.send(AREA)
+    assert server.poll().value == "active"
+    rig.inputs.add_utterance(rig.clock.advance(0.2), parser.parse("put it on the left side"))
+    assert server.poll().value == "succeeded" and server.result.target_id == "left_area"
+    server.send(SnapGoal(TargetType.AREA, area="right_area"))
+    assert server.poll().value == "succeeded" and server.result.target_id == "right_area"
+    server.send(SnapGoal(TargetType.AREA, area="top_shelf"))
+    assert server.poll().value == "aborted" and "no top shelf" in server.failure.reason
+
+
+def test_cancel_takes_effect_at_once_and_stops_stepping(rig):
+    server = rig.servers["gesture_object"]
+    server.send(OBJECT)
+    rig.run(server, rig.hold((0.3, 0.3), 5))
+    server.cancel()
+    assert server.status.value == "cancelled"
+    assert rig.run(server, rig.hold((0.3, 0.3), 30)).value == "cancelled"  # not stepped any more
+    assert server.result is None
+
+
+def test_a_new_goal_replaces_the_old_and_ignores_earlier_points(rig):
+    server = rig.servers["gesture_object"]
+    server.send(OBJECT)
+    rig.run(server, rig.hold((0.6, 0.1), 14))
+    server.send(OBJECT)  # the samples before this goal do not count
+    assert rig.run(server, rig.hold((0.3, 0.3), 14)).value == "active"
+    assert rig.run(server, [(0.3, 0.3)]).value == "succeeded" and server.result.target_id == "bb1"
