@@ -2,9 +2,10 @@
 
 Phrases are matched greedily, longest first, on normalised words (lowercase, punctuation
 dropped), so "pick up the big bolt" is the command ``pick`` (through the synonym "pick up")
-and the class ``big_bolt``. Filler words ("please", "the", "it", "me"...) are skipped;
-words that mean nothing in the cell are kept in ``unknown``. When "stop" (or a synonym) is
-anywhere in the transcript the command is ``stop``: a stop always wins.
+and the class ``big_bolt``; class names are also heard in the plural ("the big bolts").
+Filler words ("please", "the", "it", "me"...) are skipped; words that mean nothing in the
+cell are kept in ``unknown``. When "stop" (or a synonym) is anywhere in the transcript the
+command is ``stop``: a stop always wins.
 """
 
 from __future__ import annotations
@@ -56,6 +57,7 @@ class UtteranceParser:
         table.update({_words(p): ("answer", "yes") for p in v.yes})
         table.update({_words(p): ("answer", "no") for p in v.no})
         for c in cell.classes.values():
+            table.update({_plural(_words(n)): ("object_class", c.id) for n in c.names})  # "big bolts"
             table.update({_words(n): ("object_class", c.id) for n in c.names})
         for g in cell.groups.values():
             table.update({_words(n): ("group", g.id) for n in g.names})
@@ -96,6 +98,11 @@ class UtteranceParser:
             found.get("answer"),
             tuple(unknown),
         )
+
+
+def _plural(words: tuple[str, ...]) -> tuple[str, ...]:
+    last = words[-1]
+    return (*words[:-1], last + ("es" if last.endswith(("s", "x", "ch", "sh")) else "s"))
 
 
 def _words(text: str) -> tuple[str, ...]:

@@ -85,6 +85,16 @@ def load_edited(tmp_path, old, new):
             "transform",
         ),
         ("  handedness: right", "  handedness: both", "operator.handedness", "one of right, left"),
+        ("  samples: 15 ", "  samples: 0 ", "snap.samples", "integer in [1, 1000]"),
+        ("  policy: first_valid ", "  policy: fastest ", "snap.policy", "one of first_valid, best_within_window"),
+        (
+            "    object: [gesture_object, speech_object]",
+            "    object: [gesture_area]",
+            "snap.servers.object",
+            "strategies among",
+        ),
+        ("  accepted_classes: all", "  accepted_classes: [big_bolt, nut]", "detection.accepted_classes", "class ids"),
+        ("  x_range: [0.20, 0.80] ", "  x_range: [0.80, 0.20] ", "detection.x_range", "min < max"),
     ],
 )
 def test_invalid_cells_name_the_file_the_key_and_what_was_expected(tmp_path, old, new, key, expected):

@@ -1,0 +1,46 @@
+import pytest
+
+from modalities.detection import Detection, DetectionFilter, DetectionFilterParams
+
+
+def det(cls, oid, x, y, score=0.9, stamp=10.0):
+    return Detection(cls, oid, (x, y, 0.0), score, stamp)
+
+
+def test_reference_defaults():
+    p = DetectionFilterParams()
+    assert (p.x_range_m, p.y_range_m, p.max_age_s, p.merge_radius_m) == ((0.30, 0.75), (-0.35, 0.35), 1.0, 0.03)
+
+
+def test_keeps_accepted_fresh_detections_inside_the_workspace():
+    f = DetectionFilter(DetectionFilterParams(accepted_classes=frozenset({"big_bolt", "small_bolt"})))
+    kept = f(
+        [
+            det("big_bolt", "a", 0.5, 0.0),
+            det("pipe", "b", 0.5, 0.1),  # class not accepted
+            det("big_bolt", "c", 0.8, 0.0),  # outside x
+            det("big_bolt", "d", 0.5, -0.4),  # outside y
+            det("small_bolt", "e", 0.4, 0.2, stamp=8.9),  # 1.1 s old
+            det("small_bolt", "f", 0.4, 0.2, stamp=9.0),  # exactly 1 s old
+            det("small_bolt", "g", 0.4, 0.2, stamp=10.5),  # from the future
+        ],
+        now=10.0,
+    )
+    assert [d.instance_id for d in kept] == ["a", "f"]
+
+
+def test_same_class_detections_within_3_cm_are_merged():
+    f = DetectionFilter()
+    kept = f(
+        [
+            det("big_bolt", "a", 0.50, 0.00, score=0.7),
+            det("big_bolt", "b", 0.52, 0.00, score=0.95, stamp=9.5),
+            det("small_bolt", "c", 0.51, 0.00),  # another class at the same spot stays
+            det("big_bolt", "d", 0.60, 0.00),
+        ],
+        now=10.0,
+    )
+    assert [(d.instance_id, d.class_id) for d in kept] == [("b", "big_bolt"), ("c", "small_bolt"), ("d", "big_bolt")]
+    merged = kept[0]
+    assert merged.p_base == pytest.approx((0.51, 0.0, 0.0))
+    assert (merged.score, merged.stamp) == (0.95, 10.0)
