@@ -109,24 +109,25 @@ class RefineryParams:
         ray = s.text("ray", "shoulder_wrist", choices=[r.value for r in RayKind])
         buffer_size = s.integer("buffer", 5, min=1, max=1000)
         depth_range = s.numbers("depth_range", 2, default=[0.2, 6.0], min=0.0)
-        params = dict(
+        depth_window = s.integer("depth_window", 5, min=1, max=99)
+        if depth_window % 2 == 0:
+            raise s.error("depth_window", "an odd number of pixels", depth_window)
+        if depth_range[0] >= depth_range[1]:
+            raise s.error("depth_range", "[min, max] with min < max", list(depth_range))
+        params = RefineryParams(
             ray=RayKind(ray),
             buffer_size=buffer_size,
             min_samples=s.integer("min_samples", buffer_size, min=1, max=buffer_size),
             stale_after_s=s.number("stale_after", 0.5, min=0.0, exclusive_min=True),
             min_confidence=s.number("min_confidence", 0.3, min=0.0, max=1.0),
-            depth_window_px=s.integer("depth_window", 5, min=1, max=99),
+            depth_window_px=depth_window,
             depth_min_m=depth_range[0],
             depth_max_m=depth_range[1],
             min_ray_length_m=s.number("min_ray_length", 0.08, min=0.0),
             track_gate_px=s.number("track_gate", 120.0, min=0.0, exclusive_min=True),
         )
-        if params["depth_window_px"] % 2 == 0:  # type: ignore[operator]
-            raise s.error("depth_window", "an odd number of pixels", params["depth_window_px"])
-        if depth_range[0] >= depth_range[1]:
-            raise s.error("depth_range", "[min, max] with min < max", list(depth_range))
         s.done()
-        return RefineryParams(**params)  # type: ignore[arg-type]
+        return params
 
 
 class GesturePoint(NamedTuple):
@@ -368,7 +369,9 @@ class GesturingRefinery:
             return pose.person_id
         stale = self.params.stale_after_s
         for t in [t for t, (s, _, _) in self._tracks.items() if stamp - s > stale]:
-            del self._tracks[t]
+            del self._tracks[t]  # the person left: forget them and their buffers
+            for arm in ARMS:
+                self._buffers.pop((t, arm), None)
         best = None
         if pixels:
             cu = sum(u for u, _ in pixels) / len(pixels)

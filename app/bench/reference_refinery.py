@@ -31,10 +31,8 @@ class ReferenceStyleRefinery:
         self.workplane = workplane
         self.intrinsics = intrinsics
         self.params = params
-        c = workplane.corners_camera
         self.normal = workplane.plane_camera.normal
         self.d = workplane.plane_camera.offset
-        self.corners = c
         self.buffers: dict[tuple[int, str], list[np.ndarray]] = {}
 
     def process(self, stamp: float, poses: list[Pose2D], depth: DepthImage) -> list[dict[str, object]]:
