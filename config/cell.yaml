@@ -75,6 +75,13 @@ detection:                      # the detection filter (the reference's, bounds 
   max_age: 1.0                  # seconds since a detection was last seen
   merge_radius: 0.03            # same-class detections closer than this are one object
 
+dialogue:                       # how the decision layer talks
+  prompt: list_objects          # list_objects ("I see: ...") | point ("Point at the object.")
+  confirm: false                # ask "Confirm?" after each selection, wait for yes / no
+  confirm_timeout: 10.0
+  default_place: [0.40, 0.50]   # where a held object goes when a pick needs the hand free
+  tick_hz: 10.0                 # the tree's tick rate
+
 groups:
   - {id: bolt, names: [bolt, bolts]}
   - {id: tool, names: [tool, tools]}

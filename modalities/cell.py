@@ -178,6 +178,25 @@ class SnapParams:
 
 
 @dataclass(frozen=True)
+class DialogueParams:
+    """``dialogue:`` in the cell configuration: how the decision layer talks.
+
+    Attributes:
+        prompt: ``list_objects`` ("I see: A, B and C. Which item...") or ``point``.
+        confirm: ask "Confirm?" after a selection and wait for yes or no.
+        confirm_timeout_s: no answer by then counts as no.
+        default_place: where a held object goes when a pick needs the hand free (board x, y).
+        tick_hz: how often the tree ticks.
+    """
+
+    prompt: str = "list_objects"
+    confirm: bool = False
+    confirm_timeout_s: float = 10.0
+    default_place: tuple[float, float] = (0.4, 0.5)
+    tick_hz: float = 10.0
+
+
+@dataclass(frozen=True)
 class CellConfig:
     source: str
     name: str
@@ -188,6 +207,7 @@ class CellConfig:
     gesture: RefineryParams
     snap: SnapParams
     detection: DetectionFilterParams
+    dialogue: DialogueParams
     classes: MappingProxyType[str, ObjectClass]
     groups: MappingProxyType[str, ObjectGroup]
     areas: MappingProxyType[str, PlaceArea]
@@ -222,6 +242,7 @@ def _parse(top: Section) -> CellConfig:
     areas = _unique(top, "areas", [_area(s, board) for s in top.sections("areas")])
     snap = _snap(top.section("snap", {}))
     detection = DetectionFilterParams.from_section(top.section("detection", {}), classes)
+    dialogue = _dialogue(top.section("dialogue", {}), board)
     objects = tuple(_object(s, classes, board) for s in top.sections("objects", []))
     _unique(top, "objects", list(objects))
     vocabulary = _vocabulary(top.section("vocabulary"))
@@ -238,6 +259,7 @@ def _parse(top: Section) -> CellConfig:
         gesture,
         snap,
         detection,
+        dialogue,
         MappingProxyType(classes),
         MappingProxyType(groups),
         MappingProxyType(areas),
@@ -342,6 +364,21 @@ def _snap(s: Section) -> SnapParams:
         s.text("policy", "first_valid", choices=SNAP_POLICIES),
         s.number("window", 0.5, min=0.0),
         MappingProxyType(servers),
+    )
+    s.done()
+    return params
+
+
+def _dialogue(s: Section, board: Board) -> DialogueParams:
+    place = _xy(s, "default_place", [0.4, 0.5])
+    if not (0 <= place[0] <= board.size[0] and 0 <= place[1] <= board.size[1]):
+        raise s.error("default_place", f"a point on the {board.size[0]} x {board.size[1]} m board", list(place))
+    params = DialogueParams(
+        s.text("prompt", "list_objects", choices=("list_objects", "point")),
+        s.boolean("confirm", False),
+        s.number("confirm_timeout", 10.0, min=0.0, exclusive_min=True),
+        place,
+        s.number("tick_hz", 10.0, min=1.0, max=100.0),
     )
     s.done()
     return params

@@ -107,3 +107,27 @@ def _plural(words: tuple[str, ...]) -> tuple[str, ...]:
 
 def _words(text: str) -> tuple[str, ...]:
     return tuple(_WORD.findall(text.lower()))
+
+
+class UtteranceQueue:
+    """Utterances waiting for the decision layer, each consumed once (thread-safe: a speech
+    recogniser or a ROS callback pushes, the tree's data gathering pops)."""
+
+    def __init__(self) -> None:
+        import threading
+        from collections import deque
+
+        self._lock = threading.Lock()
+        self._queue: deque[tuple[float, Utterance]] = deque()
+
+    def push(self, stamp: float, utterance: Utterance) -> None:
+        with self._lock:
+            self._queue.append((stamp, utterance))
+
+    def pop(self) -> tuple[float, Utterance] | None:
+        with self._lock:
+            return self._queue.popleft() if self._queue else None
+
+    def clear(self) -> None:
+        with self._lock:
+            self._queue.clear()

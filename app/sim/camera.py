@@ -96,6 +96,41 @@ class SimulatedCamera:
         np.minimum(depth, 65535, out=depth)
         return DepthImage(depth.astype(np.uint16), self.depth_scale_m)
 
+    def patch_joints(
+        self,
+        base: DepthImage,
+        joints_workplane: Mapping[str, FloatArray],
+        noise_m: float = 0.0,
+        rng: np.random.Generator | None = None,
+    ) -> list[tuple[slice, slice, NDArray[np.uint16]]]:
+        """Paint each joint's surface patch into ``base`` in place (the fast path of the
+        simulated cell: the refinery reads depth only around keypoints); returns what to
+        give to :meth:`restore` afterwards."""
+        saved: list[tuple[slice, slice, NDArray[np.uint16]]] = []
+        data = base.data
+        k = self.intrinsics
+        if not joints_workplane:
+            return saved
+        p_cam = self.camera_from_workplane.apply(np.array(list(joints_workplane.values())))
+        uv = k.project(p_cam)
+        gen = rng if rng is not None and noise_m else None
+        for (u, v), z in zip(uv.tolist(), p_cam[:, 2].tolist(), strict=True):
+            if z <= 0.05 or not (0 <= u < k.width and 0 <= v < k.height):
+                continue
+            r = max(3, round(_JOINT_PATCH_M * k.fx / z))
+            rows = slice(max(round(v) - r, 0), min(round(v) + r + 1, k.height))
+            cols = slice(max(round(u) - r, 0), min(round(u) + r + 1, k.width))
+            saved.append((rows, cols, np.asarray(data[rows, cols], dtype=np.uint16).copy()))
+            if gen is not None:
+                z += gen.normal(0.0, noise_m)
+            data[rows, cols] = min(max(round(z / base.scale_m), 0), 65535)
+        return saved
+
+    @staticmethod
+    def restore(base: DepthImage, saved: list[tuple[slice, slice, NDArray[np.uint16]]]) -> None:
+        for rows, cols, old in reversed(saved):
+            base.data[rows, cols] = old
+
     def _draw_body(self, depth: NDArray[np.floating], joints: Mapping[str, FloatArray]) -> None:
         discs: list[tuple[float, FloatArray, float]] = []  # (depth, centre px, radius m)
         p_cam = {name: self.camera_from_workplane.apply(p) for name, p in joints.items()}
@@ -134,14 +169,17 @@ class SimulatedCamera:
         """The 2-D pose a perfect estimator gives for these joints (missing ones (-1, -1, 0))."""
         kp = np.tile([-1.0, -1.0, 0.0], (layout.size, 1))
         gen = rng if rng is not None else np.random.default_rng(0)
-        for i, name in enumerate(layout.names):
-            if name in joints_workplane:
-                uv = self.intrinsics.project(self.camera_from_workplane.apply(joints_workplane[name]))
-                if noise_px > 0:
-                    uv = uv + gen.normal(0.0, noise_px, 2)
-                k = self.intrinsics
-                if np.all(np.isfinite(uv)) and 0 <= uv[0] < k.width and 0 <= uv[1] < k.height:
-                    kp[i] = (uv[0], uv[1], confidence)
+        rows = [(i, joints_workplane[name]) for i, name in enumerate(layout.names) if name in joints_workplane]
+        if rows:
+            index = np.array([i for i, _ in rows])
+            uv = self.intrinsics.project(self.camera_from_workplane.apply(np.array([p for _, p in rows])))
+            if noise_px > 0:
+                uv = uv + gen.normal(0.0, noise_px, uv.shape)
+            k = self.intrinsics
+            seen = np.isfinite(uv).all(axis=1) & (uv[:, 0] >= 0) & (uv[:, 0] < k.width) & (uv[:, 1] >= 0)
+            seen &= uv[:, 1] < k.height
+            kp[index[seen], :2] = uv[seen]
+            kp[index[seen], 2] = confidence
         return Pose2D(layout, kp, person_id)
 
     # -- colour -----------------------------------------------------------------------------

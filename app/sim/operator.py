@@ -7,6 +7,8 @@ the board exactly at the target; the other arm hangs by the side.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -49,3 +51,47 @@ def skeleton(body: OperatorBody, pointing: dict[str, ArrayLike] | None = None) -
         joints[f"{arm}_elbow"] = shoulder + body.upper_arm * direction
         joints[f"{arm}_wrist"] = shoulder + reach * direction
     return joints
+
+
+@dataclass(frozen=True)
+class PointingError:
+    """How far the operator's pointing is off the intended spot, on the board.
+
+    ``overshoot``: fraction of the shoulder-to-target distance (on the board) added along the
+    pointing direction; ``lateral_m``: sideways offset, positive to the operator's right for
+    the right hand and mirrored for the left; ``noise_m``: per-frame wrist jitter (metres).
+    """
+
+    overshoot: float = 0.0
+    lateral_m: float = 0.0
+    noise_m: float = 0.0
+    bias_m: float = 0.0  # a constant overshoot along the pointing direction
+
+    @staticmethod
+    def exact() -> PointingError:
+        return PointingError()
+
+    @staticmethod
+    def paper(hand: str, dominant: str = "right") -> PointingError:
+        """A first model of the paper's figures (mostly bias: far targets overshoot; the
+        non-dominant hand about twice as far off, mirrored). The evaluation issue fits it."""
+        if hand == dominant:
+            return PointingError(overshoot=0.05, lateral_m=0.01, noise_m=0.004)
+        return PointingError(overshoot=0.10, lateral_m=0.025, noise_m=0.006)
+
+    def aim(
+        self, body: OperatorBody, arm: str, target_xy: tuple[float, float], rng: np.random.Generator | None
+    ) -> FloatArray:
+        """The board point (3,) the arm actually points at, one frame."""
+        shoulder = skeleton(body)[f"{arm}_shoulder"][:2]
+        t = np.asarray(target_xy, dtype=np.float64)
+        along = t - shoulder
+        distance = float(np.linalg.norm(along))
+        along = along / distance if distance > 1e-9 else np.array([0.0, -1.0])
+        right_of_operator = np.array([along[1], -along[0]])  # the pointing direction turned clockwise
+        if arm == "left":
+            right_of_operator = -right_of_operator
+        p = t + (self.overshoot * distance + self.bias_m) * along + self.lateral_m * right_of_operator
+        if self.noise_m and rng is not None:
+            p = p + rng.normal(0.0, self.noise_m, 2)
+        return np.array([p[0], p[1], 0.0])

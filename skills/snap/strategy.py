@@ -7,7 +7,7 @@ import math
 from abc import ABC, abstractmethod
 from collections import deque
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from modalities.cell import ObjectClass, ObjectGroup, PlaceArea, SnapParams
 from modalities.geometry.transform import RigidTransform
@@ -33,6 +33,10 @@ class SnapContext:
     groups: Mapping[str, ObjectGroup]
     areas: Mapping[str, PlaceArea]
     base_from_workplane: RigidTransform
+    workplane_from_base: RigidTransform = field(init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "workplane_from_base", self.base_from_workplane.inverse())
 
     def classes_of(self, group: str) -> frozenset[str]:
         """Class ids a goal's group means: the class itself, or a group's classes."""
@@ -46,7 +50,7 @@ class SnapContext:
         return named.names[0] if named is not None else group.replace("_", " ")
 
     def to_workplane(self, p_base: Vec3) -> Vec3:
-        x, y, z = self.base_from_workplane.inverse().apply(p_base).tolist()
+        x, y, z = self.workplane_from_base.apply(p_base).tolist()
         return x, y, z
 
     def to_base(self, p_workplane: Vec3) -> Vec3:

@@ -1,0 +1,153 @@
+"""The simulated cell: an operator who speaks and points, the camera and the real refinery,
+a detector, a robot and the world they share, behind the same ports as a real cell.
+
+Each camera frame (:meth:`SimulatedCell.step`): the operator's due utterances are heard
+(parsed, logged, queued for the tree and the snap servers); the detector reports the world;
+the operator's joints are rendered into keypoints and depth and refined into gesture points.
+While the operator's arms rest (after one frame of it) the camera is skipped: hanging arms
+point off the board and give only dropped samples.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.sim.camera import SimulatedCamera
+from app.sim.detector import DetectorErrors, SimulatedDetector
+from app.sim.operator import PointingError, skeleton
+from app.sim.robot import Faults, SimulatedRobot
+from app.sim.world import World
+from modalities.cell import CellConfig, PlaceArea, WorldObject
+from modalities.detection import DetectionFilter
+from modalities.keypoints import layout
+from modalities.refinery import GesturingRefinery
+from modalities.speech import UtteranceParser, UtteranceQueue
+from modalities.workplane import Workplane
+from skills.clock import Clock
+from skills.events import EventLog
+from skills.snap.inputs import SnapInputs
+
+KEYPOINT_NOISE_PX = 1.0
+DEPTH_NOISE_M = 0.002
+_RAY_JOINTS = {f"{arm}_{j}" for arm in ("right", "left") for j in ("shoulder", "elbow", "wrist", "eye")}
+
+
+@dataclass(frozen=True)
+class Say:
+    at: float
+    text: str
+
+
+@dataclass(frozen=True)
+class Point:
+    at: float
+    target: str | tuple[float, float]  # an object id, an area id, or a board point
+    duration: float
+
+
+class SimulatedOperator:
+    """Follows a script of things to say and places to point at, with one hand."""
+
+    def __init__(self, cell: CellConfig, hand: str, error: PointingError, script: list[Say | Point],
+                 rng: np.random.Generator) -> None:  # fmt: skip
+        self.body = cell.operator
+        self.hand = hand
+        self.error = error
+        self.script = sorted(script, key=lambda a: a.at)
+        self.rng = rng
+        self._said = 0
+
+    def due_utterances(self, now: float) -> list[str]:
+        says = [a for a in self.script if isinstance(a, Say)]
+        due = [a.text for a in says[self._said :] if a.at <= now]
+        self._said += len(due)
+        return due
+
+    def pointing_at(self, now: float) -> str | tuple[float, float] | None:
+        for a in self.script:
+            if isinstance(a, Point) and a.at <= now < a.at + a.duration:
+                return a.target
+        return None
+
+
+class SimulatedCell:
+    """Everything simulated, wired to the ports the decision layer uses."""
+
+    def __init__(
+        self,
+        cell: CellConfig,
+        clock: Clock,
+        events: EventLog,
+        operator: SimulatedOperator,
+        *,
+        objects: tuple[WorldObject, ...] | None = None,
+        areas: Mapping[str, PlaceArea] | None = None,
+        detector_errors: DetectorErrors | None = None,
+        faults: Faults | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        self.cell, self.clock, self.events, self.operator = cell, clock, events, operator
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self.world = World(cell.objects if objects is None else objects, cell.areas if areas is None else areas)
+        mount = cell.camera
+        self.camera = SimulatedCamera(mount.intrinsics, mount.camera_from_workplane, mount.depth_scale_m)
+        self.depth = self.camera.render_depth()  # the table; joints are patched in per frame
+        self.workplane = Workplane.from_corners(
+            mount.camera_from_workplane.apply(cell.board.corners_workplane),
+            source="simulation",
+            camera_frame=mount.frame,
+        )
+        self.refinery = GesturingRefinery(
+            self.workplane, mount.intrinsics, cell.gesture, cell.robot.base_from_workplane
+        )
+        self.inputs = SnapInputs(DetectionFilter(cell.detection))
+        self.utterances = UtteranceQueue()
+        self.parser = UtteranceParser(cell)
+        self.detector = SimulatedDetector(
+            self.world, cell.robot.base_from_workplane, cell.board.size, list(cell.classes), detector_errors, self.rng
+        )
+        self.robot = SimulatedRobot(self.world, clock, cell.robot.base_from_workplane, faults=faults)
+        self.layout = layout("openpose18")
+        self._resting = False
+
+    def position_of(self, target: str | tuple[float, float]) -> tuple[float, float]:
+        if isinstance(target, tuple):
+            return target
+        if target in self.world.areas:
+            return self.world.areas[target].center
+        return self.world.objects[target].xy
+
+    def step(self) -> None:
+        """One camera frame at the clock's time."""
+        now = self.clock()
+        for text in self.operator.due_utterances(now):
+            self.hear(text)
+        self.inputs.set_detections(self.detector.detect(now))
+        target = self.operator.pointing_at(now)
+        op = self.operator
+        if target is None and self._resting:
+            return  # arms at rest give the refinery nothing but dropped samples: skip the camera
+        self._resting = target is None
+        aim = None if target is None else op.error.aim(op.body, op.hand, self.position_of(target), self.rng)
+        joints = skeleton(op.body, {} if aim is None else {op.hand: aim})
+        pose = self.camera.keypoints(joints, self.layout, noise_px=KEYPOINT_NOISE_PX, rng=self.rng)
+        used = {name: p for name, p in joints.items() if name in _RAY_JOINTS}
+        saved = self.camera.patch_joints(self.depth, used, DEPTH_NOISE_M, self.rng)
+        try:
+            frames = self.refinery.process(now, [pose], self.depth)
+        finally:
+            self.camera.restore(self.depth, saved)
+        for person in frames:
+            for point in person.points.values():
+                self.inputs.add_gesture(point)
+
+    def hear(self, text: str) -> None:
+        """The operator said ``text``: as a speech recogniser would pass it on."""
+        now = self.clock()
+        utterance = self.parser.parse(text)
+        self.events.record("heard", text=text)
+        self.utterances.push(now, utterance)
+        self.inputs.add_utterance(now, utterance)

@@ -1,0 +1,149 @@
+"""A simulated robot arm behind the robot port: skills take time on the clock, the gripper
+holds one object, objects move in the world, failures can be injected."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from app.sim.world import World
+from modalities.geometry.transform import RigidTransform
+from skills.clock import Clock
+from skills.robot import RobotFailure, RobotState, SkillStatus, Vec3
+
+GRASP_TOLERANCE_M = 0.03  # the gripper closes on an object this close to where it was sent
+
+
+@dataclass
+class SkillDurations:
+    pick_s: float = 4.0
+    place_s: float = 3.0
+    give_s: float = 4.0  # the hand-over alone; fetching first adds pick_s
+
+
+@dataclass
+class Faults:
+    """Injected failures: grasps of these objects fail; a reach limit from the base."""
+
+    grasp_fails: set[str] = field(default_factory=set)
+    reach_m: float = 0.855  # a Panda's reach
+
+
+class SimulatedRobot:
+    def __init__(
+        self,
+        world: World,
+        clock: Clock,
+        base_from_workplane: RigidTransform,
+        durations: SkillDurations | None = None,
+        faults: Faults | None = None,
+    ) -> None:
+        self.world = world
+        self.clock = clock
+        self.workplane_from_base = base_from_workplane.inverse()
+        self.durations = durations or SkillDurations()
+        self.faults = faults or Faults()
+        self._status = SkillStatus.IDLE
+        self._failure: RobotFailure | None = None
+        self._skill: str | None = None
+        self._done_at = 0.0
+        self._finish: tuple[str, str | None, tuple[float, float] | None] | None = None
+        self.history: list[dict[str, object]] = []  # {t, skill, target, area, ok}
+
+    # -- the port ---------------------------------------------------------------------------
+    def pick(self, target_id: str, p_base: Vec3) -> None:
+        if self._begin("pick", target_id, None):
+            return
+        if self.world.held is not None:
+            return self._fail_now(RobotFailure.ALREADY_HOLDING)
+        self._go(p_base, self.durations.pick_s, ("pick", target_id, self._xy(p_base)))
+
+    def place(self, p_base: Vec3, area_id: str | None = None) -> None:
+        if self._begin("place", self.world.held, area_id):
+            return
+        if self.world.held is None:
+            return self._fail_now(RobotFailure.NOT_HOLDING)
+        self._go(p_base, self.durations.place_s, ("place", self.world.held, self._xy(p_base)))
+
+    def give(self, target_id: str | None = None, p_base: Vec3 | None = None) -> None:
+        held = self.world.held
+        if self._begin("give", target_id or held, None):
+            return
+        if target_id is None or target_id == held:
+            if held is None:
+                return self._fail_now(RobotFailure.NOT_HOLDING)
+            self._go(None, self.durations.give_s, ("give", held, None))
+        elif held is not None:
+            self._fail_now(RobotFailure.ALREADY_HOLDING)
+        else:
+            assert p_base is not None, "give() of an object on the table needs its position"
+            self._go(p_base, self.durations.pick_s + self.durations.give_s, ("give", target_id, self._xy(p_base)))
+
+    def stop(self) -> None:
+        if self._status is SkillStatus.RUNNING:
+            self._finish = None
+            self._end(False, RobotFailure.ABORTED)
+
+    def poll(self) -> SkillStatus:
+        if self._status is SkillStatus.RUNNING and self.clock() >= self._done_at:
+            assert self._finish is not None
+            self._complete(*self._finish)
+        return self._status
+
+    @property
+    def failure(self) -> RobotFailure | None:
+        return self._failure
+
+    @property
+    def state(self) -> RobotState:
+        return RobotState(self._status is SkillStatus.RUNNING, self.world.held, self._skill)
+
+    # -- simulation -------------------------------------------------------------------------
+    def _begin(self, skill: str, target: str | None, area: str | None) -> bool:
+        """Start bookkeeping; True when the robot is busy (the new skill fails at once)."""
+        if self._status is SkillStatus.RUNNING:
+            self._failure = RobotFailure.BUSY
+            return True
+        self._skill = skill
+        self._status = SkillStatus.RUNNING
+        self._failure = None
+        self.history.append({"t": self.clock(), "skill": skill, "target": target, "area": area, "ok": None})
+        return False
+
+    def _go(
+        self, p_base: Vec3 | None, duration: float, finish: tuple[str, str | None, tuple[float, float] | None]
+    ) -> None:
+        if p_base is not None and math.hypot(p_base[0], p_base[1]) > self.faults.reach_m:
+            return self._fail_now(RobotFailure.UNREACHABLE)
+        self._done_at = self.clock() + duration
+        self._finish = finish
+
+    def _xy(self, p_base: Vec3) -> tuple[float, float]:
+        x, y, _ = self.workplane_from_base.apply(p_base).tolist()
+        return x, y
+
+    def _complete(self, skill: str, target: str | None, xy: tuple[float, float] | None) -> None:
+        w = self.world
+        if skill in ("pick", "give") and xy is not None:  # fetch from the board
+            found = w.nearest_on_table(xy, GRASP_TOLERANCE_M)
+            if found is None or found.id in self.faults.grasp_fails:
+                return self._end(False, RobotFailure.GRASP_FAILED)
+            found.state = "held"
+            target = found.id
+            self.history[-1]["target"] = found.id
+        if skill == "place" and target is not None and xy is not None:
+            w.objects[target].xy = xy
+            w.objects[target].state = "table"
+        if skill == "give" and target is not None:
+            w.objects[target].state = "given"
+        self._end(True, None)
+
+    def _fail_now(self, failure: RobotFailure) -> None:
+        self._end(False, failure)
+
+    def _end(self, ok: bool, failure: RobotFailure | None) -> None:
+        self._status = SkillStatus.SUCCEEDED if ok else SkillStatus.FAILED
+        self._failure = failure
+        self._skill = None
+        if self.history:
+            self.history[-1]["ok"] = ok

@@ -1,0 +1,64 @@
+"""The robot port: pick, place, give and stop, started without blocking and polled.
+
+Implementations: the simulated robot (``app/sim/robot.py``) and, with the ROS issue, an
+actionlib client of the reference's ``Pick``/``Place``/``Give`` actions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+from typing import Protocol
+
+Vec3 = tuple[float, float, float]
+
+
+class SkillStatus(Enum):
+    IDLE = "idle"
+    RUNNING = "running"
+    SUCCEEDED = "succeeded"
+    FAILED = "failed"
+
+
+class RobotFailure(Enum):
+    """Why a skill failed, as the cell says it."""
+
+    UNREACHABLE = "the target is out of reach"
+    GRASP_FAILED = "the grasp failed"
+    ABORTED = "the motion was aborted"
+    NOT_HOLDING = "nothing is held"
+    ALREADY_HOLDING = "something is already held"
+    UNKNOWN_TARGET = "the target is not there"
+    BUSY = "the robot is busy"
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """``busy`` while a skill runs; ``holding``: the object id in the gripper, or None."""
+
+    busy: bool
+    holding: str | None
+    skill: str | None = None
+
+
+class RobotPort(Protocol):
+    def pick(self, target_id: str, p_base: Vec3) -> None:
+        """Start picking ``target_id`` at ``p_base`` (robot base frame)."""
+
+    def place(self, p_base: Vec3, area_id: str | None = None) -> None:
+        """Start placing the held object at ``p_base`` (in ``area_id`` when it is an area)."""
+
+    def give(self, target_id: str | None = None, p_base: Vec3 | None = None) -> None:
+        """Start handing over ``target_id`` (fetching it first), or the held object if None."""
+
+    def stop(self) -> None:
+        """Stop at once; a running skill fails with ABORTED."""
+
+    def poll(self) -> SkillStatus:
+        """Advance and return the status of the last skill started."""
+
+    @property
+    def failure(self) -> RobotFailure | None: ...
+
+    @property
+    def state(self) -> RobotState: ...

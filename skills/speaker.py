@@ -1,0 +1,111 @@
+"""Speech out: a queue of lines, spoken one after another by a voice, never blocking a tick.
+
+``say`` queues a line and records it in the event log at once (so "everything the operator
+hears is logged" holds even when the voice is slow); ``poll`` (once a tick) starts the next
+line when the voice is free; ``stop`` empties the queue and silences the voice at once.
+
+Voices: :class:`ConsoleVoice` (prints, takes the time speaking would take on the clock),
+:class:`EspeakVoice` (espeak-ng, to the audio device or, when there is none, to WAV files).
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from collections import deque
+from pathlib import Path
+from typing import Protocol, TextIO
+
+from skills.clock import Clock
+from skills.events import EventLog
+
+SECONDS_PER_CHARACTER = 0.065  # about 150 words a minute
+
+
+class Voice(Protocol):
+    def start(self, text: str) -> None: ...
+    def speaking(self) -> bool: ...
+    def interrupt(self) -> None: ...
+
+
+class ConsoleVoice:
+    """Prints each line; it is "speaking" for as long as saying it would take."""
+
+    def __init__(self, clock: Clock, out: TextIO | None = None, prefix: str = "  robot says: ") -> None:
+        self.clock = clock
+        self.out = out
+        self.prefix = prefix
+        self._until = -1.0
+
+    def start(self, text: str) -> None:
+        if self.out is not None:
+            print(f"{self.prefix}{text}", file=self.out, flush=True)
+        self._until = self.clock() + SECONDS_PER_CHARACTER * len(text)
+
+    def speaking(self) -> bool:
+        return self.clock() < self._until
+
+    def interrupt(self) -> None:
+        self._until = -1.0
+
+
+class EspeakVoice:
+    """espeak-ng in a child process (never waited for). With ``wav_dir`` it writes each line
+    to a numbered WAV file instead of the audio device (a machine without sound)."""
+
+    def __init__(self, wav_dir: str | Path | None = None, voice: str = "en-us", words_per_minute: int = 160) -> None:
+        self.binary = shutil.which("espeak-ng")
+        if self.binary is None:
+            raise FileNotFoundError("espeak-ng is not installed (Debian package espeak-ng)")
+        self.wav_dir = Path(wav_dir) if wav_dir is not None else None
+        if self.wav_dir is not None:
+            self.wav_dir.mkdir(parents=True, exist_ok=True)
+        self.voice = voice
+        self.words_per_minute = words_per_minute
+        self._process: subprocess.Popen[bytes] | None = None
+        self._count = 0
+
+    def start(self, text: str) -> None:
+        assert self.binary is not None
+        args = [self.binary, "-v", self.voice, "-s", str(self.words_per_minute)]
+        if self.wav_dir is not None:
+            self._count += 1
+            args += ["-w", str(self.wav_dir / f"{self._count:03d}.wav")]
+        self._process = subprocess.Popen([*args, "--", text], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def speaking(self) -> bool:
+        return self._process is not None and self._process.poll() is None
+
+    def interrupt(self) -> None:
+        if self.speaking():
+            assert self._process is not None
+            self._process.terminate()
+
+
+class Speaker:
+    """The queue in front of a voice."""
+
+    def __init__(self, voice: Voice, events: EventLog) -> None:
+        self.voice = voice
+        self.events = events
+        self.queue: deque[str] = deque()
+        self.last: str | None = None
+
+    def say(self, text: str) -> None:
+        self.events.record("said", text=text)
+        self.last = text
+        self.queue.append(text)
+        self.poll()
+
+    def poll(self) -> None:
+        if self.queue and not self.voice.speaking():
+            self.voice.start(self.queue.popleft())
+
+    @property
+    def busy(self) -> bool:
+        return bool(self.queue) or self.voice.speaking()
+
+    def stop(self) -> None:
+        """Silence at once: drop what is queued and interrupt the line being spoken."""
+        self.queue.clear()
+        self.voice.interrupt()
