@@ -81,6 +81,12 @@ def build_parser() -> argparse.ArgumentParser:
     point.add_argument("--json", action="store_true", help="print JSON")
     point.set_defaults(run=_run("app.point"))
 
+    scenario = sub.add_parser("scenario", help="run a scenario file on the simulated cell (exit 0/1/2)")
+    scenario.add_argument("file", help="scenario YAML (see DESIGN.md)")
+    scenario.add_argument("--json", action="store_true", help="print the JSON report")
+    scenario.add_argument("--snapshots", action="store_true", help="print the tree whenever a decision changes")
+    scenario.set_defaults(run=_run("app.scenario"))
+
     bench = sub.add_parser("bench", help="benchmarks that print figures")
     bench.add_argument("what", choices=["refinery"])
     bench.add_argument("--cell", default=str(DEFAULT_CELL))

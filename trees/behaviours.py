@@ -14,6 +14,7 @@ key                   meaning
 /task/area            an area named with the command, or None
 /task/object          the selected object (:class:`~skills.snap.goal.SnapResult`)
 /task/place           the selected place area (:class:`~skills.snap.goal.SnapResult`)
+/task/carried         the class id of the object being carried (for what is said)
 /task/failure         the sentence to say when the task fails, or None
 ====================  =====================================================================
 """
@@ -31,7 +32,7 @@ from skills.snap.goal import SnapResult, TargetType
 from trees.errors import TreeSetupError
 from trees.ports import CellPorts
 
-TASK_KEYS = ("command", "group", "area", "object", "place", "failure")
+TASK_KEYS = ("command", "group", "area", "object", "place", "carried", "failure")
 COMMANDS = ("pick", "place", "give", "repeat")
 
 
@@ -184,7 +185,8 @@ class Say(CellBehaviour):
         fields: reads the blackboard (a function of this behaviour) for the placeholders.
     """
 
-    reads = ("/task/object", "/task/place", "/task/group", "/task/failure", "/inputs/detections", "/inputs/robot")
+    reads = ("/task/object", "/task/place", "/task/group", "/task/carried", "/task/failure", "/inputs/detections",
+             "/inputs/robot")  # fmt: skip
 
     def __init__(self, phrase: str, fields: Callable[[CellBehaviour], dict[str, str]] | None = None) -> None:
         self.phrase = phrase
@@ -297,6 +299,18 @@ class TakeSelection(CellBehaviour):
         return Status.SUCCESS
 
 
+class NoteCarried(CellBehaviour):
+    """Remembers the class of the held object in ``/task/carried`` (so that "Placed the big
+    bolt" can be said after the gripper opened). Always SUCCESS."""
+
+    reads = ("/inputs/robot", "/task/object")
+    writes = ("/task/carried",)
+
+    def update(self) -> Status:
+        self.bb.set("/task/carried", held_class(self))
+        return Status.SUCCESS
+
+
 class WaitForAnswer(CellBehaviour):
     """SUCCESS on "yes"; FAILURE on "no" or when no answer comes within the timeout."""
 
@@ -392,12 +406,19 @@ def object_name(b: CellBehaviour) -> dict[str, str]:
     return {"object": spoken_class(b.p, obj.class_id if obj else None)}
 
 
-def held_name(b: CellBehaviour) -> dict[str, str]:
+def held_class(b: CellBehaviour) -> str | None:
+    """The class of the object in the gripper (from the world's objects or the selection)."""
     state = b.bb.get("/inputs/robot")
     held = state.holding if state else None
+    if held is None:
+        return None
     objects = {o.id: o.class_id for o in b.p.cell.objects}
     obj: SnapResult | None = b.bb.get("/task/object")
-    class_id = objects.get(held or "") or (obj.class_id if obj and obj.target_id == held else None)
+    return objects.get(held) or (obj.class_id if obj and obj.target_id == held else None)
+
+
+def held_name(b: CellBehaviour) -> dict[str, str]:
+    class_id = held_class(b) or b.bb.get("/task/carried")
     return {"object": spoken_class(b.p, class_id) if class_id else "object"}
 
 

@@ -29,6 +29,7 @@ from trees.behaviours import (
     EndTask,
     GatherInputs,
     IsHolding,
+    NoteCarried,
     ObjectsSeen,
     PrepareSelection,
     RepeatLast,
@@ -139,6 +140,7 @@ def place_steps(cell: CellConfig, clock: Clock | None) -> list[Behaviour]:
     )
     return [
         holding,
+        NoteCarried("Note carried"),
         Say("point_at_area"),
         *select(cell, clock, TargetType.AREA, "place"),
         Say("snapped_area", area_name),

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 from app.sim.world import World
 from modalities.geometry.transform import RigidTransform
@@ -48,7 +49,7 @@ class SimulatedRobot:
         self._skill: str | None = None
         self._done_at = 0.0
         self._finish: tuple[str, str | None, tuple[float, float] | None] | None = None
-        self.history: list[dict[str, object]] = []  # {t, skill, target, area, ok}
+        self.history: list[dict[str, Any]] = []  # {t, skill, target, area, ok}
 
     # -- the port ---------------------------------------------------------------------------
     def pick(self, target_id: str, p_base: Vec3) -> None:

@@ -1,0 +1,310 @@
+"""`python -m app scenario FILE [--json] [--snapshots]`: a scripted session on simulated time.
+
+The file follows the contract in DESIGN.md (name, seed, cell, operator, world, script, until,
+expect). Two optional keys go beyond it: ``detection`` (the simulated detector's error rates:
+``noise_m``, ``miss_rate``, ``ghost_rate``, ``misclass_rate``) and ``faults``
+(``grasp_fails``: object ids whose grasp fails). Exit status: 0 when every expectation
+holds, 1 when one does not, 2 when the file is invalid (the message names the file and key).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+import py_trees
+
+from app.session import SimulatedSession, simulated_session
+from app.sim.cell import Point, Say, SimulatedOperator
+from app.sim.detector import DetectorErrors
+from app.sim.operator import PointingError
+from app.sim.robot import Faults
+from modalities.cell import CellConfig, PlaceArea, WorldObject
+from modalities.schema import ConfigError, Section, load_yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+SKILLS = ("pick", "place", "give")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    source: str
+    name: str
+    seed: int
+    cell: CellConfig
+    hand: str
+    pointing: PointingError
+    script: list[Say | Point]
+    until: float
+    expect: list[dict[str, Any]]
+    detector: DetectorErrors
+    faults: Faults
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file.
+
+    Raises:
+        ConfigError: naming the file and the key.
+    """
+    top = load_yaml(path)
+    name = top.text("name", Path(path).stem)
+    seed = top.integer("seed", 0, min=0)
+    cell = CellConfig.load(_resolve(top, top.text("cell", str(ROOT / "config" / "cell.yaml")), Path(path)))
+    op = top.section("operator")
+    hand = op.text("hand", choices=("right", "left"))
+    pointing = _pointing(op, hand, cell.operator.handedness)
+    op.done()
+    cell = _world(top, cell)
+    script = _script(top, cell)
+    until = top.number("until", min=0.0, exclusive_min=True)
+    expect = _expectations(top, cell)
+    detector = _detector(top.section("detection", {}))
+    faults = _faults(top.section("faults", {}), cell)
+    top.done()
+    return Scenario(top.source, name, seed, cell, hand, pointing, script, until, expect, detector, faults)
+
+
+def _resolve(top: Section, value: str, scenario_path: Path) -> Path:
+    candidate = Path(value)
+    for base in (Path.cwd(), scenario_path.parent, ROOT):
+        if (base / candidate).is_file():
+            return base / candidate
+    raise top.error("cell", "a cell file (relative to the working folder, the scenario or the project)", value)
+
+
+def _pointing(op: Section, hand: str, dominant: str) -> PointingError:
+    raw = op.raw("pointing", "exact")
+    if raw == "exact":
+        return PointingError.exact()
+    if raw == "paper":
+        return PointingError.paper(hand, dominant)
+    if isinstance(raw, dict):
+        p = op.section("pointing")
+        error = PointingError(bias_m=p.number("bias_m", 0.0), noise_m=p.number("noise_m", 0.0, min=0.0))
+        p.done()
+        return error
+    raise op.error("pointing", "exact, paper, or {bias_m: metres, noise_m: metres}", raw)
+
+
+def _world(top: Section, cell: CellConfig) -> CellConfig:
+    if "world" not in top:
+        return cell
+    w = top.section("world")
+    objects, areas = cell.objects, dict(cell.areas)
+    if "objects" in w:
+        objects = tuple(_object(s, cell) for s in w.sections("objects"))
+        ids = [o.id for o in objects]
+        if len(set(ids)) != len(ids):
+            raise w.error("objects", "objects with different ids", ids)
+    if "areas" in w:
+        areas = {}
+        for s in w.sections("areas"):
+            aid = s.text("id")
+            center, size = s.numbers("center", 2), s.numbers("size", 2, min=0.0)
+            names = cell.areas[aid].names if aid in cell.areas else (aid.replace("_", " "),)
+            areas[aid] = PlaceArea(aid, names, (center[0], center[1]), (size[0], size[1]))
+            s.done()
+    w.done()
+    return dataclasses.replace(cell, objects=objects, areas=MappingProxyType(areas))
+
+
+def _object(s: Section, cell: CellConfig) -> WorldObject:
+    oid, cls, at = s.text("id"), s.text("class"), s.numbers("at", 2)
+    if cls not in cell.classes:
+        raise s.error("class", f"a class of the cell ({', '.join(cell.classes)})", cls)
+    s.done()
+    return WorldObject(oid, cls, (at[0], at[1]))
+
+
+def _script(top: Section, cell: CellConfig) -> list[Say | Point]:
+    known = {o.id for o in cell.objects} | set(cell.areas)
+    script: list[Say | Point] = []
+    for s in top.sections("script"):
+        at = s.number("at", min=0.0)
+        if "say" in s:
+            script.append(Say(at, s.text("say")))
+        elif "point" in s:
+            raw = s.raw("point")
+            if isinstance(raw, str):
+                if raw not in known:
+                    raise s.error("point", f"an object id, an area id ({', '.join(sorted(known))}) or [x, y]", raw)
+                target: str | tuple[float, float] = raw
+            else:
+                xy = s.numbers("point", 2)
+                target = (xy[0], xy[1])
+            script.append(Point(at, target, s.number("for", min=0.0, exclusive_min=True)))
+        else:
+            raise s.error("say", "an action: say: TEXT, or point: TARGET with for: SECONDS")
+        s.done()
+    return script
+
+
+def _expectations(top: Section, cell: CellConfig) -> list[dict[str, Any]]:
+    out = []
+    known_objects = {o.id for o in cell.objects}
+    for s in top.sections("expect"):
+        if "skill" in s:
+            e = {"skill": s.text("skill", choices=SKILLS), "target": s.raw("target", None), "area": s.raw("area", None),
+                 "ok": s.boolean("ok", True)}  # fmt: skip
+        elif "no_skill" in s:
+            e = {"no_skill": s.text("no_skill", choices=SKILLS)}
+        elif "said" in s:
+            e = {"said": s.text("said")}
+        elif "holding" in s:
+            e = {"holding": s.raw("holding")}
+        elif "object" in s:
+            oid = s.text("object")
+            if oid not in known_objects:
+                raise s.error("object", f"an object of the world ({', '.join(sorted(known_objects))})", oid)
+            e = {"object": oid, "in_area": s.raw("in_area")}
+        else:
+            raise s.error("skill", "an expectation: skill, no_skill, said, holding or object")
+        s.done()
+        out.append(e)
+    return out
+
+
+def _detector(s: Section) -> DetectorErrors:
+    d = DetectorErrors(
+        s.number("noise_m", 0.0, min=0.0),
+        s.number("miss_rate", 0.0, min=0.0, max=1.0),
+        s.number("ghost_rate", 0.0, min=0.0, max=1.0),
+        s.number("misclass_rate", 0.0, min=0.0, max=1.0),
+    )
+    s.done()
+    return d
+
+
+def _faults(s: Section, cell: CellConfig) -> Faults:
+    fails = set(s.texts("grasp_fails", []))
+    faults = Faults(grasp_fails=fails)
+    s.done()
+    return faults
+
+
+# -- running and judging ------------------------------------------------------------------------
+def run(scenario: Scenario, snapshots: bool = False, out: Any = None) -> dict[str, Any]:
+    rng = np.random.default_rng(scenario.seed)
+    operator = SimulatedOperator(scenario.cell, scenario.hand, scenario.pointing, scenario.script, rng)
+    session = simulated_session(
+        scenario.cell, operator, detector_errors=scenario.detector, faults=scenario.faults, seed=scenario.seed
+    )
+    if snapshots:
+        session.run_until(scenario.until, on_tick=_snapshot_printer(out or sys.stdout))
+    else:
+        session.run_until(scenario.until)
+    return report(scenario, session)
+
+
+def _snapshot_printer(out: Any) -> Any:
+    seen = {"n": 0}
+
+    def on_tick(session: SimulatedSession) -> None:
+        decisive = [e for e in session.events.events if e.kind in ("decision", "snap", "skill")]
+        if len(decisive) != seen["n"]:
+            seen["n"] = len(decisive)
+            print(f"--- t = {session.clock():.2f} s: {decisive[-1].as_dict()}", file=out)
+            print(py_trees.display.unicode_tree(session.root, show_status=True), file=out)
+
+    return on_tick
+
+
+def report(scenario: Scenario, session: SimulatedSession) -> dict[str, Any]:
+    world = session.sim.world
+    skills = [
+        {"t": round(float(h["t"]), 4), "skill": h["skill"], "target": h["target"], "area": h["area"], "ok": h["ok"]}
+        for h in session.sim.robot.history
+    ]
+    said = [e.fields["text"] for e in session.events.of("said")]
+    final = {
+        "holding": world.held,
+        "objects": {
+            o.id: {"at": [round(o.xy[0], 4), round(o.xy[1], 4)], "area": world.area_of(o.id), "state": o.state}
+            for o in world.objects.values()
+        },
+    }
+    expectations = _judge(scenario.expect, skills, said, final)
+    return {
+        "name": scenario.name,
+        "passed": all(e["ok"] for e in expectations),
+        "events": [e.as_dict() for e in session.events.events],
+        "skills": skills,
+        "said": said,
+        "final": final,
+        "expectations": expectations,
+    }
+
+
+Record = dict[str, Any]
+
+
+def _judge(expect: list[Record], skills: list[Record], said: list[str], final: Record) -> list[Record]:
+    results = []
+    cursor = 0  # skill entries match in order
+    for e in expect:
+        if "skill" in e:
+            want = {k: v for k, v in e.items() if v is not None}
+            found = next(
+                (i for i in range(cursor, len(skills)) if all(skills[i].get(k) == v for k, v in want.items())), None
+            )
+            ok = found is not None
+            if ok:
+                assert found is not None
+                cursor = found + 1
+            detail = f"matched skill #{found}" if ok else f"no later skill matches {want}; skills: {_brief(skills)}"
+        elif "no_skill" in e:
+            started = [s for s in skills if s["skill"] == e["no_skill"]]
+            ok = not started
+            detail = "none started" if ok else f"{len(started)} started: {_brief(started)}"
+        elif "said" in e:
+            hits = [line for line in said if e["said"].lower() in line.lower()]
+            ok = bool(hits)
+            detail = f"said: {hits[0]!r}" if ok else f"never said; said: {said}"
+        elif "holding" in e:
+            ok = final["holding"] == e["holding"]
+            detail = f"holding {final['holding']!r}"
+        else:
+            obj = final["objects"][e["object"]]
+            ok = obj["area"] == e["in_area"]
+            detail = f"{e['object']} is {obj['state']} at {obj['at']}, area {obj['area']!r}"
+        results.append({**e, "ok": ok, "detail": detail})
+    return results
+
+
+def _brief(skills: list[dict[str, Any]]) -> str:
+    def one(s: Record) -> str:
+        area = f", {s['area']}" if s["area"] else ""
+        return f"{s['skill']}({s['target']}{area}){'' if s['ok'] else ' failed'}"
+
+    return ", ".join(one(s) for s in skills) or "none"
+
+
+def main(args: argparse.Namespace) -> int:
+    from app.cli import print_json
+
+    try:
+        scenario = load_scenario(args.file)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    result = run(scenario, snapshots=args.snapshots, out=sys.stderr if args.json else sys.stdout)
+    if args.json:
+        print_json(result)
+    else:
+        print(f"scenario: {scenario.name} ({scenario.source})")
+        for e in result["events"]:
+            if e["kind"] in ("heard", "said", "snap", "skill", "error"):
+                fields = {k: v for k, v in e.items() if k not in ("t", "kind")}
+                print(f"  {e['t']:7.2f} s  {e['kind']:6s} {fields}")
+        for e in result["expectations"]:
+            what = {k: v for k, v in e.items() if k not in ("ok", "detail") and v is not None}
+            print(f"  [{'ok' if e['ok'] else 'FAIL'}] {what}: {e['detail']}")
+        print("passed" if result["passed"] else "FAILED")
+    return 0 if result["passed"] else 1

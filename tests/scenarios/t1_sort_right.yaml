@@ -1,0 +1,25 @@
+name: T1 sort, right hand
+seed: 1
+cell: config/cell.yaml
+operator:
+  hand: right
+  pointing: exact
+world:
+  objects:
+    - {id: bb1, class: big_bolt, at: [0.20, 0.25]}
+    - {id: sb1, class: small_bolt, at: [0.40, 0.25]}
+  areas:
+    - {id: left_area, center: [0.10, 0.50], size: [0.20, 0.20]}
+script:
+  - {at: 0.0, say: "pick"}
+  - {at: 0.5, point: bb1, for: 2.0}
+  - {at: 7.0, say: "place"}
+  - {at: 7.5, point: left_area, for: 2.0}
+until: 14.0
+expect:
+  - {skill: pick, target: bb1}
+  - {skill: place, area: left_area}
+  - {no_skill: give}
+  - {said: "bolt"}
+  - {holding: null}
+  - {object: bb1, in_area: left_area}
