@@ -1,7 +1,8 @@
 """`python -m app scenario FILE [--json] [--snapshots]`: a scripted session on simulated time.
 
 The file follows the contract in DESIGN.md (name, seed, cell, operator, world, script, until,
-expect). Two optional keys go beyond it: ``detection`` (the simulated detector's error rates:
+expect). Beyond it: a skill expectation may say ``succeeded: false`` (default true), and two
+optional top-level keys: ``detection`` (the simulated detector's error rates:
 ``noise_m``, ``miss_rate``, ``ghost_rate``, ``misclass_rate``) and ``faults``
 (``grasp_fails``: object ids whose grasp fails). Exit status: 0 when every expectation
 holds, 1 when one does not, 2 when the file is invalid (the message names the file and key).
@@ -152,7 +153,7 @@ def _expectations(top: Section, cell: CellConfig) -> list[dict[str, Any]]:
     for s in top.sections("expect"):
         if "skill" in s:
             e = {"skill": s.text("skill", choices=SKILLS), "target": s.raw("target", None), "area": s.raw("area", None),
-                 "ok": s.boolean("ok", True)}  # fmt: skip
+                 "succeeded": s.boolean("succeeded", True)}  # fmt: skip
         elif "no_skill" in s:
             e = {"no_skill": s.text("no_skill", choices=SKILLS)}
         elif "said" in s:
@@ -209,11 +210,19 @@ def _snapshot_printer(out: Any) -> Any:
     def on_tick(session: SimulatedSession) -> None:
         decisive = [e for e in session.events.events if e.kind in ("decision", "snap", "skill")]
         if len(decisive) != seen["n"]:
-            seen["n"] = len(decisive)
-            print(f"--- t = {session.clock():.2f} s: {decisive[-1].as_dict()}", file=out)
-            print(py_trees.display.unicode_tree(session.root, show_status=True), file=out)
+            new, seen["n"] = decisive[seen["n"] :], len(decisive)
+            print(f"--- t = {session.clock():.2f} s", file=out)
+            for e in new:
+                print(f"    {e.kind}: { ({k: v for k, v in e.fields.items()}) }", file=out)
+            print(tree_snapshot(session.root), file=out)
 
     return on_tick
+
+
+def tree_snapshot(root: py_trees.behaviour.Behaviour) -> str:
+    """The tree as ticked last: only the nodes that ran, with their statuses (unicode)."""
+    visited = {node.id: node.status for node in root.iterate() if node.status is not py_trees.common.Status.INVALID}
+    return py_trees.display.unicode_tree(root, show_only_visited=True, show_status=True, visited=visited)
 
 
 def report(scenario: Scenario, session: SimulatedSession) -> dict[str, Any]:
@@ -250,7 +259,7 @@ def _judge(expect: list[Record], skills: list[Record], said: list[str], final: R
     cursor = 0  # skill entries match in order
     for e in expect:
         if "skill" in e:
-            want = {k: v for k, v in e.items() if v is not None}
+            want = {("ok" if k == "succeeded" else k): v for k, v in e.items() if v is not None}
             found = next(
                 (i for i in range(cursor, len(skills)) if all(skills[i].get(k) == v for k, v in want.items())), None
             )
@@ -304,7 +313,9 @@ def main(args: argparse.Namespace) -> int:
                 fields = {k: v for k, v in e.items() if k not in ("t", "kind")}
                 print(f"  {e['t']:7.2f} s  {e['kind']:6s} {fields}")
         for e in result["expectations"]:
-            what = {k: v for k, v in e.items() if k not in ("ok", "detail") and v is not None}
+            what = {
+                k: v for k, v in e.items() if k not in ("ok", "detail") and not (k in ("target", "area") and v is None)
+            }
             print(f"  [{'ok' if e['ok'] else 'FAIL'}] {what}: {e['detail']}")
         print("passed" if result["passed"] else "FAILED")
     return 0 if result["passed"] else 1

@@ -200,6 +200,31 @@ class Say(CellBehaviour):
         return Status.SUCCESS
 
 
+class Prompt(CellBehaviour):
+    """Asks for a target unless speech already named it.
+
+    Objects: with a class named ("pick the big bolt"): "Point at the object."; else by the
+    cell's ``dialogue.prompt``: the list of what is seen, or "Point at the object.".
+    Areas: "Point at the place area." unless an area was named. Always SUCCESS."""
+
+    reads = ("/task/group", "/task/area", "/inputs/detections")
+
+    def __init__(self, target: TargetType) -> None:
+        self.target = target
+        super().__init__(f"Prompt for {target.value}")
+
+    def update(self) -> Status:
+        cell = self.p.cell
+        if self.target is TargetType.AREA:
+            if self.bb.get("/task/area") is None:
+                self.p.speaker.say(cell.phrase("point_at_area"))
+        elif self.bb.get("/task/group") is None and cell.dialogue.prompt == "list_objects":
+            self.p.speaker.say(cell.phrase("i_see", **seen_objects(self)))
+        else:
+            self.p.speaker.say(cell.phrase("point_at_object"))
+        return Status.SUCCESS
+
+
 class SayFailure(CellBehaviour):
     """Says ``/task/failure`` (or a generic sentence). Always SUCCESS."""
 

@@ -32,6 +32,7 @@ from trees.behaviours import (
     NoteCarried,
     ObjectsSeen,
     PrepareSelection,
+    Prompt,
     RepeatLast,
     RobotSkill,
     Say,
@@ -43,7 +44,6 @@ from trees.behaviours import (
     area_name,
     held_name,
     object_name,
-    seen_objects,
 )
 from trees.idioms import IfThenElse
 from trees.snap import create_snap_selection
@@ -94,12 +94,9 @@ def select(cell: CellConfig, clock: Clock | None, target: TargetType, into: str)
 
 
 def select_object(cell: CellConfig, clock: Clock | None) -> list[Behaviour]:
-    prompt = (
-        Say("i_see", seen_objects) if cell.dialogue.prompt == "list_objects" else Say("point_at_object")
-    )  # fmt: skip
     return [
         ObjectsSeen("Objects seen?"),
-        prompt,
+        Prompt(TargetType.OBJECT),
         *select(cell, clock, TargetType.OBJECT, "object"),
         Say("snapped_object", object_name),
     ]
@@ -141,7 +138,7 @@ def place_steps(cell: CellConfig, clock: Clock | None) -> list[Behaviour]:
     return [
         holding,
         NoteCarried("Note carried"),
-        Say("point_at_area"),
+        Prompt(TargetType.AREA),
         *select(cell, clock, TargetType.AREA, "place"),
         Say("snapped_area", area_name),
         Say("placing", area_name),

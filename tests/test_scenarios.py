@@ -1,0 +1,100 @@
+"""Every scenario of tests/scenarios passes; the runner keeps the DESIGN.md contract."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from app.scenario import load_scenario, run
+from modalities.schema import ConfigError
+
+from .conftest import ROOT
+
+SCENARIOS = sorted((ROOT / "tests" / "scenarios").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+def test_scenario_passes(path):
+    result = run(load_scenario(path))
+    failed = [e for e in result["expectations"] if not e["ok"]]
+    assert result["passed"], f"{path.name}: {failed}\nsaid: {result['said']}\nskills: {result['skills']}"
+
+
+def test_the_paper_scenarios_are_all_there():
+    names = {p.stem for p in SCENARIOS}
+    for flow in ("t1_sort", "t2_group", "t3_give"):
+        assert {f"{flow}_right", f"{flow}_left"} <= names
+
+
+def test_report_holds_the_contract_keys_and_is_deterministic():
+    scenario = load_scenario(ROOT / "tests/scenarios/t1_sort_right.yaml")
+    a, b = run(scenario), run(scenario)
+    assert a == b
+    assert {"passed", "events", "skills", "said", "final", "expectations"} <= set(a)
+    assert {e["kind"] for e in a["events"]} >= {"heard", "said", "snap", "skill"}
+    assert all({"t", "kind"} <= set(e) for e in a["events"])
+    assert all({"t", "skill", "target", "area", "ok"} <= set(s) for s in a["skills"])
+    assert set(a["final"]) >= {"holding", "objects"}
+    assert all({"at", "area"} <= set(o) for o in a["final"]["objects"].values())
+    assert all({"ok", "detail"} <= set(e) for e in a["expectations"])
+    json.dumps(a)  # serialisable
+
+
+def app(*args):
+    return subprocess.run([sys.executable, "-m", "app", *args], cwd=ROOT, capture_output=True, text=True, timeout=120)
+
+
+def test_exit_1_when_an_expectation_does_not_hold(tmp_path):
+    doc = yaml.safe_load((ROOT / "tests/scenarios/no_detections.yaml").read_text())
+    doc["expect"].append({"skill": "pick", "target": "bb1"})
+    path = tmp_path / "wrong.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    result = app("scenario", str(path), "--json")
+    assert result.returncode == 1
+    report = json.loads(result.stdout)
+    assert report["passed"] is False
+    assert [e["ok"] for e in report["expectations"]][-1] is False
+    assert "no later skill matches" in report["expectations"][-1]["detail"]
+
+
+@pytest.mark.parametrize(
+    ("edit", "key"),
+    [
+        (lambda d: d["operator"].update(hand="both"), "operator.hand"),
+        (lambda d: d["script"].append({"at": 1.0, "point": "bb9", "for": 1.0}), "script[2].point"),
+        (lambda d: d["script"].append({"at": 1.0, "wave": True}), "script[2].say"),
+        (lambda d: d.update(until="later"), "until"),
+        (lambda d: d["expect"].append({"object": "nope", "in_area": None}), "expect[3].object"),
+        (lambda d: d.update(cell="config/missing.yaml"), "cell"),
+        (lambda d: d["operator"].update(pointing="wild"), "operator.pointing"),
+    ],
+)
+def test_invalid_files_exit_2_naming_the_file_and_key(tmp_path, edit, key):
+    doc = yaml.safe_load((ROOT / "tests/scenarios/no_detections.yaml").read_text())
+    edit(doc)
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ConfigError) as err:
+        load_scenario(path)
+    assert err.value.key == key and str(path) in str(err.value)
+    result = app("scenario", str(path))
+    assert result.returncode == 2 and str(path) in result.stderr and key in result.stderr
+
+
+def test_snapshots_show_the_tree_at_each_decision():
+    result = app("scenario", str(ROOT / "tests/scenarios/give_by_speech.yaml"), "--snapshots")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.count("--- t =") >= 2  # the selection, then the hand-over's end
+    assert "Give flow" in result.stdout and "✓" in result.stdout  # unicode statuses
+    assert "Put down first [-]" not in result.stdout  # only what ran is expanded
+
+
+def test_paper_pointing_still_selects_well_separated_objects(tmp_path):
+    doc = yaml.safe_load((ROOT / "tests/scenarios/point_off_table_first.yaml").read_text())
+    doc["operator"]["pointing"] = "paper"
+    path = Path(tmp_path / "paper.yaml")
+    path.write_text(yaml.safe_dump(doc))
+    assert run(load_scenario(path))["passed"]
