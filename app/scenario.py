@@ -221,7 +221,9 @@ def _snapshot_printer(out: Any) -> Any:
 
 def tree_snapshot(root: py_trees.behaviour.Behaviour) -> str:
     """The tree as ticked last: only the nodes that ran, with their statuses (unicode)."""
-    visited = {node.id: node.status for node in root.iterate() if node.status is not py_trees.common.Status.INVALID}
+    visited: dict[Any, py_trees.common.Status] = {
+        node.id: node.status for node in root.iterate() if node.status is not py_trees.common.Status.INVALID
+    }
     return py_trees.display.unicode_tree(root, show_only_visited=True, show_status=True, visited=visited)
 
 
