@@ -87,6 +87,12 @@ def build_parser() -> argparse.ArgumentParser:
     scenario.add_argument("--snapshots", action="store_true", help="print the tree whenever a decision changes")
     scenario.set_defaults(run=_run("app.scenario"))
 
+    tree = sub.add_parser("tree", help="render the decision layer offline")
+    tree.add_argument("--format", choices=["ascii", "unicode", "dot", "svg", "png"], default="unicode")
+    tree.add_argument("--out", help="write to this file (svg/png default: tree.FORMAT)")
+    tree.add_argument("--cell", default=str(DEFAULT_CELL))
+    tree.set_defaults(run=_run("app.tree_cmd"))
+
     bench = sub.add_parser("bench", help="benchmarks that print figures")
     bench.add_argument("what", choices=["refinery"])
     bench.add_argument("--cell", default=str(DEFAULT_CELL))

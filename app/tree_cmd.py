@@ -1,0 +1,44 @@
+"""`python -m app tree [--format ascii|unicode|dot|svg|png] [--out FILE]`: the whole decision
+layer, rendered offline (no robot, no ROS): the tree's constructors touch no port."""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from pathlib import Path
+
+import py_trees
+
+from app.images import InputError
+from modalities.cell import CellConfig
+from skills.clock import ManualClock
+from trees.root import create_root
+
+
+def main(args: argparse.Namespace) -> int:
+    cell = CellConfig.load(args.cell)
+    root = create_root(cell, ManualClock())
+    fmt = args.format
+    if fmt in ("ascii", "unicode"):
+        text = py_trees.display.ascii_tree(root) if fmt == "ascii" else py_trees.display.unicode_tree(root)
+        if args.out:
+            Path(args.out).write_text(text + "\n", encoding="utf-8")
+        else:
+            sys.stdout.write(text + "\n")
+        return 0
+    graph = py_trees.display.dot_tree(root)
+    if fmt == "dot":
+        text = graph.to_string()
+        if args.out:
+            Path(args.out).write_text(text, encoding="utf-8")
+        else:
+            sys.stdout.write(text)
+        return 0
+    if shutil.which("dot") is None:
+        raise InputError(f"--format {fmt} needs graphviz's 'dot' (Debian package graphviz); dot and ascii work without")
+    out = Path(args.out or f"tree.{fmt}")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_bytes(graph.create(format=fmt))
+    print(f"wrote {out}")
+    return 0

@@ -1,0 +1,93 @@
+"""The decision layer on the simulated cell: lifecycle, stop guard, flows' edge cases."""
+
+import dataclasses
+
+import numpy as np
+import py_trees
+import pytest
+
+from app.session import simulated_session
+from app.sim.cell import Point, Say, SimulatedOperator
+from app.sim.operator import PointingError
+from skills.snap.server import SnapStatus
+from trees.errors import TreeSetupError
+from trees.root import create_root
+
+
+def session(cell, script, hand="right"):
+    operator = SimulatedOperator(cell, hand, PointingError.exact(), script, np.random.default_rng(0))
+    return simulated_session(cell, operator)
+
+
+def said(s):
+    return [e.fields["text"] for e in s.events.of("said")]
+
+
+def test_the_tree_renders_without_any_port(cell):
+    text = py_trees.display.unicode_tree(create_root(cell))
+    for name in ("Stop guard", "Pick flow", "Place flow", "Give flow", "Repeat flow", "Idle"):
+        assert name in text
+
+
+def test_setup_without_ports_is_a_typed_error(cell):
+    with pytest.raises(TreeSetupError, match="ports"):
+        py_trees.trees.setup(create_root(cell), snap_servers={})
+
+
+def test_stop_during_selection_cancels_everything_within_one_tick(cell):
+    s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 5.0)])
+    s.run_until(0.35)  # selecting: the snap servers are collecting
+    assert any(srv.status is SnapStatus.ACTIVE for srv in s.ports.snap_servers.values())
+    s.ports.speaker.say("a long line nobody needs to hear any more, still queued behind the first one")
+    s.sim.hear("stop")
+    s.root.tick_once()  # one tick
+    assert all(srv.status is not SnapStatus.ACTIVE for srv in s.ports.snap_servers.values())
+    assert said(s)[-1] == cell.phrase("stopped")
+    assert len(s.ports.speaker.queue) <= 1  # only the stop phrase may wait for the voice
+    s.run_until(6.0)
+    assert s.sim.robot.history == []  # nothing picked after the stop
+
+
+def test_stop_during_the_pick_stops_the_robot_within_one_tick(cell):
+    s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0)])
+    s.run_until(2.5)
+    assert s.sim.robot.state.busy
+    s.sim.hear("cancel")  # a synonym
+    s.root.tick_once()
+    assert not s.sim.robot.state.busy and s.sim.robot.history[-1]["ok"] is False
+    s.run_until(8.0)
+    assert s.sim.world.objects["bb1"].state == "table"
+
+
+def test_holding_already_places_at_the_default_spot_first(cell):
+    s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(7.0, "pick"), Point(7.3, "sb2", 14.0)])
+    s.run_until(20.0)
+    skills = [(h["skill"], h["target"], h["ok"]) for h in s.sim.robot.history]
+    assert skills == [("pick", "bb1", True), ("place", "bb1", True), ("pick", "sb2", True)]
+    assert cell.phrase("holding_already", object="big bolt") in said(s)
+    x, y = cell.dialogue.default_place
+    assert s.sim.world.objects["bb1"].xy == pytest.approx((x, y))
+
+
+def test_confirmation_yes_picks_and_no_is_said(cell):
+    confirming = dataclasses.replace(cell, dialogue=dataclasses.replace(cell.dialogue, confirm=True))
+    s = session(confirming, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(2.5, "yes")])
+    s.run_until(8.0)
+    assert "Confirm?" in said(s) and s.sim.robot.history[0]["ok"] is True
+    s = session(confirming, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(2.5, "no")])
+    s.run_until(8.0)
+    assert s.sim.robot.history == []
+    assert said(s)[-1] == cell.phrase("failed", reason="the selection was not confirmed")
+
+
+def test_repeat_says_the_last_line_again(cell):
+    s = session(cell, [Say(0.0, "hello"), Say(1.0, "excuse me")])
+    s.run_until(2.0)
+    assert said(s)[-1] == said(s)[-2] == cell.phrase("not_understood", text="hello")
+
+
+def test_a_second_command_while_busy_is_logged_not_started(cell):
+    s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(2.0, "give")])
+    s.run_until(8.0)
+    assert [h["skill"] for h in s.sim.robot.history] == ["pick"]
+    assert any(e.fields.get("ignored") == "give" for e in s.events.of("decision"))

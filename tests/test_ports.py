@@ -1,0 +1,125 @@
+"""The robot and speaker ports' first implementations, and the simulated detector."""
+
+import shutil
+import wave
+
+import numpy as np
+import pytest
+
+from app.sim.detector import DetectorErrors, SimulatedDetector
+from app.sim.robot import Faults, SimulatedRobot, SkillDurations
+from app.sim.world import World
+from skills.clock import ManualClock
+from skills.events import EventLog
+from skills.robot import RobotFailure, SkillStatus
+from skills.speaker import ConsoleVoice, EspeakVoice, Speaker
+
+
+@pytest.fixture
+def rig(cell):
+    clock = ManualClock()
+    world = World(cell.objects, cell.areas)
+    robot = SimulatedRobot(world, clock, cell.robot.base_from_workplane, SkillDurations(2.0, 1.0, 1.5))
+    return clock, world, robot
+
+
+def base(cell, xy):
+    return tuple(cell.robot.base_from_workplane.apply([*xy, 0.0]).tolist())
+
+
+def run(clock, robot, seconds):
+    for _ in range(int(seconds * 10)):
+        clock.advance(0.1)
+        status = robot.poll()
+    return status
+
+
+def test_pick_place_give_move_objects_on_the_clock(cell, rig):
+    clock, world, robot = rig
+    robot.pick("bb1", base(cell, world.objects["bb1"].xy))
+    assert robot.state.busy and robot.poll() is SkillStatus.RUNNING
+    assert run(clock, robot, 1.9) is SkillStatus.RUNNING  # never blocks: polled until done
+    assert run(clock, robot, 0.2) is SkillStatus.SUCCEEDED
+    assert robot.state.holding == "bb1" and world.objects["bb1"].state == "held"
+    robot.place(base(cell, (0.12, 0.45)), "right_area")
+    assert run(clock, robot, 1.1) is SkillStatus.SUCCEEDED
+    assert world.area_of("bb1") == "right_area" and robot.state.holding is None
+    robot.give("sd1", base(cell, world.objects["sd1"].xy))  # fetch and hand over
+    assert run(clock, robot, 3.6) is SkillStatus.SUCCEEDED
+    assert world.objects["sd1"].state == "given" and robot.state.holding is None
+    assert [(h["skill"], h["target"], h["ok"]) for h in robot.history] == [
+        ("pick", "bb1", True), ("place", "bb1", True), ("give", "sd1", True)
+    ]  # fmt: skip
+
+
+def test_typed_failures(cell, rig):
+    clock, world, robot = rig
+    robot.place(base(cell, (0.1, 0.1)))
+    assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.NOT_HOLDING
+    robot.pick("ghost", base(cell, (0.7, 0.55)))  # nothing there
+    assert run(clock, robot, 2.1) is SkillStatus.FAILED and robot.failure is RobotFailure.GRASP_FAILED
+    robot.pick("far", (1.2, 0.0, 0.0))
+    assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.UNREACHABLE
+    robot.faults = Faults(grasp_fails={"bb2"})
+    robot.pick("bb2", base(cell, world.objects["bb2"].xy))
+    assert run(clock, robot, 2.1) is SkillStatus.FAILED and robot.failure is RobotFailure.GRASP_FAILED
+    assert world.objects["bb2"].state == "table"
+
+
+def test_stop_aborts_at_once_and_nothing_moves(cell, rig):
+    clock, world, robot = rig
+    robot.pick("bb1", base(cell, world.objects["bb1"].xy))
+    run(clock, robot, 1.0)
+    robot.stop()
+    assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.ABORTED
+    assert not robot.state.busy
+    run(clock, robot, 5.0)
+    assert world.objects["bb1"].state == "table" and robot.state.holding is None
+
+
+def test_speaker_queues_without_blocking_and_stop_silences():
+    clock = ManualClock()
+    events = EventLog(clock)
+    speaker = Speaker(ConsoleVoice(clock), events)
+    speaker.say("Point at the object.")
+    speaker.say("Snapped to object big bolt.")
+    assert [e.fields["text"] for e in events.of("said")] == ["Point at the object.", "Snapped to object big bolt."]
+    assert speaker.busy and len(speaker.queue) == 1  # the second waits for the first
+    clock.advance(5.0)
+    speaker.poll()
+    assert len(speaker.queue) == 0 and speaker.busy
+    speaker.say("one more")
+    speaker.stop()
+    assert not speaker.busy and not speaker.queue
+
+
+@pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="espeak-ng is not installed")
+def test_espeak_voice_writes_wav_files(tmp_path):
+    voice = EspeakVoice(wav_dir=tmp_path)
+    speaker = Speaker(voice, EventLog(ManualClock()))
+    speaker.say("Picked the big bolt.")
+    assert voice._process is not None
+    voice._process.wait(timeout=30)
+    with wave.open(str(tmp_path / "001.wav")) as w:
+        assert w.getnframes() / w.getframerate() > 0.5  # about a second of speech
+
+
+def test_simulated_detector_rates_are_seeded(cell):
+    world = World(cell.objects, cell.areas)
+
+    def detections(seed, errors):
+        d = SimulatedDetector(world, cell.robot.base_from_workplane, cell.board.size, list(cell.classes), errors,
+                              np.random.default_rng(seed))  # fmt: skip
+        return [d.detect(float(t)) for t in range(200)]
+
+    exact = detections(0, DetectorErrors())
+    assert all(len(frame) == len(cell.objects) for frame in exact)
+    noisy = DetectorErrors(noise_m=0.005, miss_rate=0.2, ghost_rate=0.3, misclass_rate=0.1)
+    a, b = detections(3, noisy), detections(3, noisy)
+    assert a == b  # seeded
+    seen = np.mean([sum(d.instance_id != "ghost" for d in f) for f in a]) / len(cell.objects)
+    ghosts = np.mean([any(d.instance_id == "ghost" for d in f) for f in a])
+    assert 0.7 < seen < 0.9 and 0.2 < ghosts < 0.4
+    truth = {o.id: o.class_id for o in cell.objects}
+    wrong = np.mean([d.class_id != truth[d.instance_id] for f in a for d in f if d.instance_id != "ghost"])
+    assert 0.03 < wrong < 0.2
