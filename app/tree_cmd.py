@@ -39,6 +39,7 @@ def main(args: argparse.Namespace) -> int:
         raise InputError(f"--format {fmt} needs graphviz's 'dot' (Debian package graphviz); dot and ascii work without")
     out = Path(args.out or f"tree.{fmt}")
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_bytes(graph.create(format=fmt))
+    data = graph.create(format=fmt)
+    out.write_bytes(data if isinstance(data, bytes) else data.encode())
     print(f"wrote {out}")
     return 0
