@@ -31,6 +31,15 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file (default: %(default)s)")
     demo.add_argument("--seed", type=int, default=1, help="seed of every random generator")
     demo.add_argument("--out", default="out/demo", help="folder for the pictures (default: %(default)s)")
+    demo.add_argument("--hand", choices=["right", "left"], default="right", help="the pointing hand")
+    demo.add_argument("--pointing", choices=["exact", "paper"], default="paper", help="the operator's pointing error")
+    demo.add_argument(
+        "--speed", choices=["fast", "realtime"], default="fast", help="simulated time: as fast as possible or real time"
+    )
+    demo.add_argument(
+        "--voice", action="store_true", help="speak through espeak-ng (WAV files when there is no sound device)"
+    )
+    demo.add_argument("--snapshots", action="store_true", help="print the whole tree with statuses at each decision")
     demo.set_defaults(run=_run("app.demo"))
 
     calibrate = sub.add_parser("calibrate", help="calibrate the workplane (ArUco markers or clicked corners)")

@@ -17,6 +17,7 @@ from app.sim.cell import SimulatedCell, SimulatedOperator
 from app.sim.detector import DetectorErrors
 from app.sim.robot import Faults
 from modalities.cell import CellConfig
+from modalities.workplane import Workplane
 from skills.clock import ManualClock
 from skills.events import EventLog
 from skills.snap.factory import create_servers
@@ -61,14 +62,16 @@ def simulated_session(
     detector_errors: DetectorErrors | None = None,
     faults: Faults | None = None,
     seed: int = 0,
+    workplane: Workplane | None = None,
 ) -> SimulatedSession:
     """The whole simulated cell with the decision layer set up on it."""
     py_trees.blackboard.Blackboard.clear()
     clock = ManualClock()
     events = EventLog(clock)
     sim = SimulatedCell(
-        cell, clock, events, operator, detector_errors=detector_errors, faults=faults, rng=np.random.default_rng(seed)
-    )
+        cell, clock, events, operator, detector_errors=detector_errors, faults=faults, rng=np.random.default_rng(seed),
+        workplane=workplane,
+    )  # fmt: skip
     servers = create_servers(cell, sim.inputs, clock, areas=sim.world.areas)
     speaker = Speaker(voice or ConsoleVoice(clock), events)
     ports = CellPorts(cell, clock, events, sim.utterances, sim.inputs, servers, sim.robot, speaker)

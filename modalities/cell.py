@@ -49,6 +49,7 @@ FEEDBACK_FIELDS: dict[str, frozenset[str]] = {
     "nothing_held": frozenset(),
     "failed": frozenset({"reason"}),
     "not_understood": frozenset({"text"}),
+    "busy": frozenset({"command"}),
     "nothing_to_repeat": frozenset(),
 }
 

@@ -91,3 +91,4 @@ def test_a_second_command_while_busy_is_logged_not_started(cell):
     s.run_until(8.0)
     assert [h["skill"] for h in s.sim.robot.history] == ["pick"]
     assert any(e.fields.get("ignored") == "give" for e in s.events.of("decision"))
+    assert cell.phrase("busy", command="pick") in said(s)

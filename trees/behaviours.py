@@ -98,7 +98,8 @@ class GatherInputs(CellBehaviour):
 
 class AcceptCommand(CellBehaviour):
     """When no task runs, a heard command becomes the task (with the class or area said with
-    it); anything else heard while idle is answered with "not understood". Always SUCCESS."""
+    it); anything else heard while idle is answered with "not understood"; a command heard
+    while busy is refused aloud (only "stop" interrupts). Always SUCCESS."""
 
     reads = ("/inputs/utterance",)
     writes = tuple(f"/task/{k}" for k in TASK_KEYS)
@@ -107,9 +108,11 @@ class AcceptCommand(CellBehaviour):
         u = self.bb.get("/inputs/utterance")
         if u is None or u.command == "stop":
             return Status.SUCCESS
-        if self.bb.get("/task/command") is not None:
-            if u.command is not None:
-                self.p.events.record("decision", ignored=u.text, busy_with=self.bb.get("/task/command"))
+        busy_with = self.bb.get("/task/command")
+        if busy_with is not None:
+            if u.command is not None:  # said, not silently dropped
+                self.p.events.record("decision", ignored=u.text, busy_with=busy_with)
+                self.p.speaker.say(self.p.cell.phrase("busy", command=busy_with))
             return Status.SUCCESS
         if u.command in COMMANDS:
             for key in TASK_KEYS:
@@ -203,8 +206,9 @@ class Say(CellBehaviour):
 class Prompt(CellBehaviour):
     """Asks for a target unless speech already named it.
 
-    Objects: with a class named ("pick the big bolt"): "Point at the object."; else by the
-    cell's ``dialogue.prompt``: the list of what is seen, or "Point at the object.".
+    Objects: with a class named ("pick the big bolt"): "Point at the object." unless exactly
+    one such object is seen; else by the cell's ``dialogue.prompt``: the list of what is
+    seen, or "Point at the object.".
     Areas: "Point at the place area." unless an area was named. Always SUCCESS."""
 
     reads = ("/task/group", "/task/area", "/inputs/detections")
@@ -215,10 +219,15 @@ class Prompt(CellBehaviour):
 
     def update(self) -> Status:
         cell = self.p.cell
+        group = self.bb.get("/task/group")
         if self.target is TargetType.AREA:
             if self.bb.get("/task/area") is None:
                 self.p.speaker.say(cell.phrase("point_at_area"))
-        elif self.bb.get("/task/group") is None and cell.dialogue.prompt == "list_objects":
+        elif group is not None:
+            wanted = _classes_of(self.p, group)
+            if sum(d.class_id in wanted for d in self.bb.get("/inputs/detections")) != 1:  # one: speech decides
+                self.p.speaker.say(cell.phrase("point_at_object"))
+        elif cell.dialogue.prompt == "list_objects":
             self.p.speaker.say(cell.phrase("i_see", **seen_objects(self)))
         else:
             self.p.speaker.say(cell.phrase("point_at_object"))

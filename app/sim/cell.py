@@ -88,7 +88,9 @@ class SimulatedCell:
         detector_errors: DetectorErrors | None = None,
         faults: Faults | None = None,
         rng: np.random.Generator | None = None,
+        workplane: Workplane | None = None,
     ) -> None:
+        """``workplane``: a calibrated one (default: the board's true corners)."""
         self.cell, self.clock, self.events, self.operator = cell, clock, events, operator
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.world = World(cell.objects if objects is None else objects, cell.areas if areas is None else areas)
