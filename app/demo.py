@@ -191,13 +191,38 @@ def print_summary(session: SimulatedSession) -> None:
 
 
 def picture(session: SimulatedSession, image: Any, workplane: Workplane) -> Any:
-    cell = session.cell
-    to_camera = cell.camera.camera_from_workplane
-    targets = [to_camera.apply([*o.at, 0.0]) for o in cell.objects]
-    out = draw_projection(image, workplane, cell.camera.intrinsics, targets_camera=targets)
-    for o in session.sim.world.objects.values():
-        if o.state == "table" and (o.xy != next(c.at for c in cell.objects if c.id == o.id)):
-            u, v = (round(c) for c in cell.camera.intrinsics.project(to_camera.apply([*o.xy, 0.0])))
-            cv2.circle(out, (u, v), 8, (40, 160, 40), -1, cv2.LINE_AA)
-            cv2.putText(out, o.id, (u + 10, v - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (20, 90, 20), 1, cv2.LINE_AA)
-    return out
+    """The board as the camera saw it at calibration, with the place areas, where each object
+    started (cross) and ended (dot, with an arrow when it moved), and what was handed over."""
+    cell, world = session.cell, session.sim.world
+    k, to_camera = cell.camera.intrinsics, cell.camera.camera_from_workplane
+
+    def px(xy: tuple[float, float]) -> tuple[int, int]:
+        u, v = k.project(to_camera.apply([xy[0], xy[1], 0.0]))
+        return round(float(u)), round(float(v))
+
+    out = draw_projection(image, workplane, k)
+    for area in world.areas.values():
+        (cx, cy), (w, h) = area.center, area.size
+        corners = [px((cx + sx * w / 2, cy + sy * h / 2)) for sx, sy in ((-1, -1), (-1, 1), (1, 1), (1, -1))]
+        cv2.polylines(out, [np.array(corners, dtype=np.int32)], True, (200, 120, 30), 2, cv2.LINE_AA)
+        cv2.putText(out, area.id, (corners[1][0] + 4, corners[1][1] + 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
+                    (200, 120, 30), 1, cv2.LINE_AA)  # fmt: skip
+    start = {o.id: o.at for o in cell.objects}
+    for o in world.objects.values():
+        a = px(start[o.id])
+        cv2.drawMarker(out, a, (0, 0, 0), cv2.MARKER_CROSS, 12, 2, cv2.LINE_AA)
+        label = o.id if o.state != "given" else f"{o.id} (given)"
+        cv2.putText(out, label, (a[0] + 6, a[1] + 14), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (60, 60, 60), 1, cv2.LINE_AA)
+        if o.state == "table" and o.xy != start[o.id]:
+            b = px(o.xy)
+            cv2.arrowedLine(out, a, b, (40, 160, 40), 2, cv2.LINE_AA, tipLength=0.06)
+            cv2.circle(out, b, 6, (40, 160, 40), -1, cv2.LINE_AA)
+    # crop to the board and enlarge: the camera sees much more than the board
+    board = np.array([px((float(x), float(y))) for x, y, _ in cell.board.corners_workplane])
+    (u0, v0), (u1, v1) = board.min(axis=0) - 40, board.max(axis=0) + 40
+    v0 = max(v0 - 40, 0)
+    crop = out[max(v0, 0) : min(v1, out.shape[0]), max(u0, 0) : min(u1, out.shape[1])]
+    crop = np.asarray(cv2.resize(crop, None, fx=1.6, fy=1.6, interpolation=cv2.INTER_CUBIC), dtype=np.uint8)
+    cv2.putText(crop, "+ start    -> moved by the robot    boxes: place areas", (12, 26), cv2.FONT_HERSHEY_SIMPLEX,
+                0.65, (255, 255, 255), 1, cv2.LINE_AA)  # fmt: skip
+    return crop

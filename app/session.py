@@ -74,7 +74,7 @@ def simulated_session(
     )  # fmt: skip
     servers = create_servers(cell, sim.inputs, clock, areas=sim.world.areas)
     speaker = Speaker(voice or ConsoleVoice(clock), events)
-    ports = CellPorts(cell, clock, events, sim.utterances, sim.inputs, servers, sim.robot, speaker)
+    ports = CellPorts(cell, clock, events, sim.utterances, sim.inputs, servers, sim.robot, speaker, sim.world.areas)
     init_blackboard()
     snap_blackboard("session")
     root = create_root(cell, clock)

@@ -27,6 +27,7 @@ from typing import Any
 import py_trees
 from py_trees.common import Access, Status
 
+from skills.placement import free_spot
 from skills.robot import SkillStatus
 from skills.snap.goal import SnapResult, TargetType
 from trees.errors import TreeSetupError
@@ -370,12 +371,13 @@ class RobotSkill(CellBehaviour):
     """Runs one robot skill: starts it on ``initialise``, polls it in ``update``, stops the
     robot in ``terminate`` when interrupted.
 
-    pick: ``/task/object``; place: ``/task/place`` (or the default spot with ``default``);
+    pick: ``/task/object``; place: a free spot of the area ``/task/place`` (or the default
+    spot with ``default``);
     give: the held object, else ``/task/object`` (fetched first).
     SUCCESS/FAILURE: the skill's outcome (the reason goes to ``/task/failure``); RUNNING: moving.
     """
 
-    reads = ("/task/object", "/task/place", "/inputs/robot")
+    reads = ("/task/object", "/task/place", "/inputs/robot", "/inputs/detections")
     writes = ("/task/failure",)
 
     def __init__(self, skill: str, *, default: bool = False) -> None:
@@ -396,7 +398,15 @@ class RobotSkill(CellBehaviour):
                 robot.place((xyz[0], xyz[1], xyz[2]), None)
             else:
                 place: SnapResult = self.bb.get("/task/place")
-                robot.place(place.p_base, place.target_id)
+                area = (p.areas if p.areas is not None else p.cell.areas).get(place.target_id)
+                p_base = place.p_base
+                if area is not None:  # a free spot of the area, not its centre (a pile)
+                    to_wp = p.cell.robot.base_from_workplane.inverse()
+                    occupied = [tuple(to_wp.apply(d.p_base)[:2]) for d in self.bb.get("/inputs/detections")]
+                    x, y = free_spot(area, occupied)
+                    xyz = p.cell.robot.base_from_workplane.apply([x, y, 0.0]).tolist()
+                    p_base = (xyz[0], xyz[1], xyz[2])
+                robot.place(p_base, place.target_id)
         else:
             state = self.bb.get("/inputs/robot")
             if state is not None and state.holding is not None:

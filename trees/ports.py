@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from modalities.cell import CellConfig
+from modalities.cell import CellConfig, PlaceArea
 from modalities.speech import UtteranceQueue
 from skills.clock import Clock
 from skills.events import EventLog
@@ -30,3 +30,4 @@ class CellPorts:
     snap_servers: Mapping[str, SnapServerPort]
     robot: RobotPort
     speaker: Speaker
+    areas: Mapping[str, PlaceArea] | None = None  # the place areas in use (None: the cell's)

@@ -1,0 +1,29 @@
+"""Where in a place area to put an object down: the free spot farthest from what lies there."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+from modalities.cell import PlaceArea
+
+
+def free_spot(area: PlaceArea, occupied: Iterable[tuple[float, float]], margin_m: float = 0.03) -> tuple[float, float]:
+    """A point of ``area`` (workplane x, y) as far as possible from the ``occupied`` points
+    inside or near it, keeping ``margin_m`` from its edges; the centre when it is empty."""
+    near = [
+        p for p in occupied if abs(p[0] - area.center[0]) <= area.size[0] and abs(p[1] - area.center[1]) <= area.size[1]
+    ]
+    if not near:
+        return area.center
+    half_x, half_y = max(area.size[0] / 2 - margin_m, 0.0), max(area.size[1] / 2 - margin_m, 0.0)
+    steps = 7
+    best, best_d = area.center, -1.0
+    for i in range(steps):
+        for j in range(steps):
+            x = area.center[0] - half_x + 2 * half_x * i / (steps - 1)
+            y = area.center[1] - half_y + 2 * half_y * j / (steps - 1)
+            d = min(math.dist((x, y), p) for p in near) - 1e-6 * math.dist((x, y), area.center)  # ties: central
+            if d > best_d:
+                best, best_d = (x, y), d
+    return best
