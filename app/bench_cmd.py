@@ -10,6 +10,8 @@ from modalities.cell import CellConfig
 
 
 def main(args: argparse.Namespace) -> int:
+    if args.what == "scenarios":
+        return scenarios(args)
     cell = CellConfig.load(args.cell)
     if not args.json:
         print(
@@ -29,5 +31,28 @@ def main(args: argparse.Namespace) -> int:
     print(
         f"  speedup                 {result['speedup']:8.1f} x"
         f"   (results agree within {result['agreement_m'] * 1000:.3f} mm)"
+    )
+    return 0
+
+
+def scenarios(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from app.bench.scenario_bench import run_all
+
+    folder = Path(args.folder)
+    result = run_all(folder)
+    if args.json:
+        print_json(result)
+        return 0
+    print(f"scenarios of {folder}, simulated time vs wall time (goal: {result['goal_speedup']:.0f}x real time):")
+    for r in result["scenarios"]:
+        status = "passed" if r["passed"] else "FAILED"
+        print(
+            f"  {r['scenario']:24s} {r['simulated_s']:6.1f} s in {r['wall_s']:6.3f} s  {r['speedup']:6.0f}x  {status}"
+        )
+    print(
+        f"  all: {result['simulated_s']:.0f} s in {result['wall_s']:.2f} s, {result['speedup']:.0f}x "
+        f"(slowest {result['slowest_speedup']:.0f}x)"
     )
     return 0

@@ -103,7 +103,12 @@ def build_parser() -> argparse.ArgumentParser:
     tree.set_defaults(run=_run("app.tree_cmd"))
 
     bench = sub.add_parser("bench", help="benchmarks that print figures")
-    bench.add_argument("what", choices=["refinery"])
+    bench.add_argument("what", choices=["refinery", "scenarios"])
+    bench.add_argument(
+        "--folder",
+        default=str(Path(__file__).resolve().parent.parent / "tests" / "scenarios"),
+        help="scenarios: the folder of scenario files",
+    )
     bench.add_argument("--cell", default=str(DEFAULT_CELL))
     bench.add_argument("--frames", type=int, default=3000)
     bench.add_argument("--json", action="store_true", help="print JSON")

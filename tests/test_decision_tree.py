@@ -92,3 +92,15 @@ def test_a_second_command_while_busy_is_logged_not_started(cell):
     assert [h["skill"] for h in s.sim.robot.history] == ["pick"]
     assert any(e.fields.get("ignored") == "give" for e in s.events.of("decision"))
     assert cell.phrase("busy", command="pick") in said(s)
+
+
+def test_data_gathering_copies_the_inputs_to_the_blackboard(cell):
+    s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 3.0)])
+    s.run_until(1.0)
+    bb = py_trees.blackboard.Client(name="test")
+    for key in ("/inputs/gestures", "/inputs/detections", "/inputs/robot"):
+        bb.register_key(key=key, access=py_trees.common.Access.READ)
+    gestures = bb.get("/inputs/gestures")
+    assert set(gestures) == {"right"} and abs(gestures["right"].xy[0] - 0.25) < 0.01
+    assert {d.instance_id for d in bb.get("/inputs/detections")} == {o.id for o in cell.objects}
+    assert bb.get("/inputs/robot").holding is None

@@ -9,6 +9,7 @@ key                   meaning
 /inputs/utterance     the utterance heard this tick (consumed once), or None
 /inputs/detections    the filtered detections, latest
 /inputs/robot         the robot's :class:`~skills.robot.RobotState`, latest
+/inputs/gestures      arm -> the newest :class:`~modalities.refinery.GesturePoint` (fresh ones)
 /task/command         the command being carried out (pick, place, give, repeat) or None
 /task/group           a class or group named with the command, or None
 /task/area            an area named with the command, or None
@@ -73,24 +74,35 @@ class CellBehaviour(py_trees.behaviour.Behaviour):
 def init_blackboard() -> py_trees.blackboard.Client:
     """Every key of the decision layer, set to its empty value."""
     client = py_trees.blackboard.Client(name="init")
-    for key in ("/inputs/utterance", "/inputs/detections", "/inputs/robot", *(f"/task/{k}" for k in TASK_KEYS)):
+    empty: dict[str, Any] = {"/inputs/detections": [], "/inputs/gestures": {}}
+    for key in (
+        "/inputs/utterance",
+        "/inputs/detections",
+        "/inputs/robot",
+        "/inputs/gestures",
+        *(f"/task/{k}" for k in TASK_KEYS),
+    ):
         client.register_key(key=key, access=Access.WRITE)
-        client.set(key, [] if key == "/inputs/detections" else None)
+        client.set(key, empty.get(key))
     return client
 
 
 # -- data gathering ----------------------------------------------------------------------------
 class GatherInputs(CellBehaviour):
     """Copies the ports' latest values to the blackboard: the next utterance (consumed once),
-    the filtered detections and the robot's state. Always SUCCESS."""
+    the filtered detections, the fresh gesture points and the robot's state. Always SUCCESS."""
 
-    writes = ("/inputs/utterance", "/inputs/detections", "/inputs/robot")
+    writes = ("/inputs/utterance", "/inputs/detections", "/inputs/robot", "/inputs/gestures")
 
     def update(self) -> Status:
         p = self.p
         heard = p.utterances.pop()
         self.bb.set("/inputs/utterance", None if heard is None else heard[1])
-        self.bb.set("/inputs/detections", p.inputs.detections(p.clock()))
+        now = p.clock()
+        self.bb.set("/inputs/detections", p.inputs.detections(now))
+        stale = p.cell.gesture.stale_after_s
+        fresh = {arm: g for arm, g in p.inputs.latest_gestures().items() if now - g.stamp <= stale}
+        self.bb.set("/inputs/gestures", fresh)
         p.robot.poll()
         self.bb.set("/inputs/robot", p.robot.state)
         self.feedback_message = f"heard: {heard[1].text!r}" if heard else ""

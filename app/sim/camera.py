@@ -33,6 +33,7 @@ _LIMBS = (
 )
 _TORSO_RADIUS_M = 0.16
 _JOINT_PATCH_M = 0.015
+_TABLE_CACHE: dict[tuple[object, bytes, float], NDArray[np.generic]] = {}
 
 
 @dataclass
@@ -61,6 +62,14 @@ class SimulatedCamera:
             depth = -origin_z / ray_z
         depth[~(depth > 0)] = np.nan
         return depth
+
+    def table_image(self) -> DepthImage:
+        """A fresh copy of the 16-bit depth image of the empty table (rendered once per camera)."""
+        key = (self.intrinsics, self.camera_from_workplane.as_matrix().tobytes(), self.depth_scale_m)
+        cached = _TABLE_CACHE.get(key)
+        if cached is None:
+            cached = _TABLE_CACHE.setdefault(key, self.render_depth().data)
+        return DepthImage(cached.copy(), self.depth_scale_m)
 
     def render_depth(
         self,

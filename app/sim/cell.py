@@ -96,7 +96,7 @@ class SimulatedCell:
         self.world = World(cell.objects if objects is None else objects, cell.areas if areas is None else areas)
         mount = cell.camera
         self.camera = SimulatedCamera(mount.intrinsics, mount.camera_from_workplane, mount.depth_scale_m)
-        self.depth = self.camera.render_depth()  # the table; joints are patched in per frame
+        self.depth = self.camera.table_image()  # joints are patched in per frame
         self.workplane = Workplane.from_corners(
             mount.camera_from_workplane.apply(cell.board.corners_workplane),
             source="simulation",

@@ -55,6 +55,11 @@ class SnapInputs:
         with self._lock:
             return [p for p in self._gestures if p.stamp > stamp and p.arm in wanted]
 
+    def latest_gestures(self) -> dict[str, GesturePoint]:
+        """The newest gesture point of each arm."""
+        with self._lock:
+            return {p.arm: p for p in self._gestures}
+
     def detections(self, now: float) -> list[Detection]:
         """The filtered detections at time ``now``."""
         with self._lock:
