@@ -6,10 +6,30 @@ from __future__ import annotations
 import math
 
 from skills.snap.goal import SnapFailure, SnapGoal, SnapResult, TargetType
-from skills.snap.strategy import GestureWindow, SnapContext, SnapStrategy
+from skills.snap.strategy import GestureWindow, SnapContext, SnapStrategy, StableGesture
 
 
-class GestureToObject(SnapStrategy):
+class GestureStrategy(SnapStrategy):
+    """A strategy that waits for a stable window of gesture samples (the paper's test)."""
+
+    def __init__(self, context: SnapContext) -> None:
+        super().__init__(context)
+        self.window = GestureWindow(context.params)
+
+    def reset(self, goal: SnapGoal, now: float) -> None:
+        self.goal = goal
+        self.window.reset(now)
+        self.feedback = self.window.feedback()
+
+    def stable(self) -> StableGesture | None:
+        """The stable window once there is one; until then the feedback says how it goes."""
+        stable = self.window.update(self.context.inputs)
+        if stable is None:
+            self.feedback = self.window.feedback()
+        return stable
+
+
+class GestureToObject(GestureStrategy):
     """The detected object nearest (in the board plane) to the stable gesture mean.
 
     The goal's group limits the candidates. With no candidate at all it fails at once ("I see
@@ -21,21 +41,11 @@ class GestureToObject(SnapStrategy):
 
     name = "gesture_object"
 
-    def __init__(self, context: SnapContext) -> None:
-        super().__init__(context)
-        self.window = GestureWindow(context.params)
-
-    def reset(self, goal: SnapGoal, now: float) -> None:
-        self.goal = goal
-        self.window.reset(now)
-        self.feedback = self.window.feedback()
-
     def step(self, now: float) -> SnapResult | SnapFailure | None:
         assert self.goal is not None, "step() before reset()"
         ctx = self.context
-        stable = self.window.update(ctx.inputs)
+        stable = self.stable()
         if stable is None:
-            self.feedback = self.window.feedback()
             return None
         candidates = ctx.inputs.detections(now)
         group = self.goal.group
@@ -66,7 +76,7 @@ class GestureToObject(SnapStrategy):
         )
 
 
-class GestureToArea(SnapStrategy):
+class GestureToArea(GestureStrategy):
     """The place area containing the stable gesture mean; when it is outside every area, the
     area whose centre is nearest (``fallback`` set, confidence halved).
 
@@ -76,22 +86,12 @@ class GestureToArea(SnapStrategy):
 
     name = "gesture_area"
 
-    def __init__(self, context: SnapContext) -> None:
-        super().__init__(context)
-        self.window = GestureWindow(context.params)
-
-    def reset(self, goal: SnapGoal, now: float) -> None:
-        self.goal = goal
-        self.window.reset(now)
-        self.feedback = self.window.feedback()
-
     def step(self, now: float) -> SnapResult | SnapFailure | None:
         ctx = self.context
         if not ctx.areas:
             return SnapFailure("there are no place areas")
-        stable = self.window.update(ctx.inputs)
+        stable = self.stable()
         if stable is None:
-            self.feedback = self.window.feedback()
             return None
         inside = [a for a in ctx.areas.values() if a.contains(stable.mean)]
         by_distance = sorted(inside or ctx.areas.values(), key=lambda a: math.dist(a.center, stable.mean))
