@@ -96,6 +96,17 @@ def build_parser() -> argparse.ArgumentParser:
     scenario.add_argument("--snapshots", action="store_true", help="print the tree whenever a decision changes")
     scenario.set_defaults(run=_run("app.scenario"))
 
+    evaluate = sub.add_parser("evaluate", help="the paper's protocols P1-P4 on the simulated cell, with a report")
+    evaluate.add_argument("protocol", choices=["p1", "p2", "p3", "p4", "all", "fit"])
+    evaluate.add_argument("--hand", choices=["right", "left", "both"], default="both")
+    evaluate.add_argument("--seed", type=int, default=0)
+    evaluate.add_argument("--out", default="out/evaluation", help="report folder (default: %(default)s)")
+    evaluate.add_argument("--runs", type=int, default=4, help="P4: runs of each task flow per hand")
+    evaluate.add_argument("--candidates", type=int, default=600, help="fit: candidates of the random search")
+    evaluate.add_argument("--cell", default=str(DEFAULT_CELL))
+    evaluate.add_argument("--json", action="store_true", help="print the figures as JSON")
+    evaluate.set_defaults(run=_run("app.evaluate_cmd"))
+
     tree = sub.add_parser("tree", help="render the decision layer offline")
     tree.add_argument("--format", choices=["ascii", "unicode", "dot", "svg", "png"], default="unicode")
     tree.add_argument("--out", help="write to this file (svg/png default: tree.FORMAT)")

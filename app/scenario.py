@@ -89,6 +89,7 @@ def _pointing(op: Section, hand: str, dominant: str) -> PointingError:
     if isinstance(raw, dict):
         p = op.section("pointing")
         error = PointingError(bias_m=p.number("bias_m", 0.0), noise_m=p.number("noise_m", 0.0, min=0.0))
+        # bias_m: a constant overshoot along the pointing direction; noise_m: per frame
         p.done()
         return error
     raise op.error("pointing", "exact, paper, or {bias_m: metres, noise_m: metres}", raw)

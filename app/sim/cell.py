@@ -59,6 +59,7 @@ class SimulatedOperator:
         self.script = sorted(script, key=lambda a: a.at)
         self.rng = rng
         self._said = 0
+        self._gesture: tuple[Point, np.ndarray] | None = None
 
     def due_utterances(self, now: float) -> list[str]:
         says = [a for a in self.script if isinstance(a, Say)]
@@ -69,8 +70,14 @@ class SimulatedOperator:
     def pointing_at(self, now: float) -> str | tuple[float, float] | None:
         for a in self.script:
             if isinstance(a, Point) and a.at <= now < a.at + a.duration:
+                if self._gesture is None or self._gesture[0] is not a:  # a new gesture
+                    self._gesture = (a, self.error.gesture_offset(self.rng))
                 return a.target
         return None
+
+    @property
+    def gesture_offset(self) -> np.ndarray | None:
+        return None if self._gesture is None else self._gesture[1]
 
 
 class SimulatedCell:
@@ -133,7 +140,11 @@ class SimulatedCell:
         if target is None and self._resting:
             return  # arms at rest give the refinery nothing but dropped samples: skip the camera
         self._resting = target is None
-        aim = None if target is None else op.error.aim(op.body, op.hand, self.position_of(target), self.rng)
+        aim = (
+            None
+            if target is None
+            else op.error.aim(op.body, op.hand, self.position_of(target), self.rng, op.gesture_offset)
+        )
         joints = skeleton(op.body, {} if aim is None else {op.hand: aim})
         pose = self.camera.keypoints(joints, self.layout, noise_px=KEYPOINT_NOISE_PX, rng=self.rng)
         used = {name: p for name, p in joints.items() if name in _RAY_JOINTS}

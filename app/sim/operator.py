@@ -57,15 +57,25 @@ def skeleton(body: OperatorBody, pointing: dict[str, ArrayLike] | None = None) -
 class PointingError:
     """How far the operator's pointing is off the intended spot, on the board.
 
-    ``overshoot``: fraction of the shoulder-to-target distance (on the board) added along the
-    pointing direction; ``lateral_m``: sideways offset, positive to the operator's right for
-    the right hand and mirrored for the left; ``noise_m``: per-frame wrist jitter (metres).
+    The error is a bias field plus noise (the paper: "mostly bias, not noise"). For a target at
+    horizontal distance d from the pointing shoulder, in the direction u (on the board):
+
+    - along u: ``bias_m + overshoot * (d - reference_m)`` (far targets overshoot more, near
+      ones less or even short);
+    - across u: ``lateral_m`` towards the operator's right for the right hand, mirrored for
+      the left (the hands' offsets mirror each other);
+    - once per pointing gesture: a random offset of ``gesture_sd_m`` per axis (no two
+      gestures at the same target land on the same spot);
+    - every frame: noise of ``noise_m`` per axis, moving the wrist on its ray, so the refinery
+      sees noisy joints and its buffer averages them.
     """
 
+    bias_m: float = 0.0
     overshoot: float = 0.0
     lateral_m: float = 0.0
+    gesture_sd_m: float = 0.0
     noise_m: float = 0.0
-    bias_m: float = 0.0  # a constant overshoot along the pointing direction
+    reference_m: float = 0.6
 
     @staticmethod
     def exact() -> PointingError:
@@ -73,16 +83,11 @@ class PointingError:
 
     @staticmethod
     def paper(hand: str, dominant: str = "right") -> PointingError:
-        """A first model of the paper's figures (mostly bias: far targets overshoot; the
-        non-dominant hand about twice as far off, mirrored). The evaluation issue fits it."""
-        if hand == dominant:
-            return PointingError(overshoot=0.05, lateral_m=0.01, noise_m=0.004)
-        return PointingError(overshoot=0.10, lateral_m=0.025, noise_m=0.006)
+        """The model fitted to the paper's figures (``python -m app evaluate fit``)."""
+        return PAPER_FIT["dominant" if hand == dominant else "other"]
 
-    def aim(
-        self, body: OperatorBody, arm: str, target_xy: tuple[float, float], rng: np.random.Generator | None
-    ) -> FloatArray:
-        """The board point (3,) the arm actually points at, one frame."""
+    def bias(self, body: OperatorBody, arm: str, target_xy: tuple[float, float]) -> FloatArray:
+        """The systematic offset (2,) on the board for this arm and target."""
         shoulder = skeleton(body)[f"{arm}_shoulder"][:2]
         t = np.asarray(target_xy, dtype=np.float64)
         along = t - shoulder
@@ -91,7 +96,35 @@ class PointingError:
         right_of_operator = np.array([along[1], -along[0]])  # the pointing direction turned clockwise
         if arm == "left":
             right_of_operator = -right_of_operator
-        p = t + (self.overshoot * distance + self.bias_m) * along + self.lateral_m * right_of_operator
+        along_m = self.bias_m + self.overshoot * (distance - self.reference_m)
+        offset: FloatArray = along_m * along + self.lateral_m * right_of_operator
+        return offset
+
+    def gesture_offset(self, rng: np.random.Generator | None) -> FloatArray:
+        """The random part of one gesture (2,), drawn when it starts."""
+        if not self.gesture_sd_m or rng is None:
+            return np.zeros(2)
+        return rng.normal(0.0, self.gesture_sd_m, 2)
+
+    def aim(
+        self,
+        body: OperatorBody,
+        arm: str,
+        target_xy: tuple[float, float],
+        rng: np.random.Generator | None,
+        gesture_offset: FloatArray | None = None,
+    ) -> FloatArray:
+        """The board point (3,) the arm actually points at, one frame."""
+        p = np.asarray(target_xy, dtype=np.float64) + self.bias(body, arm, target_xy)
+        if gesture_offset is not None:
+            p = p + gesture_offset
         if self.noise_m and rng is not None:
             p = p + rng.normal(0.0, self.noise_m, 2)
         return np.array([p[0], p[1], 0.0])
+
+
+# Fitted by `python -m app evaluate fit` (app/evaluate/fit.py) to the paper's P1 and P3 figures.
+PAPER_FIT = {
+    "dominant": PointingError(bias_m=0.0, overshoot=0.195, lateral_m=-0.020, gesture_sd_m=0.0135, noise_m=0.008),
+    "other": PointingError(bias_m=0.052, overshoot=0.143, lateral_m=-0.021, gesture_sd_m=0.0114, noise_m=0.008),
+}

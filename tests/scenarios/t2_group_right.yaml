@@ -1,3 +1,4 @@
+# The paper's T2: the operator names the group (with the command, or after the prompt) and points at the bolt.
 name: T2 group first, right hand
 seed: 2
 operator: {hand: right, pointing: exact}
@@ -36,16 +37,12 @@ world:
     size: [0.2, 0.2]
 script:
 - {at: 0.0, say: pick the big bolt}
-- at: 0.5
-  point: [0.35, 0.225]
-  for: 2.0
+- {at: 0.5, point: bb2, for: 2.0}
 - {at: 7.0, say: place}
 - {at: 7.5, point: big_area, for: 2.0}
 - {at: 13.0, say: pick}
 - {at: 13.3, say: small bolt}
-- at: 13.5
-  point: [0.45, 0.255]
-  for: 2.0
+- {at: 13.5, point: sb3, for: 2.0}
 - {at: 20.0, say: place it in the small area}
 until: 26.0
 expect:

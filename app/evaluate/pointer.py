@@ -1,0 +1,65 @@
+"""A simulated operator pointing through the whole gesturing pipeline: joints with the
+pointing error -> keypoints and depth from the simulated camera -> the real refinery."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from app.sim.camera import SimulatedCamera
+from app.sim.operator import PointingError, skeleton
+from modalities.cell import CellConfig
+from modalities.keypoints import layout
+from modalities.refinery import GesturePoint, GesturingRefinery
+from modalities.workplane import Workplane
+
+FPS = 30.0
+KEYPOINT_NOISE_PX = 1.0
+DEPTH_NOISE_M = 0.002
+
+
+class Pointer:
+    def __init__(self, cell: CellConfig, workplane: Workplane, rng: np.random.Generator) -> None:
+        m = cell.camera
+        self.cell = cell
+        self.camera = SimulatedCamera(m.intrinsics, m.camera_from_workplane, m.depth_scale_m)
+        self.depth = self.camera.table_image()
+        self.refinery = GesturingRefinery(workplane, m.intrinsics, cell.gesture, cell.robot.base_from_workplane)
+        self.rng = rng
+        self.layout = layout("openpose18")
+        self.t = 0.0
+        self._joints = {f"{arm}_{j}" for arm in ("right", "left") for j in ("shoulder", "elbow", "wrist")}
+
+    def gesture(
+        self,
+        hand: str,
+        target: tuple[float, float],
+        error: PointingError,
+        points: int,
+        until: Callable[[GesturePoint], bool] | None = None,
+    ) -> list[GesturePoint]:
+        """One gesture at ``target`` until the refinery has given ``points`` gesture points, or
+        until ``until`` says a point was enough (a selection was made)."""
+        self.t += 1.0  # the arm rests between gestures: the buffer goes stale
+        offset = error.gesture_offset(self.rng)
+        out: list[GesturePoint] = []
+        for _ in range(points + 10 * self.cell.gesture.buffer_size):
+            self.t += 1 / FPS
+            aim = error.aim(self.cell.operator, hand, target, self.rng, offset)
+            joints = skeleton(self.cell.operator, {hand: aim})
+            pose = self.camera.keypoints(joints, self.layout, noise_px=KEYPOINT_NOISE_PX, rng=self.rng)
+            used = {k: v for k, v in joints.items() if k in self._joints}
+            saved = self.camera.patch_joints(self.depth, used, DEPTH_NOISE_M, self.rng)
+            try:
+                frames = self.refinery.process(self.t, [pose], self.depth)
+            finally:
+                self.camera.restore(self.depth, saved)
+            for f in frames:
+                if hand in f.points:
+                    out.append(f.points[hand])
+                    if until is not None and until(f.points[hand]):
+                        return out
+            if len(out) >= points:
+                break
+        return out

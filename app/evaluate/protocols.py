@@ -1,0 +1,225 @@
+"""The protocols P1-P4 of the paper, run on the simulated cell with the real refinery,
+strategies and tree. Each returns plain figures (dicts) that the report and ``--json`` use."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from app.evaluate.layouts import P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM, p2_bolts, p3_tiles
+from app.evaluate.pointer import Pointer
+from app.scenario import load_scenario, run
+from app.sim.camera import SimulatedCamera
+from app.sim.detector import DetectorErrors
+from app.sim.operator import PointingError
+from modalities.calibration import corners_from_aruco, corners_from_pixels
+from modalities.cell import CellConfig, PlaceArea
+from modalities.detection import Detection, DetectionFilter
+from modalities.refinery import GesturePoint
+from modalities.workplane import Workplane
+from skills.snap.gesture import GestureToArea, GestureToObject
+from skills.snap.goal import SnapGoal, SnapResult, TargetType
+from skills.snap.inputs import SnapInputs
+from skills.snap.strategy import SnapContext
+
+Progress = Callable[[str], None]
+ROOT = Path(__file__).resolve().parent.parent.parent
+
+
+def workplanes(cell: CellConfig, rng: np.random.Generator) -> dict[str, Workplane]:
+    """The two workplane definitions of the paper, from the simulated camera's images: ArUco
+    markers (with depth) and four clicked corners (a pixel's rounding off, on the depth)."""
+    m = cell.camera
+    camera = SimulatedCamera(m.intrinsics, m.camera_from_workplane, m.depth_scale_m)
+    images = [camera.render_board(cell.board, blur_px=0.8, noise=3.0, rng=rng) for _ in range(3)]
+    depth = camera.render_depth(noise_m=0.002, rng=rng)
+    aruco = corners_from_aruco(images, m.intrinsics, depths=[depth], ids=cell.board.marker_ids,
+                               marker_size_m=cell.board.marker_size_m).corners_camera  # fmt: skip
+    truth_px = m.intrinsics.project(m.camera_from_workplane.apply(cell.board.corners_workplane))
+    clicked_px = np.rint(truth_px + rng.uniform(-1.0, 1.0, truth_px.shape))  # a careful click
+    clicked = corners_from_pixels(clicked_px, depth, m.intrinsics)
+    return {
+        "aruco": Workplane.from_corners(aruco, source="aruco_depth", camera_frame=m.frame),
+        "clicked": Workplane.from_corners(clicked, source="corners", camera_frame=m.frame),
+    }
+
+
+def p1(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generator, planes: dict[str, Workplane],
+       progress: Progress, samples: int = 100) -> dict[str, Any]:  # fmt: skip
+    """Ten targets, ``samples`` gesture points each, per workplane definition; the error in the
+    camera frame (3-D, against the true target) and in the workplane frame (z = 0)."""
+    out: dict[str, Any] = {"definitions": {}, "targets": []}
+    camera_from_true = cell.camera.camera_from_workplane
+    seed = int(rng.integers(2**32))
+    for name, plane in planes.items():
+        # the same gestures for both definitions (common random numbers): they differ only
+        # by the workplane
+        pointer = Pointer(cell, plane, np.random.default_rng(seed))
+        per_target = []
+        for k, target in enumerate(P1_TARGETS):
+            progress(f"P1 {hand} {name} target {k + 1}/{len(P1_TARGETS)}")
+            points = pointer.gesture(hand, target, error, samples)
+            truth_cam = camera_from_true.apply([target[0], target[1], 0.0])
+            cam = np.array([math.dist(p.p_camera, truth_cam) for p in points])
+            wp = np.array([math.dist(p.p_workplane[:2], target) for p in points])
+            mean_xy = np.mean([p.p_workplane[:2] for p in points], axis=0)
+            per_target.append({"target": list(target), "camera_cm": _stats(cam), "workplane_cm": _stats(wp),
+                               "mean_point": [round(float(v), 4) for v in mean_xy]})  # fmt: skip
+        out["definitions"][name] = {
+            "camera": {
+                "mean_cm": _mean(per_target, "camera_cm", "mean"),
+                "std_cm": _mean(per_target, "camera_cm", "std"),
+            },
+            "workplane": {
+                "mean_cm": _mean(per_target, "workplane_cm", "mean"),
+                "std_cm": _mean(per_target, "workplane_cm", "std"),
+            },
+        }
+        if name == "aruco":
+            out["targets"] = per_target
+    aruco = out["definitions"]["aruco"]["camera"]
+    out["mean_cm"], out["std_cm"] = aruco["mean_cm"], aruco["std_cm"]
+    defs = out["definitions"]
+    out["workplane_minus_camera_cm"] = round(defs["aruco"]["workplane"]["mean_cm"] - aruco["mean_cm"], 3)
+    out["aruco_minus_clicked_cm"] = round(aruco["mean_cm"] - defs["clicked"]["camera"]["mean_cm"], 3)
+    return out
+
+
+def _stats(errors_m: np.ndarray) -> dict[str, float]:
+    return {"mean": round(float(errors_m.mean()) * 100, 3), "std": round(float(errors_m.std()) * 100, 3)}
+
+
+def _mean(rows: list[dict[str, Any]], key: str, stat: str) -> float:
+    return round(float(np.mean([r[key][stat] for r in rows])), 3)
+
+
+def _context(cell: CellConfig, inputs: SnapInputs, areas: dict[str, PlaceArea]) -> SnapContext:
+    return SnapContext(inputs, cell.snap, cell.classes, cell.groups, areas, cell.robot.base_from_workplane)
+
+
+def _select(pointer: Pointer, strategy: GestureToObject | GestureToArea, inputs: SnapInputs, hand: str,
+            target: tuple[float, float], error: PointingError, goal: SnapGoal,
+            before: Callable[[float], None] | None = None) -> SnapResult | None:  # fmt: skip
+    """One selection: the operator points until the strategy answers (at most 3 s)."""
+    answer: list[SnapResult | None] = []
+    started = [False]
+
+    def step(point: GesturePoint) -> bool:
+        if not started[0]:
+            strategy.reset(goal, point.stamp - 1e-6)
+            started[0] = True
+        inputs.add_gesture(point)
+        if before is not None:
+            before(point.stamp)
+        outcome = strategy.step(point.stamp)
+        if outcome is None:
+            return False
+        answer.append(outcome if isinstance(outcome, SnapResult) else None)
+        return True
+
+    pointer.gesture(hand, target, error, 3 * 30, until=step)
+    return answer[0] if answer else None
+
+
+def p2(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generator, plane: Workplane,
+       progress: Progress, selections: int = 10) -> dict[str, Any]:  # fmt: skip
+    """Four bolts in a square of side l; ``selections`` per bolt and side; success = the
+    snapped bolt is the one pointed at."""
+    pointer = Pointer(cell, plane, rng)
+    to_base = cell.robot.base_from_workplane
+    rates: dict[str, dict[str, float]] = {}
+    for side_cm in P2_SIDES_CM:
+        bolts = p2_bolts(side_cm / 100)
+        inputs = SnapInputs(DetectionFilter(cell.detection))
+        strategy = GestureToObject(_context(cell, inputs, {}))
+        dets = [(bid, tuple(to_base.apply([x, y, 0.0]).tolist())) for bid, (x, y) in bolts.items()]
+
+        def detect(now: float, dets: list[Any] = dets, inputs: SnapInputs = inputs) -> None:
+            inputs.set_detections([Detection("big_bolt", bid, p, 0.9, now) for bid, p in dets])
+
+        rates[str(side_cm)] = {}
+        for bolt, at in bolts.items():
+            progress(f"P2 {hand} l={side_cm} cm {bolt}")
+            ok = 0
+            for _ in range(selections):
+                result = _select(pointer, strategy, inputs, hand, at, error, SnapGoal(TargetType.OBJECT), detect)
+                ok += result is not None and result.target_id == bolt
+            rates[str(side_cm)][bolt] = ok / selections
+    small = [s for s in ("10", "8", "6", "4", "2")]
+    overall = {b: round(float(np.mean([rates[s][b] for s in small])), 3) for b in ("B1", "B2", "B3", "B4")}
+    return {"rates": rates, "small_spacing_rates": overall}
+
+
+def p3(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generator, plane: Workplane,
+       progress: Progress, gestures: int = 10) -> dict[str, Any]:  # fmt: skip
+    """Square areas of side l tiling the board, all present; ``gestures`` at each area;
+    success = the area pointed at is selected (the nearest-centre fallback counted)."""
+    pointer = Pointer(cell, plane, rng)
+    out: dict[str, Any] = {"rates": {}, "fallback": {}, "maps": {}, "offsets_cm": {}}
+    for side_cm in P3_SIDES_CM:
+        tiles = p3_tiles(side_cm / 100)
+        areas = {a.id: a for a in tiles}
+        inputs = SnapInputs()
+        strategy = GestureToArea(_context(cell, inputs, areas))
+        ok = fallbacks = total = 0
+        cells: list[dict[str, Any]] = []
+        offsets = []
+        for k, area in enumerate(tiles):
+            progress(f"P3 {hand} l={side_cm} cm area {k + 1}/{len(tiles)}")
+            hits = 0
+            for _ in range(gestures):
+                result = _select(pointer, strategy, inputs, hand, area.center, error, SnapGoal(TargetType.AREA))
+                total += 1
+                if result is None:
+                    continue
+                fallbacks += result.fallback
+                hits += result.target_id == area.id
+                mean = np.mean(result.samples, axis=0)
+                offsets.append([float(mean[0] - area.center[0]), float(mean[1] - area.center[1])])
+            ok += hits
+            cells.append({"center": list(area.center), "rate": hits / gestures})
+        key = str(side_cm)
+        out["rates"][key] = round(ok / total, 4)
+        out["fallback"][key] = round(fallbacks / total, 4)
+        out["maps"][key] = cells
+        out["offsets_cm"][key] = np.round(np.mean(offsets, axis=0) * 100, 2).tolist() if offsets else None
+    return out
+
+
+P4_ERRORS = DetectorErrors(noise_m=0.003, miss_rate=0.02, ghost_rate=0.02, misclass_rate=0.03)
+
+
+def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int = 0) -> dict[str, Any]:
+    """T1, T2 and T3 with the paper's pointing and a detector making ghosts and
+    misclassifications; success rates of the picks, and of the places and gives."""
+    counts = {"pick": [0, 0], "place": [0, 0], "give": [0, 0]}
+    per_flow: dict[str, dict[str, float]] = {}
+    for flow in ("t1_sort", "t2_group", "t3_give"):
+        flow_counts = {"pick": [0, 0], "place": [0, 0], "give": [0, 0]}
+        for r in range(runs):
+            progress(f"P4 {hand} {flow} run {r + 1}/{runs}")
+            scenario = load_scenario(ROOT / "tests" / "scenarios" / f"{flow}_{hand}.yaml")
+            scenario = dataclasses.replace(
+                scenario, seed=seed * 100 + r, pointing=PointingError.paper(hand, cell.operator.handedness),
+                detector=P4_ERRORS,
+            )  # fmt: skip
+            result = run(scenario)
+            for e in result["expectations"]:
+                if "skill" in e and (e.get("target") or e.get("area")):
+                    for c in (flow_counts, counts):
+                        c[e["skill"]][0] += e["ok"]
+                        c[e["skill"]][1] += 1
+        per_flow[flow] = {k: round(v[0] / v[1], 3) for k, v in flow_counts.items() if v[1]}
+    place_give = [counts["place"][0] + counts["give"][0], counts["place"][1] + counts["give"][1]]
+    return {
+        "pick": round(counts["pick"][0] / counts["pick"][1], 3) if counts["pick"][1] else None,
+        "place_and_give": round(place_give[0] / place_give[1], 3) if place_give[1] else None,
+        "flows": per_flow,
+        "runs": runs,
+        "detector_errors": dataclasses.asdict(P4_ERRORS),
+    }

@@ -1,0 +1,236 @@
+"""The evaluation report: Markdown tables with the paper's figure beside ours, and plots."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Rectangle
+
+from app.evaluate import paper
+from app.evaluate.layouts import BOARD, P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM
+
+COLOURS = {"right": "#c0392b", "left": "#2471a3"}
+
+
+def write(results: dict[str, Any], out: Path, model: dict[str, Any]) -> list[Path]:
+    """Writes ``report.md`` and the plots into ``out``; returns the files written."""
+    out.mkdir(parents=True, exist_ok=True)
+    files: list[Path] = []
+    lines = ["# Evaluation on the simulated cell, beside the paper", ""]
+    lines += [f"Seed {results['seed']}; hands: {', '.join(results['hands'])}. Every protocol runs the simulated "
+              "camera, the real refinery and the real snap strategies (P4: the whole decision layer).", ""]  # fmt: skip
+    lines += _model_section(model)
+    if "p1" in results:
+        lines += _p1(results["p1"])
+        files += [_plot_p1_errors(results["p1"], out), _plot_p1_offsets(results["p1"], out)]
+    if "p2" in results:
+        lines += _p2(results["p2"])
+        files.append(_plot_p2(results["p2"], out))
+    if "p3" in results:
+        lines += _p3(results["p3"])
+        files.append(_plot_p3(results["p3"], out))
+    if "p4" in results:
+        lines += _p4(results["p4"])
+        files.append(_plot_p4(results["p4"], out))
+    report = out / "report.md"
+    report.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return [report, *files]
+
+
+def _model_section(model: dict[str, Any]) -> list[str]:
+    lines = ["## The pointing error model", "",
+             "A bias field plus noise (app/sim/operator.py, `PointingError`): along the pointing direction "
+             "`bias + overshoot * (d - 0.6 m)` (d: the target's distance from the shoulder on the board), across it "
+             "`lateral` (mirrored between the hands), a random offset per gesture, per-frame noise moving the wrist. "
+             "Fitted per hand by `python -m app evaluate fit`.", "",
+             "| hand | bias (cm) | overshoot (cm/m) | lateral (cm) | per gesture (cm) | per frame (cm) |",
+             "|---|---|---|---|---|---|"]  # fmt: skip
+    for hand, e in model.items():
+        lines.append(f"| {hand} | {e['bias_m'] * 100:.1f} | {e['overshoot'] * 100:.1f} | {e['lateral_m'] * 100:.1f} | "
+                     f"{e['gesture_sd_m'] * 100:.1f} | {e['noise_m'] * 100:.1f} |")  # fmt: skip
+    return [*lines, ""]
+
+
+def _range(r: tuple[float, float], pct: bool = False) -> str:
+    return f"{r[0] * 100:.1f}-{r[1] * 100:.1f} %" if pct else f"{r[0]:.1f}-{r[1]:.1f}"
+
+
+def _p1(p1: dict[str, Any]) -> list[str]:
+    lines = ["## P1: accuracy (10 targets, 100 samples each)", "",
+             "| figure | hand | paper | ours |", "|---|---|---|---|"]  # fmt: skip
+    for hand, r in p1.items():
+        d = r["definitions"]
+        lines += [
+            f"| mean error, camera frame (ArUco workplane), cm | {hand} | {_range(paper.P1_MEAN_CM[hand])} | "
+            f"{r['mean_cm']:.2f} |",
+            f"| mean error, camera frame (clicked corners), cm | {hand} | {_range(paper.P1_MEAN_CM[hand])} | "
+            f"{d['clicked']['camera']['mean_cm']:.2f} |",
+            f"| std of error, cm | {hand} | ~{paper.P1_STD_CM} | {r['std_cm']:.2f} |",
+            f"| workplane frame minus camera frame, cm | {hand} | ~{paper.P1_WORKPLANE_MINUS_CAMERA_CM} | "
+            f"{r['workplane_minus_camera_cm']:+.2f} |",
+            f"| ArUco minus clicked corners, cm | {hand} | < {paper.P1_ARUCO_VS_CLICKED_CM} apart | "
+            f"{r['aruco_minus_clicked_cm']:+.2f} |",
+        ]  # fmt: skip
+    lines += ["", "![P1 error per target](p1_error_per_target.png)", "",
+              "![P1 offsets over the board](p1_offsets.png)", ""]  # fmt: skip
+    return lines
+
+
+def _p2(p2: dict[str, Any]) -> list[str]:
+    lines = ["## P2: pick flow (four bolts in a square of side l, 10 selections per bolt and side)", "",
+             "| bolt | hand | paper, l in {10, 8, 6, 4, 2} cm | ours | ours, l >= 20 cm (paper 100 %) |",
+             "|---|---|---|---|---|"]  # fmt: skip
+    for hand, r in p2.items():
+        for bolt in ("B1", "B2", "B3", "B4"):
+            ref = paper.P2[hand][bolt]
+            large = np.mean([r["rates"][s][bolt] for s in ("40", "30", "20")])
+            ref_text = f"{ref * 100:.0f} %" if ref is not None else "not given (overshoot helps)"
+            lines.append(f"| {bolt} | {hand} | {ref_text} | {r['small_spacing_rates'][bolt] * 100:.0f} % | "
+                         f"{large * 100:.0f} % |")  # fmt: skip
+    return [*lines, "", "B1, B2: the row nearer the camera (the overshoot's side); B1, B3 on the operator's right.",
+            "", "![P2 success vs spacing](p2_success.png)", ""]  # fmt: skip
+
+
+def _p3(p3: dict[str, Any]) -> list[str]:
+    lines = ["## P3: place flow (areas of side l tiling the board, 10 gestures each)", "",
+             "| area side | hand | paper | ours | nearest-centre fallbacks | mean offset (x, y) cm |",
+             "|---|---|---|---|---|---|"]  # fmt: skip
+    for hand, r in p3.items():
+        for side in ("20", "10", "5"):
+            off = r["offsets_cm"][side]
+            ours, ref = r["rates"][side] * 100, paper.P3[hand][side] * 100
+            lines.append(f"| {side} cm | {hand} | {ref:.1f} % | {ours:.1f} % | "
+                         f"{r['fallback'][side] * 100:.1f} % | ({off[0]:+.1f}, {off[1]:+.1f}) |")  # fmt: skip
+    return [*lines, "", "The paper moved three areas over the board; here every area of the tiling is present at "
+            "once, a stricter test (an error in any direction picks a neighbour).", "",
+            "![P3 success maps](p3_maps.png)", ""]  # fmt: skip
+
+
+def _p4(p4: dict[str, Any]) -> list[str]:
+    lines = ["## P4: integration task flows (T1, T2, T3; the detector with ghosts and misclassifications)", "",
+             "| success | hand | paper | ours | T1 | T2 | T3 |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for hand, r in p4.items():
+        f = r["flows"]
+        lines.append(
+            f"| pick | {hand} | {_range(paper.P4[hand]['pick'], True)} | {r['pick'] * 100:.1f} % | "
+            f"{f['t1_sort'].get('pick', 0) * 100:.0f} % | {f['t2_group'].get('pick', 0) * 100:.0f} % | - |"
+        )
+        lines.append(
+            f"| place and give | {hand} | {_range(paper.P4[hand]['place_and_give'], True)} | "
+            f"{r['place_and_give'] * 100:.1f} % | {f['t1_sort'].get('place', 0) * 100:.0f} % | "
+            f"{f['t2_group'].get('place', 0) * 100:.0f} % | {f['t3_give'].get('give', 0) * 100:.0f} % |"
+        )
+    errors = next(iter(p4.values()))["detector_errors"]
+    return [*lines, "", f"Detector errors: {errors}; {next(iter(p4.values()))['runs']} runs of each flow per hand.",
+            "", "![P4 success](p4_success.png)", ""]  # fmt: skip
+
+
+def _plot_p1_errors(p1: dict[str, Any], out: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(9, 4))
+    n = len(P1_TARGETS)
+    for k, (hand, r) in enumerate(p1.items()):
+        means = [t["camera_cm"]["mean"] for t in r["targets"]]
+        stds = [t["camera_cm"]["std"] for t in r["targets"]]
+        x = np.arange(n) + (k - 0.5) * 0.38
+        ax.bar(x, means, 0.36, yerr=stds, capsize=3, color=COLOURS[hand], label=f"{hand} hand (ours)")
+        lo, hi = paper.P1_MEAN_CM[hand]
+        ax.axhspan(lo, hi, color=COLOURS[hand], alpha=0.15, label=f"paper's mean, {hand}")
+    ax.set_xticks(range(n), [f"T{i + 1}\n({x:.2f}, {y:.2f})" for i, (x, y) in enumerate(P1_TARGETS)], fontsize=7)
+    ax.set_ylabel("error, camera frame (cm)")
+    ax.set_title("P1: pointing error per target (bars: mean, whiskers: std over 100 samples)")
+    ax.legend(fontsize=8, ncol=2)
+    return _save(fig, out / "p1_error_per_target.png")
+
+
+def _plot_p1_offsets(p1: dict[str, Any], out: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(7, 5.5))
+    ax.add_patch(Rectangle((0, 0), *BOARD, fill=False, lw=1.5))
+    for hand, r in p1.items():
+        for t in r["targets"]:
+            (x, y), (mx, my) = t["target"], t["mean_point"]
+            ax.annotate("", (mx, my), (x, y), arrowprops={"arrowstyle": "->", "color": COLOURS[hand], "lw": 1.6})
+        ax.plot([], [], color=COLOURS[hand], label=f"{hand} hand: target -> mean gestured point")
+    xs, ys = zip(*P1_TARGETS, strict=True)
+    ax.plot(xs, ys, "k+", ms=10, label="targets")
+    ax.text(0.40, 0.66, "operator's side", ha="center")
+    ax.text(0.40, -0.06, "camera's side", ha="center")
+    ax.set_xlim(-0.05, 0.85)
+    ax.set_ylim(-0.1, 0.72)
+    ax.set_aspect("equal")
+    ax.set_xlabel("workplane x (m)")
+    ax.set_ylabel("workplane y (m)")
+    ax.set_title("P1: where the gestures land (mostly bias: overshoot, hands mirrored)")
+    ax.legend(fontsize=8, loc="upper right")
+    return _save(fig, out / "p1_offsets.png")
+
+
+def _plot_p2(p2: dict[str, Any], out: Path) -> Path:
+    fig, axes = plt.subplots(1, len(p2), figsize=(5.5 * len(p2), 4), squeeze=False)
+    for ax, (hand, r) in zip(axes[0], p2.items(), strict=True):
+        for bolt, style in zip(("B1", "B2", "B3", "B4"), ("o-", "s-", "^--", "v--"), strict=True):
+            ax.plot(P2_SIDES_CM, [r["rates"][str(s)][bolt] * 100 for s in P2_SIDES_CM], style, label=bolt)
+            ref = paper.P2[hand][bolt]
+            if ref is not None:
+                ax.axhline(ref * 100, ls=":", color=ax.lines[-1].get_color(), label=f"{bolt} paper (l <= 10)")
+        ax.invert_xaxis()
+        ax.set_xlabel("square side l (cm)")
+        ax.set_ylabel("success (%)")
+        ax.set_ylim(-5, 105)
+        ax.set_title(f"P2, {hand} hand")
+        ax.legend(fontsize=7)
+    return _save(fig, out / "p2_success.png")
+
+
+def _plot_p3(p3: dict[str, Any], out: Path) -> Path:
+    hands = list(p3)
+    fig, axes = plt.subplots(len(hands), len(P3_SIDES_CM), figsize=(4.2 * len(P3_SIDES_CM), 3.4 * len(hands)),
+                             squeeze=False)  # fmt: skip
+    for row, hand in enumerate(hands):
+        for col, side_cm in enumerate(P3_SIDES_CM):
+            ax = axes[row][col]
+            side = side_cm / 100
+            for c in p3[hand]["maps"][str(side_cm)]:
+                (x, y), rate = c["center"], c["rate"]
+                ax.add_patch(
+                    Rectangle((x - side / 2, y - side / 2), side, side, color=plt.cm.RdYlGn(rate), ec="white", lw=0.3)
+                )
+            ax.set_xlim(0, BOARD[0])
+            ax.set_ylim(0, BOARD[1])
+            ax.set_aspect("equal")
+            ax.set_title(f"{hand}, l = {side_cm} cm: {p3[hand]['rates'][str(side_cm)] * 100:.0f} % "
+                         f"(paper {paper.P3[hand][str(side_cm)] * 100:.0f} %)", fontsize=9)  # fmt: skip
+            ax.tick_params(labelsize=7)
+    sm = plt.cm.ScalarMappable(cmap=plt.cm.RdYlGn)
+    fig.colorbar(sm, ax=axes, label="success rate per area", shrink=0.7)
+    fig.suptitle("P3: area selection success over the board (operator at the top, camera at the bottom)")
+    return _save(fig, out / "p3_maps.png", tight=False)
+
+
+def _plot_p4(p4: dict[str, Any], out: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(7, 4))
+    labels = [(h, k) for h in p4 for k in ("pick", "place_and_give")]
+    for i, (hand, key) in enumerate(labels):
+        ax.bar(i, p4[hand][key] * 100, color=COLOURS[hand], alpha=0.9)
+        lo, hi = paper.P4[hand][key]
+        ax.plot([i - 0.4, i + 0.4], [lo * 100, lo * 100], "k-", lw=1)
+        ax.plot([i - 0.4, i + 0.4], [hi * 100, hi * 100], "k-", lw=1)
+        ax.fill_between([i - 0.4, i + 0.4], lo * 100, hi * 100, color="k", alpha=0.12)
+    ax.set_xticks(range(len(labels)), [f"{h}\n{k.replace('_', ' ')}" for h, k in labels])
+    ax.set_ylabel("success (%)")
+    ax.set_ylim(0, 105)
+    ax.set_title("P4: task flow success (bars: ours; grey bands: the paper's range)")
+    return _save(fig, out / "p4_success.png")
+
+
+def _save(fig: Any, path: Path, tight: bool = True) -> Path:
+    if tight:
+        fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

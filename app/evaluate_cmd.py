@@ -1,0 +1,126 @@
+"""`python -m app evaluate p1|p2|p3|p4|all|fit [--hand right|left|both] [--seed N] [--out DIR] [--json]`."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from app.cli import print_json
+from app.evaluate import protocols
+from app.evaluate.layouts import P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM, p3_tiles
+from app.sim.operator import PointingError
+from modalities.cell import CellConfig
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr (it stays quiet when stderr is not a terminal, except
+    for the line that ends each protocol)."""
+
+    def __init__(self, total: int) -> None:
+        self.total, self.done, self.start = max(total, 1), 0, time.perf_counter()
+        self.tty = sys.stderr.isatty()
+
+    def __call__(self, label: str) -> None:
+        self.done += 1
+        if self.tty:
+            filled = int(30 * self.done / self.total)
+            elapsed = time.perf_counter() - self.start
+            sys.stderr.write(f"\r[{'#' * filled}{'.' * (30 - filled)}] {100 * self.done / self.total:3.0f}% "
+                             f"{elapsed:5.0f} s  {label:40.40s}")  # fmt: skip
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.tty:
+            sys.stderr.write("\n")
+        print(f"evaluation done in {time.perf_counter() - self.start:.1f} s", file=sys.stderr)
+
+
+def steps(which: list[str], hands: list[str], runs: int) -> int:
+    per_hand = {
+        "p1": 2 * len(P1_TARGETS),
+        "p2": len(P2_SIDES_CM) * 4,
+        "p3": sum(len(p3_tiles(s / 100)) for s in P3_SIDES_CM),
+        "p4": 3 * runs,
+    }
+    return sum(per_hand[w] for w in which) * len(hands)
+
+
+def main(args: argparse.Namespace) -> int:
+    cell = CellConfig.load(args.cell)
+    hands = ["right", "left"] if args.hand == "both" else [args.hand]
+    if args.protocol == "fit":
+        return fit(cell, hands, args)
+    which = ["p1", "p2", "p3", "p4"] if args.protocol == "all" else [args.protocol]
+    rng = np.random.default_rng(args.seed)
+    bar = ProgressBar(steps(which, hands, args.runs))
+    planes = protocols.workplanes(cell, rng)
+    results: dict[str, Any] = {"seed": args.seed, "hands": hands}
+    for name in which:
+        results[name] = {}
+        for hand in hands:
+            error = PointingError.paper(hand, cell.operator.handedness)
+            if name == "p1":
+                results[name][hand] = protocols.p1(cell, hand, error, rng, planes, bar)
+            elif name == "p2":
+                results[name][hand] = protocols.p2(cell, hand, error, rng, planes["aruco"], bar)
+            elif name == "p3":
+                results[name][hand] = protocols.p3(cell, hand, error, rng, planes["aruco"], bar)
+            else:
+                results[name][hand] = protocols.p4(cell, hand, bar, runs=args.runs, seed=args.seed)
+    bar.close()
+    from app.evaluate import report
+
+    model = {h: dataclasses.asdict(PointingError.paper(h, cell.operator.handedness)) for h in hands}
+    files = report.write(results, Path(args.out), model)
+    if args.json:
+        print_json(summary(results))
+    else:
+        print(f"report: {files[0]}")
+        for f in files[1:]:
+            print(f"plot:   {f}")
+    return 0
+
+
+def summary(results: dict[str, Any]) -> dict[str, Any]:
+    """The figures of ``--json``: rates in 0..1, errors in cm."""
+    out: dict[str, Any] = {}
+    for hand, r in results.get("p1", {}).items():
+        out.setdefault("p1", {})[hand] = {
+            "mean_cm": r["mean_cm"], "std_cm": r["std_cm"],
+            "clicked_mean_cm": r["definitions"]["clicked"]["camera"]["mean_cm"],
+            "workplane_mean_cm": r["definitions"]["aruco"]["workplane"]["mean_cm"],
+        }  # fmt: skip
+    for hand, r in results.get("p2", {}).items():
+        out.setdefault("p2", {})[hand] = {"small_spacing": r["small_spacing_rates"], "by_side_cm": r["rates"]}
+    for hand, r in results.get("p3", {}).items():
+        out.setdefault("p3", {})[hand] = dict(r["rates"])
+    for hand, r in results.get("p4", {}).items():
+        out.setdefault("p4", {})[hand] = {"pick": r["pick"], "place_and_give": r["place_and_give"], "flows": r["flows"]}
+    return out
+
+
+def fit(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> int:
+    from app.evaluate.fit import fit as run_fit
+
+    results = {}
+    for hand in hands:
+        print(f"fitting the {hand} hand ({args.candidates} candidates) ...", file=sys.stderr, flush=True)
+        error, figures = run_fit(cell, hand, candidates=args.candidates, seed=args.seed)
+        results[hand] = {"error": dataclasses.asdict(error), "surrogate": figures}
+    if args.json:
+        print_json(results)
+    else:
+        for hand, r in results.items():
+            e, f = r["error"], r["surrogate"]
+            print(f"{hand}: PointingError(" + ", ".join(f"{k}={v:.4f}" for k, v in e.items()) + ")")
+            print(
+                f"   surrogate: P1 mean {f['p1_mean_cm']:.2f} cm; P3 10 cm {f['p3']['10'] * 100:.0f} %, "
+                f"5 cm {f['p3']['5'] * 100:.0f} %; P2 " + ", ".join(f"{b} {v * 100:.0f} %" for b, v in f["p2"].items())
+            )
+    return 0

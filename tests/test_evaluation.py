@@ -1,0 +1,73 @@
+"""The evaluation protocols and the pointing model's fit, on small runs."""
+
+import numpy as np
+import pytest
+
+from app.evaluate import protocols
+from app.evaluate.fit import fit, loss, surrogate
+from app.evaluate.report import write
+from app.evaluate_cmd import summary
+from app.sim.operator import PointingError
+
+
+@pytest.fixture(scope="module")
+def planes(cell):
+    return protocols.workplanes(cell, np.random.default_rng(0))
+
+
+def quiet(_label):
+    return None
+
+
+def test_both_workplane_definitions_are_close_to_the_truth(cell, planes):
+    truth = cell.camera.camera_from_workplane.apply(cell.board.corners_workplane)
+    for plane in planes.values():
+        assert np.linalg.norm(plane.corners_camera - truth, axis=1).max() < 0.006
+
+
+def test_p1_with_exact_pointing_measures_only_the_pipeline(cell, planes):
+    r = protocols.p1(cell, "right", PointingError.exact(), np.random.default_rng(1), planes, quiet, samples=10)
+    assert r["mean_cm"] < 0.3 and r["std_cm"] < 0.3
+    assert abs(r["aruco_minus_clicked_cm"]) < 0.2
+    assert len(r["targets"]) == 10
+
+
+def test_p1_sees_the_bias_of_the_paper_model(cell, planes):
+    import dataclasses
+
+    error = dataclasses.replace(PointingError.paper("left"), gesture_sd_m=0.0, noise_m=0.0)
+    r = protocols.p1(cell, "left", error, np.random.default_rng(1), planes, quiet, samples=10)
+    expected = np.mean([np.linalg.norm(error.bias(cell.operator, "left", t)) * 100 for t in protocols.P1_TARGETS])
+    assert r["mean_cm"] == pytest.approx(expected, abs=0.2)
+
+
+def test_p2_and_p3_with_exact_pointing_succeed(cell, planes):
+    r2 = protocols.p2(
+        cell, "right", PointingError.exact(), np.random.default_rng(2), planes["aruco"], quiet, selections=1
+    )
+    for side in ("40", "20", "10", "4"):
+        assert r2["rates"][side] == {"B1": 1.0, "B2": 1.0, "B3": 1.0, "B4": 1.0}
+    r3 = protocols.p3(cell, "left", PointingError.exact(), np.random.default_rng(3), planes["aruco"], quiet, gestures=1)
+    assert r3["rates"]["20"] == 1.0 and r3["rates"]["10"] == 1.0 and r3["rates"]["5"] > 0.95
+    results = {"seed": 0, "hands": ["right"], "p2": {"right": r2}, "p3": {"left": r3}}
+    s = summary(results)
+    assert set(s["p3"]["left"]) == {"20", "10", "5"} and 0 <= s["p3"]["left"]["5"] <= 1
+    assert set(s["p2"]["right"]["small_spacing"]) == {"B1", "B2", "B3", "B4"}
+
+
+def test_report_writes_markdown_with_the_papers_figures_and_plots(cell, planes, tmp_path):
+    r1 = protocols.p1(cell, "right", PointingError.paper("right"), np.random.default_rng(1), planes, quiet, samples=5)
+    results = {"seed": 0, "hands": ["right"], "p1": {"right": r1}}
+    files = write(results, tmp_path, {"right": PointingError.paper("right").__dict__})
+    text = (tmp_path / "report.md").read_text()
+    assert "3.0-3.3" in text and f"{r1['mean_cm']:.2f}" in text
+    assert {f.name for f in files} >= {"report.md", "p1_error_per_target.png", "p1_offsets.png"}
+    assert all(f.stat().st_size > 1000 for f in files)
+
+
+def test_surrogate_and_fit(cell):
+    exact = surrogate(cell, "right", PointingError.exact(), np.random.default_rng(0), n=10)
+    assert exact["p1_mean_cm"] < 0.01 and exact["p3"]["5"] == 1.0 and exact["p2_large"] == 1.0
+    error, figures = fit(cell, "right", candidates=10, seed=0)
+    assert figures["loss"] == pytest.approx(loss(figures, "right"))
+    assert error.noise_m > 0 and 0 <= error.gesture_sd_m <= 0.05
