@@ -69,5 +69,5 @@ def test_surrogate_and_fit(cell):
     exact = surrogate(cell, "right", PointingError.exact(), np.random.default_rng(0), n=10)
     assert exact["p1_mean_cm"] < 0.01 and exact["p3"]["5"] == 1.0 and exact["p2_large"] == 1.0
     error, figures = fit(cell, "right", candidates=10, seed=0)
-    assert figures["loss"] == pytest.approx(loss(figures, "right"))
+    assert figures["loss"] == pytest.approx(loss(figures, "right", error))
     assert error.noise_m > 0 and 0 <= error.gesture_sd_m <= 0.05

@@ -4,10 +4,11 @@
 ``lateral_m``) and the spread (``gesture_sd_m``; the per-frame ``noise_m`` is set so that the
 buffered points spread about 0.5 cm, the paper's P1 standard deviation) that best reproduce
 the paper's P1 mean error, P3 success rates (20, 10 and 5 cm areas) and P2 success rates
-(the bolts the paper reports for small spacings, and 100 % for l >= 20 cm). It uses a fast surrogate of the pipeline (the gestured mean is the
-target plus the bias field plus the gesture's random offset; the rendering and refinery add
-about a millimetre, see P1 with the exact operator), seeded; the protocols then check the fit
-through the whole pipeline. The result is copied into ``app/sim/operator.py`` (``PAPER_FIT``).
+(the bolts the paper reports for small spacings, and 100 % for l >= 20 cm). It uses a fast
+surrogate of the pipeline (the gestured mean is the target plus the bias field plus the
+gesture's random offset; the rendering and refinery add about a millimetre, see P1 with the
+exact operator), seeded; the protocols then check the fit through the whole pipeline. The
+result is copied into ``app/sim/operator.py`` (``PAPER_FIT``).
 """
 
 from __future__ import annotations
@@ -60,11 +61,13 @@ def surrogate(
             "p2_large": float(np.mean(large))}  # fmt: skip
 
 
-def loss(result: dict[str, Any], hand: str) -> float:
+def loss(result: dict[str, Any], hand: str, error: PointingError | None = None) -> float:
     lo, hi = paper.P1_MEAN_CM[hand]
-    terms = [((result["p1_mean_cm"] - (lo + hi) / 2) / 0.2) ** 2]
+    terms = [((result["p1_mean_cm"] - (lo + hi) / 2) / 0.1) ** 2]
     terms += [((result["p3"][k] - paper.P3[hand][k]) / 0.05) ** 2 for k in ("20", "10", "5")]
     terms += [((result["p2_large"] - paper.P2_LARGE_SPACING) / 0.03) ** 2]
+    if error is not None:  # the paper: "mostly bias, not noise": a prior on the spread per gesture
+        terms.append((error.gesture_sd_m / 0.015) ** 2)
     terms += [((result["p2"][b] - v) / 0.1) ** 2 for b, v in paper.P2[hand].items() if v is not None]
     return float(sum(terms))
 
@@ -84,7 +87,7 @@ def fit(cell: CellConfig, hand: str, candidates: int = 600, seed: int = 0) -> tu
             noise_m=NOISE_M,
         )
         result = surrogate(cell, hand, error, np.random.default_rng(seed + 1))
-        value = loss(result, hand)
+        value = loss(result, hand, error)
         if best is None or value < best[0]:
             best = (value, error, result)
     assert best is not None
@@ -98,7 +101,7 @@ def fit(cell: CellConfig, hand: str, candidates: int = 600, seed: int = 0) -> tu
             gesture_sd_m=max(0.001, e.gesture_sd_m + float(rng.normal(0, 0.003))),
         )
         result = surrogate(cell, hand, error, np.random.default_rng(seed + 1))
-        value = loss(result, hand)
+        value = loss(result, hand, error)
         if value < best[0]:
             best = (value, error, result)
     value, error, result = best

@@ -191,7 +191,8 @@ def p3(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
     return out
 
 
-P4_ERRORS = DetectorErrors(noise_m=0.003, miss_rate=0.02, ghost_rate=0.02, misclass_rate=0.03)
+# The paper's integration failures were mostly detection: ghosts and misclassified objects.
+P4_ERRORS = DetectorErrors(noise_m=0.003, miss_rate=0.02, ghost_rate=0.05, misclass_rate=0.06)
 
 
 def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int = 0) -> dict[str, Any]:

@@ -125,6 +125,6 @@ class PointingError:
 
 # Fitted by `python -m app evaluate fit` (app/evaluate/fit.py) to the paper's P1 and P3 figures.
 PAPER_FIT = {
-    "dominant": PointingError(bias_m=0.0, overshoot=0.195, lateral_m=-0.020, gesture_sd_m=0.0135, noise_m=0.008),
-    "other": PointingError(bias_m=0.052, overshoot=0.143, lateral_m=-0.021, gesture_sd_m=0.0114, noise_m=0.008),
+    "dominant": PointingError(bias_m=0.0, overshoot=0.189, lateral_m=-0.018, gesture_sd_m=0.0119, noise_m=0.008),
+    "other": PointingError(bias_m=0.059, overshoot=0.150, lateral_m=-0.0074, gesture_sd_m=0.001, noise_m=0.008),
 }
