@@ -216,11 +216,11 @@ def _plot_p4(p4: dict[str, Any], out: Path) -> Path:
     fig, ax = plt.subplots(figsize=(7, 4))
     labels = [(h, k) for h in p4 for k in ("pick", "place_and_give")]
     for i, (hand, key) in enumerate(labels):
-        ax.bar(i, p4[hand][key] * 100, color=COLOURS[hand], alpha=0.9)
+        ax.bar(i, p4[hand][key] * 100, width=0.55, color=COLOURS[hand], alpha=0.9, zorder=2)
         lo, hi = paper.P4[hand][key]
-        ax.plot([i - 0.4, i + 0.4], [lo * 100, lo * 100], "k-", lw=1)
-        ax.plot([i - 0.4, i + 0.4], [hi * 100, hi * 100], "k-", lw=1)
-        ax.fill_between([i - 0.4, i + 0.4], lo * 100, hi * 100, color="k", alpha=0.12)
+        ax.plot([i - 0.45, i + 0.45], [lo * 100, lo * 100], "k-", lw=1.2, zorder=3)
+        ax.plot([i - 0.45, i + 0.45], [hi * 100, hi * 100], "k-", lw=1.2, zorder=3)
+        ax.fill_between([i - 0.45, i + 0.45], lo * 100, hi * 100, color="0.85", alpha=0.8, zorder=3)
     ax.set_xticks(range(len(labels)), [f"{h}\n{k.replace('_', ' ')}" for h, k in labels])
     ax.set_ylabel("success (%)")
     ax.set_ylim(0, 105)
