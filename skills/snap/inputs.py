@@ -52,13 +52,25 @@ class SnapInputs:
     def gestures_since(self, stamp: float, arms: Iterable[str]) -> list[GesturePoint]:
         """Gesture points of ``arms`` newer than ``stamp``, oldest first."""
         wanted = set(arms)
+        newer: list[GesturePoint] = []
         with self._lock:
-            return [p for p in self._gestures if p.stamp > stamp and p.arm in wanted]
+            for p in reversed(self._gestures):  # in stamp order: stop at the first old one
+                if p.stamp <= stamp:
+                    break
+                if p.arm in wanted:
+                    newer.append(p)
+        newer.reverse()
+        return newer
 
     def latest_gestures(self) -> dict[str, GesturePoint]:
         """The newest gesture point of each arm."""
+        latest: dict[str, GesturePoint] = {}
         with self._lock:
-            return {p.arm: p for p in self._gestures}
+            for p in reversed(self._gestures):
+                latest.setdefault(p.arm, p)
+                if len(latest) == 2:
+                    break
+        return latest
 
     def detections(self, now: float) -> list[Detection]:
         """The filtered detections at time ``now``."""
