@@ -19,7 +19,10 @@ import yaml
 _MISSING: Any = object()
 
 
-class _Loader(yaml.SafeLoader):
+_Base: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's parser when there is one
+
+
+class _Loader(_Base):
     """YAML 1.2 booleans: only true/false. YAML 1.1 would read ``yes``, ``no``, ``on`` and
     ``off`` as booleans, which breaks vocabularies (``no: [no, nope]``)."""
 
