@@ -65,8 +65,8 @@ def main(args: argparse.Namespace) -> int:
         results[name] = {}
         for hand in hands:
             error = PointingError.paper(hand, cell.operator.handedness)
-            if name == "p1":
-                results[name][hand] = protocols.p1(cell, hand, error, rng, planes, bar)
+            if name == "p1":  # the operator holds the arm on each marker (the paper's P1)
+                results[name][hand] = protocols.p1(cell, hand, error.held(), rng, planes, bar)
             elif name == "p2":
                 results[name][hand] = protocols.p2(cell, hand, error, rng, planes["aruco"], bar)
             elif name == "p3":

@@ -1,8 +1,9 @@
 """Fitting the simulated operator's pointing error (``PointingError``) to the paper.
 
 `python -m app evaluate fit` searches, per hand, the bias field (``bias_m``, ``overshoot``,
-``lateral_m``) and the spread (``gesture_sd_m``; the per-frame ``noise_m`` is set so that the
-buffered points spread about 0.5 cm, the paper's P1 standard deviation) that best reproduce
+``lateral_m``) and the spreads (``held_sd_m`` for P1's long held pointing at markers,
+``gesture_sd_m`` for the quick selection gestures of P2-P4; the per-frame ``noise_m`` is set so
+that the buffered points spread about 0.5 cm, the paper's P1 standard deviation) that best reproduce
 the paper's P1 mean error, P3 success rates (20, 10 and 5 cm areas) and P2 success rates
 (the bolts the paper reports for small spacings, and 100 % for l >= 20 cm). It uses a fast
 surrogate of the pipeline (the gestured mean is the target plus the bias field plus the
@@ -31,11 +32,11 @@ def surrogate(
 ) -> dict[str, Any]:
     body = cell.operator
     sd = np.hypot(error.gesture_sd_m, error.noise_m / np.sqrt(15))
-    # P1: the error of the buffered points, one gesture per target
+    # P1: the error of the buffered points, one held gesture per target
     p1 = []
     for t in P1_TARGETS:
         b = error.bias(body, hand, t)
-        g = rng.normal(0, error.gesture_sd_m, (n, 2)) + rng.normal(0, error.noise_m / np.sqrt(5), (n, 2))
+        g = rng.normal(0, error.held_sd_m, (n, 2)) + rng.normal(0, error.noise_m / np.sqrt(5), (n, 2))
         p1.append(np.linalg.norm(b + g, axis=1).mean())
     # P3: tiled areas; success when the selection mean falls in the area
     p3 = {}
@@ -66,8 +67,8 @@ def loss(result: dict[str, Any], hand: str, error: PointingError | None = None) 
     terms = [((result["p1_mean_cm"] - (lo + hi) / 2) / 0.1) ** 2]
     terms += [((result["p3"][k] - paper.P3[hand][k]) / 0.05) ** 2 for k in ("20", "10", "5")]
     terms += [((result["p2_large"] - paper.P2_LARGE_SPACING) / 0.03) ** 2]
-    if error is not None:  # the paper: "mostly bias, not noise": a prior on the spread per gesture
-        terms.append((error.gesture_sd_m / 0.015) ** 2)
+    if error is not None:  # the paper: "mostly bias, not noise": a prior on the held spread
+        terms.append((error.held_sd_m / 0.01) ** 2)
     terms += [((result["p2"][b] - v) / 0.1) ** 2 for b, v in paper.P2[hand].items() if v is not None]
     return float(sum(terms))
 
@@ -85,6 +86,7 @@ def fit(cell: CellConfig, hand: str, candidates: int = 600, seed: int = 0) -> tu
             lateral_m=float(rng.uniform(-0.03, 0.03) * scale),
             gesture_sd_m=float(rng.uniform(0.003, 0.04)),
             noise_m=NOISE_M,
+            held_sd_m=float(rng.uniform(0.0, 0.015)),
         )
         result = surrogate(cell, hand, error, np.random.default_rng(seed + 1))
         value = loss(result, hand, error)
@@ -99,6 +101,7 @@ def fit(cell: CellConfig, hand: str, candidates: int = 600, seed: int = 0) -> tu
             overshoot=max(0.0, e.overshoot + float(rng.normal(0, 0.01))),
             lateral_m=e.lateral_m + float(rng.normal(0, 0.004)),
             gesture_sd_m=max(0.001, e.gesture_sd_m + float(rng.normal(0, 0.003))),
+            held_sd_m=max(0.0, e.held_sd_m + float(rng.normal(0, 0.002))),
         )
         result = surrogate(cell, hand, error, np.random.default_rng(seed + 1))
         value = loss(result, hand, error)

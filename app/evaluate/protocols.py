@@ -17,6 +17,7 @@ from app.scenario import load_scenario, run
 from app.sim.camera import SimulatedCamera
 from app.sim.detector import DetectorErrors
 from app.sim.operator import PointingError
+from app.sim.robot import Faults
 from modalities.calibration import corners_from_aruco, corners_from_pixels
 from modalities.cell import CellConfig, PlaceArea
 from modalities.detection import Detection, DetectionFilter
@@ -191,8 +192,10 @@ def p3(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
     return out
 
 
-# The paper's integration failures were mostly detection: ghosts and misclassified objects.
+# The paper's integration failures: ghost and misclassified detections, and a few grasp and
+# control failures.
 P4_ERRORS = DetectorErrors(noise_m=0.003, miss_rate=0.02, ghost_rate=0.05, misclass_rate=0.06)
+P4_GRASP_FAIL_RATE = 0.05
 
 
 def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int = 0) -> dict[str, Any]:
@@ -205,9 +208,10 @@ def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int
         for r in range(runs):
             progress(f"P4 {hand} {flow} run {r + 1}/{runs}")
             scenario = load_scenario(ROOT / "tests" / "scenarios" / f"{flow}_{hand}.yaml")
+            faults = Faults(grasp_fail_rate=P4_GRASP_FAIL_RATE, rng=np.random.default_rng(seed * 100 + r + 7))
             scenario = dataclasses.replace(
                 scenario, seed=seed * 100 + r, pointing=PointingError.paper(hand, cell.operator.handedness),
-                detector=P4_ERRORS,
+                detector=P4_ERRORS, faults=faults,
             )  # fmt: skip
             result = run(scenario)
             for e in result["expectations"]:
@@ -223,4 +227,5 @@ def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int
         "flows": per_flow,
         "runs": runs,
         "detector_errors": dataclasses.asdict(P4_ERRORS),
+        "grasp_fail_rate": P4_GRASP_FAIL_RATE,
     }

@@ -49,11 +49,13 @@ def _model_section(model: dict[str, Any]) -> list[str]:
              "`bias + overshoot * (d - 0.6 m)` (d: the target's distance from the shoulder on the board), across it "
              "`lateral` (mirrored between the hands), a random offset per gesture, per-frame noise moving the wrist. "
              "Fitted per hand by `python -m app evaluate fit`.", "",
-             "| hand | bias (cm) | overshoot (cm/m) | lateral (cm) | per gesture (cm) | per frame (cm) |",
-             "|---|---|---|---|---|---|"]  # fmt: skip
+             "| hand | bias (cm) | overshoot (cm/m) | lateral (cm) | per gesture (cm) | held, P1 (cm) "
+             "| per frame (cm) |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
     for hand, e in model.items():
-        lines.append(f"| {hand} | {e['bias_m'] * 100:.1f} | {e['overshoot'] * 100:.1f} | {e['lateral_m'] * 100:.1f} | "
-                     f"{e['gesture_sd_m'] * 100:.1f} | {e['noise_m'] * 100:.1f} |")  # fmt: skip
+        cm = {k: v * 100 for k, v in e.items() if k.endswith("_m") or k == "overshoot"}
+        lines.append(f"| {hand} | {cm['bias_m']:.1f} | {cm['overshoot']:.1f} | {cm['lateral_m']:.1f} | "
+                     f"{cm['gesture_sd_m']:.1f} | {cm['held_sd_m']:.1f} | {cm['noise_m']:.1f} |")  # fmt: skip
     return [*lines, ""]
 
 
@@ -127,7 +129,9 @@ def _p4(p4: dict[str, Any]) -> list[str]:
             f"{f['t2_group'].get('place', 0) * 100:.0f} % | {f['t3_give'].get('give', 0) * 100:.0f} % |"
         )
     errors = next(iter(p4.values()))["detector_errors"]
-    return [*lines, "", f"Detector errors: {errors}; {next(iter(p4.values()))['runs']} runs of each flow per hand.",
+    first = next(iter(p4.values()))
+    return [*lines, "", f"Detector errors: {errors}; grasps fail at random at {first['grasp_fail_rate']:.0%}; "
+            f"{first['runs']} runs of each flow per hand.",
             "", "![P4 success](p4_success.png)", ""]  # fmt: skip
 
 

@@ -65,7 +65,8 @@ class PointingError:
     - across u: ``lateral_m`` towards the operator's right for the right hand, mirrored for
       the left (the hands' offsets mirror each other);
     - once per pointing gesture: a random offset of ``gesture_sd_m`` per axis (no two
-      gestures at the same target land on the same spot);
+      gestures at the same target land on the same spot); ``held_sd_m`` instead when the
+      operator holds the arm on a marked target for long (the paper's P1, see :meth:`held`);
     - every frame: noise of ``noise_m`` per axis, moving the wrist on its ray, so the refinery
       sees noisy joints and its buffer averages them.
     """
@@ -75,6 +76,7 @@ class PointingError:
     lateral_m: float = 0.0
     gesture_sd_m: float = 0.0
     noise_m: float = 0.0
+    held_sd_m: float = 0.0
     reference_m: float = 0.6
 
     @staticmethod
@@ -99,6 +101,11 @@ class PointingError:
         along_m = self.bias_m + self.overshoot * (distance - self.reference_m)
         offset: FloatArray = along_m * along + self.lateral_m * right_of_operator
         return offset
+
+    def held(self) -> PointingError:
+        """The same operator pointing carefully and long at a marked target (P1)."""
+        return PointingError(self.bias_m, self.overshoot, self.lateral_m, self.held_sd_m, self.noise_m,
+                             self.held_sd_m, self.reference_m)  # fmt: skip
 
     def gesture_offset(self, rng: np.random.Generator | None) -> FloatArray:
         """The random part of one gesture (2,), drawn when it starts."""
@@ -125,6 +132,10 @@ class PointingError:
 
 # Fitted by `python -m app evaluate fit` (app/evaluate/fit.py) to the paper's P1 and P3 figures.
 PAPER_FIT = {
-    "dominant": PointingError(bias_m=0.0, overshoot=0.189, lateral_m=-0.018, gesture_sd_m=0.0119, noise_m=0.008),
-    "other": PointingError(bias_m=0.059, overshoot=0.150, lateral_m=-0.0074, gesture_sd_m=0.001, noise_m=0.008),
+    "dominant": PointingError(
+        bias_m=0.004, overshoot=0.143, lateral_m=-0.024, gesture_sd_m=0.024, noise_m=0.008, held_sd_m=0.001
+    ),
+    "other": PointingError(
+        bias_m=0.054, overshoot=0.156, lateral_m=-0.023, gesture_sd_m=0.007, noise_m=0.008, held_sd_m=0.008
+    ),
 }

@@ -24,10 +24,13 @@ class SkillDurations:
 
 @dataclass
 class Faults:
-    """Injected failures: grasps of these objects fail; a reach limit from the base."""
+    """Injected failures: grasps of these objects fail, any grasp fails with ``grasp_fail_rate``
+    (drawn from ``rng``); a reach limit from the base."""
 
     grasp_fails: set[str] = field(default_factory=set)
     reach_m: float = 0.855  # a Panda's reach
+    grasp_fail_rate: float = 0.0
+    rng: Any = None  # np.random.Generator for grasp_fail_rate
 
 
 class SimulatedRobot:
@@ -127,7 +130,9 @@ class SimulatedRobot:
         w = self.world
         if skill in ("pick", "give") and xy is not None:  # fetch from the board
             found = w.nearest_on_table(xy, GRASP_TOLERANCE_M)
-            if found is None or found.id in self.faults.grasp_fails:
+            f = self.faults
+            unlucky = f.grasp_fail_rate > 0 and f.rng is not None and f.rng.random() < f.grasp_fail_rate
+            if found is None or found.id in f.grasp_fails or unlucky:
                 return self._end(False, RobotFailure.GRASP_FAILED)
             found.state = "held"
             target = found.id
