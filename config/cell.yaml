@@ -147,5 +147,5 @@ feedback:                       # what the cell says; {placeholders} are filled 
   nothing_held: "I am not holding anything. Picking first."
   failed: "Sorry, that failed: {reason}."
   not_understood: "Sorry, I did not understand: {text}."
-  busy: "I am still on the {command}. Say stop to cancel it."
+  queued: "I will {command} after the {current}."
   nothing_to_repeat: "I have not said anything yet."

@@ -49,7 +49,7 @@ FEEDBACK_FIELDS: dict[str, frozenset[str]] = {
     "nothing_held": frozenset(),
     "failed": frozenset({"reason"}),
     "not_understood": frozenset({"text"}),
-    "busy": frozenset({"command"}),
+    "queued": frozenset({"command", "current"}),
     "nothing_to_repeat": frozenset(),
 }
 

@@ -86,12 +86,20 @@ def test_repeat_says_the_last_line_again(cell):
     assert said(s)[-1] == said(s)[-2] == cell.phrase("not_understood", text="hello")
 
 
-def test_a_second_command_while_busy_is_logged_not_started(cell):
+def test_a_command_heard_while_busy_waits_for_the_task_to_end(cell):
     s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(2.0, "give")])
-    s.run_until(8.0)
+    s.run_until(2.5)
+    assert cell.phrase("queued", command="give", current="pick") in said(s)
     assert [h["skill"] for h in s.sim.robot.history] == ["pick"]
-    assert any(e.fields.get("ignored") == "give" for e in s.events.of("decision"))
-    assert cell.phrase("busy", command="pick") in said(s)
+    s.run_until(14.0)
+    assert [(h["skill"], h["ok"]) for h in s.sim.robot.history] == [("pick", True), ("give", True)]
+    assert s.sim.world.objects["bb1"].state == "given"  # the held object was handed over
+
+
+def test_stop_drops_a_waiting_command(cell):
+    s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(2.0, "give"), Say(3.0, "stop")])
+    s.run_until(14.0)
+    assert [h["skill"] for h in s.sim.robot.history] == ["pick"]
 
 
 def test_data_gathering_copies_the_inputs_to_the_blackboard(cell):

@@ -17,6 +17,7 @@ key                   meaning
 /task/place           the selected place area (:class:`~skills.snap.goal.SnapResult`)
 /task/carried         the class id of the object being carried (for what is said)
 /task/failure         the sentence to say when the task fails, or None
+/task/next            a command heard while busy (an Utterance), started when the task ends
 ====================  =====================================================================
 """
 
@@ -80,6 +81,7 @@ def init_blackboard() -> py_trees.blackboard.Client:
         "/inputs/detections",
         "/inputs/robot",
         "/inputs/gestures",
+        "/task/next",
         *(f"/task/{k}" for k in TASK_KEYS),
     ):
         client.register_key(key=key, access=Access.WRITE)
@@ -111,22 +113,31 @@ class GatherInputs(CellBehaviour):
 
 class AcceptCommand(CellBehaviour):
     """When no task runs, a heard command becomes the task (with the class or area said with
-    it); anything else heard while idle is answered with "not understood"; a command heard
-    while busy is refused aloud (only "stop" interrupts). Always SUCCESS."""
+    it); anything else heard while idle is answered with "not understood". A command heard
+    while a task runs waits in ``/task/next`` (the latest one; said aloud) and starts when the
+    task ends: an operator says "place" while the robot is still picking. Only "stop"
+    interrupts. Always SUCCESS."""
 
     reads = ("/inputs/utterance",)
-    writes = tuple(f"/task/{k}" for k in TASK_KEYS)
+    writes = (*(f"/task/{k}" for k in TASK_KEYS), "/task/next")
 
     def update(self) -> Status:
         u = self.bb.get("/inputs/utterance")
-        if u is None or u.command == "stop":
+        if u is not None and u.command == "stop":
             return Status.SUCCESS
         busy_with = self.bb.get("/task/command")
         if busy_with is not None:
-            if u.command is not None:  # said, not silently dropped
-                self.p.events.record("decision", ignored=u.text, busy_with=busy_with)
-                self.p.speaker.say(self.p.cell.phrase("busy", command=busy_with))
+            if u is not None and u.command in COMMANDS:  # kept for later, and said
+                self.bb.set("/task/next", u)
+                self.p.events.record("decision", queued=u.command, busy_with=busy_with)
+                self.p.speaker.say(self.p.cell.phrase("queued", command=u.command, current=busy_with))
             return Status.SUCCESS
+        pending = self.bb.get("/task/next")
+        if u is None or (u.command not in COMMANDS and pending is not None):
+            if pending is None:
+                return Status.SUCCESS
+            u = pending
+        self.bb.set("/task/next", None)
         if u.command in COMMANDS:
             for key in TASK_KEYS:
                 self.bb.set(f"/task/{key}", None)
@@ -287,9 +298,10 @@ class EndTask(CellBehaviour):
 
 class StopEverything(CellBehaviour):
     """The stop guard's action: robot stop, every snap goal cancelled, the speech queue
-    cleared, the task dropped, then "Stop received. Task aborted." Always SUCCESS."""
+    cleared, the task (and a command waiting) dropped, then "Stop received. Task aborted."
+    Always SUCCESS."""
 
-    writes = tuple(f"/task/{k}" for k in TASK_KEYS)
+    writes = (*(f"/task/{k}" for k in TASK_KEYS), "/task/next")
 
     def update(self) -> Status:
         p = self.p
@@ -298,7 +310,7 @@ class StopEverything(CellBehaviour):
             server.cancel()
         p.speaker.stop()
         p.utterances.clear()
-        for key in TASK_KEYS:
+        for key in (*TASK_KEYS, "next"):
             self.bb.set(f"/task/{key}", None)
         p.events.record("decision", stop=True)
         p.speaker.say(p.cell.phrase("stopped"))

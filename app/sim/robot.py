@@ -17,9 +17,9 @@ GRASP_TOLERANCE_M = 0.03  # the gripper closes on an object this close to where 
 
 @dataclass
 class SkillDurations:
-    pick_s: float = 4.0
-    place_s: float = 3.0
-    give_s: float = 4.0  # the hand-over alone; fetching first adds pick_s
+    pick_s: float = 3.0
+    place_s: float = 2.5
+    give_s: float = 3.0  # the hand-over alone; fetching first adds pick_s
 
 
 @dataclass
