@@ -490,6 +490,12 @@ def held_name(b: CellBehaviour) -> dict[str, str]:
     return {"object": spoken_class(b.p, class_id) if class_id else "object"}
 
 
+def given_name(b: CellBehaviour) -> dict[str, str]:
+    """What was handed over: the carried object's class, else the selected object's."""
+    carried = b.bb.get("/task/carried")
+    return {"object": spoken_class(b.p, carried)} if carried else object_name(b)
+
+
 def area_name(b: CellBehaviour) -> dict[str, str]:
     place: SnapResult | None = b.bb.get("/task/place")
     area = b.p.cell.areas.get(place.target_id) if place else None

@@ -42,6 +42,7 @@ from trees.behaviours import (
     TakeSelection,
     WaitForAnswer,
     area_name,
+    given_name,
     held_name,
     object_name,
 )
@@ -150,10 +151,12 @@ def place_steps(cell: CellConfig, clock: Clock | None) -> list[Behaviour]:
 def give_steps(cell: CellConfig, clock: Clock | None) -> list[Behaviour]:
     """Hand over the held object, or select one and hand it over (fetching it is part of the
     skill)."""
-    held = Sequence("Give held", memory=True, children=[Say("giving", held_name), RobotSkill("give")])
+    held = Sequence(
+        "Give held", memory=True, children=[NoteCarried("Note carried"), Say("giving", held_name), RobotSkill("give")]
+    )
     chosen = Sequence(
         "Give chosen",
         memory=True,
         children=[*select_object(cell, clock), Say("giving", object_name), RobotSkill("give")],
     )
-    return [IfThenElse("What to give", IsHolding("Holding?"), held, chosen), Say("given", object_name)]
+    return [IfThenElse("What to give", IsHolding("Holding?"), held, chosen), Say("given", given_name)]

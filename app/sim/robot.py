@@ -28,7 +28,7 @@ class Faults:
     (drawn from ``rng``); a reach limit from the base."""
 
     grasp_fails: set[str] = field(default_factory=set)
-    reach_m: float = 0.855  # a Panda's reach
+    reach_m: float = 0.95  # from the base; the default cell's board lies within it (corners 0.89 m)
     grasp_fail_rate: float = 0.0
     rng: Any = None  # np.random.Generator for grasp_fail_rate
 
