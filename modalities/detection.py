@@ -94,27 +94,28 @@ class DetectionFilter:
 
 
 def _merge(detections: list[Detection], radius: float) -> list[Detection]:
-    """Merge same-class detections within ``radius``: mean position, best score, newest stamp,
-    the best-scored detection's instance id."""
-    groups: list[list[Detection]] = []
+    """Merge same-class detections within ``radius`` of a group's centre: mean position, best
+    score, newest stamp, the best-scored detection's instance id."""
+    groups: list[tuple[list[Detection], list[float]]] = []  # members, running sum of x, y, z
     for d in detections:
-        for g in groups:
-            if g[0].class_id == d.class_id and math.dist(_centre(g), d.p_base) <= radius:
-                g.append(d)
+        for members, total in groups:
+            n = len(members)
+            centre = (total[0] / n, total[1] / n, total[2] / n)
+            if members[0].class_id == d.class_id and math.dist(centre, d.p_base) <= radius:
+                members.append(d)
+                total[0] += d.p_base[0]
+                total[1] += d.p_base[1]
+                total[2] += d.p_base[2]
                 break
         else:
-            groups.append([d])
+            groups.append(([d], list(d.p_base)))
     merged = []
-    for g in groups:
-        best = max(g, key=lambda d: d.score)
-        merged.append(Detection(best.class_id, best.instance_id, _centre(g), best.score, max(d.stamp for d in g)))
+    for members, total in groups:
+        if len(members) == 1:
+            merged.append(members[0])
+            continue
+        best = max(members, key=lambda d: d.score)
+        n = len(members)
+        centre = (total[0] / n, total[1] / n, total[2] / n)
+        merged.append(Detection(best.class_id, best.instance_id, centre, best.score, max(d.stamp for d in members)))
     return merged
-
-
-def _centre(group: list[Detection]) -> Vec3:
-    n = len(group)
-    return (
-        sum(d.p_base[0] for d in group) / n,
-        sum(d.p_base[1] for d in group) / n,
-        sum(d.p_base[2] for d in group) / n,
-    )

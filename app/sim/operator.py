@@ -17,6 +17,14 @@ from modalities.cell import OperatorBody
 FloatArray = NDArray[np.float64]
 
 
+def shoulder_xy(body: OperatorBody, arm: str) -> FloatArray:
+    """Where the ``arm``'s shoulder is over the board (workplane x, y): facing the camera
+    (towards -y), the right shoulder is on the low-x side."""
+    x0, y0 = body.position
+    half = body.shoulder_width / 2
+    return np.array([x0 - half if arm == "right" else x0 + half, y0])
+
+
 def skeleton(body: OperatorBody, pointing: dict[str, ArrayLike] | None = None) -> dict[str, FloatArray]:
     """Joint positions (workplane frame, metres) of the operator.
 
@@ -28,9 +36,7 @@ def skeleton(body: OperatorBody, pointing: dict[str, ArrayLike] | None = None) -
     pointing = pointing or {}
     x0, y0 = body.position
     h = body.shoulder_height
-    half = body.shoulder_width / 2
-    # Facing the camera (towards -y): the right shoulder is on the low-x side.
-    shoulders = {"right": np.array([x0 - half, y0, h]), "left": np.array([x0 + half, y0, h])}
+    shoulders = {arm: np.append(shoulder_xy(body, arm), h) for arm in ("right", "left")}
     joints: dict[str, FloatArray] = {
         "neck": np.array([x0, y0, h + 0.05]),
         "nose": np.array([x0, y0 - 0.09, h + 0.22]),
@@ -90,7 +96,7 @@ class PointingError:
 
     def bias(self, body: OperatorBody, arm: str, target_xy: tuple[float, float]) -> FloatArray:
         """The systematic offset (2,) on the board for this arm and target."""
-        shoulder = skeleton(body)[f"{arm}_shoulder"][:2]
+        shoulder = shoulder_xy(body, arm)
         t = np.asarray(target_xy, dtype=np.float64)
         along = t - shoulder
         distance = float(np.linalg.norm(along))
