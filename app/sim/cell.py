@@ -146,8 +146,8 @@ class SimulatedCell:
             else op.error.aim(op.body, op.hand, self.position_of(target), self.rng, op.gesture_offset)
         )
         joints = skeleton(op.body, {} if aim is None else {op.hand: aim})
-        pose = self.camera.keypoints(joints, self.layout, noise_px=KEYPOINT_NOISE_PX, rng=self.rng)
-        used = {name: p for name, p in joints.items() if name in _RAY_JOINTS}
+        used = {name: p for name, p in joints.items() if name in _RAY_JOINTS}  # all the refinery reads
+        pose = self.camera.keypoints(used, self.layout, noise_px=KEYPOINT_NOISE_PX, rng=self.rng)
         saved = self.camera.patch_joints(self.depth, used, DEPTH_NOISE_M, self.rng)
         try:
             frames = self.refinery.process(now, [pose], self.depth)
