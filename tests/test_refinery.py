@@ -202,3 +202,19 @@ def test_garbage_never_raises(case):
         for sample in out.arms.values():
             assert (sample.dropped is None) == (sample.hit_workplane is not None)
     assert refinery.hits + sum(refinery.drops.values()) == 2
+
+
+def test_the_fast_observation_matches_keypoints_and_patches(cell, camera, true_workplane):
+    joints = skeleton(cell.operator, {"right": (0.3, 0.3)})
+    ray = {k: v for k, v in joints.items() if k.endswith(("shoulder", "elbow", "wrist"))}
+    a, b = camera.table_image(), camera.table_image()
+    pose, saved = camera.observe(a, ray, layout("openpose18"))
+    expected_pose = camera.keypoints(ray, layout("openpose18"))
+    camera.patch_joints(b, ray)
+    assert np.allclose(pose.keypoints, expected_pose.keypoints) and np.array_equal(a.data, b.data)
+    refinery = make(cell, true_workplane)
+    for i in range(5):
+        out = refinery.process(i / 30, [pose], a)[0]
+    assert math.dist(out.points["right"].xy, (0.3, 0.3)) < 0.003
+    camera.restore(a, saved)
+    assert np.array_equal(a.data, camera.table_image().data)

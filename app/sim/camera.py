@@ -135,6 +135,45 @@ class SimulatedCamera:
             data[rows, cols] = min(max(round(z / base.scale_m), 0), 65535)
         return saved
 
+    def observe(
+        self,
+        base: DepthImage,
+        joints_workplane: Mapping[str, FloatArray],
+        layout: KeypointLayout,
+        *,
+        noise_px: float = 0.0,
+        noise_m: float = 0.0,
+        rng: np.random.Generator | None = None,
+        confidence: float = 0.9,
+    ) -> tuple[Pose2D, list[tuple[slice, slice, NDArray[np.uint16]]]]:
+        """:meth:`keypoints` and :meth:`patch_joints` at once, projecting the joints once (the
+        simulated cell's per-frame path). Give the second value to :meth:`restore` after use."""
+        k = self.intrinsics
+        names = [n for n in joints_workplane if layout.index(n) is not None]
+        kp = np.tile([-1.0, -1.0, 0.0], (layout.size, 1))
+        saved: list[tuple[slice, slice, NDArray[np.uint16]]] = []
+        if not names:
+            return Pose2D(layout, kp), saved
+        p_cam = self.camera_from_workplane.apply(np.array([joints_workplane[n] for n in names]))
+        z = p_cam[:, 2]
+        uv = np.stack([p_cam[:, 0] / z * k.fx + k.ppx, p_cam[:, 1] / z * k.fy + k.ppy], axis=1)  # no distortion
+        gen = rng if rng is not None else np.random.default_rng(0)
+        seen_uv = uv + gen.normal(0.0, noise_px, uv.shape) if noise_px > 0 else uv
+        data = base.data
+        for name, (u, v), (su, sv), depth_m in zip(names, uv.tolist(), seen_uv.tolist(), z.tolist(), strict=True):
+            if depth_m <= 0.05 or not (0 <= u < k.width and 0 <= v < k.height):
+                continue
+            if 0 <= su < k.width and 0 <= sv < k.height:
+                kp[layout.names.index(name)] = (su, sv, confidence)
+            r = max(3, round(_JOINT_PATCH_M * k.fx / depth_m))
+            rows = slice(max(round(v) - r, 0), min(round(v) + r + 1, k.height))
+            cols = slice(max(round(u) - r, 0), min(round(u) + r + 1, k.width))
+            saved.append((rows, cols, np.asarray(data[rows, cols], dtype=np.uint16).copy()))
+            if noise_m and rng is not None:
+                depth_m += rng.normal(0.0, noise_m)
+            data[rows, cols] = min(max(round(depth_m / base.scale_m), 0), 65535)
+        return Pose2D(layout, kp), saved
+
     @staticmethod
     def restore(base: DepthImage, saved: list[tuple[slice, slice, NDArray[np.uint16]]]) -> None:
         for rows, cols, old in reversed(saved):

@@ -147,8 +147,9 @@ class SimulatedCell:
         )
         joints = skeleton(op.body, {} if aim is None else {op.hand: aim})
         used = {name: p for name, p in joints.items() if name in _RAY_JOINTS}  # all the refinery reads
-        pose = self.camera.keypoints(used, self.layout, noise_px=KEYPOINT_NOISE_PX, rng=self.rng)
-        saved = self.camera.patch_joints(self.depth, used, DEPTH_NOISE_M, self.rng)
+        pose, saved = self.camera.observe(
+            self.depth, used, self.layout, noise_px=KEYPOINT_NOISE_PX, noise_m=DEPTH_NOISE_M, rng=self.rng
+        )
         try:
             frames = self.refinery.process(now, [pose], self.depth)
         finally:
