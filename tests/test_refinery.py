@@ -207,11 +207,12 @@ def test_garbage_never_raises(case):
 def test_the_fast_observation_matches_keypoints_and_patches(cell, camera, true_workplane):
     joints = skeleton(cell.operator, {"right": (0.3, 0.3)})
     ray = {k: v for k, v in joints.items() if k.endswith(("shoulder", "elbow", "wrist"))}
-    a, b = camera.table_image(), camera.table_image()
+    a = camera.table_image()
     pose, saved = camera.observe(a, ray, layout("openpose18"))
-    expected_pose = camera.keypoints(ray, layout("openpose18"))
-    camera.patch_joints(b, ray)
-    assert np.allclose(pose.keypoints, expected_pose.keypoints) and np.array_equal(a.data, b.data)
+    assert np.allclose(pose.keypoints, camera.keypoints(ray, layout("openpose18")).keypoints)
+    full = camera.render_depth(joints)  # the full rendering agrees at the joints
+    for u, v, _ in pose.keypoints[pose.keypoints[:, 2] > 0]:
+        assert a.data[round(v), round(u)] == full.data[round(v), round(u)]
     refinery = make(cell, true_workplane)
     for i in range(5):
         out = refinery.process(i / 30, [pose], a)[0]

@@ -48,9 +48,10 @@ class Pointer:
             self.t += 1 / FPS
             aim = error.aim(self.cell.operator, hand, target, self.rng, offset)
             joints = skeleton(self.cell.operator, {hand: aim})
-            pose = self.camera.keypoints(joints, self.layout, noise_px=KEYPOINT_NOISE_PX, rng=self.rng)
             used = {k: v for k, v in joints.items() if k in self._joints}
-            saved = self.camera.patch_joints(self.depth, used, DEPTH_NOISE_M, self.rng)
+            pose, saved = self.camera.observe(
+                self.depth, used, self.layout, noise_px=KEYPOINT_NOISE_PX, noise_m=DEPTH_NOISE_M, rng=self.rng
+            )
             try:
                 frames = self.refinery.process(self.t, [pose], self.depth)
             finally:

@@ -105,36 +105,6 @@ class SimulatedCamera:
         np.minimum(depth, 65535, out=depth)
         return DepthImage(depth.astype(np.uint16), self.depth_scale_m)
 
-    def patch_joints(
-        self,
-        base: DepthImage,
-        joints_workplane: Mapping[str, FloatArray],
-        noise_m: float = 0.0,
-        rng: np.random.Generator | None = None,
-    ) -> list[tuple[slice, slice, NDArray[np.uint16]]]:
-        """Paint each joint's surface patch into ``base`` in place (the fast path of the
-        simulated cell: the refinery reads depth only around keypoints); returns what to
-        give to :meth:`restore` afterwards."""
-        saved: list[tuple[slice, slice, NDArray[np.uint16]]] = []
-        data = base.data
-        k = self.intrinsics
-        if not joints_workplane:
-            return saved
-        p_cam = self.camera_from_workplane.apply(np.array(list(joints_workplane.values())))
-        uv = k.project(p_cam)
-        gen = rng if rng is not None and noise_m else None
-        for (u, v), z in zip(uv.tolist(), p_cam[:, 2].tolist(), strict=True):
-            if z <= 0.05 or not (0 <= u < k.width and 0 <= v < k.height):
-                continue
-            r = max(3, round(_JOINT_PATCH_M * k.fx / z))
-            rows = slice(max(round(v) - r, 0), min(round(v) + r + 1, k.height))
-            cols = slice(max(round(u) - r, 0), min(round(u) + r + 1, k.width))
-            saved.append((rows, cols, np.asarray(data[rows, cols], dtype=np.uint16).copy()))
-            if gen is not None:
-                z += gen.normal(0.0, noise_m)
-            data[rows, cols] = min(max(round(z / base.scale_m), 0), 65535)
-        return saved
-
     def observe(
         self,
         base: DepthImage,
@@ -146,8 +116,10 @@ class SimulatedCamera:
         rng: np.random.Generator | None = None,
         confidence: float = 0.9,
     ) -> tuple[Pose2D, list[tuple[slice, slice, NDArray[np.uint16]]]]:
-        """:meth:`keypoints` and :meth:`patch_joints` at once, projecting the joints once (the
-        simulated cell's per-frame path). Give the second value to :meth:`restore` after use."""
+        """The fast path of the simulated cell, one frame: the joints' keypoints (as
+        :meth:`keypoints`), and each joint's surface patch painted into ``base`` in place (the
+        refinery reads depth only around keypoints), projecting the joints once. Give the
+        second value to :meth:`restore` after use."""
         k = self.intrinsics
         names = [n for n in joints_workplane if layout.index(n) is not None]
         kp = np.tile([-1.0, -1.0, 0.0], (layout.size, 1))
