@@ -112,3 +112,18 @@ def test_data_gathering_copies_the_inputs_to_the_blackboard(cell):
     assert set(gestures) == {"right"} and abs(gestures["right"].xy[0] - 0.25) < 0.01
     assert {d.instance_id for d in bb.get("/inputs/detections")} == {o.id for o in cell.objects}
     assert bb.get("/inputs/robot").holding is None
+
+
+def test_ghost_gestures_make_the_resting_arm_point_too(cell):
+    ghostly = dataclasses.replace(PointingError.exact(), ghost_rate=1.0)
+    operator = SimulatedOperator(cell, "left", ghostly, [Point(0.0, "bb2", 2.0)], np.random.default_rng(0))
+    s = simulated_session(cell, operator)
+    s.run_until(1.5)
+    arms = {arm for arm in ("right", "left") if s.ports.inputs.gestures_since(-1.0, [arm])}
+    assert arms == {"right", "left"}  # the right arm, resting, seems to point as well
+    operator = SimulatedOperator(
+        cell, "left", PointingError.exact(), [Point(0.0, "bb2", 2.0)], np.random.default_rng(0)
+    )
+    s = simulated_session(cell, operator)
+    s.run_until(1.5)
+    assert not s.ports.inputs.gestures_since(-1.0, ["right"])

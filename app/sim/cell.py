@@ -59,7 +59,7 @@ class SimulatedOperator:
         self.script = sorted(script, key=lambda a: a.at)
         self.rng = rng
         self._said = 0
-        self._gesture: tuple[Point, np.ndarray] | None = None
+        self._gesture: tuple[Point, np.ndarray, bool] | None = None  # the action, offset, ghost
 
     def due_utterances(self, now: float) -> list[str]:
         says = [a for a in self.script if isinstance(a, Say)]
@@ -71,13 +71,19 @@ class SimulatedOperator:
         for a in self.script:
             if isinstance(a, Point) and a.at <= now < a.at + a.duration:
                 if self._gesture is None or self._gesture[0] is not a:  # a new gesture
-                    self._gesture = (a, self.error.gesture_offset(self.rng))
+                    ghost = bool(self.error.ghost_rate) and bool(self.rng.random() < self.error.ghost_rate)
+                    self._gesture = (a, self.error.gesture_offset(self.rng), ghost)
                 return a.target
         return None
 
     @property
     def gesture_offset(self) -> np.ndarray | None:
         return None if self._gesture is None else self._gesture[1]
+
+    @property
+    def ghost(self) -> bool:
+        """The pose estimator puts the resting arm's wrist on the pointing arm this gesture."""
+        return self._gesture is not None and self._gesture[2]
 
 
 class SimulatedCell:
@@ -146,6 +152,9 @@ class SimulatedCell:
             else op.error.aim(op.body, op.hand, self.position_of(target), self.rng, op.gesture_offset)
         )
         joints = skeleton(op.body, {} if aim is None else {op.hand: aim})
+        if aim is not None and op.ghost:  # overlapping arms: the resting wrist seen on the pointing one
+            other = "left" if op.hand == "right" else "right"
+            joints[f"{other}_wrist"] = joints[f"{op.hand}_wrist"]
         used = {name: p for name, p in joints.items() if name in _RAY_JOINTS}  # all the refinery reads
         pose, saved = self.camera.observe(
             self.depth, used, self.layout, noise_px=KEYPOINT_NOISE_PX, noise_m=DEPTH_NOISE_M, rng=self.rng

@@ -7,7 +7,7 @@ the board exactly at the target; the other arm hangs by the side.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -74,7 +74,10 @@ class PointingError:
       gestures at the same target land on the same spot); ``held_sd_m`` instead when the
       operator holds the arm on a marked target for long (the paper's P1, see :meth:`held`);
     - every frame: noise of ``noise_m`` per axis, moving the wrist on its ray, so the refinery
-      sees noisy joints and its buffer averages them.
+      sees noisy joints and its buffer averages them;
+    - with ``ghost_rate`` per gesture, the pose estimator puts the resting arm's wrist on the
+      pointing arm (the paper's ghost gestures when the arms overlap in the camera's view),
+      so that the resting arm seems to point too (simulated cell only).
     """
 
     bias_m: float = 0.0
@@ -84,6 +87,7 @@ class PointingError:
     noise_m: float = 0.0
     held_sd_m: float = 0.0
     reference_m: float = 0.6
+    ghost_rate: float = 0.0
 
     @staticmethod
     def exact() -> PointingError:
@@ -110,8 +114,7 @@ class PointingError:
 
     def held(self) -> PointingError:
         """The same operator pointing carefully and long at a marked target (P1)."""
-        return PointingError(self.bias_m, self.overshoot, self.lateral_m, self.held_sd_m, self.noise_m,
-                             self.held_sd_m, self.reference_m)  # fmt: skip
+        return replace(self, gesture_sd_m=self.held_sd_m, ghost_rate=0.0)
 
     def gesture_offset(self, rng: np.random.Generator | None) -> FloatArray:
         """The random part of one gesture (2,), drawn when it starts."""
@@ -141,7 +144,14 @@ PAPER_FIT = {
     "dominant": PointingError(
         bias_m=0.004, overshoot=0.143, lateral_m=-0.024, gesture_sd_m=0.024, noise_m=0.008, held_sd_m=0.001
     ),
+    # ghost gestures: not fitted; the paper saw them when the non-dominant arm pointed
     "other": PointingError(
-        bias_m=0.054, overshoot=0.156, lateral_m=-0.023, gesture_sd_m=0.007, noise_m=0.008, held_sd_m=0.008
+        bias_m=0.054,
+        overshoot=0.156,
+        lateral_m=-0.023,
+        gesture_sd_m=0.007,
+        noise_m=0.008,
+        held_sd_m=0.008,
+        ghost_rate=0.5,
     ),
 }
