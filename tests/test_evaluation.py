@@ -71,3 +71,22 @@ def test_surrogate_and_fit(cell):
     error, figures = fit(cell, "right", candidates=10, seed=0)
     assert figures["loss"] == pytest.approx(loss(figures, "right", error))
     assert error.noise_m > 0 and 0 <= error.gesture_sd_m <= 0.05
+
+
+def test_evaluate_command_prints_the_figures_and_writes_the_report(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    from .conftest import ROOT
+
+    result = subprocess.run(
+        [sys.executable, "-m", "app", "evaluate", "p1", "--hand", "left", "--out", str(tmp_path), "--json"],
+        cwd=ROOT, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    figures = json.loads(result.stdout)
+    assert set(figures["p1"]["left"]) >= {"mean_cm", "std_cm"} and figures["p1"]["left"]["mean_cm"] > 1.0
+    assert "evaluation done" in result.stderr
+    report = (tmp_path / "report.md").read_text()
+    assert "6.4-6.7" in report and (tmp_path / "p1_offsets.png").stat().st_size > 1000
