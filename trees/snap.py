@@ -111,7 +111,7 @@ class RequestSnap(py_trees.behaviour.Behaviour):
         return Status.FAILURE
 
     def terminate(self, new_status: Status) -> None:
-        if new_status is Status.INVALID and self.server is not None and self.server.poll() is SnapStatus.ACTIVE:
+        if new_status is Status.INVALID and self.server is not None and self.server.status is SnapStatus.ACTIVE:
             self.server.cancel()
 
 

@@ -28,6 +28,7 @@ class SnapServerPort(Protocol):
     """What the decision layer needs of a snap server (in-process here, actionlib in ROS)."""
 
     name: str
+    status: SnapStatus
 
     def send(self, goal: SnapGoal) -> None: ...
     def poll(self) -> SnapStatus: ...
