@@ -30,9 +30,13 @@ fi
 # Reinstall the Python packages only when pyproject.toml changed.
 stamp=.venv/.bootstrap-$(sha256sum pyproject.toml | cut -c1-16)
 if [ ! -f "$stamp" ]; then
-  echo "bootstrap: installing Python packages (pyproject.toml)"
-  .venv/bin/python -m pip install -q --upgrade pip
-  .venv/bin/python -m pip install -q -e '.[dev]'
+  echo "bootstrap: installing Python packages (pyproject.toml; log in .venv/bootstrap.log)"
+  if ! { .venv/bin/python -m pip install -q --upgrade pip && .venv/bin/python -m pip install -q -e '.[dev]'; } \
+      > .venv/bootstrap.log 2>&1; then
+    cat .venv/bootstrap.log >&2
+    echo "bootstrap: installing the Python packages failed (see above)" >&2
+    exit 1
+  fi
   rm -f .venv/.bootstrap-*
   touch "$stamp"
 fi
