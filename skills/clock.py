@@ -1,16 +1,11 @@
-"""Clocks to inject: the monotonic clock for live runs, a manual one for simulated time."""
+"""Clocks to inject: any ``() -> seconds`` callable (``time.monotonic`` for live runs), and
+a manual one for simulated time."""
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 
 Clock = Callable[[], float]
-
-
-def monotonic() -> float:
-    """Seconds of the system's monotonic clock (live runs)."""
-    return time.monotonic()
 
 
 class ManualClock:

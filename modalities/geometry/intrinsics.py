@@ -89,19 +89,6 @@ class CameraIntrinsics:
         """(3, 3) matrix K."""
         return np.array([[self.fx, 0, self.ppx], [0, self.fy, self.ppy], [0, 0, 1.0]])
 
-    def scaled(self, factor: float) -> CameraIntrinsics:
-        """The same camera at another resolution (e.g. 0.5 for 640x360 from 1280x720)."""
-        return CameraIntrinsics(
-            round(self.width * factor),
-            round(self.height * factor),
-            self.fx * factor,
-            self.fy * factor,
-            (self.ppx + 0.5) * factor - 0.5,
-            (self.ppy + 0.5) * factor - 0.5,
-            self.model,
-            self.coeffs,
-        )
-
     # -- projection -------------------------------------------------------------------------
     def project(self, p_camera: ArrayLike) -> FloatArray:
         """Pixels (..., 2) of camera-frame points (..., 3); points need z > 0 (NaN otherwise)."""
