@@ -127,6 +127,11 @@ class Workplane:
         height = 0.5 * (np.linalg.norm(c[1] - c[0]) + np.linalg.norm(c[2] - c[3]))
         return float(width), float(height)
 
+    def base_from_camera(self, base_from_workplane: RigidTransform) -> RigidTransform:
+        """The camera in the robot base frame, through this workplane (``base_from_workplane``
+        from the cell: where the board lies for the robot)."""
+        return base_from_workplane @ self.camera_from_workplane.inverse()
+
     def workplane_from_camera(self, p_camera: ArrayLike) -> FloatArray:
         """Camera-frame points (..., 3) in the workplane frame."""
         return self.camera_from_workplane.inverse().apply(p_camera)

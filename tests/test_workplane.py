@@ -109,3 +109,12 @@ def test_a_file_with_three_corners_names_the_key(tmp_path, true_workplane):
     with pytest.raises(ConfigError) as err:
         Workplane.load(path)
     assert err.value.key == "workplane.corners_camera"
+
+
+def test_camera_workplane_base_chain(true_workplane, cell):
+    base_from_workplane = cell.robot.base_from_workplane
+    base_from_camera = true_workplane.base_from_camera(base_from_workplane)
+    p_workplane = np.array([0.4, 0.3, 0.0])
+    p_camera = true_workplane.camera_from_workplane.apply(p_workplane)
+    assert np.allclose(base_from_camera.apply(p_camera), base_from_workplane.apply(p_workplane))
+    assert np.allclose(base_from_workplane.apply(p_workplane), [0.5, 0.0, 0.0])  # the board centre
