@@ -67,7 +67,7 @@ def load_scenario(path: str | Path) -> Scenario:
     until = top.number("until", min=0.0, exclusive_min=True)
     expect = _expectations(top, cell)
     detector = _detector(top.section("detection", {}))
-    faults = _faults(top.section("faults", {}), cell)
+    faults = _faults(top.section("faults", {}))
     top.done()
     return Scenario(top.source, name, seed, cell, hand, pointing, script, until, expect, detector, faults)
 
@@ -184,7 +184,7 @@ def _detector(s: Section) -> DetectorErrors:
     return d
 
 
-def _faults(s: Section, cell: CellConfig) -> Faults:
+def _faults(s: Section) -> Faults:
     fails = set(s.texts("grasp_fails", []))
     faults = Faults(grasp_fails=fails)
     s.done()

@@ -9,7 +9,7 @@ are ``[x, y]`` in the workplane frame (origin at the lower-left corner as the ca
 from __future__ import annotations
 
 import string
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -228,6 +228,13 @@ class CellConfig:
     def phrase(self, key: str, **fields: Any) -> str:
         """A feedback phrase with its placeholders filled."""
         return self.feedback[key].format(**fields)
+
+
+def classes_of(classes: Mapping[str, ObjectClass], group: str) -> frozenset[str]:
+    """The class ids a spoken class or group means: the class itself, or a group's classes."""
+    if group in classes:
+        return frozenset({group})
+    return frozenset(c.id for c in classes.values() if group in c.groups)
 
 
 # -- parsing ---------------------------------------------------------------------------------

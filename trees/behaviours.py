@@ -29,6 +29,7 @@ from typing import Any
 import py_trees
 from py_trees.common import Access, Status
 
+from modalities.cell import classes_of
 from skills.placement import free_spot
 from skills.robot import SkillStatus
 from skills.snap.goal import SnapResult, TargetType
@@ -196,7 +197,7 @@ class ObjectsSeen(CellBehaviour):
         detections = self.bb.get("/inputs/detections")
         group = self.bb.get("/task/group")
         if group is not None:
-            wanted = _classes_of(self.p, group)
+            wanted = classes_of(self.p.cell.classes, group)
             detections = [d for d in detections if d.class_id in wanted]
         if detections:
             return Status.SUCCESS
@@ -248,7 +249,7 @@ class Prompt(CellBehaviour):
             if self.bb.get("/task/area") is None:
                 self.p.speaker.say(cell.phrase("point_at_area"))
         elif group is not None:
-            wanted = _classes_of(self.p, group)
+            wanted = classes_of(self.p.cell.classes, group)
             if sum(d.class_id in wanted for d in self.bb.get("/inputs/detections")) != 1:  # one: speech decides
                 self.p.speaker.say(cell.phrase("point_at_object"))
         elif cell.dialogue.prompt == "list_objects":
@@ -455,12 +456,6 @@ class RobotSkill(CellBehaviour):
     def terminate(self, new_status: Status) -> None:
         if new_status is Status.INVALID and self.ports is not None and self.p.robot.state.busy:
             self.p.robot.stop()
-
-
-def _classes_of(p: CellPorts, group: str) -> set[str]:
-    if group in p.cell.classes:
-        return {group}
-    return {c.id for c in p.cell.classes.values() if group in c.groups}
 
 
 # -- phrase fields -----------------------------------------------------------------------------

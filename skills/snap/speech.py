@@ -2,11 +2,27 @@
 
 from __future__ import annotations
 
+from modalities.speech import Utterance
 from skills.snap.goal import SnapFailure, SnapFeedback, SnapGoal, SnapResult, TargetType
 from skills.snap.strategy import SnapStrategy
 
 
-class SpeechToObject(SnapStrategy):
+class SpeechStrategy(SnapStrategy):
+    """A strategy that listens to what is said from the goal's start on."""
+
+    listening = "Listening."
+
+    def reset(self, goal: SnapGoal, now: float) -> None:
+        self.goal = goal
+        self._since = now
+        self.feedback = SnapFeedback(self.listening)
+
+    def heard(self) -> list[Utterance]:
+        """What was said since the goal started, oldest first."""
+        return [u for _, u in self.context.inputs.utterances_since(self._since)]
+
+
+class SpeechToObject(SpeechStrategy):
     """The class named with the command (the goal's group) or said during the goal.
 
     Exactly one detection of it: that object (confidence 1). Several: an ``is_group`` result
@@ -14,17 +30,13 @@ class SpeechToObject(SnapStrategy):
     """
 
     name = "speech_object"
-
-    def reset(self, goal: SnapGoal, now: float) -> None:
-        self.goal = goal
-        self._since = now
-        self.feedback = SnapFeedback("Listening for an object name.")
+    listening = "Listening for an object name."
 
     def step(self, now: float) -> SnapResult | SnapFailure | None:
         assert self.goal is not None, "step() before reset()"
         ctx = self.context
         group = self.goal.group
-        for _, utterance in ctx.inputs.utterances_since(self._since):
+        for utterance in self.heard():
             group = utterance.object_class or utterance.group or group
         if group is None:
             return None
@@ -53,21 +65,17 @@ class SpeechToObject(SnapStrategy):
         )
 
 
-class SpeechToArea(SnapStrategy):
+class SpeechToArea(SpeechStrategy):
     """The place area named with the command (the goal's area) or said during the goal."""
 
     name = "speech_area"
-
-    def reset(self, goal: SnapGoal, now: float) -> None:
-        self.goal = goal
-        self._since = now
-        self.feedback = SnapFeedback("Listening for an area name.")
+    listening = "Listening for an area name."
 
     def step(self, now: float) -> SnapResult | SnapFailure | None:
         assert self.goal is not None, "step() before reset()"
         ctx = self.context
         area_id = self.goal.area
-        for _, utterance in ctx.inputs.utterances_since(self._since):
+        for utterance in self.heard():
             area_id = utterance.area or area_id
         if area_id is None:
             return None

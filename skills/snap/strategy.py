@@ -9,7 +9,7 @@ from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from modalities.cell import ObjectClass, ObjectGroup, PlaceArea, SnapParams
+from modalities.cell import ObjectClass, ObjectGroup, PlaceArea, SnapParams, classes_of
 from modalities.geometry.transform import RigidTransform
 from modalities.refinery import ARMS
 from skills.snap.goal import SnapFailure, SnapFeedback, SnapGoal, SnapResult
@@ -40,9 +40,7 @@ class SnapContext:
 
     def classes_of(self, group: str) -> frozenset[str]:
         """Class ids a goal's group means: the class itself, or a group's classes."""
-        if group in self.classes:
-            return frozenset({group})
-        return frozenset(c.id for c in self.classes.values() if group in c.groups)
+        return classes_of(self.classes, group)
 
     def spoken(self, group: str) -> str:
         """How the cell says a class or group ("big bolt")."""
