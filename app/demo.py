@@ -19,7 +19,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from app.images import write_image
+from app.images import InputError, write_image
 from app.projection import draw_projection
 from app.scenario import tree_snapshot
 from app.session import SimulatedSession, simulated_session
@@ -54,12 +54,15 @@ def main(args: argparse.Namespace) -> int:
     rng = np.random.default_rng(args.seed)
     print(f"cell: {cell.name} ({cell.source}); the operator points with the {args.hand} hand\n")
 
-    workplane, board_image = calibrate(cell, rng)
     voice: Voice | None = None
     if args.voice:
         wav_dir = None if Path("/dev/snd").exists() else out_dir / "voice"
-        voice = EspeakVoice(wav_dir=wav_dir)
+        try:
+            voice = EspeakVoice(wav_dir=wav_dir)
+        except FileNotFoundError as exc:
+            raise InputError(f"--voice: {exc}") from exc
         print(f"voice: espeak-ng{f' (no sound device: WAV files in {wav_dir})' if wav_dir else ''}\n")
+    workplane, board_image = calibrate(cell, rng)
     script, until = script_for(cell)
     error = (
         PointingError.paper(args.hand, cell.operator.handedness) if args.pointing == "paper" else PointingError.exact()

@@ -194,3 +194,13 @@ def test_bench_refinery_prints_its_figures():
     assert {"us_per_frame", "baseline_us_per_frame", "speedup"} <= set(figures)
     assert figures["us_per_frame"] > 0 and figures["speedup"] > 0
     assert figures["agreement_m"] < 1e-9
+
+
+def test_missing_tools_are_clear_errors(monkeypatch, capsys):
+    from app import cli
+
+    monkeypatch.setattr("shutil.which", lambda name: None)
+    assert cli.main(["tree", "--format", "svg", "--out", "/tmp/never.svg"]) == 2
+    assert "graphviz" in capsys.readouterr().err
+    assert cli.main(["demo", "--voice", "--out", "/tmp/never-demo"]) == 2
+    assert "espeak-ng is not installed" in capsys.readouterr().err

@@ -171,3 +171,12 @@ def test_a_new_goal_replaces_the_old_and_ignores_earlier_points(rig):
     server.send(OBJECT)  # the samples before this goal do not count
     assert rig.run(server, rig.hold((0.3, 0.3), 14)).value == "active"
     assert rig.run(server, [(0.3, 0.3)]).value == "succeeded" and server.result.target_id == "bb1"
+
+
+def test_filtered_detections_follow_time_and_updates(rig):
+    now = rig.clock.now
+    first = rig.inputs.detections(now)
+    assert first == rig.inputs.detections(now) and len(first) == len(BOLTS)
+    assert rig.inputs.detections(now + 2.0) == []  # stale later, the cache does not hide it
+    rig.detect(BOLTS[:1])
+    assert [d.instance_id for d in rig.inputs.detections(now)] == ["bb1"]  # a new list is seen

@@ -30,6 +30,8 @@ class SnapInputs:
         self._lock = threading.Lock()
         self._gestures: deque[GesturePoint] = deque()
         self._detections: list[Detection] = []
+        self._version = 0  # bumped by set_detections; with `now`, keys the filtered cache
+        self._filtered: tuple[float, int, list[Detection]] | None = None
         self._utterances: deque[tuple[float, Utterance]] = deque()
 
     def add_gesture(self, point: GesturePoint) -> None:
@@ -42,6 +44,7 @@ class SnapInputs:
         """Replace the detections with the detector's latest list."""
         with self._lock:
             self._detections = list(detections)
+            self._version += 1
 
     def add_utterance(self, stamp: float, utterance: Utterance) -> None:
         with self._lock:
@@ -73,10 +76,16 @@ class SnapInputs:
         return latest
 
     def detections(self, now: float) -> list[Detection]:
-        """The filtered detections at time ``now``."""
+        """The filtered detections at time ``now`` (filtered once per time and detector update,
+        however many servers and behaviours ask in a tick)."""
         with self._lock:
-            raw = list(self._detections)
-        return self.detection_filter(raw, now)
+            raw, version, cached = list(self._detections), self._version, self._filtered
+        if cached is not None and cached[0] == now and cached[1] == version:
+            return list(cached[2])
+        filtered = self.detection_filter(raw, now)
+        with self._lock:
+            self._filtered = (now, version, filtered)
+        return list(filtered)
 
     def utterances_since(self, stamp: float) -> list[tuple[float, Utterance]]:
         with self._lock:
