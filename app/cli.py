@@ -103,6 +103,8 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--out", default="out/evaluation", help="report folder (default: %(default)s)")
     evaluate.add_argument("--runs", type=int, default=4, help="P4: runs of each task flow per hand")
     evaluate.add_argument("--candidates", type=int, default=600, help="fit: candidates of the random search")
+    evaluate.add_argument("--corrections", type=int, default=2,
+                          help="fit: rounds of correcting the surrogate by the whole pipeline")  # fmt: skip
     evaluate.add_argument("--cell", default=str(DEFAULT_CELL))
     evaluate.add_argument("--json", action="store_true", help="print the figures as JSON")
     evaluate.set_defaults(run=_run("app.evaluate_cmd"))

@@ -111,16 +111,21 @@ def fit(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> int:
     results = {}
     for hand in hands:
         print(f"fitting the {hand} hand ({args.candidates} candidates) ...", file=sys.stderr, flush=True)
-        error, figures = run_fit(cell, hand, candidates=args.candidates, seed=args.seed)
+        error, figures = run_fit(cell, hand, candidates=args.candidates, seed=args.seed, corrections=args.corrections)
         results[hand] = {"error": dataclasses.asdict(error), "surrogate": figures}
     if args.json:
         print_json(results)
     else:
         for hand, r in results.items():
-            e, f = r["error"], r["surrogate"]
-            print(f"{hand}: PointingError(" + ", ".join(f"{k}={v:.4f}" for k, v in e.items()) + ")")
-            print(
-                f"   surrogate: P1 mean {f['p1_mean_cm']:.2f} cm; P3 10 cm {f['p3']['10'] * 100:.0f} %, "
-                f"5 cm {f['p3']['5'] * 100:.0f} %; P2 " + ", ".join(f"{b} {v * 100:.0f} %" for b, v in f["p2"].items())
-            )
+            print(f"{hand}: PointingError(" + ", ".join(f"{k}={v:.4f}" for k, v in r["error"].items()) + ")")
+            print("   surrogate (corrected): " + _fit_figures(r["surrogate"]))
+            if "pipeline" in r["surrogate"]:
+                print("   pipeline (last round): " + _fit_figures(r["surrogate"]["pipeline"]))
     return 0
+
+
+def _fit_figures(f: dict[str, Any]) -> str:
+    return (
+        f"P1 mean {f['p1_mean_cm']:.2f} cm; P3 10 cm {f['p3']['10'] * 100:.0f} %, 5 cm {f['p3']['5'] * 100:.0f} %; "
+        "P2 " + ", ".join(f"{b} {v * 100:.0f} %" for b, v in f["p2"].items())
+    )

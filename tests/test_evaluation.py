@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from app.evaluate import protocols
-from app.evaluate.fit import fit, loss, surrogate
-from app.evaluate.report import write
+from app.evaluate.fit import combine, fit, loss, surrogate
+from app.evaluate.report import verdicts, wilson, write
 from app.evaluate_cmd import summary
 from app.sim.operator import PointingError
 
@@ -90,3 +90,37 @@ def test_evaluate_command_prints_the_figures_and_writes_the_report(tmp_path):
     assert "evaluation done" in result.stderr
     report = (tmp_path / "report.md").read_text()
     assert "6.4-6.7" in report and (tmp_path / "p1_offsets.png").stat().st_size > 1000
+
+
+def test_wilson_interval_contains_the_rate_and_narrows_with_trials():
+    lo, hi = wilson(12, 16)
+    assert lo < 0.75 < hi and hi - lo > 0.3
+    lo2, hi2 = wilson(120, 160)
+    assert lo < lo2 < 0.75 < hi2 < hi
+    assert wilson(0, 10)[0] == 0.0 and wilson(10, 10)[1] == 1.0
+    with pytest.raises(ValueError, match="trials"):
+        wilson(0, 0)
+
+
+def test_verdicts_judge_each_figure_as_the_acceptance_reads():
+    results = {
+        "p1": {"right": {"mean_cm": 3.1}, "left": {"mean_cm": 6.0}},
+        "p3": {"right": {"rates": {"20": 1.0, "10": 0.60, "5": 0.25}}},
+        "p4": {"left": {"pick": 0.8, "place_and_give": 0.85,
+                        "counts": {"pick": [26, 32], "place_and_give": [17, 20]}}},
+    }  # fmt: skip
+    met = {(f, h): ok for f, h, _, _, ok in verdicts(results)}
+    assert met[("P1 mean error (cm)", "right")] and not met[("P1 mean error (cm)", "left")]
+    assert met[("P3 20 cm areas", "right")] and not met[("P3 10 cm areas", "right")]  # 60 vs 73: 13 points
+    assert met[("P3 5 cm areas", "right")]
+    assert met[("P4 place and give", "left")]  # inside the range
+    assert met[("P4 pick", "left")]  # 81 %, but 26/32's interval reaches the paper's 69 %
+    results["p4"]["left"]["counts"]["pick"] = [320, 400]  # the same rate, known far better
+    assert not {(f, h): ok for f, h, _, _, ok in verdicts(results)}[("P4 pick", "left")]
+
+
+def test_combine_adds_figures_leaf_by_leaf():
+    a = {"p1_mean_cm": 3.0, "p3": {"10": 0.5}}
+    b = {"p1_mean_cm": 0.5, "p3": {"10": 0.25}}
+    assert combine(a, b) == {"p1_mean_cm": 3.5, "p3": {"10": 0.75}}
+    assert combine(a, b, -1.0) == {"p1_mean_cm": 2.5, "p3": {"10": 0.25}}

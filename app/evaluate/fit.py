@@ -8,8 +8,11 @@ the paper's P1 mean error, P3 success rates (20, 10 and 5 cm areas) and P2 succe
 (the bolts the paper reports for small spacings, and 100 % for l >= 20 cm). It uses a fast
 surrogate of the pipeline (the gestured mean is the target plus the bias field plus the
 gesture's random offset; the rendering and refinery add about a millimetre, see P1 with the
-exact operator), seeded; the protocols then check the fit through the whole pipeline. The
-result is copied into ``app/sim/operator.py`` (``PAPER_FIT``).
+exact operator), seeded. The surrogate misses what the rendering, the refinery's buffers and the
+snap strategies' consistency checks do, so the search is corrected by the pipeline itself (space
+mapping): the best candidate is run through the real protocols (shortened), the differences
+between their figures and the surrogate's are added to the surrogate, and the search runs again.
+The result is copied into ``app/sim/operator.py`` (``PAPER_FIT``).
 """
 
 from __future__ import annotations
@@ -69,13 +72,68 @@ def loss(result: dict[str, Any], hand: str, error: PointingError | None = None) 
     terms += [((result["p2_large"] - paper.P2_LARGE_SPACING) / 0.03) ** 2]
     if error is not None:  # the paper: "mostly bias, not noise": a prior on the held spread
         terms.append((error.held_sd_m / 0.01) ** 2)
-    terms += [((result["p2"][b] - v) / 0.1) ** 2 for b, v in paper.P2[hand].items() if v is not None]
+    terms += [((result["p2"][b] - v) / 0.05) ** 2 for b, v in paper.P2[hand].items() if v is not None]
     return float(sum(terms))
 
 
-def fit(cell: CellConfig, hand: str, candidates: int = 600, seed: int = 0) -> tuple[PointingError, dict[str, Any]]:
+Figures = dict[str, Any]
+
+
+def combine(a: Figures, b: Figures, sign: float = 1.0) -> Figures:
+    """``a + sign * b`` figure by figure (nested dicts of numbers, the surrogate's layout)."""
+    return {k: combine(v, b[k], sign) if isinstance(v, dict) else v + sign * b[k] for k, v in a.items()}
+
+
+def pipeline(cell: CellConfig, hand: str, error: PointingError, seed: int) -> Figures:
+    """The surrogate's figures measured through the whole pipeline (simulated camera, refinery,
+    strategies), with shortened protocols: 40 samples per P1 target, 5 selections per P2 bolt and
+    side, 3 gestures per P3 area."""
+    from app.evaluate import protocols
+
+    def quiet(_: str) -> None:
+        pass
+
+    rng = np.random.default_rng(seed)
+    planes = protocols.workplanes(cell, rng)
+    r1 = protocols.p1(cell, hand, error.held(), rng, planes, quiet, samples=40)
+    r2 = protocols.p2(cell, hand, error, rng, planes["aruco"], quiet, selections=5)
+    r3 = protocols.p3(cell, hand, error, rng, planes["aruco"], quiet, gestures=3)
+    large = [v for side, rates in r2["rates"].items() if int(side) >= 20 for v in rates.values()]
+    return {"p1_mean_cm": r1["mean_cm"], "p3": dict(r3["rates"]), "p2": dict(r2["small_spacing_rates"]),
+            "p2_large": float(np.mean(large))}  # fmt: skip
+
+
+def fit(
+    cell: CellConfig, hand: str, candidates: int = 600, seed: int = 0, corrections: int = 0
+) -> tuple[PointingError, dict[str, Any]]:
+    """The pointing error of ``hand`` that best reproduces the paper: a surrogate search, then
+    ``corrections`` rounds of correcting the surrogate by the pipeline and searching again. The
+    best candidate and its figures (the surrogate's, corrected; ``pipeline``: the last pipeline
+    run's, when there was one)."""
+    shift: Figures | None = None
+    pipe: Figures | None = None
+    for round_ in range(corrections + 1):
+        error, figures = search(cell, hand, candidates, seed, shift)
+        if round_ == corrections:
+            break
+        pipe = pipeline(cell, hand, error, seed)
+        shift = combine(pipe, surrogate(cell, hand, error, np.random.default_rng(seed + 1)), -1.0)
+    return error, {**figures, **({"pipeline": pipe} if pipe is not None else {})}
+
+
+def search(
+    cell: CellConfig, hand: str, candidates: int, seed: int, shift: Figures | None = None
+) -> tuple[PointingError, dict[str, Any]]:
     """Random search of the pointing error of ``hand``, then a local refinement around the
-    best; the best candidate and its surrogate figures."""
+    best; the best candidate and its surrogate figures (plus ``shift``, the pipeline's
+    correction, when given)."""
+
+    def evaluate(error: PointingError) -> tuple[float, Figures]:
+        result = surrogate(cell, hand, error, np.random.default_rng(seed + 1))
+        if shift is not None:
+            result = combine(result, shift)
+        return loss(result, hand, error), result
+
     rng = np.random.default_rng(seed)
     best: tuple[float, PointingError, dict[str, Any]] | None = None
     scale = 1.0 if hand == cell.operator.handedness else 2.0
@@ -88,8 +146,7 @@ def fit(cell: CellConfig, hand: str, candidates: int = 600, seed: int = 0) -> tu
             noise_m=NOISE_M,
             held_sd_m=float(rng.uniform(0.0, 0.015)),
         )
-        result = surrogate(cell, hand, error, np.random.default_rng(seed + 1))
-        value = loss(result, hand, error)
+        value, result = evaluate(error)
         if best is None or value < best[0]:
             best = (value, error, result)
     assert best is not None
@@ -103,8 +160,7 @@ def fit(cell: CellConfig, hand: str, candidates: int = 600, seed: int = 0) -> tu
             gesture_sd_m=max(0.001, e.gesture_sd_m + float(rng.normal(0, 0.003))),
             held_sd_m=max(0.0, e.held_sd_m + float(rng.normal(0, 0.002))),
         )
-        result = surrogate(cell, hand, error, np.random.default_rng(seed + 1))
-        value = loss(result, hand, error)
+        value, result = evaluate(error)
         if value < best[0]:
             best = (value, error, result)
     value, error, result = best

@@ -224,6 +224,7 @@ def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int
     return {
         "pick": round(counts["pick"][0] / counts["pick"][1], 3) if counts["pick"][1] else None,
         "place_and_give": round(place_give[0] / place_give[1], 3) if place_give[1] else None,
+        "counts": {"pick": counts["pick"], "place_and_give": place_give},  # [successes, trials]
         "flows": per_flow,
         "runs": runs,
         "detector_errors": dataclasses.asdict(P4_ERRORS),

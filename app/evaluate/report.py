@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,7 @@ def write(results: dict[str, Any], out: Path, model: dict[str, Any]) -> list[Pat
     lines += [f"Seed {results['seed']}; hands: {', '.join(results['hands'])}. Every protocol runs the simulated "
               "camera, the real refinery and the real snap strategies (P4: the whole decision layer).", ""]  # fmt: skip
     lines += _model_section(model)
+    lines += _verdicts(results)
     if "p1" in results:
         lines += _p1(results["p1"])
         files += [_plot_p1_errors(results["p1"], out), _plot_p1_offsets(results["p1"], out)]
@@ -48,7 +50,8 @@ def _model_section(model: dict[str, Any]) -> list[str]:
              "A bias field plus noise (app/sim/operator.py, `PointingError`): along the pointing direction "
              "`bias + overshoot * (d - 0.6 m)` (d: the target's distance from the shoulder on the board), across it "
              "`lateral` (mirrored between the hands), a random offset per gesture, per-frame noise moving the wrist. "
-             "Fitted per hand by `python -m app evaluate fit`.", "",
+             "Fitted per hand by `python -m app evaluate fit`: a seeded random search on a fast surrogate of the "
+             "pipeline, corrected twice by running the real protocols on the best candidate.", "",
              "| hand | bias (cm) | overshoot (cm/m) | lateral (cm) | per gesture (cm) | held, P1 (cm) "
              "| per frame (cm) |",
              "|---|---|---|---|---|---|---|"]  # fmt: skip
@@ -56,6 +59,46 @@ def _model_section(model: dict[str, Any]) -> list[str]:
         cm = {k: v * 100 for k, v in e.items() if k.endswith("_m") or k == "overshoot"}
         lines.append(f"| {hand} | {cm['bias_m']:.1f} | {cm['overshoot']:.1f} | {cm['lateral_m']:.1f} | "
                      f"{cm['gesture_sd_m']:.1f} | {cm['held_sd_m']:.1f} | {cm['noise_m']:.1f} |")  # fmt: skip
+    return [*lines, ""]
+
+
+def verdicts(results: dict[str, Any]) -> list[tuple[str, str, str, str, bool]]:
+    """Each of our figures against the paper's, as the evaluation's acceptance reads: P1 means
+    inside the paper's range, P2 and P3 rates within 10 points, P4 rates inside the range or the
+    range overlapping our 95 % interval. Rows: (figure, hand, paper, ours, met)."""
+    rows: list[tuple[str, str, str, str, bool]] = []
+    for hand, r in results.get("p1", {}).items():
+        lo, hi = paper.P1_MEAN_CM[hand]
+        rows.append(("P1 mean error (cm)", hand, _range((lo, hi)), f"{r['mean_cm']:.2f}", lo <= r["mean_cm"] <= hi))
+    for hand, r in results.get("p2", {}).items():
+        for bolt, ref in paper.P2[hand].items():
+            if ref is not None:
+                ours = r["small_spacing_rates"][bolt]
+                rows.append((f"P2 {bolt}, l <= 10 cm", hand, f"{ref:.0%}", f"{ours:.0%}", abs(ours - ref) <= 0.10))
+    for hand, r in results.get("p3", {}).items():
+        for side, ref in paper.P3[hand].items():
+            ours = r["rates"][side]
+            rows.append((f"P3 {side} cm areas", hand, f"{ref:.0%}", f"{ours:.0%}", abs(ours - ref) <= 0.10))
+    for hand, r in results.get("p4", {}).items():
+        for key in ("pick", "place_and_give"):
+            lo, hi = paper.P4[hand][key]
+            ci = wilson(*r["counts"][key])
+            met = lo <= r[key] <= hi or (ci[0] <= hi and lo <= ci[1])
+            rows.append((f"P4 {key.replace('_', ' ')}", hand, _range((lo, hi), True),
+                         f"{r[key]:.0%} ({ci[0]:.0%}-{ci[1]:.0%})", met))  # fmt: skip
+    return rows
+
+
+def _verdicts(results: dict[str, Any]) -> list[str]:
+    rows = verdicts(results)
+    if not rows:
+        return []
+    met = sum(r[4] for r in rows)
+    lines = ["## Against the paper", "",
+             f"{met} of {len(rows)} figures meet the acceptance (P1 means inside the paper's range; P2 and P3 "
+             "rates within 10 points; P4 inside the range, or the range within our 95 % interval).", "",
+             "| figure | hand | paper | ours | met |", "|---|---|---|---|---|"]  # fmt: skip
+    lines += [f"| {f} | {h} | {p} | {o} | {'yes' if ok else '**no**'} |" for f, h, p, o, ok in rows]
     return [*lines, ""]
 
 
@@ -114,24 +157,43 @@ def _p3(p3: dict[str, Any]) -> list[str]:
             "![P3 success maps](p3_maps.png)", ""]  # fmt: skip
 
 
+def wilson(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval (95 % by default) of a success rate, in 0..1."""
+    if trials <= 0:
+        raise ValueError(f"trials must be positive, got {trials}")
+    p = successes / trials
+    centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / (1 + z * z / trials)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _interval(counts: list[int]) -> str:
+    lo, hi = wilson(*counts)
+    return f"{counts[0]}/{counts[1]}, {lo * 100:.0f}-{hi * 100:.0f} %"
+
+
 def _p4(p4: dict[str, Any]) -> list[str]:
     lines = ["## P4: integration task flows (T1, T2, T3; the detector with ghosts and misclassifications)", "",
-             "| success | hand | paper | ours | T1 | T2 | T3 |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+             "| success | hand | paper | ours | ours: trials, 95 % interval | T1 | T2 | T3 |",
+             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for hand, r in p4.items():
         f = r["flows"]
         lines.append(
             f"| pick | {hand} | {_range(paper.P4[hand]['pick'], True)} | {r['pick'] * 100:.1f} % | "
+            f"{_interval(r['counts']['pick'])} | "
             f"{f['t1_sort'].get('pick', 0) * 100:.0f} % | {f['t2_group'].get('pick', 0) * 100:.0f} % | - |"
         )
         lines.append(
             f"| place and give | {hand} | {_range(paper.P4[hand]['place_and_give'], True)} | "
-            f"{r['place_and_give'] * 100:.1f} % | {f['t1_sort'].get('place', 0) * 100:.0f} % | "
+            f"{r['place_and_give'] * 100:.1f} % | {_interval(r['counts']['place_and_give'])} | "
+            f"{f['t1_sort'].get('place', 0) * 100:.0f} % | "
             f"{f['t2_group'].get('place', 0) * 100:.0f} % | {f['t3_give'].get('give', 0) * 100:.0f} % |"
         )
     errors = next(iter(p4.values()))["detector_errors"]
     first = next(iter(p4.values()))
     return [*lines, "", f"Detector errors: {errors}; grasps fail at random at {first['grasp_fail_rate']:.0%}; "
-            f"{first['runs']} runs of each flow per hand.",
+            f"{first['runs']} runs of each flow per hand (the paper: 4 rounds per side). With so few trials a "
+            "rate is known to about +-15 points (the interval column); `--runs N` narrows it.",
             "", "![P4 success](p4_success.png)", ""]  # fmt: skip
 
 
@@ -221,6 +283,9 @@ def _plot_p4(p4: dict[str, Any], out: Path) -> Path:
     labels = [(h, k) for h in p4 for k in ("pick", "place_and_give")]
     for i, (hand, key) in enumerate(labels):
         ax.bar(i, p4[hand][key] * 100, width=0.55, color=COLOURS[hand], alpha=0.9, zorder=2)
+        lo_ci, hi_ci = wilson(*p4[hand]["counts"][key])
+        ax.errorbar(i, p4[hand][key] * 100, yerr=[[(p4[hand][key] - lo_ci) * 100], [(hi_ci - p4[hand][key]) * 100]],
+                    color="k", capsize=4, lw=1, zorder=4)  # fmt: skip
         lo, hi = paper.P4[hand][key]
         ax.plot([i - 0.45, i + 0.45], [lo * 100, lo * 100], "k-", lw=1.2, zorder=3)
         ax.plot([i - 0.45, i + 0.45], [hi * 100, hi * 100], "k-", lw=1.2, zorder=3)
@@ -228,7 +293,7 @@ def _plot_p4(p4: dict[str, Any], out: Path) -> Path:
     ax.set_xticks(range(len(labels)), [f"{h}\n{k.replace('_', ' ')}" for h, k in labels])
     ax.set_ylabel("success (%)")
     ax.set_ylim(0, 105)
-    ax.set_title("P4: task flow success (bars: ours; grey bands: the paper's range)")
+    ax.set_title("P4: task flow success (bars: ours, 95 % interval; grey: the paper's range)")
     return _save(fig, out / "p4_success.png")
 
 

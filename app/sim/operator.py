@@ -139,19 +139,20 @@ class PointingError:
         return np.array([p[0], p[1], 0.0])
 
 
-# Fitted by `python -m app evaluate fit` (app/evaluate/fit.py) to the paper's P1 and P3 figures.
+# Fitted by `python -m app evaluate fit` (app/evaluate/fit.py, seed 0, two corrections by the
+# pipeline) to the paper's P1, P2 and P3 figures.
 PAPER_FIT = {
     "dominant": PointingError(
-        bias_m=0.004, overshoot=0.143, lateral_m=-0.024, gesture_sd_m=0.024, noise_m=0.008, held_sd_m=0.001
+        bias_m=0.0153, overshoot=0.1026, lateral_m=-0.0235, gesture_sd_m=0.0227, noise_m=0.008, held_sd_m=0.0
     ),
     # ghost gestures: not fitted; the paper saw them when the non-dominant arm pointed
     "other": PointingError(
-        bias_m=0.054,
-        overshoot=0.156,
-        lateral_m=-0.023,
-        gesture_sd_m=0.007,
+        bias_m=0.0577,
+        overshoot=0.1743,
+        lateral_m=-0.0299,
+        gesture_sd_m=0.0048,
         noise_m=0.008,
-        held_sd_m=0.008,
+        held_sd_m=0.0071,
         ghost_rate=0.5,
     ),
 }
