@@ -1,10 +1,14 @@
 # The two commands of the README: `make demo` and `make test`. Both bootstrap first.
 PY := .venv/bin/python
 
-.PHONY: bootstrap demo test lint typecheck unit bench clean
+.PHONY: bootstrap models demo test lint typecheck unit bench clean
 
 bootstrap:
 	@./bootstrap.sh
+
+# The model files (the bootstrap fetches them too).
+models: bootstrap
+	$(PY) -m app models
 
 demo: bootstrap
 	$(PY) -m app demo

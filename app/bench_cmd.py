@@ -12,6 +12,8 @@ from modalities.cell import CellConfig
 def main(args: argparse.Namespace) -> int:
     if args.what == "scenarios":
         return scenarios(args)
+    if args.what == "pose":
+        return pose(args)
     cell = CellConfig.load(args.cell)
     if not args.json:
         print(
@@ -54,5 +56,33 @@ def scenarios(args: argparse.Namespace) -> int:
     print(
         f"  all: {result['simulated_s']:.0f} s in {result['wall_s']:.2f} s, {result['speedup']:.0f}x "
         f"(slowest {result['slowest_speedup']:.0f}x)"
+    )
+    return 0
+
+
+def pose(args: argparse.Namespace) -> int:
+    import sys
+
+    from app.bench import pose_bench
+
+    cell = CellConfig.load(args.cell)
+    frames = min(args.frames, 100)
+
+    def progress(label: str) -> None:
+        if not args.json:
+            print(f"  timing {label} ...", file=sys.stderr, flush=True)
+
+    result = pose_bench.run(cell, frames=frames, progress=progress)
+    if args.json:
+        print_json(result)
+        return 0
+    print(f"pose (BlazePose on LiteRT) + refinery, a photograph of one person, {frames} frames, best of 3:")
+    for r in result["runs"]:
+        w, h = r["size"]
+        print(f"  {w}x{h}, {r['threads']} thread(s): {r['fps']:6.1f} fps ({r['ms_per_frame']:.1f} ms/frame; "
+              f"detector {r['detector_ms']:.1f} ms when it runs, landmarks {r['landmark_ms']:.1f} ms)")  # fmt: skip
+    print(
+        f"  goal: {result['goal_fps']:.0f} fps at 640x480 on two threads: "
+        f"{'met' if result['fps_640x480'] >= result['goal_fps'] else 'NOT met'}"
     )
     return 0

@@ -1,0 +1,104 @@
+"""`python -m app bench pose`: frames per second of pose estimation plus the refinery.
+
+The frames are a real photograph (scikit-image's ``astronaut``, a person facing the camera)
+scaled onto 640 x 480 and 1280 x 720 canvases. BlazePose runs as it does live: the detector
+on the first frame, then the landmark model on the tracked region; the refinery then turns
+the keypoints (scaled into the default cell's 1280 x 720 depth image) into gesture points.
+The detector's and the landmark model's costs are also timed apart.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from app.sim.camera import SimulatedCamera
+from modalities.cell import CellConfig
+from modalities.keypoints import Pose2D
+from modalities.pose.blazepose import BlazePose
+from modalities.refinery import GesturingRefinery
+from modalities.workplane import Workplane
+
+SIZES = ((640, 480), (1280, 720))
+GOAL_FPS = 30.0
+
+
+def frame(width: int, height: int) -> NDArray[np.uint8]:
+    """The photograph, scaled to the canvas height and centred (RGB)."""
+    from skimage.data import astronaut
+
+    photo = astronaut()
+    scaled = cv2.resize(photo, (height, height), interpolation=cv2.INTER_AREA)
+    canvas = np.full((height, width, 3), 90, np.uint8)
+    x0 = (width - height) // 2
+    canvas[:, x0 : x0 + height] = scaled
+    return canvas
+
+
+def _best_ms(step: Callable[[], Any], frames: int, repeats: int = 3) -> float:
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(frames):
+            step()
+        best = min(best, (time.perf_counter() - start) / frames * 1000)
+    return float(best)
+
+
+def _time(estimator: BlazePose, image: NDArray[np.uint8], after: Callable[[list[Pose2D]], None],
+          frames: int) -> dict[str, Any]:  # fmt: skip
+    """The live loop (estimate, then ``after``), and the two models apart."""
+
+    def step() -> None:
+        after(estimator.estimate(image))
+
+    def detect() -> None:
+        estimator.detect(image)
+
+    estimator.reset()
+    found = len(estimator.estimate(image))
+    total_ms = _best_ms(step, frames)
+    detector_ms = _best_ms(detect, max(10, frames // 3))
+    roi = estimator.detect(image)
+    landmark_ms = float("nan")
+    if roi is not None:
+        tracked = roi
+
+        def landmarks() -> None:
+            estimator.landmark_pass(image, tracked)
+
+        landmark_ms = _best_ms(landmarks, max(10, frames // 3))
+    return {"people": found, "ms_per_frame": round(total_ms, 2), "fps": round(1000 / total_ms, 1),
+            "detector_ms": round(detector_ms, 2), "landmark_ms": round(landmark_ms, 2)}  # fmt: skip
+
+
+def run(cell: CellConfig, frames: int = 60, progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    m = cell.camera
+    depth = SimulatedCamera(m.intrinsics, m.camera_from_workplane, m.depth_scale_m).table_image()
+    workplane = Workplane.from_corners(m.camera_from_workplane.apply(cell.board.corners_workplane))
+    refinery = GesturingRefinery(workplane, m.intrinsics, cell.gesture, cell.robot.base_from_workplane)
+    out: dict[str, Any] = {"goal_fps": GOAL_FPS, "frames": frames, "runs": []}
+    clock = [0.0]
+    for threads, sizes in ((2, SIZES), (1, SIZES[:1])):
+        estimator = BlazePose(threads=threads)
+        for w, h in sizes:
+            if progress:
+                progress(f"{w}x{h}, {threads} thread{'s' if threads > 1 else ''}")
+            to_depth = np.array([m.intrinsics.width / w, m.intrinsics.height / h, 1.0])
+
+            def refine(poses: list[Pose2D], to_depth: NDArray[np.float64] = to_depth) -> None:
+                clock[0] += 1 / 30
+                refinery.process(clock[0], [Pose2D(p.layout, p.keypoints * to_depth) for p in poses], depth)
+
+            timed = _time(estimator, frame(w, h), refine, frames)
+            out["runs"].append({"size": [w, h], "threads": threads, **timed})
+    by = {(tuple(r["size"]), r["threads"]): r["fps"] for r in out["runs"]}
+    out["fps_640x480"] = by[((640, 480), 2)]
+    out["fps_1280x720"] = by[((1280, 720), 2)]
+    out["fps_640x480_1thread"] = by[((640, 480), 1)]
+    return out

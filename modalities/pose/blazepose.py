@@ -1,0 +1,139 @@
+"""BlazePose (Google, Apache-2.0) on the LiteRT interpreter: MediaPipe's two-stage pose
+pipeline without the MediaPipe runtime.
+
+1. The detector (224 x 224, letterboxed, RGB in [-1, 1]) finds people: SSD anchors, box and
+   keypoint decoding, weighted NMS; its first two keypoints (hips centre, a point fixing the
+   body's size and rotation) give a rotated square region of interest.
+2. The landmark model (256 x 256 crop of that region, RGB in [0, 1]) gives 33 body landmarks
+   with visibility, a presence score, and two auxiliary landmarks from which the next frame's
+   region is taken (tracking), so the detector runs again only when the person is lost.
+
+Landmarks come back in image pixels in the ``blazepose33`` layout, confidence = visibility.
+BlazePose follows one person: the most confident detection.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from modalities.keypoints import Pose2D, layout
+from modalities.pose.models import BLAZEPOSE_DETECTOR, BLAZEPOSE_LANDMARKS, ModelError, locate
+from modalities.pose.roi import Roi
+from modalities.pose.ssd import AnchorSpec, Detections, decode, weighted_nms
+
+FloatArray = NDArray[np.float64]
+DETECTOR_INPUT = 224
+LANDMARK_INPUT = 256
+NUM_LANDMARKS = 39  # 33 body landmarks, then 6 auxiliary ones (33, 34: the tracking ROI)
+BODY = 33
+
+
+def _sigmoid(x: FloatArray) -> FloatArray:
+    out: FloatArray = 1.0 / (1.0 + np.exp(-np.clip(x, -80, 80)))
+    return out
+
+
+class _Model:
+    """One LiteRT model, its input and outputs by shape."""
+
+    def __init__(self, path: Path, threads: int) -> None:
+        try:
+            from ai_edge_litert.interpreter import Interpreter
+        except ImportError as e:  # pragma: no cover - a dependency of the project
+            raise ModelError("the LiteRT interpreter is missing: pip install ai-edge-litert") from e
+        self.interpreter: Any = Interpreter(model_path=str(path), num_threads=threads)
+        self.interpreter.allocate_tensors()
+        self.input = self.interpreter.get_input_details()[0]["index"]
+        self.outputs = [d["index"] for d in self.interpreter.get_output_details()]
+
+    def __call__(self, tensor: NDArray[np.float32]) -> list[NDArray[np.float32]]:
+        self.interpreter.set_tensor(self.input, tensor)
+        self.interpreter.invoke()
+        return [self.interpreter.get_tensor(i) for i in self.outputs]
+
+
+class BlazePose:
+    """The :class:`~modalities.pose.PoseEstimator` on BlazePose (full landmark model).
+
+    Args:
+        models: the folder of the model files (default: :func:`models_dir`).
+        threads: LiteRT threads per model.
+        min_detection: the detector's score threshold.
+        min_presence: below this presence score the landmarks are dropped and the person is
+            searched for again.
+
+    Raises:
+        ModelError: a model file is missing or not the expected one.
+    """
+
+    def __init__(self, models: Path | None = None, threads: int = 2, min_detection: float = 0.5,
+                 min_presence: float = 0.5) -> None:  # fmt: skip
+        self.detector = _Model(locate(BLAZEPOSE_DETECTOR, models), threads)
+        self.landmarks = _Model(locate(BLAZEPOSE_LANDMARKS, models), threads)
+        self.anchors = AnchorSpec().anchors()
+        self.min_detection, self.min_presence = min_detection, min_presence
+        self.layout = layout("blazepose33")
+        self._roi: Roi | None = None
+        self.detector_runs = 0
+
+    def reset(self) -> None:
+        self._roi = None
+
+    def estimate(self, image_rgb: NDArray[np.uint8]) -> list[Pose2D]:
+        if image_rgb.ndim != 3 or image_rgb.shape[2] != 3 or image_rgb.dtype != np.uint8:
+            raise ValueError(f"expected an (H, W, 3) uint8 RGB image, got {image_rgb.shape} {image_rgb.dtype}")
+        tracked = self._roi is not None
+        roi = self._roi or self.detect(image_rgb)
+        if roi is None:
+            return []
+        pose = self._landmarks(image_rgb, roi)
+        if pose is None and tracked:  # lost: look for the person again in this frame
+            roi = self.detect(image_rgb)
+            pose = self._landmarks(image_rgb, roi) if roi is not None else None
+        return [pose] if pose is not None else []
+
+    def detect(self, image_rgb: NDArray[np.uint8]) -> Roi | None:
+        """The detector's region of interest for the most confident person, or None."""
+        self.detector_runs += 1
+        h, w = image_rgb.shape[:2]
+        scale = DETECTOR_INPUT / max(h, w)
+        nw, nh = round(w * scale), round(h * scale)
+        pad_x, pad_y = (DETECTOR_INPUT - nw) // 2, (DETECTOR_INPUT - nh) // 2
+        canvas = np.zeros((DETECTOR_INPUT, DETECTOR_INPUT, 3), np.float32)
+        resized = cv2.resize(image_rgb, (nw, nh), interpolation=cv2.INTER_AREA)
+        canvas[pad_y : pad_y + nh, pad_x : pad_x + nw] = resized.astype(np.float32) / 127.5 - 1.0
+        raw_boxes, raw_scores = self.detector(canvas[None])
+        found: Detections = decode(raw_boxes[0], raw_scores[0], self.anchors, DETECTOR_INPUT, num_keypoints=4,
+                                   min_score=self.min_detection)  # fmt: skip
+        if not len(found):
+            return None
+        found = weighted_nms(found, 0.3)
+        best = int(np.argmax(found.scores))
+        kps = (found.keypoints[best] * DETECTOR_INPUT - [pad_x, pad_y]) / scale  # image pixels
+        return Roi.from_alignment(kps[0], kps[1])
+
+    def landmark_pass(self, image_rgb: NDArray[np.uint8], roi: Roi) -> tuple[FloatArray, float]:
+        """The landmark model on ``roi``: (39, 5) raw landmarks (x, y, z in crop pixels,
+        visibility and presence logits) and the presence score."""
+        crop = roi.crop(image_rgb, LANDMARK_INPUT).astype(np.float32) / 255.0
+        outputs = self.landmarks(crop[None])
+        raw = next(o for o in outputs if o.size == NUM_LANDMARKS * 5).reshape(NUM_LANDMARKS, 5).astype(np.float64)
+        return raw, float(next(o for o in outputs if o.size == 1).reshape(()))
+
+    def _landmarks(self, image_rgb: NDArray[np.uint8], roi: Roi) -> Pose2D | None:
+        raw, presence = self.landmark_pass(image_rgb, roi)
+        if presence < self.min_presence:
+            self._roi = None
+            return None
+        points = roi.to_image(raw[:, :2], LANDMARK_INPUT)
+        self._roi = Roi.from_alignment(points[BODY], points[BODY + 1])
+        h, w = image_rgb.shape[:2]
+        visibility = _sigmoid(raw[:BODY, 3])
+        inside = (points[:BODY, 0] >= 0) & (points[:BODY, 0] < w) & (points[:BODY, 1] >= 0) & (points[:BODY, 1] < h)
+        keypoints = np.column_stack([points[:BODY], np.where(inside, visibility, 0.0)])
+        return Pose2D(self.layout, keypoints)
