@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from modalities.geometry.boxes import iou
+
 FloatArray = NDArray[np.float64]
 
 
@@ -93,17 +95,6 @@ def decode(
     half = boxes[:, 2:4] / input_size / 2
     kps = boxes[:, 4 : 4 + 2 * num_keypoints].reshape(-1, num_keypoints, 2) / input_size + a[:, None, :]
     return Detections(np.concatenate([centre - half, centre + half], axis=1), kps, scores)
-
-
-def iou(box: FloatArray, boxes: FloatArray) -> FloatArray:
-    """Intersection over union of one box (4,) with each of ``boxes`` (M, 4)."""
-    lo = np.maximum(box[:2], boxes[:, :2])
-    hi = np.minimum(box[2:], boxes[:, 2:])
-    inter = np.prod(np.clip(hi - lo, 0.0, None), axis=1)
-    area = np.prod(box[2:] - box[:2])
-    areas = np.prod(boxes[:, 2:] - boxes[:, :2], axis=1)
-    union = area + areas - inter
-    return np.where(union > 0, inter / np.where(union > 0, union, 1.0), 0.0)
 
 
 def weighted_nms(detections: Detections, iou_threshold: float = 0.3) -> Detections:

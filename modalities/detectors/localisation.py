@@ -1,0 +1,102 @@
+"""Image detections -> objects in the robot base frame: robust depth in the middle of the
+box, deprojection through the camera intrinsics, the camera's pose in the base frame, and
+identities kept from frame to frame."""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+
+from modalities.detection import Detection
+from modalities.detectors import ImageDetection
+from modalities.geometry.depth import DepthImage
+from modalities.geometry.intrinsics import CameraIntrinsics
+from modalities.geometry.transform import RigidTransform
+
+
+@dataclass
+class _Track:
+    class_id: str
+    instance_id: str
+    p_base: tuple[float, float, float]
+    stamp: float
+
+
+class ObjectLocaliser:
+    """Places image detections in the base frame.
+
+    Args:
+        intrinsics: the colour camera's (the depth image is aligned to it).
+        base_from_camera: the camera's pose in the robot base frame
+            (:meth:`Workplane.base_from_camera`).
+        inner: the central fraction of the box (each side) whose valid depths are medianed.
+        track_radius_m: a detection of the same class this close to one seen before keeps its
+            instance id; detections with a key (a marker id) are named by it.
+        forget_after_s: tracks not seen for this long are dropped.
+        min_depth_m, max_depth_m: valid depth range.
+
+    ``dropped`` counts the detections left out (``no_depth``).
+    """
+
+    def __init__(self, intrinsics: CameraIntrinsics, base_from_camera: RigidTransform, inner: float = 0.5,
+                 track_radius_m: float = 0.04, forget_after_s: float = 2.0, min_depth_m: float = 0.1,
+                 max_depth_m: float = 10.0) -> None:  # fmt: skip
+        if not 0.0 < inner <= 1.0:
+            raise ValueError(f"inner must be in (0, 1], got {inner}")
+        self.intrinsics, self.base_from_camera = intrinsics, base_from_camera
+        self.inner, self.track_radius_m, self.forget_after_s = inner, track_radius_m, forget_after_s
+        self.depth_range = (min_depth_m, max_depth_m)
+        self.dropped: Counter[str] = Counter()
+        self._tracks: list[_Track] = []
+        self._next: Counter[str] = Counter()
+
+    def depth_in_box(self, depth: DepthImage, box_px: tuple[float, float, float, float]) -> float:
+        """Median valid depth (metres) of the box's middle, NaN when there is none."""
+        x0, y0, x1, y1 = box_px
+        cx, cy, hw, hh = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) * self.inner / 2, (y1 - y0) * self.inner / 2
+        h, w = depth.shape
+        u0, u1 = max(math.floor(cx - hw), 0), min(math.ceil(cx + hw) + 1, w)
+        v0, v1 = max(math.floor(cy - hh), 0), min(math.ceil(cy + hh) + 1, h)
+        if u0 >= u1 or v0 >= v1:
+            return math.nan
+        m = depth.data[v0:v1, u0:u1].astype(np.float64) * depth.scale_m
+        valid = m[(m >= self.depth_range[0]) & (m <= self.depth_range[1])]
+        return float(np.median(valid)) if valid.size else math.nan
+
+    def locate(self, found: list[ImageDetection], depth: DepthImage, stamp: float) -> list[Detection]:
+        """The detections with depth, in the base frame, with instance ids."""
+        self._tracks = [t for t in self._tracks if stamp - t.stamp <= self.forget_after_s]
+        taken: set[str] = set()
+        out = []
+        for d in sorted(found, key=lambda d: -d.score):
+            z = self.depth_in_box(depth, d.box_px)
+            if not math.isfinite(z):
+                self.dropped["no_depth"] += 1
+                continue
+            p_camera = self.intrinsics.deproject(np.array([d.center_px]), np.array([z]))[0]
+            x, y, zb = (float(v) for v in self.base_from_camera.apply(p_camera))
+            p_base = (x, y, zb)
+            instance = f"{d.class_id}_{d.key}" if d.key is not None else self._identify(d.class_id, p_base, taken)
+            taken.add(instance)
+            self._remember(d.class_id, instance, p_base, stamp)
+            out.append(Detection(d.class_id, instance, p_base, d.score, stamp))
+        return out
+
+    def _identify(self, class_id: str, p_base: tuple[float, float, float], taken: set[str]) -> str:
+        best: tuple[float, str] | None = None
+        for t in self._tracks:
+            if t.class_id == class_id and t.instance_id not in taken:
+                distance = math.dist(t.p_base, p_base)
+                if distance <= self.track_radius_m and (best is None or distance < best[0]):
+                    best = (distance, t.instance_id)
+        if best is not None:
+            return best[1]
+        self._next[class_id] += 1
+        return f"{class_id}_{self._next[class_id]}"
+
+    def _remember(self, class_id: str, instance: str, p_base: tuple[float, float, float], stamp: float) -> None:
+        self._tracks = [t for t in self._tracks if t.instance_id != instance]
+        self._tracks.append(_Track(class_id, instance, p_base, stamp))
