@@ -14,6 +14,8 @@ def main(args: argparse.Namespace) -> int:
         return scenarios(args)
     if args.what == "pose":
         return pose(args)
+    if args.what == "asr":
+        return asr(args)
     cell = CellConfig.load(args.cell)
     if not args.json:
         print(
@@ -85,4 +87,33 @@ def pose(args: argparse.Namespace) -> int:
         f"  goal: {result['goal_fps']:.0f} fps at 640x480 on two threads: "
         f"{'met' if result['fps_640x480'] >= result['goal_fps'] else 'NOT met'}"
     )
+    return 0
+
+
+def asr(args: argparse.Namespace) -> int:
+    import sys
+
+    from app.bench import asr_bench
+    from modalities.asr.sphinx import SphinxRecogniser
+
+    cell = CellConfig.load(args.cell)
+
+    def progress(label: str) -> None:
+        print(f"  {label} ...", file=sys.stderr, flush=True)
+
+    result = asr_bench.run(cell, SphinxRecogniser(cell), quick=args.quick, progress=progress)
+    if args.json:
+        print_json(result)
+        return 0
+    goal = result["goal"]
+    print(f"speech recognition (pocketsphinx, the cell's grammar) on {result['utterances']} utterances synthesised "
+          f"with espeak-ng ({', '.join(result['voices'])}; {result['speeds_wpm']} words/min; noise at "
+          f"{result['snr_db']:.0f} dB SNR):")  # fmt: skip
+    accuracy, wanted = result["intent_accuracy"] * 100, goal["intent_accuracy"] * 100
+    print(f"  intent accuracy   {accuracy:5.1f} %   (goal >= {wanted:.0f} %)")
+    print(f"  real-time factor  {result['real_time_factor']:7.3f}   (goal < {goal['real_time_factor']})")
+    print(f"  false commands    {result['false_commands']:5d} of {result['false_command_trials']} noise, silence and "
+          f"out-of-grammar inputs (goal {goal['false_commands']})")  # fmt: skip
+    for e in result["errors"][:10]:
+        print(f"    said {e['said']!r:28s} heard {e['heard']!r} ({e['voice']}, {e['speed']} wpm)")
     return 0

@@ -10,6 +10,8 @@ from pathlib import Path
 from typing import Any
 
 from app.images import InputError
+from modalities.asr import AudioError
+from modalities.asr.sphinx import RecogniserError
 from modalities.calibration import CalibrationError
 from modalities.cameras import CameraError
 from modalities.pose.models import ModelError
@@ -19,7 +21,9 @@ from modalities.workplane import WorkplaneError
 DEFAULT_CELL = Path(__file__).resolve().parent.parent / "config" / "cell.yaml"
 
 # Errors that mean "the user's input is wrong": reported in one line, exit status 2.
-USER_ERRORS = (ConfigError, CalibrationError, WorkplaneError, InputError, ModelError, CameraError)
+USER_ERRORS = (
+    ConfigError, CalibrationError, WorkplaneError, InputError, ModelError, CameraError, AudioError, RecogniserError,
+)  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -125,6 +129,12 @@ def build_parser() -> argparse.ArgumentParser:
     pose.add_argument("--threads", type=int, default=2)
     pose.set_defaults(run=_run("app.pose_cmd"))
 
+    listen = sub.add_parser("listen", help="recognise speech in WAV files (pocketsphinx, the cell's grammar)")
+    listen.add_argument("--wav", nargs="+", required=True, metavar="F", help="WAV files, one utterance each")
+    listen.add_argument("--json", action="store_true", help="one JSON line per file")
+    listen.add_argument("--cell", default=str(DEFAULT_CELL))
+    listen.set_defaults(run=_run("app.listen_cmd"))
+
     record = sub.add_parser("record", help="save RGB-D frames into a folder (played back by --camera folder:DIR)")
     record.add_argument("--camera", required=True, help="realsense[:SERIAL] or folder:DIR")
     record.add_argument("--out", required=True, help="the new recording's folder")
@@ -140,7 +150,8 @@ def build_parser() -> argparse.ArgumentParser:
     models.set_defaults(run=_run("app.models_cmd"))
 
     bench = sub.add_parser("bench", help="benchmarks that print figures")
-    bench.add_argument("what", choices=["refinery", "scenarios", "pose"])
+    bench.add_argument("what", choices=["refinery", "scenarios", "pose", "asr"])
+    bench.add_argument("--quick", action="store_true", help="asr: two voices, one speed")
     bench.add_argument(
         "--folder",
         default=str(Path(__file__).resolve().parent.parent / "tests" / "scenarios"),

@@ -5,7 +5,8 @@ hears is logged" holds even when the voice is slow); ``poll`` (once a tick) star
 line when the voice is free; ``stop`` empties the queue and silences the voice at once.
 
 Voices: :class:`ConsoleVoice` (prints, takes the time speaking would take on the clock),
-:class:`EspeakVoice` (espeak-ng, to the audio device or, when there is none, to WAV files).
+:class:`EspeakVoice` (espeak-ng, to the audio device or, when there is none, to WAV files),
+:class:`Pyttsx3Voice` (pyttsx3: the platform's speech engine, to the device or to WAV files).
 """
 
 from __future__ import annotations
@@ -80,6 +81,71 @@ class EspeakVoice:
         if self.speaking():
             assert self._process is not None
             self._process.terminate()
+
+
+class Pyttsx3Voice:
+    """pyttsx3 (espeak on Linux, SAPI5 on Windows, NSSpeech on macOS) on a worker thread of its
+    own, since pyttsx3 blocks while it speaks. With ``wav_dir`` each line goes to a numbered
+    WAV file. ``interrupt`` stops the line being spoken."""
+
+    def __init__(self, wav_dir: str | Path | None = None, words_per_minute: int = 160) -> None:
+        import queue
+        import threading
+
+        try:
+            import pyttsx3  # noqa: F401  (imported here so that a missing engine fails at once)
+        except ImportError as e:
+            raise FileNotFoundError("pyttsx3 is not installed (pip install pyttsx3)") from e
+        self.wav_dir = Path(wav_dir) if wav_dir is not None else None
+        if self.wav_dir is not None:
+            self.wav_dir.mkdir(parents=True, exist_ok=True)
+        self.words_per_minute = words_per_minute
+        self._lines: queue.Queue[str] = queue.Queue()
+        self._busy = threading.Event()
+        self._ready = threading.Event()
+        self._engine: object | None = None
+        self._error: BaseException | None = None
+        self._count = 0
+        threading.Thread(target=self._work, name="pyttsx3-voice", daemon=True).start()
+        self._ready.wait(10.0)
+        if self._error is not None:
+            raise FileNotFoundError(f"pyttsx3 could not start a speech engine: {self._error}")
+
+    def _work(self) -> None:
+        import pyttsx3
+
+        try:
+            engine = pyttsx3.init()
+            engine.setProperty("rate", self.words_per_minute)
+        except Exception as e:  # the engine's own errors (no driver, no library)
+            self._error = e
+            self._ready.set()
+            return
+        self._engine = engine
+        self._ready.set()
+        while True:
+            text = self._lines.get()
+            try:
+                if self.wav_dir is not None:
+                    self._count += 1
+                    engine.save_to_file(text, str(self.wav_dir / f"{self._count:03d}.wav"))
+                else:
+                    engine.say(text)
+                engine.runAndWait()
+            finally:
+                self._busy.clear()
+
+    def start(self, text: str) -> None:
+        self._busy.set()
+        self._lines.put(text)
+
+    def speaking(self) -> bool:
+        return self._busy.is_set()
+
+    def interrupt(self) -> None:
+        engine = self._engine
+        if engine is not None and self.speaking():
+            engine.stop()  # type: ignore[attr-defined]
 
 
 class Speaker:

@@ -104,6 +104,25 @@ def test_espeak_voice_writes_wav_files(tmp_path):
         assert w.getnframes() / w.getframerate() > 0.5  # about a second of speech
 
 
+def test_pyttsx3_voice_speaks_lines_on_its_own_thread_into_wav_files(tmp_path):
+    import time
+
+    from skills.speaker import Pyttsx3Voice
+
+    voice = Pyttsx3Voice(wav_dir=tmp_path)
+    speaker = Speaker(voice, EventLog(ManualClock()))
+    speaker.say("Picked the big bolt.")
+    speaker.say("Where should I place it?")
+    deadline = time.monotonic() + 30
+    while speaker.busy and time.monotonic() < deadline:
+        speaker.poll()  # what the tree does once a tick; it never waits
+        time.sleep(0.01)
+    assert not speaker.busy
+    for name in ("001.wav", "002.wav"):
+        with wave.open(str(tmp_path / name)) as w:
+            assert w.getnframes() / w.getframerate() > 0.5
+
+
 def test_simulated_detector_rates_are_seeded(cell):
     world = World(cell.objects, cell.areas)
 

@@ -1,0 +1,42 @@
+"""Speech in: the recogniser port (:class:`Recogniser`) and audio helpers. The transcript is
+then parsed by :class:`modalities.speech.UtteranceParser`.
+
+Implementations: :mod:`modalities.asr.sphinx` (pocketsphinx with a grammar generated from the
+cell's vocabulary, offline), typed text (``app``), the ROS topic (ROS issue).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+SAMPLE_RATE = 16000
+
+
+class AudioError(ValueError):
+    """Audio that cannot be used: unreadable file, wrong format."""
+
+
+@dataclass(frozen=True)
+class Transcript:
+    """What a recogniser heard in one utterance.
+
+    Attributes:
+        text: the words, lowercase; empty when nothing in the cell's language was heard.
+        confidence: in [0, 1]; how sure the recogniser is that ``text`` was said.
+        rejected: True when speech was heard but it was not a phrase of the cell (then
+            ``text`` is empty and no command follows).
+    """
+
+    text: str
+    confidence: float
+    rejected: bool = False
+
+
+class Recogniser(Protocol):
+    def recognise(self, audio: NDArray[np.int16]) -> Transcript:
+        """One utterance of 16 kHz mono 16-bit audio."""
+        ...
