@@ -129,6 +129,23 @@ def build_parser() -> argparse.ArgumentParser:
     pose.add_argument("--threads", type=int, default=2)
     pose.set_defaults(run=_run("app.pose_cmd"))
 
+    run = sub.add_parser("run", help="the live pipeline: camera, speech, robot, with the same tree")
+    run.add_argument("--camera", default="sim", help="realsense[:SERIAL], folder:DIR or sim (default: %(default)s)")
+    run.add_argument("--speech", default="text", help="text, wav:FILE[,FILE...] or mic[:DEVICE] (default: %(default)s)")
+    run.add_argument("--robot", choices=["sim"], default="sim", help="the robot (ROS: a later issue)")
+    run.add_argument("--voice", choices=["console", "espeak", "pyttsx3"], default="console")
+    run.add_argument("--workplane", help="workplane YAML (needed with a real camera)")
+    run.add_argument("--objects", default="none",
+                     help="real camera: none, aruco:DICT:ID=CLASS,... or yolo:MODEL:LAYOUT:LABEL=CLASS,..")  # fmt: skip
+    run.add_argument("--hand", choices=["right", "left"], default="right", help="sim: the pointing hand")
+    run.add_argument("--pointing", choices=["exact", "paper"], default="paper", help="sim: the pointing error")
+    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--seconds", type=float, help="end the run after this long")
+    run.add_argument("--linger", type=float, default=1.0, help="when the speech has ended: idle seconds before ending")
+    run.add_argument("--gap", type=float, default=4.0, help="wav: seconds between files")
+    run.add_argument("--cell", default=str(DEFAULT_CELL))
+    run.set_defaults(run=_run("app.run_cmd"))
+
     listen = sub.add_parser("listen", help="recognise speech in WAV files (pocketsphinx, the cell's grammar)")
     listen.add_argument("--wav", nargs="+", required=True, metavar="F", help="WAV files, one utterance each")
     listen.add_argument("--json", action="store_true", help="one JSON line per file")

@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 
 from app.images import InputError, write_image
+from app.narration import print_event
 from app.projection import draw_projection
 from app.scenario import tree_snapshot
 from app.session import SimulatedSession, simulated_session
@@ -119,26 +120,9 @@ class Narrator:
         self.decided = False
 
     def on_event(self, e: Event) -> None:
-        f = e.fields
-        if e.kind == "heard":
-            line = f'heard   "{f["text"]}"'
-        elif e.kind == "said":
-            line = f'says    "{f["text"]}"'
-        elif e.kind == "snap":
-            line = f"selects {f['target']} ({f['cls'] or 'area'}) by {f['server']}, confidence {f['confidence']:.2f}"
-        elif e.kind == "skill":
-            line = f"robot   {f['skill']} {'done' if f['ok'] else 'FAILED: ' + str(f.get('reason'))}"
-        elif e.kind == "decision":
+        if e.kind == "decision":
             self.decided = True
-            if "command" in f:
-                line = f"decides {f['command']}" + (f" (the {f['group'].replace('_', ' ')})" if f.get("group") else "")
-            elif f.get("stop"):
-                line = "decides stop"
-            else:
-                return
-        else:
-            line = f"{e.kind:7s} {f}"
-        print(f"  {e.t:6.2f} s  {line}", flush=True)
+        print_event(e)
 
     def on_tick(self, session: SimulatedSession) -> None:
         if not self.decided:

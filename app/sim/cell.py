@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.hearing import Hearing
 from app.sim.camera import SimulatedCamera
 from app.sim.detector import DetectorErrors, SimulatedDetector
 from app.sim.operator import PointingError, skeleton
@@ -24,7 +25,7 @@ from modalities.cell import CellConfig, PlaceArea, WorldObject
 from modalities.detection import DetectionFilter
 from modalities.keypoints import layout
 from modalities.refinery import GesturingRefinery
-from modalities.speech import UtteranceParser, UtteranceQueue
+from modalities.speech import UtteranceQueue
 from modalities.workplane import Workplane
 from skills.clock import Clock
 from skills.events import EventLog
@@ -120,7 +121,7 @@ class SimulatedCell:
         )
         self.inputs = SnapInputs(DetectionFilter(cell.detection))
         self.utterances = UtteranceQueue()
-        self.parser = UtteranceParser(cell)
+        self.hearing = Hearing(cell, clock, events, self.utterances, self.inputs)
         self.detector = SimulatedDetector(
             self.world, cell.robot.base_from_workplane, cell.board.size, list(cell.classes), detector_errors, self.rng
         )
@@ -169,8 +170,4 @@ class SimulatedCell:
 
     def hear(self, text: str) -> None:
         """The operator said ``text``: as a speech recogniser would pass it on."""
-        now = self.clock()
-        utterance = self.parser.parse(text)
-        self.events.record("heard", text=text)
-        self.utterances.push(now, utterance)
-        self.inputs.add_utterance(now, utterance)
+        self.hearing.hear(text)

@@ -1,0 +1,215 @@
+"""`python -m app run --camera realsense|folder:DIR|sim --speech mic|wav:FILE[,FILE]|text|sim
+--robot sim`: the live pipeline with the same tree.
+
+With ``--camera sim`` the simulated cell stands in for the camera and the operator: a typed
+line ``pick @bb1`` is heard as "pick" while the simulated operator points at ``bb1`` (an object
+or area id) for a couple of seconds. With a real camera, ``--workplane`` (from ``calibrate``)
+is needed, BlazePose finds the operator, and ``--objects`` says how objects are detected.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import py_trees
+
+from app.cameras import open_camera
+from app.hearing import Hearing
+from app.images import InputError
+from app.live import Perception, TickLoop, base_from_camera
+from app.narration import print_event
+from app.sim.cell import Point, SimulatedCell, SimulatedOperator
+from app.sim.operator import PointingError
+from app.sim.robot import SimulatedRobot
+from app.sim.world import SimObject, World
+from app.speech_sources import MicSource, TextSource, WavSource
+from modalities.cell import CellConfig
+from modalities.detection import Detection, DetectionFilter
+from modalities.detectors import ObjectDetector
+from modalities.detectors.localisation import ObjectLocaliser
+from modalities.refinery import GesturingRefinery
+from modalities.speech import UtteranceQueue
+from modalities.workplane import Workplane
+from skills.events import EventLog
+from skills.snap.factory import create_servers
+from skills.snap.inputs import SnapInputs
+from skills.speaker import ConsoleVoice, EspeakVoice, Pyttsx3Voice, Speaker, Voice
+from trees.behaviours import init_blackboard
+from trees.ports import CellPorts
+from trees.root import create_root
+from trees.snap import snap_blackboard
+
+POINT_S = 2.5  # how long the interactive simulated operator points
+
+
+class InteractiveOperator(SimulatedOperator):
+    """The simulated operator, told what to point at as the run goes."""
+
+    def point(self, target: str, now: float, duration: float = POINT_S) -> None:
+        self.script.append(Point(now, target, duration))
+
+    def pointing(self, now: float) -> bool:
+        return any(isinstance(a, Point) and a.at <= now < a.at + a.duration for a in list(self.script))
+
+
+def parse_objects(spec: str, cell: CellConfig) -> ObjectDetector | None:
+    """``none``, ``aruco:DICT:ID=CLASS,...`` or ``yolo:MODEL:LAYOUT:LABEL=CLASS,...``."""
+    kind, _, rest = spec.partition(":")
+    if kind == "none":
+        return None
+    parts = rest.split(":")
+    try:
+        pairs = dict(p.split("=", 1) for p in parts[-1].split(",") if p)
+    except ValueError:
+        raise InputError(f"--objects {spec!r}: expected NAME=CLASS pairs separated by commas") from None
+    unknown = sorted(set(pairs.values()) - set(cell.classes))
+    if unknown:
+        raise InputError(f"--objects: {', '.join(unknown)} are not classes of the cell ({', '.join(cell.classes)})")
+    if kind == "aruco" and len(parts) == 2:
+        from modalities.detectors.aruco_objects import ArucoObjectDetector
+
+        try:
+            markers = {int(k): v for k, v in pairs.items()}
+        except ValueError:
+            raise InputError(f"--objects {spec!r}: marker ids must be integers") from None
+        return ArucoObjectDetector(markers, parts[0])
+    if kind == "yolo" and len(parts) == 3:
+        from modalities.detectors.yolo import YoloConfig, YoloDetector
+
+        return YoloDetector(YoloConfig(Path(parts[0]), parts[1], pairs))
+    raise InputError(f"--objects {spec!r}: expected none, aruco:DICT:ID=CLASS,... or yolo:MODEL:LAYOUT:LABEL=CLASS,...")
+
+
+def make_voice(name: str, clock: Any) -> Voice:
+    try:
+        if name == "espeak":
+            return EspeakVoice()
+        if name == "pyttsx3":
+            return Pyttsx3Voice()
+    except FileNotFoundError as e:
+        raise InputError(f"--voice {name}: {e}") from e
+    return ConsoleVoice(clock)
+
+
+def main(args: argparse.Namespace) -> int:
+    cell = CellConfig.load(args.cell)
+    start = time.monotonic()
+
+    def clock() -> float:
+        return time.monotonic() - start
+
+    events = EventLog(clock)
+    events.listeners.append(print_event)
+    voice = make_voice(args.voice, clock)
+    py_trees.blackboard.Blackboard.clear()
+    step = None
+    perception: Perception | None = None
+    on_line = None
+    operator: InteractiveOperator | None = None
+    if args.camera == "sim":
+        error = PointingError.paper(args.hand, cell.operator.handedness) if args.pointing == "paper" else \
+            PointingError.exact()  # fmt: skip
+        operator = InteractiveOperator(cell, args.hand, error, [], np.random.default_rng(args.seed))
+        sim = SimulatedCell(cell, clock, events, operator, rng=np.random.default_rng(args.seed))
+        inputs, utterances, robot, areas, step = sim.inputs, sim.utterances, sim.robot, sim.world.areas, sim.step
+
+        def on_line(text: str) -> str:
+            assert operator is not None
+            words = text.split()
+            for w in words:
+                if w.startswith("@"):
+                    operator.point(w[1:], clock())
+            return " ".join(w for w in words if not w.startswith("@"))
+    else:
+        if not args.workplane:
+            raise InputError("--workplane is needed with a real camera (python -m app calibrate ... --out FILE)")
+        workplane = Workplane.load(args.workplane)
+        camera = open_camera(args.camera)
+        from modalities.pose.blazepose import BlazePose
+
+        refinery = GesturingRefinery(workplane, camera.intrinsics, cell.gesture, cell.robot.base_from_workplane)
+        inputs, utterances = SnapInputs(DetectionFilter(cell.detection)), UtteranceQueue()
+        world = World((), cell.areas)
+        robot, areas = SimulatedRobot(world, clock, cell.robot.base_from_workplane), world.areas
+        workplane_from_base = cell.robot.base_from_workplane.inverse()
+
+        def follow(found: list[Detection]) -> None:  # the simulated robot's world follows what is seen
+            for d in found:
+                if d.instance_id not in world.objects:
+                    x, y, _ = workplane_from_base.apply(d.p_base).tolist()
+                    world.objects[d.instance_id] = SimObject(d.instance_id, d.class_id, (x, y))
+
+        perception = Perception(camera, BlazePose(), refinery, inputs, clock, events,
+                                detector=parse_objects(args.objects, cell),
+                                localiser=ObjectLocaliser(camera.intrinsics, base_from_camera(cell, workplane)),
+                                on_detections=follow)  # fmt: skip
+    hearing = Hearing(cell, clock, events, utterances, inputs)
+    source = speech_source(args, cell, hearing, on_line)
+    servers = create_servers(cell, inputs, clock, areas=areas)
+    speaker = Speaker(voice, events)
+    ports = CellPorts(cell, clock, events, utterances, inputs, servers, robot, speaker, areas)
+    init_blackboard()
+    snap_blackboard("live")
+    root = create_root(cell, clock)
+    py_trees.trees.setup(root, ports=ports, snap_servers=servers)
+
+    def poll() -> None:
+        speaker.poll()
+
+    loop = TickLoop(root, cell.dialogue.tick_hz, poll, step)
+    idle_since: list[float | None] = [None]
+
+    def finished() -> bool:
+        now = clock()
+        if args.seconds is not None and now >= args.seconds:
+            return True
+        if perception is not None and perception.ended.is_set() and not args.camera.startswith("folder"):
+            return True
+        pointing = operator is not None and operator.pointing(now)
+        quiet = source.ended.is_set() and not robot.state.busy and not speaker.busy and not pointing
+        if not quiet:
+            idle_since[0] = None
+            return False
+        since = idle_since[0] = idle_since[0] if idle_since[0] is not None else now
+        return now - since >= args.linger
+
+    print(f"live run: camera {args.camera}, speech {args.speech}, robot {args.robot}, voice {args.voice}; "
+          "Ctrl-C stops the robot and ends the run", file=sys.stderr, flush=True)  # fmt: skip
+    if perception is not None:
+        perception.start()
+    source.start()
+    try:
+        loop.run(until=finished)
+    except KeyboardInterrupt:
+        robot.stop()  # the robot first
+        events.record("decision", stop=True, reason="Ctrl-C")
+        for _ in range(3):  # the tree sees the skill end and logs it
+            root.tick_once()
+        root.stop(py_trees.common.Status.INVALID)  # whatever still runs is cancelled
+        robot.stop()
+        speaker.stop()
+    finally:
+        if perception is not None:
+            perception.stopping.set()
+    done = [e for e in events.of("skill")]
+    print(f"run ended after {clock():.1f} s: {len(events.of('heard'))} utterances heard, "
+          f"{sum(e.fields['ok'] for e in done)} of {len(done)} skills done", file=sys.stderr)  # fmt: skip
+    return 0
+
+
+def speech_source(args: argparse.Namespace, cell: CellConfig, hearing: Hearing, on_line: Any) -> Any:
+    kind, _, rest = args.speech.partition(":")
+    if kind == "text":
+        return TextSource(hearing.hear, on_line=on_line)
+    from modalities.asr.sphinx import SphinxRecogniser
+
+    if kind == "wav" and rest:
+        return WavSource(hearing.hear, SphinxRecogniser(cell), [Path(p) for p in rest.split(",")], gap_s=args.gap)
+    if kind == "mic":
+        return MicSource(hearing.hear, SphinxRecogniser(cell), device=rest or None)
+    raise InputError(f"--speech {args.speech!r}: expected text, wav:FILE[,FILE...] or mic[:DEVICE]")

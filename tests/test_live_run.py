@@ -1,0 +1,79 @@
+"""The live run on the interactive simulated cell: typed speech, pointing on request, the same
+tree; Ctrl-C stops the robot first; bad options are clear errors."""
+
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from app.images import InputError
+from app.run_cmd import parse_objects
+
+from .conftest import ROOT
+
+RUN = [
+    sys.executable,
+    "-m",
+    "app",
+    "run",
+    "--camera",
+    "sim",
+    "--speech",
+    "text",
+    "--pointing",
+    "exact",
+    "--linger",
+    "0",
+]
+
+
+def test_typed_commands_and_pointing_drive_the_same_tree():
+    script = "pick @bb2\nsleep 5\nplace @left_area\n"
+    result = subprocess.run(RUN, input=script, cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    out = result.stdout
+    assert 'heard   "pick"' in out and "selects bb2 (big_bolt) by gesture_object" in out
+    assert "robot   pick done" in out and "selects left_area (area) by gesture_area" in out
+    assert "robot   place done" in out and "2 of 2 skills done" in result.stderr
+
+
+def test_ctrl_c_stops_the_robot_first():
+    process = subprocess.Popen(RUN, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               cwd=ROOT, text=True)  # fmt: skip
+    assert process.stdin is not None and process.stdout is not None
+    process.stdin.write("pick @bb1\n")
+    process.stdin.flush()
+    deadline = time.monotonic() + 60
+    lines = []
+    while time.monotonic() < deadline:
+        line = process.stdout.readline()
+        lines.append(line)
+        if "Picking the" in line:
+            break
+    time.sleep(0.5)  # the pick is under way (the tree ticks at 10 Hz)
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == 0, err
+    out = "".join(lines) + out
+    assert out.index("decides stop") < out.index("robot   pick FAILED: the motion was aborted")
+    assert "0 of 1 skills done" in err
+
+
+def test_object_detector_options_are_checked(cell):
+    assert parse_objects("none", cell) is None
+    detector = parse_objects("aruco:DICT_4X4_50:3=big_bolt,7=screwdriver", cell)
+    assert detector.markers == {3: "big_bolt", 7: "screwdriver"}
+    with pytest.raises(InputError, match="not classes of the cell"):
+        parse_objects("aruco:DICT_4X4_50:3=spanner", cell)
+    with pytest.raises(InputError, match="marker ids must be integers"):
+        parse_objects("aruco:DICT_4X4_50:x=big_bolt", cell)
+    with pytest.raises(InputError, match="expected none"):
+        parse_objects("hog:3=big_bolt", cell)
+
+
+def test_a_real_camera_needs_a_workplane_and_an_existing_source():
+    result = subprocess.run([sys.executable, "-m", "app", "run", "--camera", "folder:/nonexistent"], cwd=ROOT,
+                            capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert result.returncode == 2 and "--workplane is needed" in result.stderr
