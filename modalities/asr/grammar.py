@@ -49,6 +49,7 @@ def words(cell: CellConfig) -> set[str]:
     return {w for ps in phrases(cell).values() for p in ps for w in p.split()}
 
 
+SILENCE = "sil_pause"  # a word whose pronunciation is the silence phone (the recogniser adds it)
 LEADS = ("robot", "can you", "could you")  # said before a command; the other fillers go inside it
 TAILS = ("please", "now")
 
@@ -59,7 +60,8 @@ def jsgf(cell: CellConfig) -> str:
     (answering "which one?"), or yes/no; an optional "please" or "now" at the end.
 
     Fillers are kept out of the start of an utterance: there they mostly match the breath
-    before the first word."""
+    before the first word. The silence before and after the words is the :data:`SILENCE`
+    word, so that it is not taken for a short word."""
     p = phrases(cell)
     det = p["filler"] - set(LEADS)
     return "\n".join([
@@ -72,6 +74,7 @@ def jsgf(cell: CellConfig) -> str:
         f"<det> = {_alternatives(det)};",
         f"<tail> = {_alternatives(set(TAILS))};",
         "<object> = [<det>] [<det>] <thing> | it;",
-        "public <utterance> = [<lead>] (<command> [<object>] | [<det>] <thing> | <answer>) [<tail>];",
+        f"public <utterance> = [{SILENCE}] [<lead>] (<command> [<object>] | [<det>] <thing> | <answer>) [<tail>] "
+        f"[{SILENCE}];",
         "",
     ])  # fmt: skip

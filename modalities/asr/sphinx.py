@@ -1,8 +1,10 @@
 """Offline speech recognition with pocketsphinx (its wheel ships the US English acoustic
 model and dictionary) and a grammar of the cell's phrases.
 
-Per utterance: the speech part is cut out by energy (silence gives no transcript) and decoded
-against the grammar; a best path whose posterior probability is below ``min_confidence`` is
+Per utterance: the speech part is cut out by energy (silence gives no transcript), with half a
+second of what is around it, and decoded against the grammar, where a silence word takes the
+pauses before and after the words (pocketsphinx's own filler words, switched on, swallow
+short commands); a best path whose posterior probability is below ``min_confidence`` is
 rejected, so that doubtful speech gives no command rather than a wrong one.
 """
 
@@ -17,7 +19,7 @@ from numpy.typing import NDArray
 
 from modalities.asr import Transcript
 from modalities.asr.audio import speech_segment
-from modalities.asr.grammar import jsgf, words
+from modalities.asr.grammar import SILENCE, jsgf, words
 from modalities.cell import CellConfig
 
 
@@ -38,8 +40,8 @@ class SphinxParams:
 
     beam: float = 1e-30
     wbeam: float = 1e-20
-    min_confidence: float = 0.05
-    margin_s: float = 0.05
+    min_confidence: float = 0.01
+    margin_s: float = 0.5
     range_db: float = 35.0
     floor_db: float = 40.0
 
@@ -77,9 +79,10 @@ class SphinxRecogniser:
             raise RecogniserError(f"{cell.source}: no pronunciation for {', '.join(missing)} in {dictionary}; "
                                   "respell them in the vocabulary")  # fmt: skip
         common: dict[str, Any] = {"hmm": hmm, "dict": dictionary, "samprate": 16000, "logfn": os.devnull,
-                                  "beam": p.beam, "wbeam": p.wbeam}  # fmt: skip
+                                  "beam": p.beam, "wbeam": p.wbeam, "dither": True}  # fmt: skip
         self.grammar = jsgf(cell)
         self.decoder = Decoder(**common, fsgusefiller=False)
+        self.decoder.add_word(SILENCE, "SIL", True)
         self.decoder.add_jsgf_string("cell", self.grammar)
         self.decoder.activate_search("cell")
 
@@ -89,7 +92,9 @@ class SphinxRecogniser:
         self.decoder.process_raw(np.ascontiguousarray(speech, dtype="<i2").tobytes(), full_utt=True)
         self.decoder.end_utt()
         hyp = self.decoder.hyp()
-        return (hyp.hypstr, float(hyp.prob)) if hyp is not None else ("", 0.0)
+        if hyp is None:
+            return "", 0.0
+        return " ".join(w for w in hyp.hypstr.split() if w != SILENCE), float(hyp.prob)
 
     def recognise(self, audio: NDArray[np.int16]) -> Transcript:
         p = self.params
