@@ -5,8 +5,9 @@ from __future__ import annotations
 from modalities.cameras import Camera, CameraError
 
 
-def open_camera(spec: str, width: int = 1280, height: int = 720, fps: int = 30) -> Camera:
-    """The camera ``spec`` names (``realsense[:SERIAL]`` or ``folder:DIR``).
+def open_camera(spec: str, width: int = 1280, height: int = 720, fps: int = 30, paced: bool = False) -> Camera:
+    """The camera ``spec`` names (``realsense[:SERIAL]`` or ``folder:DIR``; ``paced``: a
+    recording plays at the pace it was recorded).
 
     Raises:
         CameraError: an unknown spec, or the source cannot be opened.
@@ -19,5 +20,5 @@ def open_camera(spec: str, width: int = 1280, height: int = 720, fps: int = 30) 
     if kind == "folder" and arg:
         from modalities.cameras.folder import FolderCamera
 
-        return FolderCamera(arg)
+        return FolderCamera(arg, paced=paced)
     raise CameraError(f"unknown camera {spec!r}: expected realsense[:SERIAL] or folder:DIR")

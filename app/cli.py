@@ -135,8 +135,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--robot", choices=["sim"], default="sim", help="the robot (ROS: a later issue)")
     run.add_argument("--voice", choices=["console", "espeak", "pyttsx3"], default="console")
     run.add_argument("--workplane", help="workplane YAML (needed with a real camera)")
-    run.add_argument("--objects", default="none",
-                     help="real camera: none, aruco:DICT:ID=CLASS,... or yolo:MODEL:LAYOUT:LABEL=CLASS,..")  # fmt: skip
+    run.add_argument("--objects", help="real camera, instead of the cell's perception.objects: none, "
+                     "aruco:DICT:ID=CLASS,... or yolo:MODEL:LAYOUT:LABEL=CLASS,...")  # fmt: skip
     run.add_argument("--hand", choices=["right", "left"], default="right", help="sim: the pointing hand")
     run.add_argument("--pointing", choices=["exact", "paper"], default="paper", help="sim: the pointing error")
     run.add_argument("--seed", type=int, default=0)

@@ -129,9 +129,11 @@ def main(args: argparse.Namespace) -> int:
         if not args.workplane:
             raise InputError("--workplane is needed with a real camera (python -m app calibrate ... --out FILE)")
         workplane = Workplane.load(args.workplane)
-        camera = open_camera(args.camera)
-        from modalities.pose.blazepose import BlazePose
+        camera = open_camera(args.camera, paced=True)
+        from modalities.perception import build_detector, build_pose
 
+        p = cell.perception
+        detector = parse_objects(args.objects, cell) if args.objects else build_detector(p.objects)
         refinery = GesturingRefinery(workplane, camera.intrinsics, cell.gesture, cell.robot.base_from_workplane)
         inputs, utterances = SnapInputs(DetectionFilter(cell.detection)), UtteranceQueue()
         world = World((), cell.areas)
@@ -144,10 +146,9 @@ def main(args: argparse.Namespace) -> int:
                     x, y, _ = workplane_from_base.apply(d.p_base).tolist()
                     world.objects[d.instance_id] = SimObject(d.instance_id, d.class_id, (x, y))
 
-        perception = Perception(camera, BlazePose(), refinery, inputs, clock, events,
-                                detector=parse_objects(args.objects, cell),
+        perception = Perception(camera, build_pose(p.pose), refinery, inputs, clock, events, detector=detector,
                                 localiser=ObjectLocaliser(camera.intrinsics, base_from_camera(cell, workplane)),
-                                on_detections=follow)  # fmt: skip
+                                detect_every=p.detect_every, on_detections=follow)  # fmt: skip
     hearing = Hearing(cell, clock, events, utterances, inputs)
     source = speech_source(args, cell, hearing, on_line)
     servers = create_servers(cell, inputs, clock, areas=areas)
@@ -168,8 +169,8 @@ def main(args: argparse.Namespace) -> int:
         now = clock()
         if args.seconds is not None and now >= args.seconds:
             return True
-        if perception is not None and perception.ended.is_set() and not args.camera.startswith("folder"):
-            return True
+        if perception is not None and perception.ended.is_set() and events.of("error"):
+            return True  # the camera or a model failed
         pointing = operator is not None and operator.pointing(now)
         quiet = source.ended.is_set() and not robot.state.busy and not speaker.busy and not pointing
         if not quiet:

@@ -149,3 +149,12 @@ feedback:                       # what the cell says; {placeholders} are filled 
   not_understood: "Sorry, I did not understand: {text}."
   queued: "I will {command} after the {current}."
   nothing_to_repeat: "I have not said anything yet."
+
+perception:                     # what a live cell runs (python -m app run); the simulated cell ignores it
+  pose: {estimator: blazepose, threads: 2}   # or {estimator: onnx, model: FILE, head: heatmap|simcc|yolo_pose|openpose}
+  objects:                      # or {detector: yolo, model: FILE, layout: yolov5|yolov8, classes: {LABEL: class_id}}
+    detector: aruco             # the paper's ground truth: one ArUco marker per object
+    dictionary: DICT_4X4_50
+    markers: {1: big_bolt, 2: big_bolt, 3: big_bolt, 4: big_bolt, 5: small_bolt, 6: small_bolt, 7: small_bolt,
+              8: small_bolt, 9: screwdriver}
+  detect_every: 5               # camera frames between two detector runs

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from modalities.detection import DetectionFilterParams
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.geometry.transform import RigidTransform, look_at
+from modalities.perception import PerceptionConfig
 from modalities.refinery import RefineryParams
 from modalities.schema import ConfigError, Section, load_yaml
 
@@ -215,6 +216,7 @@ class CellConfig:
     objects: tuple[WorldObject, ...]
     vocabulary: Vocabulary
     feedback: MappingProxyType[str, str]
+    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
 
     @staticmethod
     def load(path: str | Path) -> CellConfig:
@@ -256,6 +258,7 @@ def _parse(top: Section) -> CellConfig:
     vocabulary = _vocabulary(top.section("vocabulary"))
     _check_spoken_names(top, classes, groups, areas, vocabulary)
     feedback = _feedback(top.section("feedback"))
+    perception = PerceptionConfig.from_section(top.section("perception", {}), classes, Path(top.source).parent)
     top.done()
     return CellConfig(
         top.source,
@@ -274,6 +277,7 @@ def _parse(top: Section) -> CellConfig:
         objects,
         vocabulary,
         MappingProxyType(feedback),
+        perception,
     )
 
 

@@ -112,3 +112,45 @@ def test_not_yaml_is_a_clear_error(tmp_path):
     path.write_text("board: [unclosed\n")
     with pytest.raises(ConfigError, match="valid YAML"):
         CellConfig.load(path)
+
+
+def _perception(tmp_path, text):
+    """The default cell with its perception section replaced by ``text``."""
+    import textwrap
+
+    cell = CELL_PATH.read_text()
+    cell = cell[: cell.index("\nperception:")]
+    path = tmp_path / "cell.yaml"
+    path.write_text(cell + "\nperception:\n" + textwrap.indent(text.strip(), "  ") + "\n")
+    return path
+
+
+def test_perception_section_chooses_models_relative_to_the_cell_file(tmp_path):
+    from modalities.detectors.yolo import YoloConfig
+    from modalities.pose.onnx_pose import OnnxPoseConfig
+
+    path = _perception(
+        tmp_path,
+        """
+pose: {estimator: onnx, model: models/rtm.onnx, head: simcc, input_size: [192, 256]}
+objects: {detector: yolo, model: models/bolts.onnx, layout: yolov8, classes: {bolt_big: big_bolt}}
+detect_every: 3
+""",
+    )
+    p = CellConfig.load(path).perception
+    assert isinstance(p.pose, OnnxPoseConfig) and p.pose.model == tmp_path / "models" / "rtm.onnx"
+    assert p.pose.input_size == (192, 256) and p.detect_every == 3
+    assert isinstance(p.objects, YoloConfig) and p.objects.classes == {"bolt_big": "big_bolt"}
+
+
+@pytest.mark.parametrize(
+    "text, key",
+    [("objects: {detector: aruco, markers: {1: spanner}}", "perception.objects.markers.1"),
+     ("objects: {detector: yolo, model: m.onnx, layout: yolov7, classes: {}}", "perception.objects.layout"),
+     ("pose: {estimator: onnx, model: m.onnx, head: densepose}", "perception.pose.head"),
+     ("pose: {estimator: openpose}", "perception.pose.estimator"),
+     ("detect_every: 0", "perception.detect_every")],
+)  # fmt: skip
+def test_perception_errors_name_the_key(tmp_path, text, key):
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        CellConfig.load(_perception(tmp_path, text))

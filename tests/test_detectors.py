@@ -133,3 +133,13 @@ def test_localisation_keeps_identities_and_drops_what_has_no_depth(cell, localis
 
     assert loc.locate([_seen(cell, camera, "big_bolt", (0.3, 0.2))], DepthImage(holes, depth.scale_m), 0.3) == []
     assert loc.dropped["no_depth"] == 1
+
+
+def test_perception_factories_build_what_the_cell_names(cell):
+    from modalities.perception import build_detector, build_pose
+    from modalities.pose.blazepose import BlazePose
+
+    detector = build_detector(cell.perception.objects)
+    assert isinstance(detector, ArucoObjectDetector) and detector.markers[9] == "screwdriver"
+    assert isinstance(build_pose(cell.perception.pose), BlazePose)
+    assert build_detector(None) is None

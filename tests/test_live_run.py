@@ -77,3 +77,32 @@ def test_a_real_camera_needs_a_workplane_and_an_existing_source():
     result = subprocess.run([sys.executable, "-m", "app", "run", "--camera", "folder:/nonexistent"], cwd=ROOT,
                             capture_output=True, text=True, timeout=60)  # fmt: skip
     assert result.returncode == 2 and "--workplane is needed" in result.stderr
+
+
+def test_a_recorded_cell_with_tagged_objects_runs_through_the_real_perception_path(cell, tmp_path):
+    """Camera frames from a folder (rendered: the board, ArUco-tagged objects on it), BlazePose
+    (nobody in view), ArUco object detection and localisation, typed speech, the tree."""
+    import numpy as np
+
+    from app.sim.camera import SimulatedCamera
+    from modalities.cameras import RgbdFrame
+    from modalities.cameras.folder import FolderRecorder
+    from modalities.workplane import Workplane
+
+    m = cell.camera
+    camera = SimulatedCamera(m.intrinsics, m.camera_from_workplane, m.depth_scale_m)
+    tags = [(9, (0.40, 0.30)), (1, (0.20, 0.20))]  # the cell's markers: 9 a screwdriver, 1 a big bolt
+    image = camera.render_board(cell.board, tags=tags, blur_px=0.8, noise=3.0, rng=np.random.default_rng(0))
+    recorder = FolderRecorder(tmp_path / "rec", m.intrinsics, m.depth_scale_m)
+    for i in range(20):
+        recorder.write(RgbdFrame(i / 10, np.ascontiguousarray(image[:, :, ::-1]), camera.table_image()))
+    recorder.close()
+    Workplane.from_corners(m.camera_from_workplane.apply(cell.board.corners_workplane)).save(tmp_path / "wp.yaml")
+    result = subprocess.run(
+        [sys.executable, "-m", "app", "run", "--camera", f"folder:{tmp_path / 'rec'}", "--workplane",
+         str(tmp_path / "wp.yaml"), "--speech", "text", "--linger", "0"],
+        input="sleep 1\ngive me the screwdriver\n", cwd=ROOT, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "selects screwdriver_9 (screwdriver) by speech_object" in result.stdout, result.stdout
+    assert "robot   give done" in result.stdout and "1 of 1 skills done" in result.stderr

@@ -7,7 +7,7 @@ that never meet it return no depth (0), like a RealSense looking at a far wall.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import cv2
@@ -211,8 +211,13 @@ class SimulatedCamera:
         noise: float = 0.0,
         rng: np.random.Generator | None = None,
         px_per_m: float = 2000.0,
+        tags: Sequence[tuple[int, tuple[float, float]]] = (),
+        tag_dictionary: str = "DICT_4X4_50",
+        tag_size_m: float = 0.04,
     ) -> NDArray[np.uint8]:
-        """(H, W, 3) BGR image of the board with its four ArUco markers centred on the corners.
+        """(H, W, 3) BGR image of the board with its four ArUco markers centred on the corners,
+        and ``tags``: (marker id, workplane (x, y)) markers of ``tag_dictionary`` lying on the
+        board (ArUco-tagged objects).
 
         Markers are drawn in the board plane, their top edge towards +y (away from the camera).
         """
@@ -232,6 +237,15 @@ class SimulatedCamera:
             top, left = cv - side // 2, cu - side // 2
             texture[top - quiet : top + side + quiet, left - quiet : left + side + quiet] = 255
             texture[top : top + side, left : left + side] = marker
+        tag_side = round(tag_size_m * px_per_m)
+        tag_dict = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, tag_dictionary))
+        for marker_id, (x, y) in tags:
+            cu, cv = round((x + margin) * px_per_m), round((h + margin - y) * px_per_m)
+            top, left = cv - tag_side // 2, cu - tag_side // 2
+            texture[top - quiet : top + tag_side + quiet, left - quiet : left + tag_side + quiet] = 255
+            texture[top : top + tag_side, left : left + tag_side] = cv2.aruco.generateImageMarker(
+                tag_dict, marker_id, tag_side
+            )
         # texture pixel (c, r) -> workplane (c/ppm - margin, h + margin - r/ppm, 0)
         texture_to_workplane = np.array([[1 / px_per_m, 0, -margin], [0, -1 / px_per_m, h + margin], [0, 0, 1]])
         r, t = self.camera_from_workplane.rotation, self.camera_from_workplane.translation

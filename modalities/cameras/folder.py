@@ -32,8 +32,12 @@ class FolderCamera:
             a frame's images are missing or do not match the intrinsics (when read).
     """
 
-    def __init__(self, folder: str | Path, loop: bool = False) -> None:
+    def __init__(self, folder: str | Path, loop: bool = False, paced: bool = False) -> None:
+        """``paced``: ``read`` waits until each frame's time has come (its stamp after the
+        first's), as the camera gave them; otherwise frames come as fast as they are read."""
         self.folder = Path(folder)
+        self.paced = paced
+        self._started: float | None = None
         if not (self.folder / "camera.yaml").is_file():
             raise CameraError(f"{self.folder}: not a recorded folder (no camera.yaml)")
         try:
@@ -71,6 +75,14 @@ class FolderCamera:
             self._next = 0
         index, stamp = self.stamps[self._next]
         self._next += 1
+        if self.paced:
+            import time
+
+            if self._started is None or self._next == 1:
+                self._started = time.monotonic() - (stamp - self.stamps[0][1])
+            wait = self._started + (stamp - self.stamps[0][1]) - time.monotonic()
+            if wait > 0:
+                time.sleep(wait)
         color_path = self.folder / "color" / f"{index:06d}.png"
         depth_path = self.folder / "depth" / f"{index:06d}.png"
         color = cv2.imread(str(color_path), cv2.IMREAD_COLOR)
