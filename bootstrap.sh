@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 
 # Debian packages the project needs. Later parts add theirs here.
-APT_PACKAGES=(python3 python3-venv python3-dev espeak-ng graphviz libusb-1.0-0)
+APT_PACKAGES=(python3 python3-venv python3-dev espeak-ng graphviz libusb-1.0-0 libportaudio2)
 
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
