@@ -111,6 +111,8 @@ def asr(args: argparse.Namespace) -> int:
           f"{result['snr_db']:.0f} dB SNR):")  # fmt: skip
     accuracy, wanted = result["intent_accuracy"] * 100, goal["intent_accuracy"] * 100
     print(f"  intent accuracy   {accuracy:5.1f} %   (goal >= {wanted:.0f} %)")
+    for kind, rate in result["intent_accuracy_by_kind"].items():
+        print(f"    {kind:16s} {rate * 100:5.1f} %")
     print(f"  real-time factor  {result['real_time_factor']:7.3f}   (goal < {goal['real_time_factor']})")
     print(f"  false commands    {result['false_commands']:5d} of {result['false_command_trials']} noise, silence and "
           f"out-of-grammar inputs (goal {goal['false_commands']})")  # fmt: skip

@@ -58,6 +58,20 @@ def test_grammar_holds_every_phrase_of_the_cell(cell):
     assert "public <utterance>" in grammar and {"stop", "screwdriver", "please"} <= words(cell)
 
 
+def test_grammar_accepts_what_an_operator_says_and_nothing_else(cell, tmp_path):
+    import pocketsphinx
+
+    path = tmp_path / "cell.gram"
+    path.write_text(jsgf(cell))
+    grammar = pocketsphinx.Jsgf(str(path))
+    fsg = grammar.build_fsg(grammar.get_rule("cell.utterance"), pocketsphinx.Decoder(logfn="/dev/null").logmath, 7.5)
+    for said in ("pick", "place it in the left area", "could you give me the screwdriver please", "the big bolts",
+                 "yes", "stop now", "sil_pause pick up the allen key sil_pause"):  # fmt: skip
+        assert fsg.accept(said), said
+    for said in ("pick pick", "the", "hello", "big bolt pick"):
+        assert not fsg.accept(said), said
+
+
 @pytest.fixture(scope="module")
 def recogniser(cell):
     from modalities.asr.sphinx import SphinxRecogniser
@@ -66,15 +80,15 @@ def recogniser(cell):
 
 
 @pytest.mark.parametrize(
-    "said, command, thing",
-    [("give me the screwdriver please", "give", "screwdriver"), ("pick the big bolt", "pick", "big_bolt"),
-     ("stop", "stop", None), ("place it in the left area", "place", None)],
+    "said, command, thing, area",
+    [("give me the screwdriver please", "give", "screwdriver", None), ("pick the big bolt", "pick", "big_bolt", None),
+     ("stop", "stop", None, None), ("place it in the left area", "place", None, "left_area")],
 )  # fmt: skip
-def test_synthetic_commands_are_understood(cell, recogniser, tmp_path, said, command, thing):
+def test_synthetic_commands_are_understood(cell, recogniser, tmp_path, said, command, thing, area):
     audio = with_noise(synthesise(said, "en-us", 150, tmp_path), np.random.default_rng(0), 25.0)
     heard = recogniser.recognise(audio)
     u = UtteranceParser(cell).parse(heard.text)
-    assert (u.command, u.object_class) == (command, thing), heard
+    assert (u.command, u.object_class, u.area) == (command, thing, area), heard
 
 
 def test_silence_and_noise_give_no_command(cell, recogniser):

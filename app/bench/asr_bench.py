@@ -31,20 +31,21 @@ OUT_OF_GRAMMAR = ("what time is it", "hello there how are you", "the weather is 
                   "I think we should have lunch", "turn on the lights", "see you tomorrow morning")  # fmt: skip
 
 
-def phrases(cell: CellConfig, rng: np.random.Generator, combos: int = 24) -> list[str]:
-    """Every command synonym alone, every class, group and area name alone, yes/no words, and
-    ``combos`` command + filler + thing phrases drawn at random."""
+def phrases(cell: CellConfig, rng: np.random.Generator, combos: int = 24) -> list[tuple[str, str]]:
+    """(text, kind): every command synonym alone, every class, group and area name alone, yes/no
+    words, and ``combos`` command + filler + thing (or area) phrases drawn at random."""
     v = cell.vocabulary
     commands = [p for ps in v.commands.values() for p in ps]
     things = [n for c in cell.classes.values() for n in c.names] + [n for g in cell.groups.values() for n in g.names]
     areas = [n for a in cell.areas.values() for n in a.names]
-    out = commands + [f"the {t}" for t in things] + areas + list(v.yes) + list(v.no)
+    out = [(c, "command") for c in commands] + [(f"the {t}", "thing") for t in things]
+    out += [(a, "area") for a in areas] + [(a, "answer") for a in (*v.yes, *v.no)]
     for _ in range(combos):
-        command = rng.choice([ps[0] for c, ps in v.commands.items() if c in ("pick", "place", "give")])
-        thing = rng.choice(areas if command == v.commands["place"][0] else things)
-        out.append(
-            f"{command} {rng.choice(['the', 'me the', 'it in the'])} {thing}".replace("it in the ", "it in the ")
-        )
+        command = str(rng.choice([ps[0] for c, ps in v.commands.items() if c in ("pick", "place", "give")]))
+        if command == v.commands["place"][0]:
+            out.append((f"{command} {rng.choice(['it in the', 'it on the'])} {rng.choice(areas)}", "command + area"))
+        else:
+            out.append((f"{command} {rng.choice(['the', 'me the'])} {rng.choice(things)}", "command + thing"))
     return out
 
 
@@ -77,6 +78,7 @@ def run(cell: CellConfig, recogniser: Recogniser, seed: int = 0, quick: bool = F
     texts = phrases(cell, rng, combos=8 if quick else 24)
     voices, speeds = (VOICES[:2], SPEEDS[:1]) if quick else (VOICES, SPEEDS)
     right = total = 0
+    by_kind: dict[str, list[int]] = {}
     decode_s = audio_s = 0.0
     errors: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -85,7 +87,7 @@ def run(cell: CellConfig, recogniser: Recogniser, seed: int = 0, quick: bool = F
             for speed in speeds:
                 if progress:
                     progress(f"{voice} at {speed} words/min, {len(texts)} phrases")
-                for text in texts:
+                for text, kind in texts:
                     audio = with_noise(synthesise(text, voice, speed, folder), rng, SNR_DB)
                     start = time.perf_counter()
                     heard = recogniser.recognise(audio)
@@ -94,6 +96,9 @@ def run(cell: CellConfig, recogniser: Recogniser, seed: int = 0, quick: bool = F
                     ok = intent(parser.parse(heard.text)) == intent(parser.parse(text))
                     right += ok
                     total += 1
+                    counts = by_kind.setdefault(kind, [0, 0])
+                    counts[0] += ok
+                    counts[1] += 1
                     if not ok and len(errors) < 40:
                         errors.append({"said": text, "heard": heard.text, "voice": voice, "speed": speed,
                                        "rejected": heard.rejected})  # fmt: skip
@@ -117,6 +122,7 @@ def run(cell: CellConfig, recogniser: Recogniser, seed: int = 0, quick: bool = F
     return {
         "utterances": total,
         "intent_accuracy": round(right / total, 4),
+        "intent_accuracy_by_kind": {k: round(v[0] / v[1], 4) for k, v in by_kind.items()},
         "real_time_factor": round(decode_s / audio_s, 4),
         "false_commands": len(false_commands),
         "false_command_trials": trials,

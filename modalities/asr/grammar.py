@@ -56,7 +56,7 @@ TAILS = ("please", "now")
 
 def jsgf(cell: CellConfig) -> str:
     """The grammar: an optional lead ("could you"), then a command with an optional object
-    (up to two filler words, then a thing: "give me the screwdriver"), a thing alone
+    (up to three filler words, then a thing: "put it in the left area"), a thing alone
     (answering "which one?"), or yes/no; an optional "please" or "now" at the end.
 
     Fillers are kept out of the start of an utterance: there they mostly match the breath
@@ -73,7 +73,7 @@ def jsgf(cell: CellConfig) -> str:
         f"<lead> = {_alternatives(set(LEADS))};",
         f"<det> = {_alternatives(det)};",
         f"<tail> = {_alternatives(set(TAILS))};",
-        "<object> = [<det>] [<det>] <thing> | it;",
+        "<object> = [<det>] [<det>] [<det>] <thing> | it;",
         f"public <utterance> = [{SILENCE}] [<lead>] (<command> [<object>] | [<det>] <thing> | <answer>) [<tail>] "
         f"[{SILENCE}];",
         "",
