@@ -52,7 +52,8 @@ def test_speech_segment_cuts_silence_and_ignores_steady_noise():
 def test_grammar_holds_every_phrase_of_the_cell(cell):
     grammar = jsgf(cell)
     p = phrases(cell)
-    assert "big bolts" in p["thing"] and "pick up" in p["command"] and "left area" in p["thing"]
+    assert "big bolts" in p["thing"] and "pick up" in p["motion"] and "left area" in p["thing"]
+    assert "halt" in p["bare"] and "halt" not in p["motion"]
     for phrase in ("pick up", "big bolt", "hand over", "excuse me", "nope"):
         assert phrase in grammar
     assert "public <utterance>" in grammar and {"stop", "screwdriver", "please"} <= words(cell)
@@ -68,7 +69,7 @@ def test_grammar_accepts_what_an_operator_says_and_nothing_else(cell, tmp_path):
     for said in ("pick", "place it in the left area", "could you give me the screwdriver please", "the big bolts",
                  "yes", "stop now", "sil_pause pick up the allen key sil_pause"):  # fmt: skip
         assert fsg.accept(said), said
-    for said in ("pick pick", "the", "hello", "big bolt pick"):
+    for said in ("pick pick", "the", "hello", "big bolt pick", "stop the lid"):
         assert not fsg.accept(said), said
 
 

@@ -26,8 +26,9 @@ def _clean(phrase: str) -> str:
 
 
 def phrases(cell: CellConfig) -> dict[str, set[str]]:
-    """The cell's phrases by rule: command, thing (classes, plurals, groups, areas), answer,
-    filler."""
+    """The cell's phrases by rule: command (``motion``: pick, place and give, which take an
+    object; ``bare``: stop and repeat, which do not), thing (classes, plurals, groups, areas),
+    answer, filler."""
     v = cell.vocabulary
     things = set()
     for c in cell.classes.values():
@@ -37,7 +38,8 @@ def phrases(cell: CellConfig) -> dict[str, set[str]]:
     for a in cell.areas.values():
         things |= {_clean(n) for n in a.names}
     return {
-        "command": {_clean(p) for ps in v.commands.values() for p in ps},
+        "motion": {_clean(p) for c, ps in v.commands.items() if c in MOTIONS for p in ps},
+        "bare": {_clean(p) for c, ps in v.commands.items() if c not in MOTIONS for p in ps},
         "thing": things,
         "answer": {_clean(p) for p in (*v.yes, *v.no)},
         "filler": {_clean(p) for p in v.fillers},
@@ -49,32 +51,51 @@ def words(cell: CellConfig) -> set[str]:
     return {w for ps in phrases(cell).values() for p in ps for w in p.split()}
 
 
+MOTIONS = ("pick", "place", "give")  # the commands that take an object
 SILENCE = "sil_pause"  # a word whose pronunciation is the silence phone (the recogniser adds it)
 LEADS = ("robot", "can you", "could you")  # said before a command; the other fillers go inside it
 TAILS = ("please", "now")
+# English roles of common filler words, so that fillers come in the order people say them
+# ("put it in the left area", not "put one it me pipes"); other fillers of the cell: one at most.
+PRONOUNS = ("it", "me")
+PREPOSITIONS = ("in", "on", "to", "into", "onto", "at")
+ARTICLES = ("the", "a", "an", "that", "this", "those", "these")
+
+
+def _role(fillers: set[str], role: tuple[str, ...], name: str) -> tuple[str, str]:
+    """A rule of the cell's fillers in ``role`` (its definition, and ``[<name>]`` or "")."""
+    words = fillers & set(role)
+    return (f"<{name}> = {_alternatives(words)};", f"[<{name}>]") if words else ("", "")
 
 
 def jsgf(cell: CellConfig) -> str:
-    """The grammar: an optional lead ("could you"), then a command with an optional object
-    (up to three filler words, then a thing: "put it in the left area"), a thing alone
-    (answering "which one?"), or yes/no; an optional "please" or "now" at the end.
+    """The grammar: an optional lead ("could you"), then pick, place or give with an optional object
+    (a pronoun, a preposition, an article and one other filler, each optional and in this
+    order, then a thing: "put it in the left area"), a thing alone (answering "which one?"),
+    stop or repeat alone, or yes/no; an optional "please" or "now" at the end.
 
     Fillers are kept out of the start of an utterance: there they mostly match the breath
     before the first word. The silence before and after the words is the :data:`SILENCE`
     word, so that it is not taken for a short word."""
     p = phrases(cell)
-    det = p["filler"] - set(LEADS)
+    fillers = p["filler"] - set(LEADS) - set(TAILS)
+    roles = [_role(fillers, PRONOUNS, "pronoun"), _role(fillers, PREPOSITIONS, "preposition"),
+             _role(fillers, ARTICLES, "article"),
+             _role(fillers, tuple(fillers - set(PRONOUNS) - set(PREPOSITIONS) - set(ARTICLES)), "other")]  # fmt: skip
+    before = " ".join(use for _, use in roles if use)
+    article = roles[2][1]
     return "\n".join([
         "#JSGF V1.0;",
         "grammar cell;",
-        f"<command> = {_alternatives(p['command'])};",
+        f"<motion> = {_alternatives(p['motion'])};",
+        f"<bare> = {_alternatives(p['bare'])};",
         f"<thing> = {_alternatives(p['thing'])};",
         f"<answer> = {_alternatives(p['answer'])};",
         f"<lead> = {_alternatives(set(LEADS))};",
-        f"<det> = {_alternatives(det)};",
+        *(rule for rule, _ in roles if rule),
         f"<tail> = {_alternatives(set(TAILS))};",
-        "<object> = [<det>] [<det>] [<det>] <thing> | it;",
-        f"public <utterance> = [{SILENCE}] [<lead>] (<command> [<object>] | [<det>] <thing> | <answer>) [<tail>] "
+        f"<object> = {before} <thing> | it;",
+        f"public <utterance> = [{SILENCE}] [<lead>] (<motion> [<object>] | <bare> | {article} <thing> | <answer>) [<tail>] "
         f"[{SILENCE}];",
         "",
     ])  # fmt: skip
