@@ -131,7 +131,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="the live pipeline: camera, speech, robot, with the same tree")
     run.add_argument("--camera", default="sim", help="realsense[:SERIAL], folder:DIR or sim (default: %(default)s)")
-    run.add_argument("--speech", default="text", help="text, wav:FILE[,FILE...] or mic[:DEVICE] (default: %(default)s)")
+    run.add_argument(
+        "--speech", default="text", help="text, wav:FILE[,FILE...], mic[:DEVICE] or sim (default: %(default)s)"
+    )
     run.add_argument("--robot", choices=["sim"], default="sim", help="the robot (ROS: a later issue)")
     run.add_argument("--voice", choices=["console", "espeak", "pyttsx3"], default="console")
     run.add_argument("--workplane", help="workplane YAML (needed with a real camera)")

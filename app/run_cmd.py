@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -23,7 +24,7 @@ from app.hearing import Hearing
 from app.images import InputError
 from app.live import Perception, TickLoop, base_from_camera
 from app.narration import print_event
-from app.sim.cell import Point, SimulatedCell, SimulatedOperator
+from app.sim.cell import Point, Say, SimulatedCell, SimulatedOperator
 from app.sim.operator import PointingError
 from app.sim.robot import SimulatedRobot
 from app.sim.world import SimObject, World
@@ -97,6 +98,8 @@ def make_voice(name: str, clock: Any) -> Voice:
 
 
 def main(args: argparse.Namespace) -> int:
+    if args.speech == "sim" and args.camera != "sim":
+        raise InputError("--speech sim needs --camera sim (the simulated operator speaks and points)")
     cell = CellConfig.load(args.cell)
     start = time.monotonic()
 
@@ -114,7 +117,13 @@ def main(args: argparse.Namespace) -> int:
     if args.camera == "sim":
         error = PointingError.paper(args.hand, cell.operator.handedness) if args.pointing == "paper" else \
             PointingError.exact()  # fmt: skip
-        operator = InteractiveOperator(cell, args.hand, error, [], np.random.default_rng(args.seed))
+        script: list[Say | Point] = []
+        if args.speech == "sim":  # the demo's session, said and pointed by the simulated operator
+            from app.demo import script_for
+
+            script, script_end = script_for(cell)
+            source = ScriptSource(clock, script_end)
+        operator = InteractiveOperator(cell, args.hand, error, script, np.random.default_rng(args.seed))
         sim = SimulatedCell(cell, clock, events, operator, rng=np.random.default_rng(args.seed))
         inputs, utterances, robot, areas, step = sim.inputs, sim.utterances, sim.robot, sim.world.areas, sim.step
 
@@ -150,7 +159,8 @@ def main(args: argparse.Namespace) -> int:
                                 localiser=ObjectLocaliser(camera.intrinsics, base_from_camera(cell, workplane)),
                                 detect_every=p.detect_every, on_detections=follow)  # fmt: skip
     hearing = Hearing(cell, clock, events, utterances, inputs)
-    source = speech_source(args, cell, hearing, on_line)
+    if args.speech != "sim":
+        source = speech_source(args, cell, hearing, on_line)
     servers = create_servers(cell, inputs, clock, areas=areas)
     speaker = Speaker(voice, events)
     ports = CellPorts(cell, clock, events, utterances, inputs, servers, robot, speaker, areas)
@@ -203,6 +213,22 @@ def main(args: argparse.Namespace) -> int:
     return 0
 
 
+class ScriptSource:
+    """The simulated operator's script as the speech source: it has ended once its last line is due."""
+
+    def __init__(self, clock: Any, end: float) -> None:
+        self.clock, self.end = clock, end
+        self.ended = threading.Event()
+
+    def start(self) -> None:
+        def watch() -> None:
+            while self.clock() < self.end:
+                time.sleep(0.1)
+            self.ended.set()
+
+        threading.Thread(target=watch, name="script", daemon=True).start()
+
+
 def speech_source(args: argparse.Namespace, cell: CellConfig, hearing: Hearing, on_line: Any) -> Any:
     kind, _, rest = args.speech.partition(":")
     if kind == "text":
@@ -213,4 +239,4 @@ def speech_source(args: argparse.Namespace, cell: CellConfig, hearing: Hearing, 
         return WavSource(hearing.hear, SphinxRecogniser(cell), [Path(p) for p in rest.split(",")], gap_s=args.gap)
     if kind == "mic":
         return MicSource(hearing.hear, SphinxRecogniser(cell), device=rest or None)
-    raise InputError(f"--speech {args.speech!r}: expected text, wav:FILE[,FILE...] or mic[:DEVICE]")
+    raise InputError(f"--speech {args.speech!r}: expected text, wav:FILE[,FILE...], mic[:DEVICE] or sim")

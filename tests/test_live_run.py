@@ -106,3 +106,13 @@ def test_a_recorded_cell_with_tagged_objects_runs_through_the_real_perception_pa
     assert result.returncode == 0, result.stderr
     assert "selects screwdriver_9 (screwdriver) by speech_object" in result.stdout, result.stdout
     assert "robot   give done" in result.stdout and "1 of 1 skills done" in result.stderr
+
+
+def test_the_simulated_operator_can_speak_too():
+    result = subprocess.run([sys.executable, "-m", "app", "run", "--camera", "sim", "--speech", "sim",
+                             "--seconds", "5"], cwd=ROOT, capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert 'heard   "pick"' in result.stdout and "selects bb1 (big_bolt) by gesture_object" in result.stdout
+    wrong = subprocess.run([sys.executable, "-m", "app", "run", "--camera", "realsense", "--speech", "sim"],
+                           cwd=ROOT, capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert wrong.returncode == 2 and "--speech sim needs --camera sim" in wrong.stderr

@@ -95,7 +95,7 @@ def jsgf(cell: CellConfig) -> str:
         *(rule for rule, _ in roles if rule),
         f"<tail> = {_alternatives(set(TAILS))};",
         f"<object> = {before} <thing> | it;",
-        f"public <utterance> = [{SILENCE}] [<lead>] (<motion> [<object>] | <bare> | {article} <thing> | <answer>) [<tail>] "
-        f"[{SILENCE}];",
+        f"<core> = <motion> [<object>] | <bare> | {article} <thing> | <answer>;",
+        f"public <utterance> = [{SILENCE}] [<lead>] <core> [<tail>] [{SILENCE}];",
         "",
     ])  # fmt: skip
