@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from collections.abc import Callable
 
 from app.bench import refinery_bench
 from app.cli import print_json
@@ -62,19 +64,22 @@ def scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
-def pose(args: argparse.Namespace) -> int:
-    import sys
+def _progress(quiet: bool, verb: str = "") -> Callable[[str], None]:
+    """What a benchmark says it is doing, on stderr (nothing with ``--json``)."""
 
+    def progress(label: str) -> None:
+        if not quiet:
+            print(f"  {verb}{label} ...", file=sys.stderr, flush=True)
+
+    return progress
+
+
+def pose(args: argparse.Namespace) -> int:
     from app.bench import pose_bench
 
     cell = CellConfig.load(args.cell)
     frames = min(args.frames, 100)
-
-    def progress(label: str) -> None:
-        if not args.json:
-            print(f"  timing {label} ...", file=sys.stderr, flush=True)
-
-    result = pose_bench.run(cell, frames=frames, progress=progress)
+    result = pose_bench.run(cell, frames=frames, progress=_progress(args.json, "timing "))
     if args.json:
         print_json(result)
         return 0
@@ -91,17 +96,11 @@ def pose(args: argparse.Namespace) -> int:
 
 
 def asr(args: argparse.Namespace) -> int:
-    import sys
-
     from app.bench import asr_bench
     from modalities.asr.sphinx import SphinxRecogniser
 
     cell = CellConfig.load(args.cell)
-
-    def progress(label: str) -> None:
-        print(f"  {label} ...", file=sys.stderr, flush=True)
-
-    result = asr_bench.run(cell, SphinxRecogniser(cell), quick=args.quick, progress=progress)
+    result = asr_bench.run(cell, SphinxRecogniser(cell), quick=args.quick, progress=_progress(args.json))
     if args.json:
         print_json(result)
         return 0
