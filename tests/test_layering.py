@@ -35,3 +35,19 @@ def test_domain_packages_import_no_middleware_and_point_one_way(package):
         found = imports(path)
         assert not found & MIDDLEWARE, f"{path} imports {found & MIDDLEWARE}"
         assert not found & FORBIDDEN[package], f"{path} imports {found & FORBIDDEN[package]}"
+
+
+def test_ros_code_lives_only_in_app_ros():
+    messages = {
+        "std_msgs",
+        "geometry_msgs",
+        "sensor_msgs",
+        "visualization_msgs",
+        "actionlib_msgs",
+        "pointing_cell_msgs",
+    }
+    for path in ROOT.rglob("*.py"):
+        if ".venv" in path.parts or path.is_relative_to(ROOT / "app" / "ros") or path.name == "test_ros.py":
+            continue
+        found = imports(path) & (MIDDLEWARE | messages)
+        assert not found, f"{path} imports {found}: ROS code belongs in app/ros/"

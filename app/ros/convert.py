@@ -1,0 +1,91 @@
+"""The one place for ROS message conversions: domain types <-> messages.
+
+Class ids become the reference's ``int16`` ids by their index in the cell's classes (-1: any).
+Poses are in the robot base frame (``panda_link0``) with identity orientation unless given.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import Point, PointStamped, Pose, PoseWithCovariance, Quaternion
+from pointing_cell_msgs.msg import OpenDRPose2D
+from pointing_cell_msgs.msg import SnapGoal as SnapGoalMsg
+from pointing_cell_msgs.msg import SnapResult as SnapResultMsg
+
+from modalities.keypoints import Pose2D, layout
+from skills.robot import RobotFailure, Vec3
+from skills.snap.goal import SnapGoal, SnapResult, TargetType
+
+BASE_FRAME = "panda_link0"
+# OpenDR Lightweight OpenPose keypoint names, in the reference's order (openpose18)
+OPENDR_NAMES = ("nose", "neck", "r_sho", "r_elb", "r_wri", "l_sho", "l_elb", "l_wri", "r_hip", "r_knee", "r_ank",
+                "l_hip", "l_knee", "l_ank", "r_eye", "l_eye", "r_ear", "l_ear")  # fmt: skip
+
+
+def pose_msg(p: Vec3) -> Pose:
+    return Pose(position=Point(*p), orientation=Quaternion(0.0, 0.0, 0.0, 1.0))
+
+
+def vec3(pose: Pose) -> Vec3:
+    return (float(pose.position.x), float(pose.position.y), float(pose.position.z))
+
+
+def class_index(classes: Sequence[str], class_id: str | None) -> int:
+    """The reference's int16 id of a class (its index in the cell's classes), -1 for none."""
+    return classes.index(class_id) if class_id in classes else -1
+
+
+def snap_goal_msg(goal: SnapGoal, classes: Sequence[str]) -> SnapGoalMsg:
+    return SnapGoalMsg(group_id=class_index(classes, goal.group), target_type=goal.target.value,
+                       group=goal.group or "", area=goal.area or "", timeout_s=goal.timeout_s or 0.0)  # fmt: skip
+
+
+def snap_goal(msg: SnapGoalMsg, classes: Sequence[str]) -> SnapGoal:
+    """Our fields first; a reference client sends only ``group_id``."""
+    group = msg.group or (classes[msg.group_id] if 0 <= msg.group_id < len(classes) else None)
+    target = TargetType(msg.target_type) if msg.target_type else TargetType.OBJECT
+    return SnapGoal(target, group, msg.area or None, msg.timeout_s or None)
+
+
+def snap_result_msg(result: SnapResult, classes: Sequence[str]) -> SnapResultMsg:
+    target_pose = PoseWithCovariance(pose=pose_msg(result.p_base))
+    return SnapResultMsg(
+        target_id=class_index(classes, result.class_id), is_group=result.is_group, target_pose=target_pose,
+        target=result.target_id, target_class=result.class_id or "", confidence=result.confidence,
+        fallback=result.fallback,
+    )  # fmt: skip
+
+
+def snap_result(msg: SnapResultMsg, target: TargetType, strategy: str, workplane_from_base: Any) -> SnapResult:
+    p_base = vec3(msg.target_pose.pose)
+    x, y, z = (float(v) for v in workplane_from_base.apply(p_base))
+    return SnapResult(msg.target, target, msg.target_class or None, p_base, (x, y, z), msg.is_group,
+                      float(msg.confidence), strategy, fallback=msg.fallback)  # fmt: skip
+
+
+def point_stamped(p: Vec3, frame: str, stamp: Any) -> PointStamped:
+    out = PointStamped(point=Point(*p))
+    out.header.frame_id, out.header.stamp = frame, stamp
+    return out
+
+
+def opendr_pose(msg: OpenDRPose2D) -> Pose2D:
+    """OpenDR's pose message (keypoint names, pixels; missing: (-1, -1)) as an ``openpose18``
+    :class:`Pose2D` (missing keypoints stay missing: confidence 0)."""
+    kps = np.zeros((len(OPENDR_NAMES), 3))
+    kps[:, :2] = -1.0
+    for k in msg.keypoint_list:
+        if k.kpt_name in OPENDR_NAMES and k.x >= 0 and k.y >= 0:
+            kps[OPENDR_NAMES.index(k.kpt_name)] = (k.x, k.y, 1.0)
+    return Pose2D(layout("openpose18"), kps, person_id=int(msg.pose_id) if msg.pose_id >= 0 else None)
+
+
+def failure(text: str) -> RobotFailure:
+    """A failure reason sent as text back to its enum (unknown text: ABORTED)."""
+    for f in RobotFailure:
+        if f.value == text or f.name == text:
+            return f
+    return RobotFailure.ABORTED

@@ -1,0 +1,20 @@
+"""`python -m app ros-msgs [--out DIR]`: generate the cell's ROS messages and actions."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from app.ros.messages import RosMissingError, generate, install_path
+
+
+def main(args: argparse.Namespace) -> int:
+    try:
+        out = generate(Path(args.out).resolve())
+    except RosMissingError as e:
+        print(f"ros-msgs: skipped: {e}", file=sys.stderr)
+        return 0 if args.if_installed else 2
+    pth = install_path(out)
+    print(f"ros-msgs: pointing_cell_msgs in {out}; path in {pth}", file=sys.stderr)
+    return 0
