@@ -164,7 +164,8 @@ def build_parser() -> argparse.ArgumentParser:
     record.set_defaults(run=_run("app.record_cmd"))
 
     ros = sub.add_parser("ros", help="run one of the cell's ROS nodes (needs a roscore)")
-    ros.add_argument("node", choices=["robot"])
+    ros.add_argument("node", choices=["sim_cell", "robot", "snap", "decision"])
+    ros.add_argument("--scenario", help="sim_cell: the operator follows this scenario's script")
     ros.add_argument("--cell", default=str(DEFAULT_CELL))
     ros.set_defaults(run=_run("app.ros.nodes"))
 

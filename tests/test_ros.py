@@ -42,7 +42,7 @@ def roscore():
     core.wait(timeout=30)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture()
 def robot_node(roscore):
     node = subprocess.Popen([sys.executable, "-m", "app", "ros", "robot"], cwd=ROOT, env=roscore,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
@@ -91,3 +91,82 @@ def test_stop_cancels_a_running_action(cell, robot_node):
     client.wait_for_result(rospy.Duration(10))
     result = client.get_result()
     assert result is not None and not result.success and result.failure == "aborted"
+
+
+PICK_THEN_PLACE = """
+- {at: 2.0, say: pick}
+- {at: 2.5, point: bb1, for: 2.0}
+- {at: 9.0, say: place}
+- {at: 9.5, point: right_area, for: 2.0}
+"""
+STOP_DURING_PICK = """
+- {at: 2.0, say: pick}
+- {at: 2.5, point: bb1, for: 2.0}
+- {at: 5.5, say: stop}
+"""
+PICK_WITHOUT_POINTING = """
+- {at: 2.0, say: pick}
+"""
+
+
+def _scenario(path, script):
+    path.write_text("name: ros\nseed: 1\noperator: {hand: right, pointing: exact}\nuntil: 30\nexpect: []\nscript:"
+                    + script)  # fmt: skip
+    return path
+
+
+def _start(env, *args):
+    return subprocess.Popen([sys.executable, "-m", "app", "ros", *args], cwd=ROOT, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+
+
+def _heard(said, wanted, timeout):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if any(wanted in line for line in said):
+            return True
+        time.sleep(0.1)
+    return False
+
+
+@pytest.fixture()
+def ros_cell(roscore, tmp_path, request):
+    """A whole cell in ROS: the simulated cell (and its robot), the snap servers, the decision
+    layer; ``said`` collects ``feedback_text``."""
+    from std_msgs.msg import String
+
+    said: list[str] = []
+    sub = rospy.Subscriber("feedback_text", String, lambda m: said.append(m.data))
+    nodes = {"sim_cell": _start(roscore, "sim_cell", "--scenario", str(_scenario(tmp_path / "s.yaml", request.param))),
+             "snap": _start(roscore, "snap"), "decision": _start(roscore, "decision")}  # fmt: skip
+    yield nodes, said
+    sub.unregister()
+    for node in nodes.values():
+        if node.poll() is None:
+            node.terminate()
+    for node in nodes.values():
+        node.wait(timeout=30)
+
+
+@pytest.mark.parametrize("ros_cell", [PICK_THEN_PLACE], indirect=True)
+def test_a_whole_pick_then_place_through_topics_and_actions(ros_cell):
+    nodes, said = ros_cell
+    assert _heard(said, "Placed the big bolt in the right area.", 60), (said, nodes["decision"].poll())
+    assert any("Picked the big bolt." in s for s in said)
+
+
+@pytest.mark.parametrize("ros_cell", [STOP_DURING_PICK], indirect=True)
+def test_stop_cancels_the_running_pick_action(ros_cell):
+    _, said = ros_cell
+    assert _heard(said, "Stop received. Task aborted.", 60), said
+    time.sleep(4.0)  # the pick would have ended by now
+    assert not any("Picked the big bolt." in s for s in said), said
+
+
+@pytest.mark.parametrize("ros_cell", [PICK_WITHOUT_POINTING], indirect=True)
+def test_a_snap_server_killed_mid_goal_is_said_and_the_tree_goes_idle(ros_cell):
+    nodes, said = ros_cell
+    assert _heard(said, "Which item should be picked?", 60), said
+    nodes["snap"].kill()
+    assert _heard(said, "is gone", 30), said
+    assert nodes["decision"].poll() is None  # still running, back to idle

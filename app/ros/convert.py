@@ -11,15 +11,19 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import Point, PointStamped, Pose, PoseWithCovariance, Quaternion
-from pointing_cell_msgs.msg import OpenDRPose2D
+from pointing_cell_msgs.msg import Detection as DetectionMsg
+from pointing_cell_msgs.msg import DetectionArray, OpenDRPose2D
 from pointing_cell_msgs.msg import SnapGoal as SnapGoalMsg
 from pointing_cell_msgs.msg import SnapResult as SnapResultMsg
 
+from modalities.detection import Detection
 from modalities.keypoints import Pose2D, layout
+from modalities.refinery import GesturePoint
 from skills.robot import RobotFailure, Vec3
 from skills.snap.goal import SnapGoal, SnapResult, TargetType
 
 BASE_FRAME = "panda_link0"
+WORKPLANE_FRAME = "workplane"
 # OpenDR Lightweight OpenPose keypoint names, in the reference's order (openpose18)
 OPENDR_NAMES = ("nose", "neck", "r_sho", "r_elb", "r_wri", "l_sho", "l_elb", "l_wri", "r_hip", "r_knee", "r_ank",
                 "l_hip", "l_knee", "l_ank", "r_eye", "l_eye", "r_ear", "l_ear")  # fmt: skip
@@ -89,3 +93,24 @@ def failure(text: str) -> RobotFailure:
         if f.value == text or f.name == text:
             return f
     return RobotFailure.ABORTED
+
+
+def detections_msg(found: Sequence[Detection], stamp: Any) -> DetectionArray:
+    out = DetectionArray(detections=[DetectionMsg(d.class_id, d.instance_id, Point(*d.p_base), d.score) for d in found])
+    out.header.frame_id, out.header.stamp = BASE_FRAME, stamp
+    return out
+
+
+def detections(msg: DetectionArray, stamp: float) -> list[Detection]:
+    """The detections, stamped on the receiver's clock (``stamp``)."""
+    return [Detection(d.class_id, d.instance_id, (d.p_base.x, d.p_base.y, d.p_base.z), float(d.score), stamp)
+            for d in msg.detections]  # fmt: skip
+
+
+def gesture_point(msg: PointStamped, arm: str, stamp: float, base_from_workplane: Any) -> GesturePoint:
+    """A pointer message (workplane frame) as the snap strategies' gesture point, stamped on
+    the receiver's clock."""
+    p = (float(msg.point.x), float(msg.point.y), float(msg.point.z))
+    p_base = tuple(float(v) for v in base_from_workplane.apply(p))
+    nan = (float("nan"),) * 3
+    return GesturePoint(0, arm, stamp, p, nan, (p_base[0], p_base[1], p_base[2]), (p,))
