@@ -164,8 +164,11 @@ def build_parser() -> argparse.ArgumentParser:
     record.set_defaults(run=_run("app.record_cmd"))
 
     ros = sub.add_parser("ros", help="run one of the cell's ROS nodes (needs a roscore)")
-    ros.add_argument("node", choices=["sim_cell", "robot", "snap", "decision"])
+    ros.add_argument("node", choices=["sim_cell", "robot", "snap", "decision", "gesture", "speech"])
     ros.add_argument("--scenario", help="sim_cell: the operator follows this scenario's script")
+    ros.add_argument("--workplane", help="gesture: the workplane YAML (from calibrate)")
+    ros.add_argument("--poses", action="store_true", help="gesture: 2-D poses from OpenDR's /opendr/poses topic")
+    ros.add_argument("--wav", nargs="+", help="speech: recognise these files instead of the microphone")
     ros.add_argument("--cell", default=str(DEFAULT_CELL))
     ros.set_defaults(run=_run("app.ros.nodes"))
 

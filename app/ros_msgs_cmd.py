@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from app.ros.messages import RosMissingError, generate, install_path
+from app.ros.messages import RosMissingError, generate, install_path, write_launch_package
 
 
 def main(args: argparse.Namespace) -> int:
@@ -16,5 +16,7 @@ def main(args: argparse.Namespace) -> int:
         print(f"ros-msgs: skipped: {e}", file=sys.stderr)
         return 0 if args.if_installed else 2
     pth = install_path(out)
-    print(f"ros-msgs: pointing_cell_msgs in {out}; path in {pth}", file=sys.stderr)
+    package = write_launch_package(out, sys.executable)
+    print(f"ros-msgs: pointing_cell_msgs in {out}; path in {pth}; launch files in {package} "
+          f"(ROS_PACKAGE_PATH={out})", file=sys.stderr)  # fmt: skip
     return 0

@@ -1,7 +1,9 @@
 """ROS integration on a real roscore (Debian's ros_comm): the robot's action servers and
 clients. Skipped, with the reason, where ROS is not installed."""
 
+import math
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -148,11 +150,22 @@ def ros_cell(roscore, tmp_path, request):
         node.wait(timeout=30)
 
 
-@pytest.mark.parametrize("ros_cell", [PICK_THEN_PLACE], indirect=True)
-def test_a_whole_pick_then_place_through_topics_and_actions(ros_cell):
-    nodes, said = ros_cell
-    assert _heard(said, "Placed the big bolt in the right area.", 60), (said, nodes["decision"].poll())
-    assert any("Picked the big bolt." in s for s in said)
+def test_a_whole_pick_then_place_through_topics_and_actions_from_the_launch_file(roscore, tmp_path):
+    from std_msgs.msg import String
+
+    said: list[str] = []
+    sub = rospy.Subscriber("feedback_text", String, lambda m: said.append(m.data))
+    env = {**roscore, "ROS_PACKAGE_PATH": str(ROOT / ".venv" / "ros")}
+    launch = subprocess.Popen(["roslaunch", "pointing_cell", "sim_cell.launch",
+                               f"scenario:={_scenario(tmp_path / 's.yaml', PICK_THEN_PLACE)}"],
+                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        assert _heard(said, "Placed the big bolt in the right area.", 90), (said, launch.poll())
+        assert any("Picked the big bolt." in s for s in said)
+    finally:
+        sub.unregister()
+        launch.send_signal(signal.SIGINT)
+        launch.wait(timeout=60)
 
 
 @pytest.mark.parametrize("ros_cell", [STOP_DURING_PICK], indirect=True)
@@ -170,3 +183,65 @@ def test_a_snap_server_killed_mid_goal_is_said_and_the_tree_goes_idle(ros_cell):
     nodes["snap"].kill()
     assert _heard(said, "is gone", 30), said
     assert nodes["decision"].poll() is None  # still running, back to idle
+
+
+def test_conversions_round_trip(cell):
+    import numpy as np
+
+    from app.ros import convert
+    from modalities.keypoints import layout
+
+    depth = (np.arange(12, dtype=np.uint16) * 300).reshape(3, 4)
+    np.testing.assert_array_equal(convert.image_array(convert.image_msg(depth, "16UC1", "cam", rospy.Time(0))), depth)
+    rgb = np.arange(36, dtype=np.uint8).reshape(3, 4, 3)
+    np.testing.assert_array_equal(convert.image_array(convert.image_msg(rgb, "rgb8", "cam", rospy.Time(0))), rgb)
+    k = cell.camera.intrinsics
+    assert convert.intrinsics(convert.camera_info(k, "cam", rospy.Time(0))) == k
+    kps = np.full((18, 3), -1.0)
+    kps[2], kps[4] = (100, 200, 0.9), (150, 260, 0.8)
+    from modalities.keypoints import Pose2D
+
+    back = convert.opendr_pose(convert.opendr_pose_msg(Pose2D(layout("openpose18"), kps), rospy.Time(0), "cam"))
+    assert back.keypoints[2].tolist() == [100, 200, 1.0] and back.keypoints[0][2] == 0.0
+
+
+def test_the_gesturing_node_turns_opendr_poses_and_depth_into_pointers(cell, roscore, tmp_path):
+    from geometry_msgs.msg import PointStamped
+    from pointing_cell_msgs.msg import OpenDRPose2D
+    from sensor_msgs.msg import CameraInfo, Image
+
+    from app.ros import convert
+    from app.sim.camera import SimulatedCamera
+    from app.sim.operator import skeleton
+    from modalities.keypoints import layout
+    from modalities.workplane import Workplane
+
+    m = cell.camera
+    Workplane.from_corners(m.camera_from_workplane.apply(cell.board.corners_workplane)).save(tmp_path / "wp.yaml")
+    node = _start(roscore, "gesture", "--workplane", str(tmp_path / "wp.yaml"), "--poses")
+    got: list = []
+    sub = rospy.Subscriber("/gesture_pointer/right_pointer", PointStamped, got.append)
+    info = rospy.Publisher("/st_cam/aligned_depth_to_color/camera_info", CameraInfo, queue_size=2, latch=True)
+    depth_pub = rospy.Publisher("/st_cam/aligned_depth_to_color/image_raw", Image, queue_size=2, latch=True)
+    poses = rospy.Publisher("/opendr/poses", OpenDRPose2D, queue_size=10)
+    camera = SimulatedCamera(m.intrinsics, m.camera_from_workplane, m.depth_scale_m)
+    target = (0.30, 0.25)
+    joints = skeleton(cell.operator, {"right": target})
+    depth = camera.render_depth(joints)
+    pose = camera.keypoints(joints, layout("openpose18"))
+    try:
+        deadline = time.monotonic() + 60
+        while not got and time.monotonic() < deadline:
+            now = rospy.Time.now()
+            info.publish(convert.camera_info(m.intrinsics, m.frame, now))
+            depth_pub.publish(convert.image_msg(depth.data, "16UC1", m.frame, now))
+            poses.publish(convert.opendr_pose_msg(pose, now, m.frame))
+            time.sleep(1 / 30)
+        assert got, "no pointer published"
+        p = got[-1]
+        assert p.header.frame_id == "workplane"
+        assert math.hypot(p.point.x - target[0], p.point.y - target[1]) < 0.01
+    finally:
+        sub.unregister()
+        node.terminate()
+        node.wait(timeout=30)

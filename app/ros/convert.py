@@ -10,13 +10,16 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import Point, PointStamped, Pose, PoseWithCovariance, Quaternion
+from geometry_msgs.msg import Point, PointStamped, Pose, PoseWithCovariance, Quaternion, TransformStamped
 from pointing_cell_msgs.msg import Detection as DetectionMsg
 from pointing_cell_msgs.msg import DetectionArray, OpenDRPose2D
 from pointing_cell_msgs.msg import SnapGoal as SnapGoalMsg
 from pointing_cell_msgs.msg import SnapResult as SnapResultMsg
+from sensor_msgs.msg import CameraInfo, Image
 
 from modalities.detection import Detection
+from modalities.geometry.intrinsics import CameraIntrinsics
+from modalities.geometry.transform import RigidTransform
 from modalities.keypoints import Pose2D, layout
 from modalities.refinery import GesturePoint
 from skills.robot import RobotFailure, Vec3
@@ -114,3 +117,86 @@ def gesture_point(msg: PointStamped, arm: str, stamp: float, base_from_workplane
     p_base = tuple(float(v) for v in base_from_workplane.apply(p))
     nan = (float("nan"),) * 3
     return GesturePoint(0, arm, stamp, p, nan, (p_base[0], p_base[1], p_base[2]), (p,))
+
+
+_ENCODINGS = {"rgb8": (np.uint8, 3), "bgr8": (np.uint8, 3), "mono8": (np.uint8, 1), "16UC1": (np.uint16, 1),
+              "mono16": (np.uint16, 1), "32FC1": (np.float32, 1)}  # fmt: skip
+
+
+def image_array(msg: Image) -> np.ndarray:
+    """A ``sensor_msgs/Image`` as an array (H, W) or (H, W, 3), RGB for colour (no cv_bridge).
+
+    Raises:
+        ValueError: an encoding we do not read.
+    """
+    if msg.encoding not in _ENCODINGS:
+        raise ValueError(f"image encoding {msg.encoding!r} is not one of {', '.join(_ENCODINGS)}")
+    dtype, channels = _ENCODINGS[msg.encoding]
+    dt = np.dtype(dtype).newbyteorder(">" if msg.is_bigendian else "<")
+    row = np.frombuffer(msg.data, dtype=dt).reshape(msg.height, msg.step // dt.itemsize)
+    data = row[:, : msg.width * channels].reshape(msg.height, msg.width, channels) if channels > 1 else \
+        row[:, : msg.width]  # fmt: skip
+    if msg.encoding == "bgr8":
+        data = data[:, :, ::-1]
+    return np.ascontiguousarray(data.astype(dtype))
+
+
+def image_msg(array: np.ndarray, encoding: str, frame: str, stamp: Any) -> Image:
+    """An array as a ``sensor_msgs/Image`` (``rgb8`` colour or ``16UC1`` depth)."""
+    out = Image(height=array.shape[0], width=array.shape[1], encoding=encoding, is_bigendian=0)
+    out.step = array.shape[1] * array.dtype.itemsize * (array.shape[2] if array.ndim == 3 else 1)
+    out.data = np.ascontiguousarray(array).astype(array.dtype.newbyteorder("<")).tobytes()
+    out.header.frame_id, out.header.stamp = frame, stamp
+    return out
+
+
+def intrinsics(msg: CameraInfo) -> CameraIntrinsics:
+    """``sensor_msgs/CameraInfo`` as our intrinsics: ``plumb_bob`` is Brown-Conrady, an empty
+    model none; RealSense's own model names are read as they are.
+
+    Raises:
+        ValueError: a distortion model we do not know.
+    """
+    from modalities.geometry.intrinsics import DistortionModel
+
+    d = list(msg.D) + [0.0] * (5 - len(msg.D))
+    name = msg.distortion_model or "none"
+    model = DistortionModel.BROWN_CONRADY if name == "plumb_bob" else DistortionModel(name)
+    return CameraIntrinsics(int(msg.width), int(msg.height), float(msg.K[0]), float(msg.K[4]), float(msg.K[2]),
+                            float(msg.K[5]), model, (d[0], d[1], d[2], d[3], d[4]))  # fmt: skip
+
+
+def camera_info(k: CameraIntrinsics, frame: str, stamp: Any) -> CameraInfo:
+    from modalities.geometry.intrinsics import DistortionModel
+
+    name = "plumb_bob" if k.model is DistortionModel.BROWN_CONRADY else k.model.value
+    out = CameraInfo(width=k.width, height=k.height, distortion_model=name, D=list(k.coeffs),
+                     K=[k.fx, 0.0, k.ppx, 0.0, k.fy, k.ppy, 0.0, 0.0, 1.0],
+                     P=[k.fx, 0.0, k.ppx, 0.0, 0.0, k.fy, k.ppy, 0.0, 0.0, 0.0, 1.0, 0.0])  # fmt: skip
+    out.header.frame_id, out.header.stamp = frame, stamp
+    return out
+
+
+def transform_stamped(parent_from_child: RigidTransform, parent: str, child: str, stamp: Any) -> TransformStamped:
+    """The pose of frame ``child`` in frame ``parent`` (tf2's parent -> child transform)."""
+    out = TransformStamped()
+    out.header.frame_id, out.header.stamp, out.child_frame_id = parent, stamp, child
+    t = parent_from_child.translation
+    x, y, z, w = parent_from_child.quaternion_xyzw
+    out.transform.translation.x, out.transform.translation.y, out.transform.translation.z = (float(v) for v in t)
+    out.transform.rotation.x, out.transform.rotation.y = float(x), float(y)
+    out.transform.rotation.z, out.transform.rotation.w = float(z), float(w)
+    return out
+
+
+def opendr_pose_msg(pose: Pose2D, stamp: Any, frame: str) -> OpenDRPose2D:
+    """An ``openpose18`` pose as OpenDR's message (missing keypoints: (-1, -1))."""
+    from pointing_cell_msgs.msg import OpenDRPose2DKeypoint
+
+    kps = []
+    for name, (u, v, c) in zip(OPENDR_NAMES, pose.keypoints, strict=True):
+        x, y = (round(float(u)), round(float(v))) if c > 0 and u >= 0 and v >= 0 else (-1, -1)
+        kps.append(OpenDRPose2DKeypoint(kpt_name=name, x=x, y=y))
+    out = OpenDRPose2D(pose_id=pose.person_id if pose.person_id is not None else -1, conf=1.0, keypoint_list=kps)
+    out.header.frame_id, out.header.stamp = frame, stamp
+    return out

@@ -59,6 +59,39 @@ def generate(out: Path) -> Path:
     return out
 
 
+LAUNCH = Path(__file__).resolve().parent / "launch"
+CELL = Path(__file__).resolve().parent.parent.parent / "config" / "cell.yaml"
+NODE_SCRIPT = """#!{python}
+# A node of the pointing cell for roslaunch: `cell_node NODE [options]` is `python -m app ros NODE`.
+# roslaunch's remappings (name:=value) stay in sys.argv for rospy and are kept from argparse.
+import sys
+
+from app.cli import main
+
+sys.exit(main(["ros", *[a for a in sys.argv[1:] if ":=" not in a]]))
+"""
+
+
+def write_launch_package(out: Path, python: str) -> Path:
+    """``out/pointing_cell``: a ROS package (``package.xml``, the launch files, the default cell
+    and ``cell_node``, run by ``python``) that roslaunch finds with ``ROS_PACKAGE_PATH=out``."""
+    package = out / "pointing_cell"
+    shutil.rmtree(package, ignore_errors=True)
+    (package / "launch").mkdir(parents=True)
+    (package / "package.xml").write_text(
+        '<?xml version="1.0"?>\n<package format="2"><name>pointing_cell</name><version>0.1.0</version>'
+        "<description>The pointing cell's nodes and launch files.</description>"
+        '<maintainer email="cell@example.com">pointing-cell</maintainer><license>Apache-2.0</license></package>\n'
+    )
+    for launch in LAUNCH.glob("*.launch"):
+        shutil.copy(launch, package / "launch" / launch.name)
+    (package / "cell.yaml").symlink_to(CELL)
+    script = package / "cell_node"
+    script.write_text(NODE_SCRIPT.format(python=python))
+    script.chmod(0o755)
+    return package
+
+
 def install_path(out: Path) -> Path:
     """A ``.pth`` file in the running interpreter's site-packages that puts ``out`` and Debian's
     dist-packages (rospy, actionlib, the message packages) after the venv's own packages."""

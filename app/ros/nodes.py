@@ -6,6 +6,8 @@
   real gesturing, detection and speech nodes would; the operator follows a scenario's script.
 - ``robot``: the simulated robot's action servers alone.
 - ``snap``: the snap servers (one ``Snap`` action server per strategy) on those topics.
+- ``gesture``: the gesturing node (:mod:`app.ros.gesture_node`); ``speech``: the recogniser
+  (:mod:`app.ros.speech_node`);
 - ``decision``: the tree; hears ``speech_transcript``, says on ``feedback_text``, selects through
   the snap actions and moves the robot through its actions; the tree as text on ``~tree``.
 """
@@ -184,6 +186,16 @@ def main(args: argparse.Namespace) -> int:
         rospy.spin()
     elif args.node == "snap":
         snap(cell)
+    elif args.node == "gesture":
+        from app.ros import gesture_node
+
+        if not args.workplane:
+            raise SystemExit("error: the gesture node needs --workplane W.yaml (python -m app calibrate ...)")
+        gesture_node.run(cell, args.workplane, args.poses)
+    elif args.node == "speech":
+        from app.ros import speech_node
+
+        speech_node.run(cell, args.wav)
     elif args.node == "decision":
         decision(cell)
     else:

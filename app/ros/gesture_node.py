@@ -1,0 +1,126 @@
+"""The gesturing node (``python -m app ros gesture --workplane W.yaml [--poses]``).
+
+Inputs: the RealSense topics of the reference (colour, aligned depth and its camera_info); with
+``--poses`` the 2-D poses come from OpenDR's pose topic (``/opendr/poses``) instead of the
+node's own BlazePose. Outputs: ``/gesture_pointer/{left,right}_pointer`` (PointStamped,
+workplane frame), RViz sphere markers ``/gesture_pointer/{left,right}_marker``, the projection
+image ``/gesture_projection`` (rgb8), and the workplane frame as a static tf2 transform from
+the camera frame.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import numpy as np
+import rospy
+import tf2_ros
+from geometry_msgs.msg import PointStamped
+from pointing_cell_msgs.msg import OpenDRPose2D
+from sensor_msgs.msg import CameraInfo, Image
+from visualization_msgs.msg import Marker
+
+from app.projection import draw_projection
+from app.ros.convert import (
+    WORKPLANE_FRAME,
+    image_array,
+    image_msg,
+    intrinsics,
+    opendr_pose,
+    point_stamped,
+    transform_stamped,
+)
+from modalities.cell import CellConfig
+from modalities.geometry.depth import DepthImage
+from modalities.keypoints import Pose2D
+from modalities.refinery import GesturingRefinery, PersonFrame
+from modalities.workplane import Workplane
+
+COLOR = "/st_cam/color/image_raw"
+DEPTH = "/st_cam/aligned_depth_to_color/image_raw"
+INFO = "/st_cam/aligned_depth_to_color/camera_info"
+POSES = "/opendr/poses"
+
+
+def marker(point: PointStamped, arm: str) -> Marker:
+    m = Marker(type=Marker.SPHERE, action=Marker.ADD, ns="gesture_pointer", id=0 if arm == "left" else 1)
+    m.header = point.header
+    m.pose.position = point.point
+    m.pose.orientation.w = 1.0
+    m.scale.x = m.scale.y = m.scale.z = 0.03
+    m.color.a, m.color.r, m.color.b = 1.0, 1.0 if arm == "right" else 0.2, 1.0 if arm == "left" else 0.2
+    m.lifetime = rospy.Duration(0.5)
+    return m
+
+
+class GesturingNode:
+    def __init__(self, cell: CellConfig, workplane: Workplane, use_pose_topic: bool, depth_scale_m: float) -> None:
+        self.cell, self.workplane, self.depth_scale_m = cell, workplane, depth_scale_m
+        self.refinery: GesturingRefinery | None = None
+        self.intrinsics: Any = None
+        self.depth: DepthImage | None = None
+        self.lock = threading.Lock()
+        self.pointers = {arm: rospy.Publisher(f"/gesture_pointer/{arm}_pointer", PointStamped, queue_size=10)
+                         for arm in ("left", "right")}  # fmt: skip
+        self.markers = {arm: rospy.Publisher(f"/gesture_pointer/{arm}_marker", Marker, queue_size=10)
+                        for arm in ("left", "right")}  # fmt: skip
+        self.projection = rospy.Publisher("/gesture_projection", Image, queue_size=2)
+        self.tf = tf2_ros.StaticTransformBroadcaster()
+        self.estimator = None
+        if not use_pose_topic:
+            from modalities.perception import build_pose
+
+            self.estimator = build_pose(cell.perception.pose)
+        rospy.Subscriber(INFO, CameraInfo, self.on_info, queue_size=1)
+        rospy.Subscriber(DEPTH, Image, self.on_depth, queue_size=1)
+        if use_pose_topic:
+            rospy.Subscriber(POSES, OpenDRPose2D, self.on_pose, queue_size=10)
+        else:
+            rospy.Subscriber(COLOR, Image, self.on_color, queue_size=1, buff_size=2**24)
+
+    def on_info(self, msg: CameraInfo) -> None:
+        if self.refinery is not None:
+            return
+        self.intrinsics = intrinsics(msg)
+        self.refinery = GesturingRefinery(self.workplane, self.intrinsics, self.cell.gesture,
+                                          self.cell.robot.base_from_workplane)  # fmt: skip
+        frame = msg.header.frame_id or self.workplane.camera_frame
+        self.tf.sendTransform(transform_stamped(self.workplane.camera_from_workplane, frame, WORKPLANE_FRAME,
+                                                rospy.Time.now()))  # fmt: skip
+
+    def on_depth(self, msg: Image) -> None:
+        with self.lock:
+            self.depth = DepthImage(image_array(msg), self.depth_scale_m)
+
+    def on_pose(self, msg: OpenDRPose2D) -> None:
+        self.process(msg.header.stamp, [opendr_pose(msg)], None)
+
+    def on_color(self, msg: Image) -> None:
+        assert self.estimator is not None
+        rgb = image_array(msg)
+        self.process(msg.header.stamp, self.estimator.estimate(rgb), rgb)
+
+    def process(self, stamp: Any, poses: list[Pose2D], rgb: np.ndarray | None) -> None:
+        with self.lock:
+            depth, refinery = self.depth, self.refinery
+        if depth is None or refinery is None:
+            return
+        frames: list[PersonFrame] = refinery.process(stamp.to_sec(), poses, depth)
+        for person in frames:
+            for arm, point in person.points.items():
+                msg = point_stamped(point.p_workplane, WORKPLANE_FRAME, stamp)
+                self.pointers[arm].publish(msg)
+                self.markers[arm].publish(marker(msg, arm))
+        if rgb is not None and self.projection.get_num_connections():
+            points = [p for f in frames for p in f.points.values()]
+            drawn = draw_projection(np.ascontiguousarray(rgb[:, :, ::-1]), self.workplane, self.intrinsics, frames,
+                                    points)  # fmt: skip
+            self.projection.publish(image_msg(np.ascontiguousarray(drawn[:, :, ::-1]), "rgb8", "", stamp))
+
+
+def run(cell: CellConfig, workplane_path: str, use_pose_topic: bool, depth_scale_m: float = 0.001) -> None:
+    rospy.init_node("gesture_pointer")
+    GesturingNode(cell, Workplane.load(workplane_path), use_pose_topic, depth_scale_m)
+    rospy.loginfo("gesturing node up")
+    rospy.spin()

@@ -1,0 +1,19 @@
+<launch>
+  <!-- A real cell: the gesturing node on the RealSense topics (or OpenDR's poses), the speech
+       node on the microphone, the snap servers, the decision layer and a robot: the simulated one
+       here, or the user's MoveIt controller serving pick_action_server, place_action_server and
+       give_action_server (robot:=external). -->
+  <arg name="workplane" doc="the workplane YAML from python -m app calibrate"/>
+  <arg name="cell" default="$(find pointing_cell)/cell.yaml"/>
+  <arg name="poses" default="false" doc="take 2-D poses from /opendr/poses instead of BlazePose"/>
+  <arg name="robot" default="sim" doc="sim, or external for a controller of your own"/>
+  <node pkg="pointing_cell" type="cell_node" name="gesture_pointer" output="screen"
+        args="gesture --cell $(arg cell) --workplane $(arg workplane)" unless="$(arg poses)"/>
+  <node pkg="pointing_cell" type="cell_node" name="gesture_pointer" output="screen"
+        args="gesture --cell $(arg cell) --workplane $(arg workplane) --poses" if="$(arg poses)"/>
+  <node pkg="pointing_cell" type="cell_node" name="speech" output="screen" args="speech --cell $(arg cell)"/>
+  <node pkg="pointing_cell" type="cell_node" name="snap" output="screen" args="snap --cell $(arg cell)"/>
+  <node pkg="pointing_cell" type="cell_node" name="decision" output="screen" args="decision --cell $(arg cell)"/>
+  <node pkg="pointing_cell" type="cell_node" name="sim_robot" output="screen" args="robot --cell $(arg cell)"
+        if="$(eval robot == 'sim')"/>
+</launch>

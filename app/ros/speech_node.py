@@ -1,0 +1,29 @@
+"""The speech node (``python -m app ros speech [--wav F ...]``): the recogniser's transcripts on
+``speech_transcript`` (std_msgs/String), from the microphone or from WAV files."""
+
+from __future__ import annotations
+
+import rospy
+from std_msgs.msg import String
+
+from modalities.asr.sphinx import SphinxRecogniser
+from modalities.cell import CellConfig
+
+
+def run(cell: CellConfig, wavs: list[str] | None, gap_s: float = 4.0) -> None:
+    from pathlib import Path
+
+    from app.speech_sources import MicSource, WavSource
+
+    rospy.init_node("speech")
+    publisher = rospy.Publisher("speech_transcript", String, queue_size=10)
+
+    def hear(text: str) -> None:
+        rospy.loginfo(f"heard: {text}")
+        publisher.publish(String(data=text))
+
+    recogniser = SphinxRecogniser(cell)
+    source = WavSource(hear, recogniser, [Path(w) for w in wavs], gap_s) if wavs else MicSource(hear, recogniser)
+    rospy.sleep(1.0)  # let subscribers connect
+    source.start()
+    rospy.spin()
