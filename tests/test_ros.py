@@ -245,3 +245,36 @@ def test_the_gesturing_node_turns_opendr_poses_and_depth_into_pointers(cell, ros
         sub.unregister()
         node.terminate()
         node.wait(timeout=30)
+
+
+def test_the_gesturing_node_can_read_a_camera_itself_and_publish_its_topics(cell, roscore, tmp_path):
+    import numpy as np
+    from sensor_msgs.msg import Image
+
+    from modalities.cameras import RgbdFrame
+    from modalities.cameras.folder import FolderRecorder
+    from modalities.geometry.depth import DepthImage
+    from modalities.workplane import Workplane
+
+    m = cell.camera
+    Workplane.from_corners(m.camera_from_workplane.apply(cell.board.corners_workplane)).save(tmp_path / "wp.yaml")
+    recorder = FolderRecorder(tmp_path / "rec", m.intrinsics, 0.001)
+    for i in range(60):
+        color = np.full((m.intrinsics.height, m.intrinsics.width, 3), i, np.uint8)
+        recorder.write(RgbdFrame(i / 30, color, DepthImage(np.full(color.shape[:2], 1500, np.uint16), 0.001)))
+    recorder.close()
+    got: list = []
+    sub = rospy.Subscriber("/st_cam/aligned_depth_to_color/image_raw", Image, got.append)
+    node = _start(
+        roscore, "gesture", "--workplane", str(tmp_path / "wp.yaml"), "--camera", f"folder:{tmp_path / 'rec'}"
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not got and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert got, "no depth image published"
+        assert (got[0].width, got[0].height, got[0].encoding) == (m.intrinsics.width, m.intrinsics.height, "16UC1")
+    finally:
+        sub.unregister()
+        node.terminate()
+        node.wait(timeout=30)

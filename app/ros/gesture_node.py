@@ -2,7 +2,10 @@
 
 Inputs: the RealSense topics of the reference (colour, aligned depth and its camera_info); with
 ``--poses`` the 2-D poses come from OpenDR's pose topic (``/opendr/poses``) instead of the
-node's own BlazePose. Outputs: ``/gesture_pointer/{left,right}_pointer`` (PointStamped,
+node's own BlazePose. With ``--camera realsense|folder:DIR`` the node reads the camera itself
+(Debian has no RealSense ROS driver) and publishes those topics for the others.
+
+Outputs: ``/gesture_pointer/{left,right}_pointer`` (PointStamped,
 workplane frame), RViz sphere markers ``/gesture_pointer/{left,right}_marker``, the projection
 image ``/gesture_projection`` (rgb8), and the workplane frame as a static tf2 transform from
 the camera frame.
@@ -119,8 +122,36 @@ class GesturingNode:
             self.projection.publish(image_msg(np.ascontiguousarray(drawn[:, :, ::-1]), "rgb8", "", stamp))
 
 
-def run(cell: CellConfig, workplane_path: str, use_pose_topic: bool, depth_scale_m: float = 0.001) -> None:
+def publish_camera(spec: str) -> None:
+    """Read the camera ``spec`` names and publish its frames on the reference's topics (a
+    thread of its own; the recording's end, or a camera error, ends it)."""
+    from app.cameras import open_camera
+    from app.ros.convert import camera_info
+
+    camera = open_camera(spec, paced=True)
+    color = rospy.Publisher(COLOR, Image, queue_size=2)
+    depth = rospy.Publisher(DEPTH, Image, queue_size=2)
+    info = rospy.Publisher(INFO, CameraInfo, queue_size=2, latch=True)
+
+    def loop() -> None:
+        while not rospy.is_shutdown():
+            frame = camera.read()
+            if frame is None:
+                rospy.loginfo("the camera has no more frames")
+                return
+            now = rospy.Time.now()
+            info.publish(camera_info(camera.intrinsics, camera.frame_id, now))
+            depth.publish(image_msg(np.asarray(frame.depth.data, dtype=np.uint16), "16UC1", camera.frame_id, now))
+            color.publish(image_msg(frame.color_rgb, "rgb8", camera.frame_id, now))
+
+    threading.Thread(target=loop, name="camera", daemon=True).start()
+
+
+def run(cell: CellConfig, workplane_path: str, use_pose_topic: bool, camera: str | None = None,
+        depth_scale_m: float = 0.001) -> None:  # fmt: skip
     rospy.init_node("gesture_pointer")
     GesturingNode(cell, Workplane.load(workplane_path), use_pose_topic, depth_scale_m)
+    if camera:
+        publish_camera(camera)
     rospy.loginfo("gesturing node up")
     rospy.spin()

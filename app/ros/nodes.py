@@ -191,7 +191,7 @@ def main(args: argparse.Namespace) -> int:
 
         if not args.workplane:
             raise SystemExit("error: the gesture node needs --workplane W.yaml (python -m app calibrate ...)")
-        gesture_node.run(cell, args.workplane, args.poses)
+        gesture_node.run(cell, args.workplane, args.poses, args.camera)
     elif args.node == "speech":
         from app.ros import speech_node
 
