@@ -170,6 +170,8 @@ def build_parser() -> argparse.ArgumentParser:
     ros.add_argument("--poses", action="store_true", help="gesture: 2-D poses from OpenDR's /opendr/poses topic")
     ros.add_argument("--camera", help="gesture: read realsense[:SERIAL] or folder:DIR and publish its topics")
     ros.add_argument("--wav", nargs="+", help="speech: recognise these files instead of the microphone")
+    ros.add_argument("--voice", choices=["topic", "espeak", "pyttsx3"], default="topic",
+                     help="decision: feedback_text only, or spoken locally too")  # fmt: skip
     ros.add_argument("--cell", default=str(DEFAULT_CELL))
     ros.set_defaults(run=_run("app.ros.nodes"))
 

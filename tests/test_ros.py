@@ -278,3 +278,27 @@ def test_the_gesturing_node_can_read_a_camera_itself_and_publish_its_topics(cell
         sub.unregister()
         node.terminate()
         node.wait(timeout=30)
+
+
+def test_the_decision_nodes_voice_publishes_and_can_speak_locally_too():
+    from app.ros.nodes import BothVoices, TopicVoice
+    from skills.clock import ManualClock
+
+    class Publisher:
+        def __init__(self):
+            self.sent = []
+
+        def publish(self, msg):
+            self.sent.append(msg.data)
+
+    clock, publisher = ManualClock(), Publisher()
+    local = TopicVoice(Publisher(), clock)  # any voice: here one more topic
+    voice = BothVoices(TopicVoice(publisher, clock), local)
+    voice.start("Picked the big bolt.")
+    assert publisher.sent == ["Picked the big bolt."] and local.publisher.sent == ["Picked the big bolt."]
+    assert voice.speaking()
+    clock.advance(5.0)
+    assert not voice.speaking()
+    voice.start("Stop received. Task aborted.")
+    voice.interrupt()
+    assert not voice.speaking()

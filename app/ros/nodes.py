@@ -8,7 +8,8 @@
 - ``snap``: the snap servers (one ``Snap`` action server per strategy) on those topics.
 - ``gesture``: the gesturing node (:mod:`app.ros.gesture_node`); ``speech``: the recogniser
   (:mod:`app.ros.speech_node`);
-- ``decision``: the tree; hears ``speech_transcript``, says on ``feedback_text``, selects through
+- ``decision``: the tree; hears ``speech_transcript``, says on ``feedback_text`` (and aloud with
+  ``--voice espeak|pyttsx3``), selects through
   the snap actions and moves the robot through its actions; the tree as text on ``~tree``.
 """
 
@@ -76,6 +77,24 @@ def snap(cell: CellConfig) -> None:
     rospy.spin()
 
 
+class BothVoices:
+    """The line on the topic and spoken locally too."""
+
+    def __init__(self, topic: TopicVoice, local: Any) -> None:
+        self.topic, self.local = topic, local
+
+    def start(self, text: str) -> None:
+        self.topic.start(text)
+        self.local.start(text)
+
+    def speaking(self) -> bool:
+        return bool(self.local.speaking())
+
+    def interrupt(self) -> None:
+        self.topic.interrupt()
+        self.local.interrupt()
+
+
 class TopicVoice:
     """The speaker's voice on ``feedback_text`` (a sound_play node or a display speaks it); it
     is "speaking" as long as saying the line would take."""
@@ -94,7 +113,7 @@ class TopicVoice:
         self._until = -1.0
 
 
-def decision(cell: CellConfig, wait_s: float = 30.0) -> None:
+def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0) -> None:
     rospy.init_node("decision")
     clock = rospy.get_time
     events = EventLog(clock)
@@ -111,7 +130,12 @@ def decision(cell: CellConfig, wait_s: float = 30.0) -> None:
             raise RuntimeError(f"the snap action server {server.name} is not there after {wait_s:.0f} s")
     robot = ActionRobot(list(cell.classes), {o.id: o.class_id for o in cell.objects}.get)
     robot.connect(wait_s)
-    speaker = Speaker(TopicVoice(rospy.Publisher("feedback_text", String, queue_size=20), clock), events)
+    spoken: Any = TopicVoice(rospy.Publisher("feedback_text", String, queue_size=20), clock)
+    if voice != "topic":
+        from skills.speaker import EspeakVoice, Pyttsx3Voice
+
+        spoken = BothVoices(spoken, EspeakVoice() if voice == "espeak" else Pyttsx3Voice())
+    speaker = Speaker(spoken, events)
     ports = CellPorts(cell, clock, events, utterances, inputs, servers, robot, speaker, cell.areas)
     py_trees.blackboard.Blackboard.clear()
     init_blackboard()
@@ -197,7 +221,7 @@ def main(args: argparse.Namespace) -> int:
 
         speech_node.run(cell, args.wav)
     elif args.node == "decision":
-        decision(cell)
+        decision(cell, args.voice)
     else:
         sim_cell(cell, args.scenario)
     return 0
