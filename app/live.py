@@ -98,9 +98,12 @@ class TickLoop:
     """Ticks the tree at the cell's rate on the monotonic clock until told to stop."""
 
     def __init__(self, root: py_trees.behaviour.Behaviour, tick_hz: float, poll: Callable[[], None],
-                 step: Callable[[], None] | None = None, step_hz: float = 30.0) -> None:  # fmt: skip
+                 step: Callable[[], None] | None = None, step_hz: float = 30.0,
+                 after_tick: Callable[[], None] | None = None) -> None:  # fmt: skip
+        """``poll``: every pass of the loop (about 100 Hz); ``step``: at ``step_hz`` (a simulated
+        cell's frames); ``after_tick``: after each tick of the tree."""
         self.root, self.period, self.poll = root, 1.0 / tick_hz, poll
-        self.step, self.step_period = step, 1.0 / step_hz
+        self.step, self.step_period, self.after_tick = step, 1.0 / step_hz, after_tick
         self.stopping = threading.Event()
 
     def run(self, until: Callable[[], bool] | None = None) -> None:
@@ -113,6 +116,8 @@ class TickLoop:
             if now >= next_tick:
                 self.root.tick_once()
                 next_tick += self.period
+                if self.after_tick is not None:
+                    self.after_tick()
                 if until is not None and until():
                     return
             self.poll()

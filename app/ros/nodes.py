@@ -145,15 +145,14 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0) -> No
     tree_pub = rospy.Publisher("~tree", String, queue_size=2, latch=True)
     shown = [""]
 
-    def poll() -> None:
-        speaker.poll()
+    def publish_tree() -> None:  # after each tick, when it changed
         text = py_trees.display.unicode_tree(root, show_status=True)
         if text != shown[0]:
             shown[0] = text
             tree_pub.publish(String(data=text))
 
     rospy.loginfo("decision layer up")
-    loop = TickLoop(root, cell.dialogue.tick_hz, poll)
+    loop = TickLoop(root, cell.dialogue.tick_hz, speaker.poll, after_tick=publish_tree)
     rospy.on_shutdown(loop.stopping.set)
     loop.run()
     robot.stop()

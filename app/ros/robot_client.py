@@ -27,7 +27,8 @@ class ActionRobot:
     Args:
         classes: the cell's class ids, for the reference's int16 ``target_id``.
         class_of: object instance id -> class id (for ``target_id``), when known.
-        wait_s: how long ``connect`` waits for each server.
+
+    ``connect`` waits for the three servers; ``holding`` is tracked from the skills' results.
     """
 
     def __init__(self, classes: list[str], class_of: Any = None) -> None:
@@ -44,6 +45,11 @@ class ActionRobot:
         self._failure: RobotFailure | None = None
 
     def connect(self, wait_s: float = 10.0) -> None:
+        """Wait up to ``wait_s`` for each server.
+
+        Raises:
+            RobotUnavailableError: a server is not there.
+        """
         import rospy
 
         for skill, client in self.clients.items():
