@@ -31,8 +31,9 @@ from app.sim.world import SimObject, World
 from app.speech_sources import MicSource, TextSource, WavSource
 from modalities.cell import CellConfig
 from modalities.detection import Detection, DetectionFilter
-from modalities.detectors import ObjectDetector
 from modalities.detectors.localisation import ObjectLocaliser
+from modalities.detectors.yolo import YoloConfig
+from modalities.perception import ArucoObjectsConfig
 from modalities.refinery import GesturingRefinery
 from modalities.speech import UtteranceQueue
 from modalities.workplane import Workplane
@@ -58,8 +59,10 @@ class InteractiveOperator(SimulatedOperator):
         return any(isinstance(a, Point) and a.at <= now < a.at + a.duration for a in list(self.script))
 
 
-def parse_objects(spec: str, cell: CellConfig) -> ObjectDetector | None:
-    """``none``, ``aruco:DICT:ID=CLASS,...`` or ``yolo:MODEL:LAYOUT:LABEL=CLASS,...``."""
+def parse_objects(spec: str, cell: CellConfig) -> ArucoObjectsConfig | YoloConfig | None:
+    """The object detector ``--objects`` names, as the cell file's ``perception.objects`` would
+    (``build_detector`` builds it): ``none``, ``aruco:DICT:ID=CLASS,...`` or
+    ``yolo:MODEL:LAYOUT:LABEL=CLASS,...``."""
     kind, _, rest = spec.partition(":")
     if kind == "none":
         return None
@@ -72,17 +75,16 @@ def parse_objects(spec: str, cell: CellConfig) -> ObjectDetector | None:
     if unknown:
         raise InputError(f"--objects: {', '.join(unknown)} are not classes of the cell ({', '.join(cell.classes)})")
     if kind == "aruco" and len(parts) == 2:
-        from modalities.detectors.aruco_objects import ArucoObjectDetector
-
         try:
             markers = {int(k): v for k, v in pairs.items()}
         except ValueError:
             raise InputError(f"--objects {spec!r}: marker ids must be integers") from None
-        return ArucoObjectDetector(markers, parts[0])
+        return ArucoObjectsConfig(markers, parts[0])
     if kind == "yolo" and len(parts) == 3:
-        from modalities.detectors.yolo import YoloConfig, YoloDetector
-
-        return YoloDetector(YoloConfig(Path(parts[0]), parts[1], pairs))
+        try:
+            return YoloConfig(Path(parts[0]), parts[1], pairs)
+        except ValueError as e:
+            raise InputError(f"--objects {spec!r}: {e}") from None
     raise InputError(f"--objects {spec!r}: expected none, aruco:DICT:ID=CLASS,... or yolo:MODEL:LAYOUT:LABEL=CLASS,...")
 
 
@@ -142,7 +144,7 @@ def main(args: argparse.Namespace) -> int:
         from modalities.perception import build_detector, build_pose
 
         p = cell.perception
-        detector = parse_objects(args.objects, cell) if args.objects else build_detector(p.objects)
+        detector = build_detector(parse_objects(args.objects, cell) if args.objects else p.objects)
         refinery = GesturingRefinery(workplane, camera.intrinsics, cell.gesture, cell.robot.base_from_workplane)
         inputs, utterances = SnapInputs(DetectionFilter(cell.detection)), UtteranceQueue()
         world = World((), cell.areas)

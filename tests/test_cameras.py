@@ -72,3 +72,22 @@ def test_realsense_intrinsics_convert_and_a_missing_device_is_a_clear_error():
                             cwd=ROOT, capture_output=True, text=True, timeout=60)  # fmt: skip
     assert result.returncode == 2
     assert "pyrealsense2" in result.stderr or "no RealSense device" in result.stderr
+
+
+def test_paced_playback_keeps_the_recorded_timing(tmp_path):
+    import time
+
+    recorder = FolderRecorder(tmp_path / "rec", INTRINSICS, 0.001)
+    for i, f in enumerate(_frames(3)):
+        recorder.write(RgbdFrame(5.0 + 0.15 * i, f.color_rgb, f.depth))
+    recorder.close()
+    camera = FolderCamera(tmp_path / "rec", paced=True)
+    start = time.monotonic()
+    stamps = [camera.read().stamp for _ in range(3)]
+    elapsed = time.monotonic() - start
+    assert stamps == pytest.approx([5.0, 5.15, 5.3]) and 0.29 <= elapsed < 1.0
+    fast = FolderCamera(tmp_path / "rec")
+    start = time.monotonic()
+    for _ in range(3):
+        fast.read()
+    assert time.monotonic() - start < 0.25

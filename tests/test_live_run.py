@@ -63,8 +63,12 @@ def test_ctrl_c_stops_the_robot_first():
 
 def test_object_detector_options_are_checked(cell):
     assert parse_objects("none", cell) is None
-    detector = parse_objects("aruco:DICT_4X4_50:3=big_bolt,7=screwdriver", cell)
-    assert detector.markers == {3: "big_bolt", 7: "screwdriver"}
+    config = parse_objects("aruco:DICT_4X4_50:3=big_bolt,7=screwdriver", cell)
+    assert config.markers == {3: "big_bolt", 7: "screwdriver"} and config.dictionary == "DICT_4X4_50"
+    yolo = parse_objects("yolo:m.onnx:yolov8:bolt_big=big_bolt", cell)
+    assert yolo.layout == "yolov8" and yolo.classes == {"bolt_big": "big_bolt"}
+    with pytest.raises(InputError, match="layout"):
+        parse_objects("yolo:m.onnx:yolov7:bolt_big=big_bolt", cell)
     with pytest.raises(InputError, match="not classes of the cell"):
         parse_objects("aruco:DICT_4X4_50:3=spanner", cell)
     with pytest.raises(InputError, match="marker ids must be integers"):
@@ -116,3 +120,15 @@ def test_the_simulated_operator_can_speak_too():
     wrong = subprocess.run([sys.executable, "-m", "app", "run", "--camera", "realsense", "--speech", "sim"],
                            cwd=ROOT, capture_output=True, text=True, timeout=60)  # fmt: skip
     assert wrong.returncode == 2 and "--speech sim needs --camera sim" in wrong.stderr
+
+
+def test_missing_speech_sources_are_clear_errors(tmp_path):
+    from modalities.asr import AudioError
+
+    result = subprocess.run([*RUN[:-2], "--speech", f"wav:{tmp_path / 'nope.wav'}"], cwd=ROOT, capture_output=True,
+                            text=True, timeout=60)  # fmt: skip
+    assert result.returncode == 2 and "nope.wav: no such audio file" in result.stderr
+    from app.speech_sources import MicSource
+
+    with pytest.raises(AudioError, match="no usable microphone 'no-such-device-xyz'"):
+        MicSource(lambda _: None, None, device="no-such-device-xyz")  # type: ignore[arg-type]

@@ -108,7 +108,7 @@ def run(cell: CellConfig, recogniser: Recogniser, seed: int = 0, quick: bool = F
         trials = 0
         others: list[tuple[str, NDArray[np.int16]]] = []
         for k in range(10):
-            others.append(("silence", with_noise(np.zeros(SAMPLE_RATE, np.int16) + 1, rng, 0.0)[:SAMPLE_RATE] // 100))
+            others.append(("silence", rng.normal(0, 20, SAMPLE_RATE).astype(np.int16)))  # a quiet room
             others.append(("noise", rng.normal(0, 1500 * (k + 1), SAMPLE_RATE).astype(np.int16)))
         for text in OUT_OF_GRAMMAR:
             for voice in voices:

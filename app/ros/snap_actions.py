@@ -89,7 +89,7 @@ class ActionSnapServer:
     def poll(self) -> SnapStatus:
         if self.status is not SnapStatus.ACTIVE or self._goal is None:
             return self.status
-        if not self.client.action_client.last_status_msg or not self._server_alive():
+        if not self._server_alive():
             self._failure, self.status = SnapFailure(f"the snap server {self.name} is gone"), SnapStatus.ABORTED
             return self.status
         state = self.client.get_state()
