@@ -149,6 +149,7 @@ feedback:                       # what the cell says; {placeholders} are filled 
   not_understood: "Sorry, I did not understand: {text}."
   queued: "I will {command} after the {current}."
   nothing_to_repeat: "I have not said anything yet."
+  cannot_grasp: "I cannot pick the {object}."
 
 perception:                     # what a live cell runs (python -m app run); the simulated cell ignores it
   pose: {estimator: blazepose, threads: 2}   # or {estimator: onnx, model: FILE, head: heatmap|simcc|yolo_pose|openpose}

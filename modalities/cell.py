@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from modalities.detection import DetectionFilterParams
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.geometry.transform import RigidTransform, look_at
+from modalities.operator import OperatorPolicyParams
 from modalities.perception import PerceptionConfig
 from modalities.refinery import RefineryParams
 from modalities.schema import ConfigError, Section, load_yaml
@@ -52,7 +53,10 @@ FEEDBACK_FIELDS: dict[str, frozenset[str]] = {
     "not_understood": frozenset({"text"}),
     "queued": frozenset({"command", "current"}),
     "nothing_to_repeat": frozenset(),
+    "cannot_grasp": frozenset({"object"}),
 }
+# Phrases a cell file may leave out (added after cell files were written): their default.
+FEEDBACK_DEFAULTS = {"cannot_grasp": "I cannot pick the {object}."}
 
 
 @dataclass(frozen=True)
@@ -101,6 +105,7 @@ class OperatorBody:
     upper_arm: float
     forearm: float
     handedness: str  # right | left
+    policy: OperatorPolicyParams | None = None  # who, of the people seen, is the operator
 
 
 @dataclass(frozen=True)
@@ -343,13 +348,15 @@ def _robot(s: Section) -> RobotMount:
 
 
 def _operator(s: Section) -> OperatorBody:
+    position = _xy(s, "position")
     body = OperatorBody(
-        _xy(s, "position"),
+        position,
         s.number("shoulder_height", min=0.1, max=2.0),
         s.number("shoulder_width", 0.38, min=0.1, max=1.0),
         s.number("upper_arm", 0.30, min=0.1, max=1.0),
         s.number("forearm", 0.28, min=0.1, max=1.0),
         s.text("handedness", "right", choices=("right", "left")),
+        OperatorPolicyParams.read(s, position),
     )
     s.done()
     return body
@@ -511,7 +518,7 @@ def _check_spoken_names(
 def _feedback(s: Section) -> dict[str, str]:
     out = {}
     for key, allowed in FEEDBACK_FIELDS.items():
-        text = s.text(key)
+        text = s.text(key, FEEDBACK_DEFAULTS[key]) if key in FEEDBACK_DEFAULTS else s.text(key)
         try:
             used = {f for _, f, _, _ in string.Formatter().parse(text) if f is not None}
         except ValueError as exc:

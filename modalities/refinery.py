@@ -183,11 +183,16 @@ class ArmSample(NamedTuple):
 
 
 class PersonFrame(NamedTuple):
-    """One person in one frame: each arm's sample and its GesturePoint when one is ready."""
+    """One person in one frame: each arm's sample and its GesturePoint when one is ready.
+
+    ``xy_workplane``: where the person stands, the mean of their rays' origins (the
+    shoulders, by default) in the workplane's x, y, metres; None when no origin was seen.
+    """
 
     person_id: int
     arms: dict[str, ArmSample]
     points: dict[str, GesturePoint]
+    xy_workplane: tuple[float, float] | None = None
 
 
 class _ArmBuffer:
@@ -299,8 +304,19 @@ class GesturingRefinery:
                 buf.add(stamp, sample.hit_workplane, self.params.stale_after_s)
                 if len(buf.rows) >= self.params.min_samples:
                     points[arm] = self._point(pid, arm, buf)
-            frames.append(PersonFrame(pid, arms, points))
+            frames.append(PersonFrame(pid, arms, points, self._standing(joints[0], joints[2])))
         return frames
+
+    def _standing(self, *origins: Vec3 | DropReason) -> tuple[float, float] | None:
+        """The mean of the seen ray origins (camera frame) in the workplane's x, y."""
+        seen = [o for o in origins if type(o) is tuple]
+        if not seen:
+            return None
+        n = len(seen)
+        cx, cy, cz = (sum(o[i] for o in seen) / n for i in range(3))
+        (ox, oy, oz), (ax, ay, _) = self._origin, self._axes
+        dx, dy, dz = cx - ox, cy - oy, cz - oz
+        return ax[0] * dx + ax[1] * dy + ax[2] * dz, ay[0] * dx + ay[1] * dy + ay[2] * dz
 
     def _joints(self, pose: Pose2D, depth: DepthImage) -> tuple[list[Vec3 | DropReason], list[tuple[float, float]]]:
         """The ray joints (right origin, right through, left origin, left through) in the

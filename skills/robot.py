@@ -1,7 +1,9 @@
 """The robot port: pick, place, give and stop, started without blocking and polled.
 
-Implementations: the simulated robot (``app/sim/robot.py``) and, with the ROS issue, an
-actionlib client of the reference's ``Pick``/``Place``/``Give`` actions.
+The selection travels whole: ``pick`` and ``give`` receive the :class:`~skills.snap.goal.SnapResult`
+(instance id, class, pose), so an adapter never has to guess the class back. Implementations:
+the simulated robot (``app/sim/robot.py``) and the actionlib client of the reference's
+``Pick``/``Place``/``Give`` actions (``app/ros/robot_client.py``).
 """
 
 from __future__ import annotations
@@ -9,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 from typing import Protocol
+
+from skills.snap.goal import SnapResult
 
 Vec3 = tuple[float, float, float]
 
@@ -29,27 +33,30 @@ class RobotFailure(Enum):
     NOT_HOLDING = "nothing is held"
     ALREADY_HOLDING = "something is already held"
     UNKNOWN_TARGET = "the target is not there"
+    NOT_GRASPABLE = "that cannot be grasped"
     BUSY = "the robot is busy"
 
 
 @dataclass(frozen=True)
 class RobotState:
-    """``busy`` while a skill runs; ``holding``: the object id in the gripper, or None."""
+    """``busy`` while a skill runs; ``holding``: the object instance id in the gripper, or
+    None, and ``holding_class`` its class (what the robot reports, so what the cell says)."""
 
     busy: bool
     holding: str | None
     skill: str | None = None
+    holding_class: str | None = None
 
 
 class RobotPort(Protocol):
-    def pick(self, target_id: str, p_base: Vec3) -> None:
-        """Start picking ``target_id`` at ``p_base`` (robot base frame)."""
+    def pick(self, target: SnapResult) -> None:
+        """Start picking the selected object (``target.p_base``, robot base frame)."""
 
     def place(self, p_base: Vec3, area_id: str | None = None) -> None:
         """Start placing the held object at ``p_base`` (in ``area_id`` when it is an area)."""
 
-    def give(self, target_id: str | None = None, p_base: Vec3 | None = None) -> None:
-        """Start handing over ``target_id`` (fetching it first), or the held object if None."""
+    def give(self, target: SnapResult | None = None) -> None:
+        """Start handing over ``target`` (fetching it first), or the held object if None."""
 
     def stop(self) -> None:
         """Stop at once; a running skill fails with ABORTED."""

@@ -42,8 +42,9 @@ class Rig:
         )
 
     def point(self, arm: str, xy: tuple[float, float]) -> None:
-        """One gesture point at the current time."""
+        """One gesture point of the operator (person 0) at the current time."""
         p = (xy[0], xy[1], 0.0)
+        self.inputs.set_operator(0)
         self.inputs.add_gesture(GesturePoint(0, arm, self.clock.now, p, p, None, (p,)))
 
     def run(self, server: SnapServer, points: list[tuple[float, float]], arm: str = "right") -> SnapStatus:

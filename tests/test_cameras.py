@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from app.cameras import open_camera
+from app.runtime.cameras import open_camera
 from modalities.cameras import CameraError, RgbdFrame
 from modalities.cameras.folder import FolderCamera, FolderRecorder
 from modalities.cameras.realsense import intrinsics_from_device

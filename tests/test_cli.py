@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from app.images import write_depth, write_image
+from app.cli.images import write_depth, write_image
 from app.sim.operator import skeleton
 from modalities.keypoints import layout, openpose_json
 

@@ -6,7 +6,7 @@ import numpy as np
 import py_trees
 import pytest
 
-from app.session import simulated_session
+from app.runtime.session import simulated_session
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.operator import PointingError
 from skills.snap.server import SnapStatus
@@ -40,7 +40,7 @@ def test_stop_during_selection_cancels_everything_within_one_tick(cell):
     assert any(srv.status is SnapStatus.ACTIVE for srv in s.ports.snap_servers.values())
     s.ports.speaker.say("a long line nobody needs to hear any more, still queued behind the first one")
     s.sim.hear("stop")
-    s.root.tick_once()  # one tick
+    s.tree.tick()  # one tick
     assert all(srv.status is not SnapStatus.ACTIVE for srv in s.ports.snap_servers.values())
     assert said(s)[-1] == cell.phrase("stopped")
     assert len(s.ports.speaker.queue) <= 1  # only the stop phrase may wait for the voice
@@ -53,7 +53,7 @@ def test_stop_during_the_pick_stops_the_robot_within_one_tick(cell):
     s.run_until(2.5)
     assert s.sim.robot.state.busy
     s.sim.hear("cancel")  # a synonym
-    s.root.tick_once()
+    s.tree.tick()
     assert not s.sim.robot.state.busy and s.sim.robot.history[-1]["ok"] is False
     s.run_until(8.0)
     assert s.sim.world.objects["bb1"].state == "table"
@@ -106,10 +106,11 @@ def test_data_gathering_copies_the_inputs_to_the_blackboard(cell):
     s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 3.0)])
     s.run_until(1.0)
     bb = py_trees.blackboard.Client(name="test")
-    for key in ("/inputs/gestures", "/inputs/detections", "/inputs/robot"):
+    for key in ("/inputs/gestures", "/inputs/detections", "/inputs/robot", "/inputs/operator"):
         bb.register_key(key=key, access=py_trees.common.Access.READ)
     gestures = bb.get("/inputs/gestures")
-    assert set(gestures) == {"right"} and abs(gestures["right"].xy[0] - 0.25) < 0.01
+    assert bb.get("/inputs/operator") == 0  # the simulated operator is person track 0
+    assert set(gestures) == {(0, "right")} and abs(gestures[(0, "right")].xy[0] - 0.25) < 0.01
     assert {d.instance_id for d in bb.get("/inputs/detections")} == {o.id for o in cell.objects}
     assert bb.get("/inputs/robot").holding is None
 

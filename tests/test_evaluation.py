@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from app.evaluate import protocols
-from app.evaluate.fit import combine, fit, loss, surrogate
-from app.evaluate.report import verdicts, wilson, write
-from app.evaluate_cmd import summary
+from app.cli.evaluate import summary
+from app.evaluation import protocols
+from app.evaluation.fit import combine, fit, loss, surrogate
+from app.evaluation.report import verdicts, wilson, write
 from app.sim.operator import PointingError
 
 

@@ -8,8 +8,8 @@ import time
 
 import pytest
 
-from app.images import InputError
-from app.run_cmd import parse_objects
+from app.cli.errors import InputError
+from app.cli.run import parse_objects
 
 from .conftest import ROOT
 
@@ -128,7 +128,7 @@ def test_missing_speech_sources_are_clear_errors(tmp_path):
     result = subprocess.run([*RUN[:-2], "--speech", f"wav:{tmp_path / 'nope.wav'}"], cwd=ROOT, capture_output=True,
                             text=True, timeout=60)  # fmt: skip
     assert result.returncode == 2 and "nope.wav: no such audio file" in result.stderr
-    from app.speech_sources import MicSource
+    from app.runtime.speech_sources import MicSource
 
     with pytest.raises(AudioError, match="no usable microphone 'no-such-device-xyz'"):
         MicSource(lambda _: None, None, device="no-such-device-xyz")  # type: ignore[arg-type]

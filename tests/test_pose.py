@@ -142,7 +142,7 @@ def test_models_are_extracted_from_their_wheel_once_and_checked(tmp_path):
     import hashlib
     import zipfile
 
-    from app.models_cmd import fetch
+    from app.cli.models import fetch
     from modalities.pose.models import ModelFile
 
     payload = b"tflite bytes"

@@ -1,6 +1,7 @@
 """ROS integration on a real roscore (Debian's ros_comm): the robot's action servers and
 clients. Skipped, with the reason, where ROS is not installed."""
 
+import dataclasses
 import math
 import os
 import signal
@@ -63,16 +64,38 @@ def _wait(robot, timeout=20.0):
     return robot.poll()
 
 
-def test_pick_then_place_through_the_action_servers(cell, robot_node):
-    from app.ros.robot_client import ActionRobot
-    from skills.robot import SkillStatus
+def _selected(cell, oid):
+    """The selection of a world object, as a snap server answers it."""
+    from skills.snap.goal import SnapResult, TargetType
 
-    robot = ActionRobot(list(cell.classes), {o.id: o.class_id for o in cell.objects}.get)
+    obj = next(o for o in cell.objects if o.id == oid)
+    p_base = tuple(cell.robot.base_from_workplane.apply([*obj.at, 0.0]).tolist())
+    return SnapResult(oid, TargetType.OBJECT, obj.class_id, p_base, (*obj.at, 0.0), False, 1.0, "test")
+
+
+def test_pick_then_place_through_the_action_servers(cell, robot_node):
+    from pointing_cell_msgs.msg import PickActionGoal
+
+    from app.ros.robot_client import ActionRobot
+    from skills.robot import RobotFailure, SkillStatus
+
+    goals: list = []
+    sub = rospy.Subscriber("/pick_action_server/goal", PickActionGoal, goals.append)
+    robot = ActionRobot(cell.classes)
     robot.connect(wait_s=30)
-    bb1 = next(o for o in cell.objects if o.id == "bb1")
-    robot.pick("bb1", tuple(cell.robot.base_from_workplane.apply([*bb1.at, 0.0]).tolist()))
+    hole = dataclasses.replace(_selected(cell, "bb1"), target_id="hole1", class_id="bolt_hole")
+    robot.pick(hole)  # a class that is not graspable never leaves the client
+    assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.NOT_GRASPABLE
+    robot.pick(_selected(cell, "bb1"))
     assert robot.state.busy and _wait(robot) is SkillStatus.SUCCEEDED
-    assert robot.state.holding == "bb1"
+    assert robot.state.holding == "bb1" and robot.state.holding_class == "big_bolt"
+    sub.unregister()
+    assert len(goals) == 1, "only the graspable pick was sent"
+    goal, big_bolt = goals[0].goal, cell.classes["big_bolt"]
+    assert (goal.target, goal.target_class, goal.target_id) == ("bb1", "big_bolt", list(cell.classes).index("big_bolt"))
+    assert math.isclose(goal.grasp_width, big_bolt.grasp_width_m, rel_tol=1e-6)
+    assert math.isclose(goal.grasp_force, big_bolt.grasp_force_n, rel_tol=1e-6)
+
     area = cell.areas["right_area"]
     robot.place(tuple(cell.robot.base_from_workplane.apply([*area.center, 0.0]).tolist()), "right_area")
     assert _wait(robot) is SkillStatus.SUCCEEDED and robot.state.holding is None
@@ -82,10 +105,9 @@ def test_stop_cancels_a_running_action(cell, robot_node):
     from app.ros.robot_client import ActionRobot
     from skills.robot import RobotFailure, SkillStatus
 
-    robot = ActionRobot(list(cell.classes))
+    robot = ActionRobot(cell.classes)
     robot.connect(wait_s=30)
-    sb1 = next(o for o in cell.objects if o.id == "sb1")
-    robot.pick("sb1", tuple(cell.robot.base_from_workplane.apply([*sb1.at, 0.0]).tolist()))
+    robot.pick(_selected(cell, "sb1"))
     time.sleep(0.5)
     robot.stop()
     assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.ABORTED

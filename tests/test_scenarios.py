@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from app.scenario import load_scenario, run
+from app.sim.scenario import load_scenario, run
 from modalities.schema import ConfigError
 
 from .conftest import ROOT

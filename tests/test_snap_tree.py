@@ -203,3 +203,45 @@ def test_group_flow_when_the_group_is_said_after_the_prompt(cell):
             break
     assert bb.get("/snap/group") == "big_bolt"
     assert root.status is Status.SUCCESS and bb.get("/snap/result").target_id == "bb1"
+
+
+def test_the_race_tick_by_tick_every_child_status():
+    # speech gives up on the 1st poll, gesture answers on the 3rd, a slow one would on the 9th
+    servers = [ScriptedServer("speech", 1, None), ScriptedServer("gesture", 3, "bb1"), ScriptedServer("slow", 9, "x")]
+    root, bb = race(servers)
+    speech, gesture, slow = root.children
+    expected = [  # (race, speech, gesture, slow) after each tick
+        (Status.RUNNING, Status.FAILURE, Status.RUNNING, Status.RUNNING),
+        (Status.RUNNING, Status.FAILURE, Status.RUNNING, Status.RUNNING),
+        (Status.SUCCESS, Status.FAILURE, Status.SUCCESS, Status.INVALID),  # the slow one stopped: cancelled
+    ]
+    for tick, want in enumerate(expected, start=1):
+        root.tick_once()
+        assert (root.status, speech.status, gesture.status, slow.status) == want, f"tick {tick}"
+        assert root.feedback_message, f"tick {tick}: the race says how it goes"
+    assert servers[0].sent and servers[0].cancelled == 0  # finished children are not ticked again
+    assert len(servers[0].sent) == 1 and servers[2].cancelled == 1
+    assert bb.get("/snap/result").target_id == "bb1" and bb.get("/snap/server") == "gesture"
+
+
+def test_a_group_answer_narrows_and_the_race_goes_on_tick_by_tick():
+    servers = [ScriptedServer("speech", 1, "big_bolt", is_group=True), ScriptedServer("gesture", 2, "bb2")]
+    root, bb = race(servers)
+    speech, gesture = root.children
+    root.tick_once()
+    assert (root.status, speech.status, gesture.status) == (Status.RUNNING, Status.SUCCESS, Status.RUNNING)
+    assert bb.get("/snap/group") == "big_bolt" and bb.get("/snap/result") is None
+    root.tick_once()
+    assert (root.status, speech.status, gesture.status) == (Status.SUCCESS, Status.SUCCESS, Status.SUCCESS)
+    assert bb.get("/snap/result").target_id == "bb2"
+
+
+def test_the_race_renders_as_a_parallel_with_its_children():
+    servers = [ScriptedServer("gesture_object", 1, "a"), ScriptedServer("speech_object", 1, "b")]
+    root, _ = race(servers)
+    assert isinstance(root, py_trees.composites.Parallel)
+    text = py_trees.display.ascii_tree(root)
+    assert text.splitlines()[0].startswith("/_/ Select")  # py_trees' parallel symbol
+    assert "--> Ask gesture_object" in text and "--> Ask speech_object" in text
+    dot = py_trees.display.dot_tree(root).to_string()
+    assert "Ask gesture_object" in dot and "Ask speech_object" in dot

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from modalities.cell import CellConfig, PlaceArea
+from modalities.cell import CellConfig
 from modalities.speech import UtteranceQueue
 from skills.clock import Clock
 from skills.events import EventLog
@@ -17,9 +17,10 @@ from skills.speaker import Speaker
 
 @dataclass
 class CellPorts:
-    """The ports of a cell (simulated or real), handed to every behaviour's ``setup``.
-
-    ``BehaviourTree.setup(ports=..., snap_servers=ports.snap_servers)``.
+    """The ports of a cell (simulated or real), handed to every behaviour's ``setup``:
+    ``BehaviourTree.setup(ports=..., snap_servers=ports.snap_servers)`` (see
+    ``app.runtime.decision.build_decision_layer``). The place areas, objects and phrases are
+    the cell's (``cell``): one source for each fact.
     """
 
     cell: CellConfig
@@ -30,4 +31,3 @@ class CellPorts:
     snap_servers: Mapping[str, SnapServerPort]
     robot: RobotPort
     speaker: Speaker
-    areas: Mapping[str, PlaceArea] | None = None  # the place areas in use (None: the cell's)

@@ -1,4 +1,5 @@
-"""The decision layer: ``create_root(cell)`` builds the whole tree.
+"""The decision layer: ``create_root(cell)`` builds the whole tree from stock py_trees
+composites and the cell's behaviours; each factory below returns one named subtree.
 
 Shape (a tick runs top to bottom)::
 
@@ -11,152 +12,196 @@ Shape (a tick runs top to bottom)::
         └── Idle
 
 ``__init__`` of every behaviour is pure: the tree renders with no robot and no ROS;
-``setup(ports=CellPorts(...), snap_servers=...)`` connects it to a cell.
+``setup(ports=CellPorts(...), snap_servers=...)`` connects it to a cell (see
+``app.runtime.decision.build_decision_layer``).
 """
 
 from __future__ import annotations
 
+import operator
+
 import py_trees
 from py_trees.behaviour import Behaviour
+from py_trees.common import ComparisonExpression
 from py_trees.composites import Selector, Sequence
 
 from modalities.cell import CellConfig
 from skills.clock import Clock
 from skills.snap.goal import TargetType
-from trees.behaviours import (
-    AcceptCommand,
-    CommandIs,
-    EndTask,
-    GatherInputs,
-    IsHolding,
-    NoteCarried,
-    ObjectsSeen,
-    PrepareSelection,
+from trees.dialogue import (
     Prompt,
     RepeatLast,
-    RobotSkill,
     Say,
     SayFailure,
-    StopEverything,
-    StopRequested,
-    TakeSelection,
     WaitForAnswer,
     area_name,
     given_name,
     held_name,
-    object_name,
+    object_name,  # fmt: skip
 )
-from trees.idioms import IfThenElse
+from trees.inputs import GatherInputs, IsHolding, ObjectsSeen
+from trees.robot_skills import RobotSkill
+from trees.selection import (
+    CheckGraspable,
+    ChooseSpot,
+    DecideWhatToGive,
+    NoteCarried,
+    PrepareSelection,
+    TakeSelection,  # fmt: skip
+)
 from trees.snap import create_snap_selection
+from trees.task import AcceptCommand, CommandIs, EndTask, StopEverything, StopRequested
 
 
 def create_root(cell: CellConfig, clock: Clock | None = None) -> Behaviour:
     """The decision layer for ``cell``; ``clock`` serves the snap policy's time window."""
-    gather = Sequence("Gather", memory=False, children=[GatherInputs("Inputs"), AcceptCommand("Accept command")])
-    stop_guard = Sequence("Stop guard", memory=False, children=[StopRequested("Stop heard?"), StopEverything("Stop")])
     priorities = Selector(
         "Priorities",
         memory=False,
         children=[
-            stop_guard,
-            flow("pick", pick_steps(cell, clock)),
-            flow("place", place_steps(cell, clock)),
-            flow("give", give_steps(cell, clock)),
-            flow("repeat", [RepeatLast("Repeat last")]),
+            stop_guard(),
+            flow("pick", pick(cell, clock)),
+            flow("place", place(cell, clock)),
+            flow("give", give(cell, clock)),
+            flow("repeat", RepeatLast("Repeat last")),
             py_trees.behaviours.Success("Idle"),
         ],
     )
-    return Sequence("Cell", memory=False, children=[gather, priorities])
+    return Sequence("Cell", memory=False, children=[gather(), priorities])
 
 
-def flow(command: str, steps: list[Behaviour]) -> Behaviour:
-    """``steps`` while the task is ``command``; if one fails, say why and end the task."""
-    body = Sequence(command.capitalize(), memory=True, children=[*steps, EndTask(f"{command} done")])
+def gather() -> Behaviour:
+    """Inputs to the blackboard, then the command queue."""
+    return Sequence("Gather", memory=False, children=[GatherInputs("Inputs"), AcceptCommand("Accept command")])
+
+
+def stop_guard() -> Behaviour:
+    """ "stop" heard this tick: everything stops, within the tick."""
+    return Sequence("Stop guard", memory=False, children=[StopRequested("Stop heard?"), StopEverything("Stop")])
+
+
+def flow(command: str, body: Behaviour) -> Behaviour:
+    """``body`` while the task is ``command``; if it fails, say why and end the task."""
+    done = Sequence(command.capitalize(), memory=True, children=[body, EndTask(f"{command} done")])
     explain = Sequence(f"{command} failed", memory=True, children=[SayFailure("Say why"), EndTask(ok=False)])
     return Sequence(
         f"{command.capitalize()} flow",
         memory=False,
-        children=[CommandIs(command), Selector(f"{command} or explain", memory=True, children=[body, explain])],
+        children=[CommandIs(command), Selector(f"{command} or explain", memory=True, children=[done, explain])],
     )
 
 
-def select(cell: CellConfig, clock: Clock | None, target: TargetType, into: str) -> list[Behaviour]:
-    """Ask the snap servers for ``target`` in parallel and keep the answer in ``/task/<into>``."""
+def selection(cell: CellConfig, clock: Clock | None, target: TargetType, into: str) -> Behaviour:
+    """Ask the snap servers for ``target`` in parallel and keep the answer in ``/task/<into>``
+    (then, with ``dialogue.confirm``, ask for a yes)."""
     snap = cell.snap
     race = create_snap_selection(
-        f"Select {target.value}", snap.servers[target.value], policy=snap.policy, window_s=snap.window_s, clock=clock
+        f"Race for {target.value}", snap.servers[target.value], policy=snap.policy, window_s=snap.window_s, clock=clock
     )
     # the race's failure must reach TakeSelection, which says why: a selector lets it through
     race_or_not = Selector(f"{target.value} answer", memory=True, children=[race, py_trees.behaviours.Success("none")])
     steps: list[Behaviour] = [PrepareSelection(target), race_or_not, TakeSelection(into)]
     if cell.dialogue.confirm:
         steps += [Say("confirm"), WaitForAnswer("Yes or no?")]
-    return steps
+    return Sequence(f"Select {target.value}", memory=True, children=steps)
 
 
-def select_object(cell: CellConfig, clock: Clock | None) -> list[Behaviour]:
-    return [
-        ObjectsSeen("Objects seen?"),
-        Prompt(TargetType.OBJECT),
-        *select(cell, clock, TargetType.OBJECT, "object"),
-        Say("snapped_object", object_name),
-    ]
-
-
-def pick_steps(cell: CellConfig, clock: Clock | None) -> list[Behaviour]:
-    """Hands free (placing a held object at the default spot first), select, pick."""
-    free = Selector(
-        "Hands free",
+def choose_object(cell: CellConfig, clock: Clock | None) -> Behaviour:
+    """Something seen, a prompt, the selection, and only a class the robot may grasp."""
+    return Sequence(
+        "Choose object",
         memory=True,
         children=[
-            py_trees.decorators.Inverter("Not holding?", IsHolding("Holding?")),
-            Sequence(
-                "Put down first",
-                memory=True,
-                children=[Say("holding_already", held_name), RobotSkill("place", default=True)],
-            ),
+            ObjectsSeen("Objects seen?"),
+            Prompt(TargetType.OBJECT),
+            selection(cell, clock, TargetType.OBJECT, "object"),
+            CheckGraspable("Graspable?"),
+            Say("snapped_object", object_name),
         ],
     )
-    return [
-        free,
-        *select_object(cell, clock),
-        Say("picking", object_name),
-        RobotSkill("pick"),
-        Say("picked", object_name),
-    ]
 
 
-def place_steps(cell: CellConfig, clock: Clock | None) -> list[Behaviour]:
-    """Pick first when nothing is held (and say so), select the area, place."""
+def hands_free() -> Behaviour:
+    """Nothing held, or the held object put down at the default spot first (and said)."""
+    put_down = Sequence(
+        "Put down first",
+        memory=True,
+        children=[Say("holding_already", held_name), ChooseSpot(default=True), RobotSkill("place", "Robot put down")],
+    )
+    return Selector(
+        "Hands free",
+        memory=True,
+        children=[py_trees.decorators.Inverter("Not holding?", IsHolding("Holding?")), put_down],
+    )
+
+
+def pick(cell: CellConfig, clock: Clock | None, name: str = "Pick object") -> Behaviour:
+    """Hands free, choose the object, pick it."""
+    return Sequence(
+        name,
+        memory=True,
+        children=[
+            hands_free(),
+            choose_object(cell, clock),
+            Say("picking", object_name),
+            RobotSkill("pick"),
+            Say("picked", object_name),
+        ],
+    )
+
+
+def place(cell: CellConfig, clock: Clock | None) -> Behaviour:
+    """Pick first when nothing is held (and say so), select the area, place on a free spot."""
     holding = Selector(
         "Holding something",
         memory=True,
         children=[
             IsHolding("Holding?"),
-            Sequence("Pick first", memory=True, children=[Say("nothing_held"), *pick_steps(cell, clock)]),
+            Sequence("Pick first", memory=True, children=[Say("nothing_held"), pick(cell, clock, "Pick it first")]),
         ],
     )
-    return [
-        holding,
-        NoteCarried("Note carried"),
-        Prompt(TargetType.AREA),
-        *select(cell, clock, TargetType.AREA, "place"),
-        Say("snapped_area", area_name),
-        Say("placing", area_name),
-        RobotSkill("place"),
-        Say("placed", area_name),
-    ]
+    return Sequence(
+        "Place object",
+        memory=True,
+        children=[
+            holding,
+            NoteCarried("Note carried"),
+            Prompt(TargetType.AREA),
+            selection(cell, clock, TargetType.AREA, "place"),
+            Say("snapped_area", area_name),
+            ChooseSpot(),
+            Say("placing", area_name),
+            RobotSkill("place"),
+            Say("placed", area_name),
+        ],
+    )
 
 
-def give_steps(cell: CellConfig, clock: Clock | None) -> list[Behaviour]:
-    """Hand over the held object, or select one and hand it over (fetching it is part of the
-    skill)."""
+def give(cell: CellConfig, clock: Clock | None) -> Behaviour:
+    """Hand over the held object, or choose one and hand it over (fetching it is part of the
+    skill). Which of the two is decided once, when the give starts: a failure in one does not
+    fall through to the other."""
+
+    def when(give_held: bool) -> Behaviour:
+        check = ComparisonExpression(variable="/task/give_held", value=give_held, operator=operator.eq)
+        return py_trees.behaviours.CheckBlackboardVariableValue("Held?" if give_held else "Not held?", check=check)
+
     held = Sequence(
-        "Give held", memory=True, children=[NoteCarried("Note carried"), Say("giving", held_name), RobotSkill("give")]
+        "Give held",
+        memory=True,
+        children=[when(True), NoteCarried("Note carried"), Say("giving", held_name), RobotSkill("give")],
     )
     chosen = Sequence(
         "Give chosen",
         memory=True,
-        children=[*select_object(cell, clock), Say("giving", object_name), RobotSkill("give")],
+        children=[when(False), choose_object(cell, clock), Say("giving", object_name), RobotSkill("give")],
     )
-    return [IfThenElse("What to give", IsHolding("Holding?"), held, chosen), Say("given", given_name)]
+    return Sequence(
+        "Give object",
+        memory=True,
+        children=[
+            DecideWhatToGive("Held or chosen"),
+            Selector("What to give", memory=True, children=[held, chosen]),
+            Say("given", given_name),
+        ],
+    )

@@ -16,7 +16,8 @@ failure     write  why every server failed (a sentence the cell can say), or Non
 
 py_trees' own ``Parallel`` with ``SuccessOnOne`` returns FAILURE as soon as any child fails:
 with a speech server that gives up ("I see no big bolt") or times out while the gesture server
-is still collecting, the whole selection would fail. :class:`FirstValidAnswer` instead stops
+is still collecting, the whole selection would fail. :class:`FirstValidAnswer` is a
+``Parallel`` (so py_trees' display draws it as one, with its children) whose tick stops
 ticking a child once it has finished and fails only when every child has failed.
 """
 
@@ -115,7 +116,7 @@ class RequestSnap(py_trees.behaviour.Behaviour):
             self.server.cancel()
 
 
-class FirstValidAnswer(py_trees.composites.Composite):
+class FirstValidAnswer(py_trees.composites.Parallel):
     """Ticks every :class:`RequestSnap` child in parallel; succeeds with the first valid answer.
 
     A child's answer is valid unless it ``is_group``: then its class goes to ``/snap/group``
@@ -127,6 +128,9 @@ class FirstValidAnswer(py_trees.composites.Composite):
     Policies: ``first_valid``: the first valid answer wins (children in order on the same
     tick). ``best_within_window``: after the first valid answer, others may arrive for
     ``window_s`` seconds (on ``clock``); the most confident wins.
+
+    Blackboard: writes ``/snap/group`` (a group answer), ``/snap/result``, ``/snap/server``,
+    ``/snap/failure``.
     """
 
     def __init__(
@@ -142,8 +146,8 @@ class FirstValidAnswer(py_trees.composites.Composite):
             raise ValueError(f"unknown snap policy {policy!r}, expected first_valid or best_within_window")
         if policy == "best_within_window" and clock is None:
             raise ValueError("best_within_window needs a clock")
-        super().__init__(name=name, children=list(children))
-        self.policy = policy
+        super().__init__(name=name, policy=py_trees.common.ParallelPolicy.SuccessOnOne(), children=list(children))
+        self.snap_policy = policy
         self.window_s = window_s
         self.clock = clock
         self.blackboard = self.attach_blackboard_client(name=name)
@@ -198,7 +202,7 @@ class FirstValidAnswer(py_trees.composites.Composite):
     def _winner(self) -> RequestSnap | None:
         if not self._answers:
             return None
-        if self.policy == "first_valid":
+        if self.snap_policy == "first_valid":
             return self._answers[0]
         assert self.clock is not None
         now = self.clock()
@@ -210,10 +214,7 @@ class FirstValidAnswer(py_trees.composites.Composite):
         return max(self._answers, key=lambda c: c.result.confidence if c.result else -1.0)
 
     def stop(self, new_status: Status = Status.INVALID) -> None:
-        for child in self.children:
-            if child.status is Status.RUNNING:
-                child.stop(Status.INVALID)
-        super().stop(new_status)
+        super().stop(new_status)  # the Parallel's: running children are stopped (goals cancelled)
 
 
 def create_snap_selection(

@@ -6,7 +6,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from app.scenario import load_scenario, run
+from app.sim.scenario import load_scenario, run
 
 
 def run_all(folder: Path) -> dict[str, Any]:

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import Point, PointStamped, Pose, PoseWithCovariance, Quaternion, TransformStamped
 from pointing_cell_msgs.msg import Detection as DetectionMsg
-from pointing_cell_msgs.msg import DetectionArray, OpenDRPose2D
+from pointing_cell_msgs.msg import DetectionArray, OpenDRPose2D, PersonPointer, PersonPointerArray
 from pointing_cell_msgs.msg import SnapGoal as SnapGoalMsg
 from pointing_cell_msgs.msg import SnapResult as SnapResultMsg
 from sensor_msgs.msg import CameraInfo, Image
@@ -66,6 +66,13 @@ def snap_result_msg(result: SnapResult, classes: Sequence[str]) -> SnapResultMsg
     )  # fmt: skip
 
 
+def snap_target(goal: Any, workplane_from_base: RigidTransform) -> SnapResult:
+    """The selected object a ``Pick`` or ``Give`` goal carries (ours: instance id and class)."""
+    p_base = vec3(goal.pose)
+    x, y, z = (float(v) for v in workplane_from_base.apply(p_base))
+    return SnapResult(goal.target, TargetType.OBJECT, goal.target_class or None, p_base, (x, y, z), False, 1.0, "goal")
+
+
 def snap_result(msg: SnapResultMsg, target: TargetType, strategy: str, workplane_from_base: Any) -> SnapResult:
     p_base = vec3(msg.target_pose.pose)
     x, y, z = (float(v) for v in workplane_from_base.apply(p_base))
@@ -117,6 +124,16 @@ def gesture_point(msg: PointStamped, arm: str, stamp: float, base_from_workplane
     p_base = tuple(float(v) for v in base_from_workplane.apply(p))
     nan = (float("nan"),) * 3
     return GesturePoint(0, arm, stamp, p, nan, (p_base[0], p_base[1], p_base[2]), (p,))
+
+
+def people_msg(points: Sequence[GesturePoint], operator: int | None, stamp: Any) -> PersonPointerArray:
+    """Every tracked person's gesture points (workplane frame), the operator's marked."""
+    msg = PersonPointerArray(pointers=[
+        PersonPointer(person_id=p.person_id, arm=p.arm, point=Point(*p.p_workplane), operator=p.person_id == operator)
+        for p in points
+    ])  # fmt: skip
+    msg.header.stamp, msg.header.frame_id = stamp, WORKPLANE_FRAME
+    return msg
 
 
 _ENCODINGS = {"rgb8": (np.uint8, 3), "bgr8": (np.uint8, 3), "mono8": (np.uint8, 1), "16UC1": (np.uint16, 1),

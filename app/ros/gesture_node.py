@@ -5,10 +5,12 @@ Inputs: the RealSense topics of the reference (colour, aligned depth and its cam
 node's own BlazePose. With ``--camera realsense|folder:DIR`` the node reads the camera itself
 (Debian has no RealSense ROS driver) and publishes those topics for the others.
 
-Outputs: ``/gesture_pointer/{left,right}_pointer`` (PointStamped,
-workplane frame), RViz sphere markers ``/gesture_pointer/{left,right}_marker``, the projection
-image ``/gesture_projection`` (rgb8), and the workplane frame as a static tf2 transform from
-the camera frame.
+Frames go through the one perception pipeline (refinery, operator policy). Outputs: the
+operator's gesture points on the reference's ``/gesture_pointer/{left,right}_pointer``
+(PointStamped, workplane frame), every tracked person's on ``/gesture_pointer/people``
+(``PersonPointerArray``, the operator marked), RViz sphere markers
+``/gesture_pointer/{left,right}_marker``, the projection image ``/gesture_projection`` (rgb8),
+and the workplane frame as a static tf2 transform from the camera frame.
 """
 
 from __future__ import annotations
@@ -20,25 +22,28 @@ import numpy as np
 import rospy
 import tf2_ros
 from geometry_msgs.msg import PointStamped
-from pointing_cell_msgs.msg import OpenDRPose2D
+from pointing_cell_msgs.msg import OpenDRPose2D, PersonPointerArray
 from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import Marker
 
-from app.projection import draw_projection
 from app.ros.convert import (
     WORKPLANE_FRAME,
     image_array,
     image_msg,
     intrinsics,
     opendr_pose,
+    people_msg,
     point_stamped,
     transform_stamped,
 )
+from app.ros.nodes import PEOPLE
+from app.runtime.perception import PerceptionPipeline
+from app.runtime.projection import draw_projection
 from modalities.cell import CellConfig
 from modalities.geometry.depth import DepthImage
 from modalities.keypoints import Pose2D
-from modalities.refinery import GesturingRefinery, PersonFrame
 from modalities.workplane import Workplane
+from skills.snap.inputs import SnapInputs
 
 COLOR = "/st_cam/color/image_raw"
 DEPTH = "/st_cam/aligned_depth_to_color/image_raw"
@@ -60,7 +65,7 @@ def marker(point: PointStamped, arm: str) -> Marker:
 class GesturingNode:
     def __init__(self, cell: CellConfig, workplane: Workplane, use_pose_topic: bool, depth_scale_m: float) -> None:
         self.cell, self.workplane, self.depth_scale_m = cell, workplane, depth_scale_m
-        self.refinery: GesturingRefinery | None = None
+        self.pipeline: PerceptionPipeline | None = None
         self.intrinsics: Any = None
         self.depth: DepthImage | None = None
         self.lock = threading.Lock()
@@ -68,6 +73,7 @@ class GesturingNode:
                          for arm in ("left", "right")}  # fmt: skip
         self.markers = {arm: rospy.Publisher(f"/gesture_pointer/{arm}_marker", Marker, queue_size=10)
                         for arm in ("left", "right")}  # fmt: skip
+        self.people = rospy.Publisher(PEOPLE, PersonPointerArray, queue_size=10)
         self.projection = rospy.Publisher("/gesture_projection", Image, queue_size=2)
         self.tf = tf2_ros.StaticTransformBroadcaster()
         self.estimator = None
@@ -83,11 +89,11 @@ class GesturingNode:
             rospy.Subscriber(COLOR, Image, self.on_color, queue_size=1, buff_size=2**24)
 
     def on_info(self, msg: CameraInfo) -> None:
-        if self.refinery is not None:
+        if self.pipeline is not None:
             return
         self.intrinsics = intrinsics(msg)
-        self.refinery = GesturingRefinery(self.workplane, self.intrinsics, self.cell.gesture,
-                                          self.cell.robot.base_from_workplane)  # fmt: skip
+        self.pipeline = PerceptionPipeline.for_cell(self.cell, self.workplane, SnapInputs(),
+                                                    intrinsics=self.intrinsics)  # fmt: skip
         frame = msg.header.frame_id or self.workplane.camera_frame
         self.tf.sendTransform(transform_stamped(self.workplane.camera_from_workplane, frame, WORKPLANE_FRAME,
                                                 rospy.Time.now()))  # fmt: skip
@@ -106,27 +112,29 @@ class GesturingNode:
 
     def process(self, stamp: Any, poses: list[Pose2D], rgb: np.ndarray | None) -> None:
         with self.lock:
-            depth, refinery = self.depth, self.refinery
-        if depth is None or refinery is None:
+            depth, pipeline = self.depth, self.pipeline
+        if depth is None or pipeline is None:
             return
-        frames: list[PersonFrame] = refinery.process(stamp.to_sec(), poses, depth)
-        for person in frames:
-            for arm, point in person.points.items():
-                msg = point_stamped(point.p_workplane, WORKPLANE_FRAME, stamp)
-                self.pointers[arm].publish(msg)
-                self.markers[arm].publish(marker(msg, arm))
+        frame = pipeline.poses(stamp.to_sec(), poses, depth)
+        operator = frame.operator_frame
+        for arm, point in (operator.points if operator is not None else {}).items():  # the reference's topics
+            msg = point_stamped(point.p_workplane, WORKPLANE_FRAME, stamp)
+            self.pointers[arm].publish(msg)
+            self.markers[arm].publish(marker(msg, arm))
+        everyone = [p for person in frame.people for p in person.points.values()]
+        if everyone:
+            self.people.publish(people_msg(everyone, frame.operator, stamp))
         if rgb is not None and self.projection.get_num_connections():
-            points = [p for f in frames for p in f.points.values()]
-            drawn = draw_projection(np.ascontiguousarray(rgb[:, :, ::-1]), self.workplane, self.intrinsics, frames,
-                                    points)  # fmt: skip
+            drawn = draw_projection(np.ascontiguousarray(rgb[:, :, ::-1]), self.workplane, self.intrinsics,
+                                    list(frame.people), everyone)  # fmt: skip
             self.projection.publish(image_msg(np.ascontiguousarray(drawn[:, :, ::-1]), "rgb8", "", stamp))
 
 
 def publish_camera(spec: str) -> None:
     """Read the camera ``spec`` names and publish its frames on the reference's topics (a
     thread of its own; the recording's end, or a camera error, ends it)."""
-    from app.cameras import open_camera
     from app.ros.convert import camera_info
+    from app.runtime.cameras import open_camera
 
     camera = open_camera(spec, paced=True)
     color = rospy.Publisher(COLOR, Image, queue_size=2)

@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from collections.abc import Callable
 from typing import Any
@@ -23,15 +24,16 @@ from typing import Any
 import py_trees
 import rospy
 from geometry_msgs.msg import PointStamped
-from pointing_cell_msgs.msg import DetectionArray
+from pointing_cell_msgs.msg import DetectionArray, PersonPointerArray
 from std_msgs.msg import String
 
-from app.hearing import Hearing
-from app.live import TickLoop
-from app.ros.convert import WORKPLANE_FRAME, detections, detections_msg, gesture_point, point_stamped
+from app.ros.convert import WORKPLANE_FRAME, detections, detections_msg, gesture_point, people_msg, point_stamped
 from app.ros.robot_client import ActionRobot
 from app.ros.robot_server import RobotActionServers
 from app.ros.snap_actions import ActionSnapServer, SnapActionServers
+from app.runtime.decision import build_decision_layer, snapshot
+from app.runtime.hearing import Hearing
+from app.runtime.tick import TickLoop
 from modalities.cell import CellConfig
 from modalities.detection import DetectionFilter
 from modalities.speech import UtteranceQueue
@@ -39,21 +41,24 @@ from skills.events import Event, EventLog
 from skills.snap.factory import create_servers
 from skills.snap.inputs import SnapInputs
 from skills.speaker import SECONDS_PER_CHARACTER, Speaker
-from trees.behaviours import init_blackboard
 from trees.ports import CellPorts
-from trees.root import create_root
-from trees.snap import snap_blackboard
 
 POINTERS = {"left": "/gesture_pointer/left_pointer", "right": "/gesture_pointer/right_pointer"}
+PEOPLE = "/gesture_pointer/people"  # every tracked person's points, the operator marked
 
 
 def _log(e: Event) -> None:
     rospy.loginfo(f"{e.kind}: {e.fields}")
 
 
+OPERATOR = 0  # the person id given to the pointer topics' points: they carry the operator's only
+
+
 def subscribe_inputs(cell: CellConfig, inputs: SnapInputs, clock: Callable[[], float]) -> list[Any]:
-    """The snap inputs fed from the pointer and detection topics, stamped on ``clock``."""
+    """The snap inputs fed from the pointer and detection topics, stamped on ``clock``. The
+    pointer topics carry only the operator's gestures (the gesturing node chose them)."""
     base_from_workplane = cell.robot.base_from_workplane
+    inputs.set_operator(OPERATOR)
 
     def pointer(arm: str) -> Callable[[PointStamped], None]:
         return lambda msg: inputs.add_gesture(gesture_point(msg, arm, clock(), base_from_workplane))
@@ -128,7 +133,7 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0) -> No
     for server in servers.values():
         if not server.connect(wait_s):
             raise RuntimeError(f"the snap action server {server.name} is not there after {wait_s:.0f} s")
-    robot = ActionRobot(list(cell.classes), {o.id: o.class_id for o in cell.objects}.get)
+    robot = ActionRobot(cell.classes)
     robot.connect(wait_s)
     spoken: Any = TopicVoice(rospy.Publisher("feedback_text", String, queue_size=20), clock)
     if voice != "topic":
@@ -136,23 +141,20 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0) -> No
 
         spoken = BothVoices(spoken, EspeakVoice() if voice == "espeak" else Pyttsx3Voice())
     speaker = Speaker(spoken, events)
-    ports = CellPorts(cell, clock, events, utterances, inputs, servers, robot, speaker, cell.areas)
-    py_trees.blackboard.Blackboard.clear()
-    init_blackboard()
-    snap_blackboard("ros")
-    root = create_root(cell, clock)
-    py_trees.trees.setup(root, ports=ports, snap_servers=servers)
+    tree = build_decision_layer(cell, CellPorts(cell, clock, events, utterances, inputs, servers, robot, speaker))
     tree_pub = rospy.Publisher("~tree", String, queue_size=2, latch=True)
     shown = [""]
 
-    def publish_tree() -> None:  # after each tick, when it changed
-        text = py_trees.display.unicode_tree(root, show_status=True)
-        if text != shown[0]:
-            shown[0] = text
-            tree_pub.publish(String(data=text))
+    def publish_tree(tree: py_trees.trees.BehaviourTree) -> None:
+        """A post-tick handler: the tree's snapshot as JSON, when what ran changed."""
+        shot = snapshot(tree, clock())
+        if shot.text != shown[0]:
+            shown[0] = shot.text
+            tree_pub.publish(String(data=json.dumps(shot.as_dict())))
 
+    tree.add_post_tick_handler(publish_tree)
     rospy.loginfo("decision layer up")
-    loop = TickLoop(root, cell.dialogue.tick_hz, speaker.poll, after_tick=publish_tree)
+    loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll)
     rospy.on_shutdown(loop.stopping.set)
     loop.run()
     robot.stop()
@@ -161,9 +163,9 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0) -> No
 def sim_cell(cell: CellConfig, scenario: str | None) -> None:
     import numpy as np
 
-    from app.scenario import load_scenario
     from app.sim.cell import SimulatedCell, SimulatedOperator
     from app.sim.operator import PointingError
+    from app.sim.scenario import load_scenario
 
     rospy.init_node("sim_cell")
     start = time.monotonic()
@@ -177,20 +179,25 @@ def sim_cell(cell: CellConfig, scenario: str | None) -> None:
     else:
         operator = SimulatedOperator(cell, "right", PointingError.exact(), [], np.random.default_rng(0))
     sim = SimulatedCell(cell, clock, EventLog(clock), operator)
-    RobotActionServers(sim.robot)
+    RobotActionServers(sim.robot, cell.robot.base_from_workplane.inverse())
     transcripts = rospy.Publisher("speech_transcript", String, queue_size=10)
     pointers = {arm: rospy.Publisher(topic, PointStamped, queue_size=50) for arm, topic in POINTERS.items()}
+    people = rospy.Publisher(PEOPLE, PersonPointerArray, queue_size=10)
     detections_pub = rospy.Publisher("/detections", DetectionArray, queue_size=5)
     sim.hearing.hear = lambda text: transcripts.publish(String(data=text))  # type: ignore[method-assign]
-    sent: dict[str, float] = {}
+    sent: dict[tuple[int, str], float] = {}
     rate = rospy.Rate(30)
     rospy.loginfo("simulated cell up")
     while not rospy.is_shutdown():
         sim.step()
-        for arm, point in sim.inputs.latest_gestures().items():
-            if sent.get(arm) != point.stamp:
-                sent[arm] = point.stamp
-                pointers[arm].publish(point_stamped(point.p_workplane, WORKPLANE_FRAME, rospy.Time.now()))
+        now = rospy.Time.now()
+        fresh = [p for p in sim.inputs.latest_gestures(everyone=True) if sent.get((p.person_id, p.arm)) != p.stamp]
+        for point in fresh:
+            sent[(point.person_id, point.arm)] = point.stamp
+            if point.person_id == sim.inputs.operator:  # the reference's topics: the operator's only
+                pointers[point.arm].publish(point_stamped(point.p_workplane, WORKPLANE_FRAME, now))
+        if fresh:
+            people.publish(people_msg(fresh, sim.inputs.operator, now))
         detections_pub.publish(detections_msg(sim.inputs.detections(clock()), rospy.Time.now()))
         rate.sleep()
 
@@ -205,7 +212,7 @@ def main(args: argparse.Namespace) -> int:
         start = time.monotonic()
         sim = SimulatedRobot(World(cell.objects, cell.areas), lambda: time.monotonic() - start,
                              cell.robot.base_from_workplane)  # fmt: skip
-        RobotActionServers(sim)
+        RobotActionServers(sim, cell.robot.base_from_workplane.inverse())
         rospy.spin()
     elif args.node == "snap":
         snap(cell)

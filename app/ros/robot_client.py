@@ -3,6 +3,7 @@ sent without waiting, ``poll`` reads the client's state, ``stop`` cancels at onc
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import actionlib
@@ -11,7 +12,9 @@ from pointing_cell_msgs.msg import GiveAction, GiveGoal, PickAction, PickGoal, P
 
 from app.ros.convert import class_index, failure, pose_msg
 from app.ros.robot_server import SERVERS
+from modalities.cell import ObjectClass
 from skills.robot import RobotFailure, RobotState, SkillStatus, Vec3
+from skills.snap.goal import SnapResult
 
 _DONE = {GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.PREEMPTED, GoalStatus.REJECTED, GoalStatus.RECALLED,
          GoalStatus.LOST}  # fmt: skip
@@ -25,22 +28,24 @@ class ActionRobot:
     """:class:`~skills.robot.RobotPort` over actionlib.
 
     Args:
-        classes: the cell's class ids, for the reference's int16 ``target_id``.
-        class_of: object instance id -> class id (for ``target_id``), when known.
+        classes: the cell's classes: their order gives the reference's int16 ``target_id``,
+            and each goal carries the selected class with its grasp width and force. A class
+            that is not graspable is refused here too (``NOT_GRASPABLE``), never sent.
 
     ``connect`` waits for the three servers; ``holding`` is tracked from the skills' results.
     """
 
-    def __init__(self, classes: list[str], class_of: Any = None) -> None:
-        self.classes, self.class_of = classes, class_of or (lambda _: None)
+    def __init__(self, classes: Mapping[str, ObjectClass]) -> None:
+        self.catalogue = classes
+        self.classes = list(classes)
         self.clients = {
             "pick": actionlib.SimpleActionClient(SERVERS["pick"], PickAction),
             "place": actionlib.SimpleActionClient(SERVERS["place"], PlaceAction),
             "give": actionlib.SimpleActionClient(SERVERS["give"], GiveAction),
         }
         self._skill: str | None = None
-        self._target: str | None = None
-        self._holding: str | None = None
+        self._target: tuple[str, str | None] | None = None
+        self._holding: tuple[str, str | None] | None = None
         self._status = SkillStatus.IDLE
         self._failure: RobotFailure | None = None
 
@@ -56,25 +61,44 @@ class ActionRobot:
             if not client.wait_for_server(rospy.Duration(wait_s)):
                 raise RobotUnavailableError(f"the {SERVERS[skill]} action server is not there after {wait_s:.0f} s")
 
-    def _send(self, skill: str, goal: Any, target: str | None) -> None:
+    def _send(self, skill: str, goal: Any, target: tuple[str, str | None] | None) -> None:
         if self._status is SkillStatus.RUNNING:
             self._failure = RobotFailure.BUSY
             return
         self._skill, self._target, self._status, self._failure = skill, target, SkillStatus.RUNNING, None
         self.clients[skill].send_goal(goal)
 
-    def pick(self, target_id: str, p_base: Vec3) -> None:
-        goal = PickGoal(target_id=class_index(self.classes, self.class_of(target_id)), pose=pose_msg(p_base),
-                        target=target_id)  # fmt: skip
-        self._send("pick", goal, target_id)
+    def _refuse(self, skill: str, failure: RobotFailure) -> None:
+        self._skill, self._status, self._failure = skill, SkillStatus.FAILED, failure
+
+    def _object_fields(self, target: SnapResult) -> dict[str, Any] | None:
+        """The goal's fields for ``target``; None when its class may not be grasped."""
+        c = self.catalogue.get(target.class_id or "")
+        if c is None or not c.graspable:
+            return None
+        return {"target_id": class_index(self.classes, c.id), "pose": pose_msg(target.p_base),
+                "target": target.target_id, "target_class": c.id, "grasp_width": c.grasp_width_m,
+                "grasp_force": c.grasp_force_n}  # fmt: skip
+
+    def pick(self, target: SnapResult) -> None:
+        fields = self._object_fields(target)
+        if fields is None:
+            return self._refuse("pick", RobotFailure.NOT_GRASPABLE)
+        self._send("pick", PickGoal(**fields), (target.target_id, target.class_id))
 
     def place(self, p_base: Vec3, area_id: str | None = None) -> None:
         self._send("place", PlaceGoal(pose=pose_msg(p_base), area=area_id or ""), self._holding)
 
-    def give(self, target_id: str | None = None, p_base: Vec3 | None = None) -> None:
-        goal = GiveGoal(target_id=class_index(self.classes, self.class_of(target_id)),
-                        pose=pose_msg(p_base or (0.0, 0.0, 0.0)), target=target_id or "")  # fmt: skip
-        self._send("give", goal, target_id or self._holding)
+    def give(self, target: SnapResult | None = None) -> None:
+        if target is None or (self._holding is not None and target.target_id == self._holding[0]):
+            held_class = self._holding[1] if self._holding else None
+            goal = GiveGoal(target_id=class_index(self.classes, held_class), pose=pose_msg((0.0, 0.0, 0.0)),
+                            target="", target_class=held_class or "")  # fmt: skip
+            return self._send("give", goal, self._holding)
+        fields = self._object_fields(target)
+        if fields is None:
+            return self._refuse("give", RobotFailure.NOT_GRASPABLE)
+        self._send("give", GiveGoal(**fields), (target.target_id, target.class_id))
 
     def stop(self) -> None:
         if self._status is SkillStatus.RUNNING and self._skill is not None:
@@ -103,4 +127,6 @@ class ActionRobot:
 
     @property
     def state(self) -> RobotState:
-        return RobotState(self._status is SkillStatus.RUNNING, self._holding, self._skill)
+        held = self._holding
+        return RobotState(self._status is SkillStatus.RUNNING, held[0] if held else None, self._skill,
+                          held[1] if held else None)  # fmt: skip

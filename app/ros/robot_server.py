@@ -23,15 +23,16 @@ from pointing_cell_msgs.msg import (
     PlaceResult,
 )
 
-from app.ros.convert import vec3
+from app.ros.convert import snap_target, vec3
+from modalities.geometry.transform import RigidTransform
 from skills.robot import RobotPort, SkillStatus
 
 SERVERS = {"pick": "pick_action_server", "place": "place_action_server", "give": "give_action_server"}
 
 
 class RobotActionServers:
-    def __init__(self, robot: RobotPort, rate_hz: float = 20.0) -> None:
-        self.robot, self.rate_hz = robot, rate_hz
+    def __init__(self, robot: RobotPort, workplane_from_base: RigidTransform, rate_hz: float = 20.0) -> None:
+        self.robot, self.workplane_from_base, self.rate_hz = robot, workplane_from_base, rate_hz
         specs: dict[str, tuple[Any, Any, Any]] = {
             "pick": (PickAction, PickFeedback, PickResult),
             "place": (PlaceAction, PlaceFeedback, PlaceResult),
@@ -47,12 +48,12 @@ class RobotActionServers:
 
     def _start(self, skill: str, goal: Any) -> None:
         if skill == "pick":
-            self.robot.pick(goal.target, vec3(goal.pose))
+            self.robot.pick(snap_target(goal, self.workplane_from_base))
         elif skill == "place":
             self.robot.place(vec3(goal.pose), goal.area or None)
         else:
             fetch = goal.target and goal.target != self.robot.state.holding
-            self.robot.give(goal.target or None, vec3(goal.pose) if fetch else None)
+            self.robot.give(snap_target(goal, self.workplane_from_base) if fetch else None)
 
     def _executor(self, skill: str, feedback_type: Any, result_type: Any) -> Any:
         def execute(goal: Any) -> None:

@@ -13,7 +13,7 @@ from modalities.cell import CellConfig
 def run(cell: CellConfig, wavs: list[str] | None, gap_s: float = 4.0) -> None:
     from pathlib import Path
 
-    from app.speech_sources import MicSource, WavSource
+    from app.runtime.speech_sources import MicSource, WavSource
 
     rospy.init_node("speech")
     publisher = rospy.Publisher("speech_transcript", String, queue_size=10)

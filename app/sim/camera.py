@@ -146,6 +146,37 @@ class SimulatedCamera:
             data[rows, cols] = min(max(round(depth_m / base.scale_m), 0), 65535)
         return Pose2D(layout, kp), saved
 
+    def hide_occluded(self, people: Sequence[tuple[Pose2D, Mapping[str, FloatArray]]], confidence: float = 0.05,
+                      margin_m: float = 0.03) -> list[Pose2D]:  # fmt: skip
+        """The poses of several people in one frame (each with the joints it was observed
+        from, workplane frame), with each keypoint that another person's nearer joint covers
+        given a low ``confidence``: a pose estimator reports a joint it cannot see so (a
+        bystander's arm in front of the operator's hand), and the refinery drops it."""
+        k = self.intrinsics
+        projected: list[list[tuple[str, float, float, float, float]]] = []  # name, u, v, z, patch radius px
+        for pose, joints in people:
+            names = [n for n in joints if pose.layout.index(n) is not None]
+            rows = []
+            if names:
+                p_cam = self.camera_from_workplane.apply(np.array([joints[n] for n in names]))
+                for name, (x, y, z) in zip(names, p_cam.tolist(), strict=True):
+                    if z > 0.05:
+                        r = max(3, round(_JOINT_PATCH_M * k.fx / z))
+                        rows.append((name, x / z * k.fx + k.ppx, y / z * k.fy + k.ppy, z, float(r)))
+            projected.append(rows)
+        out = []
+        for i, (pose, _) in enumerate(people):
+            kp = np.array(pose.keypoints, dtype=np.float64)
+            for name, u, v, z, _ in projected[i]:
+                covered = any(
+                    abs(u - u2) <= r2 and abs(v - v2) <= r2 and z2 < z - margin_m
+                    for j, others in enumerate(projected) if j != i for _, u2, v2, z2, r2 in others
+                )  # fmt: skip
+                if covered:
+                    kp[pose.layout.names.index(name), 2] = min(kp[pose.layout.names.index(name), 2], confidence)
+            out.append(Pose2D(pose.layout, kp, pose.person_id))
+        return out
+
     @staticmethod
     def restore(base: DepthImage, saved: list[tuple[slice, slice, NDArray[np.uint16]]]) -> None:
         for rows, cols, old in reversed(saved):

@@ -1,29 +1,34 @@
-"""The simulated cell: an operator who speaks and points, the camera and the real refinery,
-a detector, a robot and the world they share, behind the same ports as a real cell.
+"""The simulated cell: an operator who speaks and points, bystanders who point, the camera
+and the real perception pipeline, a detector, a robot and the world they share, behind the
+same ports as a real cell.
 
 Each camera frame (:meth:`SimulatedCell.step`): the operator's due utterances are heard
 (parsed, logged, queued for the tree and the snap servers); the detector reports the world;
-the operator's joints are rendered into keypoints and depth and refined into gesture points.
-While the operator's arms rest (after one frame of it) the camera is skipped: hanging arms
-point off the board and give only dropped samples.
+every person's joints are rendered into keypoints and depth and go through the perception
+pipeline (refinery, operator policy, snap inputs), as a pose estimator's output would. While
+everybody's arms rest (after one frame of it) the camera is skipped: hanging arms point off
+the board and give only dropped samples.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
-from app.hearing import Hearing
+from app.runtime.hearing import Hearing
+from app.runtime.perception import PerceptionPipeline
 from app.sim.camera import SimulatedCamera
 from app.sim.detector import DetectorErrors, SimulatedDetector
-from app.sim.operator import PointingError, skeleton
+from app.sim.operator import FloatArray, PointingError, skeleton
 from app.sim.robot import Faults, SimulatedRobot
 from app.sim.world import World
-from modalities.cell import CellConfig, PlaceArea, WorldObject
+from modalities.cell import CellConfig
 from modalities.detection import DetectionFilter
-from modalities.keypoints import layout
+from modalities.keypoints import Pose2D, layout
 from modalities.refinery import GesturingRefinery
 from modalities.speech import UtteranceQueue
 from modalities.workplane import Workplane
@@ -50,11 +55,15 @@ class Point:
 
 
 class SimulatedOperator:
-    """Follows a script of things to say and places to point at, with one hand."""
+    """Follows a script of things to say and places to point at, with one hand.
+
+    ``position`` (workplane x, y) puts the person elsewhere than the cell's operator position:
+    a bystander (whose script only points; bystanders do not speak to the cell).
+    """
 
     def __init__(self, cell: CellConfig, hand: str, error: PointingError, script: list[Say | Point],
-                 rng: np.random.Generator) -> None:  # fmt: skip
-        self.body = cell.operator
+                 rng: np.random.Generator, position: tuple[float, float] | None = None) -> None:  # fmt: skip
+        self.body = cell.operator if position is None else dataclasses.replace(cell.operator, position=position)
         self.hand = hand
         self.error = error
         self.script = sorted(script, key=lambda a: a.at)
@@ -97,8 +106,7 @@ class SimulatedCell:
         events: EventLog,
         operator: SimulatedOperator,
         *,
-        objects: tuple[WorldObject, ...] | None = None,
-        areas: Mapping[str, PlaceArea] | None = None,
+        bystanders: Sequence[SimulatedOperator] = (),
         detector_errors: DetectorErrors | None = None,
         faults: Faults | None = None,
         rng: np.random.Generator | None = None,
@@ -106,8 +114,9 @@ class SimulatedCell:
     ) -> None:
         """``workplane``: a calibrated one (default: the board's true corners)."""
         self.cell, self.clock, self.events, self.operator = cell, clock, events, operator
+        self.people = (operator, *bystanders)  # person track i is people[i] (as a tracking pose estimator gives)
         self.rng = rng if rng is not None else np.random.default_rng(0)
-        self.world = World(cell.objects if objects is None else objects, cell.areas if areas is None else areas)
+        self.world = World(cell.objects, cell.areas)
         mount = cell.camera
         self.camera = SimulatedCamera(mount.intrinsics, mount.camera_from_workplane, mount.depth_scale_m)
         self.depth = self.camera.table_image()  # joints are patched in per frame
@@ -116,10 +125,8 @@ class SimulatedCell:
             source="simulation",
             camera_frame=mount.frame,
         )
-        self.refinery = GesturingRefinery(
-            self.workplane, mount.intrinsics, cell.gesture, cell.robot.base_from_workplane
-        )
         self.inputs = SnapInputs(DetectionFilter(cell.detection))
+        self.perception = PerceptionPipeline.for_cell(cell, self.workplane, self.inputs)
         self.utterances = UtteranceQueue()
         self.hearing = Hearing(cell, clock, events, self.utterances, self.inputs)
         self.detector = SimulatedDetector(
@@ -136,37 +143,46 @@ class SimulatedCell:
             return self.world.areas[target].center
         return self.world.objects[target].xy
 
+    @property
+    def refinery(self) -> GesturingRefinery:
+        return self.perception.refinery
+
     def step(self) -> None:
         """One camera frame at the clock's time."""
         now = self.clock()
         for text in self.operator.due_utterances(now):
             self.hear(text)
-        self.inputs.set_detections(self.detector.detect(now))
-        target = self.operator.pointing_at(now)
-        op = self.operator
-        if target is None and self._resting:
+        self.perception.detections(self.detector.detect(now))
+        targets = [person.pointing_at(now) for person in self.people]
+        if all(t is None for t in targets) and self._resting:
             return  # arms at rest give the refinery nothing but dropped samples: skip the camera
-        self._resting = target is None
-        aim = (
-            None
-            if target is None
-            else op.error.aim(op.body, op.hand, self.position_of(target), self.rng, op.gesture_offset)
-        )
-        joints = skeleton(op.body, {} if aim is None else {op.hand: aim})
-        if aim is not None and op.ghost:  # overlapping arms: the resting wrist seen on the pointing one
-            other = "left" if op.hand == "right" else "right"
-            joints[f"{other}_wrist"] = joints[f"{op.hand}_wrist"]
-        used = {name: p for name, p in joints.items() if name in _RAY_JOINTS}  # all the refinery reads
-        pose, saved = self.camera.observe(
-            self.depth, used, self.layout, noise_px=KEYPOINT_NOISE_PX, noise_m=DEPTH_NOISE_M, rng=self.rng
-        )
+        self._resting = all(t is None for t in targets)
+        seen: list[tuple[Pose2D, dict[str, FloatArray]]] = []
+        saved: list[tuple[slice, slice, NDArray[np.uint16]]] = []
         try:
-            frames = self.refinery.process(now, [pose], self.depth)
+            for person_id, (person, target) in enumerate(zip(self.people, targets, strict=True)):
+                pose, joints, patches = self._observe(person, target)
+                seen.append((dataclasses.replace(pose, person_id=person_id), joints))
+                saved += patches
+            poses = self.camera.hide_occluded(seen) if len(seen) > 1 else [pose for pose, _ in seen]
+            self.perception.poses(now, poses, self.depth)
         finally:
             self.camera.restore(self.depth, saved)
-        for person in frames:
-            for point in person.points.values():
-                self.inputs.add_gesture(point)
+
+    def _observe(self, person: SimulatedOperator, target: str | tuple[float, float] | None) -> tuple[
+            Pose2D, dict[str, FloatArray], list[tuple[slice, slice, NDArray[np.uint16]]]]:  # fmt: skip
+        """One person's keypoints and the joints they show, painted into the depth image."""
+        aim = None if target is None else person.error.aim(
+            person.body, person.hand, self.position_of(target), self.rng, person.gesture_offset)  # fmt: skip
+        joints = skeleton(person.body, {} if aim is None else {person.hand: aim})
+        if aim is not None and person.ghost:  # overlapping arms: the resting wrist seen on the pointing one
+            other = "left" if person.hand == "right" else "right"
+            joints[f"{other}_wrist"] = joints[f"{person.hand}_wrist"]
+        used = {name: p for name, p in joints.items() if name in _RAY_JOINTS}  # all the refinery reads
+        pose, patches = self.camera.observe(
+            self.depth, used, self.layout, noise_px=KEYPOINT_NOISE_PX, noise_m=DEPTH_NOISE_M, rng=self.rng
+        )
+        return pose, used, patches
 
     def hear(self, text: str) -> None:
         """The operator said ``text``: as a speech recogniser would pass it on."""

@@ -139,7 +139,7 @@ class PointingError:
         return np.array([p[0], p[1], 0.0])
 
 
-# Fitted by `python -m app evaluate fit` (app/evaluate/fit.py, seed 0, two corrections by the
+# Fitted by `python -m app evaluate fit` (app/evaluation/fit.py, seed 0, two corrections by the
 # pipeline) to the paper's P1, P2 and P3 figures.
 PAPER_FIT = {
     "dominant": PointingError(

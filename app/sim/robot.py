@@ -11,6 +11,7 @@ from app.sim.world import World
 from modalities.geometry.transform import RigidTransform
 from skills.clock import Clock
 from skills.robot import RobotFailure, RobotState, SkillStatus, Vec3
+from skills.snap.goal import SnapResult
 
 GRASP_TOLERANCE_M = 0.03  # the gripper closes on an object this close to where it was sent
 
@@ -55,12 +56,12 @@ class SimulatedRobot:
         self.history: list[dict[str, Any]] = []  # {t, skill, target, area, ok}
 
     # -- the port ---------------------------------------------------------------------------
-    def pick(self, target_id: str, p_base: Vec3) -> None:
-        if self._begin("pick", target_id, None):
+    def pick(self, target: SnapResult) -> None:
+        if self._begin("pick", target.target_id, None):
             return
         if self.world.held is not None:
             return self._fail_now(RobotFailure.ALREADY_HOLDING)
-        self._go(p_base, self.durations.pick_s, ("pick", target_id, self._xy(p_base)))
+        self._go(target.p_base, self.durations.pick_s, ("pick", target.target_id, self._xy(target.p_base)))
 
     def place(self, p_base: Vec3, area_id: str | None = None) -> None:
         if self._begin("place", self.world.held, area_id):
@@ -69,18 +70,19 @@ class SimulatedRobot:
             return self._fail_now(RobotFailure.NOT_HOLDING)
         self._go(p_base, self.durations.place_s, ("place", self.world.held, self._xy(p_base)))
 
-    def give(self, target_id: str | None = None, p_base: Vec3 | None = None) -> None:
+    def give(self, target: SnapResult | None = None) -> None:
         held = self.world.held
+        target_id = target.target_id if target is not None else None
         if self._begin("give", target_id or held, None):
             return
-        if target_id is None or target_id == held:
+        if target is None or target_id == held:
             if held is None:
                 return self._fail_now(RobotFailure.NOT_HOLDING)
             self._go(None, self.durations.give_s, ("give", held, None))
         elif held is not None:
             self._fail_now(RobotFailure.ALREADY_HOLDING)
         else:
-            assert p_base is not None, "give() of an object on the table needs its position"
+            p_base = target.p_base
             self._go(p_base, self.durations.pick_s + self.durations.give_s, ("give", target_id, self._xy(p_base)))
 
     def stop(self) -> None:
@@ -100,7 +102,9 @@ class SimulatedRobot:
 
     @property
     def state(self) -> RobotState:
-        return RobotState(self._status is SkillStatus.RUNNING, self.world.held, self._skill)
+        held = self.world.held
+        held_class = self.world.objects[held].class_id if held is not None else None
+        return RobotState(self._status is SkillStatus.RUNNING, held, self._skill, held_class)
 
     # -- simulation -------------------------------------------------------------------------
     def _begin(self, skill: str, target: str | None, area: str | None) -> bool:
@@ -129,7 +133,9 @@ class SimulatedRobot:
     def _complete(self, skill: str, target: str | None, xy: tuple[float, float] | None) -> None:
         w = self.world
         if skill in ("pick", "give") and xy is not None:  # fetch from the board
-            found = w.nearest_on_table(xy, GRASP_TOLERANCE_M)
+            named = w.objects.get(target) if target is not None else None
+            near = named is not None and named.state == "table" and _dist(named.xy, xy) <= GRASP_TOLERANCE_M
+            found = named if near else w.nearest_on_table(xy, GRASP_TOLERANCE_M)  # the one meant, else what is there
             f = self.faults
             unlucky = f.grasp_fail_rate > 0 and f.rng is not None and f.rng.random() < f.grasp_fail_rate
             if found is None or found.id in f.grasp_fails or unlucky:
@@ -153,3 +159,7 @@ class SimulatedRobot:
         self._skill = None
         if self.history:
             self.history[-1]["ok"] = ok
+
+
+def _dist(a: tuple[float, float], b: tuple[float, float]) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])

@@ -19,7 +19,7 @@ class SimObject:
 class World:
     def __init__(self, objects: Iterable[WorldObject], areas: Mapping[str, PlaceArea]) -> None:
         self.objects = {o.id: SimObject(o.id, o.class_id, o.at) for o in objects}
-        self.areas = dict(areas)
+        self.areas = areas  # the cell's own: one source for the place areas
 
     def on_table(self) -> list[SimObject]:
         return [o for o in self.objects.values() if o.state == "table"]

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
-from modalities.cell import CellConfig, PlaceArea
+from modalities.cell import CellConfig
 from skills.clock import Clock
 from skills.snap.gesture import GestureToArea, GestureToObject
 from skills.snap.inputs import SnapInputs
@@ -17,17 +15,8 @@ STRATEGIES: dict[str, type[SnapStrategy]] = {
 }
 
 
-def create_servers(
-    cell: CellConfig, inputs: SnapInputs, clock: Clock, areas: Mapping[str, PlaceArea] | None = None
-) -> dict[str, SnapServer]:
+def create_servers(cell: CellConfig, inputs: SnapInputs, clock: Clock) -> dict[str, SnapServer]:
     """One server per strategy named in the cell's ``snap.servers``, all on ``inputs``."""
-    context = SnapContext(
-        inputs,
-        cell.snap,
-        cell.classes,
-        cell.groups,
-        cell.areas if areas is None else areas,
-        cell.robot.base_from_workplane,
-    )
+    context = SnapContext(inputs, cell.snap, cell.classes, cell.groups, cell.areas, cell.robot.base_from_workplane)
     names = dict.fromkeys(n for names in cell.snap.servers.values() for n in names)
     return {n: SnapServer(n, STRATEGIES[n](context), clock, cell.snap.timeout_s) for n in names}

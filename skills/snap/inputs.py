@@ -1,8 +1,12 @@
 """The input streams every snap server reads: gesture points, detections and utterances.
 
-One writer (the data-gathering front of the application, or a ROS callback) adds to them;
-any number of strategies read them, each keeping its own cursor (a stamp). A lock makes the
-ROS callbacks safe; everything is stamped on the injected clock.
+One writer (the perception pipeline, or a ROS callback) adds to them; any number of
+strategies read them, each keeping its own cursor (a stamp). A lock makes the ROS callbacks
+safe; everything is stamped on the injected clock.
+
+Gesture points of every tracked person are kept, keyed by (person, arm); the perception
+pipeline's operator policy says which person is the operator (:meth:`SnapInputs.set_operator`),
+and strategies read only the operator's points: a bystander never selects anything.
 """
 
 from __future__ import annotations
@@ -17,7 +21,8 @@ from modalities.speech import Utterance
 
 
 class SnapInputs:
-    """Recent gesture points (per arm), the latest detections, and recent utterances.
+    """Recent gesture points (per person and arm), the operator, the latest detections, and
+    recent utterances.
 
     Args:
         detection_filter: applied when strategies read the detections (freshness needs ``now``).
@@ -29,6 +34,7 @@ class SnapInputs:
         self.history_s = history_s
         self._lock = threading.Lock()
         self._gestures: deque[GesturePoint] = deque()
+        self._operator: int | None = None
         self._detections: list[Detection] = []
         self._version = 0  # bumped by set_detections; with `now`, keys the filtered cache
         self._filtered: tuple[float, int, list[Detection]] | None = None
@@ -39,6 +45,16 @@ class SnapInputs:
             self._gestures.append(point)
             while self._gestures and point.stamp - self._gestures[0].stamp > self.history_s:
                 self._gestures.popleft()
+
+    def set_operator(self, person_id: int | None) -> None:
+        """The person track whose gestures select (None: nobody's do)."""
+        with self._lock:
+            self._operator = person_id
+
+    @property
+    def operator(self) -> int | None:
+        with self._lock:
+            return self._operator
 
     def set_detections(self, detections: Sequence[Detection]) -> None:
         """Replace the detections with the detector's latest list."""
@@ -53,27 +69,29 @@ class SnapInputs:
                 self._utterances.popleft()
 
     def gestures_since(self, stamp: float, arms: Iterable[str]) -> list[GesturePoint]:
-        """Gesture points of ``arms`` newer than ``stamp``, oldest first."""
+        """The operator's gesture points of ``arms`` newer than ``stamp``, oldest first."""
         wanted = set(arms)
         newer: list[GesturePoint] = []
         with self._lock:
+            operator = self._operator
             for p in reversed(self._gestures):  # in stamp order: stop at the first old one
                 if p.stamp <= stamp:
                     break
-                if p.arm in wanted:
+                if p.arm in wanted and p.person_id == operator:
                     newer.append(p)
         newer.reverse()
         return newer
 
-    def latest_gestures(self) -> dict[str, GesturePoint]:
-        """The newest gesture point of each arm."""
-        latest: dict[str, GesturePoint] = {}
+    def latest_gestures(self, everyone: bool = False) -> list[GesturePoint]:
+        """The newest gesture point of each of the operator's arms (of every person's with
+        ``everyone``), within the kept history."""
+        latest: dict[tuple[int, str], GesturePoint] = {}
         with self._lock:
+            operator = self._operator
             for p in reversed(self._gestures):
-                latest.setdefault(p.arm, p)
-                if len(latest) == 2:
-                    break
-        return latest
+                if everyone or p.person_id == operator:
+                    latest.setdefault((p.person_id, p.arm), p)
+        return list(latest.values())
 
     def detections(self, now: float) -> list[Detection]:
         """The filtered detections at time ``now`` (filtered once per time and detector update,

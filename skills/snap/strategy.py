@@ -79,38 +79,45 @@ class SnapStrategy(ABC):
 
 @dataclass(frozen=True)
 class StableGesture:
-    """A stable selection: the arm, the mean of its samples (workplane x, y), the samples."""
+    """A stable selection: the person and arm, the mean of its samples (workplane x, y), the
+    samples."""
 
+    person_id: int
     arm: str
     mean: tuple[float, float]
     samples: tuple[tuple[float, float], ...]
 
 
 class GestureWindow:
-    """The last N gesture points per arm since a goal started, and the paper's stability
-    test: every sample within ``radius`` of their mean. The window slides, so an operator who
-    moves on to a new spot is followed."""
+    """The last N gesture points per (person, arm) since a goal started, and the paper's
+    stability test: every sample within ``radius`` of their mean. The window slides, so an
+    operator who moves on to a new spot is followed. Only the operator's points arrive (see
+    :class:`~skills.snap.inputs.SnapInputs`); keyed by person too, the points of a new
+    operator never mix with the last one's."""
 
     def __init__(self, params: SnapParams) -> None:
         self.params = params
         self.arms = ARMS if params.arm == "both" else (params.arm,)
-        self._samples: dict[str, deque[tuple[float, float]]] = {}
+        self._samples: dict[tuple[int, str], deque[tuple[float, float]]] = {}
         self._cursor = -math.inf
         self.spread_m: float | None = None
 
     def reset(self, now: float) -> None:
-        self._samples = {arm: deque(maxlen=self.params.samples) for arm in self.arms}
+        self._samples = {}
         self._cursor = now
         self.spread_m = None
 
     def update(self, inputs: SnapInputs) -> StableGesture | None:
         """Take the new gesture points; the stable window with the least spread, or None."""
         for point in inputs.gestures_since(self._cursor, self.arms):
-            self._samples[point.arm].append(point.xy)
+            key = (point.person_id, point.arm)
+            if key not in self._samples:
+                self._samples[key] = deque(maxlen=self.params.samples)
+            self._samples[key].append(point.xy)
             self._cursor = max(self._cursor, point.stamp)
         best: StableGesture | None = None
         self.spread_m = None
-        for arm, window in self._samples.items():
+        for (person, arm), window in self._samples.items():
             if len(window) < self.params.samples:
                 continue
             n = len(window)
@@ -119,7 +126,7 @@ class GestureWindow:
             if self.spread_m is None or spread < self.spread_m:
                 self.spread_m = spread
                 if spread <= self.params.radius_m:
-                    best = StableGesture(arm, mean, tuple(window))
+                    best = StableGesture(person, arm, mean, tuple(window))
         return best
 
     @property

@@ -11,16 +11,16 @@ from typing import Any
 
 import numpy as np
 
-from app.evaluate.layouts import P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM, p2_bolts, p3_tiles
-from app.evaluate.pointer import Pointer
-from app.scenario import load_scenario, run
+from app.evaluation.layouts import P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM, p2_bolts, p3_tiles
+from app.evaluation.pointer import Pointer
 from app.sim.camera import SimulatedCamera
 from app.sim.detector import DetectorErrors
 from app.sim.operator import PointingError
 from app.sim.robot import Faults
+from app.sim.scenario import load_scenario, run
 from modalities.calibration import corners_from_aruco, corners_from_pixels
 from modalities.cell import CellConfig, PlaceArea
-from modalities.detection import Detection, DetectionFilter
+from modalities.detection import Detection
 from modalities.refinery import GesturePoint
 from modalities.workplane import Workplane
 from skills.snap.gesture import GestureToArea, GestureToObject
@@ -103,7 +103,7 @@ def _context(cell: CellConfig, inputs: SnapInputs, areas: dict[str, PlaceArea]) 
     return SnapContext(inputs, cell.snap, cell.classes, cell.groups, areas, cell.robot.base_from_workplane)
 
 
-def _select(pointer: Pointer, strategy: GestureToObject | GestureToArea, inputs: SnapInputs, hand: str,
+def _select(pointer: Pointer, strategy: GestureToObject | GestureToArea, hand: str,
             target: tuple[float, float], error: PointingError, goal: SnapGoal,
             before: Callable[[float], None] | None = None) -> SnapResult | None:  # fmt: skip
     """One selection: the operator points until the strategy answers (at most 3 s)."""
@@ -114,7 +114,6 @@ def _select(pointer: Pointer, strategy: GestureToObject | GestureToArea, inputs:
         if not started[0]:
             strategy.reset(goal, point.stamp - 1e-6)
             started[0] = True
-        inputs.add_gesture(point)
         if before is not None:
             before(point.stamp)
         outcome = strategy.step(point.stamp)
@@ -136,7 +135,7 @@ def p2(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
     rates: dict[str, dict[str, float]] = {}
     for side_cm in P2_SIDES_CM:
         bolts = p2_bolts(side_cm / 100)
-        inputs = SnapInputs(DetectionFilter(cell.detection))
+        inputs = pointer.inputs
         strategy = GestureToObject(_context(cell, inputs, {}))
         dets = [(bid, tuple(to_base.apply([x, y, 0.0]).tolist())) for bid, (x, y) in bolts.items()]
 
@@ -148,7 +147,7 @@ def p2(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
             progress(f"P2 {hand} l={side_cm} cm {bolt}")
             ok = 0
             for _ in range(selections):
-                result = _select(pointer, strategy, inputs, hand, at, error, SnapGoal(TargetType.OBJECT), detect)
+                result = _select(pointer, strategy, hand, at, error, SnapGoal(TargetType.OBJECT), detect)
                 ok += result is not None and result.target_id == bolt
             rates[str(side_cm)][bolt] = ok / selections
     small = [s for s in ("10", "8", "6", "4", "2")]
@@ -165,8 +164,7 @@ def p3(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
     for side_cm in P3_SIDES_CM:
         tiles = p3_tiles(side_cm / 100)
         areas = {a.id: a for a in tiles}
-        inputs = SnapInputs()
-        strategy = GestureToArea(_context(cell, inputs, areas))
+        strategy = GestureToArea(_context(cell, pointer.inputs, areas))
         ok = fallbacks = total = 0
         cells: list[dict[str, Any]] = []
         offsets = []
@@ -174,7 +172,7 @@ def p3(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
             progress(f"P3 {hand} l={side_cm} cm area {k + 1}/{len(tiles)}")
             hits = 0
             for _ in range(gestures):
-                result = _select(pointer, strategy, inputs, hand, area.center, error, SnapGoal(TargetType.AREA))
+                result = _select(pointer, strategy, hand, area.center, error, SnapGoal(TargetType.AREA))
                 total += 1
                 if result is None:
                     continue

@@ -13,8 +13,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Rectangle
 
-from app.evaluate import paper
-from app.evaluate.layouts import BOARD, P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM
+from app.evaluation import paper
+from app.evaluation.layouts import BOARD, P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM
 
 COLOURS = {"right": "#c0392b", "left": "#2471a3"}
 

@@ -17,34 +17,31 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import py_trees
 
-from app.cameras import open_camera
-from app.hearing import Hearing
-from app.images import InputError
-from app.live import Perception, TickLoop, base_from_camera
-from app.narration import print_event
+from app.cli.errors import InputError
+from app.cli.narration import print_event
+from app.runtime.cameras import open_camera
+from app.runtime.decision import build_decision_layer
+from app.runtime.hearing import Hearing
+from app.runtime.perception import CameraThread, PerceptionFrame, PerceptionPipeline, base_from_camera
+from app.runtime.speech_sources import MicSource, TextSource, WavSource
+from app.runtime.tick import TickLoop
 from app.sim.cell import Point, Say, SimulatedCell, SimulatedOperator
 from app.sim.operator import PointingError
 from app.sim.robot import SimulatedRobot
 from app.sim.world import SimObject, World
-from app.speech_sources import MicSource, TextSource, WavSource
 from modalities.cell import CellConfig
-from modalities.detection import Detection, DetectionFilter
+from modalities.detection import DetectionFilter
 from modalities.detectors.localisation import ObjectLocaliser
 from modalities.detectors.yolo import YoloConfig
 from modalities.perception import ArucoObjectsConfig
-from modalities.refinery import GesturingRefinery
 from modalities.speech import UtteranceQueue
 from modalities.workplane import Workplane
 from skills.events import EventLog
 from skills.snap.factory import create_servers
 from skills.snap.inputs import SnapInputs
 from skills.speaker import ConsoleVoice, EspeakVoice, Pyttsx3Voice, Speaker, Voice
-from trees.behaviours import init_blackboard
 from trees.ports import CellPorts
-from trees.root import create_root
-from trees.snap import snap_blackboard
 
 POINT_S = 2.5  # how long the interactive simulated operator points
 
@@ -111,9 +108,8 @@ def main(args: argparse.Namespace) -> int:
     events = EventLog(clock)
     events.listeners.append(print_event)
     voice = make_voice(args.voice, clock)
-    py_trees.blackboard.Blackboard.clear()
     step = None
-    perception: Perception | None = None
+    perception: CameraThread | None = None
     on_line = None
     operator: InteractiveOperator | None = None
     if args.camera == "sim":
@@ -121,13 +117,13 @@ def main(args: argparse.Namespace) -> int:
             PointingError.exact()  # fmt: skip
         script: list[Say | Point] = []
         if args.speech == "sim":  # the demo's session, said and pointed by the simulated operator
-            from app.demo import script_for
+            from app.cli.demo import script_for
 
             script, script_end = script_for(cell)
             source = ScriptSource(clock, script_end)
         operator = InteractiveOperator(cell, args.hand, error, script, np.random.default_rng(args.seed))
         sim = SimulatedCell(cell, clock, events, operator, rng=np.random.default_rng(args.seed))
-        inputs, utterances, robot, areas, step = sim.inputs, sim.utterances, sim.robot, sim.world.areas, sim.step
+        inputs, utterances, robot, step = sim.inputs, sim.utterances, sim.robot, sim.step
 
         def on_line(text: str) -> str:
             assert operator is not None
@@ -145,36 +141,30 @@ def main(args: argparse.Namespace) -> int:
 
         p = cell.perception
         detector = build_detector(parse_objects(args.objects, cell) if args.objects else p.objects)
-        refinery = GesturingRefinery(workplane, camera.intrinsics, cell.gesture, cell.robot.base_from_workplane)
         inputs, utterances = SnapInputs(DetectionFilter(cell.detection)), UtteranceQueue()
         world = World((), cell.areas)
-        robot, areas = SimulatedRobot(world, clock, cell.robot.base_from_workplane), world.areas
+        robot = SimulatedRobot(world, clock, cell.robot.base_from_workplane)
         workplane_from_base = cell.robot.base_from_workplane.inverse()
 
-        def follow(found: list[Detection]) -> None:  # the simulated robot's world follows what is seen
-            for d in found:
+        def follow(frame: PerceptionFrame) -> None:  # the simulated robot's world follows what is seen
+            for d in frame.detections or ():
                 if d.instance_id not in world.objects:
                     x, y, _ = workplane_from_base.apply(d.p_base).tolist()
                     world.objects[d.instance_id] = SimObject(d.instance_id, d.class_id, (x, y))
 
-        perception = Perception(camera, build_pose(p.pose), refinery, inputs, clock, events, detector=detector,
-                                localiser=ObjectLocaliser(camera.intrinsics, base_from_camera(cell, workplane)),
-                                detect_every=p.detect_every, on_detections=follow)  # fmt: skip
+        pipeline = PerceptionPipeline.for_cell(
+            cell, workplane, inputs, intrinsics=camera.intrinsics, pose=build_pose(p.pose), detector=detector,
+            localiser=ObjectLocaliser(camera.intrinsics, base_from_camera(cell, workplane)),
+            detect_every=p.detect_every,
+        )  # fmt: skip
+        perception = CameraThread(camera, pipeline, clock, events, on_frame=follow)
     hearing = Hearing(cell, clock, events, utterances, inputs)
     if args.speech != "sim":
         source = speech_source(args, cell, hearing, on_line)
-    servers = create_servers(cell, inputs, clock, areas=areas)
     speaker = Speaker(voice, events)
-    ports = CellPorts(cell, clock, events, utterances, inputs, servers, robot, speaker, areas)
-    init_blackboard()
-    snap_blackboard("live")
-    root = create_root(cell, clock)
-    py_trees.trees.setup(root, ports=ports, snap_servers=servers)
-
-    def poll() -> None:
-        speaker.poll()
-
-    loop = TickLoop(root, cell.dialogue.tick_hz, poll, step)
+    ports = CellPorts(cell, clock, events, utterances, inputs, create_servers(cell, inputs, clock), robot, speaker)
+    tree = build_decision_layer(cell, ports)
+    loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll, step)
     idle_since: list[float | None] = [None]
 
     def finished() -> bool:
@@ -202,8 +192,8 @@ def main(args: argparse.Namespace) -> int:
         robot.stop()  # the robot first
         events.record("decision", stop=True, reason="Ctrl-C")
         for _ in range(3):  # the tree sees the skill end and logs it
-            root.tick_once()
-        root.stop(py_trees.common.Status.INVALID)  # whatever still runs is cancelled
+            tree.tick()
+        tree.interrupt()  # whatever still runs is cancelled
         robot.stop()
         speaker.stop()
     finally:

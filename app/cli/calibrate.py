@@ -6,7 +6,8 @@ import argparse
 from typing import Any
 
 from app.cli import print_json
-from app.images import InputError, read_color, read_depth
+from app.cli.errors import InputError
+from app.cli.images import read_color, read_depth
 from modalities.calibration import corners_from_aruco, corners_from_pixels
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.workplane import Workplane

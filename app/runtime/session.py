@@ -1,18 +1,20 @@
-"""A session: the decision layer ticking over a cell's ports on a clock.
+"""A simulated session: the decision layer ticking over a simulated cell's ports on a manual
+clock.
 
-With a simulated cell the camera runs at ``fps`` and the tree at the cell's
-``dialogue.tick_hz``; everything advances on the session's manual clock, so a scenario runs
-as fast as the machine allows and the same seed gives the same run.
+The camera runs at ``FPS`` and the tree at the cell's ``dialogue.tick_hz``; everything
+advances on the session's manual clock, so a scenario runs as fast as the machine allows and
+the same seed gives the same run. Watch the ticks with ``session.tree``'s post-tick handlers.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import py_trees
 
+from app.runtime.decision import build_decision_layer
 from app.sim.cell import SimulatedCell, SimulatedOperator
 from app.sim.detector import DetectorErrors
 from app.sim.robot import Faults
@@ -22,10 +24,7 @@ from skills.clock import ManualClock
 from skills.events import EventLog
 from skills.snap.factory import create_servers
 from skills.speaker import ConsoleVoice, Speaker, Voice
-from trees.behaviours import init_blackboard
 from trees.ports import CellPorts
-from trees.root import create_root
-from trees.snap import snap_blackboard
 
 FPS = 30.0
 
@@ -37,18 +36,16 @@ class SimulatedSession:
     events: EventLog
     sim: SimulatedCell
     ports: CellPorts
-    root: py_trees.behaviour.Behaviour
+    tree: py_trees.trees.BehaviourTree
 
-    def run_until(self, t_end: float, on_tick: Callable[[SimulatedSession], None] | None = None) -> None:
+    def run_until(self, t_end: float) -> None:
         """Step the cell every frame and tick the tree at its rate until ``t_end`` seconds."""
         frames_per_tick = max(1, round(FPS / self.cell.dialogue.tick_hz))
         frame = 0
         while self.clock() < t_end - 1e-9:
             self.sim.step()
             if frame % frames_per_tick == 0:
-                self.root.tick_once()
-                if on_tick is not None:
-                    on_tick(self)
+                self.tree.tick()
             self.ports.speaker.poll()
             frame += 1
             self.clock.advance(1.0 / FPS)
@@ -58,6 +55,7 @@ def simulated_session(
     cell: CellConfig,
     operator: SimulatedOperator,
     *,
+    bystanders: Sequence[SimulatedOperator] = (),
     voice: Voice | None = None,
     detector_errors: DetectorErrors | None = None,
     faults: Faults | None = None,
@@ -65,18 +63,17 @@ def simulated_session(
     workplane: Workplane | None = None,
 ) -> SimulatedSession:
     """The whole simulated cell with the decision layer set up on it."""
-    py_trees.blackboard.Blackboard.clear()
     clock = ManualClock()
     events = EventLog(clock)
     sim = SimulatedCell(
-        cell, clock, events, operator, detector_errors=detector_errors, faults=faults, rng=np.random.default_rng(seed),
-        workplane=workplane,
+        cell, clock, events, operator, bystanders=bystanders, detector_errors=detector_errors, faults=faults,
+        rng=np.random.default_rng(seed), workplane=workplane,
     )  # fmt: skip
-    servers = create_servers(cell, sim.inputs, clock, areas=sim.world.areas)
-    speaker = Speaker(voice or ConsoleVoice(clock), events)
-    ports = CellPorts(cell, clock, events, sim.utterances, sim.inputs, servers, sim.robot, speaker, sim.world.areas)
-    init_blackboard()
-    snap_blackboard("session")
-    root = create_root(cell, clock)
-    py_trees.trees.setup(root, ports=ports, snap_servers=servers)
-    return SimulatedSession(cell, clock, events, sim, ports, root)
+    ports = cell_ports(cell, events, sim, Speaker(voice or ConsoleVoice(clock), events))
+    return SimulatedSession(cell, clock, events, sim, ports, build_decision_layer(cell, ports))
+
+
+def cell_ports(cell: CellConfig, events: EventLog, sim: SimulatedCell, speaker: Speaker) -> CellPorts:
+    """The decision layer's ports on a simulated cell: its inputs, robot and snap servers."""
+    servers = create_servers(cell, sim.inputs, sim.clock)
+    return CellPorts(cell, sim.clock, events, sim.utterances, sim.inputs, servers, sim.robot, speaker)

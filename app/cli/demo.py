@@ -18,12 +18,14 @@ from typing import Any
 
 import cv2
 import numpy as np
+import py_trees
 
-from app.images import InputError, write_image
-from app.narration import print_event
-from app.projection import draw_projection
-from app.scenario import tree_snapshot
-from app.session import SimulatedSession, simulated_session
+from app.cli.errors import InputError
+from app.cli.images import write_image
+from app.cli.narration import print_event
+from app.runtime.decision import snapshot
+from app.runtime.projection import draw_projection
+from app.runtime.session import SimulatedSession, simulated_session
 from app.sim.camera import SimulatedCamera
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.operator import PointingError
@@ -78,7 +80,8 @@ def main(args: argparse.Namespace) -> int:
     narrator = Narrator(session, args.snapshots)
     session.events.listeners.append(narrator.on_event)
     start = time.perf_counter()
-    session.run_until(until, on_tick=narrator.on_tick if args.speed == "fast" else narrator.realtime(start))
+    session.tree.add_post_tick_handler(narrator.on_tick if args.speed == "fast" else narrator.realtime(start))
+    session.run_until(until)
     wall = time.perf_counter() - start
     if voice is not None:
         while session.ports.speaker.busy:  # let the voice finish
@@ -124,14 +127,15 @@ class Narrator:
             self.decided = True
         print_event(e)
 
-    def on_tick(self, session: SimulatedSession) -> None:
+    def on_tick(self, tree: py_trees.trees.BehaviourTree) -> None:
+        """A post-tick handler: after a tick with a decision, where the tree is."""
         if not self.decided:
             return
         self.decided = False
         if self.snapshots:
-            print(tree_snapshot(session.root))
+            print(snapshot(tree, self.session.clock()).text)
         else:
-            tip = session.root.tip()
+            tip = tree.root.tip()
             path = []
             node = tip
             while node is not None:
@@ -140,9 +144,9 @@ class Narrator:
             print(f"            tree: {' > '.join(reversed(path))}")
 
     def realtime(self, start: float) -> Any:
-        def on_tick(session: SimulatedSession) -> None:
-            self.on_tick(session)
-            lag = session.clock() - (time.perf_counter() - start)
+        def on_tick(tree: py_trees.trees.BehaviourTree) -> None:
+            self.on_tick(tree)
+            lag = self.session.clock() - (time.perf_counter() - start)
             if lag > 0:
                 time.sleep(lag)
 

@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from app.evaluate import paper
-from app.evaluate.layouts import P1_TARGETS, p2_bolts, p3_tiles
+from app.evaluation import paper
+from app.evaluation.layouts import P1_TARGETS, p2_bolts, p3_tiles
 from app.sim.operator import PointingError
 from modalities.cell import CellConfig
 
@@ -88,7 +88,7 @@ def pipeline(cell: CellConfig, hand: str, error: PointingError, seed: int) -> Fi
     """The surrogate's figures measured through the whole pipeline (simulated camera, refinery,
     strategies), with shortened protocols: 40 samples per P1 target, 5 selections per P2 bolt and
     side, 3 gestures per P3 area."""
-    from app.evaluate import protocols
+    from app.evaluation import protocols
 
     def quiet(_: str) -> None:
         pass

@@ -12,8 +12,8 @@ from typing import Any
 import numpy as np
 
 from app.cli import print_json
-from app.evaluate import protocols
-from app.evaluate.layouts import P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM, p3_tiles
+from app.evaluation import protocols
+from app.evaluation.layouts import P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM, p3_tiles
 from app.sim.operator import PointingError
 from modalities.cell import CellConfig
 
@@ -74,7 +74,7 @@ def main(args: argparse.Namespace) -> int:
             else:
                 results[name][hand] = protocols.p4(cell, hand, bar, runs=args.runs, seed=args.seed)
     bar.close()
-    from app.evaluate import report
+    from app.evaluation import report
 
     model = {h: dataclasses.asdict(PointingError.paper(h, cell.operator.handedness)) for h in hands}
     files = report.write(results, Path(args.out), model)
@@ -106,7 +106,7 @@ def summary(results: dict[str, Any]) -> dict[str, Any]:
 
 
 def fit(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> int:
-    from app.evaluate.fit import fit as run_fit
+    from app.evaluation.fit import fit as run_fit
 
     results = {}
     for hand in hands:

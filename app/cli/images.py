@@ -8,12 +8,9 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from app.cli.errors import InputError
 from modalities.geometry.depth import DepthImage
 from modalities.geometry.intrinsics import CameraIntrinsics
-
-
-class InputError(ValueError):
-    """A file given on the command line is missing or not what was expected."""
 
 
 def read_color(path: str | Path, intrinsics: CameraIntrinsics | None = None) -> NDArray[np.uint8]:

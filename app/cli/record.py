@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from app.cameras import open_camera
+from app.runtime.cameras import open_camera
 from modalities.cameras.folder import FolderRecorder
 
 

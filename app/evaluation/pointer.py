@@ -1,5 +1,7 @@
-"""A simulated operator pointing through the whole gesturing pipeline: joints with the
-pointing error -> keypoints and depth from the simulated camera -> the real refinery."""
+"""A simulated operator pointing through the whole perception pipeline: joints with the
+pointing error -> keypoints and depth from the simulated camera -> the real refinery, the
+operator policy and the snap inputs (:attr:`Pointer.inputs`, which the protocols' strategies
+read)."""
 
 from __future__ import annotations
 
@@ -7,12 +9,15 @@ from collections.abc import Callable
 
 import numpy as np
 
+from app.runtime.perception import PerceptionPipeline
 from app.sim.camera import SimulatedCamera
 from app.sim.operator import PointingError, skeleton
 from modalities.cell import CellConfig
+from modalities.detection import DetectionFilter
 from modalities.keypoints import layout
-from modalities.refinery import GesturePoint, GesturingRefinery
+from modalities.refinery import GesturePoint
 from modalities.workplane import Workplane
+from skills.snap.inputs import SnapInputs
 
 FPS = 30.0
 KEYPOINT_NOISE_PX = 1.0
@@ -25,7 +30,8 @@ class Pointer:
         self.cell = cell
         self.camera = SimulatedCamera(m.intrinsics, m.camera_from_workplane, m.depth_scale_m)
         self.depth = self.camera.table_image()
-        self.refinery = GesturingRefinery(workplane, m.intrinsics, cell.gesture, cell.robot.base_from_workplane)
+        self.inputs = SnapInputs(DetectionFilter(cell.detection))
+        self.pipeline = PerceptionPipeline.for_cell(cell, workplane, self.inputs)
         self.rng = rng
         self.layout = layout("openpose18")
         self.t = 0.0
@@ -53,10 +59,10 @@ class Pointer:
                 self.depth, used, self.layout, noise_px=KEYPOINT_NOISE_PX, noise_m=DEPTH_NOISE_M, rng=self.rng
             )
             try:
-                frames = self.refinery.process(self.t, [pose], self.depth)
+                frame = self.pipeline.poses(self.t, [pose], self.depth)
             finally:
                 self.camera.restore(self.depth, saved)
-            for f in frames:
+            for f in frame.people:
                 if hand in f.points:
                     out.append(f.points[hand])
                     if until is not None and until(f.points[hand]):

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import py_trees
 
-from app.images import InputError
+from app.cli.errors import InputError
 from modalities.cell import CellConfig
 from skills.clock import ManualClock
 from trees.root import create_root

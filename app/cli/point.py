@@ -6,7 +6,7 @@ import argparse
 from typing import Any
 
 from app.cli import print_json
-from app.images import read_depth
+from app.cli.images import read_depth
 from modalities.cell import CellConfig
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.keypoints import read_openpose_json

@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.cli import print_json
-from app.images import read_color
+from app.cli.images import read_color
 from modalities.keypoints import Pose2D, layout
 from modalities.pose.blazepose import BlazePose
 

@@ -10,7 +10,6 @@ holds, 1 when one does not, 2 when the file is invalid (the message names the fi
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import sys
 from dataclasses import dataclass
@@ -21,15 +20,16 @@ from typing import Any
 import numpy as np
 import py_trees
 
-from app.session import SimulatedSession, simulated_session
+from app.runtime.decision import snapshot
+from app.runtime.session import SimulatedSession, simulated_session
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.detector import DetectorErrors
 from app.sim.operator import PointingError
 from app.sim.robot import Faults
 from modalities.cell import CellConfig, PlaceArea, WorldObject
-from modalities.schema import ConfigError, Section, load_yaml
+from modalities.schema import Section, load_yaml
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SKILLS = ("pick", "place", "give")
 
 
@@ -46,6 +46,17 @@ class Scenario:
     expect: list[dict[str, Any]]
     detector: DetectorErrors
     faults: Faults
+    bystanders: tuple[Bystander, ...] = ()
+
+
+@dataclass(frozen=True)
+class Bystander:
+    """Another person in the camera's view (an extension of the contract's ``bystanders``):
+    where they stand (workplane x, y), the hand they point with, and when they point."""
+
+    position: tuple[float, float]
+    hand: str
+    script: tuple[Point, ...]
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -68,8 +79,9 @@ def load_scenario(path: str | Path) -> Scenario:
     expect = _expectations(top, cell)
     detector = _detector(top.section("detection", {}))
     faults = _faults(top.section("faults", {}))
+    bystanders = tuple(_bystander(b, cell) for b in top.sections("bystanders", []))
     top.done()
-    return Scenario(top.source, name, seed, cell, hand, pointing, script, until, expect, detector, faults)
+    return Scenario(top.source, name, seed, cell, hand, pointing, script, until, expect, detector, faults, bystanders)
 
 
 def _resolve(top: Section, value: str, scenario_path: Path) -> Path:
@@ -126,26 +138,43 @@ def _object(s: Section, cell: CellConfig) -> WorldObject:
 
 
 def _script(top: Section, cell: CellConfig) -> list[Say | Point]:
-    known = {o.id for o in cell.objects} | set(cell.areas)
     script: list[Say | Point] = []
     for s in top.sections("script"):
         at = s.number("at", min=0.0)
         if "say" in s:
             script.append(Say(at, s.text("say")))
         elif "point" in s:
-            raw = s.raw("point")
-            if isinstance(raw, str):
-                if raw not in known:
-                    raise s.error("point", f"an object id, an area id ({', '.join(sorted(known))}) or [x, y]", raw)
-                target: str | tuple[float, float] = raw
-            else:
-                xy = s.numbers("point", 2)
-                target = (xy[0], xy[1])
-            script.append(Point(at, target, s.number("for", min=0.0, exclusive_min=True)))
+            script.append(_point(s, at, cell))
         else:
             raise s.error("say", "an action: say: TEXT, or point: TARGET with for: SECONDS")
         s.done()
     return script
+
+
+def _point(s: Section, at: float, cell: CellConfig) -> Point:
+    known = {o.id for o in cell.objects} | set(cell.areas)
+    raw = s.raw("point")
+    if isinstance(raw, str):
+        if raw not in known:
+            raise s.error("point", f"an object id, an area id ({', '.join(sorted(known))}) or [x, y]", raw)
+        target: str | tuple[float, float] = raw
+    else:
+        xy = s.numbers("point", 2)
+        target = (xy[0], xy[1])
+    return Point(at, target, s.number("for", min=0.0, exclusive_min=True))
+
+
+def _bystander(b: Section, cell: CellConfig) -> Bystander:
+    position = b.numbers("position", 2)
+    hand = b.text("hand", "right", choices=("right", "left"))
+    script = []
+    for s in b.sections("script", []):
+        if "say" in s:
+            raise s.error("say", "{at, point, for} only: bystanders do not speak to the cell")
+        script.append(_point(s, s.number("at", min=0.0), cell))
+        s.done()
+    b.done()
+    return Bystander((position[0], position[1]), hand, tuple(script))
 
 
 def _expectations(top: Section, cell: CellConfig) -> list[dict[str, Any]]:
@@ -192,40 +221,41 @@ def _faults(s: Section) -> Faults:
 
 
 # -- running and judging ------------------------------------------------------------------------
-def run(scenario: Scenario, snapshots: bool = False, out: Any = None) -> dict[str, Any]:
+def session_for(scenario: Scenario) -> SimulatedSession:
+    """The simulated session a scenario runs in: its operator, bystanders, detector and faults."""
     rng = np.random.default_rng(scenario.seed)
     operator = SimulatedOperator(scenario.cell, scenario.hand, scenario.pointing, scenario.script, rng)
-    session = simulated_session(
-        scenario.cell, operator, detector_errors=scenario.detector, faults=scenario.faults, seed=scenario.seed
-    )
+    bystanders = [
+        SimulatedOperator(scenario.cell, b.hand, PointingError.exact(), list(b.script), rng, position=b.position)
+        for b in scenario.bystanders
+    ]
+    return simulated_session(scenario.cell, operator, bystanders=bystanders, detector_errors=scenario.detector,
+                             faults=scenario.faults, seed=scenario.seed)  # fmt: skip
+
+
+def run(scenario: Scenario, snapshots: bool = False, out: Any = None) -> dict[str, Any]:
+    session = session_for(scenario)
     if snapshots:
-        session.run_until(scenario.until, on_tick=_snapshot_printer(out or sys.stdout))
-    else:
-        session.run_until(scenario.until)
+        session.tree.add_post_tick_handler(_snapshot_printer(session, out or sys.stdout))
+    session.run_until(scenario.until)
     return report(scenario, session)
 
 
-def _snapshot_printer(out: Any) -> Any:
+def _snapshot_printer(session: SimulatedSession, out: Any) -> Any:
+    """A post-tick handler: at each tick with a decision, snap or skill event, those events
+    and the tree's snapshot (what ran this tick)."""
     seen = {"n": 0}
 
-    def on_tick(session: SimulatedSession) -> None:
+    def after_tick(tree: py_trees.trees.BehaviourTree) -> None:
         decisive = [e for e in session.events.events if e.kind in ("decision", "snap", "skill")]
         if len(decisive) != seen["n"]:
             new, seen["n"] = decisive[seen["n"] :], len(decisive)
             print(f"--- t = {session.clock():.2f} s", file=out)
             for e in new:
                 print(f"    {e.kind}: { ({k: v for k, v in e.fields.items()}) }", file=out)
-            print(tree_snapshot(session.root), file=out)
+            print(snapshot(tree, session.clock()).text, file=out)
 
-    return on_tick
-
-
-def tree_snapshot(root: py_trees.behaviour.Behaviour) -> str:
-    """The tree as ticked last: only the nodes that ran, with their statuses (unicode)."""
-    visited: dict[Any, py_trees.common.Status] = {
-        node.id: node.status for node in root.iterate() if node.status is not py_trees.common.Status.INVALID
-    }
-    return py_trees.display.unicode_tree(root, show_only_visited=True, show_status=True, visited=visited)
+    return after_tick
 
 
 def report(scenario: Scenario, session: SimulatedSession) -> dict[str, Any]:
@@ -296,29 +326,3 @@ def _brief(skills: list[dict[str, Any]]) -> str:
         return f"{s['skill']}({s['target']}{area}){'' if s['ok'] else ' failed'}"
 
     return ", ".join(one(s) for s in skills) or "none"
-
-
-def main(args: argparse.Namespace) -> int:
-    from app.cli import print_json
-
-    try:
-        scenario = load_scenario(args.file)
-    except ConfigError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    result = run(scenario, snapshots=args.snapshots, out=sys.stderr if args.json else sys.stdout)
-    if args.json:
-        print_json(result)
-    else:
-        print(f"scenario: {scenario.name} ({scenario.source})")
-        for e in result["events"]:
-            if e["kind"] in ("heard", "said", "snap", "skill", "error"):
-                fields = {k: v for k, v in e.items() if k not in ("t", "kind")}
-                print(f"  {e['t']:7.2f} s  {e['kind']:6s} {fields}")
-        for e in result["expectations"]:
-            what = {
-                k: v for k, v in e.items() if k not in ("ok", "detail") and not (k in ("target", "area") and v is None)
-            }
-            print(f"  [{'ok' if e['ok'] else 'FAIL'}] {what}: {e['detail']}")
-        print("passed" if result["passed"] else "FAILED")
-    return 0 if result["passed"] else 1

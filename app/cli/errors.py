@@ -1,0 +1,24 @@
+"""The command line's one error path: the errors that mean "the user's input is wrong".
+
+Each is reported in one line naming the file, key, option or device and what was expected,
+with exit status 2 (``app.cli.main``); never a traceback.
+"""
+
+from __future__ import annotations
+
+from modalities.asr import AudioError
+from modalities.asr.sphinx import RecogniserError
+from modalities.calibration import CalibrationError
+from modalities.cameras import CameraError
+from modalities.pose.models import ModelError
+from modalities.schema import ConfigError
+from modalities.workplane import WorkplaneError
+
+
+class InputError(ValueError):
+    """An option or a file given on the command line is missing or not what was expected."""
+
+
+USER_ERRORS = (
+    ConfigError, CalibrationError, WorkplaneError, InputError, ModelError, CameraError, AudioError, RecogniserError,
+)  # fmt: skip

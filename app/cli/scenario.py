@@ -1,0 +1,36 @@
+"""`python -m app scenario FILE [--json] [--snapshots]`: a scripted session on simulated time
+(the file format is in the README; loading and running in :mod:`app.sim.scenario`)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from app.sim.scenario import load_scenario, run
+from modalities.schema import ConfigError
+
+
+def main(args: argparse.Namespace) -> int:
+    from app.cli import print_json
+
+    try:
+        scenario = load_scenario(args.file)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    result = run(scenario, snapshots=args.snapshots, out=sys.stderr if args.json else sys.stdout)
+    if args.json:
+        print_json(result)
+    else:
+        print(f"scenario: {scenario.name} ({scenario.source})")
+        for e in result["events"]:
+            if e["kind"] in ("heard", "said", "snap", "skill", "error"):
+                fields = {k: v for k, v in e.items() if k not in ("t", "kind")}
+                print(f"  {e['t']:7.2f} s  {e['kind']:6s} {fields}")
+        for e in result["expectations"]:
+            what = {
+                k: v for k, v in e.items() if k not in ("ok", "detail") and not (k in ("target", "area") and v is None)
+            }
+            print(f"  [{'ok' if e['ok'] else 'FAIL'}] {what}: {e['detail']}")
+        print("passed" if result["passed"] else "FAILED")
+    return 0 if result["passed"] else 1

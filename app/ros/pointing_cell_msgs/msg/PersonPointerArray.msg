@@ -1,0 +1,3 @@
+# ours: every tracked person's gesture points in one frame (/gesture_pointer/people)
+Header header
+PersonPointer[] pointers

@@ -1,0 +1,93 @@
+"""The one builder of the decision layer, and the one snapshot format of what it did.
+
+:func:`build_decision_layer` clears and initialises the blackboard once, builds the tree of
+:func:`trees.root.create_root`, wraps it in a ``py_trees.trees.BehaviourTree`` with a
+``SnapshotVisitor`` and sets it up on the cell's ports. The simulated session, the live run
+and the ROS decision node all use it, and tick it with ``tree.tick()``; whatever watches a
+tick (the terminal, the ROS ``~tree`` topic, a viewer, a recording) is a post-tick handler
+that reads :func:`snapshot`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import py_trees
+from py_trees.behaviour import Behaviour
+
+from modalities.cell import CellConfig
+from trees.base import init_blackboard
+from trees.ports import CellPorts
+from trees.root import create_root
+from trees.snap import snap_blackboard
+
+
+def build_decision_layer(cell: CellConfig, ports: CellPorts) -> py_trees.trees.BehaviourTree:
+    """The decision layer for ``cell``, set up on ``ports`` (raises
+    :class:`~trees.errors.TreeSetupError` when a port a behaviour needs is missing)."""
+    py_trees.blackboard.Blackboard.clear()
+    init_blackboard()
+    snap_blackboard("decision layer")
+    tree = py_trees.trees.BehaviourTree(create_root(cell, ports.clock))
+    tree.visitors.append(py_trees.visitors.SnapshotVisitor())
+    tree.setup(ports=ports, snap_servers=ports.snap_servers)
+    return tree
+
+
+@dataclass(frozen=True)
+class TreeSnapshot:
+    """The tree after one tick.
+
+    Attributes:
+        t: the cell's clock at the tick, seconds.
+        tick: the tree's tick count.
+        nodes: every node, in depth-first order: ``id``, ``name``, ``kind`` (``sequence``,
+            ``selector``, ``parallel``, ``decorator`` or ``behaviour``), ``memory``,
+            ``parent`` (an id or None), ``status``, ``feedback``, and ``ran`` (ticked this tick).
+        text: the unicode rendering of what ran this tick, with statuses and feedback.
+    """
+
+    t: float
+    tick: int
+    nodes: tuple[dict[str, Any], ...]
+    text: str
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"t": self.t, "tick": self.tick, "nodes": list(self.nodes), "text": self.text}
+
+
+def snapshot(tree: py_trees.trees.BehaviourTree, t: float) -> TreeSnapshot:
+    """What the tree did on its last tick, from its ``SnapshotVisitor``."""
+    visitor = next(v for v in tree.visitors if isinstance(v, py_trees.visitors.SnapshotVisitor))
+    ran = visitor.visited
+    nodes = tuple(
+        {
+            "id": str(node.id),
+            "name": node.name,
+            "kind": kind(node),
+            "memory": bool(getattr(node, "memory", False)),
+            "parent": str(node.parent.id) if node.parent is not None else None,
+            "status": node.status.value,
+            "feedback": node.feedback_message,
+            "ran": node.id in ran,
+        }
+        for node in tree.root.iterate()
+    )
+    text = py_trees.display.unicode_tree(
+        tree.root, show_only_visited=True, show_status=True, visited=ran, previously_visited=visitor.previously_visited
+    )
+    return TreeSnapshot(round(t, 4), tree.count, nodes, text)
+
+
+def kind(node: Behaviour) -> str:
+    """The node's kind, as py_trees' display draws it."""
+    if isinstance(node, py_trees.composites.Parallel):
+        return "parallel"
+    if isinstance(node, py_trees.decorators.Decorator):
+        return "decorator"
+    if isinstance(node, py_trees.composites.Sequence):
+        return "sequence"
+    if isinstance(node, py_trees.composites.Selector):
+        return "selector"
+    return "behaviour"

@@ -1,0 +1,148 @@
+"""The one perception pipeline: camera frame -> pose -> refinery -> operator policy -> snap
+inputs; every ``detect_every`` frames, detector -> localisation -> snap inputs.
+
+The live run, the simulated cell, the ROS gesturing node and the evaluation all run frames
+through :class:`PerceptionPipeline`. A source that already has the 2-D poses (the simulated
+camera, OpenDR's pose topic) enters at :meth:`PerceptionPipeline.poses`; a source that has
+the detections already (the simulated detector) hands them to
+:meth:`PerceptionPipeline.detections`. :class:`CameraThread` runs the pipeline over a camera
+on a thread of its own, so per-frame work never blocks the tick loop.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from modalities.cameras import Camera
+from modalities.cell import CellConfig
+from modalities.detection import Detection
+from modalities.detectors import ObjectDetector
+from modalities.detectors.localisation import ObjectLocaliser
+from modalities.geometry.depth import DepthImage
+from modalities.keypoints import Pose2D
+from modalities.operator import OperatorPolicy, OperatorPolicyParams
+from modalities.pose import PoseEstimator
+from modalities.refinery import GesturingRefinery, PersonFrame
+from modalities.workplane import Workplane
+from skills.clock import Clock
+from skills.events import EventLog
+from skills.snap.inputs import SnapInputs
+
+
+@dataclass(frozen=True)
+class PerceptionFrame:
+    """What one frame gave: every tracked person (with their arms' samples and gesture
+    points), the operator's person id (or None), and the detections when the detector ran."""
+
+    stamp: float
+    people: tuple[PersonFrame, ...]
+    operator: int | None
+    detections: tuple[Detection, ...] | None = None
+
+    @property
+    def operator_frame(self) -> PersonFrame | None:
+        return next((p for p in self.people if p.person_id == self.operator), None)
+
+
+class PerceptionPipeline:
+    """Frames in, snap inputs out.
+
+    Args:
+        refinery: keypoints + depth -> gesture points per person and arm.
+        policy: chooses the operator among the tracked people.
+        inputs: where gesture points (every person's, the operator named) and detections go.
+        pose: the 2-D pose estimator for :meth:`frame` (None: poses come from the source).
+        detector, localiser: objects in the image, placed in the base frame.
+        detect_every: run the detector on every n-th frame (it is the slow part).
+    """
+
+    def __init__(self, refinery: GesturingRefinery, policy: OperatorPolicy, inputs: SnapInputs, *,
+                 pose: PoseEstimator | None = None, detector: ObjectDetector | None = None,
+                 localiser: ObjectLocaliser | None = None, detect_every: int = 5) -> None:  # fmt: skip
+        if detect_every < 1:
+            raise ValueError(f"detect_every must be at least 1, got {detect_every}")
+        self.refinery, self.policy, self.inputs = refinery, policy, inputs
+        self.pose, self.detector, self.localiser, self.detect_every = pose, detector, localiser, detect_every
+        self.frames = 0
+
+    @staticmethod
+    def for_cell(cell: CellConfig, workplane: Workplane, inputs: SnapInputs, **kwargs: Any) -> PerceptionPipeline:
+        """The pipeline of ``cell`` on a calibrated ``workplane`` (its refinery and policy)."""
+        intrinsics = kwargs.pop("intrinsics", cell.camera.intrinsics)
+        refinery = GesturingRefinery(workplane, intrinsics, cell.gesture, cell.robot.base_from_workplane)
+        policy = OperatorPolicy(cell.operator.policy or OperatorPolicyParams(cell.operator.position))
+        return PerceptionPipeline(refinery, policy, inputs, **kwargs)
+
+    def frame(self, stamp: float, color_rgb: Any, depth: DepthImage) -> PerceptionFrame:
+        """One camera frame: pose estimation, then :meth:`poses`; the detector on every n-th."""
+        if self.pose is None:
+            raise ValueError("this pipeline has no pose estimator: give it poses")
+        found = None
+        if self.detector is not None and self.localiser is not None and self.frames % self.detect_every == 0:
+            found = self.localiser.locate(self.detector.detect(color_rgb), depth, stamp)
+            self.detections(found)
+        result = self.poses(stamp, self.pose.estimate(color_rgb), depth)
+        return PerceptionFrame(result.stamp, result.people, result.operator, None if found is None else tuple(found))
+
+    def poses(self, stamp: float, poses: Sequence[Pose2D], depth: DepthImage) -> PerceptionFrame:
+        """One frame of 2-D poses with its aligned depth: refined, the operator chosen, every
+        gesture point handed to the inputs."""
+        people = self.refinery.process(stamp, poses, depth)
+        operator = self.policy.choose(stamp, people)
+        self.inputs.set_operator(operator)
+        for person in people:
+            for point in person.points.values():
+                self.inputs.add_gesture(point)
+        self.frames += 1
+        return PerceptionFrame(stamp, tuple(people), operator)
+
+    def detections(self, found: Sequence[Detection]) -> None:
+        """The detector's latest list (localised, base frame)."""
+        self.inputs.set_detections(found)
+
+
+@dataclass
+class CameraThread:
+    """Runs ``pipeline`` over ``camera`` on its own thread until the camera ends or
+    ``stopping`` is set; a camera or model failing mid-run is logged as an error event.
+
+    ``on_frame`` sees each :class:`PerceptionFrame` (the live run's simulated robot follows
+    the detections; a viewer could draw it).
+    """
+
+    camera: Camera
+    pipeline: PerceptionPipeline
+    clock: Clock
+    events: EventLog
+    on_frame: Callable[[PerceptionFrame], None] | None = None
+    stopping: threading.Event = field(default_factory=threading.Event)
+    ended: threading.Event = field(default_factory=threading.Event)
+
+    def start(self) -> threading.Thread:
+        thread = threading.Thread(target=self._run, name="perception", daemon=True)
+        thread.start()
+        return thread
+
+    def _run(self) -> None:
+        try:
+            while not self.stopping.is_set():
+                frame = self.camera.read()
+                if frame is None:
+                    break
+                result = self.pipeline.frame(self.clock(), frame.color_rgb, frame.depth)
+                if self.on_frame is not None:
+                    self.on_frame(result)
+        except Exception as e:  # a camera or model failing mid-run: said, and the run ends
+            self.events.record("error", what=f"perception stopped: {e}")
+        finally:
+            self.ended.set()
+
+
+def base_from_camera(cell: CellConfig, workplane: Workplane | None) -> Any:
+    """The camera in the base frame, through the calibrated workplane when there is one."""
+    if workplane is not None:
+        return workplane.base_from_camera(cell.robot.base_from_workplane)
+    return cell.robot.base_from_workplane @ cell.camera.camera_from_workplane.inverse()

@@ -1,0 +1,45 @@
+"""The command queue: what a heard utterance does to the task."""
+
+import pytest
+
+from modalities.speech import Utterance
+from trees.commands import Action, CommandQueue
+
+PICK, PLACE, STOP = Utterance("pick", "pick"), Utterance("place", "place"), Utterance("stop", "stop")
+NOISE = Utterance("what time is it", unknown=("what", "time", "is", "it"))
+
+
+@pytest.mark.parametrize(
+    ("heard", "busy", "pending", "action", "utterance", "after"),
+    [
+        (None, None, None, Action.NOTHING, None, None),
+        (PICK, None, None, Action.START, PICK, None),
+        (NOISE, None, None, Action.NOT_UNDERSTOOD, NOISE, None),
+        (STOP, "pick", PLACE, Action.STOP, STOP, PLACE),  # the stop guard acts; the queue is its to clear
+        (PLACE, "pick", None, Action.QUEUED, PLACE, PLACE),
+        (PICK, "pick", PLACE, Action.QUEUED, PICK, PICK),  # the latest command waits
+        (NOISE, "pick", PLACE, Action.NOTHING, None, PLACE),
+        (None, "pick", PLACE, Action.NOTHING, None, PLACE),
+        (None, None, PLACE, Action.START, PLACE, None),  # idle again: the waiting one starts
+        (NOISE, None, PLACE, Action.START, PLACE, None),
+        (PICK, None, PLACE, Action.START, PICK, None),  # a new command said while idle wins
+    ],
+)
+def test_each_case(heard, busy, pending, action, utterance, after):
+    step = CommandQueue.step(heard, busy, pending)
+    assert (step.action, step.utterance, step.pending) == (action, utterance, after)
+
+
+def test_a_session_of_steps():
+    """pick; place while picking (queued); the pick ends; the place starts on the next step."""
+    busy, pending = None, None
+    trace = []
+    for heard, task_after in [(PICK, "pick"), (None, "pick"), (PLACE, "pick"), (None, None), (None, "place")]:
+        step = CommandQueue.step(heard, busy, pending)
+        pending = step.pending
+        if step.action is Action.START:
+            busy = step.utterance.command
+        trace.append(step.action)
+        busy = task_after if step.action is not Action.START else busy
+    assert trace == [Action.START, Action.NOTHING, Action.QUEUED, Action.NOTHING, Action.START]
+    assert busy == "place" and pending is None

@@ -1,0 +1,96 @@
+"""What every behaviour of the decision layer shares: the cell's ports (from ``setup``), its
+blackboard client, and the blackboard's keys.
+
+Blackboard keys (``/snap/*`` are in :mod:`trees.snap`):
+
+====================  =====================================================================
+key                   meaning
+====================  =====================================================================
+/inputs/utterance     the utterance heard this tick (consumed once), or None
+/inputs/detections    the filtered detections, latest
+/inputs/robot         the robot's :class:`~skills.robot.RobotState`, latest
+/inputs/gestures      (person, arm) -> the operator's newest
+                      :class:`~modalities.refinery.GesturePoint` (fresh ones)
+/inputs/operator      the person track id of the operator, or None when nobody qualifies
+/task/command         the command being carried out (pick, place, give, repeat) or None
+/task/group           a class or group named with the command, or None
+/task/area            an area named with the command, or None
+/task/object          the selected object (:class:`~skills.snap.goal.SnapResult`)
+/task/place           the selected place area (:class:`~skills.snap.goal.SnapResult`)
+/task/spot            where the held object goes down (robot base frame), and the area id
+/task/carried         the class id of the object being carried (for what is said)
+/task/give_held       whether a give hands over what is held (decided once per give)
+/task/failure         the sentence to say when the task fails, or None
+/task/next            a command heard while busy (an Utterance), started when the task ends
+====================  =====================================================================
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import py_trees
+from py_trees.common import Access, Status
+
+from trees.errors import TreeSetupError
+from trees.ports import CellPorts
+
+TASK_KEYS = ("command", "group", "area", "object", "place", "spot", "carried", "give_held", "failure")
+INPUT_KEYS = ("utterance", "detections", "robot", "gestures", "operator")
+
+
+class CellBehaviour(py_trees.behaviour.Behaviour):
+    """A behaviour with the cell's ports (from ``setup(ports=...)``) and blackboard keys.
+
+    Subclasses list the keys they read and write in ``reads`` and ``writes``; ``__init__``
+    touches no port, so a tree renders with no robot and no ROS.
+    """
+
+    reads: tuple[str, ...] = ()
+    writes: tuple[str, ...] = ()
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name=name)
+        self.ports: CellPorts | None = None
+        self.bb = self.attach_blackboard_client(name=name)
+        for key in self.reads:
+            self.bb.register_key(key=key, access=Access.READ)
+        for key in self.writes:
+            self.bb.register_key(key=key, access=Access.WRITE)
+
+    def setup(self, **kwargs: Any) -> None:
+        ports = kwargs.get("ports")
+        if not isinstance(ports, CellPorts):
+            raise TreeSetupError(f"{self.name}: setup() needs ports=CellPorts(...), got {type(ports).__name__}")
+        self.ports = ports
+
+    @property
+    def p(self) -> CellPorts:
+        assert self.ports is not None, f"{self.name}: setup() was not called"
+        return self.ports
+
+    def done(self, message: str) -> Status:
+        """SUCCESS, saying why in the feedback message."""
+        self.feedback_message = message
+        return Status.SUCCESS
+
+    def no(self, message: str) -> Status:
+        """FAILURE of a condition (nothing to say aloud), saying why in the feedback message."""
+        self.feedback_message = message
+        return Status.FAILURE
+
+    def fail(self, sentence: str) -> Status:
+        """FAILURE, with ``sentence`` to be said (``/task/failure``)."""
+        self.bb.set("/task/failure", sentence)
+        self.feedback_message = sentence
+        return Status.FAILURE
+
+
+def init_blackboard() -> py_trees.blackboard.Client:
+    """Every ``/inputs/`` and ``/task/`` key of the decision layer, set to its empty value."""
+    client = py_trees.blackboard.Client(name="init")
+    empty: dict[str, Any] = {"/inputs/detections": [], "/inputs/gestures": {}}
+    for key in (*(f"/inputs/{k}" for k in INPUT_KEYS), "/task/next", *(f"/task/{k}" for k in TASK_KEYS)):
+        client.register_key(key=key, access=Access.WRITE)
+        client.set(key, empty.get(key))
+    return client

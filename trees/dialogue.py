@@ -1,0 +1,170 @@
+"""What the cell says and asks: feedback phrases, prompts, failures, the yes/no answer.
+
+Every phrase comes from ``feedback:`` in the cell file; the speaker queues it (never waits
+for the voice).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from py_trees.common import Status
+
+from modalities.cell import classes_of
+from skills.snap.goal import SnapResult, TargetType
+from trees.base import CellBehaviour
+from trees.ports import CellPorts
+
+
+class Say(CellBehaviour):
+    """Queues a feedback phrase. Always SUCCESS.
+
+    Blackboard: reads ``/task/object``, ``/task/place``, ``/task/group``, ``/task/carried``,
+    ``/task/failure``, ``/inputs/detections``, ``/inputs/robot`` (for the placeholders).
+
+    Args:
+        phrase: the key of the cell's feedback phrase.
+        fields: reads the blackboard (a function of this behaviour) for the placeholders.
+    """
+
+    reads = ("/task/object", "/task/place", "/task/group", "/task/carried", "/task/failure", "/inputs/detections",
+             "/inputs/robot")  # fmt: skip
+
+    def __init__(self, phrase: str, fields: Callable[[CellBehaviour], dict[str, str]] | None = None) -> None:
+        self.phrase = phrase
+        self.fields = fields
+        super().__init__(f'Say "{phrase}"')
+
+    def update(self) -> Status:
+        text = self.p.cell.phrase(self.phrase, **(self.fields(self) if self.fields else {}))
+        self.p.speaker.say(text)
+        return self.done(text)
+
+
+class Prompt(CellBehaviour):
+    """Asks for a target unless speech already named it.
+
+    Objects: with a class named ("pick the big bolt"): "Point at the object." unless exactly
+    one such object is seen; else by the cell's ``dialogue.prompt``: the list of what is
+    seen, or "Point at the object.".
+    Areas: "Point at the place area." unless an area was named. Always SUCCESS.
+
+    Blackboard: reads ``/task/group``, ``/task/area``, ``/inputs/detections``.
+    """
+
+    reads = ("/task/group", "/task/area", "/inputs/detections")
+
+    def __init__(self, target: TargetType) -> None:
+        self.target = target
+        super().__init__(f"Prompt for {target.value}")
+
+    def update(self) -> Status:
+        cell = self.p.cell
+        group = self.bb.get("/task/group")
+        if self.target is TargetType.AREA:
+            if self.bb.get("/task/area") is not None:
+                return self.done("area named: no prompt")
+            text = cell.phrase("point_at_area")
+        elif group is not None:
+            wanted = classes_of(cell.classes, group)
+            if sum(d.class_id in wanted for d in self.bb.get("/inputs/detections")) == 1:
+                return self.done("one such object: speech decides")
+            text = cell.phrase("point_at_object")
+        elif cell.dialogue.prompt == "list_objects":
+            text = cell.phrase("i_see", **seen_objects(self))
+        else:
+            text = cell.phrase("point_at_object")
+        self.p.speaker.say(text)
+        return self.done(text)
+
+
+class SayFailure(CellBehaviour):
+    """Says ``/task/failure`` (or a generic sentence) and logs it as an error. Always SUCCESS.
+
+    Blackboard: reads ``/task/failure``.
+    """
+
+    reads = ("/task/failure",)
+
+    def update(self) -> Status:
+        sentence = self.bb.get("/task/failure") or self.p.cell.phrase("failed", reason="unknown")
+        self.p.speaker.say(sentence)
+        self.p.events.record("error", message=sentence)
+        return self.done(sentence)
+
+
+class RepeatLast(CellBehaviour):
+    """Says the last line again, or that there is none. Always SUCCESS. Blackboard: none."""
+
+    def update(self) -> Status:
+        last = self.p.speaker.last
+        text = last if last is not None else self.p.cell.phrase("nothing_to_repeat")
+        self.p.speaker.say(text)
+        return self.done(text)
+
+
+class WaitForAnswer(CellBehaviour):
+    """SUCCESS on "yes"; FAILURE on "no" or when no answer comes within the timeout; RUNNING
+    meanwhile.
+
+    Blackboard: reads ``/inputs/utterance``; writes ``/task/failure``.
+    """
+
+    reads = ("/inputs/utterance",)
+    writes = ("/task/failure",)
+
+    def initialise(self) -> None:
+        self._until = self.p.clock() + self.p.cell.dialogue.confirm_timeout_s
+
+    def update(self) -> Status:
+        u = self.bb.get("/inputs/utterance")
+        if u is not None and u.answer == "yes":
+            return self.done("confirmed")
+        if u is not None and u.answer == "no":
+            return self.fail(self.p.cell.phrase("failed", reason="the selection was not confirmed"))
+        if self.p.clock() >= self._until:
+            return self.fail(self.p.cell.phrase("failed", reason="no answer"))
+        self.feedback_message = "waiting for yes or no"
+        return Status.RUNNING
+
+
+# -- phrase fields -----------------------------------------------------------------------------
+def spoken_class(p: CellPorts, class_id: str | None) -> str:
+    c = p.cell.classes.get(class_id or "")
+    return c.names[0] if c else (class_id or "object").replace("_", " ")
+
+
+def object_name(b: CellBehaviour) -> dict[str, str]:
+    obj: SnapResult | None = b.bb.get("/task/object")
+    return {"object": spoken_class(b.p, obj.class_id if obj else None)}
+
+
+def held_class(b: CellBehaviour) -> str | None:
+    """The class of the object in the gripper, as the robot reports it."""
+    state = b.bb.get("/inputs/robot")
+    return state.holding_class if state is not None and state.holding is not None else None
+
+
+def held_name(b: CellBehaviour) -> dict[str, str]:
+    class_id = held_class(b) or b.bb.get("/task/carried")
+    return {"object": spoken_class(b.p, class_id) if class_id else "object"}
+
+
+def given_name(b: CellBehaviour) -> dict[str, str]:
+    """What was handed over: the carried object's class, else the selected object's."""
+    carried = b.bb.get("/task/carried")
+    return {"object": spoken_class(b.p, carried)} if carried else object_name(b)
+
+
+def area_name(b: CellBehaviour) -> dict[str, str]:
+    place: SnapResult | None = b.bb.get("/task/place")
+    area = b.p.cell.areas.get(place.target_id) if place else None
+    name = area.names[0] if area else (place.target_id.replace("_", " ") if place else "area")
+    return {"area": name, **held_name(b)}
+
+
+def seen_objects(b: CellBehaviour) -> dict[str, str]:
+    classes = sorted({d.class_id for d in b.bb.get("/inputs/detections")})
+    names = [spoken_class(b.p, c) for c in classes]
+    text = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1] if names else "nothing"
+    return {"objects": text}

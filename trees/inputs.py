@@ -1,0 +1,74 @@
+"""Data gathering at the front of the tree, and the conditions that read what it gathered.
+
+Decisions read only the blackboard; :class:`GatherInputs` is the one behaviour that reads the
+input ports.
+"""
+
+from __future__ import annotations
+
+from py_trees.common import Status
+
+from modalities.cell import classes_of
+from trees.base import CellBehaviour
+
+
+class GatherInputs(CellBehaviour):
+    """Copies the ports' latest values to the blackboard: the next utterance (consumed once),
+    the filtered detections, the operator's fresh gesture points and the robot's state.
+    Always SUCCESS.
+
+    Blackboard: writes ``/inputs/utterance``, ``/inputs/detections``, ``/inputs/robot``,
+    ``/inputs/gestures``, ``/inputs/operator``.
+    """
+
+    writes = ("/inputs/utterance", "/inputs/detections", "/inputs/robot", "/inputs/gestures", "/inputs/operator")
+
+    def update(self) -> Status:
+        p = self.p
+        heard = p.utterances.pop()
+        self.bb.set("/inputs/utterance", None if heard is None else heard[1])
+        now = p.clock()
+        self.bb.set("/inputs/detections", p.inputs.detections(now))
+        stale = p.cell.gesture.stale_after_s
+        fresh = {(g.person_id, g.arm): g for g in p.inputs.latest_gestures() if now - g.stamp <= stale}
+        self.bb.set("/inputs/gestures", fresh)
+        self.bb.set("/inputs/operator", p.inputs.operator)
+        p.robot.poll()
+        self.bb.set("/inputs/robot", p.robot.state)
+        return self.done(f"heard: {heard[1].text!r}" if heard else "nothing heard")
+
+
+class IsHolding(CellBehaviour):
+    """SUCCESS when the robot holds an object, else FAILURE.
+
+    Blackboard: reads ``/inputs/robot``.
+    """
+
+    reads = ("/inputs/robot",)
+
+    def update(self) -> Status:
+        state = self.bb.get("/inputs/robot")
+        if state is not None and state.holding is not None:
+            return self.done(f"holding {state.holding}")
+        return self.no("holding nothing")
+
+
+class ObjectsSeen(CellBehaviour):
+    """SUCCESS when something (of the task's group, if any) is detected; FAILURE with
+    "No object seen." otherwise.
+
+    Blackboard: reads ``/inputs/detections``, ``/task/group``; writes ``/task/failure``.
+    """
+
+    reads = ("/inputs/detections", "/task/group")
+    writes = ("/task/failure",)
+
+    def update(self) -> Status:
+        detections = self.bb.get("/inputs/detections")
+        group = self.bb.get("/task/group")
+        if group is not None:
+            wanted = classes_of(self.p.cell.classes, group)
+            detections = [d for d in detections if d.class_id in wanted]
+        if detections:
+            return self.done(f"{len(detections)} seen")
+        return self.fail(self.p.cell.phrase("no_object_seen"))

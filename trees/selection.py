@@ -1,0 +1,154 @@
+"""Around the parallel selection (:mod:`trees.snap`): what is asked for, what was chosen,
+whether the robot may take it, and where a held object goes down."""
+
+from __future__ import annotations
+
+from py_trees.common import Status
+
+from skills.placement import free_spot
+from skills.snap.goal import SnapResult, TargetType
+from trees.base import CellBehaviour
+from trees.dialogue import held_class, spoken_class
+
+
+class PrepareSelection(CellBehaviour):
+    """Writes the snap request (target type, the task's group and area) to ``/snap/*``.
+    Always SUCCESS.
+
+    Blackboard: reads ``/task/group``, ``/task/area``; writes ``/snap/target``,
+    ``/snap/group``, ``/snap/area``.
+    """
+
+    reads = ("/task/group", "/task/area")
+    writes = ("/snap/target", "/snap/group", "/snap/area")
+
+    def __init__(self, target: TargetType) -> None:
+        self.target = target
+        super().__init__(f"Ask for {target.value}")
+
+    def update(self) -> Status:
+        group = self.bb.get("/task/group") if self.target is TargetType.OBJECT else None
+        area = self.bb.get("/task/area") if self.target is TargetType.AREA else None
+        self.bb.set("/snap/target", self.target)
+        self.bb.set("/snap/group", group)
+        self.bb.set("/snap/area", area)
+        return self.done(f"{self.target.value}" + (f" of {group}" if group else "") + (f" in {area}" if area else ""))
+
+
+class TakeSelection(CellBehaviour):
+    """Moves the snap answer to ``/task/object`` or ``/task/place``; FAILURE (with the
+    reasons) when the selection failed.
+
+    Blackboard: reads ``/snap/result``, ``/snap/server``, ``/snap/failure``; writes
+    ``/task/object`` or ``/task/place``, ``/task/failure``.
+    """
+
+    reads = ("/snap/result", "/snap/server", "/snap/failure")
+    writes = ("/task/object", "/task/place", "/task/failure")
+
+    def __init__(self, into: str) -> None:
+        self.into = into
+        super().__init__(f"Take {into}")
+
+    def update(self) -> Status:
+        result: SnapResult | None = self.bb.get("/snap/result")
+        if result is None:
+            reason = self.bb.get("/snap/failure") or "no selection"
+            return self.fail(self.p.cell.phrase("failed", reason=reason))
+        self.bb.set(f"/task/{self.into}", result)
+        server = self.bb.get("/snap/server")
+        self.p.events.record(
+            "snap", target=result.target_id, target_type=result.target.value, cls=result.class_id,
+            server=server, confidence=round(result.confidence, 3), fallback=result.fallback,
+        )  # fmt: skip
+        return self.done(f"{result.target_id} from {server}")
+
+
+class CheckGraspable(CellBehaviour):
+    """FAILURE, saying why ("I cannot pick the bolt hole."), when the selected object's class
+    is not graspable (or not a class of the cell): such a target never reaches the robot.
+
+    Blackboard: reads ``/task/object``; writes ``/task/failure``.
+    """
+
+    reads = ("/task/object",)
+    writes = ("/task/failure",)
+
+    def update(self) -> Status:
+        obj: SnapResult | None = self.bb.get("/task/object")
+        if obj is None:
+            return self.fail(self.p.cell.phrase("failed", reason="nothing was selected"))
+        c = self.p.cell.classes.get(obj.class_id or "")
+        if c is None or not c.graspable:
+            return self.fail(self.p.cell.phrase("cannot_grasp", object=spoken_class(self.p, obj.class_id)))
+        return self.done(f"{c.id}: grasp {c.grasp_width_m * 100:.1f} cm, {c.grasp_force_n:.0f} N")
+
+
+class NoteCarried(CellBehaviour):
+    """Remembers the class of the held object in ``/task/carried`` (so that "Placed the big
+    bolt" can be said after the gripper opened). Always SUCCESS.
+
+    Blackboard: reads ``/inputs/robot``; writes ``/task/carried``.
+    """
+
+    reads = ("/inputs/robot",)
+    writes = ("/task/carried",)
+
+    def update(self) -> Status:
+        carried = held_class(self)
+        self.bb.set("/task/carried", carried)
+        return self.done(f"carrying {carried}")
+
+
+class ChooseSpot(CellBehaviour):
+    """Where the held object goes down: a free spot of the selected area ``/task/place`` (not
+    its centre: a pile), or with ``default`` the cell's ``dialogue.default_place``. Writes
+    ``(p_base, area_id)`` to ``/task/spot``. Always SUCCESS.
+
+    Blackboard: reads ``/task/place``, ``/inputs/detections``; writes ``/task/spot``.
+    """
+
+    reads = ("/task/place", "/inputs/detections")
+    writes = ("/task/spot",)
+
+    def __init__(self, *, default: bool = False) -> None:
+        self.default = default
+        super().__init__("Default spot" if default else "Free spot")
+
+    def update(self) -> Status:
+        cell = self.p.cell
+        to_base = cell.robot.base_from_workplane
+        if self.default:
+            x, y = cell.dialogue.default_place
+            area_id = None
+        else:
+            place: SnapResult = self.bb.get("/task/place")
+            area_id = place.target_id
+            area = cell.areas.get(area_id)
+            if area is None:
+                self.bb.set("/task/spot", (place.p_base, area_id))
+                return self.done(f"{area_id}: its centre")
+            to_wp = to_base.inverse()
+            occupied = [(float(p[0]), float(p[1])) for d in self.bb.get("/inputs/detections")
+                        for p in [to_wp.apply(d.p_base)]]  # fmt: skip
+            x, y = free_spot(area, occupied)
+        bx, by, bz = (float(v) for v in to_base.apply([x, y, 0.0]))
+        self.bb.set("/task/spot", ((bx, by, bz), area_id))
+        return self.done(f"({x:.2f}, {y:.2f}) on the board" + (f" in {area_id}" if area_id else ""))
+
+
+class DecideWhatToGive(CellBehaviour):
+    """Notes once, as a give starts, whether it hands over the held object
+    (``/task/give_held``). Always SUCCESS.
+
+    Blackboard: reads ``/inputs/robot``; writes ``/task/give_held``.
+    """
+
+    reads = ("/inputs/robot",)
+    writes = ("/task/give_held",)
+
+    def update(self) -> Status:
+        state = self.bb.get("/inputs/robot")
+        held = state is not None and state.holding is not None
+        self.bb.set("/task/give_held", held)
+        return self.done("the held object" if held else "one to choose")

@@ -1,0 +1,128 @@
+"""The task's life: a heard command becomes the task, the flows run while it is theirs, the
+task ends; "stop" ends everything."""
+
+from __future__ import annotations
+
+from py_trees.common import Status
+
+from trees.base import TASK_KEYS, CellBehaviour
+from trees.commands import Action, CommandQueue
+
+
+class AcceptCommand(CellBehaviour):
+    """Applies the :class:`~trees.commands.CommandQueue` to what was heard this tick: a
+    command heard while idle becomes the task (with the class or area said with it); one
+    heard while a task runs waits in ``/task/next`` (said aloud) and starts when the task
+    ends; anything else heard while idle is answered with "not understood". Always SUCCESS.
+
+    Blackboard: reads ``/inputs/utterance``; writes ``/task/*`` and ``/task/next``.
+    """
+
+    reads = ("/inputs/utterance",)
+    writes = (*(f"/task/{k}" for k in TASK_KEYS), "/task/next")
+
+    def update(self) -> Status:
+        busy_with = self.bb.get("/task/command")
+        step = CommandQueue.step(self.bb.get("/inputs/utterance"), busy_with, self.bb.get("/task/next"))
+        self.bb.set("/task/next", step.pending)
+        u = step.utterance
+        if step.action is Action.QUEUED:
+            assert u is not None and u.command is not None and busy_with is not None
+            self.p.events.record("decision", queued=u.command, busy_with=busy_with)
+            self.p.speaker.say(self.p.cell.phrase("queued", command=u.command, current=busy_with))
+            return self.done(f"{u.command} waits for the {busy_with}")
+        if step.action is Action.START:
+            assert u is not None
+            for key in TASK_KEYS:
+                self.bb.set(f"/task/{key}", None)
+            self.bb.set("/task/command", u.command)
+            self.bb.set("/task/group", u.object_class or u.group)
+            self.bb.set("/task/area", u.area)
+            self.p.events.record("decision", command=u.command, group=u.object_class or u.group, area=u.area)
+            return self.done(f"task: {u.command}")
+        if step.action is Action.NOT_UNDERSTOOD:
+            assert u is not None
+            self.p.speaker.say(self.p.cell.phrase("not_understood", text=u.text))
+            return self.done(f"not understood: {u.text!r}")
+        if step.action is Action.STOP:
+            return self.done("stop: for the stop guard")
+        return self.done(f"busy with {busy_with}" if busy_with else "idle")
+
+
+class StopRequested(CellBehaviour):
+    """SUCCESS when "stop" (or a synonym) was heard this tick, else FAILURE.
+
+    Blackboard: reads ``/inputs/utterance``.
+    """
+
+    reads = ("/inputs/utterance",)
+
+    def update(self) -> Status:
+        u = self.bb.get("/inputs/utterance")
+        if u is not None and u.command == "stop":
+            return self.done(f"stop heard: {u.text!r}")
+        return self.no("no stop")
+
+
+class CommandIs(CellBehaviour):
+    """SUCCESS while the task is ``command``, else FAILURE.
+
+    Blackboard: reads ``/task/command``.
+    """
+
+    reads = ("/task/command",)
+
+    def __init__(self, command: str) -> None:
+        self.command = command
+        super().__init__(f"{command.capitalize()}?")
+
+    def update(self) -> Status:
+        current = self.bb.get("/task/command")
+        if current == self.command:
+            return self.done(f"task is {self.command}")
+        return self.no(f"task is {current or 'none'}")
+
+
+class EndTask(CellBehaviour):
+    """Clears ``/task/*``: the tree is idle again. Always SUCCESS.
+
+    Blackboard: reads ``/task/command``; writes ``/task/*``.
+    """
+
+    writes = tuple(f"/task/{k}" for k in TASK_KEYS)
+    reads = ("/task/command",)
+
+    def __init__(self, name: str = "End task", *, ok: bool = True) -> None:
+        self.ok = ok
+        super().__init__(name)
+
+    def update(self) -> Status:
+        command = self.bb.get("/task/command")
+        self.p.events.record("decision", done=command, ok=self.ok)
+        for key in TASK_KEYS:
+            self.bb.set(f"/task/{key}", None)
+        return self.done(f"{command} {'done' if self.ok else 'failed'}")
+
+
+class StopEverything(CellBehaviour):
+    """The stop guard's action: robot stop, every snap goal cancelled, the speech queue
+    cleared, the task (and a command waiting) dropped, then "Stop received. Task aborted."
+    Always SUCCESS.
+
+    Blackboard: writes ``/task/*`` and ``/task/next``.
+    """
+
+    writes = (*(f"/task/{k}" for k in TASK_KEYS), "/task/next")
+
+    def update(self) -> Status:
+        p = self.p
+        p.robot.stop()
+        for server in p.snap_servers.values():
+            server.cancel()
+        p.speaker.stop()
+        p.utterances.clear()
+        for key in (*TASK_KEYS, "next"):
+            self.bb.set(f"/task/{key}", None)
+        p.events.record("decision", stop=True)
+        p.speaker.say(p.cell.phrase("stopped"))
+        return self.done("robot stopped, selections cancelled")
