@@ -191,9 +191,11 @@ def test_bench_refinery_prints_its_figures():
     result = app("bench", "refinery", "--frames", "50", "--json")
     assert result.returncode == 0, result.stderr
     figures = json.loads(result.stdout)
-    assert {"us_per_frame", "baseline_us_per_frame", "speedup"} <= set(figures)
+    assert {"us_per_frame", "reference_us_per_frame", "speedup", "accuracy"} <= set(figures)
     assert figures["us_per_frame"] > 0 and figures["speedup"] > 0
-    assert figures["agreement_m"] < 1e-9
+    assert figures["clean_agreement_m"] < 1e-3  # on clean frames both compute the same point
+    bystander = figures["accuracy"]["bystander"]  # the reference's shared buffers mix the two people
+    assert bystander["wrong"]["ours"] == 0 < bystander["wrong"]["reference"]
 
 
 def test_missing_tools_are_clear_errors(monkeypatch, capsys):

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from app.bench.reference_refinery import ReferenceStyleRefinery
+from app.bench.reference_refinery import ReferenceRefinery
 from app.sim.operator import skeleton
 from modalities.geometry.depth import DepthImage
 from modalities.keypoints import LAYOUTS, Pose2D, layout
@@ -164,16 +164,17 @@ def test_elbow_wrist_ray_is_selectable(cell, camera, table, true_workplane):
     assert math.dist(out.arms["right"].hit_workplane[:2], (0.3, 0.25)) < 0.005  # a straight arm
 
 
-def test_matches_the_reference_style_baseline(cell, camera, table, true_workplane):
-    ours = make(cell, true_workplane)
-    base = ReferenceStyleRefinery(true_workplane, cell.camera.intrinsics, ours.params)
+def test_matches_the_reference_on_clean_frames(cell, camera, table, true_workplane):
+    """Where none of the reference's faults bites (one person, no holes, every keypoint), the
+    two compute the same point."""
     for k, target in enumerate(TARGETS):
+        ours, base = make(cell, true_workplane), ReferenceRefinery(true_workplane, cell.camera.intrinsics)
         pose, depth = frame(camera, table, skeleton(cell.operator, {"right": target, "left": (0.4, 0.3)}))
         for i in range(5):
             a = ours.process(k + i / 30, [pose], depth)[0]
-            b = base.process(k + i / 30, [pose], depth)[0]
+            b = base.process(k + i / 30, [pose], depth)
         for arm in ("right", "left"):
-            assert np.allclose(a.points[arm].p_workplane, b[arm], atol=1e-9)
+            assert np.allclose(a.points[arm].p_camera, b[arm], atol=1e-3), (target, arm)
 
 
 @st.composite

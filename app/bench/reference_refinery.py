@@ -1,22 +1,33 @@
-"""The refinery written the straightforward way, in the reference's style, as the benchmark's
-baseline: one joint at a time with small NumPy arrays, a per-pixel deprojection function like
-``rs2_deproject_pixel_to_point``, Python list buffers.
+"""The reference's per-frame path (``gesture_pointer``), rebuilt faithfully for the benchmark,
+faults included, from what its public code does (the README's "The gesturing refinery"
+lists them):
 
-It keeps our fixes (window median depth, polygon test, per-person buffers) so that it
-computes the same hits as :class:`~modalities.refinery.GesturingRefinery` and the timing
-compares like with like; the bench checks that the two agree.
+- the missing-keypoint check compares a message to -1 and is always true: (-1, -1)
+  keypoints are used (a negative pixel index reads the image from its far end);
+- depth is read at one pixel, no filtering (holes give zero-depth joints);
+- the plane's normal is the cross product of two corner edges (three corners), ``d = -n.P``,
+  ``t = -(n.p0 + d) / (n.u)`` when ``|n.u| > 1e-8`` (no test that the ray points at it);
+- "inside the workspace" is the axis-aligned box of the 3-D corners in the camera frame;
+- one buffer of 5 per arm, shared by everyone in view, never cleared; its ``np.nanmean`` is
+  published while it is full and there were at most 10 misses in a row.
+
+Points are in the camera frame, as the reference publishes them.
 """
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
+from numpy.typing import NDArray
 
 from modalities.geometry.depth import DepthImage
 from modalities.geometry.intrinsics import CameraIntrinsics
-from modalities.geometry.polygon import points_in_polygon
 from modalities.keypoints import Pose2D
-from modalities.refinery import ARMS, RefineryParams
 from modalities.workplane import Workplane
+
+FloatArray = NDArray[np.float64]
+_JOINTS = {"right": ("right_shoulder", "right_wrist"), "left": ("left_shoulder", "left_wrist")}
 
 
 def deproject_pixel_to_point(intrinsics: CameraIntrinsics, pixel: list[float], depth: float) -> list[float]:
@@ -26,64 +37,53 @@ def deproject_pixel_to_point(intrinsics: CameraIntrinsics, pixel: list[float], d
     return [depth * x, depth * y, depth]
 
 
-class ReferenceStyleRefinery:
-    def __init__(self, workplane: Workplane, intrinsics: CameraIntrinsics, params: RefineryParams) -> None:
-        self.workplane = workplane
+class ReferenceRefinery:
+    """The reference's gesturing tool, one frame at a time: :meth:`process` returns each arm's
+    published point (camera frame) or None."""
+
+    def __init__(self, workplane: Workplane, intrinsics: CameraIntrinsics, buffer_size: int = 5,
+                 max_misses: int = 10) -> None:  # fmt: skip
         self.intrinsics = intrinsics
-        self.params = params
-        self.normal = workplane.plane_camera.normal
-        self.d = workplane.plane_camera.offset
-        self.buffers: dict[tuple[int, str], list[np.ndarray]] = {}
+        corners = np.asarray(workplane.corners_camera, dtype=np.float64)  # lower-left, upper-left, upper-right, ...
+        self.normal = np.cross(corners[1] - corners[0], corners[2] - corners[0])  # three corners only
+        self.normal = self.normal / np.linalg.norm(self.normal)
+        self.d = -float(np.dot(self.normal, corners[0]))
+        self.box_min, self.box_max = corners.min(axis=0), corners.max(axis=0)
+        self.buffer_size, self.max_misses = buffer_size, max_misses
+        self.buffers: dict[str, deque[FloatArray]] = {arm: deque(maxlen=buffer_size) for arm in _JOINTS}
+        self.misses = dict.fromkeys(_JOINTS, 0)
 
-    def process(self, stamp: float, poses: list[Pose2D], depth: DepthImage) -> list[dict[str, object]]:
-        out = []
-        for person, pose in enumerate(poses):
-            result: dict[str, object] = {}
-            for arm in ARMS:
-                joints = []
-                for name in self.params.ray.joints(arm):
-                    index = pose.layout.index(name)
-                    if index is None:
-                        break
-                    u, v, conf = pose.keypoints[index]
-                    if conf < self.params.min_confidence or u < 0 or v < 0:
-                        break
-                    if u > self.intrinsics.width - 0.5 or v > self.intrinsics.height - 0.5:
-                        break
-                    z = self.depth_at(depth, u, v)
-                    if np.isnan(z):
-                        break
-                    joints.append(np.array(deproject_pixel_to_point(self.intrinsics, [u, v], z)))
-                if len(joints) < 2:
-                    result[arm] = None
-                    continue
-                shoulder, wrist = joints
-                direction = wrist - shoulder
-                denom = np.dot(self.normal, direction)
-                if abs(denom) <= 1e-6 * np.linalg.norm(direction):
-                    result[arm] = None
-                    continue
-                t = -(np.dot(self.normal, shoulder) + self.d) / denom
-                if t <= 0 or np.linalg.norm(direction) < self.params.min_ray_length_m:
-                    result[arm] = None
-                    continue
-                hit = shoulder + t * direction
-                hit_workplane = self.workplane.workplane_from_camera(hit)
-                if not points_in_polygon(hit_workplane[:2], self.workplane.outline_workplane)[0]:
-                    result[arm] = None
-                    continue
-                buffer = self.buffers.setdefault((person, arm), [])
-                buffer.append(hit_workplane)
-                if len(buffer) > self.params.buffer_size:
-                    buffer.pop(0)
-                result[arm] = np.mean(buffer, axis=0) if len(buffer) >= self.params.min_samples else None
-            out.append(result)
-        return out
+    def process(self, stamp: float, poses: list[Pose2D], depth: DepthImage) -> dict[str, FloatArray | None]:
+        published: dict[str, FloatArray | None] = dict.fromkeys(_JOINTS)
+        for pose in poses:  # everyone feeds the same buffers
+            for arm, (shoulder, wrist) in _JOINTS.items():
+                hit = self._hit(pose, shoulder, wrist, depth)
+                buffer = self.buffers[arm]
+                if hit is not None:
+                    buffer.append(hit)
+                    self.misses[arm] = 0
+                else:
+                    self.misses[arm] += 1
+                if len(buffer) == self.buffer_size and self.misses[arm] <= self.max_misses:
+                    published[arm] = np.nanmean(buffer, axis=0)
+        return published
 
-    def depth_at(self, depth: DepthImage, u: float, v: float) -> float:
-        r = self.params.depth_window_px // 2
-        ui, vi = round(u), round(v)
-        window = depth.data[max(vi - r, 0) : vi + r + 1, max(ui - r, 0) : ui + r + 1].astype(np.float64)
-        window = window * depth.scale_m
-        valid = window[(window >= self.params.depth_min_m) & (window <= self.params.depth_max_m)]
-        return float(np.median(valid)) if valid.size else float("nan")
+    def _hit(self, pose: Pose2D, shoulder: str, wrist: str, depth: DepthImage) -> FloatArray | None:
+        points = []
+        for name in (shoulder, wrist):
+            index = pose.layout.index(name)
+            if index is None:
+                return None
+            u, v, _ = pose.keypoints[index]  # (-1, -1) passes: the check is always true
+            z = float(depth.data[int(v), int(u)]) * depth.scale_m  # one pixel, no filtering
+            points.append(np.array(deproject_pixel_to_point(self.intrinsics, [u, v], z)))
+        p0, p1 = points
+        direction = p1 - p0
+        denom = float(np.dot(self.normal, direction))
+        if abs(denom) <= 1e-8:
+            return None
+        t = -(float(np.dot(self.normal, p0)) + self.d) / denom
+        hit = p0 + t * direction
+        if np.all(hit >= self.box_min) and np.all(hit <= self.box_max):
+            return hit
+        return None

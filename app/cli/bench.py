@@ -21,7 +21,8 @@ def main(args: argparse.Namespace) -> int:
     cell = CellConfig.load(args.cell)
     if not args.json:
         print(
-            f"timing the refinery and the reference-style baseline, {args.frames} frames x 5 ...",
+            f"timing the refinery and the reference's per-frame path, interleaved, {args.frames} frames x 5, "
+            "then their accuracy under five conditions ...",
             flush=True,
         )
     result = refinery_bench.run(cell, frames=args.frames)
@@ -30,14 +31,16 @@ def main(args: argparse.Namespace) -> int:
         return 0
     w, h = result["image"]
     print(f"refinery, one person, two arms, {w}x{h} depth, one core:")
-    print(
-        f"  ours                    {result['us_per_frame']:8.1f} us/frame (goal <= {result['goal_us_per_frame']:.0f})"
-    )
-    print(f"  reference-style baseline {result['baseline_us_per_frame']:7.1f} us/frame")
-    print(
-        f"  speedup                 {result['speedup']:8.1f} x"
-        f"   (results agree within {result['agreement_m'] * 1000:.3f} mm)"
-    )
+    print(f"  ours                 {result['us_per_frame']:8.1f} us/frame (goal <= {result['goal_us_per_frame']:.0f})")
+    print(f"  the reference's path {result['reference_us_per_frame']:8.1f} us/frame")
+    print(f"  ratio                {result['speedup']:8.1f} x   (clean frames: the two agree within "
+          f"{result['clean_agreement_m'] * 1000:.1f} mm)")  # fmt: skip
+    print(f"accuracy, right arm pointing: wrong frames (published > {result['wrong_m'] * 100:.0f} cm off, or "
+          "published after the arm came down) / published frames:")  # fmt: skip
+    print(f"  {'condition':16s} {'ours':>12s} {'reference':>12s}")
+    for condition, a in result["accuracy"].items():
+        ours, ref = (f"{a['wrong'][k]}/{a['published'][k]}" for k in ("ours", "reference"))
+        print(f"  {condition:16s} {ours:>12s} {ref:>12s}   of {a['frames']} frames")
     return 0
 
 

@@ -21,7 +21,7 @@ def main(args: argparse.Namespace) -> int:
     root = create_root(cell, ManualClock())
     fmt = args.format
     if fmt in ("ascii", "unicode"):
-        text = py_trees.display.ascii_tree(root) if fmt == "ascii" else py_trees.display.unicode_tree(root)
+        text = py_trees.display.ascii_tree(root) if fmt == "ascii" else box_drawn(py_trees.display.unicode_tree(root))
         if args.out:
             Path(args.out).write_text(text + "\n", encoding="utf-8")
         else:
@@ -43,3 +43,34 @@ def main(args: argparse.Namespace) -> int:
     out.write_bytes(data if isinstance(data, bytes) else data.encode())
     print(f"wrote {out}")
     return 0
+
+
+def box_drawn(text: str, indent: int = 4) -> str:
+    """py_trees' text tree (children indented by ``indent`` spaces) with box-drawing lines
+    joining each node to its parent: ``├──`` and ``└──``, ``│`` down the open branches."""
+    lines = text.rstrip("\n").splitlines()
+    depths = [(len(line) - len(line.lstrip(" "))) // indent for line in lines]
+    out = []
+    for i, (line, depth) in enumerate(zip(lines, depths, strict=True)):
+        if depth == 0:
+            out.append(line.lstrip(" "))
+            continue
+        prefix = ""
+        for level in range(1, depth + 1):
+            more = _has_sibling_below(depths, i, level)
+            if level < depth:
+                prefix += "│   " if more else "    "
+            else:
+                prefix += "├── " if more else "└── "
+        out.append(prefix + line.lstrip(" "))
+    return "\n".join(out)
+
+
+def _has_sibling_below(depths: list[int], i: int, level: int) -> bool:
+    """Whether a later line at ``level`` comes before the tree climbs above it."""
+    for d in depths[i + 1 :]:
+        if d < level:
+            return False
+        if d == level:
+            return True
+    return False

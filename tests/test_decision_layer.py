@@ -1,0 +1,124 @@
+"""The one builder of the decision layer: a py_trees BehaviourTree, its snapshots, and how it
+renders."""
+
+import inspect
+import os
+import subprocess
+import sys
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+import trees.dialogue
+import trees.inputs
+import trees.robot_skills
+import trees.selection
+import trees.snap
+import trees.task
+from app.runtime.decision import DecisionTree, build_decision_layer, snapshot
+from app.runtime.session import simulated_session
+from app.sim.cell import Point, Say, SimulatedOperator
+from app.sim.operator import PointingError
+from trees.base import CellBehaviour
+from trees.root import create_root
+
+from .conftest import ROOT
+
+
+def session(cell, script):
+    operator = SimulatedOperator(cell, "right", PointingError.exact(), script, np.random.default_rng(0))
+    return simulated_session(cell, operator)
+
+
+def test_the_builder_gives_a_behaviour_tree_set_up_on_the_ports(cell):
+    s = session(cell, [])
+    assert isinstance(s.tree, py_trees.trees.BehaviourTree)
+    assert any(isinstance(v, py_trees.visitors.SnapshotVisitor) for v in s.tree.visitors)
+    assert all(b.ports is s.ports for b in s.tree.root.iterate() if isinstance(b, CellBehaviour))
+    again = build_decision_layer(cell, s.ports)  # a second build starts from a clean blackboard
+    assert again.root is not s.tree.root
+
+
+def test_snapshots_show_what_ran_this_tick_only(cell):
+    s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.5)])
+    shots = []
+    s.tree.add_post_tick_handler(lambda tree: shots.append(snapshot(tree, s.clock())))
+    s.run_until(6.0)
+    assert [shot.tick for shot in shots] == list(range(len(shots)))
+    picked = next(i for i, shot in enumerate(shots) if any(n["name"] == "Robot pick" and n["ran"] for n in shot.nodes))
+    later = shots[-1]  # the pick is over: its nodes did not run on the last tick, whatever their status
+    nodes = {n["name"]: n for n in later.nodes}
+    assert not nodes["Robot pick"]["ran"] and nodes["Inputs"]["ran"] and nodes["Idle"]["ran"]
+    assert "Robot pick" not in later.text and "Idle" in later.text
+    assert "Robot pick" in shots[picked].text
+    race = next(n for n in later.nodes if n["name"] == "Race for object")
+    assert race["kind"] == "parallel" and {n["parent"] for n in later.nodes if n["name"].startswith("Ask ")} >= {
+        race["id"]
+    }
+    assert set(later.as_dict()) == {"t", "tick", "nodes", "text"}
+
+
+def test_every_behaviour_that_ran_says_why(cell):
+    s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.5), Say(5.0, "place"), Point(5.3, "left_area", 2.5)])
+    silent: set[str] = set()
+
+    def check(tree):
+        for node in tree.root.iterate():
+            ran = node.id in tree.visitors[0].visited
+            if ran and isinstance(node, CellBehaviour | trees.snap.RequestSnap) and not node.feedback_message:
+                silent.add(node.name)
+
+    s.tree.add_post_tick_handler(check)
+    s.run_until(12.0)
+    assert not silent
+
+
+def test_every_behaviour_documents_its_blackboard_keys():
+    modules = (trees.inputs, trees.task, trees.dialogue, trees.selection, trees.robot_skills, trees.snap)
+    classes = [c for m in modules for _, c in inspect.getmembers(m, inspect.isclass)
+               if issubclass(c, py_trees.behaviour.Behaviour) and c.__module__ == m.__name__]  # fmt: skip
+    assert len(classes) >= 20
+    for c in classes:
+        assert "Blackboard:" in (c.__doc__ or ""), f"{c.__name__} does not list its blackboard keys"
+        for key in (*getattr(c, "reads", ()), *getattr(c, "writes", ())):
+            assert key in c.__doc__ or key.rsplit("/", 1)[0] + "/*" in c.__doc__, f"{c.__name__}: {key} not listed"
+
+
+def test_the_tree_renders_its_composites_with_their_children(cell):
+    env = {**os.environ, "PYTHONIOENCODING": "utf-8"}
+    text = {fmt: subprocess.run([sys.executable, "-m", "app", "tree", "--format", fmt], cwd=ROOT, env=env,
+                                capture_output=True, text=True, encoding="utf-8", check=True).stdout
+            for fmt in ("ascii", "unicode")}  # fmt: skip
+    assert "├── " in text["unicode"] and "├" not in text["ascii"] and "Race for object" in text["unicode"]
+    root = create_root(cell)
+    lines = py_trees.display.ascii_tree(root).splitlines()
+    race = next(i for i, line in enumerate(lines) if "Race for object" in line)
+    assert lines[race].strip().startswith("/_/")  # a parallel
+    assert "Ask gesture_object" in lines[race + 1] and "Ask speech_object" in lines[race + 2]
+    give = next(i for i, line in enumerate(lines) if "What to give" in line)
+    assert "Give held" in lines[give + 1]
+    dot = py_trees.display.dot_tree(root).to_string()
+    assert "Ask gesture_object" in dot and "Give chosen" in dot
+
+
+def test_the_decision_tree_ticks_as_py_trees_does():
+    def small():
+        return py_trees.composites.Sequence("s", memory=True, children=[
+            py_trees.behaviours.StatusQueue("a", [Status.RUNNING, Status.SUCCESS], Status.SUCCESS),
+            py_trees.behaviours.Success("b"),
+        ])  # fmt: skip
+
+    ours, theirs = DecisionTree(small()), py_trees.trees.BehaviourTree(small())
+    for tree in (ours, theirs):
+        tree.visitors.append(py_trees.visitors.SnapshotVisitor())
+    seen = []
+    for _ in range(3):
+        ours.tick()
+        theirs.tick()
+        a = [(n.name, n.status, n.id in ours.visitors[0].visited) for n in ours.root.iterate()]
+        b = [(n.name, n.status, n.id in theirs.visitors[0].visited) for n in theirs.root.iterate()]
+        assert a == b
+        seen.append(a)
+    assert seen[0][0][1] is Status.RUNNING and seen[1][0][1] is Status.SUCCESS
+    assert ours.count == theirs.count == 3
