@@ -29,9 +29,15 @@ from modalities.schema import Section
 
 @dataclass(frozen=True)
 class BlazePoseConfig:
+    """``perception.pose`` with ``estimator: blazepose``; ``max_people``: how many people are
+    tracked (the operator policy chooses among them), ``redetect_every``: frames between
+    looks for newcomers while fewer are tracked."""
+
     threads: int = 2
     min_detection: float = 0.5
     min_presence: float = 0.5
+    max_people: int = 3
+    redetect_every: int = 10
 
 
 @dataclass(frozen=True)
@@ -67,7 +73,8 @@ def _pose(s: Section, folder: Path) -> BlazePoseConfig | OnnxPoseConfig:
     if s.text("estimator", "blazepose", choices=("blazepose", "onnx")) == "blazepose":
         pose = BlazePoseConfig(
             s.integer("threads", 2, min=1), s.number("min_detection", 0.5, min=0, max=1),
-            s.number("min_presence", 0.5, min=0, max=1),
+            s.number("min_presence", 0.5, min=0, max=1), s.integer("max_people", 3, min=1, max=10),
+            s.integer("redetect_every", 10, min=1),
         )  # fmt: skip
     else:
         pose = OnnxPoseConfig(
@@ -110,7 +117,8 @@ def build_pose(config: BlazePoseConfig | OnnxPoseConfig, models: Path | None = N
     if isinstance(config, BlazePoseConfig):
         from modalities.pose.blazepose import BlazePose
 
-        return BlazePose(models, config.threads, config.min_detection, config.min_presence)
+        return BlazePose(models, config.threads, config.min_detection, config.min_presence, config.max_people,
+                         config.redetect_every)  # fmt: skip
     from modalities.pose.onnx_pose import OnnxPose, blazepose_person_boxes
 
     top_down = config.head in ("heatmap", "simcc")

@@ -172,3 +172,24 @@ def test_pose_bench_reports_frames_per_second(cell):
     result = run(cell, frames=2)
     assert result["fps_640x480"] > 0 and result["fps_1280x720"] > 0 and result["fps_640x480_1thread"] > 0
     assert all(r["people"] == 1 for r in result["runs"])
+    assert [r["people"] for r in result["people_runs"]] == [1, 2, 3]
+    assert result["people_runs"][1]["tracked"] == 2
+
+
+def test_blazepose_gets_both_people_of_a_picture_with_two_and_keeps_their_ids():
+    from app.bench.pose_bench import people_frame
+    from modalities.pose.blazepose import BlazePose
+
+    estimator = BlazePose(threads=1, max_people=3)
+    image = people_frame(2)
+    poses = estimator.estimate(image)
+    assert len(poses) == 2 and len({p.person_id for p in poses}) == 2
+    nose = poses[0].layout.index("nose")
+    by_side = sorted(poses, key=lambda p: p.keypoints[nose][0])
+    assert by_side[0].keypoints[nose][0] < 640 < by_side[1].keypoints[nose][0]  # one skeleton each side
+    ids = {round(p.keypoints[nose][0] / 640): p.person_id for p in poses}
+    for _ in range(3):  # tracked: each person keeps their id from frame to frame
+        again = estimator.estimate(image)
+        assert {round(p.keypoints[nose][0] / 640): p.person_id for p in again} == ids
+    single = BlazePose(threads=1)  # max_people 1: the most confident person only
+    assert len(single.estimate(image)) == 1

@@ -40,6 +40,19 @@ def frame(width: int, height: int) -> NDArray[np.uint8]:
     return canvas
 
 
+def people_frame(people: int, width: int = 1280, height: int = 720) -> NDArray[np.uint8]:
+    """``people`` copies of the photograph side by side on one canvas (RGB): several people."""
+    from skimage.data import astronaut
+
+    side = min(height, width // people)
+    scaled = cv2.resize(astronaut(), (side, side), interpolation=cv2.INTER_AREA)
+    canvas = np.full((height, width, 3), 90, np.uint8)
+    x0, y0 = (width - side * people) // 2, (height - side) // 2
+    for i in range(people):
+        canvas[y0 : y0 + side, x0 + i * side : x0 + (i + 1) * side] = scaled
+    return canvas
+
+
 def _best_ms(step: Callable[[], Any], frames: int, repeats: int = 3) -> float:
     best = np.inf
     for _ in range(repeats):
@@ -97,6 +110,21 @@ def run(cell: CellConfig, frames: int = 60, progress: Callable[[str], None] | No
 
             timed = _time(estimator, frame(w, h), refine, frames)
             out["runs"].append({"size": [w, h], "threads": threads, **timed})
+    out["people_runs"] = []
+    estimator = BlazePose(threads=2, max_people=3)
+    for people in (1, 2, 3):
+        if progress:
+            progress(f"{people} {'person' if people == 1 else 'people'} in 1280x720, 2 threads")
+        image = people_frame(people)
+        estimator.reset()
+        tracked = [len(estimator.estimate(image)) for _ in range(12)][-1]  # after the detector has looked twice
+
+        def track(image: NDArray[np.uint8] = image) -> None:
+            estimator.estimate(image)
+
+        ms = _best_ms(track, frames)
+        out["people_runs"].append({"people": people, "tracked": tracked, "ms_per_frame": round(ms, 2),
+                                   "fps": round(1000 / ms, 1)})  # fmt: skip
     by = {(tuple(r["size"]), r["threads"]): r["fps"] for r in out["runs"]}
     out["fps_640x480"] = by[((640, 480), 2)]
     out["fps_1280x720"] = by[((1280, 720), 2)]

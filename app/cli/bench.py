@@ -91,6 +91,10 @@ def pose(args: argparse.Namespace) -> int:
         w, h = r["size"]
         print(f"  {w}x{h}, {r['threads']} thread(s): {r['fps']:6.1f} fps ({r['ms_per_frame']:.1f} ms/frame; "
               f"detector {r['detector_ms']:.1f} ms when it runs, landmarks {r['landmark_ms']:.1f} ms)")  # fmt: skip
+    print("several people (copies of the photograph side by side, 1280x720, 2 threads, max_people 3):")
+    for r in result["people_runs"]:
+        seen = f"{r['people']} in the image, {r['tracked']} tracked"
+        print(f"  {seen}: {r['fps']:6.1f} fps ({r['ms_per_frame']:.1f} ms/frame)")
     print(
         f"  goal: {result['goal_fps']:.0f} fps at 640x480 on two threads: "
         f"{'met' if result['fps_640x480'] >= result['goal_fps'] else 'NOT met'}"

@@ -9,11 +9,17 @@ pipeline without the MediaPipe runtime.
    region is taken (tracking), so the detector runs again only when the person is lost.
 
 Landmarks come back in image pixels in the ``blazepose33`` layout, confidence = visibility.
-BlazePose follows one person: the most confident detection.
+
+Several people: the detector's boxes after NMS, most confident first, up to ``max_people``;
+the landmark model runs once per person on that person's own tracked region, and each person
+keeps a track id (``Pose2D.person_id``) from frame to frame. While fewer than ``max_people``
+are tracked, the detector looks for newcomers every ``redetect_every`` frames (and at once
+when someone is lost); a region that drifts onto a person already tracked is dropped.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -72,33 +78,60 @@ class BlazePose:
     """
 
     def __init__(self, models: Path | None = None, threads: int = 2, min_detection: float = 0.5,
-                 min_presence: float = 0.5) -> None:  # fmt: skip
+                 min_presence: float = 0.5, max_people: int = 1, redetect_every: int = 10) -> None:  # fmt: skip
+        if max_people < 1 or redetect_every < 1:
+            raise ValueError(f"max_people and redetect_every must be at least 1, got {max_people}, {redetect_every}")
         self.detector = _Model(locate(BLAZEPOSE_DETECTOR, models), threads)
         self.landmarks = _Model(locate(BLAZEPOSE_LANDMARKS, models), threads)
         self.anchors = AnchorSpec().anchors()
         self.min_detection, self.min_presence = min_detection, min_presence
+        self.max_people, self.redetect_every = max_people, redetect_every
         self.layout = layout("blazepose33")
-        self._roi: Roi | None = None
+        self._tracks: list[tuple[int, Roi]] = []  # (person id, next frame's region)
+        self._next_id = 0
+        self._since_detect = 0
         self.detector_runs = 0
 
     def reset(self) -> None:
-        self._roi = None
+        self._tracks = []
+        self._since_detect = 0
 
     def estimate(self, image_rgb: NDArray[np.uint8]) -> list[Pose2D]:
         if image_rgb.ndim != 3 or image_rgb.shape[2] != 3 or image_rgb.dtype != np.uint8:
             raise ValueError(f"expected an (H, W, 3) uint8 RGB image, got {image_rgb.shape} {image_rgb.dtype}")
-        tracked = self._roi is not None
-        roi = self._roi or self.detect(image_rgb)
-        if roi is None:
-            return []
-        pose = self._landmarks(image_rgb, roi)
-        if pose is None and tracked:  # lost: look for the person again in this frame
-            roi = self.detect(image_rgb)
-            pose = self._landmarks(image_rgb, roi) if roi is not None else None
-        return [pose] if pose is not None else []
+        poses: list[Pose2D] = []
+        kept: list[tuple[int, Roi]] = []
+        lost = False
+        for person_id, roi in self._tracks:
+            found = self._landmarks(image_rgb, roi, person_id)
+            if found is None:
+                lost = True
+            elif not any(_same_person(found[1], r) for _, r in kept):  # two regions on one person: keep the first
+                poses.append(found[0])
+                kept.append((person_id, found[1]))
+        self._since_detect += 1
+        if len(kept) < self.max_people and (lost or not kept or self._since_detect >= self.redetect_every):
+            self._since_detect = 0
+            for roi in self.detect_all(image_rgb):
+                if len(kept) >= self.max_people:
+                    break
+                if any(_same_person(roi, r) for _, r in kept):
+                    continue
+                found = self._landmarks(image_rgb, roi, self._next_id)
+                if found is not None and not any(_same_person(found[1], r) for _, r in kept):
+                    poses.append(found[0])
+                    kept.append((self._next_id, found[1]))
+                    self._next_id += 1
+        self._tracks = kept
+        return poses
 
     def detect(self, image_rgb: NDArray[np.uint8]) -> Roi | None:
         """The detector's region of interest for the most confident person, or None."""
+        found = self.detect_all(image_rgb)
+        return found[0] if found else None
+
+    def detect_all(self, image_rgb: NDArray[np.uint8]) -> list[Roi]:
+        """The detector's regions of interest, most confident person first."""
         self.detector_runs += 1
         h, w = image_rgb.shape[:2]
         scale = DETECTOR_INPUT / max(h, w)
@@ -111,11 +144,13 @@ class BlazePose:
         found: Detections = decode(raw_boxes[0], raw_scores[0], self.anchors, DETECTOR_INPUT, num_keypoints=4,
                                    min_score=self.min_detection)  # fmt: skip
         if not len(found):
-            return None
+            return []
         found = weighted_nms(found, 0.3)
-        best = int(np.argmax(found.scores))
-        kps = (found.keypoints[best] * DETECTOR_INPUT - [pad_x, pad_y]) / scale  # image pixels
-        return Roi.from_alignment(kps[0], kps[1])
+        rois = []
+        for i in np.argsort(-found.scores):
+            kps = (found.keypoints[i] * DETECTOR_INPUT - [pad_x, pad_y]) / scale  # image pixels
+            rois.append(Roi.from_alignment(kps[0], kps[1]))
+        return rois
 
     def landmark_pass(self, image_rgb: NDArray[np.uint8], roi: Roi) -> tuple[FloatArray, float]:
         """The landmark model on ``roi``: (39, 5) raw landmarks (x, y, z in crop pixels,
@@ -125,15 +160,20 @@ class BlazePose:
         raw = next(o for o in outputs if o.size == NUM_LANDMARKS * 5).reshape(NUM_LANDMARKS, 5).astype(np.float64)
         return raw, float(next(o for o in outputs if o.size == 1).reshape(()))
 
-    def _landmarks(self, image_rgb: NDArray[np.uint8], roi: Roi) -> Pose2D | None:
+    def _landmarks(self, image_rgb: NDArray[np.uint8], roi: Roi, person_id: int) -> tuple[Pose2D, Roi] | None:
+        """The person's pose in ``roi`` and the region to track next frame; None when the
+        landmark model sees nobody there."""
         raw, presence = self.landmark_pass(image_rgb, roi)
         if presence < self.min_presence:
-            self._roi = None
             return None
         points = roi.to_image(raw[:, :2], LANDMARK_INPUT)
-        self._roi = Roi.from_alignment(points[BODY], points[BODY + 1])
         h, w = image_rgb.shape[:2]
         visibility = _sigmoid(raw[:BODY, 3])
         inside = (points[:BODY, 0] >= 0) & (points[:BODY, 0] < w) & (points[:BODY, 1] >= 0) & (points[:BODY, 1] < h)
         keypoints = np.column_stack([points[:BODY], np.where(inside, visibility, 0.0)])
-        return Pose2D(self.layout, keypoints)
+        return Pose2D(self.layout, keypoints, person_id), Roi.from_alignment(points[BODY], points[BODY + 1])
+
+
+def _same_person(a: Roi, b: Roi) -> bool:
+    """Two regions centred within half a region of each other frame one person."""
+    return math.dist(a.center, b.center) < 0.5 * max(a.size, b.size)

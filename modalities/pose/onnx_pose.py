@@ -206,17 +206,18 @@ class OnnxPose:
 
 
 def blazepose_person_boxes(models: Path | None = None) -> Callable[[NDArray[np.uint8]], list[Box]]:
-    """Person boxes from the BlazePose detector (upright box around its region of interest)."""
+    """Person boxes from the BlazePose detector (an upright box around each region of
+    interest, most confident first)."""
     from modalities.pose.blazepose import BlazePose
 
     detector = BlazePose(models)
 
     def boxes(image: NDArray[np.uint8]) -> list[Box]:
-        roi = detector.detect(image)
-        if roi is None:
-            return []
-        half = roi.size / 2 / 1.25  # the person, without MediaPipe's margin
-        x, y = roi.center
-        return [(x - half, y - half, x + half, y + half)]
+        out = []
+        for roi in detector.detect_all(image):
+            half = roi.size / 2 / 1.25  # the person, without MediaPipe's margin
+            x, y = roi.center
+            out.append((x - half, y - half, x + half, y + half))
+        return out
 
     return boxes
