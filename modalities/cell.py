@@ -1,62 +1,33 @@
-"""The cell description: board, camera, robot, operator, objects, areas, vocabulary, phrases.
+"""The cell as sensing sees it: the board, the camera and robot mounts, the operator's place,
+the object classes and groups, the place areas, the spoken vocabulary; and the readers of
+those sections of the cell file.
 
-:func:`CellConfig.load` reads ``config/cell.yaml`` (or a user's file) and validates all of
-it; any problem is a :class:`~modalities.schema.ConfigError` naming the file, the key and what
-was expected. All lengths are metres, angles radians, times seconds; positions on the board
-are ``[x, y]`` in the workplane frame (origin at the lower-left corner as the camera sees it).
+Each layer owns its settings (``gesture:`` the refinery, ``snap:`` ``skills.snap.params``,
+``dialogue:`` and ``feedback:`` ``trees.settings``, the simulated world ``app.sim``); the
+whole file is assembled at the edge, ``app.cell.CellConfig.load``. Any problem is a
+:class:`~modalities.schema.ConfigError` naming the file, the key and what was expected. All
+lengths are metres, angles radians, times seconds; positions on the board are ``[x, y]`` in
+the workplane frame (origin at the lower-left corner as the camera sees it).
 """
 
 from __future__ import annotations
 
-import string
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from modalities.detection import DetectionFilterParams
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.geometry.transform import RigidTransform, look_at
 from modalities.operator import OperatorPolicyParams
-from modalities.perception import PerceptionConfig
-from modalities.refinery import RefineryParams
-from modalities.schema import ConfigError, Section, load_yaml
+from modalities.schema import ConfigError, Section
 
 FloatArray = NDArray[np.float64]
 
 COMMANDS = ("pick", "place", "give", "stop", "repeat")
-
-# Feedback phrase keys and the placeholders each may use.
-FEEDBACK_FIELDS: dict[str, frozenset[str]] = {
-    "stopped": frozenset(),
-    "no_object_seen": frozenset(),
-    "point_at_object": frozenset(),
-    "i_see": frozenset({"objects"}),
-    "point_at_area": frozenset(),
-    "snapped_object": frozenset({"object"}),
-    "snapped_group": frozenset({"group"}),
-    "snapped_area": frozenset({"area"}),
-    "confirm": frozenset(),
-    "picking": frozenset({"object"}),
-    "picked": frozenset({"object"}),
-    "placing": frozenset({"object", "area"}),
-    "placed": frozenset({"object", "area"}),
-    "giving": frozenset({"object"}),
-    "given": frozenset({"object"}),
-    "holding_already": frozenset({"object"}),
-    "nothing_held": frozenset(),
-    "failed": frozenset({"reason"}),
-    "not_understood": frozenset({"text"}),
-    "queued": frozenset({"command", "current"}),
-    "nothing_to_repeat": frozenset(),
-    "cannot_grasp": frozenset({"object"}),
-}
-# Phrases a cell file may leave out (added after cell files were written): their default.
-FEEDBACK_DEFAULTS = {"cannot_grasp": "I cannot pick the {object}."}
 
 
 @dataclass(frozen=True)
@@ -139,13 +110,6 @@ class PlaceArea:
 
 
 @dataclass(frozen=True)
-class WorldObject:
-    id: str
-    class_id: str
-    at: tuple[float, float]
-
-
-@dataclass(frozen=True)
 class Vocabulary:
     """Spoken phrases: per command, yes, no, and filler words the parser ignores."""
 
@@ -155,86 +119,20 @@ class Vocabulary:
     fillers: tuple[str, ...]
 
 
-SNAP_STRATEGIES = {"object": ("gesture_object", "speech_object"), "area": ("gesture_area", "speech_area")}
-SNAP_POLICIES = ("first_valid", "best_within_window")
+class CellVocabulary(Protocol):
+    """What speech reads of a cell: its commands and phrases, and the names of its classes,
+    groups and areas."""
 
-
-@dataclass(frozen=True)
-class SnapParams:
-    """``snap:`` in the cell configuration: the snap-to-target strategies and their dispatch.
-
-    Attributes:
-        samples: gesture points averaged for a selection (the paper: N = 15).
-        radius_m: every sample must lie this close to their mean (the paper: 5 cm).
-        max_object_distance_m: the nearest object must be this close to the mean.
-        arm: ``right``, ``left`` or ``both`` (either arm may select).
-        timeout_s: a selection not made by then is aborted.
-        policy: ``first_valid`` (the first valid answer wins) or ``best_within_window``
-            (answers within ``window_s`` of the first compete on confidence).
-        servers: per target type (``object``, ``area``), the strategies asked in parallel.
-    """
-
-    samples: int = 15
-    radius_m: float = 0.05
-    max_object_distance_m: float = 0.10
-    arm: str = "both"
-    timeout_s: float = 20.0
-    policy: str = "first_valid"
-    window_s: float = 0.5
-    servers: MappingProxyType[str, tuple[str, ...]] = field(default_factory=lambda: MappingProxyType(SNAP_STRATEGIES))
-
-
-@dataclass(frozen=True)
-class DialogueParams:
-    """``dialogue:`` in the cell configuration: how the decision layer talks.
-
-    Attributes:
-        prompt: ``list_objects`` ("I see: A, B and C. Which item...") or ``point``.
-        confirm: ask "Confirm?" after a selection and wait for yes or no.
-        confirm_timeout_s: no answer by then counts as no.
-        default_place: where a held object goes when a pick needs the hand free (board x, y).
-        tick_hz: how often the tree ticks.
-    """
-
-    prompt: str = "list_objects"
-    confirm: bool = False
-    confirm_timeout_s: float = 10.0
-    default_place: tuple[float, float] = (0.4, 0.5)
-    tick_hz: float = 10.0
-
-
-@dataclass(frozen=True)
-class CellConfig:
-    source: str
-    name: str
-    board: Board
-    camera: CameraMount
-    robot: RobotMount
-    operator: OperatorBody
-    gesture: RefineryParams
-    snap: SnapParams
-    detection: DetectionFilterParams
-    dialogue: DialogueParams
-    classes: MappingProxyType[str, ObjectClass]
-    groups: MappingProxyType[str, ObjectGroup]
-    areas: MappingProxyType[str, PlaceArea]
-    objects: tuple[WorldObject, ...]
-    vocabulary: Vocabulary
-    feedback: MappingProxyType[str, str]
-    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
-
-    @staticmethod
-    def load(path: str | Path) -> CellConfig:
-        """Read and validate a cell file.
-
-        Raises:
-            ConfigError: naming the file, the key and what was expected.
-        """
-        return _parse(load_yaml(path))
-
-    def phrase(self, key: str, **fields: Any) -> str:
-        """A feedback phrase with its placeholders filled."""
-        return self.feedback[key].format(**fields)
+    @property
+    def source(self) -> str: ...
+    @property
+    def vocabulary(self) -> Vocabulary: ...
+    @property
+    def classes(self) -> Mapping[str, ObjectClass]: ...
+    @property
+    def groups(self) -> Mapping[str, ObjectGroup]: ...
+    @property
+    def areas(self) -> Mapping[str, PlaceArea]: ...
 
 
 def classes_of(classes: Mapping[str, ObjectClass], group: str) -> frozenset[str]:
@@ -244,54 +142,13 @@ def classes_of(classes: Mapping[str, ObjectClass], group: str) -> frozenset[str]
     return frozenset(c.id for c in classes.values() if group in c.groups)
 
 
-# -- parsing ---------------------------------------------------------------------------------
-def _parse(top: Section) -> CellConfig:
-    name = top.text("name", "cell")
-    board = _board(top.section("board"))
-    camera = _camera(top.section("camera"))
-    robot = _robot(top.section("robot"))
-    operator = _operator(top.section("operator"))
-    gesture = RefineryParams.from_section(top.section("gesture", {}))
-    groups = _unique(top, "groups", [_group(s) for s in top.sections("groups", [])])
-    classes = _unique(top, "classes", [_class(s, groups) for s in top.sections("classes")])
-    areas = _unique(top, "areas", [_area(s, board) for s in top.sections("areas")])
-    snap = _snap(top.section("snap", {}))
-    detection = DetectionFilterParams.from_section(top.section("detection", {}), classes)
-    dialogue = _dialogue(top.section("dialogue", {}), board)
-    objects = tuple(_object(s, classes, board) for s in top.sections("objects", []))
-    _unique(top, "objects", list(objects))
-    vocabulary = _vocabulary(top.section("vocabulary"))
-    _check_spoken_names(top, classes, groups, areas, vocabulary)
-    feedback = _feedback(top.section("feedback"))
-    perception = PerceptionConfig.from_section(top.section("perception", {}), classes, Path(top.source).parent)
-    top.done()
-    return CellConfig(
-        top.source,
-        name,
-        board,
-        camera,
-        robot,
-        operator,
-        gesture,
-        snap,
-        detection,
-        dialogue,
-        MappingProxyType(classes),
-        MappingProxyType(groups),
-        MappingProxyType(areas),
-        objects,
-        vocabulary,
-        MappingProxyType(feedback),
-        perception,
-    )
-
-
-def _xy(s: Section, key: str, default: Any = ...) -> tuple[float, float]:
+# -- readers of the sections --------------------------------------------------------------
+def read_xy(s: Section, key: str, default: Any = ...) -> tuple[float, float]:
     v = s.numbers(key, 2) if default is ... else s.numbers(key, 2, default)
     return v[0], v[1]
 
 
-def _board(s: Section) -> Board:
+def read_board(s: Section) -> Board:
     size = s.numbers("size", 2, min=0.05)
     m = s.section("markers", {})
     ids = m.raw("ids", [100, 101, 102, 103])
@@ -326,7 +183,7 @@ def _transform(s: Section) -> RigidTransform:
     return t
 
 
-def _camera(s: Section) -> CameraMount:
+def read_camera(s: Section) -> CameraMount:
     frame = s.text("frame", "camera_color_optical_frame")
     intrinsics = CameraIntrinsics.from_section(s.section("intrinsics"))
     depth_scale = s.number("depth_scale", 0.001, min=0.0, exclusive_min=True)
@@ -341,14 +198,14 @@ def _camera(s: Section) -> CameraMount:
     return CameraMount(frame, intrinsics, depth_scale, workplane_from_camera)
 
 
-def _robot(s: Section) -> RobotMount:
+def read_robot(s: Section) -> RobotMount:
     mount = RobotMount(s.text("base_frame", "panda_link0"), _transform(s.section("workplane_in_base")))
     s.done()
     return mount
 
 
-def _operator(s: Section) -> OperatorBody:
-    position = _xy(s, "position")
+def read_operator(s: Section) -> OperatorBody:
+    position = read_xy(s, "position")
     body = OperatorBody(
         position,
         s.number("shoulder_height", min=0.1, max=2.0),
@@ -360,47 +217,6 @@ def _operator(s: Section) -> OperatorBody:
     )
     s.done()
     return body
-
-
-def _snap(s: Section) -> SnapParams:
-    servers_section = s.section("servers", {})
-    servers = {}
-    for target, known in SNAP_STRATEGIES.items():
-        names = tuple(servers_section.texts(target, list(known)))
-        for name in names:
-            if name not in known:
-                raise servers_section.error(target, f"strategies among {', '.join(known)}", name)
-        if not names or len(set(names)) != len(names):
-            raise servers_section.error(target, "at least one strategy, none twice", list(names))
-        servers[target] = names
-    servers_section.done()
-    params = SnapParams(
-        s.integer("samples", 15, min=1, max=1000),
-        s.number("radius", 0.05, min=0.0, exclusive_min=True),
-        s.number("max_object_distance", 0.10, min=0.0, exclusive_min=True),
-        s.text("arm", "both", choices=("right", "left", "both")),
-        s.number("timeout", 20.0, min=0.0, exclusive_min=True),
-        s.text("policy", "first_valid", choices=SNAP_POLICIES),
-        s.number("window", 0.5, min=0.0),
-        MappingProxyType(servers),
-    )
-    s.done()
-    return params
-
-
-def _dialogue(s: Section, board: Board) -> DialogueParams:
-    place = _xy(s, "default_place", [0.4, 0.5])
-    if not (0 <= place[0] <= board.size[0] and 0 <= place[1] <= board.size[1]):
-        raise s.error("default_place", f"a point on the {board.size[0]} x {board.size[1]} m board", list(place))
-    params = DialogueParams(
-        s.text("prompt", "list_objects", choices=("list_objects", "point")),
-        s.boolean("confirm", False),
-        s.number("confirm_timeout", 10.0, min=0.0, exclusive_min=True),
-        place,
-        s.number("tick_hz", 10.0, min=1.0, max=100.0),
-    )
-    s.done()
-    return params
 
 
 def _ident(s: Section, key: str = "id") -> str:
@@ -417,13 +233,13 @@ def _names(s: Section) -> tuple[str, ...]:
     return names
 
 
-def _group(s: Section) -> ObjectGroup:
+def read_group(s: Section) -> ObjectGroup:
     g = ObjectGroup(_ident(s), _names(s))
     s.done()
     return g
 
 
-def _class(s: Section, groups: dict[str, ObjectGroup]) -> ObjectClass:
+def read_class(s: Section, groups: dict[str, ObjectGroup]) -> ObjectClass:
     cid = _ident(s)
     member_of = tuple(s.texts("groups", []))
     for g in member_of:
@@ -441,8 +257,8 @@ def _class(s: Section, groups: dict[str, ObjectGroup]) -> ObjectClass:
     return c
 
 
-def _area(s: Section, board: Board) -> PlaceArea:
-    a = PlaceArea(_ident(s), _names(s), _xy(s, "center"), _xy(s, "size"))
+def read_area(s: Section, board: Board) -> PlaceArea:
+    a = PlaceArea(_ident(s), _names(s), read_xy(s, "center"), read_xy(s, "size"))
     if min(a.size) <= 0:
         raise s.error("size", "a positive [width, depth] in metres", list(a.size))
     if not (0 <= a.center[0] <= board.size[0] and 0 <= a.center[1] <= board.size[1]):
@@ -451,19 +267,7 @@ def _area(s: Section, board: Board) -> PlaceArea:
     return a
 
 
-def _object(s: Section, classes: dict[str, ObjectClass], board: Board) -> WorldObject:
-    oid = s.text("id")
-    cls = s.text("class")
-    if cls not in classes:
-        raise s.error("class", f"a class id defined under 'classes' ({', '.join(classes)})", cls)
-    at = _xy(s, "at")
-    if not (0 <= at[0] <= board.size[0] and 0 <= at[1] <= board.size[1]):
-        raise s.error("at", f"a point on the {board.size[0]} x {board.size[1]} m board", list(at))
-    s.done()
-    return WorldObject(oid, cls, at)
-
-
-def _unique(top: Section, key: str, items: list[Any]) -> dict[str, Any]:
+def unique(top: Section, key: str, items: list[Any]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for i, item in enumerate(items):
         if item.id in out:
@@ -479,7 +283,7 @@ def _phrases(s: Section, key: str) -> tuple[str, ...]:
     return phrases
 
 
-def _vocabulary(s: Section) -> Vocabulary:
+def read_vocabulary(s: Section) -> Vocabulary:
     c = s.section("commands")
     commands = {cmd: _phrases(c, cmd) for cmd in COMMANDS}
     c.done()
@@ -493,7 +297,7 @@ def _vocabulary(s: Section) -> Vocabulary:
     return v
 
 
-def _check_spoken_names(
+def check_spoken_names(
     top: Section,
     classes: dict[str, ObjectClass],
     groups: dict[str, ObjectGroup],
@@ -513,20 +317,3 @@ def _check_spoken_names(
             if phrase in meaning and meaning[phrase] != key:
                 raise ConfigError(top.source, key, f"phrases not already used by {meaning[phrase]}", phrase)
             meaning[phrase] = key
-
-
-def _feedback(s: Section) -> dict[str, str]:
-    out = {}
-    for key, allowed in FEEDBACK_FIELDS.items():
-        text = s.text(key, FEEDBACK_DEFAULTS[key]) if key in FEEDBACK_DEFAULTS else s.text(key)
-        try:
-            used = {f for _, f, _, _ in string.Formatter().parse(text) if f is not None}
-        except ValueError as exc:
-            raise s.error(key, f"a phrase with valid {{placeholders}} ({exc})", text) from exc
-        bad = sorted(used - allowed)
-        if bad:
-            allowed_txt = ", ".join("{" + a + "}" for a in sorted(allowed)) or "no placeholders"
-            raise s.error(key, f"a phrase using only {allowed_txt}", text)
-        out[key] = text
-    s.done()
-    return out

@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from modalities.cell import CellConfig
+from modalities.cell import CellVocabulary
 
 _WORD = re.compile(r"[a-z0-9']+")
 
@@ -49,7 +49,7 @@ class Utterance:
 class UtteranceParser:
     """Parses transcripts with one cell's vocabulary, class, group and area names."""
 
-    def __init__(self, cell: CellConfig) -> None:
+    def __init__(self, cell: CellVocabulary) -> None:
         table: dict[tuple[str, ...], tuple[str, str]] = {}
         v = cell.vocabulary
         for command, phrases in v.commands.items():

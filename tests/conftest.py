@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from app.cell import CellConfig
 from app.sim.camera import SimulatedCamera
-from modalities.cell import CellConfig
 from modalities.workplane import Workplane
 
 ROOT = Path(__file__).resolve().parent.parent

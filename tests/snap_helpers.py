@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from modalities.cell import CellConfig
+from app.cell import CellConfig
 from modalities.detection import Detection, DetectionFilter
 from modalities.refinery import GesturePoint
 from skills.clock import ManualClock

@@ -2,7 +2,7 @@ import re
 
 import pytest
 
-from modalities.cell import CellConfig
+from app.cell import CellConfig
 from modalities.schema import ConfigError
 
 from .conftest import CELL_PATH

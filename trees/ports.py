@@ -4,15 +4,40 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any, Protocol
 
-from modalities.cell import CellConfig
+from modalities.cell import ObjectClass, ObjectGroup, PlaceArea, RobotMount
+from modalities.refinery import RefineryParams
 from modalities.speech import UtteranceQueue
 from skills.clock import Clock
 from skills.events import EventLog
 from skills.robot import RobotPort
 from skills.snap.inputs import SnapInputs
+from skills.snap.params import SnapParams
 from skills.snap.server import SnapServerPort
 from skills.speaker import Speaker
+from trees.settings import DialogueParams
+
+
+class TreeCell(Protocol):
+    """What the decision layer reads of a cell: its catalogue, dialogue, phrases, snap
+    dispatch, the gesture points' freshness and the robot's mount."""
+
+    @property
+    def classes(self) -> Mapping[str, ObjectClass]: ...
+    @property
+    def groups(self) -> Mapping[str, ObjectGroup]: ...
+    @property
+    def areas(self) -> Mapping[str, PlaceArea]: ...
+    @property
+    def dialogue(self) -> DialogueParams: ...
+    @property
+    def snap(self) -> SnapParams: ...
+    @property
+    def gesture(self) -> RefineryParams: ...
+    @property
+    def robot(self) -> RobotMount: ...
+    def phrase(self, key: str, **fields: Any) -> str: ...
 
 
 @dataclass
@@ -23,7 +48,7 @@ class CellPorts:
     the cell's (``cell``): one source for each fact.
     """
 
-    cell: CellConfig
+    cell: TreeCell
     clock: Clock
     events: EventLog
     utterances: UtteranceQueue

@@ -25,7 +25,6 @@ from py_trees.behaviour import Behaviour
 from py_trees.common import ComparisonExpression
 from py_trees.composites import Selector, Sequence
 
-from modalities.cell import CellConfig
 from skills.clock import Clock
 from skills.snap.goal import TargetType
 from trees.dialogue import (
@@ -40,6 +39,7 @@ from trees.dialogue import (
     object_name,  # fmt: skip
 )
 from trees.inputs import GatherInputs, IsHolding, ObjectsSeen
+from trees.ports import TreeCell
 from trees.robot_skills import RobotSkill
 from trees.selection import (
     CheckGraspable,
@@ -53,7 +53,7 @@ from trees.snap import create_snap_selection
 from trees.task import AcceptCommand, CommandIs, EndTask, StopEverything, StopRequested
 
 
-def create_root(cell: CellConfig, clock: Clock | None = None) -> Behaviour:
+def create_root(cell: TreeCell, clock: Clock | None = None) -> Behaviour:
     """The decision layer for ``cell``; ``clock`` serves the snap policy's time window."""
     priorities = Selector(
         "Priorities",
@@ -91,7 +91,7 @@ def flow(command: str, body: Behaviour) -> Behaviour:
     )
 
 
-def selection(cell: CellConfig, clock: Clock | None, target: TargetType, into: str) -> Behaviour:
+def selection(cell: TreeCell, clock: Clock | None, target: TargetType, into: str) -> Behaviour:
     """Ask the snap servers for ``target`` in parallel and keep the answer in ``/task/<into>``
     (then, with ``dialogue.confirm``, ask for a yes)."""
     snap = cell.snap
@@ -106,7 +106,7 @@ def selection(cell: CellConfig, clock: Clock | None, target: TargetType, into: s
     return Sequence(f"Select {target.value}", memory=True, children=steps)
 
 
-def choose_object(cell: CellConfig, clock: Clock | None) -> Behaviour:
+def choose_object(cell: TreeCell, clock: Clock | None) -> Behaviour:
     """Something seen, a prompt, the selection, and only a class the robot may grasp."""
     return Sequence(
         "Choose object",
@@ -135,7 +135,7 @@ def hands_free() -> Behaviour:
     )
 
 
-def pick(cell: CellConfig, clock: Clock | None, name: str = "Pick object") -> Behaviour:
+def pick(cell: TreeCell, clock: Clock | None, name: str = "Pick object") -> Behaviour:
     """Hands free, choose the object, pick it."""
     return Sequence(
         name,
@@ -150,7 +150,7 @@ def pick(cell: CellConfig, clock: Clock | None, name: str = "Pick object") -> Be
     )
 
 
-def place(cell: CellConfig, clock: Clock | None) -> Behaviour:
+def place(cell: TreeCell, clock: Clock | None) -> Behaviour:
     """Pick first when nothing is held (and say so), select the area, place on a free spot."""
     holding = Selector(
         "Holding something",
@@ -177,7 +177,7 @@ def place(cell: CellConfig, clock: Clock | None) -> Behaviour:
     )
 
 
-def give(cell: CellConfig, clock: Clock | None) -> Behaviour:
+def give(cell: TreeCell, clock: Clock | None) -> Behaviour:
     """Hand over the held object, or choose one and hand it over (fetching it is part of the
     skill). Which of the two is decided once, when the give starts: a failure in one does not
     fall through to the other."""

@@ -19,9 +19,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from app.cell import CellConfig
 from modalities.asr import SAMPLE_RATE, Recogniser
 from modalities.asr.audio import read_wav
-from modalities.cell import CellConfig
 from modalities.speech import Utterance, UtteranceParser
 
 VOICES = ("en-us", "en-gb", "en-gb-x-rp")

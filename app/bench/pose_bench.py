@@ -17,8 +17,8 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from app.cell import CellConfig
 from app.sim.camera import SimulatedCamera
-from modalities.cell import CellConfig
 from modalities.keypoints import Pose2D
 from modalities.pose.blazepose import BlazePose
 from modalities.refinery import GesturingRefinery

@@ -21,9 +21,9 @@ from typing import Any
 import numpy as np
 
 from app.bench.reference_refinery import ReferenceRefinery
+from app.cell import CellConfig
 from app.sim.camera import SimulatedCamera
 from app.sim.operator import skeleton
-from modalities.cell import CellConfig
 from modalities.geometry.depth import DepthImage
 from modalities.keypoints import Pose2D, layout
 from modalities.refinery import GesturingRefinery

@@ -7,8 +7,8 @@ import sys
 from collections.abc import Callable
 
 from app.bench import refinery_bench
+from app.cell import CellConfig
 from app.cli import print_json
-from modalities.cell import CellConfig
 
 
 def main(args: argparse.Namespace) -> int:

@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 import py_trees
 
+from app.cell import CellConfig
 from app.cli.errors import InputError
 from app.cli.images import write_image
 from app.cli.narration import print_event
@@ -30,7 +31,6 @@ from app.sim.camera import SimulatedCamera
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.operator import PointingError
 from modalities.calibration import corners_from_aruco
-from modalities.cell import CellConfig
 from modalities.workplane import CORNER_NAMES, Workplane
 from skills.events import Event
 from skills.speaker import ConsoleVoice, EspeakVoice, Voice

@@ -11,11 +11,11 @@ from typing import Any
 
 import numpy as np
 
+from app.cell import CellConfig
 from app.cli import print_json
 from app.evaluation import protocols
 from app.evaluation.layouts import P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM, p3_tiles
 from app.sim.operator import PointingError
-from modalities.cell import CellConfig
 
 
 class ProgressBar:

@@ -7,9 +7,9 @@ import argparse
 import json
 import sys
 
+from app.cell import CellConfig
 from modalities.asr.audio import read_wav
 from modalities.asr.sphinx import SphinxRecogniser
-from modalities.cell import CellConfig
 from modalities.speech import UtteranceParser
 
 

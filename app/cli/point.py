@@ -5,9 +5,9 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from app.cell import CellConfig
 from app.cli import print_json
 from app.cli.images import read_depth
-from modalities.cell import CellConfig
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.keypoints import read_openpose_json
 from modalities.refinery import ARMS, ArmSample, GesturingRefinery

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from app.cell import CellConfig
 from app.cli.errors import InputError
 from app.cli.narration import print_event
 from app.runtime.cameras import open_camera
@@ -30,7 +31,6 @@ from app.sim.cell import Point, Say, SimulatedCell, SimulatedOperator
 from app.sim.operator import PointingError
 from app.sim.robot import SimulatedRobot
 from app.sim.world import SimObject, World
-from modalities.cell import CellConfig
 from modalities.detection import DetectionFilter
 from modalities.detectors.localisation import ObjectLocaliser
 from modalities.detectors.yolo import YoloConfig

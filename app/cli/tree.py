@@ -10,8 +10,8 @@ from pathlib import Path
 
 import py_trees
 
+from app.cell import CellConfig
 from app.cli.errors import InputError
-from modalities.cell import CellConfig
 from skills.clock import ManualClock
 from trees.root import create_root
 

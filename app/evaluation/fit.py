@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
+from app.cell import CellConfig
 from app.evaluation import paper
 from app.evaluation.layouts import P1_TARGETS, p2_bolts, p3_tiles
 from app.sim.operator import PointingError
-from modalities.cell import CellConfig
 
 NOISE_M = 0.008  # per frame; the buffer of 5 brings it to about 0.4 cm, the paper's spread ~0.5
 

@@ -9,10 +9,10 @@ from collections.abc import Callable
 
 import numpy as np
 
+from app.cell import CellConfig
 from app.runtime.perception import PerceptionPipeline
 from app.sim.camera import SimulatedCamera
 from app.sim.operator import PointingError, skeleton
-from modalities.cell import CellConfig
 from modalities.detection import DetectionFilter
 from modalities.keypoints import layout
 from modalities.refinery import GesturePoint

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from app.cell import CellConfig
 from app.evaluation.layouts import P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM, p2_bolts, p3_tiles
 from app.evaluation.pointer import Pointer
 from app.sim.camera import SimulatedCamera
@@ -19,7 +20,7 @@ from app.sim.operator import PointingError
 from app.sim.robot import Faults
 from app.sim.scenario import load_scenario, run
 from modalities.calibration import corners_from_aruco, corners_from_pixels
-from modalities.cell import CellConfig, PlaceArea
+from modalities.cell import PlaceArea
 from modalities.detection import Detection
 from modalities.refinery import GesturePoint
 from modalities.workplane import Workplane

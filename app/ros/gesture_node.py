@@ -26,6 +26,7 @@ from pointing_cell_msgs.msg import OpenDRPose2D, PersonPointerArray
 from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import Marker
 
+from app.cell import CellConfig
 from app.ros.convert import (
     WORKPLANE_FRAME,
     image_array,
@@ -39,7 +40,6 @@ from app.ros.convert import (
 from app.ros.nodes import PEOPLE
 from app.runtime.perception import PerceptionPipeline
 from app.runtime.projection import draw_projection
-from modalities.cell import CellConfig
 from modalities.geometry.depth import DepthImage
 from modalities.keypoints import Pose2D
 from modalities.workplane import Workplane

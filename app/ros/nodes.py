@@ -27,6 +27,7 @@ from geometry_msgs.msg import PointStamped
 from pointing_cell_msgs.msg import DetectionArray, PersonPointerArray
 from std_msgs.msg import String
 
+from app.cell import CellConfig
 from app.ros.convert import WORKPLANE_FRAME, detections, detections_msg, gesture_point, people_msg, point_stamped
 from app.ros.robot_client import ActionRobot
 from app.ros.robot_server import RobotActionServers
@@ -34,7 +35,6 @@ from app.ros.snap_actions import ActionSnapServer, SnapActionServers
 from app.runtime.decision import build_decision_layer, snapshot
 from app.runtime.hearing import Hearing
 from app.runtime.tick import TickLoop
-from modalities.cell import CellConfig
 from modalities.detection import DetectionFilter
 from modalities.speech import UtteranceQueue
 from skills.events import Event, EventLog

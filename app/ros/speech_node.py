@@ -6,8 +6,8 @@ from __future__ import annotations
 import rospy
 from std_msgs.msg import String
 
+from app.cell import CellConfig
 from modalities.asr.sphinx import SphinxRecogniser
-from modalities.cell import CellConfig
 
 
 def run(cell: CellConfig, wavs: list[str] | None, gap_s: float = 4.0) -> None:

@@ -17,7 +17,7 @@ from typing import Any
 import py_trees
 from py_trees.behaviour import Behaviour
 
-from modalities.cell import CellConfig
+from app.cell import CellConfig
 from trees.base import init_blackboard
 from trees.ports import CellPorts
 from trees.root import create_root

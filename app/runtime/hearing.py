@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from modalities.cell import CellConfig
+from app.cell import CellConfig
 from modalities.speech import UtteranceParser, UtteranceQueue
 from skills.clock import Clock
 from skills.events import EventLog

@@ -16,8 +16,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from app.cell import CellConfig
 from modalities.cameras import Camera
-from modalities.cell import CellConfig
 from modalities.detection import Detection
 from modalities.detectors import ObjectDetector
 from modalities.detectors.localisation import ObjectLocaliser

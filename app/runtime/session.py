@@ -14,11 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 import py_trees
 
+from app.cell import CellConfig
 from app.runtime.decision import build_decision_layer
 from app.sim.cell import SimulatedCell, SimulatedOperator
 from app.sim.detector import DetectorErrors
 from app.sim.robot import Faults
-from modalities.cell import CellConfig
 from modalities.workplane import Workplane
 from skills.clock import ManualClock
 from skills.events import EventLog

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from app.cell import CellConfig
 from app.runtime.hearing import Hearing
 from app.runtime.perception import PerceptionPipeline
 from app.sim.camera import SimulatedCamera
@@ -26,7 +27,6 @@ from app.sim.detector import DetectorErrors, SimulatedDetector
 from app.sim.operator import FloatArray, PointingError, skeleton
 from app.sim.robot import Faults, SimulatedRobot
 from app.sim.world import World
-from modalities.cell import CellConfig
 from modalities.detection import DetectionFilter
 from modalities.keypoints import Pose2D, layout
 from modalities.refinery import GesturingRefinery

@@ -20,13 +20,15 @@ from typing import Any
 import numpy as np
 import py_trees
 
+from app.cell import CellConfig
 from app.runtime.decision import snapshot
 from app.runtime.session import SimulatedSession, simulated_session
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.detector import DetectorErrors
 from app.sim.operator import PointingError
 from app.sim.robot import Faults
-from modalities.cell import CellConfig, PlaceArea, WorldObject
+from app.sim.world import WorldObject, read_object
+from modalities.cell import PlaceArea
 from modalities.schema import Section, load_yaml
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -130,11 +132,7 @@ def _world(top: Section, cell: CellConfig) -> CellConfig:
 
 
 def _object(s: Section, cell: CellConfig) -> WorldObject:
-    oid, cls, at = s.text("id"), s.text("class"), s.numbers("at", 2)
-    if cls not in cell.classes:
-        raise s.error("class", f"a class of the cell ({', '.join(cell.classes)})", cls)
-    s.done()
-    return WorldObject(oid, cls, (at[0], at[1]))
+    return read_object(s, cell.classes, cell.board.size)
 
 
 def _script(top: Section, cell: CellConfig) -> list[Say | Point]:

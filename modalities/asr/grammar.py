@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import re
 
-from modalities.cell import CellConfig
+from modalities.cell import CellVocabulary
 
 _WORD = re.compile(r"[a-z']+")
 
@@ -25,7 +25,7 @@ def _clean(phrase: str) -> str:
     return " ".join(_WORD.findall(phrase.lower()))
 
 
-def phrases(cell: CellConfig) -> dict[str, set[str]]:
+def phrases(cell: CellVocabulary) -> dict[str, set[str]]:
     """The cell's phrases by rule: command (``motion``: pick, place and give, which take an
     object; ``bare``: stop and repeat, which do not), thing (classes, plurals, groups, areas),
     answer, filler."""
@@ -46,7 +46,7 @@ def phrases(cell: CellConfig) -> dict[str, set[str]]:
     }
 
 
-def words(cell: CellConfig) -> set[str]:
+def words(cell: CellVocabulary) -> set[str]:
     """Every word the grammar uses (each must have a pronunciation)."""
     return {w for ps in phrases(cell).values() for p in ps for w in p.split()}
 
@@ -68,7 +68,7 @@ def _role(fillers: set[str], role: tuple[str, ...], name: str) -> tuple[str, str
     return (f"<{name}> = {_alternatives(words)};", f"[<{name}>]") if words else ("", "")
 
 
-def jsgf(cell: CellConfig) -> str:
+def jsgf(cell: CellVocabulary) -> str:
     """The grammar: an optional lead ("could you"), then pick, place or give with an optional object
     (a pronoun, a preposition, an article and one other filler, each optional and in this
     order, then a thing: "put it in the left area"), a thing alone (answering "which one?"),

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from modalities.asr import Transcript
 from modalities.asr.audio import speech_segment
 from modalities.asr.grammar import SILENCE, jsgf, words
-from modalities.cell import CellConfig
+from modalities.cell import CellVocabulary
 
 
 class RecogniserError(RuntimeError):
@@ -69,7 +69,7 @@ class SphinxRecogniser:
             pronunciation in the dictionary (named, so that it can be respelled).
     """
 
-    def __init__(self, cell: CellConfig, params: SphinxParams | None = None) -> None:
+    def __init__(self, cell: CellVocabulary, params: SphinxParams | None = None) -> None:
         from pocketsphinx import Decoder
 
         self.params = p = params or SphinxParams()

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
-from modalities.cell import CellConfig
+from collections.abc import Mapping
+from typing import Protocol
+
+from modalities.cell import ObjectClass, ObjectGroup, PlaceArea, RobotMount
 from skills.clock import Clock
 from skills.snap.gesture import GestureToArea, GestureToObject
 from skills.snap.inputs import SnapInputs
+from skills.snap.params import SnapParams
 from skills.snap.server import SnapServer
 from skills.snap.speech import SpeechToArea, SpeechToObject
 from skills.snap.strategy import SnapContext, SnapStrategy
@@ -15,7 +19,22 @@ STRATEGIES: dict[str, type[SnapStrategy]] = {
 }
 
 
-def create_servers(cell: CellConfig, inputs: SnapInputs, clock: Clock) -> dict[str, SnapServer]:
+class SnapCell(Protocol):
+    """What the snap servers read of a cell."""
+
+    @property
+    def snap(self) -> SnapParams: ...
+    @property
+    def classes(self) -> Mapping[str, ObjectClass]: ...
+    @property
+    def groups(self) -> Mapping[str, ObjectGroup]: ...
+    @property
+    def areas(self) -> Mapping[str, PlaceArea]: ...
+    @property
+    def robot(self) -> RobotMount: ...
+
+
+def create_servers(cell: SnapCell, inputs: SnapInputs, clock: Clock) -> dict[str, SnapServer]:
     """One server per strategy named in the cell's ``snap.servers``, all on ``inputs``."""
     context = SnapContext(inputs, cell.snap, cell.classes, cell.groups, cell.areas, cell.robot.base_from_workplane)
     names = dict.fromkeys(n for names in cell.snap.servers.values() for n in names)

@@ -9,11 +9,12 @@ from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from modalities.cell import ObjectClass, ObjectGroup, PlaceArea, SnapParams, classes_of
+from modalities.cell import ObjectClass, ObjectGroup, PlaceArea, classes_of
 from modalities.geometry.transform import RigidTransform
 from modalities.refinery import ARMS
 from skills.snap.goal import SnapFailure, SnapFeedback, SnapGoal, SnapResult
 from skills.snap.inputs import SnapInputs
+from skills.snap.params import SnapParams
 
 Vec3 = tuple[float, float, float]
 

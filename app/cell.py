@@ -1,0 +1,122 @@
+"""The cell file, assembled at the edge: each section is read by the layer that owns it.
+
+``CellConfig.load`` reads ``config/cell.yaml`` (or a user's file) and validates all of it;
+any problem is a :class:`~modalities.schema.ConfigError` naming the file, the key and what was
+expected. The file's format is documented in ``docs/cell-file.md``.
+
+===============  =====================================================================
+section          read by
+===============  =====================================================================
+board, camera,   :mod:`modalities.cell` (the cell as sensing sees it; ``operator`` also
+robot, operator  holds the operator policy, :mod:`modalities.operator`)
+gesture          :class:`modalities.refinery.RefineryParams`
+detection        :class:`modalities.detection.DetectionFilterParams`
+perception       :class:`modalities.perception.PerceptionConfig`
+groups, classes, :mod:`modalities.cell` (one phrase never means two things)
+areas, vocabulary
+snap             :class:`skills.snap.params.SnapParams`
+dialogue,        :mod:`trees.settings`
+feedback
+objects          :mod:`app.sim.world` (what lies on the board in the simulated cell)
+===============  =====================================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from app.sim.world import WorldObject, read_object
+from modalities.cell import (
+    Board,
+    CameraMount,
+    ObjectClass,
+    ObjectGroup,
+    OperatorBody,
+    PlaceArea,
+    RobotMount,
+    Vocabulary,
+    check_spoken_names,
+    read_area,
+    read_board,
+    read_camera,
+    read_class,
+    read_group,
+    read_operator,
+    read_robot,
+    read_vocabulary,
+    unique,
+)
+from modalities.detection import DetectionFilterParams
+from modalities.perception import PerceptionConfig
+from modalities.refinery import RefineryParams
+from modalities.schema import Section, load_yaml
+from skills.snap.params import SnapParams
+from trees.settings import DialogueParams, read_feedback
+
+
+@dataclass(frozen=True)
+class CellConfig:
+    """The whole cell: what each layer reads of it (``modalities.cell.CellVocabulary``,
+    ``skills.snap.factory.SnapCell``, ``trees.ports.TreeCell``) and what the simulator and
+    the command line need besides."""
+
+    source: str
+    name: str
+    board: Board
+    camera: CameraMount
+    robot: RobotMount
+    operator: OperatorBody
+    gesture: RefineryParams
+    snap: SnapParams
+    detection: DetectionFilterParams
+    dialogue: DialogueParams
+    classes: MappingProxyType[str, ObjectClass]
+    groups: MappingProxyType[str, ObjectGroup]
+    areas: MappingProxyType[str, PlaceArea]
+    objects: tuple[WorldObject, ...]
+    vocabulary: Vocabulary
+    feedback: MappingProxyType[str, str]
+    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+
+    @staticmethod
+    def load(path: str | Path) -> CellConfig:
+        """Read and validate a cell file.
+
+        Raises:
+            ConfigError: naming the file, the key and what was expected.
+        """
+        return _assemble(load_yaml(path))
+
+    def phrase(self, key: str, **fields: Any) -> str:
+        """A feedback phrase with its placeholders filled."""
+        return self.feedback[key].format(**fields)
+
+
+def _assemble(top: Section) -> CellConfig:
+    name = top.text("name", "cell")
+    board = read_board(top.section("board"))
+    camera = read_camera(top.section("camera"))
+    robot = read_robot(top.section("robot"))
+    operator = read_operator(top.section("operator"))
+    gesture = RefineryParams.from_section(top.section("gesture", {}))
+    groups = unique(top, "groups", [read_group(s) for s in top.sections("groups", [])])
+    classes = unique(top, "classes", [read_class(s, groups) for s in top.sections("classes")])
+    areas = unique(top, "areas", [read_area(s, board) for s in top.sections("areas")])
+    snap = SnapParams.from_section(top.section("snap", {}))
+    detection = DetectionFilterParams.from_section(top.section("detection", {}), classes)
+    dialogue = DialogueParams.from_section(top.section("dialogue", {}), board.size)
+    objects = tuple(read_object(s, classes, board.size) for s in top.sections("objects", []))
+    unique(top, "objects", list(objects))
+    vocabulary = read_vocabulary(top.section("vocabulary"))
+    check_spoken_names(top, classes, groups, areas, vocabulary)
+    feedback = read_feedback(top.section("feedback"))
+    perception = PerceptionConfig.from_section(top.section("perception", {}), classes, Path(top.source).parent)
+    top.done()
+    return CellConfig(
+        top.source, name, board, camera, robot, operator, gesture, snap, detection, dialogue,
+        MappingProxyType(classes), MappingProxyType(groups), MappingProxyType(areas), objects, vocabulary,
+        MappingProxyType(feedback), perception,
+    )  # fmt: skip

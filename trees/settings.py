@@ -1,0 +1,89 @@
+"""``dialogue:`` and ``feedback:`` in the cell file: how the decision layer talks (this
+layer's settings, read and validated here)."""
+
+from __future__ import annotations
+
+import string
+from dataclasses import dataclass
+
+from modalities.schema import Section
+
+# Feedback phrase keys and the placeholders each may use.
+FEEDBACK_FIELDS: dict[str, frozenset[str]] = {
+    "stopped": frozenset(),
+    "no_object_seen": frozenset(),
+    "point_at_object": frozenset(),
+    "i_see": frozenset({"objects"}),
+    "point_at_area": frozenset(),
+    "snapped_object": frozenset({"object"}),
+    "snapped_group": frozenset({"group"}),
+    "snapped_area": frozenset({"area"}),
+    "confirm": frozenset(),
+    "picking": frozenset({"object"}),
+    "picked": frozenset({"object"}),
+    "placing": frozenset({"object", "area"}),
+    "placed": frozenset({"object", "area"}),
+    "giving": frozenset({"object"}),
+    "given": frozenset({"object"}),
+    "holding_already": frozenset({"object"}),
+    "nothing_held": frozenset(),
+    "failed": frozenset({"reason"}),
+    "not_understood": frozenset({"text"}),
+    "queued": frozenset({"command", "current"}),
+    "nothing_to_repeat": frozenset(),
+    "cannot_grasp": frozenset({"object"}),
+}
+# Phrases a cell file may leave out (added after cell files were written): their default.
+FEEDBACK_DEFAULTS = {"cannot_grasp": "I cannot pick the {object}."}
+
+
+@dataclass(frozen=True)
+class DialogueParams:
+    """Attributes:
+    prompt: ``list_objects`` ("I see: A, B and C. Which item...") or ``point``.
+    confirm: ask "Confirm?" after a selection and wait for yes or no.
+    confirm_timeout_s: no answer by then counts as no.
+    default_place: where a held object goes when a pick needs the hand free (board x, y).
+    tick_hz: how often the tree ticks.
+    """
+
+    prompt: str = "list_objects"
+    confirm: bool = False
+    confirm_timeout_s: float = 10.0
+    default_place: tuple[float, float] = (0.4, 0.5)
+    tick_hz: float = 10.0
+
+    @staticmethod
+    def from_section(s: Section, board_size: tuple[float, float]) -> DialogueParams:
+        """Raises: ConfigError naming the file and the key (``default_place`` must lie on
+        the board)."""
+        x, y = s.numbers("default_place", 2, [0.4, 0.5])
+        if not (0 <= x <= board_size[0] and 0 <= y <= board_size[1]):
+            raise s.error("default_place", f"a point on the {board_size[0]} x {board_size[1]} m board", [x, y])
+        params = DialogueParams(
+            s.text("prompt", "list_objects", choices=("list_objects", "point")),
+            s.boolean("confirm", False),
+            s.number("confirm_timeout", 10.0, min=0.0, exclusive_min=True),
+            (x, y),
+            s.number("tick_hz", 10.0, min=1.0, max=100.0),
+        )
+        s.done()
+        return params
+
+
+def read_feedback(s: Section) -> dict[str, str]:
+    """The phrases of ``feedback:``, each using only its own placeholders."""
+    out = {}
+    for key, allowed in FEEDBACK_FIELDS.items():
+        text = s.text(key, FEEDBACK_DEFAULTS[key]) if key in FEEDBACK_DEFAULTS else s.text(key)
+        try:
+            used = {f for _, f, _, _ in string.Formatter().parse(text) if f is not None}
+        except ValueError as exc:
+            raise s.error(key, f"a phrase with valid {{placeholders}} ({exc})", text) from exc
+        bad = sorted(used - allowed)
+        if bad:
+            allowed_txt = ", ".join("{" + a + "}" for a in sorted(allowed)) or "no placeholders"
+            raise s.error(key, f"a phrase using only {allowed_txt}", text)
+        out[key] = text
+    s.done()
+    return out
