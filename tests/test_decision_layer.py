@@ -122,3 +122,35 @@ def test_the_decision_tree_ticks_as_py_trees_does():
         seen.append(a)
     assert seen[0][0][1] is Status.RUNNING and seen[1][0][1] is Status.SUCCESS
     assert ours.count == theirs.count == 3
+
+
+def test_the_answer_timeout_tick_by_tick(cell):
+    from modalities.speech import Utterance
+    from trees.dialogue import WaitForAnswer
+
+    s = session(cell, [])  # its ports and blackboard
+    bb = py_trees.blackboard.Client(name="test")
+    for key in ("/inputs/utterance", "/task/failure"):
+        bb.register_key(key=key, access=py_trees.common.Access.WRITE)
+    timeout = cell.dialogue.confirm_timeout_s
+    wait = WaitForAnswer("Yes or no?")
+    wait.setup(ports=s.ports)
+    statuses = []
+    for tick in range(int(timeout) + 2):  # one tick a second, nothing said
+        bb.set("/inputs/utterance", None)
+        wait.tick_once()
+        statuses.append(wait.status)
+        assert wait.feedback_message, f"tick {tick}"
+        s.clock.advance(1.0)
+    assert statuses[: int(timeout)] == [Status.RUNNING] * int(timeout)
+    assert statuses[int(timeout)] is Status.FAILURE and "no answer" in bb.get("/task/failure")
+    wait.tick_once()  # started again: a new wait
+    assert wait.status is Status.RUNNING
+    bb.set("/inputs/utterance", Utterance("yes", answer="yes"))
+    wait.tick_once()
+    assert wait.status is Status.SUCCESS
+    bb.set("/inputs/utterance", None)
+    wait.tick_once()
+    bb.set("/inputs/utterance", Utterance("no", answer="no"))
+    wait.tick_once()
+    assert wait.status is Status.FAILURE and "not confirmed" in bb.get("/task/failure")

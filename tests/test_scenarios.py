@@ -1,4 +1,5 @@
-"""Every scenario of tests/scenarios passes; the runner keeps the DESIGN.md contract."""
+"""Every scenario of tests/scenarios and of the evaluation's protocols (the paper's T1-T3)
+passes; the runner keeps the scenario contract (docs/scenario-format.md)."""
 
 import json
 import subprocess
@@ -13,7 +14,8 @@ from modalities.schema import ConfigError
 
 from .conftest import ROOT
 
-SCENARIOS = sorted((ROOT / "tests" / "scenarios").glob("*.yaml"))
+PROTOCOLS = ROOT / "app" / "evaluation" / "protocols"
+SCENARIOS = sorted([*(ROOT / "tests" / "scenarios").glob("*.yaml"), *PROTOCOLS.glob("*.yaml")])
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
@@ -30,7 +32,7 @@ def test_the_paper_scenarios_are_all_there():
 
 
 def test_report_holds_the_contract_keys_and_is_deterministic():
-    scenario = load_scenario(ROOT / "tests/scenarios/t1_sort_right.yaml")
+    scenario = load_scenario(PROTOCOLS / "t1_sort_right.yaml")
     a, b = run(scenario), run(scenario)
     assert a == b
     assert {"passed", "events", "skills", "said", "final", "expectations"} <= set(a)

@@ -189,7 +189,7 @@ class FirstValidAnswer(py_trees.composites.Parallel):
             self.stop(Status.SUCCESS)
         elif all(c.status in (Status.SUCCESS, Status.FAILURE) for c in self.children):
             reasons = [c.failure.reason for c in self.children if isinstance(c, RequestSnap) and c.failure]
-            self.blackboard.set("/snap/failure", "; ".join(reasons) or "no answer")
+            self.blackboard.set("/snap/failure", "; ".join(dict.fromkeys(reasons)) or "no answer")  # each reason once
             self.feedback_message = self.blackboard.get("/snap/failure")
             self.stop(Status.FAILURE)
         else:

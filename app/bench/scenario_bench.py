@@ -9,9 +9,10 @@ from typing import Any
 from app.sim.scenario import load_scenario, run
 
 
-def run_all(folder: Path) -> dict[str, Any]:
-    """Each scenario once, after one untimed warm-up run (imports, the table's depth image)."""
-    paths = sorted(folder.glob("*.yaml"))
+def run_all(folders: list[Path]) -> dict[str, Any]:
+    """Each scenario of ``folders`` once, after one untimed warm-up run (imports, the table's
+    depth image)."""
+    paths = sorted((p for folder in folders for p in folder.glob("*.yaml")), key=lambda p: p.stem)
     if paths:
         run(load_scenario(paths[0]))
     rows = []

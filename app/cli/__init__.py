@@ -86,7 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
     point.set_defaults(run=_run("app.cli.point"))
 
     scenario = sub.add_parser("scenario", help="run a scenario file on the simulated cell (exit 0/1/2)")
-    scenario.add_argument("file", help="scenario YAML (see DESIGN.md)")
+    scenario.add_argument("file", help="scenario YAML (the format: docs/scenario-format.md)")
     scenario.add_argument("--json", action="store_true", help="print the JSON report")
     scenario.add_argument("--snapshots", action="store_true", help="print the tree whenever a decision changes")
     scenario.set_defaults(run=_run("app.cli.scenario"))
@@ -123,7 +123,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--speech", default="text", help="text, wav:FILE[,FILE...], mic[:DEVICE] or sim (default: %(default)s)"
     )
-    run.add_argument("--robot", choices=["sim"], default="sim", help="the robot (ROS: a later issue)")
+    run.add_argument(
+        "--robot",
+        choices=["sim"],
+        default="sim",
+        help="the robot: sim (a ROS cell drives its robot through python -m app ros decision)",
+    )
     run.add_argument("--voice", choices=["console", "espeak", "pyttsx3"], default="console")
     run.add_argument("--workplane", help="workplane YAML (needed with a real camera)")
     run.add_argument("--objects", help="real camera, instead of the cell's perception.objects: none, "
@@ -179,13 +184,14 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--quick", action="store_true", help="asr: two voices, one speed")
     bench.add_argument(
         "--folder",
-        default=str(ROOT / "tests" / "scenarios"),
-        help="scenarios: the folder of scenario files",
+        action="append",
+        help="scenarios: a folder of scenario files (repeat for several; default: tests/scenarios and the "
+        "evaluation's protocols, app/evaluation/protocols)",
     )
     bench.add_argument("--cell", default=str(DEFAULT_CELL))
     bench.add_argument("--frames", type=int, default=3000)
     bench.add_argument("--json", action="store_true", help="print JSON")
-    bench.set_defaults(run=_run("app.cli.bench"))
+    bench.set_defaults(run=_run("app.cli.bench"), folder=None)
     return parser
 
 

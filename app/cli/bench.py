@@ -9,6 +9,7 @@ from collections.abc import Callable
 from app.bench import refinery_bench
 from app.cell import CellConfig
 from app.cli import print_json
+from app.cli.errors import InputError
 
 
 def main(args: argparse.Namespace) -> int:
@@ -48,13 +49,19 @@ def scenarios(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from app.bench.scenario_bench import run_all
+    from app.cli import ROOT
 
-    folder = Path(args.folder)
-    result = run_all(folder)
+    default = [ROOT / "tests" / "scenarios", ROOT / "app" / "evaluation" / "protocols"]
+    folders = [Path(f) for f in args.folder] if args.folder else default
+    missing = [str(f) for f in folders if not f.is_dir()]
+    if missing:
+        raise InputError(f"--folder {', '.join(missing)}: no such folder")
+    result = run_all(folders)
     if args.json:
         print_json(result)
         return 0
-    print(f"scenarios of {folder}, simulated time vs wall time (goal: {result['goal_speedup']:.0f}x real time):")
+    where = ", ".join(map(str, folders))
+    print(f"scenarios of {where}, simulated time vs wall time (goal: {result['goal_speedup']:.0f}x real time):")
     for r in result["scenarios"]:
         status = "passed" if r["passed"] else "FAILED"
         print(

@@ -31,6 +31,7 @@ from skills.snap.strategy import SnapContext
 
 Progress = Callable[[str], None]
 ROOT = Path(__file__).resolve().parent.parent.parent
+PROTOCOLS = Path(__file__).resolve().parent / "protocols"  # the paper's T1-T3 as scenario files
 
 
 def workplanes(cell: CellConfig, rng: np.random.Generator) -> dict[str, Workplane]:
@@ -206,7 +207,7 @@ def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int
         flow_counts = {"pick": [0, 0], "place": [0, 0], "give": [0, 0]}
         for r in range(runs):
             progress(f"P4 {hand} {flow} run {r + 1}/{runs}")
-            scenario = load_scenario(ROOT / "tests" / "scenarios" / f"{flow}_{hand}.yaml")
+            scenario = load_scenario(PROTOCOLS / f"{flow}_{hand}.yaml")
             faults = Faults(grasp_fail_rate=P4_GRASP_FAIL_RATE, rng=np.random.default_rng(seed * 100 + r + 7))
             scenario = dataclasses.replace(
                 scenario, seed=seed * 100 + r, pointing=PointingError.paper(hand, cell.operator.handedness),

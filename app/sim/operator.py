@@ -1,8 +1,8 @@
 """A simulated operator's skeleton: standing across the table, pointing with one arm.
 
-A first body model (issue 4 adds the error models): joints in the workplane frame, the
-pointing arm straight along the shoulder->target line so that the shoulder->wrist ray meets
-the board exactly at the target; the other arm hangs by the side.
+Joints in the workplane frame, the pointing arm straight along the shoulder->target line so
+that the shoulder->wrist ray meets the board exactly at the target (the pointing error is
+added to the target, :class:`PointingError`); the other arm hangs by the side.
 """
 
 from __future__ import annotations

@@ -11,4 +11,4 @@ script:
 until: 26.0
 expect:
   - {no_skill: pick}
-  - {said: "Sorry, that failed"}
+  - {said: "Sorry, that failed: no selection within 20 seconds."}

@@ -1,4 +1,4 @@
-# The example of the scenario contract in DESIGN.md, as it stands there.
+# The example of the scenario contract (docs/scenario-format.md), as it stands there.
 name: contract example
 seed: 1
 cell: config/cell.yaml
@@ -16,6 +16,11 @@ script:
   - {at: 0.5, point: bb1, for: 2.0}
   - {at: 4.0, say: "place"}
   - {at: 4.5, point: left_area, for: 2.0}
+bystanders:
+  - position: [0.75, 0.95]
+    hand: right
+    script:
+      - {at: 0.5, point: sb1, for: 2.0}
 until: 20.0
 expect:
   - {skill: pick, target: bb1}

@@ -11,6 +11,6 @@ script:
 until: 15.0
 expect:
 - {skill: pick, target: null, succeeded: false}
-- {said: the grasp failed}
+- {said: "Sorry, that failed: the grasp failed."}
 - {skill: pick, target: bb2}
 - {holding: bb2}

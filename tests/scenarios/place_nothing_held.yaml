@@ -7,7 +7,7 @@ script:
 - {at: 6.5, point: right_area, for: 2.0}
 until: 13.0
 expect:
-- {said: not holding anything}
+- {said: "I am not holding anything. Picking first."}
 - {skill: pick, target: sb1}
 - {skill: place, area: right_area}
 - {object: sb1, in_area: right_area}

@@ -14,4 +14,4 @@ expect:
   - {skill: pick, target: a}
   - {skill: give, target: a}
   - {holding: null}
-  - {said: "Here is the big bolt"}
+  - {said: "Here is the big bolt."}

@@ -8,6 +8,6 @@ script:
 until: 8.0
 expect:
 - {no_skill: pick}
-- {said: Stop received}
+- {said: "Stop received. Task aborted."}
 - {holding: null}
 - {object: bb1, in_area: null}

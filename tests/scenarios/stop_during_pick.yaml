@@ -8,6 +8,6 @@ script:
 until: 10.0
 expect:
 - {skill: pick, target: bb1, succeeded: false}
-- {said: Task aborted}
+- {said: "Stop received. Task aborted."}
 - {holding: null}
 - {object: bb1, in_area: null}

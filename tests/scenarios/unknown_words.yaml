@@ -6,7 +6,7 @@ script:
 - {at: 1.0, point: bb1, for: 2.0}
 until: 5.0
 expect:
-- {said: did not understand}
+- {said: "Sorry, I did not understand: hello robot, dance for me."}
 - {no_skill: pick}
 - {no_skill: give}
 - {no_skill: place}

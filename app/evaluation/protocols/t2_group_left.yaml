@@ -52,4 +52,4 @@ expect:
 - {skill: place, area: small_area}
 - {object: bb3, in_area: big_area}
 - {object: sb4, in_area: small_area}
-- {said: big bolt}
+- {said: "Picked the big bolt."}

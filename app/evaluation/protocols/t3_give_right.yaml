@@ -1,6 +1,6 @@
-name: T3 give from clutter, left hand
+name: T3 give from clutter, right hand
 seed: 3
-operator: {hand: left, pointing: exact}
+operator: {hand: right, pointing: exact}
 world:
   objects:
   - id: bb1
@@ -32,18 +32,18 @@ world:
     at: [0.42, 0.12]
 script:
 - {at: 0.0, say: give}
-- {at: 0.5, point: bb4, for: 2.0}
+- {at: 0.5, point: bb1, for: 2.0}
 - {at: 10.0, say: give}
-- {at: 10.5, point: sb3, for: 2.0}
+- {at: 10.5, point: sb2, for: 2.0}
 - {at: 20.0, say: give}
-- {at: 20.5, point: bb2, for: 2.0}
+- {at: 20.5, point: bb4, for: 2.0}
 - {at: 30.0, say: give me the screwdriver}
 until: 40.0
 expect:
+- {skill: give, target: bb1}
+- {skill: give, target: sb2}
 - {skill: give, target: bb4}
-- {skill: give, target: sb3}
-- {skill: give, target: bb2}
 - {skill: give, target: sd1}
 - {holding: null}
 - {no_skill: pick}
-- {said: screwdriver}
+- {said: "Here is the screwdriver."}
