@@ -269,6 +269,59 @@ def test_the_gesturing_node_turns_opendr_poses_and_depth_into_pointers(cell, ros
         node.wait(timeout=30)
 
 
+def test_the_gesturing_node_publishes_only_the_operators_pointers_and_everyone_on_people(cell, roscore, tmp_path):
+    import dataclasses as dc
+
+    from geometry_msgs.msg import PointStamped
+    from pointing_cell_msgs.msg import OpenDRPose2D, PersonPointerArray
+    from sensor_msgs.msg import CameraInfo, Image
+
+    from app.ros import convert
+    from app.sim.camera import SimulatedCamera
+    from app.sim.operator import skeleton
+    from modalities.keypoints import layout
+    from modalities.workplane import Workplane
+
+    m = cell.camera
+    Workplane.from_corners(m.camera_from_workplane.apply(cell.board.corners_workplane)).save(tmp_path / "wp.yaml")
+    node = _start(roscore, "gesture", "--workplane", str(tmp_path / "wp.yaml"), "--poses")
+    pointers: list = []
+    people: list = []
+    subs = [rospy.Subscriber("/gesture_pointer/right_pointer", PointStamped, pointers.append),
+            rospy.Subscriber("/gesture_pointer/people", PersonPointerArray, people.append)]  # fmt: skip
+    info = rospy.Publisher("/st_cam/aligned_depth_to_color/camera_info", CameraInfo, queue_size=2, latch=True)
+    depth_pub = rospy.Publisher("/st_cam/aligned_depth_to_color/image_raw", Image, queue_size=2, latch=True)
+    poses = rospy.Publisher("/opendr/poses", OpenDRPose2D, queue_size=10)
+    camera = SimulatedCamera(m.intrinsics, m.camera_from_workplane, m.depth_scale_m)
+    mine, theirs = (0.30, 0.25), (0.60, 0.15)
+    operator = skeleton(cell.operator, {"right": mine})
+    bystander = skeleton(dc.replace(cell.operator, position=(0.80, 0.95)), {"right": theirs})
+    depth = camera.render_depth({**operator, **{f"b_{k}": v for k, v in bystander.items()}})
+    kl = layout("openpose18")
+    frames = [camera.keypoints(operator, kl, person_id=0), camera.keypoints(bystander, kl, person_id=1)]
+    try:
+        deadline = time.monotonic() + 60
+        while (len(pointers) < 5 or len({p.person_id for a in people for p in a.pointers}) < 2) and (
+            time.monotonic() < deadline
+        ):
+            now = rospy.Time.now()
+            info.publish(convert.camera_info(m.intrinsics, m.frame, now))
+            depth_pub.publish(convert.image_msg(depth.data, "16UC1", m.frame, now))
+            for pose in frames:  # OpenDR: one message per person
+                poses.publish(convert.opendr_pose_msg(pose, now, m.frame))
+            time.sleep(1 / 30)
+        assert pointers, "no pointer published"
+        assert all(math.hypot(p.point.x - mine[0], p.point.y - mine[1]) < 0.01 for p in pointers)
+        seen = {(p.person_id, p.operator): (p.point.x, p.point.y) for a in people for p in a.pointers}
+        assert (0, True) in seen and (1, False) in seen and (0, False) not in seen and (1, True) not in seen
+        assert math.hypot(seen[(1, False)][0] - theirs[0], seen[(1, False)][1] - theirs[1]) < 0.01
+    finally:
+        for sub in subs:
+            sub.unregister()
+        node.terminate()
+        node.wait(timeout=30)
+
+
 def test_the_gesturing_node_can_read_a_camera_itself_and_publish_its_topics(cell, roscore, tmp_path):
     import numpy as np
     from sensor_msgs.msg import Image

@@ -49,6 +49,7 @@ COLOR = "/st_cam/color/image_raw"
 DEPTH = "/st_cam/aligned_depth_to_color/image_raw"
 INFO = "/st_cam/aligned_depth_to_color/camera_info"
 POSES = "/opendr/poses"
+POSE_BATCH_S = 0.05  # OpenDR's messages of one frame arrive within this
 
 
 def marker(point: PointStamped, arm: str) -> Marker:
@@ -69,6 +70,8 @@ class GesturingNode:
         self.intrinsics: Any = None
         self.depth: DepthImage | None = None
         self.lock = threading.Lock()
+        self.batch_lock = threading.Lock()
+        self._batch: Any = ()  # (stamp, poses, first arrival) of the frame being gathered
         self.pointers = {arm: rospy.Publisher(f"/gesture_pointer/{arm}_pointer", PointStamped, queue_size=10)
                          for arm in ("left", "right")}  # fmt: skip
         self.markers = {arm: rospy.Publisher(f"/gesture_pointer/{arm}_marker", Marker, queue_size=10)
@@ -85,6 +88,7 @@ class GesturingNode:
         rospy.Subscriber(DEPTH, Image, self.on_depth, queue_size=1)
         if use_pose_topic:
             rospy.Subscriber(POSES, OpenDRPose2D, self.on_pose, queue_size=10)
+            self.timer = rospy.Timer(rospy.Duration(POSE_BATCH_S / 2), self.flush_poses)
         else:
             rospy.Subscriber(COLOR, Image, self.on_color, queue_size=1, buff_size=2**24)
 
@@ -103,7 +107,27 @@ class GesturingNode:
             self.depth = DepthImage(image_array(msg), self.depth_scale_m)
 
     def on_pose(self, msg: OpenDRPose2D) -> None:
-        self.process(msg.header.stamp, [opendr_pose(msg)], None)
+        """OpenDR sends one message per person: the poses of one image (one stamp) are
+        gathered and refined together, so that the operator policy sees everyone in the frame;
+        a frame is processed when the next one starts, or by :meth:`flush_poses` after
+        ``POSE_BATCH_S``."""
+        with self.batch_lock:
+            if self._batch and self._batch[0] != msg.header.stamp:
+                self._flush()
+            if not self._batch:
+                self._batch = (msg.header.stamp, [], rospy.get_time())
+            self._batch[1].append(opendr_pose(msg))
+
+    def flush_poses(self, _event: Any = None) -> None:
+        """A frame whose people all arrived (none for ``POSE_BATCH_S``) is processed."""
+        with self.batch_lock:
+            if self._batch and rospy.get_time() - self._batch[2] >= POSE_BATCH_S:
+                self._flush()
+
+    def _flush(self) -> None:
+        stamp, poses, _ = self._batch
+        self._batch = ()
+        self.process(stamp, poses, None)
 
     def on_color(self, msg: Image) -> None:
         assert self.estimator is not None
