@@ -2,7 +2,7 @@
 
 ``CellConfig.load`` reads ``config/cell.yaml`` (or a user's file) and validates all of it;
 any problem is a :class:`~modalities.schema.ConfigError` naming the file, the key and what was
-expected. The file's format is documented in ``docs/cell-file.md``.
+expected. The file's format is documented in ``config/README.md``.
 
 ===============  =====================================================================
 section          read by

@@ -37,13 +37,16 @@ robot:
     translation: [0.20, 0.40, 0.0]
     rpy: [0.0, 0.0, -1.5707963267948966]   # board centre -> base (0.50, 0.00)
 
-operator:                       # the simulated operator, standing across the table
+operator:                       # where the operator stands (who is the operator), and the simulated one's body
   position: [0.40, 0.85]
   shoulder_height: 0.65         # above the board
   shoulder_width: 0.38
   upper_arm: 0.30
   forearm: 0.28
   handedness: right
+  zone_radius: 0.5              # who is the operator: a tracked person standing this close to position ...
+  policy: nearest               # ... the nearest one (or last_pointing: the one who pointed last)
+  hold: 1.0                     # seconds the operator stays chosen while not seen
 
 gesture:                        # the gesturing refinery
   ray: shoulder_wrist           # shoulder_wrist | elbow_wrist | eye_wrist
@@ -152,7 +155,7 @@ feedback:                       # what the cell says; {placeholders} are filled 
   cannot_grasp: "I cannot pick the {object}."
 
 perception:                     # what a live cell runs (python -m app run); the simulated cell ignores it
-  pose: {estimator: blazepose, threads: 2}   # or {estimator: onnx, model: FILE, head: heatmap|simcc|yolo_pose|openpose}
+  pose: {estimator: blazepose, threads: 2, max_people: 3}   # or {estimator: onnx, model: FILE, head: heatmap|simcc|yolo_pose|openpose}
   objects:                      # or {detector: yolo, model: FILE, layout: yolov5|yolov8, classes: {LABEL: class_id}}
     detector: aruco             # the paper's ground truth: one ArUco marker per object
     dictionary: DICT_4X4_50

@@ -1,5 +1,5 @@
 """Every scenario of tests/scenarios and of the evaluation's protocols (the paper's T1-T3)
-passes; the runner keeps the scenario contract (docs/scenario-format.md)."""
+passes; the runner keeps the scenario contract (tests/scenarios/README.md)."""
 
 import json
 import subprocess

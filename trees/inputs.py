@@ -30,7 +30,7 @@ class GatherInputs(CellBehaviour):
         now = p.clock()
         self.bb.set("/inputs/detections", p.inputs.detections(now))
         stale = p.cell.gesture.stale_after_s
-        fresh = {(g.person_id, g.arm): g for g in p.inputs.latest_gestures() if now - g.stamp <= stale}
+        fresh = {(g.person_id, g.arm): g for g in p.inputs.latest_gestures(since=now - stale)}
         self.bb.set("/inputs/gestures", fresh)
         self.bb.set("/inputs/operator", p.inputs.operator)
         p.robot.poll()

@@ -86,7 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
     point.set_defaults(run=_run("app.cli.point"))
 
     scenario = sub.add_parser("scenario", help="run a scenario file on the simulated cell (exit 0/1/2)")
-    scenario.add_argument("file", help="scenario YAML (the format: docs/scenario-format.md)")
+    scenario.add_argument("file", help="scenario YAML (the format: tests/scenarios/README.md)")
     scenario.add_argument("--json", action="store_true", help="print the JSON report")
     scenario.add_argument("--snapshots", action="store_true", help="print the tree whenever a decision changes")
     scenario.set_defaults(run=_run("app.cli.scenario"))

@@ -191,7 +191,11 @@ def sim_cell(cell: CellConfig, scenario: str | None) -> None:
     while not rospy.is_shutdown():
         sim.step()
         now = rospy.Time.now()
-        fresh = [p for p in sim.inputs.latest_gestures(everyone=True) if sent.get((p.person_id, p.arm)) != p.stamp]
+        fresh = [
+            p
+            for p in sim.inputs.latest_gestures(since=clock() - 1.0, everyone=True)
+            if sent.get((p.person_id, p.arm)) != p.stamp
+        ]
         for point in fresh:
             sent[(point.person_id, point.arm)] = point.stamp
             if point.person_id == sim.inputs.operator:  # the reference's topics: the operator's only

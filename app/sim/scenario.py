@@ -1,6 +1,6 @@
 """`python -m app scenario FILE [--json] [--snapshots]`: a scripted session on simulated time.
 
-The file follows the scenario contract (docs/scenario-format.md) (name, seed, cell, operator, world, script, until,
+The file follows the scenario contract (tests/scenarios/README.md) (name, seed, cell, operator, world, script, until,
 expect). Beyond it: a skill expectation may say ``succeeded: false`` (default true), and two
 optional top-level keys: ``detection`` (the simulated detector's error rates:
 ``noise_m``, ``miss_rate``, ``ghost_rate``, ``misclass_rate``) and ``faults``

@@ -11,6 +11,7 @@ and strategies read only the operator's points: a bystander never selects anythi
 
 from __future__ import annotations
 
+import math
 import threading
 from collections import deque
 from collections.abc import Iterable, Sequence
@@ -82,13 +83,15 @@ class SnapInputs:
         newer.reverse()
         return newer
 
-    def latest_gestures(self, everyone: bool = False) -> list[GesturePoint]:
+    def latest_gestures(self, since: float = -math.inf, everyone: bool = False) -> list[GesturePoint]:
         """The newest gesture point of each of the operator's arms (of every person's with
-        ``everyone``), within the kept history."""
+        ``everyone``) stamped at or after ``since``."""
         latest: dict[tuple[int, str], GesturePoint] = {}
         with self._lock:
             operator = self._operator
-            for p in reversed(self._gestures):
+            for p in reversed(self._gestures):  # newest first: stop at the first old one
+                if p.stamp < since:
+                    break
                 if everyone or p.person_id == operator:
                     latest.setdefault((p.person_id, p.arm), p)
         return list(latest.values())

@@ -1,4 +1,4 @@
-# The example of the scenario contract (docs/scenario-format.md), as it stands there.
+# The example of the scenario contract (tests/scenarios/README.md), as it stands there.
 name: contract example
 seed: 1
 cell: config/cell.yaml
