@@ -119,7 +119,19 @@ class Vocabulary:
     fillers: tuple[str, ...]
 
 
-class CellVocabulary(Protocol):
+class Catalogue(Protocol):
+    """What every layer reads of a cell: its object classes, groups and place areas (the
+    layers' own views below add what each needs besides)."""
+
+    @property
+    def classes(self) -> Mapping[str, ObjectClass]: ...
+    @property
+    def groups(self) -> Mapping[str, ObjectGroup]: ...
+    @property
+    def areas(self) -> Mapping[str, PlaceArea]: ...
+
+
+class CellVocabulary(Catalogue, Protocol):
     """What speech reads of a cell: its commands and phrases, and the names of its classes,
     groups and areas."""
 
@@ -127,12 +139,6 @@ class CellVocabulary(Protocol):
     def source(self) -> str: ...
     @property
     def vocabulary(self) -> Vocabulary: ...
-    @property
-    def classes(self) -> Mapping[str, ObjectClass]: ...
-    @property
-    def groups(self) -> Mapping[str, ObjectGroup]: ...
-    @property
-    def areas(self) -> Mapping[str, PlaceArea]: ...
 
 
 def classes_of(classes: Mapping[str, ObjectClass], group: str) -> frozenset[str]:

@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from modalities.cell import ObjectClass, ObjectGroup, PlaceArea, RobotMount
+from modalities.cell import Catalogue, RobotMount
 from modalities.refinery import RefineryParams
 from modalities.speech import UtteranceQueue
 from skills.clock import Clock
@@ -19,16 +19,10 @@ from skills.speaker import Speaker
 from trees.settings import DialogueParams
 
 
-class TreeCell(Protocol):
+class TreeCell(Catalogue, Protocol):
     """What the decision layer reads of a cell: its catalogue, dialogue, phrases, snap
     dispatch, the gesture points' freshness and the robot's mount."""
 
-    @property
-    def classes(self) -> Mapping[str, ObjectClass]: ...
-    @property
-    def groups(self) -> Mapping[str, ObjectGroup]: ...
-    @property
-    def areas(self) -> Mapping[str, PlaceArea]: ...
     @property
     def dialogue(self) -> DialogueParams: ...
     @property

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Protocol
 
-from modalities.cell import ObjectClass, ObjectGroup, PlaceArea, RobotMount
+from modalities.cell import Catalogue, RobotMount
 from skills.clock import Clock
 from skills.snap.gesture import GestureToArea, GestureToObject
 from skills.snap.inputs import SnapInputs
@@ -19,17 +18,12 @@ STRATEGIES: dict[str, type[SnapStrategy]] = {
 }
 
 
-class SnapCell(Protocol):
-    """What the snap servers read of a cell."""
+class SnapCell(Catalogue, Protocol):
+    """What the snap servers read of a cell: the catalogue, the snap settings, the robot's
+    mount."""
 
     @property
     def snap(self) -> SnapParams: ...
-    @property
-    def classes(self) -> Mapping[str, ObjectClass]: ...
-    @property
-    def groups(self) -> Mapping[str, ObjectGroup]: ...
-    @property
-    def areas(self) -> Mapping[str, PlaceArea]: ...
     @property
     def robot(self) -> RobotMount: ...
 
