@@ -1,4 +1,4 @@
-"""Every scenario of tests/scenarios and of the evaluation's protocols (the paper's T1-T3)
+"""Every scenario of tests/scenarios, and the evaluation's own protocol files (P4's T1-T3),
 passes; the runner keeps the scenario contract (tests/scenarios/README.md)."""
 
 import json
@@ -18,7 +18,7 @@ PROTOCOLS = ROOT / "app" / "evaluation" / "protocols"
 SCENARIOS = sorted([*(ROOT / "tests" / "scenarios").glob("*.yaml"), *PROTOCOLS.glob("*.yaml")])
 
 
-@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+@pytest.mark.parametrize("path", SCENARIOS, ids=[f"{p.parent.name}/{p.stem}" for p in SCENARIOS])
 def test_scenario_passes(path):
     result = run(load_scenario(path))
     failed = [e for e in result["expectations"] if not e["ok"]]
@@ -26,13 +26,14 @@ def test_scenario_passes(path):
 
 
 def test_the_paper_scenarios_are_all_there():
-    names = {p.stem for p in SCENARIOS}
+    names = {p.stem for p in SCENARIOS if p.parent.name == "scenarios"}
+    protocols = {p.stem for p in PROTOCOLS.glob("*.yaml")}
     for flow in ("t1_sort", "t2_group", "t3_give"):
-        assert {f"{flow}_right", f"{flow}_left"} <= names
+        assert {f"{flow}_right", f"{flow}_left"} <= names & protocols
 
 
 def test_report_holds_the_contract_keys_and_is_deterministic():
-    scenario = load_scenario(PROTOCOLS / "t1_sort_right.yaml")
+    scenario = load_scenario(ROOT / "tests/scenarios/t1_sort_right.yaml")
     a, b = run(scenario), run(scenario)
     assert a == b
     assert {"passed", "events", "skills", "said", "final", "expectations"} <= set(a)

@@ -185,8 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--folder",
         action="append",
-        help="scenarios: a folder of scenario files (repeat for several; default: tests/scenarios and the "
-        "evaluation's protocols, app/evaluation/protocols)",
+        help="scenarios: a folder of scenario files (repeat for several; default: tests/scenarios)",
     )
     bench.add_argument("--cell", default=str(DEFAULT_CELL))
     bench.add_argument("--frames", type=int, default=3000)

@@ -51,7 +51,7 @@ def scenarios(args: argparse.Namespace) -> int:
     from app.bench.scenario_bench import run_all
     from app.cli import ROOT
 
-    default = [ROOT / "tests" / "scenarios", ROOT / "app" / "evaluation" / "protocols"]
+    default = [ROOT / "tests" / "scenarios"]
     folders = [Path(f) for f in args.folder] if args.folder else default
     missing = [str(f) for f in folders if not f.is_dir()]
     if missing:

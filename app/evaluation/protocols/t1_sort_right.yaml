@@ -1,4 +1,6 @@
-name: T1 sort, right hand
+# The paper's flow as the evaluation's P4 runs it (app/evaluation/protocols.py adds its
+# detector errors, grasp failures and pointing error); P4 counts the skill expectations.
+name: "P4: T1 sort, right hand"
 seed: 1
 cell: config/cell.yaml
 operator: {hand: right, pointing: exact}

@@ -1,5 +1,7 @@
+# The paper's flow as the evaluation's P4 runs it (app/evaluation/protocols.py adds its
+# detector errors, grasp failures and pointing error); P4 counts the skill expectations.
 # The paper's T2: the operator names the group (with the command, or after the prompt) and points at the bolt.
-name: T2 group first, left hand
+name: "P4: T2 group first, left hand"
 seed: 2
 operator: {hand: left, pointing: exact}
 world:
@@ -52,4 +54,3 @@ expect:
 - {skill: place, area: small_area}
 - {object: bb3, in_area: big_area}
 - {object: sb4, in_area: small_area}
-- {said: "Picked the big bolt."}

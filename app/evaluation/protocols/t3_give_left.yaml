@@ -1,4 +1,6 @@
-name: T3 give from clutter, left hand
+# The paper's flow as the evaluation's P4 runs it (app/evaluation/protocols.py adds its
+# detector errors, grasp failures and pointing error); P4 counts the skill expectations.
+name: "P4: T3 give from clutter, left hand"
 seed: 3
 operator: {hand: left, pointing: exact}
 world:
@@ -46,4 +48,3 @@ expect:
 - {skill: give, target: sd1}
 - {holding: null}
 - {no_skill: pick}
-- {said: "Here is the screwdriver."}
