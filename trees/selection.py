@@ -129,8 +129,7 @@ class ChooseSpot(CellBehaviour):
                 self.bb.set("/task/spot", (place.p_base, area_id))
                 return self.done(f"{area_id}: its centre")
             to_wp = to_base.inverse()
-            occupied = [(float(p[0]), float(p[1])) for d in self.bb.get("/inputs/detections")
-                        for p in [to_wp.apply(d.p_base)]]  # fmt: skip
+            occupied = [tuple(to_wp.apply(d.p_base)[:2].tolist()) for d in self.bb.get("/inputs/detections")]
             x, y = free_spot(area, occupied)
         bx, by, bz = (float(v) for v in to_base.apply([x, y, 0.0]))
         self.bb.set("/task/spot", ((bx, by, bz), area_id))

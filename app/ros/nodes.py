@@ -165,7 +165,7 @@ def sim_cell(cell: CellConfig, scenario: str | None) -> None:
 
     from app.sim.cell import SimulatedCell, SimulatedOperator
     from app.sim.operator import PointingError
-    from app.sim.scenario import load_scenario
+    from app.sim.scenario import load_scenario, people_for
 
     rospy.init_node("sim_cell")
     start = time.monotonic()
@@ -173,12 +173,12 @@ def sim_cell(cell: CellConfig, scenario: str | None) -> None:
     def clock() -> float:
         return time.monotonic() - start
 
+    bystanders: list[SimulatedOperator] = []
     if scenario:
-        sc = load_scenario(scenario)
-        operator = SimulatedOperator(cell, sc.hand, sc.pointing, sc.script, np.random.default_rng(sc.seed))
+        operator, bystanders = people_for(load_scenario(scenario))
     else:
         operator = SimulatedOperator(cell, "right", PointingError.exact(), [], np.random.default_rng(0))
-    sim = SimulatedCell(cell, clock, EventLog(clock), operator)
+    sim = SimulatedCell(cell, clock, EventLog(clock), operator, bystanders=bystanders)
     RobotActionServers(sim.robot, cell.robot.base_from_workplane.inverse())
     transcripts = rospy.Publisher("speech_transcript", String, queue_size=10)
     pointers = {arm: rospy.Publisher(topic, PointStamped, queue_size=50) for arm, topic in POINTERS.items()}

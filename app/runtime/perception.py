@@ -22,6 +22,7 @@ from modalities.detection import Detection
 from modalities.detectors import ObjectDetector
 from modalities.detectors.localisation import ObjectLocaliser
 from modalities.geometry.depth import DepthImage
+from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.keypoints import Pose2D
 from modalities.operator import OperatorPolicy, OperatorPolicyParams
 from modalities.pose import PoseEstimator
@@ -69,12 +70,15 @@ class PerceptionPipeline:
         self.frames = 0
 
     @staticmethod
-    def for_cell(cell: CellConfig, workplane: Workplane, inputs: SnapInputs, **kwargs: Any) -> PerceptionPipeline:
-        """The pipeline of ``cell`` on a calibrated ``workplane`` (its refinery and policy)."""
-        intrinsics = kwargs.pop("intrinsics", cell.camera.intrinsics)
-        refinery = GesturingRefinery(workplane, intrinsics, cell.gesture, cell.robot.base_from_workplane)
+    def for_cell(cell: CellConfig, workplane: Workplane, inputs: SnapInputs, *,
+                 intrinsics: CameraIntrinsics | None = None, **stages: Any) -> PerceptionPipeline:  # fmt: skip
+        """The pipeline of ``cell`` on a calibrated ``workplane``: its refinery (for the
+        camera's ``intrinsics``; default: the cell's camera) and operator policy, and the
+        ``stages`` (``pose``, ``detector``, ``localiser``, ``detect_every``) as given."""
+        refinery = GesturingRefinery(workplane, intrinsics or cell.camera.intrinsics, cell.gesture,
+                                     cell.robot.base_from_workplane)  # fmt: skip
         policy = OperatorPolicy(cell.operator.policy or OperatorPolicyParams(cell.operator.position))
-        return PerceptionPipeline(refinery, policy, inputs, **kwargs)
+        return PerceptionPipeline(refinery, policy, inputs, **stages)
 
     def frame(self, stamp: float, color_rgb: Any, depth: DepthImage) -> PerceptionFrame:
         """One camera frame: pose estimation, then :meth:`poses`; the detector on every n-th."""

@@ -29,7 +29,6 @@ from app.sim.robot import Faults, SimulatedRobot
 from app.sim.world import World
 from modalities.detection import DetectionFilter
 from modalities.keypoints import Pose2D, layout
-from modalities.refinery import GesturingRefinery
 from modalities.speech import UtteranceQueue
 from modalities.workplane import Workplane
 from skills.clock import Clock
@@ -142,10 +141,6 @@ class SimulatedCell:
         if target in self.world.areas:
             return self.world.areas[target].center
         return self.world.objects[target].xy
-
-    @property
-    def refinery(self) -> GesturingRefinery:
-        return self.perception.refinery
 
     def step(self) -> None:
         """One camera frame at the clock's time."""

@@ -219,14 +219,20 @@ def _faults(s: Section) -> Faults:
 
 
 # -- running and judging ------------------------------------------------------------------------
-def session_for(scenario: Scenario) -> SimulatedSession:
-    """The simulated session a scenario runs in: its operator, bystanders, detector and faults."""
+def people_for(scenario: Scenario) -> tuple[SimulatedOperator, list[SimulatedOperator]]:
+    """The scenario's operator and bystanders (who point exactly where they point)."""
     rng = np.random.default_rng(scenario.seed)
     operator = SimulatedOperator(scenario.cell, scenario.hand, scenario.pointing, scenario.script, rng)
     bystanders = [
         SimulatedOperator(scenario.cell, b.hand, PointingError.exact(), list(b.script), rng, position=b.position)
         for b in scenario.bystanders
     ]
+    return operator, bystanders
+
+
+def session_for(scenario: Scenario) -> SimulatedSession:
+    """The simulated session a scenario runs in: its people, detector and faults."""
+    operator, bystanders = people_for(scenario)
     return simulated_session(scenario.cell, operator, bystanders=bystanders, detector_errors=scenario.detector,
                              faults=scenario.faults, seed=scenario.seed)  # fmt: skip
 
