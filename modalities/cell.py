@@ -76,7 +76,7 @@ class OperatorBody:
     upper_arm: float
     forearm: float
     handedness: str  # right | left
-    policy: OperatorPolicyParams | None = None  # who, of the people seen, is the operator
+    policy: OperatorPolicyParams  # who, of the people seen, is the operator (its position: the cell's)
 
 
 @dataclass(frozen=True)

@@ -76,7 +76,10 @@ def test_calibrate_aruco_then_point(files, cell):
         "--json",
     )
     assert result.returncode == 0, result.stderr
-    arms = json.loads(result.stdout)["people"][0]["arms"]
+    seen = json.loads(result.stdout)
+    arms = seen["people"][0]["arms"]
+    assert seen["operator"] == 0  # the one person stands where the cell's operator stands
+    assert np.hypot(*(np.array(seen["people"][0]["standing_xy"]) - cell.operator.position)) < 0.03
     assert np.hypot(*(np.array(arms["right"]["workplane_xy"]) - (0.3, 0.2))) < 0.006
     assert len(arms["right"]["camera_xyz"]) == 3 and arms["right"]["dropped"] is None
     assert arms["left"] == {

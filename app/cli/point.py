@@ -1,4 +1,5 @@
-"""`python -m app point`: where each arm of each person points in one RGB-D frame."""
+"""`python -m app point`: where each arm of each person points in one RGB-D frame, and who
+of them the cell's operator policy takes for the operator (the one perception pipeline)."""
 
 from __future__ import annotations
 
@@ -8,10 +9,12 @@ from typing import Any
 from app.cell import CellConfig
 from app.cli import print_json
 from app.cli.images import read_depth
+from app.runtime.perception import PerceptionPipeline
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.keypoints import read_openpose_json
-from modalities.refinery import ARMS, ArmSample, GesturingRefinery
+from modalities.refinery import ARMS, ArmSample
 from modalities.workplane import Workplane
+from skills.snap.inputs import SnapInputs
 
 
 def arm_report(sample: ArmSample) -> dict[str, Any]:
@@ -28,11 +31,14 @@ def main(args: argparse.Namespace) -> int:
     workplane = Workplane.load(args.workplane)
     depth = read_depth(args.depth, args.depth_scale, intrinsics)
     poses = read_openpose_json(args.keypoints, args.layout)
-    refinery = GesturingRefinery(workplane, intrinsics, cell.gesture)
-    frames = refinery.process(0.0, poses, depth)
-    report: dict[str, list[dict[str, Any]]] = {
-        "people": [{"person_id": f.person_id, "arms": {arm: arm_report(f.arms[arm]) for arm in ARMS}} for f in frames]
-    }
+    frame = PerceptionPipeline.for_cell(cell, workplane, SnapInputs(), intrinsics=intrinsics).poses(0.0, poses, depth)
+    frames = frame.people
+    report: dict[str, Any] = {
+        "people": [{"person_id": f.person_id, "arms": {arm: arm_report(f.arms[arm]) for arm in ARMS},
+                    "standing_xy": None if f.xy_workplane is None else [round(v, 4) for v in f.xy_workplane]}
+                   for f in frames],
+        "operator": frame.operator,
+    }  # fmt: skip
     if args.json:
         print_json(report)
         return 0
@@ -46,4 +52,8 @@ def main(args: argparse.Namespace) -> int:
                 else f"dropped: {r['dropped']}"
             )
             print(f"person {person['person_id']} {arm:5s} arm: {where}")
+    if frames:
+        who = "nobody" if frame.operator is None else f"person {frame.operator}"
+        policy = cell.operator.policy
+        print(f"operator: {who} ({policy.policy} within {policy.zone_radius_m} m of {list(policy.position)})")
     return 0

@@ -24,7 +24,7 @@ from modalities.detectors.localisation import ObjectLocaliser
 from modalities.geometry.depth import DepthImage
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.keypoints import Pose2D
-from modalities.operator import OperatorPolicy, OperatorPolicyParams
+from modalities.operator import OperatorPolicy
 from modalities.pose import PoseEstimator
 from modalities.refinery import GesturingRefinery, PersonFrame
 from modalities.workplane import Workplane
@@ -77,7 +77,7 @@ class PerceptionPipeline:
         ``stages`` (``pose``, ``detector``, ``localiser``, ``detect_every``) as given."""
         refinery = GesturingRefinery(workplane, intrinsics or cell.camera.intrinsics, cell.gesture,
                                      cell.robot.base_from_workplane)  # fmt: skip
-        policy = OperatorPolicy(cell.operator.policy or OperatorPolicyParams(cell.operator.position))
+        policy = OperatorPolicy(cell.operator.policy)
         return PerceptionPipeline(refinery, policy, inputs, **stages)
 
     def frame(self, stamp: float, color_rgb: Any, depth: DepthImage) -> PerceptionFrame:

@@ -115,17 +115,19 @@ class SimulatedCamera:
         noise_m: float = 0.0,
         rng: np.random.Generator | None = None,
         confidence: float = 0.9,
+        person_id: int | None = None,
     ) -> tuple[Pose2D, list[tuple[slice, slice, NDArray[np.uint16]]]]:
         """The fast path of the simulated cell, one frame: the joints' keypoints (as
-        :meth:`keypoints`), and each joint's surface patch painted into ``base`` in place (the
-        refinery reads depth only around keypoints), projecting the joints once. Give the
-        second value to :meth:`restore` after use."""
+        :meth:`keypoints`; ``person_id`` the track id a tracking estimator gives), and each
+        joint's surface patch painted into ``base`` in place (the refinery reads depth only
+        around keypoints), projecting the joints once. Give the second value to
+        :meth:`restore` after use."""
         k = self.intrinsics
         names = [n for n in joints_workplane if layout.index(n) is not None]
         kp = np.tile([-1.0, -1.0, 0.0], (layout.size, 1))
         saved: list[tuple[slice, slice, NDArray[np.uint16]]] = []
         if not names:
-            return Pose2D(layout, kp), saved
+            return Pose2D(layout, kp, person_id), saved
         p_cam = self.camera_from_workplane.apply(np.array([joints_workplane[n] for n in names]))
         z = p_cam[:, 2]
         uv = np.stack([p_cam[:, 0] / z * k.fx + k.ppx, p_cam[:, 1] / z * k.fy + k.ppy], axis=1)  # no distortion
@@ -144,7 +146,7 @@ class SimulatedCamera:
             if noise_m and rng is not None:
                 depth_m += rng.normal(0.0, noise_m)
             data[rows, cols] = min(max(round(depth_m / base.scale_m), 0), 65535)
-        return Pose2D(layout, kp), saved
+        return Pose2D(layout, kp, person_id), saved
 
     def hide_occluded(self, people: Sequence[tuple[Pose2D, Mapping[str, FloatArray]]], confidence: float = 0.05,
                       margin_m: float = 0.03) -> list[Pose2D]:  # fmt: skip

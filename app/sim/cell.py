@@ -156,15 +156,15 @@ class SimulatedCell:
         saved: list[tuple[slice, slice, NDArray[np.uint16]]] = []
         try:
             for person_id, (person, target) in enumerate(zip(self.people, targets, strict=True)):
-                pose, joints, patches = self._observe(person, target)
-                seen.append((dataclasses.replace(pose, person_id=person_id), joints))
+                pose, joints, patches = self._observe(person_id, person, target)
+                seen.append((pose, joints))
                 saved += patches
             poses = self.camera.hide_occluded(seen) if len(seen) > 1 else [pose for pose, _ in seen]
             self.perception.poses(now, poses, self.depth)
         finally:
             self.camera.restore(self.depth, saved)
 
-    def _observe(self, person: SimulatedOperator, target: str | tuple[float, float] | None) -> tuple[
+    def _observe(self, person_id: int, person: SimulatedOperator, target: str | tuple[float, float] | None) -> tuple[
             Pose2D, dict[str, FloatArray], list[tuple[slice, slice, NDArray[np.uint16]]]]:  # fmt: skip
         """One person's keypoints and the joints they show, painted into the depth image."""
         aim = None if target is None else person.error.aim(
@@ -174,9 +174,8 @@ class SimulatedCell:
             other = "left" if person.hand == "right" else "right"
             joints[f"{other}_wrist"] = joints[f"{person.hand}_wrist"]
         used = {name: p for name, p in joints.items() if name in _RAY_JOINTS}  # all the refinery reads
-        pose, patches = self.camera.observe(
-            self.depth, used, self.layout, noise_px=KEYPOINT_NOISE_PX, noise_m=DEPTH_NOISE_M, rng=self.rng
-        )
+        pose, patches = self.camera.observe(self.depth, used, self.layout, noise_px=KEYPOINT_NOISE_PX,
+                                            noise_m=DEPTH_NOISE_M, rng=self.rng, person_id=person_id)  # fmt: skip
         return pose, used, patches
 
     def hear(self, text: str) -> None:
