@@ -125,7 +125,15 @@ class UtteranceQueue:
             self._queue.append((stamp, utterance))
 
     def pop(self) -> tuple[float, Utterance] | None:
+        """The next utterance; a "stop" waiting anywhere in the queue overtakes everything
+        heard before it (those are dropped: the stop supersedes them), so a stop never waits
+        behind a backlog. What was heard after the stop stays queued."""
         with self._lock:
+            for i, (_, u) in enumerate(self._queue):
+                if u.command == "stop":
+                    for _ in range(i):
+                        self._queue.popleft()
+                    return self._queue.popleft()
             return self._queue.popleft() if self._queue else None
 
     def clear(self) -> None:

@@ -48,6 +48,21 @@ def test_stop_during_selection_cancels_everything_within_one_tick(cell):
     assert s.sim.robot.history == []  # nothing picked after the stop
 
 
+def test_a_stop_overtakes_a_backlog_and_what_follows_it_is_kept(cell):
+    s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0)])
+    s.run_until(2.5)
+    assert s.sim.robot.state.busy
+    for i in range(300):  # a burst heard before the stop: chit-chat and commands
+        s.sim.hear("place" if i % 3 == 0 else f"what a lovely day number {i}")
+    s.sim.hear("stop")
+    s.sim.hear("give me the screwdriver")  # said after the stop: a new command
+    s.tree.tick()  # one tick
+    assert not s.sim.robot.state.busy and s.sim.robot.history[-1]["ok"] is False
+    assert said(s)[-1] == cell.phrase("stopped")
+    s.run_until(12.0)
+    assert [(h["skill"], h["target"]) for h in s.sim.robot.history] == [("pick", "bb1"), ("give", "sd1")]
+
+
 def test_stop_during_the_pick_stops_the_robot_within_one_tick(cell):
     s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0)])
     s.run_until(2.5)

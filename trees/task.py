@@ -107,7 +107,8 @@ class EndTask(CellBehaviour):
 class StopEverything(CellBehaviour):
     """The stop guard's action: robot stop, every snap goal cancelled, the speech queue
     cleared, the task (and a command waiting) dropped, then "Stop received. Task aborted."
-    Always SUCCESS.
+    What was heard after the stop stays queued (what came before it the stop overtook, see
+    :meth:`~modalities.speech.UtteranceQueue.pop`). Always SUCCESS.
 
     Blackboard: writes ``/task/*`` and ``/task/next``.
     """
@@ -120,7 +121,6 @@ class StopEverything(CellBehaviour):
         for server in p.snap_servers.values():
             server.cancel()
         p.speaker.stop()
-        p.utterances.clear()
         for key in (*TASK_KEYS, "next"):
             self.bb.set(f"/task/{key}", None)
         p.events.record("decision", stop=True)
