@@ -264,13 +264,21 @@ def read_class(s: Section, groups: dict[str, ObjectGroup]) -> ObjectClass:
 
 
 def read_area(s: Section, board: Board) -> PlaceArea:
+    """An area ``{id, names, center, size}``, all of it on the board."""
     a = PlaceArea(_ident(s), _names(s), read_xy(s, "center"), read_xy(s, "size"))
-    if min(a.size) <= 0:
-        raise s.error("size", "a positive [width, depth] in metres", list(a.size))
-    if not (0 <= a.center[0] <= board.size[0] and 0 <= a.center[1] <= board.size[1]):
-        raise s.error("center", f"a point on the {board.size[0]} x {board.size[1]} m board", list(a.center))
+    check_area(s, a, board)
     s.done()
     return a
+
+
+def check_area(s: Section, a: PlaceArea, board: Board) -> None:
+    """A positive size, and all of the area on the board (not only its centre)."""
+    if min(a.size) <= 0:
+        raise s.error("size", "a positive [width, depth] in metres", list(a.size))
+    (x, y), (w, d) = a.center, a.size
+    bw, bh = board.size
+    if not (x - w / 2 >= 0 and x + w / 2 <= bw and y - d / 2 >= 0 and y + d / 2 <= bh):
+        raise s.error("center", f"an area lying on the {bw} x {bh} m board (centre +- half its size)", [x, y])
 
 
 def unique(top: Section, key: str, items: list[Any]) -> dict[str, Any]:
@@ -305,19 +313,21 @@ def read_vocabulary(s: Section) -> Vocabulary:
 
 def check_spoken_names(
     top: Section,
-    classes: dict[str, ObjectClass],
-    groups: dict[str, ObjectGroup],
-    areas: dict[str, PlaceArea],
+    classes: Mapping[str, ObjectClass],
+    groups: Mapping[str, ObjectGroup],
+    areas: Mapping[str, PlaceArea],
     vocabulary: Vocabulary,
+    areas_key: str = "areas",
 ) -> None:
-    """One phrase must not mean two things (a class and an area, two commands...)."""
+    """One phrase must not mean two things (a class and an area, two commands...); the
+    areas are named under ``areas_key`` in the file (a scenario's: ``world.areas``)."""
     meaning: dict[str, str] = {}
     entries: list[tuple[str, Iterable[str]]] = []
     entries += [(f"vocabulary.commands.{k}", v) for k, v in vocabulary.commands.items()]
     entries += [("vocabulary.yes", vocabulary.yes), ("vocabulary.no", vocabulary.no)]
     entries += [(f"classes.{c.id}.names", c.names) for c in classes.values()]
     entries += [(f"groups.{g.id}.names", g.names) for g in groups.values()]
-    entries += [(f"areas.{a.id}.names", a.names) for a in areas.values()]
+    entries += [(f"{areas_key}.{a.id}.names", a.names) for a in areas.values()]
     for key, phrases in entries:
         for phrase in phrases:
             if phrase in meaning and meaning[phrase] != key:

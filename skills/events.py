@@ -7,11 +7,14 @@ Kinds used: ``heard`` (text), ``said`` (text), ``snap`` (target, server...), ``s
 from __future__ import annotations
 
 import threading
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 from skills.clock import Clock
+
+LIVE_EVENTS = 10_000  # what a live run keeps of its event log (a few hours of a busy cell)
 
 
 @dataclass(frozen=True)
@@ -25,11 +28,18 @@ class Event:
 
 
 class EventLog:
-    """An append-only list of events; listeners see each as it is recorded."""
+    """An append-only log of events; listeners see each as it is recorded.
 
-    def __init__(self, clock: Clock) -> None:
+    Args:
+        keep: with a number, only the newest ``keep`` events are kept (a live run, which goes
+            on for hours); None keeps all (a scenario, whose report lists them all).
+    """
+
+    def __init__(self, clock: Clock, keep: int | None = None) -> None:
+        if keep is not None and keep < 1:
+            raise ValueError(f"keep must be at least 1 or None, got {keep}")
         self.clock = clock
-        self.events: list[Event] = []
+        self.events: deque[Event] = deque(maxlen=keep)
         self.listeners: list[Callable[[Event], None]] = []
         self._lock = threading.Lock()
 

@@ -43,3 +43,13 @@ def test_a_session_of_steps():
         busy = task_after if step.action is not Action.START else busy
     assert trace == [Action.START, Action.NOTHING, Action.QUEUED, Action.NOTHING, Action.START]
     assert busy == "place" and pending is None
+
+
+def test_echoes_are_cut_at_a_word():
+    from trees.task import shortened
+
+    assert shortened("hello   robot,\n dance") == "hello robot, dance"  # whitespace collapsed, short: whole
+    long = "word " * 100
+    cut = shortened(long, limit=22)
+    assert cut == "word word word word..." and len(cut) <= 25
+    assert shortened("x" * 80, limit=10) == "x" * 10 + "..."  # one long word: cut inside it

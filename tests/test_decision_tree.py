@@ -143,3 +143,24 @@ def test_ghost_gestures_make_the_resting_arm_point_too(cell):
     s = simulated_session(cell, operator)
     s.run_until(1.5)
     assert not s.ports.inputs.gestures_since(-1.0, ["right"])
+
+
+def test_put_downs_at_the_default_place_go_to_free_spots(cell):
+    script = [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(5.0, "pick"), Point(8.0, "bb4", 2.5),
+              Say(14.0, "pick"), Point(17.0, "sb4", 2.5)]  # fmt: skip
+    s = session(cell, script)
+    s.run_until(26.0)
+    assert [h["skill"] for h in s.sim.robot.history] == ["pick", "place", "pick", "place", "pick"]
+    first, second = (np.array(s.sim.world.objects[o].xy) for o in ("bb1", "bb4"))
+    default = np.array(cell.dialogue.default_place)
+    assert np.linalg.norm(first - second) > 0.05  # not on top of each other
+    assert max(np.abs(first - default).max(), np.abs(second - default).max()) <= 0.1 + 1e-9
+    assert s.sim.robot.state.holding == "sb4"
+
+
+def test_an_unknown_transcript_is_echoed_short(cell):
+    s = session(cell, [Say(0.0, "blah " * 10_000)])
+    s.run_until(0.5)
+    echo = said(s)[-1]
+    assert echo.startswith("Sorry, I did not understand: blah blah") and echo.endswith("...")
+    assert len(echo) < 120

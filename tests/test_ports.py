@@ -150,3 +150,14 @@ def test_simulated_detector_rates_are_seeded(cell):
     truth = {o.id: o.class_id for o in cell.objects}
     wrong = np.mean([d.class_id != truth[d.instance_id] for f in a for d in f if d.instance_id != "ghost"])
     assert 0.03 < wrong < 0.2
+
+
+def test_a_live_event_log_keeps_only_the_newest():
+    clock = ManualClock()
+    log = EventLog(clock, keep=3)
+    for i in range(10):
+        log.record("heard", text=str(i))
+    assert [e.fields["text"] for e in log.events] == ["7", "8", "9"]
+    assert len(EventLog(clock).events) == 0 and EventLog(clock).events.maxlen is None
+    with pytest.raises(ValueError, match="0"):
+        EventLog(clock, keep=0)

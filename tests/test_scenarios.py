@@ -73,6 +73,31 @@ def test_exit_1_when_an_expectation_does_not_hold(tmp_path):
         (lambda d: d["expect"].append({"object": "nope", "in_area": None}), "expect[3].object"),
         (lambda d: d.update(cell="config/missing.yaml"), "cell"),
         (lambda d: d["operator"].update(pointing="wild"), "operator.pointing"),
+        (
+            lambda d: d.setdefault("world", {}).update(
+                areas=[{"id": "stop", "center": [0.4, 0.3], "size": [0.1, 0.1]}]
+            ),
+            "world.areas.stop.names",
+        ),  # a spoken name of the stop command
+        (
+            lambda d: d.setdefault("world", {}).update(
+                areas=[{"id": "edge", "center": [0.78, 0.3], "size": [0.1, 0.1]}]
+            ),
+            "world.areas[0].center",
+        ),  # the centre is on the board, half of the area is not
+        (
+            lambda d: d.setdefault("world", {}).update(
+                areas=[
+                    {"id": "a", "center": [0.3, 0.3], "size": [0.1, 0.1]},
+                    {"id": "a", "center": [0.5, 0.3], "size": [0.1, 0.1]},
+                ]
+            ),
+            "world.areas[1].id",
+        ),
+        (
+            lambda d: d.update(bystanders=[{"position": [0.8, 0.9], "script": [{"at": 1.0, "say": "pick"}]}]),
+            "bystanders[0].script[0].say",
+        ),  # bystanders do not speak to the cell
     ],
 )
 def test_invalid_files_exit_2_naming_the_file_and_key(tmp_path, edit, key):

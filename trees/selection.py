@@ -5,10 +5,13 @@ from __future__ import annotations
 
 from py_trees.common import Status
 
+from modalities.cell import PlaceArea
 from skills.placement import free_spot
 from skills.snap.goal import SnapResult, TargetType
 from trees.base import CellBehaviour
 from trees.dialogue import held_class, spoken_class
+
+DEFAULT_SPOT_M = 0.20  # the side of the square around dialogue.default_place where put-downs go
 
 
 class PrepareSelection(CellBehaviour):
@@ -102,8 +105,9 @@ class NoteCarried(CellBehaviour):
 
 class ChooseSpot(CellBehaviour):
     """Where the held object goes down: a free spot of the selected area ``/task/place`` (not
-    its centre: a pile), or with ``default`` the cell's ``dialogue.default_place``. Writes
-    ``(p_base, area_id)`` to ``/task/spot``. Always SUCCESS.
+    its centre: a pile), or with ``default`` a free spot within ``DEFAULT_SPOT_M`` of the
+    cell's ``dialogue.default_place``. Writes ``(p_base, area_id)`` to ``/task/spot``.
+    Always SUCCESS.
 
     Blackboard: reads ``/task/place``, ``/inputs/detections``; writes ``/task/spot``.
     """
@@ -118,9 +122,12 @@ class ChooseSpot(CellBehaviour):
     def update(self) -> Status:
         cell = self.p.cell
         to_base = cell.robot.base_from_workplane
-        if self.default:
-            x, y = cell.dialogue.default_place
+        to_wp = to_base.inverse()
+        occupied = [tuple(to_wp.apply(d.p_base)[:2].tolist()) for d in self.bb.get("/inputs/detections")]
+        if self.default:  # a free spot near the configured one: put-downs never pile up
             area_id = None
+            x, y = free_spot(PlaceArea("default_place", ("default place",), cell.dialogue.default_place,
+                                       (DEFAULT_SPOT_M, DEFAULT_SPOT_M)), occupied)  # fmt: skip
         else:
             place: SnapResult = self.bb.get("/task/place")
             area_id = place.target_id
@@ -128,8 +135,6 @@ class ChooseSpot(CellBehaviour):
             if area is None:
                 self.bb.set("/task/spot", (place.p_base, area_id))
                 return self.done(f"{area_id}: its centre")
-            to_wp = to_base.inverse()
-            occupied = [tuple(to_wp.apply(d.p_base)[:2].tolist()) for d in self.bb.get("/inputs/detections")]
             x, y = free_spot(area, occupied)
         bx, by, bz = (float(v) for v in to_base.apply([x, y, 0.0]))
         self.bb.set("/task/spot", ((bx, by, bz), area_id))

@@ -42,8 +42,8 @@ class AcceptCommand(CellBehaviour):
             return self.done(f"task: {u.command}")
         if step.action is Action.NOT_UNDERSTOOD:
             assert u is not None
-            self.p.speaker.say(self.p.cell.phrase("not_understood", text=u.text))
-            return self.done(f"not understood: {u.text!r}")
+            self.p.speaker.say(self.p.cell.phrase("not_understood", text=shortened(u.text)))
+            return self.done(f"not understood: {shortened(u.text)!r}")
         if step.action is Action.STOP:
             return self.done("stop: for the stop guard")
         return self.done(f"busy with {busy_with}" if busy_with else "idle")
@@ -126,3 +126,16 @@ class StopEverything(CellBehaviour):
         p.events.record("decision", stop=True)
         p.speaker.say(p.cell.phrase("stopped"))
         return self.done("robot stopped, selections cancelled")
+
+
+ECHO_CHARACTERS = 60
+
+
+def shortened(text: str, limit: int = ECHO_CHARACTERS) -> str:
+    """What is echoed of a transcript: at most ``limit`` characters, cut at a word, with "..."
+    (a 50 000-character transcript must not keep the voice busy for an hour)."""
+    text = " ".join(text.split())
+    if len(text) <= limit:
+        return text
+    cut = text[:limit].rsplit(" ", 1)[0] or text[:limit]
+    return cut + "..."

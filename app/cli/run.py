@@ -37,7 +37,7 @@ from modalities.detectors.yolo import YoloConfig
 from modalities.perception import ArucoObjectsConfig
 from modalities.speech import UtteranceQueue
 from modalities.workplane import Workplane
-from skills.events import EventLog
+from skills.events import LIVE_EVENTS, EventLog
 from skills.snap.factory import create_servers
 from skills.snap.inputs import SnapInputs
 from skills.speaker import ConsoleVoice, EspeakVoice, Pyttsx3Voice, Speaker, Voice
@@ -105,7 +105,7 @@ def main(args: argparse.Namespace) -> int:
     def clock() -> float:
         return time.monotonic() - start
 
-    events = EventLog(clock)
+    events = EventLog(clock, keep=LIVE_EVENTS)
     events.listeners.append(print_event)
     voice = make_voice(args.voice, clock)
     step = None

@@ -37,7 +37,7 @@ from app.runtime.hearing import Hearing
 from app.runtime.tick import TickLoop
 from modalities.detection import DetectionFilter
 from modalities.speech import UtteranceQueue
-from skills.events import Event, EventLog
+from skills.events import LIVE_EVENTS, Event, EventLog
 from skills.snap.factory import create_servers
 from skills.snap.inputs import SnapInputs
 from skills.speaker import SECONDS_PER_CHARACTER, Speaker
@@ -73,7 +73,7 @@ def snap(cell: CellConfig) -> None:
     rospy.init_node("snap")
     clock = rospy.get_time
     inputs = SnapInputs(DetectionFilter(cell.detection))
-    events = EventLog(clock)
+    events = EventLog(clock, keep=LIVE_EVENTS)
     hearing = Hearing(cell, clock, events, UtteranceQueue(), inputs)
     subs = subscribe_inputs(cell, inputs, clock)
     subs.append(rospy.Subscriber("speech_transcript", String, lambda m: hearing.hear(m.data), queue_size=10))
@@ -121,7 +121,7 @@ class TopicVoice:
 def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0) -> None:
     rospy.init_node("decision")
     clock = rospy.get_time
-    events = EventLog(clock)
+    events = EventLog(clock, keep=LIVE_EVENTS)
     events.listeners.append(_log)
     inputs, utterances = SnapInputs(DetectionFilter(cell.detection)), UtteranceQueue()
     hearing = Hearing(cell, clock, events, utterances, inputs)
@@ -178,7 +178,7 @@ def sim_cell(cell: CellConfig, scenario: str | None) -> None:
         operator, bystanders = people_for(load_scenario(scenario))
     else:
         operator = SimulatedOperator(cell, "right", PointingError.exact(), [], np.random.default_rng(0))
-    sim = SimulatedCell(cell, clock, EventLog(clock), operator, bystanders=bystanders)
+    sim = SimulatedCell(cell, clock, EventLog(clock, keep=LIVE_EVENTS), operator, bystanders=bystanders)
     RobotActionServers(sim.robot, cell.robot.base_from_workplane.inverse())
     transcripts = rospy.Publisher("speech_transcript", String, queue_size=10)
     pointers = {arm: rospy.Publisher(topic, PointStamped, queue_size=50) for arm, topic in POINTERS.items()}

@@ -28,7 +28,7 @@ from app.sim.detector import DetectorErrors
 from app.sim.operator import PointingError
 from app.sim.robot import Faults
 from app.sim.world import WorldObject, read_object
-from modalities.cell import PlaceArea
+from modalities.cell import PlaceArea, check_area, check_spoken_names
 from modalities.schema import Section, load_yaml
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -123,10 +123,14 @@ def _world(top: Section, cell: CellConfig) -> CellConfig:
         areas = {}
         for s in w.sections("areas"):
             aid = s.text("id")
-            center, size = s.numbers("center", 2), s.numbers("size", 2, min=0.0)
+            if aid in areas:
+                raise s.error("id", "an area id not used before in world.areas", aid)
             names = cell.areas[aid].names if aid in cell.areas else (aid.replace("_", " "),)
+            center, size = s.numbers("center", 2), s.numbers("size", 2)
             areas[aid] = PlaceArea(aid, names, (center[0], center[1]), (size[0], size[1]))
+            check_area(s, areas[aid], cell.board)
             s.done()
+        check_spoken_names(top, cell.classes, cell.groups, areas, cell.vocabulary, areas_key="world.areas")
     w.done()
     return dataclasses.replace(cell, objects=objects, areas=MappingProxyType(areas))
 
