@@ -35,6 +35,7 @@ class RobotFailure(Enum):
     UNKNOWN_TARGET = "the target is not there"
     NOT_GRASPABLE = "that cannot be grasped"
     BUSY = "the robot is busy"
+    NOT_ANSWERING = "the robot is not answering"
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,8 @@ NOISE = Utterance("what time is it", unknown=("what", "time", "is", "it"))
         (STOP, "pick", PLACE, Action.STOP, STOP, PLACE),  # the stop guard acts; the queue is its to clear
         (PLACE, "pick", None, Action.QUEUED, PLACE, PLACE),
         (PICK, "pick", PLACE, Action.QUEUED, PICK, PICK),  # the latest command waits
-        (NOISE, "pick", PLACE, Action.NOTHING, None, PLACE),
+        (NOISE, "pick", PLACE, Action.NOT_UNDERSTOOD, NOISE, PLACE),  # answered, and the place still waits
+        (Utterance("the big bolt", object_class="big_bolt"), "pick", None, Action.NOTHING, None, None),
         (None, "pick", PLACE, Action.NOTHING, None, PLACE),
         (None, None, PLACE, Action.START, PLACE, None),  # idle again: the waiting one starts
         (NOISE, None, PLACE, Action.START, PLACE, None),

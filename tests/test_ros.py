@@ -117,6 +117,30 @@ def test_stop_cancels_a_running_action(cell, robot_node):
     assert result is not None and not result.success and result.failure == "aborted"
 
 
+def test_a_robot_node_dying_mid_pick_fails_the_skill_instead_of_waiting(cell, roscore):
+    from app.ros.robot_client import ActionRobot
+    from skills.robot import RobotFailure, SkillStatus
+
+    node = subprocess.Popen([sys.executable, "-m", "app", "ros", "robot"], cwd=ROOT, env=roscore,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    try:
+        robot = ActionRobot(cell.classes)
+        robot.connect(wait_s=30)
+        robot.pick(_selected(cell, "bb2"))
+        time.sleep(0.5)
+        assert robot.poll() is SkillStatus.RUNNING
+        node.kill()  # the robot's node dies while it picks
+        node.wait(timeout=30)
+        deadline = time.monotonic() + 10
+        while robot.poll() is SkillStatus.RUNNING and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.NOT_ANSWERING
+        assert time.monotonic() < deadline - 5  # within the liveness limit (2 s), not at the test's end
+    finally:
+        if node.poll() is None:
+            node.kill()
+
+
 PICK_THEN_PLACE = """
 - {at: 2.0, say: pick}
 - {at: 2.5, point: bb1, for: 2.0}

@@ -1,8 +1,9 @@
 """The command queue: what a heard utterance does to the task, in one small pure class.
 
 Only "stop" interrupts (the stop guard acts on it); a command heard while a task runs waits
-(the latest one) and starts when the task ends; anything else heard while idle is answered
-with "not understood".
+(the latest one) and starts when the task ends; words that mean nothing to the cell are
+answered with "not understood", busy or idle (a class, an area or a yes heard while busy are
+the running task's to use).
 """
 
 from __future__ import annotations
@@ -43,7 +44,9 @@ class CommandQueue:
         if busy_with is not None:
             if heard is not None and heard.command in COMMANDS:
                 return Step(Action.QUEUED, heard, heard)  # the latest command waits
-            return Step(Action.NOTHING, None, pending)
+            if heard is not None and not heard.understood:  # words that mean nothing here: said so
+                return Step(Action.NOT_UNDERSTOOD, heard, pending)
+            return Step(Action.NOTHING, None, pending)  # a class, an area, a yes: the task's to use
         if heard is not None and heard.command in COMMANDS:
             return Step(Action.START, heard, None)
         if pending is not None:  # idle again: the waiting command starts

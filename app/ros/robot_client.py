@@ -11,6 +11,7 @@ from actionlib_msgs.msg import GoalStatus
 from pointing_cell_msgs.msg import GiveAction, GiveGoal, PickAction, PickGoal, PlaceAction, PlaceGoal
 
 from app.ros.convert import class_index, failure, pose_msg
+from app.ros.liveness import action_server_alive
 from app.ros.robot_server import SERVERS
 from modalities.cell import ObjectClass
 from skills.robot import RobotFailure, RobotState, SkillStatus, Vec3
@@ -32,7 +33,8 @@ class ActionRobot:
             and each goal carries the selected class with its grasp width and force. A class
             that is not graspable is refused here too (``NOT_GRASPABLE``), never sent.
 
-    ``connect`` waits for the three servers; ``holding`` is tracked from the skills' results.
+    ``connect`` waits for the three servers; ``holding`` is tracked from the skills' results. A
+    server that stops answering mid-skill fails the skill (``NOT_ANSWERING``).
     """
 
     def __init__(self, classes: Mapping[str, ObjectClass]) -> None:
@@ -111,6 +113,8 @@ class ActionRobot:
         client = self.clients[self._skill]
         state = client.get_state()
         if state not in _DONE:
+            if not action_server_alive(client):  # the robot's node died mid-skill: never wait for ever
+                self._status, self._failure = SkillStatus.FAILED, RobotFailure.NOT_ANSWERING
             return self._status
         result = client.get_result()
         if state == GoalStatus.SUCCEEDED and result is not None and result.success:

@@ -18,6 +18,7 @@ from pointing_cell_msgs.msg import SnapFeedback as SnapFeedbackMsg
 from pointing_cell_msgs.msg import SnapResult as SnapResultMsg
 
 from app.ros.convert import snap_goal, snap_goal_msg, snap_result, snap_result_msg
+from app.ros.liveness import action_server_alive
 from skills.snap.goal import SnapFailure, SnapFeedback, SnapGoal, SnapResult
 from skills.snap.server import SnapServer, SnapStatus
 
@@ -89,7 +90,7 @@ class ActionSnapServer:
     def poll(self) -> SnapStatus:
         if self.status is not SnapStatus.ACTIVE or self._goal is None:
             return self.status
-        if not self._server_alive():
+        if not action_server_alive(self.client):
             self._failure, self.status = SnapFailure(f"the snap server {self.name} is gone"), SnapStatus.ABORTED
             return self.status
         state = self.client.get_state()
@@ -103,11 +104,6 @@ class ActionSnapServer:
         elif state in (GoalStatus.PREEMPTED, GoalStatus.RECALLED):
             self.status = SnapStatus.CANCELLED
         return self.status
-
-    def _server_alive(self) -> bool:
-        # actionlib keeps the last status message; a server gone stops sending them (5 Hz)
-        last = self.client.action_client.last_status_msg
-        return last is not None and (rospy.Time.now() - last.header.stamp).to_sec() < 2.0
 
     def cancel(self) -> None:
         if self.status is SnapStatus.ACTIVE:
