@@ -209,3 +209,27 @@ def test_missing_tools_are_clear_errors(monkeypatch, capsys):
     assert "graphviz" in capsys.readouterr().err
     assert cli.main(["demo", "--voice", "--out", "/tmp/never-demo"]) == 2
     assert "espeak-ng is not installed" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("args", "option"),
+    [
+        (("bench", "refinery", "--frames", "0"), "--frames"),
+        (("bench", "refinery", "--frames", "-5"), "--frames"),
+        (("run", "--gap", "-1"), "--gap"),
+        (("run", "--seconds", "nan"), "--seconds"),
+        (("demo", "--seed", "-3"), "--seed"),
+        (("evaluate", "p4", "--runs", "0"), "--runs"),
+        (("evaluate", "fit", "--candidates", "0"), "--candidates"),
+        (("evaluate", "fit", "--corrections", "-1"), "--corrections"),
+        (("pose", "--image", "x.png", "--threads", "0"), "--threads"),
+        (("record", "--camera", "folder:x", "--out", "y", "--frames", "-3"), "--frames"),
+        (("calibrate", "aruco", "--image", "x.png", "--intrinsics", "k.yaml", "--marker-size", "0"), "--marker-size"),
+        (("bench", "scenarios", "--folder", "app/bench"), "--folder"),  # a folder with no scenario in it
+    ],
+)
+def test_bad_options_are_one_line_naming_the_option_and_exit_2(args, option):
+    result = app(*args)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and option in lines[0] and "Traceback" not in result.stderr, result.stderr

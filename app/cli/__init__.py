@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from app.cli.errors import USER_ERRORS
 
@@ -15,8 +16,53 @@ ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_CELL = ROOT / "config" / "cell.yaml"
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, with a mistake reported in one line (``python -m app run: error: argument
+    --gap: ...``) and exit 2, without the usage block (``--help`` shows it)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def at_least(low: int) -> Callable[[str], int]:
+    """An argparse type: a whole number >= ``low`` (argparse then names the option)."""
+
+    def whole(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number >= {low}, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"expected a whole number >= {low}, got {value}")
+        return value
+
+    whole.__name__ = f"whole number >= {low}"
+    return whole
+
+
+def _number(text: str, low: float, strict: bool) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value) or value < low or (strict and value == low):
+        sign = ">" if strict else ">="
+        raise argparse.ArgumentTypeError(f"expected a finite number {sign} {low:g}, got {text!r}")
+    return value
+
+
+def positive_number(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    return _number(text, 0.0, strict=True)
+
+
+def non_negative_number(text: str) -> float:
+    """An argparse type: a finite number >= 0."""
+    return _number(text, 0.0, strict=False)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="python -m app",
         description="Voice-and-gesture target selection for a collaborative robot cell.",
     )
@@ -24,7 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     demo = sub.add_parser("demo", help="run the main job on the simulated default cell")
     demo.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file (default: %(default)s)")
-    demo.add_argument("--seed", type=int, default=1, help="seed of every random generator")
+    demo.add_argument("--seed", type=at_least(0), default=1, help="seed of every random generator")
     demo.add_argument("--out", default="out/demo", help="folder for the pictures (default: %(default)s)")
     demo.add_argument("--hand", choices=["right", "left"], default="right", help="the pointing hand")
     demo.add_argument("--pointing", choices=["exact", "paper"], default="paper", help="the operator's pointing error")
@@ -57,7 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="ID",
         help="lower-left, upper-left, upper-right, lower-right (default: 100 101 102 103)",
     )
-    aruco.add_argument("--marker-size", type=float, default=0.08, help="marker side in metres")
+    aruco.add_argument("--marker-size", type=positive_number, default=0.08, help="marker side in metres")
     _calibration_outputs(aruco)
     aruco.set_defaults(run=_run("app.cli.calibrate"))
     corners = cal.add_parser("corners", help="corners from 4 clicked pixels on RGB-D")
@@ -78,7 +124,7 @@ def build_parser() -> argparse.ArgumentParser:
     point.add_argument("--workplane", required=True, help="workplane YAML (from calibrate)")
     point.add_argument("--intrinsics", required=True, help="camera_info or RealSense-style YAML")
     point.add_argument("--depth", required=True, help="aligned 16-bit depth PNG")
-    point.add_argument("--depth-scale", type=float, default=0.001, help="metres per depth unit")
+    point.add_argument("--depth-scale", type=positive_number, default=0.001, help="metres per depth unit")
     point.add_argument("--keypoints", required=True, help="OpenPose JSON (people[].pose_keypoints_2d)")
     point.add_argument("--layout", required=True, choices=["openpose18", "body25", "coco17", "blazepose33"])
     point.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file for the refinery settings")
@@ -94,11 +140,11 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate = sub.add_parser("evaluate", help="the paper's protocols P1-P4 on the simulated cell, with a report")
     evaluate.add_argument("protocol", choices=["p1", "p2", "p3", "p4", "all", "fit"])
     evaluate.add_argument("--hand", choices=["right", "left", "both"], default="both")
-    evaluate.add_argument("--seed", type=int, default=0)
+    evaluate.add_argument("--seed", type=at_least(0), default=0)
     evaluate.add_argument("--out", default="out/evaluation", help="report folder (default: %(default)s)")
-    evaluate.add_argument("--runs", type=int, default=4, help="P4: runs of each task flow per hand")
-    evaluate.add_argument("--candidates", type=int, default=600, help="fit: candidates of the random search")
-    evaluate.add_argument("--corrections", type=int, default=2,
+    evaluate.add_argument("--runs", type=at_least(1), default=4, help="P4: runs of each task flow per hand")
+    evaluate.add_argument("--candidates", type=at_least(1), default=600, help="fit: candidates of the random search")
+    evaluate.add_argument("--corrections", type=at_least(0), default=2,
                           help="fit: rounds of correcting the surrogate by the whole pipeline")  # fmt: skip
     evaluate.add_argument("--cell", default=str(DEFAULT_CELL))
     evaluate.add_argument("--json", action="store_true", help="print the figures as JSON")
@@ -115,7 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
     pose.add_argument("--json", action="store_true", help="print JSON (COCO keypoint names)")
     pose.add_argument("--annotate", metavar="OUT", help="write the image with the skeleton drawn")
     pose.add_argument("--models", help="model folder (default: $POINTING_CELL_MODELS or ~/.cache/pointing-cell/models)")
-    pose.add_argument("--threads", type=int, default=2)
+    pose.add_argument("--threads", type=at_least(1), default=2)
     pose.set_defaults(run=_run("app.cli.pose"))
 
     run = sub.add_parser("run", help="the live pipeline: camera, speech, robot, with the same tree")
@@ -135,10 +181,12 @@ def build_parser() -> argparse.ArgumentParser:
                      "aruco:DICT:ID=CLASS,... or yolo:MODEL:LAYOUT:LABEL=CLASS,...")  # fmt: skip
     run.add_argument("--hand", choices=["right", "left"], default="right", help="sim: the pointing hand")
     run.add_argument("--pointing", choices=["exact", "paper"], default="paper", help="sim: the pointing error")
-    run.add_argument("--seed", type=int, default=0)
-    run.add_argument("--seconds", type=float, help="end the run after this long")
-    run.add_argument("--linger", type=float, default=1.0, help="when the speech has ended: idle seconds before ending")
-    run.add_argument("--gap", type=float, default=4.0, help="wav: seconds between files")
+    run.add_argument("--seed", type=at_least(0), default=0)
+    run.add_argument("--seconds", type=positive_number, help="end the run after this long")
+    run.add_argument(
+        "--linger", type=non_negative_number, default=1.0, help="when the speech has ended: idle seconds before ending"
+    )
+    run.add_argument("--gap", type=non_negative_number, default=4.0, help="wav: seconds between files")
     run.add_argument("--cell", default=str(DEFAULT_CELL))
     run.set_defaults(run=_run("app.cli.run"))
 
@@ -151,10 +199,10 @@ def build_parser() -> argparse.ArgumentParser:
     record = sub.add_parser("record", help="save RGB-D frames into a folder (played back by --camera folder:DIR)")
     record.add_argument("--camera", required=True, help="realsense[:SERIAL] or folder:DIR")
     record.add_argument("--out", required=True, help="the new recording's folder")
-    record.add_argument("--frames", type=int, help="stop after this many frames (default: Ctrl-C)")
-    record.add_argument("--width", type=int, default=1280)
-    record.add_argument("--height", type=int, default=720)
-    record.add_argument("--fps", type=int, default=30)
+    record.add_argument("--frames", type=at_least(1), help="stop after this many frames (default: Ctrl-C)")
+    record.add_argument("--width", type=at_least(1), default=1280)
+    record.add_argument("--height", type=at_least(1), default=720)
+    record.add_argument("--fps", type=at_least(1), default=30)
     record.set_defaults(run=_run("app.cli.record"))
 
     ros = sub.add_parser("ros", help="run one of the cell's ROS nodes (needs a roscore)")
@@ -188,14 +236,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="scenarios: a folder of scenario files (repeat for several; default: tests/scenarios)",
     )
     bench.add_argument("--cell", default=str(DEFAULT_CELL))
-    bench.add_argument("--frames", type=int, default=3000)
+    bench.add_argument("--frames", type=at_least(1), default=3000)
     bench.add_argument("--json", action="store_true", help="print JSON")
     bench.set_defaults(run=_run("app.cli.bench"), folder=None)
     return parser
 
 
 def _calibration_outputs(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--depth-scale", type=float, default=0.001, help="metres per depth unit (default 0.001)")
+    p.add_argument("--depth-scale", type=positive_number, default=0.001, help="metres per depth unit (default 0.001)")
     p.add_argument("--frame", default="st_cam_color_optical_frame", help="camera frame name")
     p.add_argument("--out", help="write the workplane YAML here")
     p.add_argument("--json", action="store_true", help="print JSON")

@@ -56,6 +56,9 @@ def scenarios(args: argparse.Namespace) -> int:
     missing = [str(f) for f in folders if not f.is_dir()]
     if missing:
         raise InputError(f"--folder {', '.join(missing)}: no such folder")
+    empty = [str(f) for f in folders if not any(f.glob("*.yaml"))]
+    if empty:
+        raise InputError(f"--folder {', '.join(empty)}: no scenario files (*.yaml) in it")
     result = run_all(folders)
     if args.json:
         print_json(result)
