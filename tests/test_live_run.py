@@ -55,10 +55,24 @@ def test_ctrl_c_stops_the_robot_first():
     time.sleep(0.5)  # the pick is under way (the tree ticks at 10 Hz)
     process.send_signal(signal.SIGINT)
     out, err = process.communicate(timeout=60)
-    assert process.returncode == 0, err
+    assert process.returncode == 130, err  # ended by Ctrl-C: the shell's convention
     out = "".join(lines) + out
     assert out.index("decides stop") < out.index("robot   pick FAILED: the motion was aborted")
     assert "0 of 1 skills done" in err
+
+
+def test_ctrl_c_in_any_command_is_one_line_and_exit_130():
+    process = subprocess.Popen([sys.executable, "-m", "app", "demo", "--speed", "realtime"], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, cwd=ROOT, text=True)  # fmt: skip
+    assert process.stdout is not None
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and "2. the session" not in process.stdout.readline():
+        pass
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert (
+        process.returncode == 130 and "Traceback" not in err and err.strip().splitlines()[-1] == "interrupted (Ctrl-C)"
+    )
 
 
 def test_object_detector_options_are_checked(cell):

@@ -274,6 +274,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except USER_ERRORS as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C: one line, the shell's convention (a live run stops its robot first)
+        print("interrupted (Ctrl-C)", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # the output went to `head` or a closed pager: stop quietly
         import os
 

@@ -186,10 +186,12 @@ def main(args: argparse.Namespace) -> int:
     if perception is not None:
         perception.start()
     source.start()
+    interrupted = False
     try:
         loop.run(until=finished)
     except KeyboardInterrupt:
         robot.stop()  # the robot first
+        interrupted = True
         events.record("decision", stop=True, reason="Ctrl-C")
         for _ in range(3):  # the tree sees the skill end and logs it
             tree.tick()
@@ -202,7 +204,7 @@ def main(args: argparse.Namespace) -> int:
     done = [e for e in events.of("skill")]
     print(f"run ended after {clock():.1f} s: {len(events.of('heard'))} utterances heard, "
           f"{sum(e.fields['ok'] for e in done)} of {len(done)} skills done", file=sys.stderr)  # fmt: skip
-    return 0
+    return 130 if interrupted else 0  # 130: ended by Ctrl-C, the shell's convention
 
 
 class ScriptSource:
