@@ -24,7 +24,22 @@ _Base: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's parser w
 
 class _Loader(_Base):
     """YAML 1.2 booleans: only true/false. YAML 1.1 would read ``yes``, ``no``, ``on`` and
-    ``off`` as booleans, which breaks vocabularies (``no: [no, nope]``)."""
+    ``off`` as booleans, which breaks vocabularies (``no: [no, nope]``). YAML 1.2 floats:
+    ``5e-2`` is a number (YAML 1.1 wants a dot). A key given twice in one mapping is an error
+    (YAML would keep the last silently)."""
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if not isinstance(key, str | int | float | bool):
+                continue  # an unhashable key: YAML's own constructor reports it
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    "while reading a mapping", node.start_mark, f"found the key {key!r} twice", key_node.start_mark
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
 
 
 _Loader.yaml_implicit_resolvers = {
@@ -33,6 +48,9 @@ _Loader.yaml_implicit_resolvers = {
 }
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+)
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"), list("-+0123456789")
 )
 
 
@@ -69,16 +87,31 @@ def load_yaml(path: str | Path) -> Section:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # a byte-order mark is fine
     except OSError as exc:
         raise ConfigError(str(path), "", "a readable file", exc.strerror) from exc
+    except UnicodeDecodeError as exc:
+        raise ConfigError(str(path), "", f"UTF-8 text (byte {exc.start} is not UTF-8)") from exc
     try:
         data = parse_yaml(text)
     except yaml.YAMLError as exc:
-        raise ConfigError(str(path), "", f"valid YAML ({exc})") from exc
+        raise ConfigError(_where(str(path), exc), "", f"valid YAML ({_problem(exc)})") from exc
     if not isinstance(data, Mapping):
         raise ConfigError(str(path), "", "a mapping at the top level", data)
     return Section(data, str(path))
+
+
+def _where(path: str, exc: yaml.YAMLError) -> str:
+    """``path:line:column`` of a YAML error (1-based), or the path."""
+    mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+    return f"{path}:{mark.line + 1}:{mark.column + 1}" if mark is not None else path
+
+
+def _problem(exc: yaml.YAMLError) -> str:
+    """The YAML error in words, without PyYAML's quoting of the source."""
+    parts = [getattr(exc, "context", None), getattr(exc, "problem", None)]
+    text = "; ".join(p for p in parts if p)
+    return text or str(exc).splitlines()[0]
 
 
 class Section:

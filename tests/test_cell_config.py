@@ -95,6 +95,20 @@ def load_edited(tmp_path, old, new):
         ),
         ("  accepted_classes: all", "  accepted_classes: [big_bolt, nut]", "detection.accepted_classes", "class ids"),
         ("  x_range: [0.20, 0.80] ", "  x_range: [0.80, 0.20] ", "detection.x_range", "min < max"),
+        (
+            '  failed: "Sorry, that failed: {reason}."',
+            '  failed: "Sorry: {reason:d}."',
+            "feedback.failed",
+            "placeholders take words",
+        ),  # it would raise the first time it is said
+        (
+            "center: [0.68, 0.45], size: [0.20, 0.20]}",
+            "center: [0.75, 0.45], size: [0.20, 0.20]}",
+            "areas[1].center",
+            "an area lying on the 0.8 x 0.6 m board",
+        ),  # its centre is on the board, not all of it
+        ("  zone_radius: 0.5 ", "  zone_radius: 0 ", "operator.zone_radius", "a number in (0.0"),
+        ("  policy: nearest ", "  policy: closest ", "operator.policy", "one of nearest, last_pointing"),
     ],
 )
 def test_invalid_cells_name_the_file_the_key_and_what_was_expected(tmp_path, old, new, key, expected):
@@ -110,8 +124,30 @@ def test_invalid_cells_name_the_file_the_key_and_what_was_expected(tmp_path, old
 def test_not_yaml_is_a_clear_error(tmp_path):
     path = tmp_path / "cell.yaml"
     path.write_text("board: [unclosed\n")
-    with pytest.raises(ConfigError, match="valid YAML"):
+    with pytest.raises(ConfigError, match="valid YAML") as err:
         CellConfig.load(path)
+    assert str(err.value).startswith(f"{path}:2:1:")  # the file, line and column
+
+
+@pytest.mark.parametrize(
+    ("content", "expected"),
+    [
+        (b"name: a\nname: b\n", r":2:1: expected valid YAML \(while reading a mapping; found the key 'name' twice\)"),
+        (b"name: caf\xe9\n", r": expected UTF-8 text \(byte 9 is not UTF-8\)"),
+    ],
+)
+def test_files_that_yaml_would_read_wrongly_are_refused(tmp_path, content, expected):
+    path = tmp_path / "cell.yaml"
+    path.write_bytes(content)
+    with pytest.raises(ConfigError, match=expected):
+        CellConfig.load(path)
+
+
+def test_yaml_1_2_numbers_and_a_byte_order_mark_are_read(tmp_path):
+    cell = CELL_PATH.read_text().replace("  radius: 0.05 ", "  radius: 5e-2 ")
+    path = tmp_path / "cell.yaml"
+    path.write_bytes(b"\xef\xbb\xbf" + cell.encode())
+    assert CellConfig.load(path).snap.radius_m == 0.05
 
 
 def _perception(tmp_path, text):

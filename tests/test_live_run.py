@@ -75,6 +75,14 @@ def test_ctrl_c_in_any_command_is_one_line_and_exit_130():
     )
 
 
+def test_a_mistyped_pointing_target_is_said_and_the_session_goes_on():
+    result = subprocess.run([*RUN, "--seconds", "9"], input="pick @nothere @\npick @bb1\nsleep 8\n", cwd=ROOT,
+                            capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "@nothere: not an object or area of the cell" in result.stderr and "Traceback" not in result.stderr
+    assert "selects bb1" in result.stdout and "robot   pick done" in result.stdout  # the session went on
+
+
 def test_object_detector_options_are_checked(cell):
     assert parse_objects("none", cell) is None
     config = parse_objects("aruco:DICT_4X4_50:3=big_bolt,7=screwdriver", cell)

@@ -51,7 +51,7 @@ def app(*args):
 
 
 def test_exit_1_when_an_expectation_does_not_hold(tmp_path):
-    doc = yaml.safe_load((ROOT / "tests/scenarios/no_detections.yaml").read_text())
+    doc = yaml.safe_load((ROOT / "tests/scenarios/stop_before_pick.yaml").read_text())  # bb1 there, never picked
     doc["expect"].append({"skill": "pick", "target": "bb1"})
     path = tmp_path / "wrong.yaml"
     path.write_text(yaml.safe_dump(doc))
@@ -98,6 +98,11 @@ def test_exit_1_when_an_expectation_does_not_hold(tmp_path):
             lambda d: d.update(bystanders=[{"position": [0.8, 0.9], "script": [{"at": 1.0, "say": "pick"}]}]),
             "bystanders[0].script[0].say",
         ),  # bystanders do not speak to the cell
+        (lambda d: d["expect"].append({"skill": "pick", "target": "bb9"}), "expect[3].target"),  # never there
+        (lambda d: d["expect"].append({"holding": "bb9"}), "expect[3].holding"),
+        (lambda d: d.update(faults={"grasp_fails": ["bb9"]}), "faults.grasp_fails"),
+        (lambda d: d["script"].append({"at": 99.0, "say": "pick"}), "script[2].at"),  # after until: never said
+        (lambda d: d.update(until=1e8), "until"),
     ],
 )
 def test_invalid_files_exit_2_naming_the_file_and_key(tmp_path, edit, key):

@@ -84,6 +84,10 @@ def read_feedback(s: Section) -> dict[str, str]:
         if bad:
             allowed_txt = ", ".join("{" + a + "}" for a in sorted(allowed)) or "no placeholders"
             raise s.error(key, f"a phrase using only {allowed_txt}", text)
+        try:  # filled now with words, as it will be: "{text:d}" fails here, not the first time it is said
+            text.format(**dict.fromkeys(allowed, "words"))
+        except (ValueError, IndexError, KeyError) as exc:
+            raise s.error(key, f"a phrase whose placeholders take words ({exc})", text) from exc
         out[key] = text
     s.done()
     return out

@@ -125,12 +125,19 @@ def main(args: argparse.Namespace) -> int:
         sim = SimulatedCell(cell, clock, events, operator, rng=np.random.default_rng(args.seed))
         inputs, utterances, robot, step = sim.inputs, sim.utterances, sim.robot, sim.step
 
+        known = {*(o.id for o in cell.objects), *cell.areas}
+
         def on_line(text: str) -> str:
+            """``@ID`` words point the simulated operator at an object or area (an unknown one
+            is said and ignored: a typing mistake never ends the session)."""
             assert operator is not None
             words = text.split()
             for w in words:
-                if w.startswith("@"):
+                if w.startswith("@") and w[1:] in known:
                     operator.point(w[1:], clock())
+                elif w.startswith("@"):
+                    print(f"{w}: not an object or area of the cell ({', '.join(sorted(known))}); not pointed at",
+                          file=sys.stderr, flush=True)  # fmt: skip
             return " ".join(w for w in words if not w.startswith("@"))
     else:
         if not args.workplane:

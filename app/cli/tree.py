@@ -27,6 +27,9 @@ def main(args: argparse.Namespace) -> int:
         else:
             sys.stdout.write(text + "\n")
         return 0
+    suffixes = {"dot": (".dot", ".gv"), "svg": (".svg",), "png": (".png",)}[fmt]
+    if args.out and Path(args.out).suffix.lower() not in suffixes:
+        raise InputError(f"--out {args.out}: --format {fmt} writes a {' or '.join(suffixes)} file")
     graph = py_trees.display.dot_tree(root)
     if fmt == "dot":
         text = graph.to_string()

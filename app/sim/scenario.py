@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import sys
+from collections.abc import Collection
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -33,6 +34,7 @@ from modalities.schema import Section, load_yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 SKILLS = ("pick", "place", "give")
+MAX_UNTIL_S = 3600.0  # an hour of simulated time: longer is a typo, not a session
 
 
 @dataclass(frozen=True)
@@ -77,10 +79,13 @@ def load_scenario(path: str | Path) -> Scenario:
     op.done()
     cell = _world(top, cell)
     script = _script(top, cell)
-    until = top.number("until", min=0.0, exclusive_min=True)
+    until = top.number("until", min=0.0, exclusive_min=True, max=MAX_UNTIL_S)
+    late = [i for i, action in enumerate(script) if action.at >= until]
+    if late:
+        raise top.error(f"script[{late[0]}].at", f"a time before until ({until} s)", script[late[0]].at)
     expect = _expectations(top, cell)
     detector = _detector(top.section("detection", {}))
-    faults = _faults(top.section("faults", {}))
+    faults = _faults(top.section("faults", {}), {o.id for o in cell.objects})
     bystanders = tuple(_bystander(b, cell) for b in top.sections("bystanders", []))
     top.done()
     return Scenario(top.source, name, seed, cell, hand, pointing, script, until, expect, detector, faults, bystanders)
@@ -179,24 +184,37 @@ def _bystander(b: Section, cell: CellConfig) -> Bystander:
     return Bystander((position[0], position[1]), hand, tuple(script))
 
 
+def _known(s: Section, key: str, ids: Collection[str], what: str, default: Any = ...) -> str | None:
+    """An id of ``ids`` under ``key`` (null allowed when a default is given): an expectation
+    naming what is not there could never hold, so the file is wrong, not the run."""
+    value = s.raw(key) if default is ... else s.raw(key, default)
+    if value is None and default is not ...:
+        return None
+    if not isinstance(value, str) or value not in ids:
+        raise s.error(key, f"{what} ({', '.join(sorted(ids))}){'' if default is ... else ' or null'}", value)
+    return value
+
+
 def _expectations(top: Section, cell: CellConfig) -> list[dict[str, Any]]:
     out = []
-    known_objects = {o.id for o in cell.objects}
+    objects, areas = {o.id for o in cell.objects}, set(cell.areas)
     for s in top.sections("expect"):
         if "skill" in s:
-            e = {"skill": s.text("skill", choices=SKILLS), "target": s.raw("target", None), "area": s.raw("area", None),
-                 "succeeded": s.boolean("succeeded", True)}  # fmt: skip
+            e = {
+                "skill": s.text("skill", choices=SKILLS),
+                "target": _known(s, "target", objects, "an object id", None),
+                "area": _known(s, "area", areas, "an area id", None),
+                "succeeded": s.boolean("succeeded", True),
+            }
         elif "no_skill" in s:
             e = {"no_skill": s.text("no_skill", choices=SKILLS)}
         elif "said" in s:
             e = {"said": s.text("said")}
         elif "holding" in s:
-            e = {"holding": s.raw("holding")}
+            e = {"holding": _known(s, "holding", objects, "an object id", None)}
         elif "object" in s:
-            oid = s.text("object")
-            if oid not in known_objects:
-                raise s.error("object", f"an object of the world ({', '.join(sorted(known_objects))})", oid)
-            e = {"object": oid, "in_area": s.raw("in_area")}
+            oid = _known(s, "object", objects, "an object of the world")
+            e = {"object": oid, "in_area": _known(s, "in_area", areas, "an area id", None)}
         else:
             raise s.error("skill", "an expectation: skill, no_skill, said, holding or object")
         s.done()
@@ -215,8 +233,11 @@ def _detector(s: Section) -> DetectorErrors:
     return d
 
 
-def _faults(s: Section) -> Faults:
+def _faults(s: Section, objects: Collection[str]) -> Faults:
     fails = set(s.texts("grasp_fails", []))
+    unknown = sorted(fails - set(objects))
+    if unknown:
+        raise s.error("grasp_fails", f"object ids of the world ({', '.join(sorted(objects))})", unknown[0])
     faults = Faults(grasp_fails=fails)
     s.done()
     return faults
