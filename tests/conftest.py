@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 from app.cell import CellConfig
 from app.sim.camera import SimulatedCamera
@@ -12,6 +13,11 @@ from modalities.workplane import Workplane
 
 ROOT = Path(__file__).resolve().parent.parent
 CELL_PATH = ROOT / "config" / "cell.yaml"
+
+# Property tests judge behaviour, not the machine's speed: on a loaded 2-core CI machine one
+# draw can take seconds (seen: 2.5 s), which hypothesis would report as a failure.
+settings.register_profile("project", deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("project")
 
 
 @pytest.fixture(scope="session")
