@@ -9,7 +9,7 @@ Policies (``operator.policy`` in the cell file):
 - ``nearest``: the tracked person standing nearest the cell's operator position, if within
   ``zone_radius`` of it;
 - ``last_pointing``: of the people inside the zone, the one who pointed at the board last
-  (the nearest one until somebody points).
+  (within ``FORGET_POINTING_S``; the nearest one until somebody points).
 
 A person not seen in a frame stays the operator for ``hold_s`` (a missed detection is not a
 change of operator); after that nobody is, until someone stands in the zone.
@@ -25,6 +25,7 @@ from modalities.refinery import PersonFrame
 from modalities.schema import Section
 
 POLICIES = ("nearest", "last_pointing")
+FORGET_POINTING_S = 30.0  # last_pointing: who pointed longer ago than this no longer counts
 
 
 @dataclass(frozen=True)
@@ -68,14 +69,11 @@ class OperatorPolicy:
         self._seen_at = -math.inf
         self._pointed_at: dict[int, float] = {}
 
-    def reset(self) -> None:
-        self.operator = None
-        self._seen_at = -math.inf
-        self._pointed_at.clear()
-
     def choose(self, stamp: float, people: Sequence[PersonFrame]) -> int | None:
         """The operator's person id after the frame at ``stamp`` with ``people``, or None."""
         p = self.params
+        forget = stamp - FORGET_POINTING_S  # tracks come and go for hours: the memory stays small
+        self._pointed_at = {pid: t for pid, t in self._pointed_at.items() if t >= forget}
         in_zone: list[tuple[float, PersonFrame]] = []
         for person in people:
             if person.points:

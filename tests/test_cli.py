@@ -226,6 +226,7 @@ def test_missing_tools_are_clear_errors(monkeypatch, capsys):
         (("record", "--camera", "folder:x", "--out", "y", "--frames", "-3"), "--frames"),
         (("calibrate", "aruco", "--image", "x.png", "--intrinsics", "k.yaml", "--marker-size", "0"), "--marker-size"),
         (("bench", "scenarios", "--folder", "app/bench"), "--folder"),  # a folder with no scenario in it
+        (("bench", "scenarios", "--folder", "no/such/folder"), "--folder"),
         (("tree", "--format", "dot", "--out", "t.png"), "--out"),  # dot text into a .png: refused
     ],
 )

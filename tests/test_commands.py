@@ -32,18 +32,15 @@ def test_each_case(heard, busy, pending, action, utterance, after):
 
 
 def test_a_session_of_steps():
-    """pick; place while picking (queued); the pick ends; the place starts on the next step."""
-    busy, pending = None, None
-    trace = []
-    for heard, task_after in [(PICK, "pick"), (None, "pick"), (PLACE, "pick"), (None, None), (None, "place")]:
-        step = CommandQueue.step(heard, busy, pending)
-        pending = step.pending
-        if step.action is Action.START:
-            busy = step.utterance.command
-        trace.append(step.action)
-        busy = task_after if step.action is not Action.START else busy
-    assert trace == [Action.START, Action.NOTHING, Action.QUEUED, Action.NOTHING, Action.START]
-    assert busy == "place" and pending is None
+    """pick; place heard while picking (queued); the pick ends; the place starts when idle."""
+    first = CommandQueue.step(PICK, None, None)
+    assert (first.action, first.utterance, first.pending) == (Action.START, PICK, None)
+    heard_while_busy = CommandQueue.step(PLACE, "pick", first.pending)
+    assert (heard_while_busy.action, heard_while_busy.pending) == (Action.QUEUED, PLACE)
+    still_busy = CommandQueue.step(None, "pick", heard_while_busy.pending)
+    assert (still_busy.action, still_busy.pending) == (Action.NOTHING, PLACE)
+    idle_again = CommandQueue.step(None, None, still_busy.pending)  # the pick ended
+    assert (idle_again.action, idle_again.utterance, idle_again.pending) == (Action.START, PLACE, None)
 
 
 def test_echoes_are_cut_at_a_word():

@@ -38,6 +38,18 @@ def test_last_pointing_follows_who_pointed_last_inside_the_zone():
     assert policy.choose(0.4, [person(1, a), person(9, (1.5, 0.9), pointing=True)]) == 1  # outside the zone
 
 
+def test_last_pointing_forgets_old_pointing_and_keeps_its_memory_small():
+    from modalities.operator import FORGET_POINTING_S
+
+    policy = OperatorPolicy(OperatorPolicyParams((0.4, 0.85), zone_radius_m=0.6, policy="last_pointing"))
+    a, b = (0.35, 0.85), (0.60, 0.90)
+    assert policy.choose(0.0, [person(1, a), person(2, b, pointing=True)]) == 2
+    assert policy.choose(FORGET_POINTING_S + 1, [person(1, a), person(2, b)]) == 1  # long ago: the nearest again
+    for t in range(1000):  # a thousand short-lived tracks point, far from the operator's place
+        policy.choose(100.0 + t, [person(100 + t, (1.5, 0.9), pointing=True)])
+    assert len(policy._pointed_at) <= FORGET_POINTING_S + 1
+
+
 def test_bad_parameters_are_refused_with_the_value():
     with pytest.raises(ValueError, match="'closest'"):
         OperatorPolicyParams((0.4, 0.85), policy="closest")
@@ -56,3 +68,15 @@ def test_inputs_give_strategies_only_the_operators_points():
     assert {g.person_id for g in inputs.gestures_since(0.0, ["right"])} == {1}
     assert [(g.person_id, g.stamp) for g in inputs.latest_gestures()] == [(1, 2.0)]
     assert {g.person_id for g in inputs.latest_gestures(everyone=True)} == {0, 1}
+
+
+def test_the_pipeline_refuses_what_it_cannot_run(cell, true_workplane):
+    import numpy as np
+
+    from app.runtime.perception import PerceptionPipeline
+
+    with pytest.raises(ValueError, match="detect_every must be at least 1, got 0"):
+        PerceptionPipeline.for_cell(cell, true_workplane, SnapInputs(), detect_every=0)
+    poses_only = PerceptionPipeline.for_cell(cell, true_workplane, SnapInputs())  # fed poses, not images
+    with pytest.raises(ValueError, match="no pose estimator"):
+        poses_only.frame(0.0, np.zeros((720, 1280, 3), np.uint8), None)

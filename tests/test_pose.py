@@ -193,3 +193,5 @@ def test_blazepose_gets_both_people_of_a_picture_with_two_and_keeps_their_ids():
         assert {round(p.keypoints[nose][0] / 640): p.person_id for p in again} == ids
     single = BlazePose(threads=1)  # max_people 1: the most confident person only
     assert len(single.estimate(image)) == 1
+    with pytest.raises(ValueError, match="at least 1, got 0"):
+        BlazePose(threads=1, max_people=0)

@@ -69,11 +69,7 @@ def simulated_session(
         cell, clock, events, operator, bystanders=bystanders, detector_errors=detector_errors, faults=faults,
         rng=np.random.default_rng(seed), workplane=workplane,
     )  # fmt: skip
-    ports = cell_ports(cell, events, sim, Speaker(voice or ConsoleVoice(clock), events))
+    speaker = Speaker(voice or ConsoleVoice(clock), events)
+    servers = create_servers(cell, sim.inputs, clock)
+    ports = CellPorts(cell, clock, events, sim.utterances, sim.inputs, servers, sim.robot, speaker)
     return SimulatedSession(cell, clock, events, sim, ports, build_decision_layer(cell, ports))
-
-
-def cell_ports(cell: CellConfig, events: EventLog, sim: SimulatedCell, speaker: Speaker) -> CellPorts:
-    """The decision layer's ports on a simulated cell: its inputs, robot and snap servers."""
-    servers = create_servers(cell, sim.inputs, sim.clock)
-    return CellPorts(cell, sim.clock, events, sim.utterances, sim.inputs, servers, sim.robot, speaker)
