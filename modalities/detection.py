@@ -2,19 +2,25 @@
 
 A :class:`Detection` is one object instance seen by a detector, in the robot base frame. The
 :class:`DetectionFilter` keeps those worth snapping to: accepted classes, inside the robot's
-workspace bounds, fresh (seen within ``max_age_s``), and with same-class detections closer
-than ``merge_radius_m`` merged into one (a detector seeing one bolt twice).
+workspace bounds, fresh (seen within ``max_age_s``), of the class the detector has given
+that instance steadily (at least ``class_agreement`` of its sightings in the last
+``class_window_s``: a frame that calls a bolt hole a bolt makes no graspable bolt), and with
+same-class detections closer than ``merge_radius_m`` merged into one (a detector seeing one
+bolt twice).
 """
 
 from __future__ import annotations
 
 import math
+import threading
+from collections import deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from modalities.schema import Section
 
 Vec3 = tuple[float, float, float]
+MAX_SIGHTINGS = 600  # per instance: a 30 fps detector's 20 s
 
 
 @dataclass(frozen=True)
@@ -45,6 +51,8 @@ class DetectionFilterParams:
     y_range_m: tuple[float, float] = (-0.35, 0.35)
     max_age_s: float = 1.0
     merge_radius_m: float = 0.03
+    class_window_s: float = 2.0  # the sightings an instance's class is judged on
+    class_agreement: float = 0.8  # the share of them that must give the detection's class
 
     @staticmethod
     def from_section(s: Section, known_classes: Iterable[str]) -> DetectionFilterParams:
@@ -68,20 +76,55 @@ class DetectionFilterParams:
             (y[0], y[1]),
             s.number("max_age", 1.0, min=0.0, exclusive_min=True),
             s.number("merge_radius", 0.03, min=0.0),
+            s.number("class_window", 2.0, min=0.0, exclusive_min=True, max=60.0),
+            s.number("class_agreement", 0.8, min=0.5, exclusive_min=True, max=1.0),
         )
         s.done()
         return params
 
 
 class DetectionFilter:
+    """The filter; :meth:`observe` feeds it every detector update (the class votes), the call
+    filters the latest one (thread-safe: a detector thread observes, the tree calls)."""
+
     def __init__(self, params: DetectionFilterParams | None = None) -> None:
         self.params = params or DetectionFilterParams()
+        self._sightings: dict[str, deque[tuple[float, str]]] = {}  # instance id -> (stamp, class)
+        self._lock = threading.Lock()
+
+    def observe(self, detections: Sequence[Detection]) -> None:
+        """One detector update: each instance's class is counted; sightings older than
+        ``class_window_s`` (before the newest stamp) are forgotten."""
+        if not detections:
+            return
+        newest = max(d.stamp for d in detections)
+        horizon = newest - self.params.class_window_s
+        with self._lock:
+            for d in detections:
+                self._sightings.setdefault(d.instance_id, deque(maxlen=MAX_SIGHTINGS)).append((d.stamp, d.class_id))
+            for instance in list(self._sightings):
+                seen = self._sightings[instance]
+                while seen and seen[0][0] < horizon:
+                    seen.popleft()
+                if not seen:
+                    del self._sightings[instance]
+
+    def agreement(self, d: Detection) -> float:
+        """The share of the instance's recent sightings that gave ``d``'s class (1 when the
+        filter has not observed it)."""
+        with self._lock:
+            seen = self._sightings.get(d.instance_id)
+            if not seen:
+                return 1.0
+            return sum(c == d.class_id for _, c in seen) / len(seen)
 
     def __call__(self, detections: Sequence[Detection], now: float) -> list[Detection]:
         """The detections worth snapping to at time ``now``, merged; in input order."""
         p = self.params
         kept: list[Detection] = []
         for d in detections:
+            if self.agreement(d) < p.class_agreement:
+                continue
             x, y, _ = d.p_base
             if p.accepted_classes is not None and d.class_id not in p.accepted_classes:
                 continue

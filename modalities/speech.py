@@ -139,3 +139,7 @@ class UtteranceQueue:
     def clear(self) -> None:
         with self._lock:
             self._queue.clear()
+
+    def __len__(self) -> int:
+        with self._lock:
+            return len(self._queue)

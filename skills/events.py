@@ -1,6 +1,7 @@
 """The event log: everything the cell hears, says, selects and does, stamped on the clock.
 
-Kinds used: ``heard`` (text), ``said`` (text), ``snap`` (target, server...), ``skill``
+Kinds used: ``heard`` (text), ``said`` (text), ``unsaid`` (text, waited_s: a said line dropped
+from the voice's backlog as stale), ``snap`` (target, server...), ``skill``
 (skill, target, area, ok), ``error`` (what went wrong), ``decision`` (the tree's choices).
 """
 

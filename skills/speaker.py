@@ -2,7 +2,8 @@
 
 ``say`` queues a line and records it in the event log at once (so "everything the operator
 hears is logged" holds even when the voice is slow); ``poll`` (once a tick) starts the next
-line when the voice is free; ``stop`` empties the queue and silences the voice at once.
+line when the voice is free, dropping lines that went stale in the queue (logged as
+``unsaid``); ``stop`` empties the queue and silences the voice at once.
 
 Voices: :class:`ConsoleVoice` (prints, takes the time speaking would take on the clock),
 :class:`EspeakVoice` (espeak-ng, to the audio device or, when there is none, to WAV files),
@@ -21,6 +22,7 @@ from skills.clock import Clock
 from skills.events import EventLog
 
 SECONDS_PER_CHARACTER = 0.065  # about 150 words a minute
+STALE_AFTER_S = 4.0  # a queued line older than this when its turn comes is dropped (unless it is the newest)
 
 
 class Voice(Protocol):
@@ -149,23 +151,36 @@ class Pyttsx3Voice:
 
 
 class Speaker:
-    """The queue in front of a voice."""
+    """The queue in front of a voice.
 
-    def __init__(self, voice: Voice, events: EventLog) -> None:
+    A line that has waited longer than ``stale_after_s`` when the voice comes free is dropped
+    (and logged as ``unsaid``), unless it is the newest: a backlog never makes the operator
+    listen to what no longer holds, and the answer to the latest command is always heard.
+    """
+
+    def __init__(self, voice: Voice, events: EventLog, stale_after_s: float = STALE_AFTER_S) -> None:
+        if not stale_after_s > 0:
+            raise ValueError(f"stale_after_s must be positive, got {stale_after_s}")
         self.voice = voice
         self.events = events
-        self.queue: deque[str] = deque()
+        self.stale_after_s = stale_after_s
+        self.queue: deque[tuple[float, str]] = deque()  # (when it was said, the line)
         self.last: str | None = None
 
     def say(self, text: str) -> None:
-        self.events.record("said", text=text)
+        event = self.events.record("said", text=text)
         self.last = text
-        self.queue.append(text)
+        self.queue.append((event.t, text))
         self.poll()
 
     def poll(self) -> None:
-        if self.queue and not self.voice.speaking():
-            self.voice.start(self.queue.popleft())
+        if not self.queue or self.voice.speaking():
+            return
+        now = self.events.clock()
+        while len(self.queue) > 1 and now - self.queue[0][0] > self.stale_after_s:
+            said_at, text = self.queue.popleft()
+            self.events.record("unsaid", text=text, waited_s=round(now - said_at, 3))
+        self.voice.start(self.queue.popleft()[1])
 
     @property
     def busy(self) -> bool:

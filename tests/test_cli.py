@@ -235,3 +235,38 @@ def test_bad_options_are_one_line_naming_the_option_and_exit_2(args, option):
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and option in lines[0] and "Traceback" not in result.stderr, result.stderr
+
+
+def test_an_internal_error_is_one_line_with_the_saved_traceback_and_exit_70(monkeypatch, capsys, tmp_path):
+    from app import cli
+
+    def broken(args):
+        raise RuntimeError("a bug\nover two lines")
+
+    monkeypatch.setenv("POINTING_CELL_CRASHES", str(tmp_path))
+    monkeypatch.setattr("app.cli.tree.main", broken)
+    assert cli.main(["tree"]) == cli.INTERNAL_ERROR == 70
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("internal error: RuntimeError: a bug over two lines"), err
+    (saved,) = tmp_path.iterdir()
+    assert str(saved) in err[0]
+    text = saved.read_text()
+    assert "Traceback" in text and "broken" in text and "a bug" in text
+
+
+def test_an_internal_error_that_cannot_be_saved_still_shows_its_traceback(monkeypatch, capsys, tmp_path):
+    from app import cli
+
+    (tmp_path / "file").write_text("not a folder")
+    monkeypatch.setenv("POINTING_CELL_CRASHES", str(tmp_path / "file" / "crashes"))
+    monkeypatch.setattr("app.cli.tree.main", lambda args: 1 / 0)
+    assert cli.main(["tree"]) == 70
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "ZeroDivisionError" in err.splitlines()[-1]
+
+
+def test_json_output_is_valid_json_even_for_figures_that_are_not_finite(capsys):
+    from app.cli import print_json
+
+    print_json({"rate": float("nan"), "runs": [1.5, float("inf")], "name": "x"})
+    assert json.loads(capsys.readouterr().out) == {"rate": None, "runs": [1.5, None], "name": "x"}

@@ -111,6 +111,39 @@ def test_a_command_heard_while_busy_waits_for_the_task_to_end(cell):
     assert s.sim.world.objects["bb1"].state == "given"  # the held object was handed over
 
 
+def test_a_give_naming_another_class_than_the_held_one_puts_it_down_and_gives_one_of_that_class(cell):
+    """Found by the soak: "give me a bolt" while holding the screwdriver handed the screwdriver over."""
+    s = session(cell, [Say(0.0, "pick the screwdriver"), Say(4.0, "give me the small bolt"), Point(8.0, "sb2", 3.0)])
+    s.run_until(4.2)
+    assert s.sim.world.held == "sd1"
+    s.run_until(25.0)
+    skills = [(h["skill"], h["sent_class"], h["area"], h["ok"]) for h in s.sim.robot.history]
+    assert skills == [("pick", "screwdriver", None, True), ("place", None, None, True),
+                      ("give", "small_bolt", None, True)]  # fmt: skip
+    assert s.sim.world.objects["sd1"].state == "table" and s.sim.world.objects["sb2"].state == "given"
+    assert cell.phrase("holding_already", object="screwdriver") in said(s)
+    assert cell.phrase("given", object="small bolt") in said(s)
+
+
+def test_a_give_naming_the_held_class_hands_over_the_held_object(cell):
+    s = session(cell, [Say(0.0, "pick the screwdriver"), Say(4.0, "hand me a tool")])
+    s.run_until(15.0)
+    assert [(h["skill"], h["target"]) for h in s.sim.robot.history] == [("pick", "sd1"), ("give", "sd1")]
+
+
+def test_picked_says_what_the_robot_holds_not_what_was_detected(cell):
+    """The detector calls the screwdriver a pipe; the gripper reports the screwdriver."""
+    from app.sim.detector import DetectorErrors
+
+    operator = SimulatedOperator(cell, "right", PointingError.exact(), [Say(0.0, "pick it"), Point(0.3, "sd1", 2.0)],
+                                 np.random.default_rng(0))  # fmt: skip
+    s = simulated_session(cell, operator, detector_errors=DetectorErrors(misclass_rate=1.0))
+    s.sim.detector._misclassified["sd1"] = "pipe"
+    s.run_until(6.0)
+    assert cell.phrase("picking", object="pipe") in said(s)
+    assert s.sim.world.held == "sd1" and said(s)[-1] == cell.phrase("picked", object="screwdriver")
+
+
 def test_stop_drops_a_waiting_command(cell):
     s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(2.0, "give"), Say(3.0, "stop")])
     s.run_until(14.0)

@@ -44,3 +44,30 @@ def test_same_class_detections_within_3_cm_are_merged():
     merged = kept[0]
     assert merged.p_base == pytest.approx((0.51, 0.0, 0.0))
     assert (merged.score, merged.stamp) == (0.95, 10.0)
+
+
+def test_a_class_given_in_too_few_of_an_instances_recent_sightings_is_not_a_target():
+    f = DetectionFilter(DetectionFilterParams(class_window_s=2.0, class_agreement=0.8))
+    for i in range(20):  # 2 s at 10 Hz: the bolt hole called a big bolt in 3 frames of 20
+        cls = "big_bolt" if i in (5, 11, 17) else "bolt_hole"
+        f.observe([det(cls, "h1", 0.5, 0.0, stamp=i * 0.1), det("pipe", "p1", 0.6, 0.1, stamp=i * 0.1)])
+    now = 1.9
+    assert f([det("big_bolt", "h1", 0.5, 0.0, stamp=now)], now) == []  # the flicker: never a graspable bolt
+    assert [d.class_id for d in f([det("bolt_hole", "h1", 0.5, 0.0, stamp=now)], now)] == ["bolt_hole"]  # 85 %
+    assert len(f([det("pipe", "p1", 0.6, 0.1, stamp=now)], now)) == 1
+    for i in range(20, 45):  # 2.5 s more of steady bolt-hole frames: the flicker is forgotten
+        f.observe([det("bolt_hole", "h1", 0.5, 0.0, stamp=i * 0.1)])
+    assert f.agreement(det("bolt_hole", "h1", 0.5, 0.0)) == 1.0 and "p1" not in f._sightings
+
+
+def test_class_votes_come_from_the_cell_file_and_are_checked(tmp_path):
+    from modalities.schema import ConfigError, load_yaml
+
+    for bad in ("class_agreement: 0.4", "class_agreement: 1.5", "class_window: 0"):
+        path = tmp_path / "d.yaml"
+        path.write_text(bad + "\n")
+        with pytest.raises(ConfigError, match=bad.split(":")[0]):
+            DetectionFilterParams.from_section(load_yaml(path), ["pipe"])
+    path.write_text("class_window: 3.0\nclass_agreement: 0.9\n")
+    p = DetectionFilterParams.from_section(load_yaml(path), ["pipe"])
+    assert (p.class_window_s, p.class_agreement) == (3.0, 0.9)

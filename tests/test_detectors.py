@@ -115,6 +115,17 @@ def test_localisation_puts_detections_where_they_are_for_the_robot(cell, localis
     assert found[0].instance_id == "big_bolt_1" and found[0].stamp == 0.0
 
 
+def test_an_object_called_another_class_keeps_its_id_and_one_lying_on_another_keeps_two(cell, localiser):
+    loc, camera = localiser
+    depth = camera.table_image()
+    (hole,) = loc.locate([_seen(cell, camera, "bolt_hole", (0.3, 0.2))], depth, 0.0)
+    (flicker,) = loc.locate([_seen(cell, camera, "big_bolt", (0.3, 0.2))], depth, 0.1)  # one frame's mistake
+    assert flicker.instance_id == hole.instance_id == "bolt_hole_1"  # so the filter's class votes see it
+    both = loc.locate([_seen(cell, camera, "bolt_hole", (0.3, 0.2)), _seen(cell, camera, "big_bolt", (0.3, 0.2))],
+                      depth, 0.2)  # fmt: skip
+    assert {d.class_id: d.instance_id for d in both} == {"bolt_hole": "bolt_hole_1", "big_bolt": "big_bolt_1"}
+
+
 def test_localisation_keeps_identities_and_drops_what_has_no_depth(cell, localiser):
     loc, camera = localiser
     depth = camera.table_image()

@@ -101,6 +101,43 @@ def test_speaker_queues_without_blocking_and_stop_silences():
     assert not speaker.busy and not speaker.queue
 
 
+def test_a_backlog_of_speech_drops_stale_lines_and_always_says_the_newest():
+    clock = ManualClock()
+    events = EventLog(clock)
+    started = []
+
+    class Recording(ConsoleVoice):
+        def start(self, text):
+            started.append((round(clock(), 1), text))
+            super().start(text)
+
+    speaker = Speaker(Recording(clock), events, stale_after_s=4.0)
+    speaker.say("x" * 100)  # 6.5 s of speaking
+    for i, at in enumerate((0.5, 1.0, 3.0, 4.0, 5.0)):
+        clock.advance(at - clock())
+        speaker.say(f"line {i}")
+    while speaker.busy:
+        clock.advance(0.1)
+        speaker.poll()
+    unsaid = [e.fields["text"] for e in events.of("unsaid")]
+    assert unsaid == ["line 0", "line 1"]  # over 4 s old when the voice came free at 6.5 s
+    assert [line for _, line in started] == ["x" * 100, "line 2", "line 3", "line 4"]
+    assert started[1][0] == pytest.approx(6.5, abs=0.11)
+    assert all(e.fields["waited_s"] > 4.0 for e in events.of("unsaid"))
+    assert [e.fields["text"] for e in events.of("said")] == ["x" * 100] + [f"line {i}" for i in range(5)]
+
+
+def test_the_newest_line_is_spoken_however_long_it_waited():
+    clock = ManualClock()
+    events = EventLog(clock)
+    speaker = Speaker(ConsoleVoice(clock), events, stale_after_s=1.0)
+    speaker.say("y" * 200)  # 13 s
+    speaker.say("the answer")
+    clock.advance(13.1)
+    speaker.poll()
+    assert not speaker.queue and events.of("unsaid") == [] and speaker.voice.speaking()
+
+
 @pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="espeak-ng is not installed")
 def test_espeak_voice_writes_wav_files(tmp_path):
     voice = EspeakVoice(wav_dir=tmp_path)

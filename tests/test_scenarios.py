@@ -122,7 +122,7 @@ def test_snapshots_show_the_tree_at_each_decision():
     assert result.returncode == 0, result.stderr
     assert result.stdout.count("--- t =") >= 2  # the selection, then the hand-over's end
     assert "Give flow" in result.stdout and "✓" in result.stdout  # unicode statuses
-    assert "Put down first [-]" not in result.stdout  # only what ran is expanded
+    assert "give failed [-]" in result.stdout and "Say why" not in result.stdout  # only what ran is expanded
 
 
 def test_paper_pointing_still_selects_well_separated_objects(tmp_path):

@@ -86,7 +86,8 @@ def test_no_object_within_reach_keeps_watching(rig):
     [([], None), (BOLTS, 1.5), ([("far", "big_bolt", (0.4, 0.3))], None)],
     ids=["empty", "stale", "outside-workspace"],
 )
-def test_no_usable_detection_fails_with_a_reason(rig, detections, age):
+def test_no_usable_detection_fails_with_a_reason(cell, detections, age):
+    rig = Rig(cell)  # nothing seen before
     if detections and detections[0][0] == "far":  # a robot workspace that excludes the board
         rig.inputs.detection_filter.params = type(rig.cell.detection)(None, (0.9, 1.0), (-0.1, 0.1))
     rig.detect(detections, age=age)
@@ -94,6 +95,18 @@ def test_no_usable_detection_fails_with_a_reason(rig, detections, age):
     server.send(OBJECT)
     assert rig.run(server, rig.hold((0.4, 0.3), 20)).value == "aborted"
     assert server.failure.reason == "I see no objects"
+
+
+def test_an_object_missed_in_a_frame_is_still_there_until_it_is_older_than_max_age(rig):
+    rig.clock.advance(0.5)
+    rig.detect([])  # a frame that misses every bolt
+    assert len(rig.inputs.detections(rig.clock())) == len(BOLTS)
+    rig.clock.advance(0.6)  # 1.1 s since they were last seen
+    rig.detect([])
+    assert rig.inputs.detections(rig.clock()) == []
+    rig.objects = BOLTS[:1]
+    rig.detect(BOLTS[:1])  # the next frame with anything in it forgets the old ones
+    assert list(rig.inputs._detections) == ["bb1"]
 
 
 def test_gesture_area_inside_and_fallback(rig):
@@ -178,5 +191,7 @@ def test_filtered_detections_follow_time_and_updates(rig):
     first = rig.inputs.detections(now)
     assert first == rig.inputs.detections(now) and len(first) == len(BOLTS)
     assert rig.inputs.detections(now + 2.0) == []  # stale later, the cache does not hide it
-    rig.detect(BOLTS[:1])
-    assert [d.instance_id for d in rig.inputs.detections(now)] == ["bb1"]  # a new list is seen
+    rig.detect([("bb1", "big_bolt", (0.20, 0.40))])  # bb1 moved: a new list is seen at once
+    moved = {d.instance_id: d.p_base for d in rig.inputs.detections(now)}
+    assert moved.keys() == {"bb1", "bb2", "sb1", "sd1"}  # the others were seen within max_age
+    assert moved["bb1"] == pytest.approx(tuple(rig.cell.robot.base_from_workplane.apply([0.2, 0.4, 0.0])))

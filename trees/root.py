@@ -145,7 +145,7 @@ def pick(cell: TreeCell, clock: Clock | None, name: str = "Pick object") -> Beha
             choose_object(cell, clock),
             Say("picking", object_name),
             RobotSkill("pick"),
-            Say("picked", object_name),
+            Say("picked", held_name),  # what the robot reports holding, not what was meant
         ],
     )
 
@@ -179,8 +179,8 @@ def place(cell: TreeCell, clock: Clock | None) -> Behaviour:
 
 def give(cell: TreeCell, clock: Clock | None) -> Behaviour:
     """Hand over the held object, or choose one and hand it over (fetching it is part of the
-    skill). Which of the two is decided once, when the give starts: a failure in one does not
-    fall through to the other."""
+    skill; what is held and not asked for is put down first). Which of the two is decided
+    once, when the give starts: a failure in one does not fall through to the other."""
 
     def when(give_held: bool) -> Behaviour:
         check = ComparisonExpression(variable="/task/give_held", value=give_held, operator=operator.eq)
@@ -194,7 +194,13 @@ def give(cell: TreeCell, clock: Clock | None) -> Behaviour:
     chosen = Sequence(
         "Give chosen",
         memory=True,
-        children=[when(False), choose_object(cell, clock), Say("giving", object_name), RobotSkill("give")],
+        children=[
+            when(False),
+            hands_free(),
+            choose_object(cell, clock),
+            Say("giving", object_name),
+            RobotSkill("give"),
+        ],
     )
     return Sequence(
         "Give object",

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from py_trees.common import Status
 
-from modalities.cell import PlaceArea
+from modalities.cell import PlaceArea, classes_of
 from skills.placement import free_spot
 from skills.snap.goal import SnapResult, TargetType
 from trees.base import CellBehaviour
@@ -143,16 +143,21 @@ class ChooseSpot(CellBehaviour):
 
 class DecideWhatToGive(CellBehaviour):
     """Notes once, as a give starts, whether it hands over the held object
-    (``/task/give_held``). Always SUCCESS.
+    (``/task/give_held``): something is held and the command named no class or group, or one
+    the held object is of ("give me the bolt" while holding a screwdriver chooses a bolt, the
+    screwdriver put down first). Always SUCCESS.
 
-    Blackboard: reads ``/inputs/robot``; writes ``/task/give_held``.
+    Blackboard: reads ``/inputs/robot``, ``/task/group``; writes ``/task/give_held``.
     """
 
-    reads = ("/inputs/robot",)
+    reads = ("/inputs/robot", "/task/group")
     writes = ("/task/give_held",)
 
     def update(self) -> Status:
-        state = self.bb.get("/inputs/robot")
-        held = state is not None and state.holding is not None
-        self.bb.set("/task/give_held", held)
-        return self.done("the held object" if held else "one to choose")
+        held = held_class(self)
+        named = self.bb.get("/task/group")
+        matches = held is not None and (named is None or held in classes_of(self.p.cell.classes, named))
+        self.bb.set("/task/give_held", matches)
+        if held is None:
+            return self.done("one to choose")
+        return self.done(f"the held {held}" if matches else f"a {named}, not the held {held}")

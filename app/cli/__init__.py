@@ -228,7 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
     models.set_defaults(run=_run("app.cli.models"))
 
     bench = sub.add_parser("bench", help="benchmarks that print figures")
-    bench.add_argument("what", choices=["refinery", "scenarios", "pose", "asr"])
+    bench.add_argument("what", choices=["refinery", "scenarios", "pose", "asr", "soak"])
     bench.add_argument("--quick", action="store_true", help="asr: two voices, one speed")
     bench.add_argument(
         "--folder",
@@ -237,6 +237,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     bench.add_argument("--cell", default=str(DEFAULT_CELL))
     bench.add_argument("--frames", type=at_least(1), default=3000)
+    bench.add_argument("--sessions", type=at_least(1), default=100, help="soak: random sessions (default 100)")
+    bench.add_argument("--seed", type=at_least(0), default=0, help="soak: the seed of the sessions (default 0)")
+    bench.add_argument("--start", type=at_least(0), default=0, help="soak: the first session's number (default 0)")
+    bench.add_argument(
+        "--long",
+        type=non_negative_number,
+        default=600.0,
+        dest="long_s",
+        help="soak: simulated seconds of the long session that checks memory (default 600; 0: none)",
+    )
     bench.add_argument("--json", action="store_true", help="print JSON")
     bench.set_defaults(run=_run("app.cli.bench"), folder=None)
     return parser
@@ -262,8 +272,19 @@ def _run(module: str) -> Callable[[argparse.Namespace], int]:
 
 
 def print_json(data: Any) -> None:
-    json.dump(data, sys.stdout, indent=2)
+    """Valid JSON always: a number that is not finite (a figure with nothing to measure) is null."""
+    json.dump(_finite(data), sys.stdout, indent=2, allow_nan=False)
     sys.stdout.write("\n")
+
+
+def _finite(data: Any) -> Any:
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {k: _finite(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [_finite(v) for v in data]
+    return data
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -282,3 +303,35 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except Exception as exc:  # a bug, not the user's input: a short message, the traceback kept in a file
+        print(f"internal error: {type(exc).__name__}: {_short(str(exc))} (a bug, not your input; "
+              f"{_save_traceback(exc)})", file=sys.stderr)  # fmt: skip
+        return INTERNAL_ERROR
+
+
+INTERNAL_ERROR = 70  # sysexits' EX_SOFTWARE
+CRASH_DIR = Path.home() / ".cache" / "pointing-cell" / "crashes"
+
+
+def _short(text: str, limit: int = 200) -> str:
+    line = " ".join(text.split())
+    return line if len(line) <= limit else line[: limit - 3] + "..."
+
+
+def _save_traceback(exc: BaseException) -> str:
+    """Writes the traceback to a file of ``$POINTING_CELL_CRASHES`` (default CRASH_DIR) and says
+    where; when no file can be written, the traceback goes to stderr instead (never lost)."""
+    import os
+    import time
+    import traceback
+
+    text = "".join(traceback.format_exception(exc))
+    folder = Path(os.environ.get("POINTING_CELL_CRASHES", CRASH_DIR))
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}.txt"
+        path.write_text(f"python -m app {' '.join(sys.argv[1:])}\n\n{text}", encoding="utf-8")
+    except OSError as e:
+        sys.stderr.write(text)
+        return f"the traceback is above: it could not be saved in {folder} ({e.strerror})"
+    return f"the traceback is saved in {path}"

@@ -19,6 +19,8 @@ def main(args: argparse.Namespace) -> int:
         return pose(args)
     if args.what == "asr":
         return asr(args)
+    if args.what == "soak":
+        return soak(args)
     cell = CellConfig.load(args.cell)
     if not args.json:
         print(
@@ -135,3 +137,31 @@ def asr(args: argparse.Namespace) -> int:
     for e in result["errors"][:10]:
         print(f"    said {e['said']!r:28s} heard {e['heard']!r} ({e['voice']}, {e['speed']} wpm)")
     return 0
+
+
+def soak(args: argparse.Namespace) -> int:
+    from app.bench import soak as soak_bench
+
+    cell = CellConfig.load(args.cell)
+    if not args.json:
+        print(f"soak: {args.sessions} random sessions of seed {args.seed} on {cell.name}, the invariants checked "
+              f"every tick, then a {args.long_s:.0f} s session for memory ...", flush=True)  # fmt: skip
+    result = soak_bench.soak(cell, args.sessions, args.seed, start=args.start, long_s=args.long_s,
+                             progress=_progress(args.json))  # fmt: skip
+    failed = any(result["violations"].values())
+    if args.json:
+        print_json(result)
+        return 1 if failed else 0
+    print(f"{result['sessions']} sessions, {result['simulated_s']:.0f} s simulated in {result['wall_s']:.0f} s "
+          f"({result['sessions_per_s']:.2f} sessions/s)")  # fmt: skip
+    memory = result["memory"]
+    if memory:
+        print(f"long session: {memory['long_session_s']:.0f} s simulated, live objects {memory['live_objects']}")
+    print("violations:")
+    for invariant, count in result["violations"].items():
+        print(f"  {invariant:24s} {count}")
+    for e in result["examples"][:10]:
+        rerun = "" if e["session"] == "long" else f"  (alone: --seed {args.seed} --start {e['session']} --sessions 1)"
+        print(f"  session {e['session']} at {e['t']:.2f} s, {e['invariant']}: {e['detail']}{rerun}")
+    print("no violation" if not failed else "VIOLATIONS found")
+    return 1 if failed else 0

@@ -205,6 +205,10 @@ def main(args: argparse.Namespace) -> int:
         tree.interrupt()  # whatever still runs is cancelled
         robot.stop()
         speaker.stop()
+    except Exception:  # a bug: reported by the command line's error path, never with the robot moving
+        robot.stop()
+        speaker.stop()
+        raise
     finally:
         if perception is not None:
             perception.stopping.set()

@@ -61,10 +61,12 @@ def simulated_session(
     faults: Faults | None = None,
     seed: int = 0,
     workplane: Workplane | None = None,
+    keep_events: int | None = None,
 ) -> SimulatedSession:
-    """The whole simulated cell with the decision layer set up on it."""
+    """The whole simulated cell with the decision layer set up on it (its event log keeps
+    ``keep_events`` events, None: all)."""
     clock = ManualClock()
-    events = EventLog(clock)
+    events = EventLog(clock, keep=keep_events)
     sim = SimulatedCell(
         cell, clock, events, operator, bystanders=bystanders, detector_errors=detector_errors, faults=faults,
         rng=np.random.default_rng(seed), workplane=workplane,

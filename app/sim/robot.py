@@ -53,18 +53,20 @@ class SimulatedRobot:
         self._skill: str | None = None
         self._done_at = 0.0
         self._finish: tuple[str, str | None, tuple[float, float] | None] | None = None
-        self.history: list[dict[str, Any]] = []  # {t, skill, target, area, ok}
+        # what each skill was sent and how it ended: {t, skill, target, area, ok, sent_class, sent_xy}
+        # (sent_xy: where it was sent, workplane x, y; target: what it took, once it ends)
+        self.history: list[dict[str, Any]] = []
 
     # -- the port ---------------------------------------------------------------------------
     def pick(self, target: SnapResult) -> None:
-        if self._begin("pick", target.target_id, None):
+        if self._begin("pick", target.target_id, None, target.class_id, self._xy(target.p_base)):
             return
         if self.world.held is not None:
             return self._fail_now(RobotFailure.ALREADY_HOLDING)
         self._go(target.p_base, self.durations.pick_s, ("pick", target.target_id, self._xy(target.p_base)))
 
     def place(self, p_base: Vec3, area_id: str | None = None) -> None:
-        if self._begin("place", self.world.held, area_id):
+        if self._begin("place", self.world.held, area_id, None, self._xy(p_base)):
             return
         if self.world.held is None:
             return self._fail_now(RobotFailure.NOT_HOLDING)
@@ -73,7 +75,8 @@ class SimulatedRobot:
     def give(self, target: SnapResult | None = None) -> None:
         held = self.world.held
         target_id = target.target_id if target is not None else None
-        if self._begin("give", target_id or held, None):
+        sent_xy = self._xy(target.p_base) if target is not None else None
+        if self._begin("give", target_id or held, None, target.class_id if target is not None else None, sent_xy):
             return
         if target is None or target_id == held:
             if held is None:
@@ -107,7 +110,8 @@ class SimulatedRobot:
         return RobotState(self._status is SkillStatus.RUNNING, held, self._skill, held_class)
 
     # -- simulation -------------------------------------------------------------------------
-    def _begin(self, skill: str, target: str | None, area: str | None) -> bool:
+    def _begin(self, skill: str, target: str | None, area: str | None, sent_class: str | None = None,
+               sent_xy: tuple[float, float] | None = None) -> bool:  # fmt: skip
         """Start bookkeeping; True when the robot is busy (the new skill fails at once)."""
         if self._status is SkillStatus.RUNNING:
             self._failure = RobotFailure.BUSY
@@ -115,7 +119,8 @@ class SimulatedRobot:
         self._skill = skill
         self._status = SkillStatus.RUNNING
         self._failure = None
-        self.history.append({"t": self.clock(), "skill": skill, "target": target, "area": area, "ok": None})
+        self.history.append({"t": self.clock(), "skill": skill, "target": target, "area": area, "ok": None,
+                             "sent_class": sent_class, "sent_xy": sent_xy})  # fmt: skip
         return False
 
     def _go(

@@ -31,6 +31,7 @@ from app.sim.robot import Faults
 from app.sim.world import WorldObject, read_object
 from modalities.cell import PlaceArea, check_area, check_spoken_names
 from modalities.schema import Section, load_yaml
+from skills.speaker import Voice
 
 ROOT = Path(__file__).resolve().parents[2]
 SKILLS = ("pick", "place", "give")
@@ -255,11 +256,13 @@ def people_for(scenario: Scenario) -> tuple[SimulatedOperator, list[SimulatedOpe
     return operator, bystanders
 
 
-def session_for(scenario: Scenario) -> SimulatedSession:
-    """The simulated session a scenario runs in: its people, detector and faults."""
+def session_for(scenario: Scenario, voice: Voice | None = None, keep_events: int | None = None) -> SimulatedSession:
+    """The simulated session a scenario runs in: its people, detector and faults (and every
+    event kept, unless ``keep_events`` says how many)."""
     operator, bystanders = people_for(scenario)
     return simulated_session(scenario.cell, operator, bystanders=bystanders, detector_errors=scenario.detector,
-                             faults=scenario.faults, seed=scenario.seed)  # fmt: skip
+                             faults=scenario.faults, seed=scenario.seed, voice=voice,
+                             keep_events=keep_events)  # fmt: skip
 
 
 def run(scenario: Scenario, snapshots: bool = False, out: Any = None) -> dict[str, Any]:

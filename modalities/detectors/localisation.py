@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from modalities.detection import Detection
+from modalities.detection import Detection, Vec3
 from modalities.detectors import ImageDetection
 from modalities.geometry.depth import DepthImage
 from modalities.geometry.intrinsics import CameraIntrinsics
@@ -33,8 +33,9 @@ class ObjectLocaliser:
         base_from_camera: the camera's pose in the robot base frame
             (:meth:`Workplane.base_from_camera`).
         inner: the central fraction of the box (each side) whose valid depths are medianed.
-        track_radius_m: a detection of the same class this close to one seen before keeps its
-            instance id; detections with a key (a marker id) are named by it.
+        track_radius_m: a detection this close to one seen before keeps its instance id (the
+            same class's first, then another's); detections with a key (a marker id) are named
+            by it.
         forget_after_s: tracks not seen for this long are dropped.
         min_depth_m, max_depth_m: valid depth range.
 
@@ -69,8 +70,7 @@ class ObjectLocaliser:
     def locate(self, found: list[ImageDetection], depth: DepthImage, stamp: float) -> list[Detection]:
         """The detections with depth, in the base frame, with instance ids."""
         self._tracks = [t for t in self._tracks if stamp - t.stamp <= self.forget_after_s]
-        taken: set[str] = set()
-        out = []
+        located: list[tuple[ImageDetection, Vec3]] = []
         for d in sorted(found, key=lambda d: -d.score):
             z = self.depth_in_box(depth, d.box_px)
             if not math.isfinite(z):
@@ -78,25 +78,41 @@ class ObjectLocaliser:
                 continue
             p_camera = self.intrinsics.deproject(np.array([d.center_px]), np.array([z]))[0]
             x, y, zb = (float(v) for v in self.base_from_camera.apply(p_camera))
-            p_base = (x, y, zb)
-            instance = f"{d.class_id}_{d.key}" if d.key is not None else self._identify(d.class_id, p_base, taken)
-            taken.add(instance)
+            located.append((d, (x, y, zb)))
+        ids = self._identify(located)
+        out = []
+        for (d, p_base), instance in zip(located, ids, strict=True):
             self._remember(d.class_id, instance, p_base, stamp)
             out.append(Detection(d.class_id, instance, p_base, d.score, stamp))
         return out
 
-    def _identify(self, class_id: str, p_base: tuple[float, float, float], taken: set[str]) -> str:
-        best: tuple[float, str] | None = None
-        for t in self._tracks:
-            if t.class_id == class_id and t.instance_id not in taken:
-                distance = math.dist(t.p_base, p_base)
-                if distance <= self.track_radius_m and (best is None or distance < best[0]):
-                    best = (distance, t.instance_id)
-        if best is not None:
-            return best[1]
-        self._next[class_id] += 1
-        return f"{class_id}_{self._next[class_id]}"
+    def _identify(self, located: list[tuple[ImageDetection, Vec3]]) -> list[str]:
+        """Instance ids: a marker's key names its detection; the others take the nearest free
+        track within the radius, those of their own class first (every detection), then of
+        another class: an object the detector calls something else in one frame keeps its id,
+        so the detection filter's class votes see the flicker, and a bolt lying in a bolt hole
+        keeps two."""
+        ids: list[str | None] = [f"{d.class_id}_{d.key}" if d.key is not None else None for d, _ in located]
+        taken = {i for i in ids if i is not None}
+        for same_class in (True, False):
+            for k, (d, p_base) in enumerate(located):
+                if ids[k] is not None:
+                    continue
+                near = [(math.dist(t.p_base, p_base), t.instance_id) for t in self._tracks
+                        if t.instance_id not in taken and (t.class_id == d.class_id) == same_class
+                        and math.dist(t.p_base, p_base) <= self.track_radius_m]  # fmt: skip
+                if near:
+                    ids[k] = min(near)[1]
+                    taken.add(min(near)[1])
+        for k, (d, _) in enumerate(located):
+            if ids[k] is None:
+                self._next[d.class_id] += 1
+                ids[k] = f"{d.class_id}_{self._next[d.class_id]}"
+        return [i for i in ids if i is not None]
 
     def _remember(self, class_id: str, instance: str, p_base: tuple[float, float, float], stamp: float) -> None:
+        """A track keeps the class it was first seen with (one frame's other class does not
+        take it over)."""
+        before = next((t for t in self._tracks if t.instance_id == instance), None)
         self._tracks = [t for t in self._tracks if t.instance_id != instance]
-        self._tracks.append(_Track(class_id, instance, p_base, stamp))
+        self._tracks.append(_Track(before.class_id if before else class_id, instance, p_base, stamp))

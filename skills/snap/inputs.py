@@ -22,8 +22,8 @@ from modalities.speech import Utterance
 
 
 class SnapInputs:
-    """Recent gesture points (per person and arm), the operator, the latest detections, and
-    recent utterances.
+    """Recent gesture points (per person and arm), the operator, the recent detections (each
+    instance's newest), and recent utterances.
 
     Args:
         detection_filter: applied when strategies read the detections (freshness needs ``now``).
@@ -36,7 +36,7 @@ class SnapInputs:
         self._lock = threading.Lock()
         self._gestures: deque[GesturePoint] = deque()
         self._operator: int | None = None
-        self._detections: list[Detection] = []
+        self._detections: dict[str, Detection] = {}  # instance id -> its newest detection
         self._version = 0  # bumped by set_detections; with `now`, keys the filtered cache
         self._filtered: tuple[float, int, list[Detection]] | None = None
         self._utterances: deque[tuple[float, Utterance]] = deque()
@@ -58,9 +58,16 @@ class SnapInputs:
             return self._operator
 
     def set_detections(self, detections: Sequence[Detection]) -> None:
-        """Replace the detections with the detector's latest list."""
+        """The detector's latest list: each instance's newest detection is kept until the
+        filter's ``max_age_s`` has passed (an object missed in one frame is still there), and
+        their classes are counted."""
+        self.detection_filter.observe(detections)
         with self._lock:
-            self._detections = list(detections)
+            for d in detections:
+                self._detections[d.instance_id] = d
+            if detections:
+                horizon = max(d.stamp for d in detections) - self.detection_filter.params.max_age_s
+                self._detections = {i: d for i, d in self._detections.items() if d.stamp >= horizon}
             self._version += 1
 
     def add_utterance(self, stamp: float, utterance: Utterance) -> None:
@@ -100,7 +107,7 @@ class SnapInputs:
         """The filtered detections at time ``now`` (filtered once per time and detector update,
         however many servers and behaviours ask in a tick)."""
         with self._lock:
-            raw, version, cached = list(self._detections), self._version, self._filtered
+            raw, version, cached = list(self._detections.values()), self._version, self._filtered
         if cached is not None and cached[0] == now and cached[1] == version:
             return list(cached[2])
         filtered = self.detection_filter(raw, now)

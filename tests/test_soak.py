@@ -1,0 +1,146 @@
+"""The seeded soak: its sessions are valid and reproducible, its monitor catches each kind of
+violation it claims to (on a cell broken on purpose), and a short soak of the real cell finds
+none."""
+
+import json
+from collections import deque
+
+import numpy as np
+import pytest
+
+from app.bench.soak import INVARIANTS, Meaning, SoakSession, draw_session, run_session
+from app.cli import main
+from app.sim.cell import Point, Say
+from app.sim.detector import DetectorErrors
+from app.sim.operator import PointingError
+from app.sim.robot import Faults
+from app.sim.scenario import Scenario
+from modalities.speech import UtteranceQueue
+
+
+def scripted(cell, script, meanings, until=40.0):
+    scenario = Scenario("test", "test", 0, cell, "right", PointingError.exact(), script, until, [],
+                        DetectorErrors(), Faults())  # fmt: skip
+    return SoakSession(scenario, meanings)
+
+
+def kinds(monitor):
+    return sorted({v["invariant"] for v in monitor.violations})
+
+
+def test_the_same_seed_draws_the_same_session_and_another_seed_another(cell):
+    a, b = (draw_session(cell, np.random.default_rng([3, 1]), "x") for _ in range(2))
+    c = draw_session(cell, np.random.default_rng([3, 2]), "x")
+    assert a.scenario.script == b.scenario.script and a.scenario.cell.objects == b.scenario.cell.objects
+    assert a.scenario.script != c.scenario.script
+
+
+def test_drawn_sessions_are_valid_for_the_cell(cell):
+    for i in range(30):
+        drawn = draw_session(cell, np.random.default_rng([0, i]), "x")
+        ids = {o.id for o in drawn.scenario.cell.objects}
+        for action in drawn.scenario.script:
+            assert action.at < drawn.scenario.until
+            if isinstance(action, Point) and isinstance(action.target, str):
+                assert action.target in ids or action.target in cell.areas
+            if isinstance(action, Say):
+                assert action.text in drawn.meanings
+        w, h = cell.board.size
+        assert all(0 <= o.at[0] <= w and 0 <= o.at[1] <= h for o in drawn.scenario.cell.objects)
+
+
+def test_a_correct_pick_and_stop_break_no_invariant(cell):
+    m = run_session(scripted(cell, [Say(0.0, "pick the screwdriver"), Point(0.5, "sd1", 2.0), Say(2.0, "stop")],
+                             {"pick the screwdriver": Meaning("pick", frozenset({"screwdriver"})),
+                              "stop": Meaning("stop")}))  # fmt: skip
+    assert m.violations == []
+    assert m.session is not None and m.session.sim.robot.history[0]["ok"] is False  # the stop aborted it
+
+
+def test_the_monitor_catches_a_stop_queued_behind_a_backlog(cell, monkeypatch):
+    def first_in_first_out(self):  # the queue before stops overtook (the defect the soak found)
+        with self._lock:
+            return self._queue.popleft() if self._queue else None
+
+    monkeypatch.setattr(UtteranceQueue, "pop", first_in_first_out)
+    chatter = [Say(2.5, f"lovely day number {i}") for i in range(40)]
+    meanings = {s.text: Meaning("chatter") for s in chatter} | {"pick it": Meaning("pick"), "stop": Meaning("stop")}
+    m = run_session(scripted(cell, [Say(0.0, "pick it"), Point(0.3, "bb1", 2.0), *chatter, Say(2.5, "stop")],
+                             meanings))  # fmt: skip
+    assert "stop_late" in kinds(m)
+
+
+def test_the_monitor_judges_commands_by_what_was_meant_not_by_the_parser(cell):
+    """Labelled as chit-chat, a transcript the parser reads as a pick moves the robot: a motion
+    without a command."""
+    m = run_session(scripted(cell, [Say(0.0, "take a break"), Point(0.5, "bb1", 2.0)],
+                             {"take a break": Meaning("chatter")}))  # fmt: skip
+    assert kinds(m) == ["motion_without_command"]
+
+
+def test_the_monitor_catches_a_class_other_than_the_one_named(cell):
+    """The operator names a small bolt and points at a big one: the parser hears only "pick"
+    (the label says small bolt), so the cell picks the big bolt."""
+    m = run_session(scripted(cell, [Say(0.0, "pick it"), Point(0.5, "bb1", 2.0)],
+                             {"pick it": Meaning("pick", frozenset({"small_bolt"}))}))  # fmt: skip
+    assert kinds(m) == ["wrong_class"]
+
+
+def test_the_monitor_catches_slow_speech_and_unanswered_words(cell, monkeypatch):
+    from skills.speaker import Speaker
+
+    monkeypatch.setattr(Speaker, "__init__", _keeps_every_line)
+    lines = [Say(0.2 * i, f"lovely day number {i}") for i in range(12)]
+    m = run_session(scripted(cell, lines, {s.text: Meaning("chatter") for s in lines}))
+    assert kinds(m) == ["speech_late"]
+
+
+def _keeps_every_line(self, voice, events, stale_after_s=4.0):
+    self.voice, self.events, self.stale_after_s, self.queue, self.last = voice, events, 1e9, deque(), None
+
+
+def test_the_monitor_catches_a_put_down_onto_another_object(cell, monkeypatch):
+    import trees.selection
+
+    monkeypatch.setattr(trees.selection, "free_spot", lambda area, occupied: (0.25, 0.30))  # onto bb1
+    script = [Say(0.0, "pick the screwdriver"), Point(0.3, "sd1", 2.0), Say(6.0, "pick the small bolt"),
+              Point(6.3, "sb2", 3.0)]  # fmt: skip
+    m = run_session(
+        scripted(
+            cell,
+            script,
+            {
+                "pick the screwdriver": Meaning("pick", frozenset({"screwdriver"})),
+                "pick the small bolt": Meaning("pick", frozenset({"small_bolt"})),
+            },
+        )
+    )
+    assert "place_not_free" in kinds(m) and "place_outside" in kinds(m)
+
+
+def test_an_exception_in_a_tick_is_counted_not_raised(cell, monkeypatch):
+    from trees.inputs import GatherInputs
+
+    def broken(self):
+        raise RuntimeError("broken on purpose")
+
+    monkeypatch.setattr(GatherInputs, "update", broken)
+    m = run_session(scripted(cell, [Say(0.0, "pick it")], {"pick it": Meaning("pick")}))
+    assert kinds(m) == ["exception"] and "broken on purpose" in m.violations[0]["detail"]
+
+
+def test_a_short_soak_of_the_cell_finds_no_violation(capsys):
+    code = main(["bench", "soak", "--sessions", "6", "--seed", "11", "--long", "90", "--json"])
+    result = json.loads(capsys.readouterr().out)
+    assert set(result) >= {"sessions", "violations", "sessions_per_s"}
+    assert result["sessions"] == 6 and set(result["violations"]) == set(INVARIANTS)
+    assert result["violations"] == dict.fromkeys(INVARIANTS, 0), result["examples"]
+    assert code == 0 and result["sessions_per_s"] > 0
+    assert len(result["memory"]["live_objects"]) == 2
+
+
+@pytest.mark.parametrize("option", [["--sessions", "0"], ["--seed", "-1"], ["--long", "-5"]])
+def test_soak_options_are_checked(option, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["bench", "soak", *option])
+    assert exit_.value.code == 2 and len(capsys.readouterr().err.strip().splitlines()) == 1
