@@ -149,24 +149,43 @@ def classes_of(classes: Mapping[str, ObjectClass], group: str) -> frozenset[str]
 
 
 # -- readers of the sections --------------------------------------------------------------
+MAX_BOARD_M = 5.0  # a table-top workplane; 1e6 m is a typo
+
+
 def read_xy(s: Section, key: str, default: Any = ...) -> tuple[float, float]:
     v = s.numbers(key, 2) if default is ... else s.numbers(key, 2, default)
     return v[0], v[1]
 
 
+def read_aruco_dictionary(s: Section, key: str, default: str) -> tuple[str, int]:
+    """An OpenCV ArUco dictionary name (``DICT_4X4_50``...) and how many markers it has."""
+    import cv2
+
+    name = s.text(key, default)
+    if not (name.startswith("DICT_") and hasattr(cv2.aruco, name)):
+        known = sorted(n for n in dir(cv2.aruco) if n.startswith("DICT_"))
+        raise s.error(key, f"an OpenCV ArUco dictionary ({', '.join(known[:6])}, ...)", name)
+    return name, int(cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name)).bytesList.shape[0])
+
+
 def read_board(s: Section) -> Board:
     size = s.numbers("size", 2, min=0.05)
+    if max(size) > MAX_BOARD_M:
+        raise s.error("size", f"a board at most {MAX_BOARD_M} m a side", list(size))
     m = s.section("markers", {})
+    dictionary, count = read_aruco_dictionary(m, "dictionary", "DICT_ARUCO_ORIGINAL")
     ids = m.raw("ids", [100, 101, 102, 103])
     if not (isinstance(ids, list) and len(ids) == 4 and all(isinstance(i, int) and i >= 0 for i in ids)):
         raise m.error("ids", "4 marker ids (lower-left, upper-left, upper-right, lower-right)", ids)
     if len(set(ids)) != 4:
         raise m.error("ids", "4 different marker ids", ids)
+    if max(ids) >= count:
+        raise m.error("ids", f"marker ids of {dictionary} (0 to {count - 1})", ids)
     board = Board(
         (size[0], size[1]),
-        m.text("dictionary", "DICT_ARUCO_ORIGINAL"),
+        dictionary,
         (ids[0], ids[1], ids[2], ids[3]),
-        m.number("size", 0.08, min=0.0, exclusive_min=True),
+        m.number("size", 0.08, min=0.0, exclusive_min=True, max=min(size) / 2),  # centred on the corners
     )
     m.done()
     s.done()

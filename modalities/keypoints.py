@@ -9,6 +9,7 @@ simply lacks the name.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -124,6 +125,8 @@ def read_openpose_json(path: str | Path, layout_name: str) -> list[Pose2D]:
         data: Any = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:
         raise ConfigError(source, "", "a readable file", exc.strerror) from exc
+    except UnicodeDecodeError as exc:
+        raise ConfigError(source, "", f"UTF-8 text (byte {exc.start} is not)") from exc
     except json.JSONDecodeError as exc:
         raise ConfigError(source, "", f"valid JSON ({exc})") from exc
     try:
@@ -141,11 +144,17 @@ def read_openpose_json(path: str | Path, layout_name: str) -> list[Pose2D]:
             raise ConfigError(source, key, "a flat list of numbers u, v, confidence", flat)
         if len(flat) != 3 * kp_layout.size:
             raise ConfigError(source, key, f"{3 * kp_layout.size} numbers for layout {kp_layout.name}", len(flat))
+        rows = np.array(flat, dtype=np.float64).reshape(-1, 3)
+        bad = np.flatnonzero(~np.isfinite(rows).all(axis=1) | (rows[:, 2] < 0) | (rows[:, 2] > 1))
+        if bad.size:
+            j = int(bad[0])
+            expected = f"finite u, v and a confidence in [0, 1] ({kp_layout.names[j]})"
+            raise ConfigError(source, f"{key}[{3 * j}:{3 * j + 3}]", expected, rows[j].tolist())
         pid = person.get("person_id")
         if isinstance(pid, list):
             pid = pid[0] if pid else None
-        person_id = int(pid) if isinstance(pid, int | float) and pid >= 0 else None
-        poses.append(Pose2D(kp_layout, np.array(flat, dtype=np.float64).reshape(-1, 3), person_id))
+        valid_id = isinstance(pid, int | float) and not isinstance(pid, bool) and math.isfinite(pid) and pid >= 0
+        poses.append(Pose2D(kp_layout, rows, int(pid) if valid_id else None))  # -1: OpenPose's "not tracked"
     return poses
 
 

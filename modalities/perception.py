@@ -20,6 +20,7 @@ from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from modalities.cell import read_aruco_dictionary
 from modalities.detectors import ObjectDetector
 from modalities.detectors.yolo import LAYOUTS, YoloConfig
 from modalities.pose import PoseEstimator
@@ -89,7 +90,7 @@ def _pose(s: Section, folder: Path) -> BlazePoseConfig | OnnxPoseConfig:
 def _classes(s: Section, name: str, classes: Collection[str], keys_are_ids: bool) -> dict[str, str]:
     out = {}
     for key, value in s.section(name).items():
-        if (keys_are_ids and not key.isdigit()) or value not in classes:
+        if (keys_are_ids and not key.isdigit()) or not isinstance(value, str) or value not in classes:
             what = "marker id" if keys_are_ids else "model label"
             raise s.error(f"{name}.{key}", f"{what} -> a class of the cell ({', '.join(classes)})", value)
         out[key] = value
@@ -101,7 +102,10 @@ def _objects(s: Section, classes: Collection[str], folder: Path) -> ArucoObjects
     objects: ArucoObjectsConfig | YoloConfig | None = None
     if kind == "aruco":
         markers = {int(k): v for k, v in _classes(s, "markers", classes, keys_are_ids=True).items()}
-        objects = ArucoObjectsConfig(markers, s.text("dictionary", "DICT_4X4_50"))
+        dictionary, count = read_aruco_dictionary(s, "dictionary", "DICT_4X4_50")
+        if markers and max(markers) >= count:
+            raise s.error(f"markers.{max(markers)}", f"a marker id of {dictionary} (0 to {count - 1})", max(markers))
+        objects = ArucoObjectsConfig(markers, dictionary)
     elif kind == "yolo":
         objects = YoloConfig(
             folder / s.text("model"), s.text("layout", choices=LAYOUTS), _classes(s, "classes", classes, False),

@@ -72,11 +72,16 @@ class ConfigError(ValueError):
         self.source = source
         self.key = key
         self.expected = expected
-        where = f"{source}: key '{key}'" if key else f"{source}"
+        where = f"{_printable(source)}: key '{_printable(key)}'" if key else _printable(source)
         detail = f"expected {expected}"
         if got is not _MISSING:
             detail += f", got {got!r}"
         super().__init__(f"{where}: {detail}")
+
+
+def _printable(text: str) -> str:
+    """``text`` on one line: control characters (a newline in a key) escaped."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def load_yaml(path: str | Path) -> Section:

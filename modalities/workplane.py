@@ -198,7 +198,12 @@ class Workplane:
             )
         if "camera_from_workplane" in s:
             f = s.section("camera_from_workplane")
-            saved = RigidTransform.from_quaternion(f.numbers("translation", 3), f.numbers("quaternion_xyzw", 4))
+            translation, quaternion = f.numbers("translation", 3), f.numbers("quaternion_xyzw", 4)
+            try:
+                saved = RigidTransform.from_quaternion(translation, quaternion)
+            except ValueError as exc:
+                raise f.error("quaternion_xyzw", "a rotation quaternion x, y, z, w (finite, not zero)",
+                              list(quaternion)) from exc  # fmt: skip
             f.done()
             if not np.allclose(saved.as_matrix(), wp.camera_from_workplane.as_matrix(), atol=1e-4):
                 raise s.error(
@@ -206,8 +211,11 @@ class Workplane:
                     "the frame the corners define",
                     s.raw("camera_from_workplane"),
                 )
-        for informational in ("size_m", "planarity_rms_m", "planarity_max_m"):
-            s.raw(informational, None)
+        if "size_m" in s and not np.allclose(s.numbers("size_m", 2, min=0.0), wp.size_m, atol=1e-3):
+            raise s.error("size_m", f"the size of the corners {_rounded(np.array(wp.size_m))}", s.raw("size_m"))
+        for informational in ("planarity_rms_m", "planarity_max_m"):  # derived: checked as numbers
+            if informational in s:
+                s.number(informational, min=0.0)
         s.done()
         return wp
 

@@ -114,3 +114,14 @@ def test_listen_command_prints_one_json_line_per_file(tmp_path):
     rows = [json.loads(line) for line in result.stdout.splitlines()]
     assert [r["command"] for r in rows] == ["pick", None]
     assert rows[0]["group"] == "big_bolt" and set(rows[0]) == {"file", "text", "command", "group", "area"}
+
+
+def test_a_truncated_or_empty_wav_is_read_to_the_cut_or_refused(tmp_path):
+    path = tmp_path / "a.wav"
+    write_wav(path, np.arange(1000, dtype=np.int16))
+    whole = path.read_bytes()
+    path.write_bytes(whole[: 44 + 2 * 600 + 1])  # cut mid-sample, after 600 samples
+    assert np.array_equal(read_wav(path), np.arange(600, dtype=np.int16))
+    path.write_bytes(whole[:44])  # a header and nothing else
+    with pytest.raises(AudioError, match="no samples"):
+        read_wav(path)

@@ -108,6 +108,27 @@ def load_edited(tmp_path, old, new):
             "an area lying on the 0.8 x 0.6 m board",
         ),  # its centre is on the board, not all of it
         ("  zone_radius: 0.5 ", "  zone_radius: 0 ", "operator.zone_radius", "a number in (0.0"),
+        (
+            "dictionary: DICT_ARUCO_ORIGINAL",
+            "dictionary: DICT_BOGUS",
+            "board.markers.dictionary",
+            "an OpenCV ArUco dictionary",
+        ),
+        (
+            "dictionary: DICT_ARUCO_ORIGINAL",
+            "dictionary: DICT_4X4_50",
+            "board.markers.ids",
+            "marker ids of DICT_4X4_50 (0 to 49)",
+        ),  # ids 100-103 do not exist in it
+        ("    size: 0.08\n", "    size: 1e6\n", "board.markers.size", "a number in (0.0, 0.3]"),
+        ("    fx: 920.0\n", "    fx: 1e-300\n", "camera.intrinsics", "focal lengths must be 1 to"),
+        (
+            "    width: 1280\n    height: 720\n",
+            "    width: 100000\n    height: 100000\n",
+            "camera.intrinsics",
+            "16 to 16384 pixels",
+        ),  # it would allocate 74 GiB of depth image
+        ("    ppx: 639.5\n", "    ppx: 2000.0\n", "camera.intrinsics", "principal point must lie in the"),
         ("  policy: nearest ", "  policy: closest ", "operator.policy", "one of nearest, last_pointing"),
     ],
 )
@@ -185,7 +206,10 @@ detect_every: 3
      ("objects: {detector: yolo, model: m.onnx, layout: yolov7, classes: {}}", "perception.objects.layout"),
      ("pose: {estimator: onnx, model: m.onnx, head: densepose}", "perception.pose.head"),
      ("pose: {estimator: openpose}", "perception.pose.estimator"),
-     ("detect_every: 0", "perception.detect_every")],
+     ("detect_every: 0", "perception.detect_every"),
+     ("objects: {detector: aruco, dictionary: DICT_BOGUS, markers: {1: pipe}}", "perception.objects.dictionary"),
+     ("objects: {detector: aruco, markers: {1: [1, 2]}}", "perception.objects.markers.1"),
+     ("objects: {detector: aruco, markers: {77: pipe}}", "perception.objects.markers.77")],
 )  # fmt: skip
 def test_perception_errors_name_the_key(tmp_path, text, key):
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):

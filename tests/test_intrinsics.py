@@ -115,6 +115,14 @@ def test_reads_flat_realsense_yaml_and_round_trips(tmp_path):
             ),
             "camera_matrix.data",
         ),
+        (
+            CAMERA_INFO.replace("0.0, 0.0, 1.0]", "0.0, 0.0, 2.0]"),  # K[2][2] must be 1
+            "camera_matrix",
+        ),
+        (
+            CAMERA_INFO.replace("[912.5, 0.0,", "[912.5, 3.0,"),  # skew
+            "camera_matrix",
+        ),
     ],
 )
 def test_bad_intrinsics_name_the_file_and_key(tmp_path, text, key):

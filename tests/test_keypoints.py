@@ -25,7 +25,9 @@ def test_layouts_have_their_sizes_and_both_arms():
 
 
 def test_openpose_json_round_trip(tmp_path):
-    poses = [Pose2D(layout("body25"), np.arange(75, dtype=float).reshape(25, 3), person_id=3)]
+    rows = np.arange(75, dtype=float).reshape(25, 3)
+    rows[:, 2] = np.round(np.linspace(0, 1, 25), 3)  # confidences (written with 3 decimals)
+    poses = [Pose2D(layout("body25"), rows, person_id=3)]
     path = tmp_path / "k.json"
     path.write_text(json.dumps(openpose_json(poses)))
     back = read_openpose_json(path, "body25")
@@ -41,3 +43,27 @@ def test_wrong_keypoint_count_names_the_person(tmp_path):
     assert err.value.key == "people[1].pose_keypoints_2d" and "54 numbers for layout openpose18" in str(err.value)
     with pytest.raises(ConfigError, match="unknown keypoint layout"):
         read_openpose_json(path, "openpose19")
+
+
+@pytest.mark.parametrize(
+    ("person", "key"),
+    [
+        ({"pose_keypoints_2d": [1.0, 2.0, 5.0] * 18}, "people[0].pose_keypoints_2d[0:3]"),  # confidence 5
+        ({"pose_keypoints_2d": [1.0, 2.0, 0.5] * 17 + [float("nan"), 2.0, 0.5]}, "people[0].pose_keypoints_2d[51:54]"),
+    ],
+)
+def test_keypoints_that_are_not_finite_or_confidences_outside_0_1_are_refused(tmp_path, person, key):
+    path = tmp_path / "k.json"
+    path.write_text(json.dumps({"people": [person]}))
+    with pytest.raises(ConfigError) as err:
+        read_openpose_json(path, "openpose18")
+    assert err.value.key == key and str(path) in str(err.value)
+    assert len(str(err.value)) < 200  # the keypoint's three numbers, not 54
+
+
+def test_an_infinite_or_negative_person_id_is_no_id(tmp_path):
+    path = tmp_path / "k.json"
+    people = [{"person_id": [float("inf")], "pose_keypoints_2d": [1.0, 2.0, 0.5] * 18},
+              {"person_id": [-1], "pose_keypoints_2d": [1.0, 2.0, 0.5] * 18}]  # fmt: skip
+    path.write_text(json.dumps({"people": people}))
+    assert [p.person_id for p in read_openpose_json(path, "openpose18")] == [None, None]

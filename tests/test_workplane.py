@@ -118,3 +118,23 @@ def test_camera_workplane_base_chain(true_workplane, cell):
     p_camera = true_workplane.camera_from_workplane.apply(p_workplane)
     assert np.allclose(base_from_camera.apply(p_camera), base_from_workplane.apply(p_workplane))
     assert np.allclose(base_from_workplane.apply(p_workplane), [0.5, 0.0, 0.0])  # the board centre
+
+
+@pytest.mark.parametrize(
+    ("edit", "key"),
+    [
+        (lambda w: w.update(size_m=[2.0, 0.6]), "workplane.size_m"),  # contradicts the corners
+        (lambda w: w.update(size_m="banana"), "workplane.size_m"),
+        (lambda w: w["camera_from_workplane"].update(quaternion_xyzw=[0, 0, 0, 0]),
+         "workplane.camera_from_workplane.quaternion_xyzw"),
+        (lambda w: w.update(planarity_rms_m=float("nan")), "workplane.planarity_rms_m"),
+    ],
+)  # fmt: skip
+def test_derived_fields_of_a_workplane_file_are_checked(tmp_path, true_workplane, edit, key):
+    data = {"workplane": true_workplane.to_dict()}
+    edit(data["workplane"])
+    path = tmp_path / "edited.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError) as err:
+        Workplane.load(path)
+    assert err.value.key == key and str(path) in str(err.value)

@@ -46,6 +46,13 @@ def read_wav(path: str | Path) -> NDArray[np.int16]:
             data = w.readframes(w.getnframes())
     except (wave.Error, EOFError) as e:
         raise AudioError(f"{path}: not a PCM WAV file ({e})") from e
+    if channels < 1 or rate < 1:
+        raise AudioError(f"{path}: {channels} channel(s) at {rate} Hz; expected a PCM WAV file with audio in it")
+    if width in (1, 2, 4):
+        whole = len(data) // (width * channels) * width * channels
+        if whole == 0:
+            raise AudioError(f"{path}: no samples in it (an empty or truncated WAV file)")
+        data = data[:whole]  # a file cut short mid-sample: the whole samples before the cut
     if width == 1:
         samples = (np.frombuffer(data, np.uint8).astype(np.float64) - 128) * 256
     elif width == 2:

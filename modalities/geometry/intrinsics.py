@@ -28,6 +28,8 @@ from modalities.schema import ConfigError, Section, load_yaml
 
 FloatArray = NDArray[np.float64]
 _ITERATIONS = 10  # librealsense's empirically chosen count
+IMAGE_SIDE_PX = (16, 16384)  # what a camera gives; 100000 x 100000 is a typo (and 74 GiB of depth)
+FOCAL_PX = (1.0, 1e6)  # below 1 pixel the field of view is all but 180 degrees
 
 
 class DistortionModel(Enum):
@@ -69,14 +71,20 @@ class CameraIntrinsics:
     distorted: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if self.width <= 0 or self.height <= 0:
-            raise ValueError(f"image size must be positive, got {self.width}x{self.height}")
+        low, high = IMAGE_SIDE_PX
+        if not (low <= self.width <= high and low <= self.height <= high):
+            raise ValueError(f"image size must be {low} to {high} pixels a side, got {self.width}x{self.height}")
         for name in ("fx", "fy", "ppx", "ppy"):
             value = getattr(self, name)
             if not np.isfinite(value):
                 raise ValueError(f"{name} must be finite, got {value}")
-        if self.fx <= 0 or self.fy <= 0:
-            raise ValueError(f"focal lengths must be positive, got fx={self.fx}, fy={self.fy}")
+        low_f, high_f = FOCAL_PX
+        if not (low_f <= self.fx <= high_f and low_f <= self.fy <= high_f):
+            raise ValueError(f"focal lengths must be {low_f:g} to {high_f:g} pixels, got fx={self.fx}, fy={self.fy}")
+        if not (0 <= self.ppx <= self.width and 0 <= self.ppy <= self.height):
+            raise ValueError(
+                f"the principal point must lie in the {self.width}x{self.height} image, got ({self.ppx}, {self.ppy})"
+            )
         coeffs = tuple(float(c) for c in self.coeffs)
         if len(coeffs) != 5 or not all(np.isfinite(coeffs)):
             raise ValueError(f"coeffs must be 5 finite numbers (k1 k2 p1 p2 k3), got {coeffs}")
@@ -233,6 +241,8 @@ def _matrix(s: Section, key: str, rows: int, cols: int | None) -> list[float]:
 
 def _from_camera_info(s: Section) -> CameraIntrinsics:
     k = _matrix(s, "camera_matrix", 3, 3)
+    if (k[1], k[3], k[6], k[7], k[8]) != (0, 0, 0, 0, 1):
+        raise s.error("camera_matrix", "a pinhole K [fx, 0, cx, 0, fy, cy, 0, 0, 1] (no skew)", k)
     d = _matrix(s, "distortion_coefficients", 1, None) if "distortion_coefficients" in s else []
     model = _model(s, "distortion_model", "plumb_bob")
     for optional in ("camera_name", "rectification_matrix", "projection_matrix"):
