@@ -159,6 +159,7 @@ class Workplane:
         }
 
     def save(self, path: str | Path) -> None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
         Path(path).write_text(
             "# Workplane calibration; corners_camera is the source of truth, the rest derives.\n"
             + yaml.safe_dump({"workplane": self.to_dict()}, sort_keys=False)

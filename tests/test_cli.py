@@ -228,6 +228,15 @@ def test_missing_tools_are_clear_errors(monkeypatch, capsys):
         (("bench", "scenarios", "--folder", "app/bench"), "--folder"),  # a folder with no scenario in it
         (("bench", "scenarios", "--folder", "no/such/folder"), "--folder"),
         (("tree", "--format", "dot", "--out", "t.png"), "--out"),  # dot text into a .png: refused
+        (("demo", "--out", "README.md"), "--out"),  # a file where a folder goes
+        (("evaluate", "p1", "--out", "README.md"), "--out"),
+        (("record", "--camera", "folder:x", "--out", "Makefile"), "--out"),
+        (("tree", "--out", "tests"), "--out"),  # a folder where a file goes
+        (("calibrate", "aruco", "--image", "x.png", "--intrinsics", "k.yaml", "--out", "README.md/w.yaml"), "--out"),
+        (("pose", "--image", "x.png", "--annotate", "out.txt"), "--annotate"),  # not an image
+        (("run", "--camera", "sim", "--objects", "garbage", "--seconds", "1"), "--objects"),  # not used: refused
+        (("run", "--camera", "sim", "--workplane", "no/such.yaml", "--seconds", "1"), "no/such.yaml"),
+        (("run", "--speech", "wav:README.md", "--seconds", "1"), "README.md"),  # not a WAV: before the run
     ],
 )
 def test_bad_options_are_one_line_naming_the_option_and_exit_2(args, option):
@@ -270,3 +279,29 @@ def test_json_output_is_valid_json_even_for_figures_that_are_not_finite(capsys):
 
     print_json({"rate": float("nan"), "runs": [1.5, float("inf")], "name": "x"})
     assert json.loads(capsys.readouterr().out) == {"rate": None, "runs": [1.5, None], "name": "x"}
+
+
+def test_outputs_go_into_folders_that_do_not_exist_yet(tmp_path):
+    out = tmp_path / "new" / "deeper" / "tree.txt"
+    assert app("tree", "--out", str(out)).returncode == 0 and "Cell" in out.read_text()
+
+
+def test_the_demo_runs_on_a_cell_with_other_ids(tmp_path):
+    """The demo's script comes from the cell's own objects and areas."""
+    from .conftest import CELL_PATH
+
+    other = tmp_path / "other.yaml"
+    other.write_text(CELL_PATH.read_text().replace("bb1", "first_bolt").replace("right_area", "east_area"))
+    result = app("demo", "--cell", str(other), "--out", str(tmp_path / "demo"))
+    assert result.returncode == 0, result.stderr
+    assert "first_bolt: east_area" in result.stdout and (tmp_path / "demo" / "board.png").is_file()
+
+
+def test_the_demo_says_what_a_cell_lacks_for_it(tmp_path):
+    from .conftest import CELL_PATH
+
+    text = CELL_PATH.read_text()
+    bare = tmp_path / "bare.yaml"
+    bare.write_text(text[: text.index("objects:  ")] + text[text.index("vocabulary:") :])
+    result = app("demo", "--cell", str(bare), "--out", str(tmp_path / "demo"))
+    assert result.returncode == 2 and "the demo needs two classes" in result.stderr, result.stderr

@@ -9,6 +9,7 @@ import pytest
 from app.runtime.session import simulated_session
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.operator import PointingError
+from modalities.workplane import Workplane
 from skills.snap.server import SnapStatus
 from trees.errors import TreeSetupError
 from trees.root import create_root
@@ -197,3 +198,11 @@ def test_an_unknown_transcript_is_echoed_short(cell):
     echo = said(s)[-1]
     assert echo.startswith("Sorry, I did not understand: blah blah") and echo.endswith("...")
     assert len(echo) < 120
+
+
+def test_the_simulated_cell_perceives_with_the_workplane_it_is_given(cell, true_workplane):
+    """A calibrated workplane (the demo's) is what perception uses, not the board's truth."""
+    shifted = Workplane.from_corners(true_workplane.corners_camera + np.array([0.02, 0.0, 0.0]), source="calibration")
+    operator = SimulatedOperator(cell, "right", PointingError.exact(), [], np.random.default_rng(0))
+    s = simulated_session(cell, operator, workplane=shifted)
+    assert s.sim.workplane is shifted and s.sim.perception.refinery.workplane is shifted

@@ -154,3 +154,16 @@ def test_missing_speech_sources_are_clear_errors(tmp_path):
 
     with pytest.raises(AudioError, match="no usable microphone 'no-such-device-xyz'"):
         MicSource(lambda _: None, None, device="no-such-device-xyz")  # type: ignore[arg-type]
+
+
+def test_espeak_without_a_sound_device_writes_wav_files_and_says_so(tmp_path, capsys):
+    import shutil
+
+    from app.cli.run import make_voice
+    from skills.speaker import EspeakVoice
+
+    if shutil.which("espeak-ng") is None:
+        pytest.skip("espeak-ng is not installed")
+    voice = make_voice("espeak", lambda: 0.0, sound=tmp_path / "no-snd", wav_dir=tmp_path / "voice")
+    assert isinstance(voice, EspeakVoice) and voice.wav_dir == tmp_path / "voice"
+    assert "no sound device" in capsys.readouterr().err

@@ -61,6 +61,44 @@ def non_negative_number(text: str) -> float:
     return _number(text, 0.0, strict=False)
 
 
+def output_folder(text: str) -> str:
+    """An output folder: missing ones are created when written, a file in its place is refused."""
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: a file is there; expected a folder (created when missing)")
+    _writable(path)
+    return text
+
+
+def output_file(*suffixes: str) -> Callable[[str], str]:
+    """An output file (with one of ``suffixes``): missing folders are created when written,
+    a folder in its place is refused."""
+
+    def check(text: str) -> str:
+        path = Path(text)
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: a folder is there; expected a file name")
+        if suffixes and path.suffix.lower() not in suffixes:
+            raise argparse.ArgumentTypeError(f"{text}: expected a {' or '.join(suffixes)} file")
+        _writable(path.parent)
+        return text
+
+    return check
+
+
+def _writable(folder: Path) -> None:
+    """The nearest folder that exists above ``folder`` (or itself) must be one we may write in."""
+    existing = folder.absolute()
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise argparse.ArgumentTypeError(f"{folder}: {existing} is a file, not a folder")
+    import os
+
+    if not os.access(existing, os.W_OK):
+        raise argparse.ArgumentTypeError(f"{folder}: no permission to write in {existing}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(
         prog="python -m app",
@@ -71,7 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="run the main job on the simulated default cell")
     demo.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file (default: %(default)s)")
     demo.add_argument("--seed", type=at_least(0), default=1, help="seed of every random generator")
-    demo.add_argument("--out", default="out/demo", help="folder for the pictures (default: %(default)s)")
+    demo.add_argument(
+        "--out", type=output_folder, default="out/demo", help="folder for the pictures (default: %(default)s)"
+    )
     demo.add_argument("--hand", choices=["right", "left"], default="right", help="the pointing hand")
     demo.add_argument("--pointing", choices=["exact", "paper"], default="paper", help="the operator's pointing error")
     demo.add_argument(
@@ -141,7 +181,9 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("protocol", choices=["p1", "p2", "p3", "p4", "all", "fit"])
     evaluate.add_argument("--hand", choices=["right", "left", "both"], default="both")
     evaluate.add_argument("--seed", type=at_least(0), default=0)
-    evaluate.add_argument("--out", default="out/evaluation", help="report folder (default: %(default)s)")
+    evaluate.add_argument(
+        "--out", type=output_folder, default="out/evaluation", help="report folder (default: %(default)s)"
+    )
     evaluate.add_argument("--runs", type=at_least(1), default=4, help="P4: runs of each task flow per hand")
     evaluate.add_argument("--candidates", type=at_least(1), default=600, help="fit: candidates of the random search")
     evaluate.add_argument("--corrections", type=at_least(0), default=2,
@@ -152,14 +194,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     tree = sub.add_parser("tree", help="render the decision layer offline")
     tree.add_argument("--format", choices=["ascii", "unicode", "dot", "svg", "png"], default="unicode")
-    tree.add_argument("--out", help="write to this file (svg/png default: tree.FORMAT)")
+    tree.add_argument("--out", type=output_file(), help="write to this file (svg/png default: tree.FORMAT)")
     tree.add_argument("--cell", default=str(DEFAULT_CELL))
     tree.set_defaults(run=_run("app.cli.tree"))
 
     pose = sub.add_parser("pose", help="the people in one image (BlazePose, offline)")
     pose.add_argument("--image", required=True, help="colour image (PNG, JPEG...)")
     pose.add_argument("--json", action="store_true", help="print JSON (COCO keypoint names)")
-    pose.add_argument("--annotate", metavar="OUT", help="write the image with the skeleton drawn")
+    pose.add_argument(
+        "--annotate",
+        type=output_file(".png", ".jpg", ".jpeg"),
+        metavar="OUT.png",
+        help="write the image with the skeleton drawn",
+    )
     pose.add_argument("--models", help="model folder (default: $POINTING_CELL_MODELS or ~/.cache/pointing-cell/models)")
     pose.add_argument("--threads", type=at_least(1), default=2)
     pose.set_defaults(run=_run("app.cli.pose"))
@@ -198,7 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     record = sub.add_parser("record", help="save RGB-D frames into a folder (played back by --camera folder:DIR)")
     record.add_argument("--camera", required=True, help="realsense[:SERIAL] or folder:DIR")
-    record.add_argument("--out", required=True, help="the new recording's folder")
+    record.add_argument("--out", type=output_folder, required=True, help="the new recording's folder")
     record.add_argument("--frames", type=at_least(1), help="stop after this many frames (default: Ctrl-C)")
     record.add_argument("--width", type=at_least(1), default=1280)
     record.add_argument("--height", type=at_least(1), default=720)
@@ -255,7 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _calibration_outputs(p: argparse.ArgumentParser) -> None:
     p.add_argument("--depth-scale", type=positive_number, default=0.001, help="metres per depth unit (default 0.001)")
     p.add_argument("--frame", default="st_cam_color_optical_frame", help="camera frame name")
-    p.add_argument("--out", help="write the workplane YAML here")
+    p.add_argument("--out", type=output_file(".yaml", ".yml"), help="write the workplane YAML here")
     p.add_argument("--json", action="store_true", help="print JSON")
 
 

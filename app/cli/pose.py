@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.cli import print_json
-from app.cli.images import read_color
+from app.cli.images import read_color, write_image
 from modalities.keypoints import Pose2D, layout
 from modalities.pose.blazepose import BlazePose
 
@@ -55,8 +55,7 @@ def main(args: argparse.Namespace) -> int:
     poses = estimator.estimate(np.ascontiguousarray(image[:, :, ::-1]))
     people: list[dict[str, Any]] = [{"layout": p.layout.name, "keypoints": coco_keypoints(p)} for p in poses]
     if args.annotate:
-        Path(args.annotate).parent.mkdir(parents=True, exist_ok=True)
-        cv2.imwrite(args.annotate, annotate(image, people))
+        write_image(args.annotate, annotate(image, people))  # says so when nothing could be written
     if args.json:
         print_json({"people": people})
     else:

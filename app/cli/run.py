@@ -85,10 +85,15 @@ def parse_objects(spec: str, cell: CellConfig) -> ArucoObjectsConfig | YoloConfi
     raise InputError(f"--objects {spec!r}: expected none, aruco:DICT:ID=CLASS,... or yolo:MODEL:LAYOUT:LABEL=CLASS,...")
 
 
-def make_voice(name: str, clock: Any) -> Voice:
+def make_voice(name: str, clock: Any, sound: Path = Path("/dev/snd"), wav_dir: Path = Path("out/run/voice")) -> Voice:
+    """The ``--voice``; espeak-ng without a sound device writes WAV files (and says where)."""
     try:
         if name == "espeak":
-            return EspeakVoice()
+            if sound.exists():
+                return EspeakVoice()
+            print(f"--voice espeak: no sound device ({sound}); each line goes to a WAV file in {wav_dir}",
+                  file=sys.stderr, flush=True)  # fmt: skip
+            return EspeakVoice(wav_dir=wav_dir)
         if name == "pyttsx3":
             return Pyttsx3Voice()
     except FileNotFoundError as e:
@@ -113,6 +118,10 @@ def main(args: argparse.Namespace) -> int:
     on_line = None
     operator: InteractiveOperator | None = None
     if args.camera == "sim":
+        if args.objects:
+            raise InputError(f"--objects {args.objects}: for a real camera; the simulated one (--camera sim) "
+                             "detects the cell's own objects")  # fmt: skip
+        calibrated = Workplane.load(args.workplane) if args.workplane else None  # checked, and used
         error = PointingError.paper(args.hand, cell.operator.handedness) if args.pointing == "paper" else \
             PointingError.exact()  # fmt: skip
         script: list[Say | Point] = []
@@ -122,7 +131,7 @@ def main(args: argparse.Namespace) -> int:
             script, script_end = script_for(cell)
             source = ScriptSource(clock, script_end)
         operator = InteractiveOperator(cell, args.hand, error, script, np.random.default_rng(args.seed))
-        sim = SimulatedCell(cell, clock, events, operator, rng=np.random.default_rng(args.seed))
+        sim = SimulatedCell(cell, clock, events, operator, rng=np.random.default_rng(args.seed), workplane=calibrated)
         inputs, utterances, robot, step = sim.inputs, sim.utterances, sim.robot, sim.step
 
         known = {*(o.id for o in cell.objects), *cell.areas}

@@ -23,7 +23,7 @@ def main(args: argparse.Namespace) -> int:
     if fmt in ("ascii", "unicode"):
         text = py_trees.display.ascii_tree(root) if fmt == "ascii" else box_drawn(py_trees.display.unicode_tree(root))
         if args.out:
-            Path(args.out).write_text(text + "\n", encoding="utf-8")
+            _write(args.out, text + "\n")
         else:
             sys.stdout.write(text + "\n")
         return 0
@@ -34,7 +34,7 @@ def main(args: argparse.Namespace) -> int:
     if fmt == "dot":
         text = graph.to_string()
         if args.out:
-            Path(args.out).write_text(text, encoding="utf-8")
+            _write(args.out, text)
         else:
             sys.stdout.write(text)
         return 0
@@ -77,3 +77,8 @@ def _has_sibling_below(depths: list[int], i: int, level: int) -> bool:
         if d == level:
             return True
     return False
+
+
+def _write(path: str, text: str) -> None:
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(text, encoding="utf-8")

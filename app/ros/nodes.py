@@ -28,6 +28,7 @@ from pointing_cell_msgs.msg import DetectionArray, PersonPointerArray
 from std_msgs.msg import String
 
 from app.cell import CellConfig
+from app.cli.errors import InputError
 from app.ros.convert import WORKPLANE_FRAME, detections, detections_msg, gesture_point, people_msg, point_stamped
 from app.ros.robot_client import ActionRobot
 from app.ros.robot_server import RobotActionServers
@@ -224,7 +225,7 @@ def main(args: argparse.Namespace) -> int:
         from app.ros import gesture_node
 
         if not args.workplane:
-            raise SystemExit("error: the gesture node needs --workplane W.yaml (python -m app calibrate ...)")
+            raise InputError("--workplane: the gesture node needs one (python -m app calibrate ... --out W.yaml)")
         gesture_node.run(cell, args.workplane, args.poses, args.camera)
     elif args.node == "speech":
         from app.ros import speech_node

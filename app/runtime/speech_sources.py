@@ -53,9 +53,9 @@ class WavSource:
     """Recognises each file once, in order, at the start of the run."""
 
     def __init__(self, hear: Hear, recogniser: Recogniser, files: list[Path], gap_s: float = 0.0) -> None:
-        for f in files:
-            if not f.is_file():
-                raise AudioError(f"{f}: no such audio file")
+        """Every file is read here: one that is missing or not a WAV file is an AudioError
+        before the run starts, not a dying thread during it."""
+        self.audio = [read_wav(f) for f in files]
         self.hear, self.recogniser, self.files, self.gap_s = hear, recogniser, files, gap_s
         self.ended = threading.Event()
 
@@ -64,8 +64,8 @@ class WavSource:
 
     def _run(self) -> None:
         try:
-            for f in self.files:
-                heard = self.recogniser.recognise(read_wav(f))
+            for audio in self.audio:
+                heard = self.recogniser.recognise(audio)
                 if heard.text:
                     self.hear(heard.text)
                 time.sleep(self.gap_s)

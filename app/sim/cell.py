@@ -119,7 +119,7 @@ class SimulatedCell:
         mount = cell.camera
         self.camera = SimulatedCamera(mount.intrinsics, mount.camera_from_workplane, mount.depth_scale_m)
         self.depth = self.camera.table_image()  # joints are patched in per frame
-        self.workplane = Workplane.from_corners(
+        self.workplane = workplane or Workplane.from_corners(  # what perception believes the board is
             mount.camera_from_workplane.apply(cell.board.corners_workplane),
             source="simulation",
             camera_frame=mount.frame,
