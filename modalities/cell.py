@@ -203,7 +203,7 @@ def _transform(s: Section) -> RigidTransform:
         else:
             t = RigidTransform.from_rpy(translation, s.numbers("rpy", 3))
     except ValueError as exc:
-        raise ConfigError(s.source, s.path, f"a valid transform ({exc})") from exc
+        raise ConfigError(s.source, s.path, f"a valid transform ({exc})", at=s.where()) from exc
     s.done()
     return t
 
@@ -217,7 +217,7 @@ def read_camera(s: Section) -> CameraMount:
     try:
         workplane_from_camera = look_at(position, target)
     except ValueError as exc:
-        raise ConfigError(pose.source, pose.path, f"a camera pose ({exc})") from exc
+        raise ConfigError(pose.source, pose.path, f"a camera pose ({exc})", at=pose.where()) from exc
     pose.done()
     s.done()
     return CameraMount(frame, intrinsics, depth_scale, workplane_from_camera)
@@ -304,7 +304,9 @@ def unique(top: Section, key: str, items: list[Any]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for i, item in enumerate(items):
         if item.id in out:
-            raise ConfigError(top.source, f"{key}[{i}].id", "an id not used before", item.id)
+            listed = top.data.get(key)
+            at = getattr(listed[i], "marks", {}).get("id") if isinstance(listed, list) and i < len(listed) else None
+            raise ConfigError(top.source, f"{key}[{i}].id", "an id not used before", item.id, at=at)
         out[item.id] = item
     return out
 

@@ -41,7 +41,31 @@ class _Loader(_Base):
             seen.add(key)
         return super().construct_mapping(node, deep=deep)
 
+    def construct_marked_map(self, node: Any) -> Any:
+        """A mapping that remembers where it and each of its values start in the file."""
+        data = MarkedDict()
+        data.mark = (node.start_mark.line + 1, node.start_mark.column + 1)
+        yield data
+        data.update(self.construct_mapping(node))
+        for key_node, value_node in node.value:
+            key = self.construct_object(key_node)
+            if isinstance(key, str | int | float | bool):
+                data.marks[key] = (value_node.start_mark.line + 1, value_node.start_mark.column + 1)
 
+
+class MarkedDict(dict[Any, Any]):
+    """A parsed YAML mapping with ``mark`` (its own line, column; 1-based) and ``marks`` (each
+    key's value's): what an error about it points at."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.mark: tuple[int, int] | None = None
+        self.marks: dict[Any, tuple[int, int]] = {}
+
+
+_Loader.add_constructor("tag:yaml.org,2002:map", _Loader.construct_marked_map)
+for _dumper in (yaml.SafeDumper, yaml.Dumper):  # what was read can be written back as a plain mapping
+    _dumper.add_representer(MarkedDict, yaml.representer.SafeRepresenter.represent_dict)
 _Loader.yaml_implicit_resolvers = {
     first: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
     for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
@@ -66,13 +90,17 @@ class ConfigError(ValueError):
         source: the file (or other origin) the value came from.
         key: dotted path of the key, e.g. ``areas[1].size``.
         expected: what would have been accepted.
+        at: where in a YAML file (line, column; 1-based), when known.
     """
 
-    def __init__(self, source: str, key: str, expected: str, got: Any = _MISSING) -> None:
+    def __init__(self, source: str, key: str, expected: str, got: Any = _MISSING,
+                 at: tuple[int, int] | None = None) -> None:  # fmt: skip
         self.source = source
         self.key = key
         self.expected = expected
-        where = f"{_printable(source)}: key '{_printable(key)}'" if key else _printable(source)
+        self.at = at  # (line, column), 1-based, in a YAML file
+        place = _printable(source) + (f":{at[0]}:{at[1]}" if at else "")
+        where = f"{place}: key '{_printable(key)}'" if key else place
         detail = f"expected {expected}"
         if got is not _MISSING:
             detail += f", got {got!r}"
@@ -134,7 +162,13 @@ class Section:
         return f"{self.path}.{name}" if self.path else name
 
     def error(self, name: str, expected: str, got: Any = _MISSING) -> ConfigError:
-        return ConfigError(self.source, self.key(name), expected, got)
+        """The error for ``name``, at the line and column of its value (of this section when
+        it is missing), when the data came from YAML."""
+        return ConfigError(self.source, self.key(name), expected, got, at=self.where(name))
+
+    def where(self, name: str | None = None) -> tuple[int, int] | None:
+        marks = getattr(self.data, "marks", {})
+        return marks.get(name) or getattr(self.data, "mark", None)
 
     def __contains__(self, name: str) -> bool:
         return name in self.data
@@ -169,7 +203,7 @@ class Section:
         out = []
         for i, item in enumerate(value):
             if not isinstance(item, Mapping):
-                raise ConfigError(self.source, f"{self.key(name)}[{i}]", "a mapping", item)
+                raise ConfigError(self.source, f"{self.key(name)}[{i}]", "a mapping", item, at=self.where(name))
             out.append(Section(item, self.source, f"{self.key(name)}[{i}]"))
         return out
 

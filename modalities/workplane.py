@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from modalities.geometry.plane import Plane
 from modalities.geometry.polygon import points_in_polygon
 from modalities.geometry.transform import RigidTransform
-from modalities.schema import ConfigError, load_yaml
+from modalities.schema import load_yaml
 
 FloatArray = NDArray[np.float64]
 CORNER_NAMES = ("lower_left", "upper_left", "upper_right", "lower_right")
@@ -190,7 +190,7 @@ class Workplane:
                 tolerance=tolerance,
             )
         except (ValueError, TypeError) as exc:
-            raise ConfigError(s.source, s.key("corners_camera"), f"a valid workplane ({exc})") from exc
+            raise s.error("corners_camera", f"a valid workplane ({exc})") from exc
         if "normal_camera" in s and not np.allclose(s.numbers("normal_camera", 3), wp.normal_camera, atol=1e-4):
             raise s.error(
                 "normal_camera",

@@ -214,3 +214,29 @@ detect_every: 3
 def test_perception_errors_name_the_key(tmp_path, text, key):
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         CellConfig.load(_perception(tmp_path, text))
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "needle", "value"),
+    [
+        ("    fx: 920.0\n", "    fx: fast\n", "fx: fast", "fast"),  # a bad value: its line and column
+        ("  buffer: 5 ", "  buffer: -5 ", "buffer: -5", "-5"),
+        ("  tick_hz: 10.0 ", "  tick_hz: 10.0\n  tick_rate: 5 ", "tick_rate: 5", "5"),  # an unknown key
+        (
+            "  - {id: bb2, class: big_bolt",
+            "  - {id: bb1, class: big_bolt",
+            "{id: bb1, class: big_bolt, at: [0.35",
+            "bb1",
+        ),  # an id used twice: the second
+    ],
+)
+def test_a_bad_value_is_reported_at_its_line_and_column(tmp_path, old, new, needle, value):
+    path = load_edited(tmp_path, old, new)
+    text = path.read_text()
+    offset = text.index(needle) + needle.index(value)
+    line = text.count("\n", 0, offset) + 1
+    column = offset - text.rfind("\n", 0, offset)
+    with pytest.raises(ConfigError) as err:
+        CellConfig.load(path)
+    assert err.value.at == (line, column), str(err.value)
+    assert str(err.value).startswith(f"{path}:{line}:{column}: key "), str(err.value)

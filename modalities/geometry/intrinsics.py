@@ -206,7 +206,7 @@ def _build(section: Section, **kwargs: Any) -> CameraIntrinsics:
     try:
         return CameraIntrinsics(**kwargs)
     except ValueError as exc:
-        raise ConfigError(section.source, section.path, f"valid intrinsics ({exc})") from exc
+        raise ConfigError(section.source, section.path, f"valid intrinsics ({exc})", at=section.where()) from exc
 
 
 def _from_flat(s: Section) -> CameraIntrinsics:
