@@ -142,11 +142,11 @@ def test_a_robot_node_dying_mid_pick_fails_the_skill_instead_of_waiting(cell, ro
 
 
 PICK_THEN_PLACE = """
-- {at: 2.0, say: pick}
-- {at: 2.5, point: bb1, for: 2.0}
-- {at: 9.0, say: place}
-- {at: 9.5, point: right_area, for: 2.0}
-"""
+- {at: 0.0, say: pick}
+- {at: 0.5, point: bb1, for: 2.0}
+- {at: 7.0, say: place}
+- {at: 7.5, point: right_area, for: 2.0}
+"""  # the first words at t = 0: sim_cell waits for the decision node to listen
 STOP_DURING_PICK = """
 - {at: 2.0, say: pick}
 - {at: 2.5, point: bb1, for: 2.0}
@@ -401,3 +401,80 @@ def test_the_decision_nodes_voice_publishes_and_can_speak_locally_too():
     voice.start("Stop received. Task aborted.")
     voice.interrupt()
     assert not voice.speaking()
+
+
+def test_a_node_without_a_master_says_so_in_one_line_and_exits_2():
+    env = {**os.environ, "ROS_MASTER_URI": f"http://localhost:{_free_port()}"}
+    result = subprocess.run([sys.executable, "-m", "app", "ros", "snap", "--wait", "2"], cwd=ROOT, env=env,
+                            capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert "waiting up to 2 s for the ROS master" in lines[0] and "Traceback" not in result.stderr
+    assert lines[-1].startswith("error: ROS master http://localhost:") and "is roscore running?" in lines[-1]
+
+
+def test_a_node_started_before_its_master_waits_for_it_and_one_whose_master_restarts_ends_to_be_restarted(cell):
+    from app.ros.master import RESTART_EXIT
+
+    port = _free_port()
+    env = {**os.environ, "ROS_MASTER_URI": f"http://localhost:{port}", "ROS_HOME": str(ROOT / ".venv" / "ros-home")}
+    node = subprocess.Popen([sys.executable, "-m", "app", "ros", "robot"], cwd=ROOT, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    cores = []
+    try:
+        time.sleep(2.0)
+        assert node.poll() is None  # waiting for the master, not failed
+        cores.append(subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL))  # fmt: skip
+        import rosgraph
+
+        master = rosgraph.Master("/test_watch", master_uri=env["ROS_MASTER_URI"])
+        deadline = time.monotonic() + 60
+        while not _registered(master, "/sim_robot"):
+            assert time.monotonic() < deadline and node.poll() is None, "the robot node never registered"
+            time.sleep(0.3)
+        cores[0].terminate()
+        cores[0].wait(timeout=30)
+        cores.append(subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL))  # fmt: skip
+        assert node.wait(timeout=60) == RESTART_EXIT, node.stderr.read() if node.stderr else ""
+    finally:
+        if node.poll() is None:
+            node.kill()
+        for core in cores:
+            if core.poll() is None:
+                core.terminate()
+                core.wait(timeout=30)
+
+
+def _registered(master, name):
+    try:
+        return name in master.getSystemState()[0][0][1] or any(name in n for _, n in master.getSystemState()[0])
+    except Exception:
+        return False
+
+
+def test_what_the_robot_holds_comes_from_the_robot_after_its_node_restarts(cell, roscore):
+    from app.ros.robot_client import ActionRobot
+    from skills.robot import SkillStatus
+
+    start = [sys.executable, "-m", "app", "ros", "robot"]
+    node = subprocess.Popen(start, cwd=ROOT, env=roscore, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        robot = ActionRobot(cell.classes)
+        robot.connect(wait_s=30)
+        robot.pick(_selected(cell, "sb2"))
+        assert _wait(robot) is SkillStatus.SUCCEEDED and robot.state.holding == "sb2"
+        node.terminate()
+        node.wait(timeout=30)
+        node = subprocess.Popen(start, cwd=ROOT, env=roscore, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        robot.connect(wait_s=30)
+        deadline = time.monotonic() + 20
+        while robot.state.holding is not None and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert robot.state.holding is None  # the restarted robot holds nothing, and says so
+        robot.pick(_selected(cell, "sb3"))  # so a pick is sent, not refused as "already holding"
+        assert _wait(robot) is SkillStatus.SUCCEEDED and robot.state.holding == "sb3"
+    finally:
+        node.terminate()
+        node.wait(timeout=30)

@@ -261,6 +261,8 @@ def build_parser() -> argparse.ArgumentParser:
     ros.add_argument("--wav", nargs="+", help="speech: recognise these files instead of the microphone")
     ros.add_argument("--voice", choices=["topic", "espeak", "pyttsx3"], default="topic",
                      help="decision: feedback_text only, or spoken locally too")  # fmt: skip
+    ros.add_argument("--wait", type=positive_number, default=60.0,
+                     help="seconds to wait for the ROS master and the nodes this one needs (default 60)")  # fmt: skip
     ros.add_argument("--cell", default=str(DEFAULT_CELL))
     ros.set_defaults(run=_run("app.ros.nodes"))
 

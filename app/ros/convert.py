@@ -16,13 +16,14 @@ from pointing_cell_msgs.msg import DetectionArray, OpenDRPose2D, PersonPointer, 
 from pointing_cell_msgs.msg import SnapGoal as SnapGoalMsg
 from pointing_cell_msgs.msg import SnapResult as SnapResultMsg
 from sensor_msgs.msg import CameraInfo, Image
+from std_msgs.msg import String
 
 from modalities.detection import Detection
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.geometry.transform import RigidTransform
 from modalities.keypoints import Pose2D, layout
 from modalities.refinery import GesturePoint
-from skills.robot import RobotFailure, Vec3
+from skills.robot import RobotFailure, RobotState, Vec3
 from skills.snap.goal import SnapGoal, SnapResult, TargetType
 
 BASE_FRAME = "panda_link0"
@@ -217,3 +218,29 @@ def opendr_pose_msg(pose: Pose2D, stamp: Any, frame: str) -> OpenDRPose2D:
     out = OpenDRPose2D(pose_id=pose.person_id if pose.person_id is not None else -1, conf=1.0, keypoint_list=kps)
     out.header.frame_id, out.header.stamp = frame, stamp
     return out
+
+
+ROBOT_STATE = "robot_state"  # latched: what the robot holds, as the robot knows it
+
+
+def robot_state_msg(state: RobotState) -> String:
+    """What the gripper holds (instance id and class, or nulls), as JSON."""
+    import json
+
+    return String(data=json.dumps({"holding": state.holding, "holding_class": state.holding_class}))
+
+
+def held(msg: String) -> tuple[str, str | None] | None:
+    """``(instance id, class)`` of what a ``robot_state`` message says is held, or None
+    (nothing held, or a message that is not the robot's state)."""
+    import json
+
+    try:
+        data = json.loads(msg.data)
+    except ValueError:
+        return None
+    holding = data.get("holding") if isinstance(data, dict) else None
+    if not isinstance(holding, str):
+        return None
+    cls = data.get("holding_class")
+    return holding, cls if isinstance(cls, str) else None

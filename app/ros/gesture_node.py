@@ -37,6 +37,7 @@ from app.ros.convert import (
     point_stamped,
     transform_stamped,
 )
+from app.ros.master import init_node
 from app.ros.nodes import PEOPLE
 from app.runtime.perception import PerceptionPipeline
 from app.runtime.projection import draw_projection
@@ -181,7 +182,7 @@ def publish_camera(spec: str) -> None:
 
 def run(cell: CellConfig, workplane_path: str, use_pose_topic: bool, camera: str | None = None,
         depth_scale_m: float = 0.001) -> None:  # fmt: skip
-    rospy.init_node("gesture_pointer")
+    init_node("gesture_pointer")
     GesturingNode(cell, Workplane.load(workplane_path), use_pose_topic, depth_scale_m)
     if camera:
         publish_camera(camera)

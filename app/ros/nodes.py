@@ -29,7 +29,9 @@ from std_msgs.msg import String
 
 from app.cell import CellConfig
 from app.cli.errors import InputError
+from app.ros import master
 from app.ros.convert import WORKPLANE_FRAME, detections, detections_msg, gesture_point, people_msg, point_stamped
+from app.ros.master import init_node
 from app.ros.robot_client import ActionRobot
 from app.ros.robot_server import RobotActionServers
 from app.ros.snap_actions import ActionSnapServer, SnapActionServers
@@ -71,7 +73,7 @@ def subscribe_inputs(cell: CellConfig, inputs: SnapInputs, clock: Callable[[], f
 
 
 def snap(cell: CellConfig) -> None:
-    rospy.init_node("snap")
+    init_node("snap")
     clock = rospy.get_time
     inputs = SnapInputs(DetectionFilter(cell.detection))
     events = EventLog(clock, keep=LIVE_EVENTS)
@@ -120,7 +122,7 @@ class TopicVoice:
 
 
 def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0) -> None:
-    rospy.init_node("decision")
+    init_node("decision")
     clock = rospy.get_time
     events = EventLog(clock, keep=LIVE_EVENTS)
     events.listeners.append(_log)
@@ -133,7 +135,8 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0) -> No
     servers = {n: ActionSnapServer(n, list(cell.classes), workplane_from_base) for n in names}
     for server in servers.values():
         if not server.connect(wait_s):
-            raise RuntimeError(f"the snap action server {server.name} is not there after {wait_s:.0f} s")
+            raise InputError(f"snap action server {server.name}: not there after {wait_s:.0f} s "
+                             "(python -m app ros snap starts them)")  # fmt: skip
     robot = ActionRobot(cell.classes)
     robot.connect(wait_s)
     spoken: Any = TopicVoice(rospy.Publisher("feedback_text", String, queue_size=20), clock)
@@ -161,14 +164,28 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0) -> No
     robot.stop()
 
 
-def sim_cell(cell: CellConfig, scenario: str | None) -> None:
+def _wait_for_listener(publisher: Any, wait_s: float) -> None:
+    """A ready handshake: until someone subscribes to ``publisher`` (the decision node to
+    ``speech_transcript``), at most ``wait_s``, said once; without it, a scenario's words at
+    t = 0 went to nobody."""
+    deadline = time.monotonic() + wait_s
+    if publisher.get_num_connections() == 0:
+        rospy.loginfo(f"waiting up to {wait_s:.0f} s for a subscriber of {publisher.resolved_name}")
+    while publisher.get_num_connections() == 0 and not rospy.is_shutdown():
+        if time.monotonic() > deadline:
+            rospy.logwarn(f"nobody subscribed to {publisher.resolved_name} in {wait_s:.0f} s: starting anyway")
+            return
+        time.sleep(0.1)
+
+
+def sim_cell(cell: CellConfig, scenario: str | None, wait_s: float = 60.0) -> None:
     import numpy as np
 
     from app.sim.cell import SimulatedCell, SimulatedOperator
     from app.sim.operator import PointingError
     from app.sim.scenario import load_scenario, people_for
 
-    rospy.init_node("sim_cell")
+    init_node("sim_cell")
     start = time.monotonic()
 
     def clock() -> float:
@@ -176,7 +193,9 @@ def sim_cell(cell: CellConfig, scenario: str | None) -> None:
 
     bystanders: list[SimulatedOperator] = []
     if scenario:
-        operator, bystanders = people_for(load_scenario(scenario))
+        loaded = load_scenario(scenario)
+        cell = loaded.cell  # its world: the objects and areas it puts on the board
+        operator, bystanders = people_for(loaded)
     else:
         operator = SimulatedOperator(cell, "right", PointingError.exact(), [], np.random.default_rng(0))
     sim = SimulatedCell(cell, clock, EventLog(clock, keep=LIVE_EVENTS), operator, bystanders=bystanders)
@@ -188,6 +207,8 @@ def sim_cell(cell: CellConfig, scenario: str | None) -> None:
     sim.hearing.hear = lambda text: transcripts.publish(String(data=text))  # type: ignore[method-assign]
     sent: dict[tuple[int, str], float] = {}
     rate = rospy.Rate(30)
+    _wait_for_listener(transcripts, wait_s)  # the script's first words must reach the decision layer
+    start = time.monotonic()  # the script's time starts now
     rospy.loginfo("simulated cell up")
     while not rospy.is_shutdown():
         sim.step()
@@ -209,11 +230,12 @@ def sim_cell(cell: CellConfig, scenario: str | None) -> None:
 
 def main(args: argparse.Namespace) -> int:
     cell = CellConfig.load(args.cell)
+    master.WAIT_S = args.wait
     if args.node == "robot":
         from app.sim.robot import SimulatedRobot
         from app.sim.world import World
 
-        rospy.init_node("sim_robot")
+        init_node("sim_robot")
         start = time.monotonic()
         sim = SimulatedRobot(World(cell.objects, cell.areas), lambda: time.monotonic() - start,
                              cell.robot.base_from_workplane)  # fmt: skip
@@ -232,7 +254,7 @@ def main(args: argparse.Namespace) -> int:
 
         speech_node.run(cell, args.wav)
     elif args.node == "decision":
-        decision(cell, args.voice)
+        decision(cell, args.voice, wait_s=args.wait)
     else:
-        sim_cell(cell, args.scenario)
-    return 0
+        sim_cell(cell, args.scenario, wait_s=args.wait)
+    return master.RESTART_EXIT if master.restarted.is_set() else 0  # 75: start me again, registered

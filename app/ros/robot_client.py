@@ -10,7 +10,8 @@ import actionlib
 from actionlib_msgs.msg import GoalStatus
 from pointing_cell_msgs.msg import GiveAction, GiveGoal, PickAction, PickGoal, PlaceAction, PlaceGoal
 
-from app.ros.convert import class_index, failure, pose_msg
+from app.cli.errors import InputError
+from app.ros.convert import ROBOT_STATE, class_index, failure, held, pose_msg
 from app.ros.liveness import action_server_alive
 from app.ros.robot_server import SERVERS
 from modalities.cell import ObjectClass
@@ -21,8 +22,8 @@ _DONE = {GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.PREEMPTED, GoalSta
          GoalStatus.LOST}  # fmt: skip
 
 
-class RobotUnavailableError(RuntimeError):
-    """An action server is not there."""
+class RobotUnavailableError(InputError):
+    """An action server is not there (the robot's node is not running, or another master)."""
 
 
 class ActionRobot:
@@ -33,8 +34,9 @@ class ActionRobot:
             and each goal carries the selected class with its grasp width and force. A class
             that is not graspable is refused here too (``NOT_GRASPABLE``), never sent.
 
-    ``connect`` waits for the three servers; ``holding`` is tracked from the skills' results. A
-    server that stops answering mid-skill fails the skill (``NOT_ANSWERING``).
+    ``connect`` waits for the three servers; ``holding`` is what the robot last said on
+    ``robot_state`` (latched), tracked from the skills' results where a robot does not say it.
+    A server that stops answering mid-skill fails the skill (``NOT_ANSWERING``).
     """
 
     def __init__(self, classes: Mapping[str, ObjectClass]) -> None:
@@ -50,6 +52,14 @@ class ActionRobot:
         self._holding: tuple[str, str | None] | None = None
         self._status = SkillStatus.IDLE
         self._failure: RobotFailure | None = None
+        import rospy
+        from std_msgs.msg import String
+
+        self._state_sub = rospy.Subscriber(ROBOT_STATE, String, self._robot_says, queue_size=2)
+
+    def _robot_says(self, msg: Any) -> None:
+        """The robot's word on what it holds wins over what the client tracked."""
+        self._holding = held(msg)
 
     def connect(self, wait_s: float = 10.0) -> None:
         """Wait up to ``wait_s`` for each server.

@@ -3,7 +3,8 @@
 
 Each goal starts the skill on the robot port and polls it at 20 Hz, sending feedback
 (``is_grasping``, ``feedback_msg``); a preempt stops the robot at once (the result then says
-``aborted``)."""
+``aborted``). What the gripper holds is published, latched, on ``robot_state`` after every
+skill: a client restarted, or a robot node restarted, reads it from there."""
 
 from __future__ import annotations
 
@@ -22,8 +23,9 @@ from pointing_cell_msgs.msg import (
     PlaceFeedback,
     PlaceResult,
 )
+from std_msgs.msg import String
 
-from app.ros.convert import snap_target, vec3
+from app.ros.convert import ROBOT_STATE, robot_state_msg, snap_target, vec3
 from modalities.geometry.transform import RigidTransform
 from skills.robot import RobotPort, SkillStatus
 
@@ -38,6 +40,8 @@ class RobotActionServers:
             "place": (PlaceAction, PlaceFeedback, PlaceResult),
             "give": (GiveAction, GiveFeedback, GiveResult),
         }
+        self.state_pub = rospy.Publisher(ROBOT_STATE, String, queue_size=2, latch=True)
+        self.state_pub.publish(robot_state_msg(robot.state))  # what is held, from the start
         self.servers = {}
         for skill, (action, feedback, result) in specs.items():
             server = actionlib.SimpleActionServer(
@@ -72,6 +76,7 @@ class RobotActionServers:
                     rate.sleep()
                     continue
                 ok = status is SkillStatus.SUCCEEDED
+                self.state_pub.publish(robot_state_msg(self.robot.state))  # before the result: never stale
                 failure = "" if ok else (self.robot.failure.name if self.robot.failure else "ABORTED")
                 (server.set_succeeded if ok else server.set_aborted)(result_type(success=ok, failure=failure))
                 return

@@ -7,6 +7,7 @@ import rospy
 from std_msgs.msg import String
 
 from app.cell import CellConfig
+from app.ros.master import init_node
 from modalities.asr.sphinx import SphinxRecogniser
 
 
@@ -15,7 +16,7 @@ def run(cell: CellConfig, wavs: list[str] | None, gap_s: float = 4.0) -> None:
 
     from app.runtime.speech_sources import MicSource, WavSource
 
-    rospy.init_node("speech")
+    init_node("speech")
     publisher = rospy.Publisher("speech_transcript", String, queue_size=10)
 
     def hear(text: str) -> None:
