@@ -151,6 +151,7 @@ feedback:                       # what the cell says; {placeholders} are filled 
   failed: "Sorry, that failed: {reason}."
   not_understood: "Sorry, I did not understand: {text}."
   queued: "I will {command} after the {current}."
+  queued_instead: "I will {command} instead of {previous} after the {current}."
   nothing_to_repeat: "I have not said anything yet."
   cannot_grasp: "I cannot pick the {object}."
 

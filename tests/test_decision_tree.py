@@ -145,6 +145,14 @@ def test_picked_says_what_the_robot_holds_not_what_was_detected(cell):
     assert s.sim.world.held == "sd1" and said(s)[-1] == cell.phrase("picked", object="screwdriver")
 
 
+def test_a_waiting_command_replaced_by_a_later_one_is_said(cell):
+    s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(1.5, "give"), Say(2.0, "place")])
+    s.run_until(2.5)
+    replaced = cell.phrase("queued_instead", command="place", previous="give", current="pick")
+    assert said(s)[-2:] == [cell.phrase("queued", command="give", current="pick"), replaced]
+    assert s.events.of("decision")[-1].fields == {"queued": "place", "busy_with": "pick", "replaces": "give"}
+
+
 def test_stop_drops_a_waiting_command(cell):
     s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(2.0, "give"), Say(3.0, "stop")])
     s.run_until(14.0)

@@ -30,11 +30,15 @@ FEEDBACK_FIELDS: dict[str, frozenset[str]] = {
     "failed": frozenset({"reason"}),
     "not_understood": frozenset({"text"}),
     "queued": frozenset({"command", "current"}),
+    "queued_instead": frozenset({"command", "previous", "current"}),
     "nothing_to_repeat": frozenset(),
     "cannot_grasp": frozenset({"object"}),
 }
 # Phrases a cell file may leave out (added after cell files were written): their default.
-FEEDBACK_DEFAULTS = {"cannot_grasp": "I cannot pick the {object}."}
+FEEDBACK_DEFAULTS = {
+    "cannot_grasp": "I cannot pick the {object}.",
+    "queued_instead": "I will {command} instead of {previous} after the {current}.",
+}
 
 
 @dataclass(frozen=True)

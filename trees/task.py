@@ -12,8 +12,9 @@ from trees.commands import Action, CommandQueue
 class AcceptCommand(CellBehaviour):
     """Applies the :class:`~trees.commands.CommandQueue` to what was heard this tick: a
     command heard while idle becomes the task (with the class or area said with it); one
-    heard while a task runs waits in ``/task/next`` (said aloud) and starts when the task
-    ends; anything else heard while idle is answered with "not understood". Always SUCCESS.
+    heard while a task runs waits in ``/task/next`` (said aloud; one waiting already is
+    replaced, and that is said too) and starts when the task ends; anything else heard while
+    idle is answered with "not understood". Always SUCCESS.
 
     Blackboard: reads ``/inputs/utterance``; writes ``/task/*`` and ``/task/next``.
     """
@@ -23,11 +24,17 @@ class AcceptCommand(CellBehaviour):
 
     def update(self) -> Status:
         busy_with = self.bb.get("/task/command")
-        step = CommandQueue.step(self.bb.get("/inputs/utterance"), busy_with, self.bb.get("/task/next"))
+        waiting = self.bb.get("/task/next")
+        step = CommandQueue.step(self.bb.get("/inputs/utterance"), busy_with, waiting)
         self.bb.set("/task/next", step.pending)
         u = step.utterance
         if step.action is Action.QUEUED:
             assert u is not None and u.command is not None and busy_with is not None
+            if waiting is not None:  # an announced command is replaced: never silently
+                self.p.events.record("decision", queued=u.command, busy_with=busy_with, replaces=waiting.command)
+                self.p.speaker.say(self.p.cell.phrase("queued_instead", command=u.command, previous=waiting.command,
+                                                      current=busy_with))  # fmt: skip
+                return self.done(f"{u.command} waits for the {busy_with}, instead of {waiting.command}")
             self.p.events.record("decision", queued=u.command, busy_with=busy_with)
             self.p.speaker.say(self.p.cell.phrase("queued", command=u.command, current=busy_with))
             return self.done(f"{u.command} waits for the {busy_with}")
