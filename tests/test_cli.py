@@ -305,3 +305,11 @@ def test_the_demo_says_what_a_cell_lacks_for_it(tmp_path):
     bare.write_text(text[: text.index("objects:  ")] + text[text.index("vocabulary:") :])
     result = app("demo", "--cell", str(bare), "--out", str(tmp_path / "demo"))
     assert result.returncode == 2 and "the demo needs two classes" in result.stderr, result.stderr
+
+
+@pytest.mark.parametrize("size", ["0.008", "0.5", "0.8"])
+def test_a_wrong_marker_size_is_named_not_reported_as_a_bad_board(files, size):
+    result = app("calibrate", "aruco", "--image", str(files / "board.png"), "--intrinsics",
+                 str(files / "intrinsics.yaml"), "--marker-size", size)  # fmt: skip
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2 and len(lines) == 1 and f"--marker-size {size}:" in lines[0], result.stderr

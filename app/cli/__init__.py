@@ -144,6 +144,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="lower-left, upper-left, upper-right, lower-right (default: 100 101 102 103)",
     )
     aruco.add_argument("--marker-size", type=positive_number, default=0.08, help="marker side in metres")
+    aruco.add_argument("--cell", default=str(DEFAULT_CELL),
+                       help="the cell whose board this is: its size is checked (default: %(default)s)")  # fmt: skip
     _calibration_outputs(aruco)
     aruco.set_defaults(run=_run("app.cli.calibrate"))
     corners = cal.add_parser("corners", help="corners from 4 clicked pixels on RGB-D")

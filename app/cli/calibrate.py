@@ -5,12 +5,13 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from app.cell import CellConfig
 from app.cli import print_json
 from app.cli.errors import InputError
 from app.cli.images import read_color, read_depth
 from modalities.calibration import corners_from_aruco, corners_from_pixels
 from modalities.geometry.intrinsics import CameraIntrinsics
-from modalities.workplane import Workplane
+from modalities.workplane import Workplane, WorkplaneError
 
 
 def parse_pixel(text: str) -> tuple[float, float]:
@@ -19,6 +20,24 @@ def parse_pixel(text: str) -> tuple[float, float]:
     except ValueError:
         raise InputError(f"--pixels: expected U,V (two numbers with a comma), got {text!r}") from None
     return u, v
+
+
+BOARD_SIZE_TOLERANCE = 0.15  # of each side: more is a wrong marker size or another board
+
+
+def _check_board_size(workplane: Workplane, cell: CellConfig, monocular: bool, marker_size: float) -> None:
+    """The calibrated board must be the cell's (``board.size``), within BOARD_SIZE_TOLERANCE."""
+    (w, h), (cw, ch) = workplane.size_m, cell.board.size
+    if abs(w - cw) <= BOARD_SIZE_TOLERANCE * cw and abs(h - ch) <= BOARD_SIZE_TOLERANCE * ch:
+        return
+    measured = (
+        f"the board came out {w * 100:.1f} x {h * 100:.1f} cm, {cell.source} says {cw * 100:.0f} x {ch * 100:.0f}"
+    )
+    if monocular:
+        raise InputError(f"--marker-size {marker_size}: {measured}; without depth the size scales with the "
+                         "markers' side: is that the printed one, in metres?")  # fmt: skip
+    raise InputError(f"--cell {cell.source}: {measured} (measured with depth): is board.size right, or is it "
+                     "another board?")  # fmt: skip
 
 
 def main(args: argparse.Namespace) -> int:
@@ -46,7 +65,16 @@ def main(args: argparse.Namespace) -> int:
         depth = read_depth(args.depth, args.depth_scale, intrinsics)
         corners = corners_from_pixels([parse_pixel(p) for p in args.pixels], depth, intrinsics)
         source = "corners"
-    workplane = Workplane.from_corners(corners, source=source, camera_frame=args.frame)
+    monocular = source == "aruco_pose"  # marker poses alone: their scale is the marker side
+    try:
+        workplane = Workplane.from_corners(corners, source=source, camera_frame=args.frame)
+    except WorkplaneError as exc:
+        if monocular:
+            raise InputError(f"--marker-size {args.marker_size}: {exc}; without depth the corners scale with "
+                             "the markers' side: is that the printed one, in metres?") from exc  # fmt: skip
+        raise
+    if args.method == "aruco":
+        _check_board_size(workplane, CellConfig.load(args.cell), monocular, args.marker_size)
     if args.out:
         workplane.save(args.out)
     report = workplane.to_dict() | extra
