@@ -38,6 +38,8 @@ from modalities.cell import (
     PlaceArea,
     RobotMount,
     Vocabulary,
+    check_bounds_meet_board,
+    check_camera_sees_board,
     check_spoken_names,
     read_area,
     read_board,
@@ -99,6 +101,7 @@ def _assemble(top: Section) -> CellConfig:
     name = top.text("name", "cell")
     board = read_board(top.section("board"))
     camera = read_camera(top.section("camera"))
+    check_camera_sees_board(top.section("camera"), camera, board)
     robot = read_robot(top.section("robot"))
     operator = read_operator(top.section("operator"))
     gesture = RefineryParams.from_section(top.section("gesture", {}))
@@ -107,6 +110,7 @@ def _assemble(top: Section) -> CellConfig:
     areas = unique(top, "areas", [read_area(s, board) for s in top.sections("areas")])
     snap = SnapParams.from_section(top.section("snap", {}))
     detection = DetectionFilterParams.from_section(top.section("detection", {}), classes)
+    check_bounds_meet_board(top.section("detection", {}), detection, robot, board)
     dialogue = DialogueParams.from_section(top.section("dialogue", {}), board.size)
     objects = tuple(read_object(s, classes, board.size) for s in top.sections("objects", []))
     unique(top, "objects", list(objects))

@@ -20,6 +20,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from modalities.detection import DetectionFilterParams
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.geometry.transform import RigidTransform, look_at
 from modalities.operator import OperatorPolicyParams
@@ -221,6 +222,31 @@ def read_camera(s: Section) -> CameraMount:
     pose.done()
     s.done()
     return CameraMount(frame, intrinsics, depth_scale, workplane_from_camera)
+
+
+def check_camera_sees_board(s: Section, camera: CameraMount, board: Board) -> None:
+    """The (simulated) camera's pose must show the whole board: every corner in front of it
+    and inside its image."""
+    k = camera.intrinsics
+    corners = camera.camera_from_workplane.apply(board.corners_workplane)
+    pixels = k.project(corners)
+    for name, p, uv in zip(("lower-left", "upper-left", "upper-right", "lower-right"), corners, pixels, strict=True):
+        if not (p[2] > 0 and 0 <= uv[0] < k.width and 0 <= uv[1] < k.height):
+            where = "behind the camera" if p[2] <= 0 else f"at pixel ({uv[0]:.0f}, {uv[1]:.0f})"
+            raise s.error("pose", f"a pose from which the camera sees the whole board (its {name} corner is "
+                          f"{where}, the image is {k.width}x{k.height})")  # fmt: skip
+
+
+def check_bounds_meet_board(s: Section, detection: DetectionFilterParams, robot: RobotMount, board: Board) -> None:
+    """The detection filter's workspace bounds (robot base frame) must overlap the board, or
+    no object on it could ever be a target."""
+    xy = robot.base_from_workplane.apply(board.corners_workplane)[:, :2]
+    (x0, y0), (x1, y1) = xy.min(axis=0), xy.max(axis=0)
+    (bx0, bx1), (by0, by1) = detection.x_range_m, detection.y_range_m
+    if bx1 < x0 or bx0 > x1 or by1 < y0 or by0 > y1:
+        raise s.error("x_range", f"bounds that overlap the board (it spans x [{x0:.2f}, {x1:.2f}] and "
+                      f"y [{y0:.2f}, {y1:.2f}] m in the robot base frame)", [list(detection.x_range_m),
+                      list(detection.y_range_m)])  # fmt: skip
 
 
 def read_robot(s: Section) -> RobotMount:
