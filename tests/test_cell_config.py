@@ -129,8 +129,12 @@ def load_edited(tmp_path, old, new):
             "16 to 16384 pixels",
         ),  # it would allocate 74 GiB of depth image
         ("    ppx: 639.5\n", "    ppx: 2000.0\n", "camera.intrinsics", "principal point must lie in the"),
-        ("    look_at: [0.40, 0.68, 0.10]", "    look_at: [0.40, -3.0, 1.0]", "camera.pose",
-         "sees the whole board (its lower-left corner is behind the camera"),  # looking away from it
+        (
+            "    look_at: [0.40, 0.68, 0.10]",
+            "    look_at: [0.40, -3.0, 1.0]",
+            "camera.pose",
+            "sees the whole board (its lower-left corner is behind the camera",
+        ),  # looking away from it
         ("  x_range: [0.20, 0.80]", "  x_range: [2.0, 3.0]", "detection.x_range", "bounds that overlap the board"),
         ("  policy: nearest ", "  policy: closest ", "operator.policy", "one of nearest, last_pointing"),
     ],

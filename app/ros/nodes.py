@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import threading
 import time
 from collections.abc import Callable
 from typing import Any
@@ -157,6 +158,8 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0) -> No
             tree_pub.publish(String(data=json.dumps(shot.as_dict())))
 
     tree.add_post_tick_handler(publish_tree)
+    ready = rospy.Publisher(READY, String, queue_size=1, latch=True)
+    ready.publish(String(data="decision"))  # the handshake sim_cell waits for
     rospy.loginfo("decision layer up")
     loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll)
     rospy.on_shutdown(loop.stopping.set)
@@ -164,18 +167,26 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0) -> No
     robot.stop()
 
 
+READY = "/cell/ready"  # latched by the decision node once its tree ticks
+SETTLE_S = 0.5  # after a subscriber connects: rospy counts a connection before it delivers
+
+
 def _wait_for_listener(publisher: Any, wait_s: float) -> None:
-    """A ready handshake: until someone subscribes to ``publisher`` (the decision node to
-    ``speech_transcript``), at most ``wait_s``, said once; without it, a scenario's words at
-    t = 0 went to nobody."""
+    """A ready handshake: until the decision node says it is ready (``READY``) and it is
+    connected to ``publisher`` (``speech_transcript``), at most ``wait_s``, said once; without
+    it, a scenario's words at t = 0 went to nobody."""
+    ready = threading.Event()
+    sub = rospy.Subscriber(READY, String, lambda _msg: ready.set(), queue_size=1)
     deadline = time.monotonic() + wait_s
-    if publisher.get_num_connections() == 0:
-        rospy.loginfo(f"waiting up to {wait_s:.0f} s for a subscriber of {publisher.resolved_name}")
-    while publisher.get_num_connections() == 0 and not rospy.is_shutdown():
+    if not (ready.is_set() and publisher.get_num_connections()):
+        rospy.loginfo(f"waiting up to {wait_s:.0f} s for the decision node ({READY}, {publisher.resolved_name})")
+    while not (ready.is_set() and publisher.get_num_connections()) and not rospy.is_shutdown():
         if time.monotonic() > deadline:
-            rospy.logwarn(f"nobody subscribed to {publisher.resolved_name} in {wait_s:.0f} s: starting anyway")
-            return
+            rospy.logwarn(f"the decision node was not ready in {wait_s:.0f} s: starting anyway")
+            break
         time.sleep(0.1)
+    sub.unregister()
+    time.sleep(SETTLE_S)
 
 
 def sim_cell(cell: CellConfig, scenario: str | None, wait_s: float = 60.0) -> None:
