@@ -478,3 +478,22 @@ def test_what_the_robot_holds_comes_from_the_robot_after_its_node_restarts(cell,
     finally:
         node.terminate()
         node.wait(timeout=30)
+
+
+@pytest.mark.parametrize("ros_cell", [PICK_WITHOUT_POINTING], indirect=True)
+def test_garbage_on_speech_transcript_is_answered_shortly_and_the_decision_node_stays_up(ros_cell):
+    from std_msgs.msg import String
+
+    nodes, said = ros_cell
+    assert _heard(said, "Which item should be picked?", 60), said
+    pub = rospy.Publisher("speech_transcript", String, queue_size=10)
+    deadline = time.monotonic() + 10
+    while pub.get_num_connections() == 0 and time.monotonic() < deadline:
+        time.sleep(0.1)
+    time.sleep(0.5)
+    pub.publish(String(data="\x00\x01 ünïcödé " + "lorem ipsum " * 9000))  # 100 kB of nonsense
+    assert _heard(said, "Sorry, I did not understand:", 30), said
+    echo = next(s for s in said if s.startswith("Sorry, I did not understand:"))
+    assert len(echo) < 120  # cut short: the voice is not busy for an hour
+    pub.unregister()
+    assert nodes["decision"].poll() is None
