@@ -84,6 +84,7 @@ dialogue:                       # how the decision layer talks
   confirm_timeout: 10.0
   default_place: [0.40, 0.50]   # where a held object goes when a pick needs the hand free
   tick_hz: 10.0                 # the tree's tick rate
+  remind_after: 6.0             # no pointing for this long during a selection: the prompt again (twice at most)
 
 groups:
   - {id: bolt, names: [bolt, bolts]}

@@ -153,6 +153,28 @@ def test_a_waiting_command_replaced_by_a_later_one_is_said(cell):
     assert s.events.of("decision")[-1].fields == {"queued": "place", "busy_with": "pick", "replaces": "give"}
 
 
+def test_a_selection_without_pointing_reminds_the_operator_twice_then_times_out(cell):
+    s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 0.3)])  # pointing that stops too soon
+    s.run_until(6.5)
+    assert cell.phrase("point_at_object") not in said(s)  # last pointed at 0.6 s (fresh for 0.5 s more)
+    s.run_until(7.3)
+    assert said(s)[-1] == cell.phrase("point_at_object")
+    reminder = next(n for n in s.tree.root.iterate() if n.name == "Remind to point at the object")
+    assert reminder.status is py_trees.common.Status.RUNNING and reminder.feedback_message.startswith("no pointing")
+    s.run_until(19.9)
+    assert said(s).count(cell.phrase("point_at_object")) == 2  # twice at most
+    s.run_until(20.5)
+    assert said(s)[-1] == cell.phrase("failed", reason="no selection within 20 seconds")
+    assert reminder.status is py_trees.common.Status.INVALID  # ended with its selection
+
+
+def test_no_reminder_while_the_operator_points(cell):
+    s = session(cell, [Say(0.0, "pick"), Point(6.5, "bb1", 3.0)])
+    s.run_until(12.0)
+    assert said(s).count(cell.phrase("point_at_object")) == 1  # at 6 s, then the operator pointed
+    assert [h["skill"] for h in s.sim.robot.history] == ["pick"]
+
+
 def test_stop_drops_a_waiting_command(cell):
     s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(2.0, "give"), Say(3.0, "stop")])
     s.run_until(14.0)

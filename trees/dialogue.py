@@ -78,6 +78,45 @@ class Prompt(CellBehaviour):
         return self.done(text)
 
 
+class RemindToPoint(CellBehaviour):
+    """While a selection waits, says "Point at the object." (or "... the place area.") when
+    the operator has not pointed for ``dialogue.remind_after`` seconds, at most
+    ``MAX_REMINDERS`` times: pointing that stops mid-selection is not met with silence until
+    the timeout. Always RUNNING (its parallel ends it with the selection).
+
+    Blackboard: reads ``/inputs/gestures``.
+    """
+
+    reads = ("/inputs/gestures",)
+    MAX_REMINDERS = 2
+
+    def __init__(self, target: TargetType) -> None:
+        self.target = target
+        super().__init__(f"Remind to point at the {target.value}")
+        self._since = 0.0
+        self._reminded = 0
+
+    def initialise(self) -> None:
+        self._since, self._reminded = self.p.clock(), 0
+
+    def update(self) -> Status:
+        after = self.p.cell.dialogue.remind_after_s
+        now = self.p.clock()
+        if self.bb.get("/inputs/gestures"):
+            self._since = now
+            self.feedback_message = "the operator points"
+        elif after <= 0 or self._reminded >= self.MAX_REMINDERS:
+            self.feedback_message = "no more reminders" if after > 0 else "reminders off"
+        elif now - self._since >= after:
+            self.p.speaker.say(self.p.cell.phrase("point_at_area" if self.target is TargetType.AREA
+                                                  else "point_at_object"))  # fmt: skip
+            self._since, self._reminded = now, self._reminded + 1
+            self.feedback_message = f"reminded ({self._reminded})"
+        else:
+            self.feedback_message = f"no pointing for {now - self._since:.1f} s"
+        return Status.RUNNING
+
+
 class SayFailure(CellBehaviour):
     """Says ``/task/failure`` (or a generic sentence) and logs it as an error. Always SUCCESS.
 

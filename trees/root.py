@@ -29,6 +29,7 @@ from skills.clock import Clock
 from skills.snap.goal import TargetType
 from trees.dialogue import (
     Prompt,
+    RemindToPoint,
     RepeatLast,
     Say,
     SayFailure,
@@ -92,15 +93,21 @@ def flow(command: str, body: Behaviour) -> Behaviour:
 
 
 def selection(cell: TreeCell, clock: Clock | None, target: TargetType, into: str) -> Behaviour:
-    """Ask the snap servers for ``target`` in parallel and keep the answer in ``/task/<into>``
-    (then, with ``dialogue.confirm``, ask for a yes)."""
+    """Ask the snap servers for ``target`` in parallel (reminding the operator to point when
+    they stop) and keep the answer in ``/task/<into>`` (then, with ``dialogue.confirm``, ask
+    for a yes)."""
     snap = cell.snap
     race = create_snap_selection(
         f"Race for {target.value}", snap.servers[target.value], policy=snap.policy, window_s=snap.window_s, clock=clock
     )
     # the race's failure must reach TakeSelection, which says why: a selector lets it through
     race_or_not = Selector(f"{target.value} answer", memory=True, children=[race, py_trees.behaviours.Success("none")])
-    steps: list[Behaviour] = [PrepareSelection(target), race_or_not, TakeSelection(into)]
+    waiting = py_trees.composites.Parallel(
+        f"Wait for the {target.value}",
+        policy=py_trees.common.ParallelPolicy.SuccessOnSelected(children=[race_or_not]),
+        children=[race_or_not, RemindToPoint(target)],
+    )
+    steps: list[Behaviour] = [PrepareSelection(target), waiting, TakeSelection(into)]
     if cell.dialogue.confirm:
         steps += [Say("confirm"), WaitForAnswer("Yes or no?")]
     return Sequence(f"Select {target.value}", memory=True, children=steps)

@@ -49,6 +49,8 @@ class DialogueParams:
     confirm_timeout_s: no answer by then counts as no.
     default_place: where a held object goes when a pick needs the hand free (board x, y).
     tick_hz: how often the tree ticks.
+    remind_after_s: a selection with no pointing for this long says the prompt again (twice
+        at most; 0: never).
     """
 
     prompt: str = "list_objects"
@@ -56,6 +58,7 @@ class DialogueParams:
     confirm_timeout_s: float = 10.0
     default_place: tuple[float, float] = (0.4, 0.5)
     tick_hz: float = 10.0
+    remind_after_s: float = 6.0
 
     @staticmethod
     def from_section(s: Section, board_size: tuple[float, float]) -> DialogueParams:
@@ -70,6 +73,7 @@ class DialogueParams:
             s.number("confirm_timeout", 10.0, min=0.0, exclusive_min=True),
             (x, y),
             s.number("tick_hz", 10.0, min=1.0, max=100.0),
+            s.number("remind_after", 6.0, min=0.0, max=3600.0),
         )
         s.done()
         return params
