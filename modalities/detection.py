@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import threading
-from collections import deque
+from collections import Counter, deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -90,6 +90,7 @@ class DetectionFilter:
     def __init__(self, params: DetectionFilterParams | None = None) -> None:
         self.params = params or DetectionFilterParams()
         self._sightings: dict[str, deque[tuple[float, str]]] = {}  # instance id -> (stamp, class)
+        self._counts: dict[str, Counter[str]] = {}  # instance id -> class -> sightings in the window
         self._lock = threading.Lock()
 
     def observe(self, detections: Sequence[Detection]) -> None:
@@ -101,13 +102,18 @@ class DetectionFilter:
         horizon = newest - self.params.class_window_s
         with self._lock:
             for d in detections:
-                self._sightings.setdefault(d.instance_id, deque(maxlen=MAX_SIGHTINGS)).append((d.stamp, d.class_id))
+                seen = self._sightings.setdefault(d.instance_id, deque())
+                counts = self._counts.setdefault(d.instance_id, Counter())
+                if len(seen) >= MAX_SIGHTINGS:
+                    counts[seen.popleft()[1]] -= 1
+                seen.append((d.stamp, d.class_id))
+                counts[d.class_id] += 1
             for instance in list(self._sightings):
-                seen = self._sightings[instance]
+                seen, counts = self._sightings[instance], self._counts[instance]
                 while seen and seen[0][0] < horizon:
-                    seen.popleft()
+                    counts[seen.popleft()[1]] -= 1
                 if not seen:
-                    del self._sightings[instance]
+                    del self._sightings[instance], self._counts[instance]
 
     def agreement(self, d: Detection) -> float:
         """The share of the instance's recent sightings that gave ``d``'s class (1 when the
@@ -116,7 +122,7 @@ class DetectionFilter:
             seen = self._sightings.get(d.instance_id)
             if not seen:
                 return 1.0
-            return sum(c == d.class_id for _, c in seen) / len(seen)
+            return self._counts[d.instance_id][d.class_id] / len(seen)
 
     def __call__(self, detections: Sequence[Detection], now: float) -> list[Detection]:
         """The detections worth snapping to at time ``now``, merged; in input order."""

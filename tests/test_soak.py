@@ -118,6 +118,18 @@ def test_the_monitor_catches_a_put_down_onto_another_object(cell, monkeypatch):
     assert "place_not_free" in kinds(m) and "place_outside" in kinds(m)
 
 
+def test_the_monitor_catches_a_cell_that_never_goes_idle_and_ends_idle_sessions_early(cell, monkeypatch):
+    from app.sim.robot import SimulatedRobot
+
+    script = [Say(0.0, "pick the screwdriver"), Point(0.3, "sd1", 2.0)]
+    meanings = {"pick the screwdriver": Meaning("pick", frozenset({"screwdriver"}))}
+    done = run_session(scripted(cell, script, meanings, until=70.0))
+    assert done.violations == [] and done.session is not None and done.session.clock() < 10.0  # idle: ended
+    monkeypatch.setattr(SimulatedRobot, "_complete", lambda self, *finish: None)  # a pick that never ends
+    stuck = run_session(scripted(cell, script, meanings, until=70.0))
+    assert kinds(stuck) == ["not_idle"] and stuck.session is not None and stuck.session.clock() >= 70.0 - 1e-6
+
+
 def test_an_exception_in_a_tick_is_counted_not_raised(cell, monkeypatch):
     from trees.inputs import GatherInputs
 

@@ -29,8 +29,9 @@ place_not_free            a place onto an object that lies there
 said_wrong_object         "Picked the X." said while the gripper holds no X
 unanswered                a transcript with words in it gets no spoken answer
 speech_late               a line spoken more than ``LATE_SPEECH_S`` after it was said
-not_idle                  the end of a session (a minute after its last action) finds the
-                          robot moving, a task running or an utterance waiting
+not_idle                  a minute after everybody's last action, the robot still moves,
+                          a task runs or an utterance waits (a session ends as soon as the
+                          cell is idle after its last action: nothing can happen after that)
 memory_growth             the long session's live objects grow by more than
                           ``MEMORY_GROWTH`` between its first and last thirds
 ========================  ===========================================================
@@ -433,23 +434,45 @@ def _xy(xy: tuple[float, float]) -> str:
 
 # -- running ---------------------------------------------------------------------------------------
 def run_session(soak: SoakSession, *, on_tick: Callable[[SimulatedSession], None] | None = None,
-                keep_events: int | None = 1000) -> Monitor:  # fmt: skip
+                keep_events: int | None = 1000, end_when_idle: bool = True) -> Monitor:  # fmt: skip
     """Runs one drawn session under a monitor; an exception is a violation, not a crash. The
-    event log keeps ``keep_events`` (a live run keeps ``LIVE_EVENTS``)."""
+    event log keeps ``keep_events`` (a live run keeps ``LIVE_EVENTS``). With ``end_when_idle``
+    the session ends as soon as, after everybody's last action, the cell is idle (nothing can
+    happen any more), else at ``until`` (where ``not_idle`` is judged)."""
     monitor = Monitor(soak)
     voice = MonitoredVoice(lambda: session.clock(), monitor.line_started)
     session = session_for(soak.scenario, voice=voice, keep_events=keep_events)
     monitor.attach(session)
     if on_tick is not None:
         session.tree.add_post_tick_handler(lambda _tree: on_tick(session))
+    until = soak.scenario.until
     try:
-        session.run_until(soak.scenario.until)
+        if end_when_idle:
+            session.run_until(min(_last_action_end(soak.scenario) + 1.0, until))
+            while session.clock() < until - 1e-9 and not _idle(session):
+                session.run_until(min(session.clock() + 1.0, until))
+        else:
+            session.run_until(until)
     except Exception as exc:  # the soak's purpose: any exception is counted and shown
         last = traceback.extract_tb(exc.__traceback__)[-1]
         monitor.violate("exception", f"{type(exc).__name__}: {exc} ({last.filename}:{last.lineno})")
         return monitor
     monitor.finish()
     return monitor
+
+
+def _last_action_end(scenario: Scenario) -> float:
+    """When the operator's and the bystanders' last action ends (simulated seconds)."""
+    actions = [*scenario.script, *(a for b in scenario.bystanders for a in b.script)]
+    return max((a.at + (a.duration if isinstance(a, Point) else 0.0) for a in actions), default=0.0)
+
+
+def _idle(session: SimulatedSession) -> bool:
+    """Nothing runs, waits or is being said: with no action left, nothing will happen."""
+    storage = py_trees.blackboard.Blackboard.storage
+    return not (session.sim.robot.state.busy or storage.get("/task/command") is not None
+                or storage.get("/task/next") is not None or len(session.ports.utterances)
+                or session.ports.speaker.busy)  # fmt: skip
 
 
 def soak(cell: CellConfig, sessions: int, seed: int, *, start: int = 0, long_s: float = 600.0,
@@ -463,7 +486,7 @@ def soak(cell: CellConfig, sessions: int, seed: int, *, start: int = 0, long_s: 
     for i in range(start, start + sessions):
         drawn = draw_session(cell, np.random.default_rng([seed, i]), f"{seed}-{i}")
         monitor = run_session(drawn)
-        simulated += drawn.scenario.until
+        simulated += monitor.session.clock() if monitor.session is not None else 0.0
         for v in monitor.violations:
             counts[v["invariant"]] += 1
             if len(examples) < EXAMPLES:
@@ -508,7 +531,7 @@ def long_session(cell: CellConfig, seed: int, length_s: float,
             gc.collect()
             counts.append(len(gc.get_objects()))
 
-    monitor = run_session(drawn, on_tick=on_tick, keep_events=200)
+    monitor = run_session(drawn, on_tick=on_tick, keep_events=200, end_when_idle=False)
     if len(counts) == 2:
         growth = (counts[1] - counts[0]) / counts[0]
         if growth > MEMORY_GROWTH:
