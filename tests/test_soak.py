@@ -156,3 +156,23 @@ def test_soak_options_are_checked(option, capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["bench", "soak", *option])
     assert exit_.value.code == 2 and len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_sessions_in_several_processes_give_the_same_results_as_in_one():
+    """Run as the command line runs it (a fresh process: forking this test process, with the
+    other tests' threads in it, is not what users do)."""
+    import subprocess
+    import sys
+
+    from .conftest import ROOT
+
+    def run(jobs):
+        out = subprocess.run([sys.executable, "-m", "app", "bench", "soak", "--sessions", "6", "--seed", "5",
+                              "--long", "0", "--jobs", str(jobs), "--json"], cwd=ROOT, capture_output=True,
+                             text=True, timeout=300)  # fmt: skip
+        assert out.returncode == 0, out.stderr
+        return json.loads(out.stdout)
+
+    one, two = run(1), run(2)
+    assert one["violations"] == two["violations"] and one["examples"] == two["examples"]
+    assert one["simulated_s"] == two["simulated_s"] > 0 and two["sessions"] == 6

@@ -45,7 +45,7 @@ import re
 import time
 import traceback
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -475,25 +475,25 @@ def _idle(session: SimulatedSession) -> bool:
                 or session.ports.speaker.busy)  # fmt: skip
 
 
-def soak(cell: CellConfig, sessions: int, seed: int, *, start: int = 0, long_s: float = 600.0,
+def soak(cell: CellConfig, sessions: int, seed: int, *, start: int = 0, long_s: float = 600.0, jobs: int = 1,
          progress: Callable[[str], None] | None = None) -> dict[str, Any]:  # fmt: skip
-    """``sessions`` drawn sessions (``start`` .. ``start + sessions - 1``), then one long session
-    of ``long_s`` simulated seconds whose live objects must stay flat."""
+    """``sessions`` drawn sessions (``start`` .. ``start + sessions - 1``; in ``jobs``
+    processes, with the same results as in one), then one long session of ``long_s``
+    simulated seconds whose live objects must stay flat."""
+    if jobs < 1:
+        raise ValueError(f"jobs must be at least 1, got {jobs}")
     counts = dict.fromkeys(INVARIANTS, 0)
-    examples: list[dict[str, Any]] = []
-    simulated = 0.0
     began = time.perf_counter()
-    for i in range(start, start + sessions):
-        drawn = draw_session(cell, np.random.default_rng([seed, i]), f"{seed}-{i}")
-        monitor = run_session(drawn)
-        simulated += monitor.session.clock() if monitor.session is not None else 0.0
-        for v in monitor.violations:
+    results: dict[int, tuple[float, list[dict[str, Any]]]] = {}
+    for i, result in _sessions(cell, seed, range(start, start + sessions), jobs):
+        results[i] = result
+        for v in result[1]:
             counts[v["invariant"]] += 1
-            if len(examples) < EXAMPLES:
-                examples.append({"session": i, **v})
-        if progress is not None and ((i - start + 1) % 10 == 0 or i == start + sessions - 1):
+        if progress is not None and (len(results) % 10 == 0 or len(results) == sessions):
             bad = sum(counts.values())
-            progress(f"{i - start + 1}/{sessions} sessions, {bad} violation(s), {time.perf_counter() - began:.0f} s")
+            progress(f"{len(results)}/{sessions} sessions, {bad} violation(s), {time.perf_counter() - began:.0f} s")
+    simulated = sum(t for t, _ in results.values())
+    examples = [{"session": i, **v} for i in sorted(results) for v in results[i][1]][:EXAMPLES]
     wall = time.perf_counter() - began
     memory: dict[str, Any] = {}
     if long_s > 0:
@@ -512,6 +512,34 @@ def soak(cell: CellConfig, sessions: int, seed: int, *, start: int = 0, long_s: 
         "memory": memory,
         "examples": examples,
     }
+
+
+_CELL: CellConfig | None = None  # the cell a worker process runs sessions on (inherited by fork)
+
+
+def _one(seed: int, i: int, cell: CellConfig | None = None) -> tuple[int, tuple[float, list[dict[str, Any]]]]:
+    """Session ``i`` of ``seed``: its simulated time and violations."""
+    c = cell or _CELL
+    assert c is not None
+    monitor = run_session(draw_session(c, np.random.default_rng([seed, i]), f"{seed}-{i}"))
+    return i, (monitor.session.clock() if monitor.session is not None else 0.0, monitor.violations)
+
+
+def _sessions(cell: CellConfig, seed: int, numbers: range, jobs: int) -> Iterator[
+        tuple[int, tuple[float, list[dict[str, Any]]]]]:  # fmt: skip
+    """The sessions' results, as they finish (in order with one job)."""
+    if jobs == 1 or len(numbers) < 2:
+        yield from (_one(seed, i, cell) for i in numbers)
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    global _CELL
+    _CELL = cell  # sessions are independent: each worker runs whole ones, the results are merged
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("fork")) as pool:
+        futures = [pool.submit(_one, seed, i) for i in numbers]
+        for future in as_completed(futures):
+            yield future.result()
 
 
 def long_session(cell: CellConfig, seed: int, length_s: float,

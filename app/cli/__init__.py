@@ -291,6 +291,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--sessions", type=at_least(1), default=100, help="soak: random sessions (default 100)")
     bench.add_argument("--seed", type=at_least(0), default=0, help="soak: the seed of the sessions (default 0)")
     bench.add_argument("--start", type=at_least(0), default=0, help="soak: the first session's number (default 0)")
+    bench.add_argument("--jobs", type=at_least(1), default=1,
+                       help="soak: processes running sessions side by side (default 1; the same results)")  # fmt: skip
     bench.add_argument(
         "--long",
         type=non_negative_number,

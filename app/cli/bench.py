@@ -146,7 +146,7 @@ def soak(args: argparse.Namespace) -> int:
     if not args.json:
         print(f"soak: {args.sessions} random sessions of seed {args.seed} on {cell.name}, the invariants checked "
               f"every tick, then a {args.long_s:.0f} s session for memory ...", flush=True)  # fmt: skip
-    result = soak_bench.soak(cell, args.sessions, args.seed, start=args.start, long_s=args.long_s,
+    result = soak_bench.soak(cell, args.sessions, args.seed, start=args.start, long_s=args.long_s, jobs=args.jobs,
                              progress=_progress(args.json))  # fmt: skip
     failed = any(result["violations"].values())
     if args.json:
