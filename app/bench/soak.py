@@ -39,6 +39,7 @@ memory_growth             the long session's live objects grow by more than
 
 from __future__ import annotations
 
+import dataclasses
 import gc
 import math
 import re
@@ -106,7 +107,7 @@ class SoakSession:
 def draw_session(cell: CellConfig, rng: np.random.Generator, name: str, length_s: float | None = None) -> SoakSession:
     """One random, valid session on ``cell`` (its classes, groups and areas; objects drawn)."""
     objects = _draw_objects(cell, rng)
-    cell = _with_objects(cell, objects)
+    cell = dataclasses.replace(cell, objects=tuple(objects))
     meanings: dict[str, Meaning] = {}
     script: list[Say | Point] = []
     span = float(length_s if length_s is not None else rng.uniform(8.0, 50.0))
@@ -161,12 +162,6 @@ def _draw_objects(cell: CellConfig, rng: np.random.Generator) -> list[WorldObjec
             cls = str(rng.choice(classes))
             placed.append(WorldObject(f"{cls}_{len(placed)}", cls, xy))
     return placed
-
-
-def _with_objects(cell: CellConfig, objects: list[WorldObject]) -> CellConfig:
-    import dataclasses
-
-    return dataclasses.replace(cell, objects=tuple(objects))
 
 
 def _names(cell: CellConfig, rng: np.random.Generator, objects: list[WorldObject]) -> tuple[str, frozenset[str] | None]:
@@ -420,12 +415,9 @@ class Monitor:
         s = self.session
         for t, text in self._unanswered:
             self.violate("unanswered", f"{text[:40]!r} heard at {t:.2f} s, nothing said after it")
-        storage = py_trees.blackboard.Blackboard.storage
-        busy = s.sim.robot.state.busy
-        task = storage.get("/task/command")
-        waiting = storage.get("/task/next") or len(s.ports.utterances)
-        if busy or task is not None or waiting:
-            self.violate("not_idle", f"robot busy {busy}, task {task!r}, waiting {waiting!r}")
+        going = _still_going(s)
+        if going:
+            self.violate("not_idle", ", ".join(going))
 
 
 def _xy(xy: tuple[float, float]) -> str:
@@ -467,12 +459,19 @@ def _last_action_end(scenario: Scenario) -> float:
     return max((a.at + (a.duration if isinstance(a, Point) else 0.0) for a in actions), default=0.0)
 
 
+def _still_going(session: SimulatedSession) -> list[str]:
+    """What still runs or waits: the robot, a task, a queued command, utterances not taken."""
+    storage = py_trees.blackboard.Blackboard.storage
+    task, queued, heard = storage.get("/task/command"), storage.get("/task/next"), len(session.ports.utterances)
+    going = ["the robot moves"] if session.sim.robot.state.busy else []
+    going += [f"task {task!r}"] if task is not None else []
+    going += [f"{queued.command!r} waits"] if queued is not None else []
+    return going + ([f"{heard} utterance(s) not taken"] if heard else [])
+
+
 def _idle(session: SimulatedSession) -> bool:
     """Nothing runs, waits or is being said: with no action left, nothing will happen."""
-    storage = py_trees.blackboard.Blackboard.storage
-    return not (session.sim.robot.state.busy or storage.get("/task/command") is not None
-                or storage.get("/task/next") is not None or len(session.ports.utterances)
-                or session.ports.speaker.busy)  # fmt: skip
+    return not (_still_going(session) or session.ports.speaker.busy)
 
 
 def soak(cell: CellConfig, sessions: int, seed: int, *, start: int = 0, long_s: float = 600.0, jobs: int = 1,
