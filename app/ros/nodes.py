@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import threading
 import time
 from collections.abc import Callable
 from typing import Any
@@ -82,8 +81,10 @@ def snap(cell: CellConfig) -> None:
     subs = subscribe_inputs(cell, inputs, clock)
     subs.append(rospy.Subscriber("speech_transcript", String, lambda m: hearing.hear(m.data), queue_size=10))
     SnapActionServers(create_servers(cell, inputs, clock), list(cell.classes))
+    ready = say_ready("snap")
     rospy.loginfo("snap servers up")
     rospy.spin()
+    ready.unregister()
 
 
 class BothVoices:
@@ -158,35 +159,61 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0) -> No
             tree_pub.publish(String(data=json.dumps(shot.as_dict())))
 
     tree.add_post_tick_handler(publish_tree)
-    ready = rospy.Publisher(READY, String, queue_size=1, latch=True)
-    ready.publish(String(data="decision"))  # the handshake sim_cell waits for
+    ready = say_ready("decision")  # kept: the latched line lives as long as its publisher
     rospy.loginfo("decision layer up")
     loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll)
     rospy.on_shutdown(loop.stopping.set)
     loop.run()
     robot.stop()
+    ready.unregister()
 
 
-READY = "/cell/ready"  # latched by the decision node once its tree ticks
-SETTLE_S = 0.5  # after a subscriber connects: rospy counts a connection before it delivers
+READY = "/cell/ready"  # latched by each node that listens to the cell (snap, decision) once it is up
+SETTLE_S = 1.0  # after the last connection: the board's detections reach every node's filter
 
 
-def _wait_for_listener(publisher: Any, wait_s: float) -> None:
-    """A ready handshake: until the decision node says it is ready (``READY``) and it is
-    connected to ``publisher`` (``speech_transcript``), at most ``wait_s``, said once; without
-    it, a scenario's words at t = 0 went to nobody."""
-    ready = threading.Event()
-    sub = rospy.Subscriber(READY, String, lambda _msg: ready.set(), queue_size=1)
+def say_ready(role: str) -> Any:
+    """The latched "ROLE NODE_NAME" on ``READY`` that sim_cell waits for; keep the publisher."""
+    ready = rospy.Publisher(READY, String, queue_size=1, latch=True)
+    ready.publish(String(data=f"{role} {rospy.get_name()}"))
+    return ready
+
+
+def _wait_for_listeners(publishers: list[Any], wait_s: float, meanwhile: Callable[[], None]) -> None:
+    """A ready handshake, at most ``wait_s``, waited for once with a line in the log: until the
+    decision node says it is ready on ``READY`` (so are the snap servers it waits for) and every
+    node that said so is connected to each of ``publishers``. rospy counts a connection only
+    once the subscriber's side has made it, and nodes connect in any order on a busy machine:
+    without this, the script's first words, points or detections went to nobody.
+    ``meanwhile`` runs at 10 Hz while waiting and for ``SETTLE_S`` after."""
+    ready: dict[str, str] = {}  # role: node name
+
+    def heard(msg: String) -> None:
+        role, _, node = msg.data.partition(" ")
+        ready[role] = node
+
+    sub = rospy.Subscriber(READY, String, heard, queue_size=10)
+
+    def missing() -> list[str]:
+        if "decision" not in ready:
+            return [f"{READY} from the decision node"]
+        return [f"{p.resolved_name} to {node}" for p in publishers for node in sorted(ready.values())
+                if node not in {c.endpoint_id for c in list(p.impl.connections)}]  # fmt: skip
+
     deadline = time.monotonic() + wait_s
-    if not (ready.is_set() and publisher.get_num_connections()):
-        rospy.loginfo(f"waiting up to {wait_s:.0f} s for the decision node ({READY}, {publisher.resolved_name})")
-    while not (ready.is_set() and publisher.get_num_connections()) and not rospy.is_shutdown():
+    if missing():
+        rospy.loginfo(f"waiting up to {wait_s:.0f} s for the cell's nodes: {', '.join(missing())}")
+    while (gaps := missing()) and not rospy.is_shutdown():
         if time.monotonic() > deadline:
-            rospy.logwarn(f"the decision node was not ready in {wait_s:.0f} s: starting anyway")
+            rospy.logwarn(f"not connected after {wait_s:.0f} s ({', '.join(gaps)}): starting anyway")
             break
+        meanwhile()
         time.sleep(0.1)
     sub.unregister()
-    time.sleep(SETTLE_S)
+    settled = time.monotonic() + SETTLE_S
+    while time.monotonic() < settled and not rospy.is_shutdown():
+        meanwhile()
+        time.sleep(0.1)
 
 
 def sim_cell(cell: CellConfig, scenario: str | None, wait_s: float = 60.0) -> None:
@@ -197,10 +224,10 @@ def sim_cell(cell: CellConfig, scenario: str | None, wait_s: float = 60.0) -> No
     from app.sim.scenario import load_scenario, people_for
 
     init_node("sim_cell")
-    start = time.monotonic()
+    start: float | None = None  # the script's time starts once the cell's nodes listen
 
     def clock() -> float:
-        return time.monotonic() - start
+        return 0.0 if start is None else time.monotonic() - start
 
     bystanders: list[SimulatedOperator] = []
     if scenario:
@@ -218,8 +245,14 @@ def sim_cell(cell: CellConfig, scenario: str | None, wait_s: float = 60.0) -> No
     sim.hearing.hear = lambda text: transcripts.publish(String(data=text))  # type: ignore[method-assign]
     sent: dict[tuple[int, str], float] = {}
     rate = rospy.Rate(30)
-    _wait_for_listener(transcripts, wait_s)  # the script's first words must reach the decision layer
-    start = time.monotonic()  # the script's time starts now
+
+    def show_the_board() -> None:
+        """The board as the detector sees it at t = 0, before anybody speaks or points."""
+        sim.perception.detections(sim.detector.detect(clock()))
+        detections_pub.publish(detections_msg(sim.inputs.detections(clock()), rospy.Time.now()))
+
+    _wait_for_listeners([transcripts, detections_pub, *pointers.values()], wait_s, show_the_board)
+    start = time.monotonic()  # the script's time starts now: its first words reach every node
     rospy.loginfo("simulated cell up")
     while not rospy.is_shutdown():
         sim.step()
