@@ -12,6 +12,12 @@ APT_PACKAGES=(python3 python3-venv python3-dev espeak-ng graphviz libusb-1.0-0 l
   python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-visualization-msgs python3-actionlib-msgs
   ros-std-msgs ros-geometry-msgs ros-actionlib-msgs ros-sensor-msgs ros-visualization-msgs libactionlib-msgs-dev)
 
+# `./bootstrap.sh --bench`: also the synthesisers `python -m app bench asr` builds its set with
+# (flite and festival voices; the bench skips, with a note, any that is missing).
+if [ "${1:-}" = "--bench" ]; then
+  APT_PACKAGES+=(flite festival festvox-kallpc16k festvox-us-slt-hts)
+fi
+
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed' || missing+=("$pkg")

@@ -15,6 +15,7 @@ perception       :class:`modalities.perception.PerceptionConfig`
 groups, classes, :mod:`modalities.cell` (one phrase never means two things)
 areas, vocabulary
 snap             :class:`skills.snap.params.SnapParams`
+speech           :class:`modalities.asr.settings.SpeechConfig`
 dialogue,        :mod:`trees.settings`
 feedback
 objects          :mod:`app.sim.world` (what lies on the board in the simulated cell)
@@ -29,6 +30,7 @@ from types import MappingProxyType
 from typing import Any
 
 from app.sim.world import WorldObject, read_object
+from modalities.asr.settings import SpeechConfig
 from modalities.cell import (
     Board,
     CameraMount,
@@ -82,6 +84,7 @@ class CellConfig:
     vocabulary: Vocabulary
     feedback: MappingProxyType[str, str]
     perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+    speech: SpeechConfig = field(default_factory=SpeechConfig)
 
     @staticmethod
     def load(path: str | Path) -> CellConfig:
@@ -118,9 +121,10 @@ def _assemble(top: Section) -> CellConfig:
     check_spoken_names(top, classes, groups, areas, vocabulary)
     feedback = read_feedback(top.section("feedback"))
     perception = PerceptionConfig.from_section(top.section("perception", {}), classes, Path(top.source).parent)
+    speech = SpeechConfig.from_section(top.section("speech", {}), Path(top.source).parent)
     top.done()
     return CellConfig(
         top.source, name, board, camera, robot, operator, gesture, snap, detection, dialogue,
         MappingProxyType(classes), MappingProxyType(groups), MappingProxyType(areas), objects, vocabulary,
-        MappingProxyType(feedback), perception,
+        MappingProxyType(feedback), perception, speech,
     )  # fmt: skip

@@ -80,7 +80,9 @@ detection:                      # the detection filter (the reference's, bounds 
 
 dialogue:                       # how the decision layer talks
   prompt: list_objects          # list_objects ("I see: ...") | point ("Point at the object.")
-  confirm: false                # ask "Confirm?" after each selection, wait for yes / no
+  confirm: when_unsure          # a motion command heard unsure is asked back ("Pick the big bolt?") before
+                                # anything moves | always: also "Confirm?" after each selection | never:
+                                # nothing asked, an unsure motion command is refused
   confirm_timeout: 10.0
   default_place: [0.40, 0.50]   # where a held object goes when a pick needs the hand free
   tick_hz: 10.0                 # the tree's tick rate
@@ -129,7 +131,9 @@ vocabulary:
     repeat: [repeat, excuse me, say again, pardon]
   yes: [yes, yeah, yep, correct, confirm]
   no: [no, nope, wrong, incorrect]
-  fillers: [please, the, it, me, a, an, that, this, one, to, in, on, now, robot, can you, could you]
+  # words the parser skips; any other word not in the cell's phrases makes it refuse the utterance
+  fillers: [please, the, it, me, a, an, that, this, one, to, in, on, into, onto, at, for, up, down, over, there,
+            now, just, robot, can you, could you, would you, will you, go ahead and, i want you to]
 
 feedback:                       # what the cell says; {placeholders} are filled in
   stopped: "Stop received. Task aborted."
@@ -155,6 +159,13 @@ feedback:                       # what the cell says; {placeholders} are filled 
   queued_instead: "I will {command} instead of {previous} after the {current}."
   nothing_to_repeat: "I have not said anything yet."
   cannot_grasp: "I cannot pick the {object}."
+  confirm_command: "{command}?"   # {command}: what was understood, as a sentence ("Pick the big bolt")
+  unsure_refused: "Sorry, I am not sure I heard that right: {text}."
+
+speech:                         # what hears the operator (python -m app listen, run --speech mic|wav:...)
+  engine: whisper               # whisper (faster-whisper, tiny.en, Silero VAD) | sphinx (pocketsphinx + grammar)
+  # model: my-whisper/          # your own CTranslate2 Whisper model folder (default: tiny.en from make models)
+  min_confidence: 0.6           # a motion command heard less sure than this is asked back first
 
 perception:                     # what a live cell runs (python -m app run); the simulated cell ignores it
   pose: {estimator: blazepose, threads: 2, max_people: 3}   # or {estimator: onnx, model: FILE, head: heatmap|simcc|yolo_pose|openpose}

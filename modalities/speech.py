@@ -1,21 +1,39 @@
-"""From a transcript to an :class:`Utterance`, using the cell's vocabulary.
+"""From a transcript to an :class:`Utterance`, using the cell's vocabulary; what cannot be
+mapped onto it is refused, not guessed.
 
 Phrases are matched greedily, longest first, on normalised words (lowercase, punctuation
 dropped), so "pick up the big bolt" is the command ``pick`` (through the synonym "pick up")
 and the class ``big_bolt``; class names are also heard in the plural ("the big bolts").
-Filler words ("please", "the", "it", "me"...) are skipped; words that mean nothing in the
-cell are kept in ``unknown``. When "stop" (or a synonym) is anywhere in the transcript the
-command is ``stop``: a stop always wins.
+Filler words ("please", "the", "could you"...) are skipped.
+
+What is refused (``refused`` says why; nothing in it means anything then):
+- a word that is neither a phrase of the cell nor a filler, unless the unknown words are one
+  run that is a near miss of a class, group or area name or a filler (by a phonetic
+  distance: "big boat" for "big bolt", "good view" for "could you"; never of a command or a
+  yes), which makes the utterance unsure (``doubt``),
+  so that a motion is confirmed before the robot moves;
+- a command that is not the first thing said ("I think we should pick ..."), or two
+  commands without "and" or "then" between them.
+"Pick the bolt and put it in the left area" is two commands, the second in ``then``.
+
+When a stop word ("stop" or a synonym) is anywhere in the transcript the command is
+``stop``, whatever else was said: a false stop is safe, a missed one is not.
 """
 
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from modalities.cell import CellVocabulary
 
 _WORD = re.compile(r"[a-z0-9']+")
+CONJUNCTIONS = (("and", "then"), ("and",), ("then",))  # between the two commands of a compound one
+NEAR_MISS = 0.34  # at most this phonetic distance (edits per sound of the longer word) is a near miss
+MIN_SOUNDS = 4  # a shorter unknown word is not snapped to anything
+MAX_SNAPPED = 3  # words in the one run of unknown words that may be snapped
+MAX_COMPOUND = 40  # a longer transcript is not split into two commands (and each "and" would cost a parse)
+SNAPPED = ("object_class", "group", "area", "filler")  # what a near miss may be (fillers: of two words or more)
 
 
 @dataclass(frozen=True)
@@ -30,6 +48,11 @@ class Utterance:
         area: a place area id named, or None.
         answer: ``yes`` or ``no`` when the operator answered, else None.
         unknown: words that are neither phrases of the cell nor fillers.
+        doubt: why the recognition is unsure ("heard 'boat' as 'bolt'", a low recogniser
+            confidence), or None when it is sure; a motion on doubt is confirmed first.
+        refused: why nothing of it was taken (words the cell does not know, a command in
+            the middle of a sentence), or None.
+        then: the second command of a compound one ("... and put it in the left area").
     """
 
     text: str
@@ -39,11 +62,19 @@ class Utterance:
     area: str | None = None
     answer: str | None = None
     unknown: tuple[str, ...] = ()
+    doubt: str | None = None
+    refused: str | None = None
+    then: Utterance | None = None
 
     @property
     def understood(self) -> bool:
         """True when anything in it means something to the cell."""
         return any(v is not None for v in (self.command, self.object_class, self.group, self.area, self.answer))
+
+    def doubted(self, why: str) -> Utterance:
+        """The same, unsure for ``why`` (the compound's second command too)."""
+        reason = why if self.doubt is None else f"{self.doubt}; {why}"
+        return replace(self, doubt=reason, then=None if self.then is None else self.then.doubted(why))
 
 
 class UtteranceParser:
@@ -67,12 +98,53 @@ class UtteranceParser:
         # a filler never hides a meaningful phrase ("it" as filler, "pick it" still a command)
         self._table = fillers | table
         self._longest = max((len(k) for k in self._table), default=1)
+        self._stops = {k for k, (kind, value) in table.items() if (kind, value) == ("command", "stop")}
+        # near misses are snapped to the names of classes, groups and areas and to fillers only:
+        # never to a command (a guessed "put" would move the robot) or an answer (a guessed
+        # "yes" would confirm a motion)
+        self._keys = {k: _sounds("".join(k)) for k, (kind, _) in self._table.items()
+                      if kind in SNAPPED and (kind != "filler" or len(k) > 1)}  # not "one" for "phone"  # fmt: skip
 
     def parse(self, text: str) -> Utterance:
         words = _words(text)
+        if self._has_stop(words):
+            return Utterance(text, "stop")  # anywhere, whatever else was said
+        for conjunction in CONJUNCTIONS if len(words) <= MAX_COMPOUND else ():
+            n = len(conjunction)
+            for i in range(1, len(words) - n):
+                if words[i : i + n] == conjunction:
+                    first, second = self._snapped(text, words[:i]), self._snapped(text, words[i + n :])
+                    if first.command is not None and second.command is not None:
+                        return replace(first, then=replace(second, text=" ".join(words[i + n :])))
+        return self._snapped(text, words)
+
+    def _snapped(self, text: str, words: tuple[str, ...]) -> Utterance:
+        """The utterance of ``words``; refused for unknown words unless they are one near miss."""
+        u = self._one(text, words)
+        if u.refused is None or not u.unknown or len(u.unknown) > MAX_SNAPPED:
+            return u
+        guess = self._snap(words)
+        if guess is None:
+            return u
+        heard, meant, snapped_words = guess
+        snapped = self._one(text, snapped_words)
+        if snapped.refused is not None:
+            return u
+        return snapped.doubted(f"heard {heard!r} as {meant!r}")
+
+    def _has_stop(self, words: tuple[str, ...]) -> bool:
+        """A stop phrase anywhere, or a word that begins with a one-word stop ("stopwatch",
+        "stopped": a false stop is safe)."""
+        if any(words[i : i + len(stop)] == stop for stop in self._stops for i in range(len(words))):
+            return True
+        starts = [stop[0] for stop in self._stops if len(stop) == 1 and len(stop[0]) >= 4]
+        return any(w.startswith(tuple(starts)) for w in words) if starts else False
+
+    def _one(self, text: str, words: tuple[str, ...]) -> Utterance:
         found: dict[str, str] = {}
-        commands: list[str] = []
+        commands: list[tuple[int, str]] = []  # (how many meaningful phrases came before, command)
         unknown: list[str] = []
+        meaningful = 0
         i = 0
         while i < len(words):
             for n in range(min(self._longest, len(words) - i), 0, -1):
@@ -80,24 +152,93 @@ class UtteranceParser:
                 if match is not None:
                     kind, value = match
                     if kind == "command":
-                        commands.append(value)
+                        commands.append((meaningful + len(unknown), value))
                     elif kind != "filler":
                         found.setdefault(kind, value)
+                    meaningful += kind != "filler"
                     i += n
                     break
             else:
                 unknown.append(words[i])
                 i += 1
-        command = "stop" if "stop" in commands else (commands[0] if commands else None)
-        return Utterance(
-            text,
-            command,
-            found.get("object_class"),
-            found.get("group"),
-            found.get("area"),
-            found.get("answer"),
-            tuple(unknown),
-        )
+        refused = None
+        if unknown:
+            refused = (
+                f"{len(unknown)} word{'s' if len(unknown) > 1 else ''} the cell does not know: {' '.join(unknown)}"
+            )
+        elif len({c for _, c in commands}) > 1:
+            refused = "two commands in one: " + " and ".join(c for _, c in commands)
+        elif commands and commands[0][0] > 0 and "answer" not in found:
+            refused = f"the command {commands[0][1]!r} is not the first thing said"  # "the bolt, pick it"
+        if refused is not None:
+            return Utterance(text, unknown=tuple(unknown), refused=refused)
+        command = commands[0][1] if commands else None
+        return Utterance(text, command, found.get("object_class"), found.get("group"), found.get("area"),
+                         found.get("answer"), ())  # fmt: skip
+
+    def _snap(self, words: tuple[str, ...]) -> tuple[str, str, tuple[str, ...]] | None:
+        """The one run of unknown words in ``words`` (at most ``MAX_SNAPPED``) that is a near miss of a
+        phrase of the cell: (what was heard, the phrase, the words with it put in)."""
+        known = self._covered(words)
+        runs: list[tuple[int, int]] = []
+        for i, ok in enumerate(known):
+            if not ok:
+                if runs and runs[-1][1] == i:
+                    runs[-1] = (runs[-1][0], i + 1)
+                else:
+                    runs.append((i, i + 1))
+        if len(runs) != 1 or runs[0][1] - runs[0][0] > MAX_SNAPPED:
+            return None
+        start, end = runs[0]
+        best: tuple[float, str, str, tuple[str, ...]] | None = None
+        key = _sounds("".join(words[start:end]))
+        if len(key) < MIN_SOUNDS:
+            return None  # "yet", "it": too short to say what they were meant to be
+        for phrase, sounds in self._keys.items():
+            d = _distance(key, sounds) / max(len(key), len(sounds))
+            if d <= NEAR_MISS and (best is None or d < best[0]):
+                best = (d, " ".join(words[start:end]), " ".join(phrase), (*words[:start], *phrase, *words[end:]))
+        return None if best is None else best[1:]
+
+    def _covered(self, words: tuple[str, ...]) -> list[bool]:
+        """For each word, whether it belongs to a phrase of the cell or a filler, as the parse
+        reads them (longest first)."""
+        covered = [False] * len(words)
+        i = 0
+        while i < len(words):
+            for n in range(min(self._longest, len(words) - i), 0, -1):
+                if words[i : i + n] in self._table:
+                    covered[i : i + n] = [True] * n
+                    i += n
+                    break
+            else:
+                i += 1
+        return covered
+
+
+# -- phonetic distance ------------------------------------------------------------------------
+_SOUND_RULES = [("ph", "f"), ("ck", "k"), ("sh", "S"), ("ch", "S"), ("th", "T"), ("qu", "kw"), ("wh", "w"),
+                ("kn", "n"), ("wr", "r"), ("gh", ""), ("x", "ks"), ("c(?=[eiy])", "s"), ("c", "k"), ("q", "k"),
+                ("z", "s"), ("y(?=[aeiou])", "j"), ("[aeiouy]+", "a"), ("(.)\\1+", "\\1")]  # fmt: skip
+
+
+def _sounds(word: str) -> str:
+    """A coarse sound spelling of an English word: letters that sound alike become one, vowel
+    runs one vowel ("bolt" and "boat" differ by one sound)."""
+    out = word.lower().replace("'", "")
+    for pattern, sound in _SOUND_RULES:
+        out = re.sub(pattern, sound, out)
+    return out
+
+
+def _distance(a: str, b: str) -> int:
+    """Levenshtein distance."""
+    row = list(range(len(b) + 1))
+    for i, ca in enumerate(a, 1):
+        prev, row[0] = row[0], i
+        for j, cb in enumerate(b, 1):
+            prev, row[j] = row[j], min(row[j] + 1, row[j - 1] + 1, prev + (ca != cb))
+    return row[-1]
 
 
 def _plural(words: tuple[str, ...]) -> tuple[str, ...]:

@@ -137,6 +137,15 @@ def load_edited(tmp_path, old, new):
         ),  # looking away from it
         ("  x_range: [0.20, 0.80]", "  x_range: [2.0, 3.0]", "detection.x_range", "bounds that overlap the board"),
         ("  policy: nearest ", "  policy: closest ", "operator.policy", "one of nearest, last_pointing"),
+        ("  engine: whisper ", "  engine: vosk ", "speech.engine", "one of whisper, sphinx"),
+        ("  min_confidence: 0.6 ", "  min_confidence: 6 ", "speech.min_confidence", "a number in [0.0, 1.0]"),
+        (
+            "  engine: whisper ",
+            "  engine: whisper\n  model: no/such/folder\n",
+            "speech.model",
+            "a folder with a CTranslate2 Whisper model",
+        ),
+        ("  confirm: when_unsure ", "  confirm: sometimes ", "dialogue.confirm", "one of always, when_unsure, never"),
     ],
 )
 def test_invalid_cells_name_the_file_the_key_and_what_was_expected(tmp_path, old, new, key, expected):

@@ -86,7 +86,7 @@ def test_holding_already_places_at_the_default_spot_first(cell):
 
 
 def test_confirmation_yes_picks_and_no_is_said(cell):
-    confirming = dataclasses.replace(cell, dialogue=dataclasses.replace(cell.dialogue, confirm=True))
+    confirming = dataclasses.replace(cell, dialogue=dataclasses.replace(cell.dialogue, confirm="always"))
     s = session(confirming, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(2.5, "yes")])
     s.run_until(8.0)
     assert "Confirm?" in said(s) and s.sim.robot.history[0]["ok"] is True
@@ -94,6 +94,59 @@ def test_confirmation_yes_picks_and_no_is_said(cell):
     s.run_until(8.0)
     assert s.sim.robot.history == []
     assert said(s)[-1] == cell.phrase("failed", reason="the selection was not confirmed")
+
+
+def test_an_unsure_command_is_asked_back_and_nothing_moves_before_yes(cell):
+    """ "pick the big boat": the parser snapped "big boat" to "big bolt", so it is unsure."""
+    s = session(cell, [Say(0.0, "pick the big boat"), Point(0.3, "bb1", 4.0), Say(3.0, "yes")])
+    s.run_until(2.9)
+    assert said(s)[-1] == cell.phrase("confirm_command", command="Pick the big bolt")
+    assert s.sim.robot.history == []  # pointed at for three seconds, and still nothing moved
+    s.run_until(9.0)
+    assert [(h["skill"], h["target"], h["ok"]) for h in s.sim.robot.history] == [("pick", "bb1", True)]
+
+
+def test_an_unsure_command_answered_no_or_not_at_all_moves_nothing(cell):
+    s = session(cell, [Say(0.0, "pick the big boat"), Point(0.3, "bb1", 4.0), Say(2.0, "no")])
+    s.run_until(9.0)
+    assert s.sim.robot.history == []
+    assert said(s)[-1] == cell.phrase("failed", reason="the command was not confirmed")
+    s = session(cell, [Say(0.0, "pick the big boat"), Point(0.3, "bb1", 4.0)])
+    s.run_until(cell.dialogue.confirm_timeout_s + 2.0)
+    assert s.sim.robot.history == []
+    assert said(s)[-1] == cell.phrase("failed", reason="no answer")
+
+
+def test_with_confirm_never_an_unsure_command_is_refused_with_what_was_heard(cell):
+    never = dataclasses.replace(cell, dialogue=dataclasses.replace(cell.dialogue, confirm="never"))
+    s = session(never, [Say(0.0, "pick the big boat"), Point(0.3, "bb1", 4.0), Say(2.0, "yes")])
+    s.run_until(9.0)
+    assert s.sim.robot.history == []
+    assert cell.phrase("unsure_refused", text="heard 'big boat' as 'big bolt'") in said(s)
+
+
+def test_a_sure_command_is_not_asked_back(cell):
+    s = session(cell, [Say(0.0, "pick the big bolt"), Point(0.3, "bb1", 2.0)])
+    s.run_until(8.0)
+    assert not any(line.endswith("?") and line.startswith("Pick") for line in said(s))
+    assert [h["ok"] for h in s.sim.robot.history] == [True]
+
+
+def test_a_compound_command_runs_both_in_order(cell):
+    s = session(cell, [Say(0.0, "pick the big bolt and put it in the left area"), Point(0.3, "bb1", 2.0)])
+    s.run_until(20.0)
+    assert [(h["skill"], h["ok"]) for h in s.sim.robot.history] == [("pick", True), ("place", True)]
+    assert cell.phrase("placed", object="big bolt", area="left area") in said(s)
+    assert cell.areas["left_area"].contains(s.sim.world.objects["bb1"].xy)
+
+
+def test_chit_chat_with_command_words_moves_nothing(cell):
+    lines = ["could you take a break", "I think we should pick a restaurant", "did you hand in the report",
+             "don't pick the bolt", "put on some music"]  # fmt: skip
+    s = session(cell, [Say(2.0 * i, t) for i, t in enumerate(lines)] + [Point(0.3, "bb1", 9.0)])
+    s.run_until(14.0)
+    assert s.sim.robot.history == []
+    assert said(s).count(cell.phrase("not_understood", text="could you take a break")) == 1
 
 
 def test_repeat_says_the_last_line_again(cell):

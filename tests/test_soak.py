@@ -70,9 +70,14 @@ def test_the_monitor_catches_a_stop_queued_behind_a_backlog(cell, monkeypatch):
     assert "stop_late" in kinds(m)
 
 
-def test_the_monitor_judges_commands_by_what_was_meant_not_by_the_parser(cell):
-    """Labelled as chit-chat, a transcript the parser reads as a pick moves the robot: a motion
-    without a command."""
+def test_the_monitor_judges_commands_by_what_was_meant_not_by_the_parser(cell, monkeypatch):
+    """Labelled as chit-chat, a transcript a broken parser reads as a pick (the one before the
+    speech issue read "take a break" so) moves the robot: a motion without a command."""
+    from modalities.speech import Utterance, UtteranceParser
+
+    real = UtteranceParser.parse
+    monkeypatch.setattr(UtteranceParser, "parse", lambda self, text: Utterance(text, "pick") if "take" in text
+                        else real(self, text))  # fmt: skip
     m = run_session(scripted(cell, [Say(0.0, "take a break"), Point(0.5, "bb1", 2.0)],
                              {"take a break": Meaning("chatter")}))  # fmt: skip
     assert kinds(m) == ["motion_without_command"]

@@ -147,10 +147,17 @@ class WaitForAnswer(CellBehaviour):
     meanwhile.
 
     Blackboard: reads ``/inputs/utterance``; writes ``/task/failure``.
+
+    Args:
+        asked: what was asked, for the failure said ("the selection", "the command").
     """
 
     reads = ("/inputs/utterance",)
     writes = ("/task/failure",)
+
+    def __init__(self, name: str, asked: str = "the selection") -> None:
+        self.asked = asked
+        super().__init__(name)
 
     def initialise(self) -> None:
         self._until = self.p.clock() + self.p.cell.dialogue.confirm_timeout_s
@@ -160,11 +167,67 @@ class WaitForAnswer(CellBehaviour):
         if u is not None and u.answer == "yes":
             return self.done("confirmed")
         if u is not None and u.answer == "no":
-            return self.fail(self.p.cell.phrase("failed", reason="the selection was not confirmed"))
+            return self.fail(self.p.cell.phrase("failed", reason=f"{self.asked} was not confirmed"))
         if self.p.clock() >= self._until:
             return self.fail(self.p.cell.phrase("failed", reason="no answer"))
         self.feedback_message = "waiting for yes or no"
         return Status.RUNNING
+
+
+class HeardSure(CellBehaviour):
+    """SUCCESS when the task's command was heard for sure, else FAILURE (why in the message).
+
+    Blackboard: reads ``/task/doubt``.
+    """
+
+    reads = ("/task/doubt",)
+
+    def update(self) -> Status:
+        doubt = self.bb.get("/task/doubt")
+        return self.done("heard for sure") if doubt is None else self.no(f"unsure: {doubt}")
+
+
+class AskBack(CellBehaviour):
+    """Asks the task's command back as it was understood ("Pick the big bolt?"). Always
+    SUCCESS.
+
+    Blackboard: reads ``/task/command``, ``/task/group``, ``/task/area``.
+    """
+
+    reads = ("/task/command", "/task/group", "/task/area")
+
+    def update(self) -> Status:
+        text = self.p.cell.phrase("confirm_command", command=command_sentence(self))
+        self.p.speaker.say(text)
+        return self.done(text)
+
+
+class RefuseUnsure(CellBehaviour):
+    """An unsure command refused with what was heard (``dialogue.confirm: never``): FAILURE.
+
+    Blackboard: reads ``/task/doubt``; writes ``/task/failure``.
+    """
+
+    reads = ("/task/doubt",)
+    writes = ("/task/failure",)
+
+    def update(self) -> Status:
+        doubt = self.bb.get("/task/doubt") or "unsure"
+        return self.fail(self.p.cell.phrase("unsure_refused", text=doubt))
+
+
+def command_sentence(b: CellBehaviour) -> str:
+    """The task as a sentence: "Pick the big bolt", "Place it in the left area", "Give a tool"."""
+    command, group, area = b.bb.get("/task/command"), b.bb.get("/task/group"), b.bb.get("/task/area")
+    words = [command or "do that"]
+    if group in b.p.cell.classes:
+        words.append(f"the {spoken_class(b.p, group)}")
+    elif group in b.p.cell.groups:
+        words.append(f"a {b.p.cell.groups[group].names[0]}")
+    if area in b.p.cell.areas:
+        words.append(f"{'it ' if command == 'place' else ''}in the {b.p.cell.areas[area].names[0]}")
+    sentence = " ".join(words)
+    return sentence[0].upper() + sentence[1:]
 
 
 # -- phrase fields -----------------------------------------------------------------------------

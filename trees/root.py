@@ -7,8 +7,9 @@ Shape (a tick runs top to bottom)::
     ├── Gather (sequence): inputs -> blackboard; a heard command becomes the task
     └── Priorities (selector, reactive)
         ├── Stop guard: "stop" heard -> robot stop, snaps cancelled, speech cleared, said
-        ├── Pick / Place / Give / Repeat flows, each guarded by the task's command;
-        │   a failing step is said ("Sorry, that failed: ...") and the task ends
+        ├── Pick / Place / Give / Repeat flows, each guarded by the task's command; a
+        │   motion heard unsure is asked back first ("Pick the big bolt?"); a failing step
+        │   is said ("Sorry, that failed: ...") and the task ends
         └── Idle
 
 ``__init__`` of every behaviour is pure: the tree renders with no robot and no ROS;
@@ -28,7 +29,10 @@ from py_trees.composites import Selector, Sequence
 from skills.clock import Clock
 from skills.snap.goal import TargetType
 from trees.dialogue import (
+    AskBack,
+    HeardSure,
     Prompt,
+    RefuseUnsure,
     RemindToPoint,
     RepeatLast,
     Say,
@@ -61,9 +65,9 @@ def create_root(cell: TreeCell, clock: Clock | None = None) -> Behaviour:
         memory=False,
         children=[
             stop_guard(),
-            flow("pick", pick(cell, clock)),
-            flow("place", place(cell, clock)),
-            flow("give", give(cell, clock)),
+            flow("pick", heard_right(cell, "pick", pick(cell, clock))),
+            flow("place", heard_right(cell, "place", place(cell, clock))),
+            flow("give", heard_right(cell, "give", give(cell, clock))),
             flow("repeat", RepeatLast("Repeat last")),
             py_trees.behaviours.Success("Idle"),
         ],
@@ -92,6 +96,19 @@ def flow(command: str, body: Behaviour) -> Behaviour:
     )
 
 
+def heard_right(cell: TreeCell, command: str, body: Behaviour) -> Behaviour:
+    """``body`` once the command is known to be heard right: sure, or asked back ("Pick the
+    big bolt?") and answered yes; with ``dialogue.confirm: never`` an unsure command is
+    refused with what was heard. Nothing moves before."""
+    if cell.dialogue.confirm == "never":
+        unsure: Behaviour = RefuseUnsure("Refuse unsure")
+    else:
+        unsure = Sequence("Ask back", memory=True,
+                          children=[AskBack("Ask back"), WaitForAnswer("Yes or no?", asked="the command")])  # fmt: skip
+    check = Selector("Heard right?", memory=True, children=[HeardSure("Heard sure?"), unsure])
+    return Sequence(f"{command.capitalize()} as heard", memory=True, children=[check, body])
+
+
 def selection(cell: TreeCell, clock: Clock | None, target: TargetType, into: str) -> Behaviour:
     """Ask the snap servers for ``target`` in parallel (reminding the operator to point when
     they stop) and keep the answer in ``/task/<into>`` (then, with ``dialogue.confirm``, ask
@@ -108,7 +125,7 @@ def selection(cell: TreeCell, clock: Clock | None, target: TargetType, into: str
         children=[race_or_not, RemindToPoint(target)],
     )
     steps: list[Behaviour] = [PrepareSelection(target), waiting, TakeSelection(into)]
-    if cell.dialogue.confirm:
+    if cell.dialogue.confirm == "always":
         steps += [Say("confirm"), WaitForAnswer("Yes or no?")]
     return Sequence(f"Select {target.value}", memory=True, children=steps)
 

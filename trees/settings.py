@@ -33,19 +33,28 @@ FEEDBACK_FIELDS: dict[str, frozenset[str]] = {
     "queued_instead": frozenset({"command", "previous", "current"}),
     "nothing_to_repeat": frozenset(),
     "cannot_grasp": frozenset({"object"}),
+    "confirm_command": frozenset({"command"}),
+    "unsure_refused": frozenset({"text"}),
 }
 # Phrases a cell file may leave out (added after cell files were written): their default.
 FEEDBACK_DEFAULTS = {
     "cannot_grasp": "I cannot pick the {object}.",
     "queued_instead": "I will {command} instead of {previous} after the {current}.",
+    "confirm_command": "{command}?",
+    "unsure_refused": "Sorry, I am not sure I heard that right: {text}.",
 }
+CONFIRM = ("always", "when_unsure", "never")
 
 
 @dataclass(frozen=True)
 class DialogueParams:
     """Attributes:
     prompt: ``list_objects`` ("I see: A, B and C. Which item...") or ``point``.
-    confirm: ask "Confirm?" after a selection and wait for yes or no.
+    confirm: ``when_unsure`` (the default): a motion command whose recognition is unsure
+        (``Utterance.doubt``) is asked back ("Pick the big bolt?") and waits for yes or no
+        before anything moves; ``always``: that, and "Confirm?" after every selection too;
+        ``never``: nothing is asked, and an unsure motion command is refused with what was
+        heard. ``true`` and ``false`` are read as ``always`` and ``never``.
     confirm_timeout_s: no answer by then counts as no.
     default_place: where a held object goes when a pick needs the hand free (board x, y).
     tick_hz: how often the tree ticks.
@@ -54,7 +63,7 @@ class DialogueParams:
     """
 
     prompt: str = "list_objects"
-    confirm: bool = False
+    confirm: str = "when_unsure"
     confirm_timeout_s: float = 10.0
     default_place: tuple[float, float] = (0.4, 0.5)
     tick_hz: float = 10.0
@@ -69,7 +78,7 @@ class DialogueParams:
             raise s.error("default_place", f"a point on the {board_size[0]} x {board_size[1]} m board", [x, y])
         params = DialogueParams(
             s.text("prompt", "list_objects", choices=("list_objects", "point")),
-            s.boolean("confirm", False),
+            _confirm(s),
             s.number("confirm_timeout", 10.0, min=0.0, exclusive_min=True),
             (x, y),
             s.number("tick_hz", 10.0, min=1.0, max=100.0),
@@ -77,6 +86,13 @@ class DialogueParams:
         )
         s.done()
         return params
+
+
+def _confirm(s: Section) -> str:
+    value = s.raw("confirm", "when_unsure")
+    if isinstance(value, bool):  # the older form: true asked after every selection
+        return "always" if value else "never"
+    return s.text("confirm", choices=CONFIRM)
 
 
 def read_feedback(s: Section) -> dict[str, str]:

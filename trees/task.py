@@ -11,7 +11,8 @@ from trees.commands import Action, CommandQueue
 
 class AcceptCommand(CellBehaviour):
     """Applies the :class:`~trees.commands.CommandQueue` to what was heard this tick: a
-    command heard while idle becomes the task (with the class or area said with it); one
+    command heard while idle becomes the task (with the class or area said with it, how
+    sure the hearing was, and the second command of a compound one); one
     heard while a task runs waits in ``/task/next`` (said aloud; one waiting already is
     replaced, and that is said too) and starts when the task ends; anything else heard while
     idle is answered with "not understood". Always SUCCESS.
@@ -45,7 +46,10 @@ class AcceptCommand(CellBehaviour):
             self.bb.set("/task/command", u.command)
             self.bb.set("/task/group", u.object_class or u.group)
             self.bb.set("/task/area", u.area)
-            self.p.events.record("decision", command=u.command, group=u.object_class or u.group, area=u.area)
+            self.bb.set("/task/doubt", u.doubt)
+            self.bb.set("/task/then", u.then)
+            self.p.events.record("decision", command=u.command, group=u.object_class or u.group, area=u.area,
+                                 doubt=u.doubt, then=None if u.then is None else u.then.command)  # fmt: skip
             return self.done(f"task: {u.command}")
         if step.action is Action.NOT_UNDERSTOOD:
             assert u is not None
@@ -91,23 +95,28 @@ class CommandIs(CellBehaviour):
 
 
 class EndTask(CellBehaviour):
-    """Clears ``/task/*``: the tree is idle again. Always SUCCESS.
+    """Clears ``/task/*``: the tree is idle again; a task that ended well and had a second
+    command ("pick the bolt and put it in the left area") leaves it waiting in
+    ``/task/next``, unless a command heard since waits there already. Always SUCCESS.
 
-    Blackboard: reads ``/task/command``; writes ``/task/*``.
+    Blackboard: reads ``/task/command``, ``/task/then``; writes ``/task/*``, ``/task/next``.
     """
 
-    writes = tuple(f"/task/{k}" for k in TASK_KEYS)
-    reads = ("/task/command",)
+    writes = (*(f"/task/{k}" for k in TASK_KEYS), "/task/next")
+    reads = ("/task/command", "/task/then")
 
     def __init__(self, name: str = "End task", *, ok: bool = True) -> None:
         self.ok = ok
         super().__init__(name)
 
     def update(self) -> Status:
-        command = self.bb.get("/task/command")
+        command, then = self.bb.get("/task/command"), self.bb.get("/task/then")
         self.p.events.record("decision", done=command, ok=self.ok)
         for key in TASK_KEYS:
             self.bb.set(f"/task/{key}", None)
+        if self.ok and then is not None and self.bb.get("/task/next") is None:
+            self.bb.set("/task/next", then)
+            return self.done(f"{command} done, {then.command} next")
         return self.done(f"{command} {'done' if self.ok else 'failed'}")
 
 

@@ -1,18 +1,28 @@
-"""`python -m app bench asr`: intent accuracy and real-time factor of the recogniser on a
-test set synthesised with espeak-ng over the cell's whole vocabulary (several voices and
-speeds, noise added), and the false commands it gives on noise, silence and speech that is
-not the cell's.
+"""`python -m app bench asr`: how the recognisers and the stop detector do on voices they
+were never tuned on.
 
-An utterance's intent is what the parser makes of it: command, class or group, area, yes/no.
-It is right when the recognised transcript parses to the same intent as the text spoken.
+The set is synthesised by several engines (espeak-ng voices; flite and festival voices where
+Debian's packages are installed: ``./bootstrap.sh --bench`` installs them, a missing one is
+skipped with a note), in the phrasings an operator uses beyond the cell's own ("could you
+pick up the small bolt", "hand me the screwdriver", compound commands), in several
+conditions (clean, fast, slow, telephone band, reverb, 20 dB and 10 dB noise), with
+out-of-grammar sentences (chit-chat, some with command words in them) and non-speech
+sounds. Each clip is labelled with the intent the generator meant (never with what the
+parser makes of its text); an engine is right when its transcript parses to that intent.
+
+Voices are split: ``TUNING`` voices are those the stop detector's thresholds and the
+fillers were chosen on; ``HELD_OUT`` voices were never looked at while tuning and are
+reported apart, as what a new operator gets.
 """
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import tempfile
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -21,115 +31,441 @@ from numpy.typing import NDArray
 
 from app.cell import CellConfig
 from modalities.asr import SAMPLE_RATE, Recogniser
-from modalities.asr.audio import read_wav
+from modalities.asr.audio import frame_energy_db, read_wav, resample, to_int16
+from modalities.asr.stop import StopSpotter, with_spotted_stop
 from modalities.speech import Utterance, UtteranceParser
 
-VOICES = ("en-us", "en-gb", "en-gb-x-rp")
-SPEEDS = (140, 175)
-SNR_DB = 20.0
-OUT_OF_GRAMMAR = ("what time is it", "hello there how are you", "the weather is nice today",
-                  "I think we should have lunch", "turn on the lights", "see you tomorrow morning")  # fmt: skip
+Intent = tuple[str | None, str | None, str | None, str | None]  # command, class or group, area, answer
+MOTIONS = ("pick", "place", "give")
 
 
-def phrases(cell: CellConfig, rng: np.random.Generator, combos: int = 24) -> list[tuple[str, str]]:
-    """(text, kind): every command synonym alone, every class, group and area name alone, yes/no
-    words, and ``combos`` command + filler + thing (or area) phrases drawn at random."""
-    v = cell.vocabulary
-    commands = [p for ps in v.commands.values() for p in ps]
-    things = [n for c in cell.classes.values() for n in c.names] + [n for g in cell.groups.values() for n in g.names]
-    areas = [n for a in cell.areas.values() for n in a.names]
-    out = [(c, "command") for c in commands] + [(f"the {t}", "thing") for t in things]
-    out += [(a, "area") for a in areas] + [(a, "answer") for a in (*v.yes, *v.no)]
-    for _ in range(combos):
-        command = str(rng.choice([ps[0] for c, ps in v.commands.items() if c in ("pick", "place", "give")]))
-        if command == v.commands["place"][0]:
-            out.append((f"{command} {rng.choice(['it in the', 'it on the'])} {rng.choice(areas)}", "command + area"))
-        else:
-            out.append((f"{command} {rng.choice(['the', 'me the'])} {rng.choice(things)}", "command + thing"))
+@dataclass(frozen=True)
+class Voice:
+    engine: str  # espeak, flite, festival
+    name: str
+
+    @property
+    def label(self) -> str:
+        return f"{self.engine}:{self.name}"
+
+
+TUNING = (
+    Voice("espeak", "en-us"),
+    Voice("espeak", "en-gb-x-rp"),
+    Voice("espeak", "en-us+f3"),
+    Voice("flite", "slt"),
+    Voice("flite", "rms"),
+    Voice("flite", "kal16"),
+)
+HELD_OUT = (
+    Voice("espeak", "en-029"),
+    Voice("espeak", "en-gb-scotland+m3"),
+    Voice("flite", "awb"),
+    Voice("festival", "voice_kal_diphone"),
+    Voice("festival", "voice_cmu_us_slt_arctic_hts"),
+)
+CONDITIONS = ("clean", "fast", "slow", "telephone", "reverb", "20 dB", "10 dB")
+SPEED = {"fast": 1 / 1.2, "slow": 1 / 0.85}  # how much longer a clip is played fast or slow
+
+
+@dataclass(frozen=True)
+class Phrase:
+    """A sentence, what kind of phrase it is, and the intent it means."""
+
+    text: str
+    kind: str
+    intent: Intent
+
+
+def phrases(cell: CellConfig) -> list[Phrase]:
+    """The set's sentences for the default cell's classes, areas and groups (a cell without
+    them gets only the phrases its names allow)."""
+    c, g, a = set(cell.classes), set(cell.groups), set(cell.areas)
+    out: list[Phrase] = []
+
+    def add(
+        text: str,
+        kind: str,
+        command: str | None = None,
+        thing: str | None = None,
+        area: str | None = None,
+        answer: str | None = None,
+    ) -> None:
+        if (thing is None or thing in c | g) and (area is None or area in a):
+            out.append(Phrase(text, kind, (command, thing, area, answer)))
+
+    for text, cmd, thing, area in [
+        ("pick the big bolt", "pick", "big_bolt", None),
+        ("give me the screwdriver", "give", "screwdriver", None),
+        ("place it in the left area", "place", None, "left_area"),
+        ("pick up the allen key", "pick", "allen_key", None),
+        ("put it in the right area", "place", None, "right_area"),
+        ("pick the small bolt", "pick", "small_bolt", None),
+    ]:
+        add(text, "command", cmd, thing, area)
+    for text, cmd, thing, area in [
+        ("could you pick up the small bolt", "pick", "small_bolt", None),
+        ("hand me the screwdriver", "give", "screwdriver", None),
+        ("please grab the big bolt", "pick", "big_bolt", None),
+        ("can you bring me the allen key", "give", "allen_key", None),
+        ("would you put it in the left area please", "place", None, "left_area"),
+        ("take the medium bolt", "pick", "medium_bolt", None),
+        ("I want you to pick up the pipe", "pick", "pipe", None),
+        ("drop it in the right area", "place", None, "right_area"),
+    ]:
+        add(text, "natural", cmd, thing, area)
+    for text, cmd, thing in [
+        ("pick a big bolt", "pick", "big_bolt"),
+        ("give me a tool", "give", "tool"),
+        ("pick up a bolt", "pick", "bolt"),
+        ("hand me a tool please", "give", "tool"),
+    ]:
+        add(text, "command + group", cmd, thing)
+    add("pick the bolt and put it in the left area", "compound", "pick", "bolt")
+    add("pick up the screwdriver and then put it in the right area", "compound", "pick", "screwdriver")
+    for text in ("stop", "halt", "cancel", "abort"):
+        add(text, "stop alone", "stop")
+    for text in ("no no stop", "stop stop stop", "wait stop it", "robot stop now"):
+        add(text, "stop in a sentence", "stop")
+    add("repeat", "repeat alone", "repeat")
+    add("say again", "repeat alone", "repeat")
+    for text, answer in [("yes", "yes"), ("no", "no"), ("yes correct", "yes")]:
+        add(text, "answer", answer=answer)
+    for text in (
+        "what time is it",
+        "the weather is nice today",
+        "I think we should have lunch",
+        "could you take a break",
+        "did you pick a restaurant for tonight",
+        "I will hand in the report tomorrow",
+        "put on some music",
+        "give him a call later",
+        "see you tomorrow morning",
+        "the meeting starts at noon",
+        "I dropped my pen",
+        "that was a big deal",
+    ):
+        add(text, "out of grammar")
     return out
 
 
-def synthesise(text: str, voice: str, speed: int, folder: Path) -> NDArray[np.int16]:
+def synthesise(text: str, voice: Voice | str, speed: int | None, folder: Path) -> NDArray[np.int16]:
+    """``text`` spoken by ``voice`` (an espeak-ng voice name alone means espeak-ng), 16 kHz."""
+    v = voice if isinstance(voice, Voice) else Voice("espeak", voice)
     path = folder / "say.wav"
-    subprocess.run(["espeak-ng", "-v", voice, "-s", str(speed), "-w", str(path), text], check=True,
-                   capture_output=True)  # fmt: skip
+    if v.engine == "espeak":
+        cmd = ["espeak-ng", "-v", v.name, *(["-s", str(speed)] if speed else []), "-w", str(path), text]
+        subprocess.run(cmd, check=True, capture_output=True)
+    elif v.engine == "flite":
+        subprocess.run(["flite", "-voice", v.name, "-t", text, "-o", str(path)], check=True, capture_output=True)
+    else:
+        subprocess.run(
+            ["text2wave", "-eval", f"({v.name})", "-o", str(path)], input=text.encode(), check=True, capture_output=True
+        )
     return read_wav(path)
 
 
+def available(voice: Voice) -> bool:
+    tool = {"espeak": "espeak-ng", "flite": "flite", "festival": "text2wave"}[voice.engine]
+    return shutil.which(tool) is not None
+
+
 def with_noise(
-    audio: NDArray[np.int16], rng: np.random.Generator, snr_db: float, pad_s: float = 0.3
+    audio: NDArray[np.int16], rng: np.random.Generator, snr_db: float | None, pad_s: float = 0.3
 ) -> NDArray[np.int16]:
-    """Half-second-ish silence around the speech, then white noise at ``snr_db`` below it."""
+    """Silence around the speech (``pad_s``), then white noise ``snr_db`` below the speech
+    (None: none)."""
     pad = np.zeros(int(pad_s * SAMPLE_RATE))
     signal = np.concatenate([pad, audio.astype(np.float64), pad])
-    power = float(np.mean(audio.astype(np.float64) ** 2)) or 1.0
-    noise = rng.normal(0.0, np.sqrt(power / 10 ** (snr_db / 10)), len(signal))
-    return np.clip(np.rint(signal + noise), -32768, 32767).astype(np.int16)
+    if snr_db is not None:
+        power = float(np.mean(audio.astype(np.float64) ** 2)) or 1.0
+        signal = signal + rng.normal(0.0, np.sqrt(power / 10 ** (snr_db / 10)), len(signal))
+    return to_int16(signal)
 
 
-def intent(u: Utterance) -> tuple[str | None, ...]:
+def condition(audio: NDArray[np.int16], name: str, rng: np.random.Generator) -> NDArray[np.int16]:
+    """One of ``CONDITIONS`` applied to a clip (then padded; noise only for the dB ones)."""
+    x = audio.astype(np.float64)
+    if name in ("fast", "slow"):  # speed and pitch together, as a tape played fast or slow
+        x = resample(x, SAMPLE_RATE, round(SAMPLE_RATE * SPEED[name]))
+    elif name == "telephone":  # 300-3400 Hz, 8 kHz
+        from scipy.signal import butter, sosfilt
+
+        x = resample(
+            resample(sosfilt(butter(4, [300, 3400], "bandpass", fs=SAMPLE_RATE, output="sos"), x), SAMPLE_RATE, 8000),
+            8000,
+            SAMPLE_RATE,
+        )
+    elif name == "reverb":  # a room's tail: exponentially decaying noise, 0.4 s to -60 dB
+        n = int(0.4 * SAMPLE_RATE)
+        tail = rng.normal(0, 1, n) * np.exp(-6.9 * np.arange(n) / n)
+        tail[0] = 1.0
+        y = np.convolve(x, tail / np.abs(tail).sum() * 4)[: len(x) + n]
+        x = y * (np.abs(x).max() / (np.abs(y).max() or 1.0))
+    snr = {"20 dB": 20.0, "10 dB": 10.0}.get(name)
+    return with_noise(to_int16(x), rng, snr)
+
+
+def speech_end_s(audio: NDArray[np.int16]) -> float:
+    """Where the last word ends in a clean clip: the end of its last 10 ms frame within 40 dB of
+    the loudest (the synthesisers leave silence after it)."""
+    energy = frame_energy_db(audio)
+    loud = np.flatnonzero(energy > energy.max() - 40.0)
+    return float(loud[-1] + 1) / 100 if len(loud) else 0.0
+
+
+def sounds(rng: np.random.Generator, count: int) -> list[tuple[str, NDArray[np.int16]]]:
+    """Non-speech: white noise, typing clicks, a mains hum, cough-like bursts, a quiet room."""
+    out = []
+    t = np.arange(SAMPLE_RATE * 2) / SAMPLE_RATE
+    for k in range(count):
+        level = 1000 * (k % 4 + 1)
+        clicks = np.zeros(len(t))
+        clicks[rng.integers(0, len(t) - 200, 14)] = 1
+        clicks = np.convolve(clicks, rng.normal(0, 1, 200) * np.exp(-np.arange(200) / 30))[: len(t)]
+        burst = np.zeros(len(t))
+        start = int(rng.integers(0, len(t) // 2))
+        envelope = np.exp(-np.arange(6000) / 1500)
+        burst[start : start + 6000] = rng.normal(0, 1, 6000) * envelope
+        from scipy.signal import butter, sosfilt
+
+        burst = sosfilt(butter(2, [200, 2000], "bandpass", fs=SAMPLE_RATE, output="sos"), burst)
+        out += [
+            ("white noise", rng.normal(0, level, len(t))),
+            ("typing", clicks * level * 3),
+            ("hum", np.sin(2 * np.pi * 50 * t) * level + np.sin(2 * np.pi * 150 * t) * level / 3),
+            ("cough", burst / (np.abs(burst).max() or 1) * level * 6),
+            ("quiet room", rng.normal(0, 20, len(t))),
+        ]
+    return [(label, to_int16(x)) for label, x in out]
+
+
+def intent_of(u: Utterance) -> Intent:
     return (u.command, u.object_class or u.group, u.area, u.answer)
 
 
-def run(cell: CellConfig, recogniser: Recogniser, seed: int = 0, quick: bool = False,
-        progress: Callable[[str], None] | None = None) -> dict[str, Any]:  # fmt: skip
+def run(
+    cell: CellConfig,
+    engines: dict[str, Recogniser],
+    seed: int = 0,
+    per_voice: int = 2,
+    quick: bool = False,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Every phrase in ``per_voice`` conditions drawn for each voice (``quick``: two voices,
+    one condition each), through every engine and the stop detector."""
     rng = np.random.default_rng(seed)
     parser = UtteranceParser(cell)
-    texts = phrases(cell, rng, combos=8 if quick else 24)
-    voices, speeds = (VOICES[:2], SPEEDS[:1]) if quick else (VOICES, SPEEDS)
-    right = total = 0
-    by_kind: dict[str, list[int]] = {}
-    decode_s = audio_s = 0.0
-    errors: list[dict[str, Any]] = []
+    stops = StopSpotter(cell)
+    voices = [(v, "tuning") for v in TUNING] + [(v, "held out") for v in HELD_OUT]
+    if quick:
+        voices, per_voice = [(TUNING[0], "tuning"), (HELD_OUT[0], "held out")], 1
+    skipped = sorted({v.engine for v, _ in voices if not available(v)})
+    voices = [(v, split) for v, split in voices if available(v)]
+    rows: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        for voice in voices:
-            for speed in speeds:
-                if progress:
-                    progress(f"{voice} at {speed} words/min, {len(texts)} phrases")
-                for text, kind in texts:
-                    audio = with_noise(synthesise(text, voice, speed, folder), rng, SNR_DB)
-                    start = time.perf_counter()
-                    heard = recogniser.recognise(audio)
-                    decode_s += time.perf_counter() - start
-                    audio_s += len(audio) / SAMPLE_RATE
-                    ok = intent(parser.parse(heard.text)) == intent(parser.parse(text))
-                    right += ok
-                    total += 1
-                    counts = by_kind.setdefault(kind, [0, 0])
-                    counts[0] += ok
-                    counts[1] += 1
-                    if not ok and len(errors) < 40:
-                        errors.append({"said": text, "heard": heard.text, "voice": voice, "speed": speed,
-                                       "rejected": heard.rejected})  # fmt: skip
+        for n, (voice, split) in enumerate(voices, 1):
+            if progress:
+                progress(f"voice {n} of {len(voices)}: {voice.label} ({split})")
+            for phrase in phrases(cell):
+                clean = synthesise(phrase.text, voice, None, folder)
+                end_s = speech_end_s(clean)
+                for name in rng.choice(CONDITIONS, size=per_voice, replace=False):
+                    audio = condition(clean, str(name), rng)
+                    rows.append(
+                        _trial(
+                            audio,
+                            phrase.text,
+                            phrase.kind,
+                            phrase.intent,
+                            voice.label,
+                            split,
+                            str(name),
+                            engines,
+                            parser,
+                            stops,
+                            speech_end_s=0.3 + end_s * SPEED.get(str(name), 1.0),
+                        )
+                    )
         if progress:
-            progress("noise, silence and speech that is not the cell's")
-        false_commands: list[dict[str, str]] = []
-        trials = 0
-        others: list[tuple[str, NDArray[np.int16]]] = []
-        for k in range(10):
-            others.append(("silence", rng.normal(0, 20, SAMPLE_RATE).astype(np.int16)))  # a quiet room
-            others.append(("noise", rng.normal(0, 1500 * (k + 1), SAMPLE_RATE).astype(np.int16)))
-        for text in OUT_OF_GRAMMAR:
-            for voice in voices:
-                others.append((text, with_noise(synthesise(text, voice, speeds[0], folder), rng, SNR_DB)))
-        for label, audio in others:
-            heard = recogniser.recognise(audio)
-            trials += 1
-            command = parser.parse(heard.text).command
-            if command is not None:
-                false_commands.append({"input": label, "heard": heard.text, "command": command})
-    return {
-        "utterances": total,
-        "intent_accuracy": round(right / total, 4),
-        "intent_accuracy_by_kind": {k: round(v[0] / v[1], 4) for k, v in by_kind.items()},
-        "real_time_factor": round(decode_s / audio_s, 4),
-        "false_commands": len(false_commands),
-        "false_command_trials": trials,
-        "false_command_examples": false_commands[:10],
-        "errors": errors,
-        "voices": list(voices),
-        "speeds_wpm": list(speeds),
-        "snr_db": SNR_DB,
-        "goal": {"intent_accuracy": 0.95, "false_commands": 0, "real_time_factor": 0.1},
+            progress("non-speech sounds")
+        for label, audio in sounds(rng, 2 if quick else 8):
+            rows.append(
+                _trial(
+                    audio,
+                    label,
+                    "sound",
+                    (None, None, None, None),
+                    "none",
+                    "sound",
+                    "clean",
+                    engines,
+                    parser,
+                    stops,
+                    None,
+                )
+            )
+    return summarise(rows, list(engines), skipped)
+
+
+def _trial(
+    audio: NDArray[np.int16],
+    text: str,
+    kind: str,
+    meant: Intent,
+    voice: str,
+    split: str,
+    cond: str,
+    engines: dict[str, Recogniser],
+    parser: UtteranceParser,
+    stops: StopSpotter,
+    speech_end_s: float | None,
+) -> dict[str, Any]:
+    row: dict[str, Any] = {
+        "said": text,
+        "kind": kind,
+        "meant": meant,
+        "voice": voice,
+        "split": split,
+        "condition": cond,
+        "seconds": len(audio) / SAMPLE_RATE,
+        "engines": {},
     }
+    start = time.perf_counter()
+    spotted = stops.spot(audio)
+    row["stop_s"] = time.perf_counter() - start
+    row["spotted"] = [s.word for s in spotted]
+    row["stop_latency_s"] = (spotted[-1].at_s - speech_end_s) if spotted and speech_end_s is not None else None
+    for name, engine in engines.items():
+        start = time.perf_counter()
+        heard = engine.recognise(audio)
+        took = time.perf_counter() - start
+        u = parser.parse(heard.text)
+        got = intent_of(with_spotted_stop(u, spotted))  # what the cell does with the file (as `listen` says)
+        row["engines"][name] = {
+            "heard": heard.text,
+            "intent": got,
+            "recognised": intent_of(u),
+            "s": took,
+            "unsure": u.doubt is not None or (bool(heard.text) and heard.confidence < 0.6),
+        }
+    return row
+
+
+def _spotted(r: dict[str, Any]) -> bool:
+    return bool(r["spotted"])
+
+
+def _rate(rows: list[dict[str, Any]], ok: Callable[[dict[str, Any]], bool]) -> float | None:
+    return round(sum(map(ok, rows)) / len(rows), 4) if rows else None
+
+
+def summarise(rows: list[dict[str, Any]], engines: list[str], skipped: list[str]) -> dict[str, Any]:
+    speech = [r for r in rows if r["kind"] not in ("out of grammar", "sound")]
+    other = [r for r in rows if r["kind"] in ("out of grammar", "sound")]
+    meant_stop = [r for r in rows if r["meant"][0] == "stop"]
+    chatter = [r for r in rows if r["meant"][0] != "stop"]
+    out: dict[str, Any] = {"clips": len(rows), "skipped_synthesisers": skipped, "engines": {}}
+    for name in engines:
+
+        def right(r: dict[str, Any], name: str = name) -> bool:
+            return tuple(r["engines"][name]["intent"]) == tuple(r["meant"])
+
+        def recognised_right(r: dict[str, Any], name: str = name) -> bool:
+            return tuple(r["engines"][name]["recognised"]) == tuple(r["meant"])
+
+        def wrong(r: dict[str, Any], name: str = name) -> bool:  # another intent, not just nothing
+            got = r["engines"][name]["intent"]
+            return tuple(got) != tuple(r["meant"]) and any(v is not None for v in got)
+
+        def unsure(r: dict[str, Any], name: str = name) -> bool:
+            return bool(r["engines"][name]["unsure"])
+
+        def motion(r: dict[str, Any], name: str = name) -> bool:
+            return r["engines"][name]["recognised"][0] in MOTIONS
+
+        e: dict[str, Any] = {
+            "intents_right": _rate(speech, right),
+            "intents_right_held_out": _rate([r for r in speech if r["split"] == "held out"], right),
+            "intents_right_tuning": _rate([r for r in speech if r["split"] == "tuning"], right),
+            "recogniser_alone_right": _rate(speech, recognised_right),
+            "wrong_intent": _rate(speech, wrong),
+            "by_condition": {c: _rate([r for r in speech if r["condition"] == c], right) for c in CONDITIONS},
+            "by_kind": {
+                k: _rate([r for r in speech if r["kind"] == k], right) for k in dict.fromkeys(r["kind"] for r in speech)
+            },
+            "by_voice": {
+                v: _rate([r for r in speech if r["voice"] == v], right)
+                for v in dict.fromkeys(r["voice"] for r in speech)
+            },
+            "motion_from_other": sum(map(motion, other)),
+            "other_inputs": len(other),
+            "false_commands": [
+                {
+                    "input": r["said"],
+                    "voice": r["voice"],
+                    "condition": r["condition"],
+                    "heard": r["engines"][name]["heard"],
+                    "command": r["engines"][name]["recognised"][0],
+                }
+                for r in other
+                if motion(r)
+            ][:20],
+            "unsure_motions_confirmed": _rate(
+                [r for r in speech if r["engines"][name]["recognised"][0] in MOTIONS],
+                unsure,
+            ),
+            "median_s_per_clip": round(float(np.median([r["engines"][name]["s"] for r in rows])), 3),
+            "real_time_factor": round(sum(r["engines"][name]["s"] for r in rows) / sum(r["seconds"] for r in rows), 3),
+            "errors": [
+                {
+                    "said": r["said"],
+                    "heard": r["engines"][name]["heard"],
+                    "voice": r["voice"],
+                    "condition": r["condition"],
+                }
+                for r in speech
+                if not right(r)
+            ][:30],
+        }
+        out["engines"][name] = e
+    latencies = [
+        r["stop_latency_s"]
+        for r in meant_stop
+        if r["stop_latency_s"] is not None and r["said"].split()[-1] in ("stop", "halt", "cancel", "abort")
+    ]
+    chatter_s = sum(r["seconds"] for r in chatter)
+    out["stop_detector"] = {
+        "recall": _rate(meant_stop, _spotted),
+        "recall_held_out": _rate([r for r in meant_stop if r["split"] == "held out"], _spotted),
+        "recall_20_db_or_better": _rate([r for r in meant_stop if r["condition"] != "10 dB"], _spotted),
+        "recall_by_word": {
+            w: _rate([r for r in meant_stop if r["said"] == w], _spotted) for w in ("stop", "halt", "cancel", "abort")
+        },
+        "missed": [
+            {"said": r["said"], "voice": r["voice"], "condition": r["condition"]}
+            for r in meant_stop
+            if not r["spotted"]
+        ][:20],
+        "latency_s_median": round(float(np.median(latencies)), 3) if latencies else None,
+        "latency_s_p95": round(float(np.percentile(latencies, 95)), 3) if latencies else None,
+        "false_stops": sum(len(r["spotted"]) for r in chatter),
+        "false_stops_per_hour": round(sum(len(r["spotted"]) for r in chatter) / chatter_s * 3600, 1)
+        if chatter_s
+        else None,
+        "false_stop_examples": [
+            {"said": r["said"], "voice": r["voice"], "spotted": r["spotted"]} for r in chatter if r["spotted"]
+        ][:20],
+        "real_time_factor": round(sum(r["stop_s"] for r in rows) / sum(r["seconds"] for r in rows), 3),
+    }
+    out["goal"] = {
+        "intents_right": 0.97,
+        "intents_right_10_db": 0.90,
+        "wrong_intent": 0.01,
+        "motion_from_other": 0,
+        "stop_recall_20_db": 0.995,
+        "stop_latency_s": 0.3,
+        "median_s_per_clip": 0.5,
+    }
+    return out

@@ -76,6 +76,9 @@ EXAMPLES = 20  # violations kept with their session, time and details
 CHATTER = (
     "nice weather today", "where is my coffee", "the meeting starts at three", "did you see the game yesterday",
     "I think the printer is broken again", "how was your weekend", "lunch is ready", "hello there",
+    # with the cell's command words in them: never a command (the speech issue's worst finding)
+    "could you take a break", "I will hand in the report tomorrow", "did you pick a restaurant", "put on some music",
+    "give him a call later", "I dropped my pen", "don't pick that up", "take it easy", "can you bring the car round",
 )  # fmt: skip
 NON_ASCII = ("¿dónde está el café?", "機械はどこ", "ça va très bien, merci", "größer ist besser", "🙂🙂")
 STOPS = ("stop", "halt", "stop it", "no no stop", "cancel that", "abort now", "stop stop stop")

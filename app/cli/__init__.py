@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from app.cli.errors import USER_ERRORS
+from modalities.asr.settings import ENGINES
 
 ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_CELL = ROOT / "config" / "cell.yaml"
@@ -236,12 +237,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--linger", type=non_negative_number, default=1.0, help="when the speech has ended: idle seconds before ending"
     )
     run.add_argument("--gap", type=non_negative_number, default=4.0, help="wav: seconds between files")
+    run.add_argument("--engine", choices=ENGINES, help="wav, mic: the recogniser (default: the cell's speech.engine)")
     run.add_argument("--cell", default=str(DEFAULT_CELL))
     run.set_defaults(run=_run("app.cli.run"))
 
-    listen = sub.add_parser("listen", help="recognise speech in WAV files (pocketsphinx, the cell's grammar)")
+    listen = sub.add_parser("listen", help="recognise speech in WAV files (the cell's engine, and the stop detector)")
     listen.add_argument("--wav", nargs="+", required=True, metavar="F", help="WAV files, one utterance each")
     listen.add_argument("--json", action="store_true", help="one JSON line per file")
+    listen.add_argument("--engine", choices=ENGINES, help="the recogniser (default: the cell's speech.engine)")
     listen.add_argument("--cell", default=str(DEFAULT_CELL))
     listen.set_defaults(run=_run("app.cli.listen"))
 
@@ -280,7 +283,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="benchmarks that print figures")
     bench.add_argument("what", choices=["refinery", "scenarios", "pose", "asr", "soak"])
-    bench.add_argument("--quick", action="store_true", help="asr: two voices, one speed")
+    bench.add_argument("--quick", action="store_true", help="asr: two voices, one condition each")
+    bench.add_argument("--engines", help="asr: comma-separated recognisers side by side (default: whisper,sphinx)")
+    bench.add_argument("--per-voice", type=at_least(1), default=2,
+                       help="asr: conditions drawn per phrase and voice (default 2)")  # fmt: skip
     bench.add_argument(
         "--folder",
         action="append",

@@ -10,6 +10,7 @@ from app.bench import refinery_bench
 from app.cell import CellConfig
 from app.cli import print_json
 from app.cli.errors import InputError
+from modalities.asr.settings import ENGINES
 
 
 def main(args: argparse.Namespace) -> int:
@@ -116,26 +117,61 @@ def pose(args: argparse.Namespace) -> int:
 
 def asr(args: argparse.Namespace) -> int:
     from app.bench import asr_bench
-    from modalities.asr.sphinx import SphinxRecogniser
+    from modalities.asr.engines import recogniser
 
     cell = CellConfig.load(args.cell)
-    result = asr_bench.run(cell, SphinxRecogniser(cell), quick=args.quick, progress=_progress(args.json))
+    names = args.engines.split(",") if args.engines else ["whisper", "sphinx"]
+    for name in names:
+        if name not in ENGINES:
+            raise InputError(f"--engines {args.engines!r}: {name!r} is not one of {', '.join(ENGINES)}")
+    engines = {name: recogniser(cell, name, cell.speech.model) for name in names}
+    result = asr_bench.run(cell, engines, seed=args.seed, per_voice=args.per_voice, quick=args.quick,
+                           progress=_progress(args.json))  # fmt: skip
     if args.json:
         print_json(result)
         return 0
     goal = result["goal"]
-    print(f"speech recognition (pocketsphinx, the cell's grammar) on {result['utterances']} utterances synthesised "
-          f"with espeak-ng ({', '.join(result['voices'])}; {result['speeds_wpm']} words/min; noise at "
-          f"{result['snr_db']:.0f} dB SNR):")  # fmt: skip
-    accuracy, wanted = result["intent_accuracy"] * 100, goal["intent_accuracy"] * 100
-    print(f"  intent accuracy   {accuracy:5.1f} %   (goal >= {wanted:.0f} %)")
-    for kind, rate in result["intent_accuracy_by_kind"].items():
-        print(f"    {kind:16s} {rate * 100:5.1f} %")
-    print(f"  real-time factor  {result['real_time_factor']:7.3f}   (goal < {goal['real_time_factor']})")
-    print(f"  false commands    {result['false_commands']:5d} of {result['false_command_trials']} noise, silence and "
-          f"out-of-grammar inputs (goal {goal['false_commands']})")  # fmt: skip
-    for e in result["errors"][:10]:
-        print(f"    said {e['said']!r:28s} heard {e['heard']!r} ({e['voice']}, {e['speed']} wpm)")
+
+    def pct(x: float | None) -> str:
+        return "  -  " if x is None else f"{x * 100:5.1f}"
+
+    skipped = result["skipped_synthesisers"]
+    print(
+        f"speech on {result['clips']} clips (voices: tuning and held out; conditions: "
+        f"{', '.join(asr_bench.CONDITIONS)})" + (f"; not installed: {', '.join(skipped)}" if skipped else "")
+    )
+    header = "".join(f"{n:>12s}" for n in names)
+    print(f"  {'':34s}{header}   goal")
+    rows = [("intents right, %", "intents_right", f">= {goal['intents_right'] * 100:.0f}"),
+            ("  held-out voices", "intents_right_held_out", ""), ("  tuning voices", "intents_right_tuning", ""),
+            ("wrong intent, %", "wrong_intent", f"<= {goal['wrong_intent'] * 100:.0f}")]  # fmt: skip
+    for label, key, want in rows:
+        print(f"  {label:34s}" + "".join(f"{pct(result['engines'][n][key]):>12s}" for n in names) + f"   {want}")
+    for c in asr_bench.CONDITIONS:
+        want = f">= {goal['intents_right_10_db'] * 100:.0f}" if c == "10 dB" else ""
+        print(f"    {c:32s}" + "".join(f"{pct(result['engines'][n]['by_condition'][c]):>12s}" for n in names)
+              + f"   {want}")  # fmt: skip
+    kinds = list(result["engines"][names[0]]["by_kind"])
+    for k in kinds:
+        print(f"    {k:32s}" + "".join(f"{pct(result['engines'][n]['by_kind'][k]):>12s}" for n in names))
+    print(f"  {'motion from chit-chat and sounds':34s}" + "".join(
+        f"{result['engines'][n]['motion_from_other']:>7d}/{result['engines'][n]['other_inputs']:<4d}" for n in names)
+          + "   0")  # fmt: skip
+    print(f"  {'median s per clip':34s}" + "".join(f"{result['engines'][n]['median_s_per_clip']:>12.3f}" for n in names)
+          + f"   <= {goal['median_s_per_clip']}")  # fmt: skip
+    print(f"  {'real-time factor':34s}" + "".join(f"{result['engines'][n]['real_time_factor']:>12.3f}" for n in names))
+    for n in names:
+        for f in result["engines"][n]["false_commands"][:8]:
+            print(f"    {n}: {f['input']!r} ({f['voice']}, {f['condition']}) heard {f['heard']!r} -> {f['command']}")
+    st = result["stop_detector"]
+    print(f"  stop detector: recall {pct(st['recall'])} % (held out {pct(st['recall_held_out'])} %, clean to 20 dB "
+          f"{pct(st['recall_20_db_or_better'])} %; goal >= {goal['stop_recall_20_db'] * 100:.1f}), latency median "
+          f"{st['latency_s_median']} s, p95 {st['latency_s_p95']} s (goal <= {goal['stop_latency_s']}), "
+          f"false stops {st['false_stops']} ({st['false_stops_per_hour']} per hour of other speech), "
+          f"real-time factor {st['real_time_factor']}")  # fmt: skip
+    print("    by word: " + ", ".join(f"{w} {pct(r)} %" for w, r in st["recall_by_word"].items()))
+    for m in st["missed"][:8]:
+        print(f"    missed {m['said']!r} ({m['voice']}, {m['condition']})")
     return 0
 
 

@@ -6,8 +6,7 @@ with exit status 2 (``app.cli.main``); never a traceback.
 
 from __future__ import annotations
 
-from modalities.asr import AudioError
-from modalities.asr.sphinx import RecogniserError
+from modalities.asr import AudioError, RecogniserError
 from modalities.calibration import CalibrationError
 from modalities.cameras import CameraError
 from modalities.pose.models import ModelError

@@ -1,5 +1,8 @@
-"""`python -m app listen --wav F [F ...] [--json]`: what the recogniser hears in each file,
-and what the cell makes of it."""
+"""`python -m app listen --wav F [F ...] [--json] [--engine NAME]`: what the recogniser hears
+in each file, and what the cell makes of it. The stop detector listens too: a stop word
+anywhere in a file makes its command ``stop``, heard by the recogniser (the parser takes a
+stop word anywhere) or spotted by the detector (unless the recogniser understood something
+else in the file, which the cell would do after stopping)."""
 
 from __future__ import annotations
 
@@ -9,23 +12,29 @@ import sys
 
 from app.cell import CellConfig
 from modalities.asr.audio import read_wav
-from modalities.asr.sphinx import SphinxRecogniser
+from modalities.asr.engines import recogniser
+from modalities.asr.stop import StopSpotter, with_spotted_stop
 from modalities.speech import UtteranceParser
 
 
 def main(args: argparse.Namespace) -> int:
     cell = CellConfig.load(args.cell)
-    recogniser = SphinxRecogniser(cell)
+    audio = {path: read_wav(path) for path in args.wav}  # every file read before anything is heard
+    engine = recogniser(cell, args.engine or cell.speech.engine, cell.speech.model)
+    stops = StopSpotter(cell)
     parser = UtteranceParser(cell)
-    for path in args.wav:
-        heard = recogniser.recognise(read_wav(path))
-        u = parser.parse(heard.text)
-        row = {"file": path, "text": heard.text, "command": u.command or u.answer,
-               "group": u.object_class or u.group, "area": u.area}  # fmt: skip
+    for path, samples in audio.items():
+        heard = engine.recognise(samples)
+        spotted = stops.spot(samples)
+        u = with_spotted_stop(parser.parse(heard.text), spotted)
+        row = {"file": path, "text": heard.text, "command": u.command or u.answer, "group": u.object_class or u.group,
+               "area": u.area}  # fmt: skip
         if args.json:
             print(json.dumps(row), flush=True)
         else:
             said = f"{heard.text!r}" if heard.text else ("(not the cell's words)" if heard.rejected else "(silence)")
-            print(f"{path}: {said} -> command {row['command']}, group {row['group']}, area {row['area']}")
+            why = f" ({u.refused})" if u.refused else (f" (unsure: {u.doubt})" if u.doubt else "")
+            stop = f"; stop word {spotted[0].word!r} spotted at {spotted[0].at_s:.2f} s" if spotted else ""
+            print(f"{path}: {said} -> command {row['command']}, group {row['group']}, area {row['area']}{why}{stop}")
     sys.stdout.flush()
     return 0

@@ -247,10 +247,15 @@ def speech_source(args: argparse.Namespace, cell: CellConfig, hearing: Hearing, 
     kind, _, rest = args.speech.partition(":")
     if kind == "text":
         return TextSource(hearing.hear, on_line=on_line)
-    from modalities.asr.sphinx import SphinxRecogniser
+    from modalities.asr.engines import recogniser
+    from modalities.asr.stop import StopSpotter
 
+    engine = args.engine or cell.speech.engine
     if kind == "wav" and rest:
-        return WavSource(hearing.hear, SphinxRecogniser(cell), [Path(p) for p in rest.split(",")], gap_s=args.gap)
+        files = [Path(p) for p in rest.split(",")]
+        return WavSource(hearing.hear, recogniser(cell, engine, cell.speech.model), files, gap_s=args.gap,
+                         stops=StopSpotter(cell))  # fmt: skip
     if kind == "mic":
-        return MicSource(hearing.hear, SphinxRecogniser(cell), device=rest or None)
+        return MicSource(hearing.hear, recogniser(cell, engine, cell.speech.model), device=rest or None,
+                         stops=StopSpotter(cell))  # fmt: skip
     raise InputError(f"--speech {args.speech!r}: expected text, wav:FILE[,FILE...], mic[:DEVICE] or sim")

@@ -242,7 +242,11 @@ def sim_cell(cell: CellConfig, scenario: str | None, wait_s: float = 60.0) -> No
     pointers = {arm: rospy.Publisher(topic, PointStamped, queue_size=50) for arm, topic in POINTERS.items()}
     people = rospy.Publisher(PEOPLE, PersonPointerArray, queue_size=10)
     detections_pub = rospy.Publisher("/detections", DetectionArray, queue_size=5)
-    sim.hearing.hear = lambda text: transcripts.publish(String(data=text))  # type: ignore[method-assign]
+
+    def said(text: str, confidence: float | None = None) -> None:
+        transcripts.publish(String(data=text))
+
+    sim.hearing.hear = said  # type: ignore[method-assign,assignment]  # the operator's words go out on the topic
     sent: dict[tuple[int, str], float] = {}
     rate = rospy.Rate(30)
 

@@ -8,7 +8,8 @@ from std_msgs.msg import String
 
 from app.cell import CellConfig
 from app.ros.master import init_node
-from modalities.asr.sphinx import SphinxRecogniser
+from modalities.asr.engines import recogniser
+from modalities.asr.stop import StopSpotter
 
 
 def run(cell: CellConfig, wavs: list[str] | None, gap_s: float = 4.0) -> None:
@@ -19,12 +20,13 @@ def run(cell: CellConfig, wavs: list[str] | None, gap_s: float = 4.0) -> None:
     init_node("speech")
     publisher = rospy.Publisher("speech_transcript", String, queue_size=10)
 
-    def hear(text: str) -> None:
-        rospy.loginfo(f"heard: {text}")
+    def hear(text: str, confidence: float | None) -> None:
+        rospy.loginfo(f"heard: {text}" + ("" if confidence is None else f" (confidence {confidence:.2f})"))
         publisher.publish(String(data=text))
 
-    recogniser = SphinxRecogniser(cell)
-    source = WavSource(hear, recogniser, [Path(w) for w in wavs], gap_s) if wavs else MicSource(hear, recogniser)
+    engine, stops = recogniser(cell, cell.speech.engine, cell.speech.model), StopSpotter(cell)
+    source = (WavSource(hear, engine, [Path(w) for w in wavs], gap_s, stops=stops) if wavs
+              else MicSource(hear, engine, stops=stops))  # fmt: skip
     rospy.sleep(1.0)  # let subscribers connect
     source.start()
     rospy.spin()

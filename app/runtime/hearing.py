@@ -3,24 +3,35 @@
 from __future__ import annotations
 
 from app.cell import CellConfig
-from modalities.speech import UtteranceParser, UtteranceQueue
+from modalities.speech import Utterance, UtteranceParser, UtteranceQueue
 from skills.clock import Clock
 from skills.events import EventLog
 from skills.snap.inputs import SnapInputs
 
+MOTIONS = ("pick", "place", "give")
+
 
 class Hearing:
-    """What a recogniser passes on: the transcript is logged, parsed, queued for the tree and
-    given to the speech strategies."""
+    """What a recogniser passes on: the transcript is logged, parsed (a motion heard with a
+    recogniser confidence below the cell's ``speech.min_confidence`` is unsure), queued for
+    the tree and given to the speech strategies."""
 
     def __init__(self, cell: CellConfig, clock: Clock, events: EventLog, utterances: UtteranceQueue,
                  inputs: SnapInputs) -> None:  # fmt: skip
         self.parser = UtteranceParser(cell)
+        self.min_confidence = cell.speech.min_confidence
         self.clock, self.events, self.utterances, self.inputs = clock, events, utterances, inputs
 
-    def hear(self, text: str) -> None:
+    def hear(self, text: str, confidence: float | None = None) -> Utterance:
+        """``text`` heard now; ``confidence`` in [0, 1] from a recogniser (None: typed, or a
+        simulated operator, taken as sure). The utterance as the cell understood it."""
         now = self.clock()
         utterance = self.parser.parse(text)
-        self.events.record("heard", text=text)
+        if confidence is not None and confidence < self.min_confidence and utterance.command in MOTIONS:
+            utterance = utterance.doubted(f"heard {text!r} with confidence {confidence:.2f}")
+        self.events.record("heard", text=text, **({} if confidence is None else {"confidence": round(confidence, 3)}),
+                           **({"doubt": utterance.doubt} if utterance.doubt else {}),
+                           **({"refused": utterance.refused} if utterance.refused else {}))  # fmt: skip
         self.utterances.push(now, utterance)
         self.inputs.add_utterance(now, utterance)
+        return utterance

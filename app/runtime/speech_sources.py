@@ -1,6 +1,12 @@
 """Where a live run hears the operator: typed text, WAV files, or the microphone. Each runs on
-a thread of its own and hands transcripts to ``hear``; ``ended`` is set when the source has
-nothing more to say (end of input, last file)."""
+a thread of its own and hands transcripts to ``hear`` (with the recogniser's confidence, or
+None for typed text); ``ended`` is set when the source has nothing more to say (end of
+input, last file).
+
+Audio sources run the stop detector (:class:`~modalities.asr.stop.StopSpotter`) beside the
+recogniser: a stop word it spots is handed on at once, before the recogniser has finished
+(or even started) on the utterance; the recogniser's transcript follows unless it says that
+stop again."""
 
 from __future__ import annotations
 
@@ -13,10 +19,12 @@ from typing import TextIO
 
 import numpy as np
 
-from modalities.asr import SAMPLE_RATE, AudioError, Recogniser
-from modalities.asr.audio import FRAME, frame_energy_db, read_wav
+from modalities.asr import AudioError, Recogniser
+from modalities.asr.audio import read_wav
+from modalities.asr.stop import SpottedStop, StopSpotter
+from modalities.asr.vad import CHUNK, Segmenter, SileroVad, VadParams
 
-Hear = Callable[[str], None]
+Hear = Callable[[str, float | None], object]
 
 
 class TextSource:
@@ -44,19 +52,21 @@ class TextSource:
                 if self.on_line is not None:
                     text = self.on_line(text)
                 if text:
-                    self.hear(text)
+                    self.hear(text, None)
         finally:
             self.ended.set()
 
 
 class WavSource:
-    """Recognises each file once, in order, at the start of the run."""
+    """Recognises each file once, in order, at the start of the run; a file in which the stop
+    detector spots a stop word gives that word first."""
 
-    def __init__(self, hear: Hear, recogniser: Recogniser, files: list[Path], gap_s: float = 0.0) -> None:
+    def __init__(self, hear: Hear, recogniser: Recogniser, files: list[Path], gap_s: float = 0.0,
+                 stops: StopSpotter | None = None) -> None:  # fmt: skip
         """Every file is read here: one that is missing or not a WAV file is an AudioError
         before the run starts, not a dying thread during it."""
         self.audio = [read_wav(f) for f in files]
-        self.hear, self.recogniser, self.files, self.gap_s = hear, recogniser, files, gap_s
+        self.hear, self.recogniser, self.files, self.gap_s, self.stops = hear, recogniser, files, gap_s, stops
         self.ended = threading.Event()
 
     def start(self) -> None:
@@ -65,71 +75,91 @@ class WavSource:
     def _run(self) -> None:
         try:
             for audio in self.audio:
+                spotted = self.stops.spot(audio) if self.stops is not None else []
+                if spotted:
+                    self.hear(spotted[0].word, None)
                 heard = self.recogniser.recognise(audio)
-                if heard.text:
-                    self.hear(heard.text)
+                if heard.text and not said_again(heard.text, spotted):
+                    self.hear(heard.text, heard.confidence)
                 time.sleep(self.gap_s)
         finally:
             self.ended.set()
 
 
 class MicSource:
-    """The microphone (PortAudio through sounddevice): 10 ms frames, an utterance from the first
-    frame ``start_db`` above the noise floor to ``end_s`` of quiet, recognised off the audio
-    thread.
+    """The microphone (PortAudio through sounddevice), in 32 ms blocks: each block goes to the
+    stop detector first (a stop word is handed on within a block of its end), then to the Silero
+    VAD, which cuts utterances (with the audio from just before the detected start); those
+    are recognised off the audio thread, the newest few only when the recogniser falls
+    behind (older ones are stale: dropped, and logged).
 
     Raises:
         AudioError: sounddevice or PortAudio missing, or no input device.
     """
 
+    KEEP = 3  # utterances waiting for the recogniser at most
+
     def __init__(self, hear: Hear, recogniser: Recogniser, device: str | int | None = None,
-                 start_db: float = 12.0, end_s: float = 0.5, max_s: float = 8.0) -> None:  # fmt: skip
+                 stops: StopSpotter | None = None, vad: VadParams | None = None) -> None:  # fmt: skip
         try:
             import sounddevice
         except (ImportError, OSError) as e:
             raise AudioError(f"the microphone needs sounddevice and PortAudio (apt install libportaudio2): {e}") from e
         try:
-            sounddevice.check_input_settings(device=device, channels=1, samplerate=SAMPLE_RATE, dtype="int16")
+            sounddevice.check_input_settings(device=device, channels=1, samplerate=16000, dtype="int16")
         except Exception as e:  # PortAudio's own errors
             raise AudioError(f"no usable microphone{f' {device!r}' if device is not None else ''}: {e}") from e
-        self.sd, self.hear, self.recogniser, self.device = sounddevice, hear, recogniser, device
-        self.start_db, self.end_frames, self.max_frames = start_db, round(end_s * 100), round(max_s * 100)
+        self.sd, self.hear, self.recogniser, self.device, self.stops = sounddevice, hear, recogniser, device, stops
+        self.segmenter = Segmenter(SileroVad(), vad)
         self.ended = threading.Event()  # never set: the microphone does not end
-        self._segments: list[np.ndarray] = []
+        self.dropped = 0
+        self._segments: list[tuple[np.ndarray, list[SpottedStop]]] = []
         self._ready = threading.Condition()
+        self._spotted: list[SpottedStop] = []  # stops spotted in the utterance being cut
 
     def start(self) -> None:
         threading.Thread(target=self._recognise, name="mic-recognise", daemon=True).start()
         threading.Thread(target=self._listen, name="mic-listen", daemon=True).start()
 
+    def take(self, block: np.ndarray) -> None:
+        """One block of 16 kHz samples from the microphone (the audio thread's step)."""
+        if self.stops is not None:
+            spotted = self.stops.feed(block)
+            if spotted:
+                self._spotted += spotted
+                self.hear(spotted[0].word, None)
+        for utterance in self.segmenter.feed(block):
+            with self._ready:
+                self._segments.append((utterance, self._spotted))
+                self._spotted = []
+                while len(self._segments) > self.KEEP:
+                    self._segments.pop(0)
+                    self.dropped += 1
+                    print(f"mic: the recogniser is behind; a stale utterance was dropped ({self.dropped} so far)",
+                          file=sys.stderr, flush=True)  # fmt: skip
+                self._ready.notify()
+
     def _listen(self) -> None:
-        noise = 30.0
-        current: list[np.ndarray] = []
-        quiet = 0
-        with self.sd.InputStream(device=self.device, channels=1, samplerate=SAMPLE_RATE, dtype="int16",
-                                 blocksize=FRAME) as stream:  # fmt: skip
+        with self.sd.InputStream(device=self.device, channels=1, samplerate=16000, dtype="int16",
+                                 blocksize=CHUNK) as stream:  # fmt: skip
             while True:
-                block, _ = stream.read(FRAME)
-                block = block.reshape(-1)
-                energy = float(frame_energy_db(block)[0])
-                if not current:
-                    noise = 0.99 * noise + 0.01 * energy if energy < noise + self.start_db else noise
-                loud = energy > noise + self.start_db
-                if loud or current:
-                    current.append(block.copy())
-                    quiet = 0 if loud else quiet + 1
-                if current and (quiet >= self.end_frames or len(current) >= self.max_frames):
-                    with self._ready:
-                        self._segments.append(np.concatenate(current))
-                        self._ready.notify()
-                    current, quiet = [], 0
+                block, _ = stream.read(CHUNK)
+                self.take(block.reshape(-1))
 
     def _recognise(self) -> None:
         while True:
             with self._ready:
                 while not self._segments:
                     self._ready.wait()
-                audio = self._segments.pop(0)
+                audio, spotted = self._segments.pop(0)
             heard = self.recogniser.recognise(audio)
-            if heard.text:
-                self.hear(heard.text)
+            if heard.text and not said_again(heard.text, spotted):
+                self.hear(heard.text, heard.confidence)
+
+
+def said_again(text: str, spotted: list[SpottedStop]) -> bool:
+    """Whether a transcript says a stop word the stop detector already handed on (it is not
+    handed on twice; a transcript that says something else is: a false stop must not eat a
+    command)."""
+    words = set(text.lower().split())
+    return any(s.word in words for s in spotted)

@@ -1,8 +1,11 @@
 """Speech in: the recogniser port (:class:`Recogniser`) and audio helpers. The transcript is
 then parsed by :class:`modalities.speech.UtteranceParser`.
 
-Implementations: :mod:`modalities.asr.sphinx` (pocketsphinx with a grammar generated from the
-cell's vocabulary, offline), typed text (``app``), the ROS topic (ROS issue).
+Implementations (:func:`modalities.asr.engines.recogniser` by name): :mod:`modalities.asr.whisper`
+(faster-whisper on tiny.en, gated by the Silero VAD, :mod:`modalities.asr.vad`) and
+:mod:`modalities.asr.sphinx` (pocketsphinx with a grammar generated from the cell's
+vocabulary), both offline; typed text (``app``), the ROS topic. The stop detector
+(:mod:`modalities.asr.stop`) listens beside whichever recogniser runs.
 """
 
 from __future__ import annotations
@@ -18,6 +21,10 @@ SAMPLE_RATE = 16000
 
 class AudioError(ValueError):
     """Audio that cannot be used: unreadable file, wrong format."""
+
+
+class RecogniserError(RuntimeError):
+    """A recogniser cannot start: its package or model missing, or a word it cannot pronounce."""
 
 
 @dataclass(frozen=True)

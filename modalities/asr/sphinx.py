@@ -17,14 +17,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from modalities.asr import Transcript
+from modalities.asr import RecogniserError, Transcript
 from modalities.asr.audio import speech_segment
 from modalities.asr.grammar import SILENCE, jsgf, words
 from modalities.cell import CellVocabulary
-
-
-class RecogniserError(RuntimeError):
-    """The recogniser cannot start: pocketsphinx missing, or a word it cannot pronounce."""
 
 
 @dataclass(frozen=True)
@@ -46,7 +42,7 @@ class SphinxParams:
     floor_db: float = 40.0
 
 
-def _model() -> tuple[str, str]:
+def sphinx_model() -> tuple[str, str]:
     try:
         from pocketsphinx import get_model_path
     except ImportError as e:
@@ -73,7 +69,7 @@ class SphinxRecogniser:
         from pocketsphinx import Decoder
 
         self.params = p = params or SphinxParams()
-        hmm, dictionary = _model()
+        hmm, dictionary = sphinx_model()
         missing = sorted(words(cell) - pronounceable(dictionary))
         if missing:
             raise RecogniserError(f"{cell.source}: no pronunciation for {', '.join(missing)} in {dictionary}; "

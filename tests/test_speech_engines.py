@@ -1,0 +1,165 @@
+"""Speech you can trust: the Silero VAD, Whisper (faster-whisper, tiny.en), the stop detector
+on every block of audio, the microphone path, and `listen --engine`. Synthetic speech from
+espeak-ng and, where installed, flite (a voice nothing was tuned on)."""
+
+import json
+import shutil
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pytest
+
+from app.bench.asr_bench import Voice, condition, speech_end_s, synthesise, with_noise
+from modalities.asr import SAMPLE_RATE, Transcript
+from modalities.asr.audio import write_wav
+from modalities.asr.stop import StopSpotter, with_spotted_stop
+from modalities.asr.vad import CHUNK, Segmenter, SileroVad, utterances
+from modalities.speech import UtteranceParser
+
+from .conftest import ROOT
+
+HELD_OUT = Voice("flite", "awb") if shutil.which("flite") else Voice("espeak", "en-029")
+
+
+@pytest.fixture(scope="module")
+def vad():
+    return SileroVad()
+
+
+@pytest.fixture(scope="module")
+def whisper(cell):
+    from modalities.asr.whisper import WhisperRecogniser
+
+    return WhisperRecogniser(cell)
+
+
+@pytest.fixture(scope="module")
+def stops(cell):
+    return StopSpotter(cell)
+
+
+def test_the_vad_finds_speech_keeps_its_onset_and_ignores_noise(vad, tmp_path):
+    rng = np.random.default_rng(0)
+    speech = synthesise("pick the big bolt", "en-us", None, tmp_path)
+    gap = np.zeros(SAMPLE_RATE, np.int16)
+    audio = np.concatenate([gap, speech, gap, speech, gap])
+    found = utterances(vad, audio)
+    assert len(found) == 2
+    onset = np.flatnonzero(np.abs(speech) > 500)[0]  # the first loud sample of the speech
+    assert len(found[0]) >= len(speech) - onset  # nothing of the words is cut off
+    for level in (300, 3000):
+        assert utterances(vad, rng.normal(0, level, 2 * SAMPLE_RATE).astype(np.int16)) == []
+
+
+def test_the_segmenter_cuts_a_stream_fed_in_odd_sized_pieces(vad, tmp_path):
+    speech = synthesise("hand me the screwdriver", "en-us", None, tmp_path)
+    audio = np.concatenate([np.zeros(SAMPLE_RATE, np.int16), speech, np.zeros(SAMPLE_RATE, np.int16)])
+    cut = Segmenter(vad)
+    vad.reset()
+    found = [u for i in range(0, len(audio), 777) for u in cut.feed(audio[i : i + 777])]
+    assert len(found) == 1 and len(found[0]) % CHUNK == 0
+
+
+@pytest.mark.parametrize(("said", "command", "thing", "area"), [
+    ("pick up the small bolt", "pick", "small_bolt", None), ("give me the screwdriver", "give", "screwdriver", None),
+    ("put it in the left area", "place", None, "left_area"), ("stop", "stop", None, None)])  # fmt: skip
+def test_whisper_understands_a_voice_nothing_was_tuned_on(cell, whisper, tmp_path, said, command, thing, area):
+    audio = with_noise(synthesise(said, HELD_OUT, None, tmp_path), np.random.default_rng(1), 20.0)
+    heard = whisper.recognise(audio)
+    u = UtteranceParser(cell).parse(heard.text)
+    assert (u.command, u.object_class, u.area) == (command, thing, area), heard
+    assert 0.0 < heard.confidence <= 1.0
+
+
+def test_whisper_hears_nothing_in_noise_typing_or_silence(whisper):
+    rng = np.random.default_rng(2)
+    clicks = np.zeros(2 * SAMPLE_RATE)
+    clicks[rng.integers(0, len(clicks) - 100, 12)] = 8000
+    for audio in (np.zeros(SAMPLE_RATE, np.int16), rng.normal(0, 2000, 2 * SAMPLE_RATE).astype(np.int16),
+                  clicks.astype(np.int16)):  # fmt: skip
+        assert whisper.recognise(audio).text == ""
+
+
+def test_the_stop_detector_spots_a_stop_at_the_end_of_a_sentence_soon_after_the_word(stops, tmp_path):
+    clean = synthesise("no no stop", "en-us", None, tmp_path)
+    audio = with_noise(clean, np.random.default_rng(3), 20.0)
+    spotted = stops.spot(audio)
+    assert [s.word for s in spotted][-1:] == ["stop"]
+    end = 0.3 + speech_end_s(clean)  # with_noise pads 0.3 s before the speech
+    assert -0.2 <= spotted[-1].at_s - end <= 0.3
+
+
+def test_the_stop_detector_leaves_halt_to_the_recogniser(stops):
+    assert "halt" not in stops.words and set(stops.words) == {"stop", "cancel", "abort"}
+
+
+def test_a_spotted_stop_is_the_command_unless_something_else_was_understood(cell, stops, tmp_path):
+    parser = UtteranceParser(cell)
+    spotted = stops.spot(with_noise(synthesise("stop", "en-us", None, tmp_path), np.random.default_rng(4), 20.0))
+    assert spotted
+    assert with_spotted_stop(parser.parse("top"), spotted).command == "stop"
+    assert with_spotted_stop(parser.parse("pick the big bolt"), spotted).command == "pick"  # a false stop eats nothing
+    assert with_spotted_stop(parser.parse("pick the big bolt"), []).command == "pick"
+
+
+class _SlowRecogniser:
+    """A recogniser that takes its time and records when it was asked."""
+
+    def __init__(self, text: str) -> None:
+        self.text, self.release = text, threading.Event()
+
+    def recognise(self, audio):
+        self.release.wait(10)
+        return Transcript(self.text, 0.9)
+
+
+def test_the_microphone_path_hands_a_stop_on_before_the_recogniser_has_finished(stops, tmp_path, monkeypatch):
+    from app.runtime import speech_sources
+
+    monkeypatch.setattr(speech_sources.MicSource, "__init__", _mic_without_a_device)
+    heard: list[tuple[str, float | None]] = []
+    recogniser = _SlowRecogniser("stop")
+    mic = speech_sources.MicSource(lambda text, confidence: heard.append((text, confidence)), recogniser, stops=stops)
+    threading.Thread(target=mic._recognise, daemon=True).start()
+    audio = with_noise(synthesise("stop", "en-us", None, tmp_path), np.random.default_rng(5), 20.0)
+    for i in range(0, len(audio) + SAMPLE_RATE, CHUNK):
+        mic.take(np.concatenate([audio, np.zeros(SAMPLE_RATE, np.int16)])[i : i + CHUNK])
+    assert heard == [("stop", None)]  # spotted, while the recogniser still works on the utterance
+    recogniser.release.set()
+    for _ in range(100):
+        if mic._segments == [] and not recogniser.release.is_set():
+            break
+        threading.Event().wait(0.02)
+    assert heard == [("stop", None)]  # the transcript says the same stop: not handed on twice
+
+
+def _mic_without_a_device(self, hear, recogniser, device=None, stops=None, vad=None):
+    from app.runtime.speech_sources import Segmenter as Cut
+    from app.runtime.speech_sources import SileroVad as Vad
+
+    self.hear, self.recogniser, self.device, self.stops = hear, recogniser, device, stops
+    self.segmenter, self.ended, self.dropped = Cut(Vad(), vad), threading.Event(), 0
+    self._segments, self._ready, self._spotted = [], threading.Condition(), []
+
+
+def test_listen_picks_the_engine_and_a_stop_word_anywhere_gives_stop(tmp_path):
+    files = {"pick": "pick up the big bolt", "stop": "no no stop", "chatter": "could you take a break"}
+    for name, text in files.items():
+        write_wav(tmp_path / f"{name}.wav", condition(synthesise(text, "en-us", None, tmp_path), "20 dB",
+                                                      np.random.default_rng(6)))  # fmt: skip
+    for engine in ("whisper", "sphinx"):
+        result = subprocess.run(
+            [sys.executable, "-m", "app", "listen", "--engine", engine, "--json", "--wav",
+             *(str(tmp_path / f"{n}.wav") for n in files)], cwd=ROOT, capture_output=True, text=True, timeout=300,
+        )  # fmt: skip
+        assert result.returncode == 0, result.stderr
+        rows = {json.loads(line)["file"].rsplit("/", 1)[1]: json.loads(line) for line in result.stdout.splitlines()}
+        assert rows["pick.wav"]["command"] == "pick" and rows["pick.wav"]["group"] == "big_bolt", (engine, rows)
+        if engine == "whisper":  # pocketsphinx's grammar cannot say "no no stop", and makes commands of chit-chat
+            assert rows["stop.wav"]["command"] == "stop", rows
+            assert rows["chatter.wav"]["command"] in (None, "stop"), rows  # never a motion; a false stop is safe
+    bad = subprocess.run([sys.executable, "-m", "app", "listen", "--engine", "vosk", "--wav", "x.wav"], cwd=ROOT,
+                         capture_output=True, text=True)  # fmt: skip
+    assert bad.returncode == 2 and "--engine" in bad.stderr and "Traceback" not in bad.stderr
