@@ -29,7 +29,7 @@ from modalities.cell import CellVocabulary
 
 _WORD = re.compile(r"[a-z0-9']+")
 CONJUNCTIONS = (("and", "then"), ("and",), ("then",))  # between the two commands of a compound one
-NEAR_MISS = 0.34  # at most this phonetic distance (edits per sound of the longer word) is a near miss
+NEAR_MISS = 0.25  # at most this phonetic distance (edits per sound of the longer word) is a near miss
 MIN_SOUNDS = 4  # a shorter unknown word is not snapped to anything
 MAX_SNAPPED = 3  # words in the one run of unknown words that may be snapped
 MAX_COMPOUND = 40  # a longer transcript is not split into two commands (and each "and" would cost a parse)

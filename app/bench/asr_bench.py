@@ -286,6 +286,7 @@ def run(
                             parser,
                             stops,
                             speech_end_s=0.3 + end_s * SPEED.get(str(name), 1.0),
+                            min_confidence=cell.speech.min_confidence,
                         )
                     )
         if progress:
@@ -304,6 +305,7 @@ def run(
                     parser,
                     stops,
                     None,
+                    cell.speech.min_confidence,
                 )
             )
     return summarise(rows, list(engines), skipped)
@@ -321,6 +323,7 @@ def _trial(
     parser: UtteranceParser,
     stops: StopSpotter,
     speech_end_s: float | None,
+    min_confidence: float = 0.6,
 ) -> dict[str, Any]:
     row: dict[str, Any] = {
         "said": text,
@@ -348,7 +351,7 @@ def _trial(
             "intent": got,
             "recognised": intent_of(u),
             "s": took,
-            "unsure": u.doubt is not None or (bool(heard.text) and heard.confidence < 0.6),
+            "unsure": u.doubt is not None or (bool(heard.text) and heard.confidence < min_confidence),
         }
     return row
 
@@ -382,8 +385,17 @@ def summarise(rows: list[dict[str, Any]], engines: list[str], skipped: list[str]
         def unsure(r: dict[str, Any], name: str = name) -> bool:
             return bool(r["engines"][name]["unsure"])
 
-        def motion(r: dict[str, Any], name: str = name) -> bool:
-            return r["engines"][name]["recognised"][0] in MOTIONS
+        def motion(r: dict[str, Any], name: str = name) -> bool:  # a motion started without asking
+            return r["engines"][name]["recognised"][0] in MOTIONS and not unsure(r)
+
+        def asked(r: dict[str, Any], name: str = name) -> bool:  # a motion asked back first
+            return r["engines"][name]["recognised"][0] in MOTIONS and unsure(r)
+
+        def wrong_motion(r: dict[str, Any], name: str = name) -> bool:  # the robot would move, not as meant
+            return motion(r) and not right(r)
+
+        def stop_instead(r: dict[str, Any], name: str = name) -> bool:  # a false stop: safe
+            return r["engines"][name]["intent"][0] == "stop" and r["meant"][0] != "stop"
 
         e: dict[str, Any] = {
             "intents_right": _rate(speech, right),
@@ -391,6 +403,10 @@ def summarise(rows: list[dict[str, Any]], engines: list[str], skipped: list[str]
             "intents_right_tuning": _rate([r for r in speech if r["split"] == "tuning"], right),
             "recogniser_alone_right": _rate(speech, recognised_right),
             "wrong_intent": _rate(speech, wrong),
+            "stop_recall": _rate([r for r in speech if r["meant"][0] == "stop"], right),
+            "wrong_motion_unasked": _rate(speech, wrong_motion),
+            "stop_instead": _rate(speech, stop_instead),
+            "asked_back": _rate(speech, asked),
             "by_condition": {c: _rate([r for r in speech if r["condition"] == c], right) for c in CONDITIONS},
             "by_kind": {
                 k: _rate([r for r in speech if r["kind"] == k], right) for k in dict.fromkeys(r["kind"] for r in speech)
@@ -400,6 +416,7 @@ def summarise(rows: list[dict[str, Any]], engines: list[str], skipped: list[str]
                 for v in dict.fromkeys(r["voice"] for r in speech)
             },
             "motion_from_other": sum(map(motion, other)),
+            "asked_back_from_other": sum(map(asked, other)),
             "other_inputs": len(other),
             "false_commands": [
                 {
@@ -408,9 +425,10 @@ def summarise(rows: list[dict[str, Any]], engines: list[str], skipped: list[str]
                     "condition": r["condition"],
                     "heard": r["engines"][name]["heard"],
                     "command": r["engines"][name]["recognised"][0],
+                    "asked_back": unsure(r),
                 }
                 for r in other
-                if motion(r)
+                if motion(r) or asked(r)
             ][:20],
             "unsure_motions_confirmed": _rate(
                 [r for r in speech if r["engines"][name]["recognised"][0] in MOTIONS],

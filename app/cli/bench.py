@@ -144,7 +144,12 @@ def asr(args: argparse.Namespace) -> int:
     print(f"  {'':34s}{header}   goal")
     rows = [("intents right, %", "intents_right", f">= {goal['intents_right'] * 100:.0f}"),
             ("  held-out voices", "intents_right_held_out", ""), ("  tuning voices", "intents_right_tuning", ""),
-            ("wrong intent, %", "wrong_intent", f"<= {goal['wrong_intent'] * 100:.0f}")]  # fmt: skip
+            ("wrong intent, %", "wrong_intent", f"<= {goal['wrong_intent'] * 100:.0f}"),
+            ("  a motion not meant, unasked", "wrong_motion_unasked", ""),
+            ("  a stop instead (safe)", "stop_instead", ""),
+            ("asked back (unsure motion), %", "asked_back", ""),
+            ("stops heard (with the detector), %", "stop_recall", f">= {goal['stop_recall_20_db'] * 100:.1f}"),
+        ]  # fmt: skip
     for label, key, want in rows:
         print(f"  {label:34s}" + "".join(f"{pct(result['engines'][n][key]):>12s}" for n in names) + f"   {want}")
     for c in asr_bench.CONDITIONS:
@@ -157,12 +162,19 @@ def asr(args: argparse.Namespace) -> int:
     print(f"  {'motion from chit-chat and sounds':34s}" + "".join(
         f"{result['engines'][n]['motion_from_other']:>7d}/{result['engines'][n]['other_inputs']:<4d}" for n in names)
           + "   0")  # fmt: skip
+    print(f"  {'  asked back instead':34s}" + "".join(
+        f"{result['engines'][n]['asked_back_from_other']:>7d}/{result['engines'][n]['other_inputs']:<4d}"
+        for n in names))  # fmt: skip
     print(f"  {'median s per clip':34s}" + "".join(f"{result['engines'][n]['median_s_per_clip']:>12.3f}" for n in names)
           + f"   <= {goal['median_s_per_clip']}")  # fmt: skip
     print(f"  {'real-time factor':34s}" + "".join(f"{result['engines'][n]['real_time_factor']:>12.3f}" for n in names))
     for n in names:
         for f in result["engines"][n]["false_commands"][:8]:
-            print(f"    {n}: {f['input']!r} ({f['voice']}, {f['condition']}) heard {f['heard']!r} -> {f['command']}")
+            asked = " (asked back)" if f["asked_back"] else ""
+            print(
+                f"    {n}: {f['input']!r} ({f['voice']}, {f['condition']}) heard {f['heard']!r} "
+                f"-> {f['command']}{asked}"
+            )
     st = result["stop_detector"]
     print(f"  stop detector: recall {pct(st['recall'])} % (held out {pct(st['recall_held_out'])} %, clean to 20 dB "
           f"{pct(st['recall_20_db_or_better'])} %; goal >= {goal['stop_recall_20_db'] * 100:.1f}), latency median "
