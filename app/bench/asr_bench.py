@@ -33,6 +33,7 @@ from app.cell import CellConfig
 from modalities.asr import SAMPLE_RATE, Recogniser
 from modalities.asr.audio import frame_energy_db, read_wav, resample, to_int16
 from modalities.asr.stop import StopSpotter, with_spotted_stop
+from modalities.asr.vad import VadParams
 from modalities.speech import Utterance, UtteranceParser
 
 Intent = tuple[str | None, str | None, str | None, str | None]  # command, class or group, area, answer
@@ -435,6 +436,10 @@ def summarise(rows: list[dict[str, Any]], engines: list[str], skipped: list[str]
                 unsure,
             ),
             "median_s_per_clip": round(float(np.median([r["engines"][name]["s"] for r in rows])), 3),
+            # live: the VAD closes an utterance after its quiet_s of quiet, then the engine decodes it
+            "end_of_speech_to_intent_s": round(
+                VadParams().quiet_s + float(np.median([r["engines"][name]["s"] for r in rows])), 3
+            ),
             "real_time_factor": round(sum(r["engines"][name]["s"] for r in rows) / sum(r["seconds"] for r in rows), 3),
             "errors": [
                 {
@@ -484,6 +489,6 @@ def summarise(rows: list[dict[str, Any]], engines: list[str], skipped: list[str]
         "motion_from_other": 0,
         "stop_recall_20_db": 0.995,
         "stop_latency_s": 0.3,
-        "median_s_per_clip": 0.5,
+        "end_of_speech_to_intent_s": 0.5,
     }
     return out

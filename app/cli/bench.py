@@ -165,8 +165,11 @@ def asr(args: argparse.Namespace) -> int:
     print(f"  {'  asked back instead':34s}" + "".join(
         f"{result['engines'][n]['asked_back_from_other']:>7d}/{result['engines'][n]['other_inputs']:<4d}"
         for n in names))  # fmt: skip
-    print(f"  {'median s per clip':34s}" + "".join(f"{result['engines'][n]['median_s_per_clip']:>12.3f}" for n in names)
-          + f"   <= {goal['median_s_per_clip']}")  # fmt: skip
+    print(
+        f"  {'median s per clip':34s}" + "".join(f"{result['engines'][n]['median_s_per_clip']:>12.3f}" for n in names)
+    )
+    latency = "".join(f"{result['engines'][n]['end_of_speech_to_intent_s']:>12.3f}" for n in names)
+    print(f"  {'end of speech -> intent, s':34s}{latency}   <= {goal['end_of_speech_to_intent_s']}")
     print(f"  {'real-time factor':34s}" + "".join(f"{result['engines'][n]['real_time_factor']:>12.3f}" for n in names))
     for n in names:
         for f in result["engines"][n]["false_commands"][:8]:

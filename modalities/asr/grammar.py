@@ -1,6 +1,8 @@
 """A JSGF grammar of everything the cell understands, generated from its configuration:
 commands and their synonyms, class names (and plurals), group and area names, yes and no,
-filler words. Out-of-grammar speech then cannot come out as a wrong command."""
+filler words. A grammar cannot say "none of these": out-of-grammar speech comes out as the
+nearest phrase in it, often a command (`python -m app bench asr` counts how often), which is
+why pocketsphinx is not the cell's default engine."""
 
 from __future__ import annotations
 
