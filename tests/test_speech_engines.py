@@ -140,7 +140,7 @@ def _mic_without_a_device(self, hear, recogniser, device=None, stops=None, vad=N
     from app.runtime.speech_sources import SileroVad as Vad
 
     self.hear, self.recogniser, self.device, self.stops = hear, recogniser, device, stops
-    self.segmenter, self.ended, self.dropped = Cut(Vad(), vad), threading.Event(), 0
+    self.segmenter, self.ended = Cut(Vad(), vad), threading.Event()
     self._segments, self._ready, self._spotted = [], threading.Condition(), []
 
 
@@ -163,3 +163,37 @@ def test_listen_picks_the_engine_and_a_stop_word_anywhere_gives_stop(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "app", "listen", "--engine", "vosk", "--wav", "x.wav"], cwd=ROOT,
                          capture_output=True, text=True)  # fmt: skip
     assert bad.returncode == 2 and "--engine" in bad.stderr and "Traceback" not in bad.stderr
+
+
+class _Numbering:
+    """A recogniser that waits to be released, then numbers the utterances it was given."""
+
+    def __init__(self) -> None:
+        self.release, self.count = threading.Event(), 0
+
+    def recognise(self, audio):
+        self.release.wait(30)
+        self.count += 1
+        return Transcript(f"utterance {self.count}", 0.9)
+
+
+def test_a_burst_the_recogniser_falls_behind_on_is_recognised_whole_and_in_order(tmp_path, monkeypatch):
+    """None is dropped: an utterance waiting may hold the only stop (the detector misses some)."""
+    from app.runtime import speech_sources
+
+    monkeypatch.setattr(speech_sources.MicSource, "__init__", _mic_without_a_device)
+    heard: list[str] = []
+    recogniser = _Numbering()
+    mic = speech_sources.MicSource(lambda text, confidence: heard.append(text), recogniser)
+    threading.Thread(target=mic._recognise, daemon=True).start()
+    speech = synthesise("pick the big bolt", "en-us", None, tmp_path)
+    gap = np.zeros(SAMPLE_RATE, np.int16)
+    stream = np.concatenate([gap, *(np.concatenate([speech, gap]) for _ in range(6))])
+    for i in range(0, len(stream), CHUNK):
+        mic.take(stream[i : i + CHUNK])
+    recogniser.release.set()
+    for _ in range(200):
+        if len(heard) == 6:
+            break
+        threading.Event().wait(0.05)
+    assert heard == [f"utterance {n}" for n in range(1, 7)]

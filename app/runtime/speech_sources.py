@@ -90,14 +90,16 @@ class MicSource:
     """The microphone (PortAudio through sounddevice), in 32 ms blocks: each block goes to the
     stop detector first (a stop word is handed on within a block of its end), then to the Silero
     VAD, which cuts utterances (with the audio from just before the detected start); those
-    are recognised off the audio thread, the newest few only when the recogniser falls
-    behind (older ones are stale: dropped, and logged).
+    are recognised off the audio thread, every one in order: none is dropped when the
+    recogniser falls behind, since it may hold a stop the detector missed (a stop still
+    overtakes the commands queued before it, and of a burst of commands only the latest waits
+    for the running task, see :class:`~trees.commands.CommandQueue`).
 
     Raises:
         AudioError: sounddevice or PortAudio missing, or no input device.
     """
 
-    KEEP = 3  # utterances waiting for the recogniser at most
+    BEHIND = 3  # more utterances than this waiting for the recogniser is said on stderr
 
     def __init__(self, hear: Hear, recogniser: Recogniser, device: str | int | None = None,
                  stops: StopSpotter | None = None, vad: VadParams | None = None) -> None:  # fmt: skip
@@ -112,7 +114,6 @@ class MicSource:
         self.sd, self.hear, self.recogniser, self.device, self.stops = sounddevice, hear, recogniser, device, stops
         self.segmenter = Segmenter(SileroVad(), vad)
         self.ended = threading.Event()  # never set: the microphone does not end
-        self.dropped = 0
         self._segments: list[tuple[np.ndarray, list[SpottedStop]]] = []
         self._ready = threading.Condition()
         self._spotted: list[SpottedStop] = []  # stops spotted in the utterance being cut
@@ -132,11 +133,10 @@ class MicSource:
             with self._ready:
                 self._segments.append((utterance, self._spotted))
                 self._spotted = []
-                while len(self._segments) > self.KEEP:
-                    self._segments.pop(0)
-                    self.dropped += 1
-                    print(f"mic: the recogniser is behind; a stale utterance was dropped ({self.dropped} so far)",
-                          file=sys.stderr, flush=True)  # fmt: skip
+                if len(self._segments) > self.BEHIND:
+                    print(
+                        f"mic: the recogniser is {len(self._segments)} utterances behind", file=sys.stderr, flush=True
+                    )
                 self._ready.notify()
 
     def _listen(self) -> None:
