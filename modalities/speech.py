@@ -23,6 +23,7 @@ When a stop word ("stop" or a synonym) is anywhere in the transcript the command
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
 from modalities.cell import CellVocabulary
@@ -99,6 +100,7 @@ class UtteranceParser:
         self._table = fillers | table
         self._longest = max((len(k) for k in self._table), default=1)
         self._stops = {k for k, (kind, value) in table.items() if (kind, value) == ("command", "stop")}
+        self._stop_starts = tuple(stop[0] for stop in self._stops if len(stop) == 1 and len(stop[0]) >= 4)
         # near misses are snapped to the names of classes, groups and areas and to fillers only:
         # never to a command (a guessed "put" would move the robot) or an answer (a guessed
         # "yes" would confirm a motion)
@@ -137,30 +139,23 @@ class UtteranceParser:
         "stopped": a false stop is safe)."""
         if any(words[i : i + len(stop)] == stop for stop in self._stops for i in range(len(words))):
             return True
-        starts = [stop[0] for stop in self._stops if len(stop) == 1 and len(stop[0]) >= 4]
-        return any(w.startswith(tuple(starts)) for w in words) if starts else False
+        return bool(self._stop_starts) and any(w.startswith(self._stop_starts) for w in words)
 
     def _one(self, text: str, words: tuple[str, ...]) -> Utterance:
         found: dict[str, str] = {}
         commands: list[tuple[int, str]] = []  # (how many meaningful phrases came before, command)
         unknown: list[str] = []
         meaningful = 0
-        i = 0
-        while i < len(words):
-            for n in range(min(self._longest, len(words) - i), 0, -1):
-                match = self._table.get(words[i : i + n])
-                if match is not None:
-                    kind, value = match
-                    if kind == "command":
-                        commands.append((meaningful + len(unknown), value))
-                    elif kind != "filler":
-                        found.setdefault(kind, value)
-                    meaningful += kind != "filler"
-                    i += n
-                    break
-            else:
+        for i, _, match in self._segments(words):
+            if match is None:
                 unknown.append(words[i])
-                i += 1
+                continue
+            kind, value = match
+            if kind == "command":
+                commands.append((meaningful + len(unknown), value))
+            elif kind != "filler":
+                found.setdefault(kind, value)
+            meaningful += kind != "filler"
         refused = None
         if unknown:
             refused = (
@@ -200,19 +195,26 @@ class UtteranceParser:
                 best = (d, " ".join(words[start:end]), " ".join(phrase), (*words[:start], *phrase, *words[end:]))
         return None if best is None else best[1:]
 
-    def _covered(self, words: tuple[str, ...]) -> list[bool]:
-        """For each word, whether it belongs to a phrase of the cell or a filler, as the parse
-        reads them (longest first)."""
-        covered = [False] * len(words)
+    def _segments(self, words: tuple[str, ...]) -> Iterator[tuple[int, int, tuple[str, str] | None]]:
+        """The parse's reading of ``words``, longest phrase first: (start, length, (kind,
+        value)) for each phrase or filler, (start, 1, None) for each unknown word."""
         i = 0
         while i < len(words):
             for n in range(min(self._longest, len(words) - i), 0, -1):
-                if words[i : i + n] in self._table:
-                    covered[i : i + n] = [True] * n
+                match = self._table.get(words[i : i + n])
+                if match is not None:
+                    yield i, n, match
                     i += n
                     break
             else:
+                yield i, 1, None
                 i += 1
+
+    def _covered(self, words: tuple[str, ...]) -> list[bool]:
+        """For each word, whether it belongs to a phrase of the cell or a filler."""
+        covered = [False] * len(words)
+        for i, n, match in self._segments(words):
+            covered[i : i + n] = [match is not None] * n
         return covered
 
 
