@@ -30,6 +30,7 @@ from modalities.cell import CellVocabulary
 
 _WORD = re.compile(r"[a-z0-9']+")
 CONJUNCTIONS = (("and", "then"), ("and",), ("then",))  # between the two commands of a compound one
+MOTIONS = ("pick", "place", "give")  # the commands that move the robot (and take an object)
 NEAR_MISS = 0.25  # at most this phonetic distance (edits per sound of the longer word) is a near miss
 MIN_SOUNDS = 4  # a shorter unknown word is not snapped to anything
 MAX_SNAPPED = 3  # words in the one run of unknown words that may be snapped
@@ -119,6 +120,15 @@ class UtteranceParser:
                     if first.command is not None and second.command is not None:
                         return replace(first, then=replace(second, text=" ".join(words[i + n :])))
         return self._snapped(text, words)
+
+    def heard(self, text: str, confidence: float | None, min_confidence: float) -> Utterance:
+        """``text`` as a recogniser heard it: parsed, and a motion heard with a ``confidence``
+        below ``min_confidence`` made unsure (None: typed text, or a simulated operator, sure).
+        A stop is never unsure."""
+        u = self.parse(text)
+        if confidence is not None and confidence < min_confidence and u.command in MOTIONS:
+            return u.doubted(f"heard {text!r} with confidence {confidence:.2f}")
+        return u
 
     def _snapped(self, text: str, words: tuple[str, ...]) -> Utterance:
         """The utterance of ``words``; refused for unknown words unless they are one near miss."""

@@ -7,11 +7,13 @@ import shutil
 import subprocess
 import sys
 import threading
+import types
 
 import numpy as np
 import pytest
 
 from app.bench.asr_bench import Voice, condition, speech_end_s, synthesise, with_noise
+from app.runtime import speech_sources
 from modalities.asr import SAMPLE_RATE, Transcript
 from modalities.asr.audio import write_wav
 from modalities.asr.stop import StopSpotter, with_spotted_stop
@@ -104,44 +106,44 @@ def test_a_spotted_stop_is_the_command_unless_something_else_was_understood(cell
     assert with_spotted_stop(parser.parse("pick the big bolt"), []).command == "pick"
 
 
-class _SlowRecogniser:
-    """A recogniser that takes its time and records when it was asked."""
+class _Recogniser:
+    """A recogniser that hears ``text`` and counts how often it was asked."""
 
     def __init__(self, text: str) -> None:
-        self.text, self.release = text, threading.Event()
+        self.text, self.asked = text, 0
 
     def recognise(self, audio):
-        self.release.wait(10)
+        self.asked += 1
         return Transcript(self.text, 0.9)
 
 
-def test_the_microphone_path_hands_a_stop_on_before_the_recogniser_has_finished(stops, tmp_path, monkeypatch):
-    from app.runtime import speech_sources
+_NO_DEVICE = types.SimpleNamespace(check_input_settings=lambda **settings: None)  # a stand-in for sounddevice
 
-    monkeypatch.setattr(speech_sources.MicSource, "__init__", _mic_without_a_device)
+
+def test_the_microphone_path_hands_a_stop_on_before_the_recogniser_has_started(stops, tmp_path):
     heard: list[tuple[str, float | None]] = []
-    recogniser = _SlowRecogniser("stop")
-    mic = speech_sources.MicSource(lambda text, confidence: heard.append((text, confidence)), recogniser, stops=stops)
-    threading.Thread(target=mic._recognise, daemon=True).start()
+    recogniser = _Recogniser("stop")
+    mic = speech_sources.MicSource(lambda text, confidence: heard.append((text, confidence)), recogniser, stops=stops,
+                                   sounddevice=_NO_DEVICE)  # fmt: skip
     audio = with_noise(synthesise("stop", "en-us", None, tmp_path), np.random.default_rng(5), 20.0)
-    for i in range(0, len(audio) + SAMPLE_RATE, CHUNK):
-        mic.take(np.concatenate([audio, np.zeros(SAMPLE_RATE, np.int16)])[i : i + CHUNK])
-    assert heard == [("stop", None)]  # spotted, while the recogniser still works on the utterance
-    recogniser.release.set()
-    for _ in range(100):
-        if mic._segments == [] and not recogniser.release.is_set():
-            break
-        threading.Event().wait(0.02)
-    assert heard == [("stop", None)]  # the transcript says the same stop: not handed on twice
+    stream = np.concatenate([audio, np.zeros(SAMPLE_RATE, np.int16)])
+    for i in range(0, len(stream), CHUNK):
+        mic.take(stream[i : i + CHUNK])
+    assert heard == [("stop", None)] and recogniser.asked == 0  # spotted; the utterance not even recognised yet
+    mic.recognise_next()
+    assert recogniser.asked == 1 and heard == [("stop", None)]  # its transcript says the same stop: not twice
 
 
-def _mic_without_a_device(self, hear, recogniser, device=None, stops=None, vad=None):
-    from app.runtime.speech_sources import Segmenter as Cut
-    from app.runtime.speech_sources import SileroVad as Vad
-
-    self.hear, self.recogniser, self.device, self.stops = hear, recogniser, device, stops
-    self.segmenter, self.ended = Cut(Vad(), vad), threading.Event()
-    self._segments, self._ready, self._spotted = [], threading.Condition(), []
+def test_a_false_stop_does_not_eat_the_command_heard_with_it(stops, tmp_path):
+    heard: list[str] = []
+    mic = speech_sources.MicSource(lambda text, confidence: heard.append(text), _Recogniser("pick the big bolt"),
+                                   stops=stops, sounddevice=_NO_DEVICE)  # fmt: skip
+    audio = with_noise(synthesise("stop", "en-us", None, tmp_path), np.random.default_rng(5), 20.0)
+    stream = np.concatenate([audio, np.zeros(SAMPLE_RATE, np.int16)])
+    for i in range(0, len(stream), CHUNK):
+        mic.take(stream[i : i + CHUNK])
+    mic.recognise_next()
+    assert heard == ["stop", "pick the big bolt"]
 
 
 def test_listen_picks_the_engine_and_a_stop_word_anywhere_gives_stop(tmp_path):
@@ -177,14 +179,11 @@ class _Numbering:
         return Transcript(f"utterance {self.count}", 0.9)
 
 
-def test_a_burst_the_recogniser_falls_behind_on_is_recognised_whole_and_in_order(tmp_path, monkeypatch):
+def test_a_burst_the_recogniser_falls_behind_on_is_recognised_whole_and_in_order(tmp_path, capsys):
     """None is dropped: an utterance waiting may hold the only stop (the detector misses some)."""
-    from app.runtime import speech_sources
-
-    monkeypatch.setattr(speech_sources.MicSource, "__init__", _mic_without_a_device)
     heard: list[str] = []
     recogniser = _Numbering()
-    mic = speech_sources.MicSource(lambda text, confidence: heard.append(text), recogniser)
+    mic = speech_sources.MicSource(lambda text, confidence: heard.append(text), recogniser, sounddevice=_NO_DEVICE)
     threading.Thread(target=mic._recognise, daemon=True).start()
     speech = synthesise("pick the big bolt", "en-us", None, tmp_path)
     gap = np.zeros(SAMPLE_RATE, np.int16)
@@ -197,3 +196,43 @@ def test_a_burst_the_recogniser_falls_behind_on_is_recognised_whole_and_in_order
             break
         threading.Event().wait(0.05)
     assert heard == [f"utterance {n}" for n in range(1, 7)]
+    assert "utterances behind" in capsys.readouterr().err  # said while it waited
+
+
+def test_a_model_folder_that_is_not_a_whisper_model_is_one_line_and_exit_2(tmp_path):
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "model.bin").write_bytes(b"not a model")
+    cell = (
+        (ROOT / "config" / "cell.yaml").read_text().replace("  engine: whisper ", "  engine: whisper\n  model: mine\n")
+    )
+    (tmp_path / "cell.yaml").write_text(cell)
+    write_wav(tmp_path / "a.wav", np.zeros(SAMPLE_RATE, np.int16))
+    command = [
+        sys.executable,
+        "-m",
+        "app",
+        "listen",
+        "--cell",
+        str(tmp_path / "cell.yaml"),
+        "--wav",
+        str(tmp_path / "a.wav"),
+    ]
+    result = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "not a CTranslate2 Whisper model" in result.stderr, result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and str(tmp_path / "mine") in result.stderr
+
+
+def test_a_stop_word_without_a_pronunciation_is_refused_naming_it(cell):
+    import dataclasses
+    from types import MappingProxyType
+
+    from modalities.asr import RecogniserError
+    from modalities.asr.stop import StopParams
+
+    commands = dict(cell.vocabulary.commands, stop=("stop", "stoppz"))
+    odd = dataclasses.replace(
+        cell, vocabulary=dataclasses.replace(cell.vocabulary, commands=MappingProxyType(commands))
+    )
+    with pytest.raises(RecogniserError, match="stoppz"):
+        StopSpotter(odd, StopParams({"stop": 1e-25, "stoppz": 1e-25}))
+    assert StopSpotter(odd).words == ("stop",)  # a word without a threshold is the recogniser's, not refused

@@ -28,16 +28,16 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.signal import butter, sosfilt
 
 from app.cell import CellConfig
 from modalities.asr import SAMPLE_RATE, Recogniser
 from modalities.asr.audio import frame_energy_db, read_wav, resample, to_int16
 from modalities.asr.stop import StopSpotter, with_spotted_stop
 from modalities.asr.vad import VadParams
-from modalities.speech import Utterance, UtteranceParser
+from modalities.speech import MOTIONS, Utterance, UtteranceParser
 
 Intent = tuple[str | None, str | None, str | None, str | None]  # command, class or group, area, answer
-MOTIONS = ("pick", "place", "give")
 
 
 @dataclass(frozen=True)
@@ -190,8 +190,6 @@ def condition(audio: NDArray[np.int16], name: str, rng: np.random.Generator) -> 
     if name in ("fast", "slow"):  # speed and pitch together, as a tape played fast or slow
         x = resample(x, SAMPLE_RATE, round(SAMPLE_RATE * SPEED[name]))
     elif name == "telephone":  # 300-3400 Hz, 8 kHz
-        from scipy.signal import butter, sosfilt
-
         x = resample(
             resample(sosfilt(butter(4, [300, 3400], "bandpass", fs=SAMPLE_RATE, output="sos"), x), SAMPLE_RATE, 8000),
             8000,
@@ -228,8 +226,6 @@ def sounds(rng: np.random.Generator, count: int) -> list[tuple[str, NDArray[np.i
         start = int(rng.integers(0, len(t) // 2))
         envelope = np.exp(-np.arange(6000) / 1500)
         burst[start : start + 6000] = rng.normal(0, 1, 6000) * envelope
-        from scipy.signal import butter, sosfilt
-
         burst = sosfilt(butter(2, [200, 2000], "bandpass", fs=SAMPLE_RATE, output="sos"), burst)
         out += [
             ("white noise", rng.normal(0, level, len(t))),
@@ -261,6 +257,7 @@ def run(
     voices = [(v, "tuning") for v in TUNING] + [(v, "held out") for v in HELD_OUT]
     if quick:
         voices, per_voice = [(TUNING[0], "tuning"), (HELD_OUT[0], "held out")], 1
+    said = phrases(cell)
     skipped = sorted({v.engine for v, _ in voices if not available(v)})
     voices = [(v, split) for v, split in voices if available(v)]
     rows: list[dict[str, Any]] = []
@@ -269,7 +266,7 @@ def run(
         for n, (voice, split) in enumerate(voices, 1):
             if progress:
                 progress(f"voice {n} of {len(voices)}: {voice.label} ({split})")
-            for phrase in phrases(cell):
+            for phrase in said:
                 clean = synthesise(phrase.text, voice, None, folder)
                 end_s = speech_end_s(clean)
                 for name in rng.choice(CONDITIONS, size=per_voice, replace=False):
@@ -345,14 +342,14 @@ def _trial(
         start = time.perf_counter()
         heard = engine.recognise(audio)
         took = time.perf_counter() - start
-        u = parser.parse(heard.text)
+        u = parser.heard(heard.text, heard.confidence if heard.text else None, min_confidence)
         got = intent_of(with_spotted_stop(u, spotted))  # what the cell does with the file (as `listen` says)
         row["engines"][name] = {
             "heard": heard.text,
             "intent": got,
             "recognised": intent_of(u),
             "s": took,
-            "unsure": u.doubt is not None or (bool(heard.text) and heard.confidence < min_confidence),
+            "unsure": u.doubt is not None,
         }
     return row
 

@@ -200,20 +200,20 @@ def _wait_for_listeners(publishers: list[Any], wait_s: float, meanwhile: Callabl
         return [f"{p.resolved_name} to {node}" for p in publishers for node in sorted(ready.values())
                 if node not in {c.endpoint_id for c in list(p.impl.connections)}]  # fmt: skip
 
+    def keep_showing(until: Callable[[], bool]) -> None:
+        while not until() and not rospy.is_shutdown():
+            meanwhile()
+            time.sleep(0.1)
+
     deadline = time.monotonic() + wait_s
-    if missing():
-        rospy.loginfo(f"waiting up to {wait_s:.0f} s for the cell's nodes: {', '.join(missing())}")
-    while (gaps := missing()) and not rospy.is_shutdown():
-        if time.monotonic() > deadline:
-            rospy.logwarn(f"not connected after {wait_s:.0f} s ({', '.join(gaps)}): starting anyway")
-            break
-        meanwhile()
-        time.sleep(0.1)
+    if gaps := missing():
+        rospy.loginfo(f"waiting up to {wait_s:.0f} s for the cell's nodes: {', '.join(gaps)}")
+    keep_showing(lambda: not missing() or time.monotonic() > deadline)
+    if gaps := missing():
+        rospy.logwarn(f"not connected after {wait_s:.0f} s ({', '.join(gaps)}): starting anyway")
     sub.unregister()
     settled = time.monotonic() + SETTLE_S
-    while time.monotonic() < settled and not rospy.is_shutdown():
-        meanwhile()
-        time.sleep(0.1)
+    keep_showing(lambda: time.monotonic() >= settled)
 
 
 def sim_cell(cell: CellConfig, scenario: str | None, wait_s: float = 60.0) -> None:

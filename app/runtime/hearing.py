@@ -8,8 +8,6 @@ from skills.clock import Clock
 from skills.events import EventLog
 from skills.snap.inputs import SnapInputs
 
-MOTIONS = ("pick", "place", "give")
-
 
 class Hearing:
     """What a recogniser passes on: the transcript is logged, parsed (a motion heard with a
@@ -26,12 +24,10 @@ class Hearing:
         """``text`` heard now; ``confidence`` in [0, 1] from a recogniser (None: typed, or a
         simulated operator, taken as sure). The utterance as the cell understood it."""
         now = self.clock()
-        utterance = self.parser.parse(text)
-        if confidence is not None and confidence < self.min_confidence and utterance.command in MOTIONS:
-            utterance = utterance.doubted(f"heard {text!r} with confidence {confidence:.2f}")
-        self.events.record("heard", text=text, **({} if confidence is None else {"confidence": round(confidence, 3)}),
-                           **({"doubt": utterance.doubt} if utterance.doubt else {}),
-                           **({"refused": utterance.refused} if utterance.refused else {}))  # fmt: skip
+        utterance = self.parser.heard(text, confidence, self.min_confidence)
+        fields = {"confidence": None if confidence is None else round(confidence, 3), "doubt": utterance.doubt,
+                  "refused": utterance.refused}  # fmt: skip
+        self.events.record("heard", text=text, **{k: v for k, v in fields.items() if v is not None})
         self.utterances.push(now, utterance)
         self.inputs.add_utterance(now, utterance)
         return utterance

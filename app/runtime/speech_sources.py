@@ -15,7 +15,7 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 import numpy as np
 
@@ -102,11 +102,18 @@ class MicSource:
     BEHIND = 3  # more utterances than this waiting for the recogniser is said on stderr
 
     def __init__(self, hear: Hear, recogniser: Recogniser, device: str | int | None = None,
-                 stops: StopSpotter | None = None, vad: VadParams | None = None) -> None:  # fmt: skip
-        try:
-            import sounddevice
-        except (ImportError, OSError) as e:
-            raise AudioError(f"the microphone needs sounddevice and PortAudio (apt install libportaudio2): {e}") from e
+                 stops: StopSpotter | None = None, vad: VadParams | None = None,
+                 sounddevice: Any = None) -> None:  # fmt: skip
+        """``sounddevice``: the audio module (default: the sounddevice package; tests give a
+        stand-in and feed :meth:`take` themselves)."""
+        if sounddevice is None:
+            try:
+                import sounddevice as default
+            except (ImportError, OSError) as e:
+                raise AudioError(
+                    f"the microphone needs sounddevice and PortAudio (apt install libportaudio2): {e}"
+                ) from e
+            sounddevice = default
         try:
             sounddevice.check_input_settings(device=device, channels=1, samplerate=16000, dtype="int16")
         except Exception as e:  # PortAudio's own errors
@@ -148,13 +155,18 @@ class MicSource:
 
     def _recognise(self) -> None:
         while True:
-            with self._ready:
-                while not self._segments:
-                    self._ready.wait()
-                audio, spotted = self._segments.pop(0)
-            heard = self.recogniser.recognise(audio)
-            if heard.text and not said_again(heard.text, spotted):
-                self.hear(heard.text, heard.confidence)
+            self.recognise_next()
+
+    def recognise_next(self) -> None:
+        """Waits for the next utterance cut, recognises it and hands the transcript on (unless
+        it says again a stop the detector handed on already)."""
+        with self._ready:
+            while not self._segments:
+                self._ready.wait()
+            audio, spotted = self._segments.pop(0)
+        heard = self.recogniser.recognise(audio)
+        if heard.text and not said_again(heard.text, spotted):
+            self.hear(heard.text, heard.confidence)
 
 
 def said_again(text: str, spotted: list[SpottedStop]) -> bool:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import re
 
 from modalities.cell import CellVocabulary
+from modalities.speech import MOTIONS
 
 _WORD = re.compile(r"[a-z']+")
 
@@ -53,7 +54,6 @@ def words(cell: CellVocabulary) -> set[str]:
     return {w for ps in phrases(cell).values() for p in ps for w in p.split()}
 
 
-MOTIONS = ("pick", "place", "give")  # the commands that take an object
 SILENCE = "sil_pause"  # a word whose pronunciation is the silence phone (the recogniser adds it)
 LEADS = ("robot", "can you", "could you")  # said before a command; the other fillers go inside it
 TAILS = ("please", "now")
