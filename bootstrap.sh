@@ -7,6 +7,7 @@ cd "$(dirname "$0")"
 
 # Debian packages the project needs. Later parts add theirs here.
 APT_PACKAGES=(python3 python3-venv python3-dev espeak-ng graphviz libusb-1.0-0 libportaudio2
+  chromium  # the viewer's browser tests (playwright drives it; nothing is downloaded)
   # ROS1 (Debian's ros_comm 1.15): roscore, rospy, actionlib, tf2, roslaunch, messages, genmsg/genpy
   ros-core python3-rospy python3-actionlib python3-tf2-ros python3-roslaunch python3-genmsg python3-genpy
   python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-visualization-msgs python3-actionlib-msgs

@@ -87,13 +87,14 @@ class CellConfig:
     speech: SpeechConfig = field(default_factory=SpeechConfig)
 
     @staticmethod
-    def load(path: str | Path) -> CellConfig:
-        """Read and validate a cell file.
+    def load(path: str | Path, text: str | None = None) -> CellConfig:
+        """Read and validate a cell file (``text``: its text, already read; paths in it are
+        still relative to ``path``'s folder).
 
         Raises:
             ConfigError: naming the file, the key and what was expected.
         """
-        return _assemble(load_yaml(path))
+        return _assemble(load_yaml(path, text))
 
     def phrase(self, key: str, **fields: Any) -> str:
         """A feedback phrase with its placeholders filled."""

@@ -112,15 +112,17 @@ def _printable(text: str) -> str:
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
-def load_yaml(path: str | Path) -> Section:
-    """Parse a YAML file into a :class:`Section`.
+def load_yaml(path: str | Path, text: str | None = None) -> Section:
+    """Parse a YAML file into a :class:`Section` (``text``: the file's text, already read, as
+    a recording keeps it; ``path`` still names it).
 
     Raises:
         ConfigError: the file is missing, unreadable, not YAML, or not a mapping.
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8-sig")  # a byte-order mark is fine
+        if text is None:
+            text = path.read_text(encoding="utf-8-sig")  # a byte-order mark is fine
     except OSError as exc:
         raise ConfigError(str(path), "", "a readable file", exc.strerror) from exc
     except UnicodeDecodeError as exc:

@@ -102,6 +102,29 @@ def test_the_tree_renders_its_composites_with_their_children(cell):
     assert "Ask gesture_object" in dot and "Give chosen" in dot
 
 
+def test_the_tree_picture_is_named_laid_out_across_and_explained(tmp_path):
+    import re
+
+    def app(*args):
+        return subprocess.run([sys.executable, "-m", "app", "tree", *args], cwd=ROOT, capture_output=True, text=True,
+                              encoding="utf-8", check=True)  # fmt: skip
+
+    dot = app("--format", "dot").stdout
+    assert dot.startswith("digraph decision_layer") and "pastafarianism" not in dot
+    assert "rankdir=LR" in dot and "\u24c2" not in dot and '"(m) pick or explain"' in dot.replace("\\n", " ")
+    assert "cluster_legend" in dot and all(f"legend_{k}" in dot for k in ("sequence", "selector", "parallel"))
+    out = tmp_path / "tree.svg"
+    app("--format", "svg", "--split", "--out", str(out))
+    flows = sorted(p.name for p in tmp_path.glob("tree-*.svg"))
+    assert flows == ["tree-give-flow.svg", "tree-pick-flow.svg", "tree-place-flow.svg", "tree-repeat-flow.svg",
+                     "tree-stop-guard.svg"]  # fmt: skip
+    overview = out.read_text()
+    width = float(re.search(r'<svg width="([0-9.]+)pt"', overview).group(1)) * 96 / 72  # px at 100 %
+    assert width <= 1920 and "Pick flow (+" in overview and "Race for object" not in overview
+    pick = (tmp_path / "tree-pick-flow.svg").read_text()
+    assert "Race for object" in pick and "Ask gesture_object" in pick and "Legend" in pick
+
+
 def test_the_decision_tree_ticks_as_py_trees_does():
     def small():
         return py_trees.composites.Sequence("s", memory=True, children=[

@@ -9,6 +9,7 @@ import socket
 import subprocess
 import sys
 import time
+import warnings
 
 import pytest
 
@@ -50,8 +51,27 @@ def robot_node(roscore):
     node = subprocess.Popen([sys.executable, "-m", "app", "ros", "robot"], cwd=ROOT, env=roscore,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
     yield node
-    node.terminate()
-    node.wait(timeout=30)
+    _end(node)
+
+
+def _end(node, timeout=30.0):
+    """Ends a node with SIGTERM, as roslaunch does. One still running after ``timeout`` (its
+    own watchdog ends it 10 s after shutdown) fails the test with every thread's stack (the
+    nodes print them on SIGUSR1); one that its watchdog had to end is a warning, with them."""
+    if node.poll() is None:
+        node.terminate()
+    try:
+        node.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        node.send_signal(signal.SIGUSR1)
+        time.sleep(2.0)
+        node.kill()
+        _, err = node.communicate(timeout=30)
+        pytest.fail(f"{node.args[3:]} still ran {timeout:.0f} s after SIGTERM; its threads:\n{str(err)[-20000:]}")
+    err = node.stderr.read() if node.stderr is not None else ""
+    if "after shutdown; ending now" in str(err):
+        warnings.warn(f"{node.args[3:]} hung in its shutdown and was ended by its watchdog:\n{str(err)[-8000:]}",
+                      stacklevel=2)  # fmt: skip
 
 
 def _wait(robot, timeout=20.0):
@@ -185,15 +205,18 @@ def ros_cell(roscore, tmp_path, request):
 
     said: list[str] = []
     sub = rospy.Subscriber("feedback_text", String, lambda m: said.append(m.data))
+    viewer = _free_port()
     nodes = {"sim_cell": _start(roscore, "sim_cell", "--scenario", str(_scenario(tmp_path / "s.yaml", request.param))),
-             "snap": _start(roscore, "snap"), "decision": _start(roscore, "decision")}  # fmt: skip
+             "snap": _start(roscore, "snap"),
+             "decision": _start(roscore, "decision", "--viewer", f"127.0.0.1:{viewer}")}  # fmt: skip
+    nodes["decision"].viewer = f"http://127.0.0.1:{viewer}"
     yield nodes, said
     sub.unregister()
     for node in nodes.values():
         if node.poll() is None:
             node.terminate()
     for node in nodes.values():
-        node.wait(timeout=30)
+        _end(node)
 
 
 def test_a_whole_pick_then_place_through_topics_and_actions_from_the_launch_file(roscore, tmp_path):
@@ -216,10 +239,16 @@ def test_a_whole_pick_then_place_through_topics_and_actions_from_the_launch_file
 
 @pytest.mark.parametrize("ros_cell", [STOP_DURING_PICK], indirect=True)
 def test_stop_cancels_the_running_pick_action(ros_cell):
-    _, said = ros_cell
+    import json
+    import urllib.request
+
+    nodes, said = ros_cell
     assert _heard(said, "Stop received. Task aborted.", 60), said
     time.sleep(4.0)  # the pick would have ended by now
     assert not any("Picked the big bolt." in s for s in said), said
+    with urllib.request.urlopen(f"{nodes['decision'].viewer}/api/ticks?since=-1", timeout=10) as r:
+        ticks = json.load(r)["ticks"]  # the decision node's viewer saw it too
+    assert "Stop received. Task aborted." in [line for t in ticks for line in t["said"]]
 
 
 @pytest.mark.parametrize("ros_cell", [PICK_WITHOUT_POINTING], indirect=True)
@@ -497,3 +526,14 @@ def test_garbage_on_speech_transcript_is_answered_shortly_and_the_decision_node_
     assert len(echo) < 120  # cut short: the voice is not busy for an hour
     pub.unregister()
     assert nodes["decision"].poll() is None
+
+
+def test_a_node_whose_thread_never_returns_still_ends_after_shutdown_and_says_what_it_waited_for():
+    hangs = ("import threading, time\nfrom app.ros import master\n"
+             "def waits_for_ever():\n    threading.Event().wait()\n"
+             "threading.Thread(target=waits_for_ever).start()\nmaster._end_within('test node', 0.5)\n")  # fmt: skip
+    start = time.monotonic()
+    done = subprocess.run([sys.executable, "-c", hangs], cwd=ROOT, capture_output=True, text=True, timeout=30)
+    assert done.returncode == 0 and time.monotonic() - start < 20
+    assert "test node: still running 0.5 s after shutdown; ending now" in done.stderr
+    assert "waits_for_ever" in done.stderr  # the stack of the thread that did not return

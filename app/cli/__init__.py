@@ -87,6 +87,28 @@ def output_file(*suffixes: str) -> Callable[[str], str]:
     return check
 
 
+def viewer_address(text: str) -> tuple[str, int]:
+    """``[HOST:]PORT`` of ``--viewer`` (the host defaults to 127.0.0.1; port 0: any free one)."""
+    host, _, port = text.rpartition(":")
+    try:
+        number = int(port)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected [HOST:]PORT, a port from 0 to 65535") from None
+    if not 0 <= number <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a port from 0 to 65535")
+    return (host or "127.0.0.1", number)
+
+
+def add_viewer_options(parser: argparse.ArgumentParser, linger: bool = True) -> None:
+    """``--viewer [HOST:]PORT`` (and ``--linger S``) on the commands that run the tree."""
+    parser.add_argument("--viewer", nargs="?", const="127.0.0.1:8765", type=viewer_address, metavar="[HOST:]PORT",
+                        help="serve a live view of the session in the browser (default 127.0.0.1:8765; "
+                        "another address only when given)")  # fmt: skip
+    if linger:
+        parser.add_argument("--linger", type=non_negative_number, default=0.0, metavar="S",
+                            help="with --viewer: keep serving S seconds after the end (default 0)")  # fmt: skip
+
+
 def _writable(folder: Path) -> None:
     """The nearest folder that exists above ``folder`` (or itself) must be one we may write in."""
     existing = folder.absolute()
@@ -122,6 +144,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--voice", action="store_true", help="speak through espeak-ng (WAV files when there is no sound device)"
     )
     demo.add_argument("--snapshots", action="store_true", help="print the whole tree with statuses at each decision")
+    demo.add_argument("--record", type=output_file(".mcap"), metavar="OUT.mcap", help="record the session (MCAP)")
+    add_viewer_options(demo)
     demo.set_defaults(run=_run("app.cli.demo"))
 
     calibrate = sub.add_parser("calibrate", help="calibrate the workplane (ArUco markers or clicked corners)")
@@ -178,7 +202,24 @@ def build_parser() -> argparse.ArgumentParser:
     scenario.add_argument("file", help="scenario YAML (the format: tests/scenarios/README.md)")
     scenario.add_argument("--json", action="store_true", help="print the JSON report")
     scenario.add_argument("--snapshots", action="store_true", help="print the tree whenever a decision changes")
+    scenario.add_argument("--record", type=output_file(".mcap"), metavar="OUT.mcap",
+                          help="record the session (MCAP, opens in Foxglove; replay it: app replay)")  # fmt: skip
+    scenario.add_argument("--speed", choices=["fast", "realtime"], default="fast",
+                          help="simulated time: as fast as possible or real time (default: %(default)s)")  # fmt: skip
+    add_viewer_options(scenario)
     scenario.set_defaults(run=_run("app.cli.scenario"))
+
+    replay = sub.add_parser("replay", help="re-run the decision layer on a recording; report what differs (exit 0/1/2)")
+    replay.add_argument("file", help="a session recording (.mcap, from --record)")
+    replay.add_argument("--cell", help="replay on this cell file instead of the recorded one")
+    replay.add_argument("--json", action="store_true", help='print {"ticks": N, "differences": [...]}')
+    add_viewer_options(replay)
+    replay.set_defaults(run=_run("app.cli.replay"))
+
+    record_info = sub.add_parser("record-info", help="summarise a session recording")
+    record_info.add_argument("file", help="a session recording (.mcap)")
+    record_info.add_argument("--json", action="store_true", help="print JSON")
+    record_info.set_defaults(run=_run("app.cli.replay", "info"))
 
     evaluate = sub.add_parser("evaluate", help="the paper's protocols P1-P4 on the simulated cell, with a report")
     evaluate.add_argument("protocol", choices=["p1", "p2", "p3", "p4", "all", "fit"])
@@ -198,6 +239,8 @@ def build_parser() -> argparse.ArgumentParser:
     tree = sub.add_parser("tree", help="render the decision layer offline")
     tree.add_argument("--format", choices=["ascii", "unicode", "dot", "svg", "png"], default="unicode")
     tree.add_argument("--out", type=output_file(), help="write to this file (svg/png default: tree.FORMAT)")
+    tree.add_argument("--split", action="store_true",
+                      help="svg, png: OUT shows the tree down to its flows; each flow beside it")  # fmt: skip
     tree.add_argument("--cell", default=str(DEFAULT_CELL))
     tree.set_defaults(run=_run("app.cli.tree"))
 
@@ -238,6 +281,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--gap", type=non_negative_number, default=4.0, help="wav: seconds between files")
     run.add_argument("--engine", choices=ENGINES, help="wav, mic: the recogniser (default: the cell's speech.engine)")
+    run.add_argument(
+        "--record",
+        metavar="OUT.mcap|none",
+        help="the session's recording (default: out/sessions/DATE-TIME.mcap; none: no recording)",
+    )
+    run.add_argument(
+        "--record-images",
+        type=non_negative_number,
+        default=2.0,
+        metavar="HZ",
+        help="camera images kept in the recording per second (default %(default)s; 0: none)",
+    )
+    add_viewer_options(run, linger=False)
     run.add_argument("--cell", default=str(DEFAULT_CELL))
     run.set_defaults(run=_run("app.cli.run"))
 
@@ -266,6 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
     ros.add_argument("--wav", nargs="+", help="speech: recognise these files instead of the microphone")
     ros.add_argument("--voice", choices=["topic", "espeak", "pyttsx3"], default="topic",
                      help="decision: feedback_text only, or spoken locally too")  # fmt: skip
+    add_viewer_options(ros, linger=False)
     ros.add_argument("--wait", type=positive_number, default=60.0,
                      help="seconds to wait for the ROS master and the nodes this one needs (default 60)")  # fmt: skip
     ros.add_argument("--cell", default=str(DEFAULT_CELL))
@@ -282,7 +339,7 @@ def build_parser() -> argparse.ArgumentParser:
     models.set_defaults(run=_run("app.cli.models"))
 
     bench = sub.add_parser("bench", help="benchmarks that print figures")
-    bench.add_argument("what", choices=["refinery", "scenarios", "pose", "asr", "soak"])
+    bench.add_argument("what", choices=["refinery", "scenarios", "pose", "asr", "soak", "viewer"])
     bench.add_argument("--quick", action="store_true", help="asr: two voices, one condition each")
     bench.add_argument("--engines", help="asr: comma-separated recognisers side by side (default: whisper,sphinx)")
     bench.add_argument("--per-voice", type=at_least(1), default=2,
@@ -318,13 +375,13 @@ def _calibration_outputs(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
-def _run(module: str) -> Callable[[argparse.Namespace], int]:
+def _run(module: str, function: str = "main") -> Callable[[argparse.Namespace], int]:
     """Import a command's module only when it runs (keeps `--help` fast)."""
 
     def run(args: argparse.Namespace) -> int:
         import importlib
 
-        result: int = importlib.import_module(module).main(args)
+        result: int = getattr(importlib.import_module(module), function)(args)
         return result
 
     return run

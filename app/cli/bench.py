@@ -22,6 +22,8 @@ def main(args: argparse.Namespace) -> int:
         return asr(args)
     if args.what == "soak":
         return soak(args)
+    if args.what == "viewer":
+        return viewer(args)
     cell = CellConfig.load(args.cell)
     if not args.json:
         print(
@@ -216,3 +218,29 @@ def soak(args: argparse.Namespace) -> int:
         print(f"  session {e['session']} at {e['t']:.2f} s, {e['invariant']}: {e['detail']}{rerun}")
     print("no violation" if not failed else "VIOLATIONS found")
     return 1 if failed else 0
+
+
+def viewer(args: argparse.Namespace) -> int:
+    from app.bench import viewer_bench
+
+    cell = CellConfig.load(args.cell)
+    if not args.json:
+        print("the demo's session four ways (plain, tick records, a viewer with a polling page, a recording), "
+              "interleaved, 3 rounds; then a recording's size ...", flush=True)  # fmt: skip
+    result = viewer_bench.run(cell, progress=(lambda line: None) if args.json else print)
+    if args.json:
+        print_json(result)
+        return 0
+    print(
+        f"cost of a tick (the tree and its post-tick handlers; the tick period is {result['tick_period_ms']:.0f} ms):"
+    )
+    for mode, t in result["per_tick"].items():
+        print(f"  {mode:14s} {t['mean_ms']:7.3f} ms mean, {t['p95_ms']:7.3f} ms p95  (+{t['added_ms']:.3f} ms)")
+    rec = result["recording"]
+    image = rec["image"]
+    print(
+        f"recording size: {rec['without images']['mb_per_minute']:.2f} MB per minute without images, "
+        f"{rec['with images']['mb_per_minute']:.2f} MB per minute with {image['width']}x{image['height']} "
+        f"JPEG images at {image['hz']:g} Hz"
+    )
+    return 0

@@ -26,10 +26,12 @@ from app.cli.images import write_image
 from app.cli.narration import print_event
 from app.runtime.decision import snapshot
 from app.runtime.projection import draw_projection
+from app.runtime.recording import SessionRecorder
 from app.runtime.session import SimulatedSession, simulated_session
 from app.sim.camera import SimulatedCamera
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.operator import PointingError
+from app.viewer.server import serving
 from modalities.calibration import corners_from_aruco
 from modalities.workplane import CORNER_NAMES, Workplane
 from skills.events import Event
@@ -94,7 +96,11 @@ def main(args: argparse.Namespace) -> int:
         PointingError.paper(args.hand, cell.operator.handedness) if args.pointing == "paper" else PointingError.exact()
     )
     operator = SimulatedOperator(cell, args.hand, error, script, rng)
-    session = simulated_session(cell, operator, voice=voice, seed=args.seed, workplane=workplane)
+    recorder = None
+    if args.record:
+        recorder = SessionRecorder(args.record, {"kind": "demo", "name": "demo", "cell": cell.source},
+                                   {"cell.yaml": Path(cell.source)})  # fmt: skip
+    session = simulated_session(cell, operator, voice=voice, seed=args.seed, workplane=workplane, recorder=recorder)
     if voice is None:
         session.ports.speaker.voice = ConsoleVoice(session.clock)  # lines are printed as events
 
@@ -103,9 +109,17 @@ def main(args: argparse.Namespace) -> int:
     narrator = Narrator(session, args.snapshots)
     session.events.listeners.append(narrator.on_event)
     start = time.perf_counter()
-    session.tree.add_post_tick_handler(narrator.on_tick if args.speed == "fast" else narrator.realtime(start))
-    session.run_until(until)
-    wall = time.perf_counter() - start
+    session.tree.add_post_tick_handler(narrator.on_tick)
+    if args.speed == "realtime":
+        session.in_real_time()
+    with serving(args.viewer, cell, "demo", linger=args.linger) as sinks:
+        session.observer.sinks.extend(sinks)
+        try:
+            session.run_until(until)
+        finally:
+            if recorder is not None:
+                recorder.close()
+        wall = time.perf_counter() - start
     if voice is not None:
         while session.ports.speaker.busy:  # let the voice finish
             session.ports.speaker.poll()
@@ -115,6 +129,11 @@ def main(args: argparse.Namespace) -> int:
     print_summary(session)
     write_image(out_dir / "board.png", picture(session, board_image, workplane))
     print(f"\npicture of the board and the selections: {out_dir / 'board.png'}")
+    if recorder is not None:
+        print(f"recording: {recorder.path} (python -m app replay {recorder.path}; opens in Foxglove)")
+    if args.viewer is None:
+        print("watch the session live in the browser: python -m app demo --viewer --speed realtime "
+              "(then open http://127.0.0.1:8765/)")  # fmt: skip
     return 0
 
 
@@ -165,15 +184,6 @@ class Narrator:
                 path.append(node.name)
                 node = node.parent
             print(f"            tree: {' > '.join(reversed(path))}")
-
-    def realtime(self, start: float) -> Any:
-        def on_tick(tree: py_trees.trees.BehaviourTree) -> None:
-            self.on_tick(tree)
-            lag = self.session.clock() - (time.perf_counter() - start)
-            if lag > 0:
-                time.sleep(lag)
-
-        return on_tick
 
 
 def print_summary(session: SimulatedSession) -> None:

@@ -24,13 +24,16 @@ from app.cli.narration import print_event
 from app.runtime.cameras import open_camera
 from app.runtime.decision import build_decision_layer
 from app.runtime.hearing import Hearing
+from app.runtime.observation import SessionObserver
 from app.runtime.perception import CameraThread, PerceptionFrame, PerceptionPipeline, base_from_camera
+from app.runtime.recording import SessionRecorder, default_path
 from app.runtime.speech_sources import MicSource, TextSource, WavSource
 from app.runtime.tick import TickLoop
 from app.sim.cell import Point, Say, SimulatedCell, SimulatedOperator
 from app.sim.operator import PointingError
 from app.sim.robot import SimulatedRobot
 from app.sim.world import SimObject, World
+from app.viewer.server import serving
 from modalities.detection import DetectionFilter
 from modalities.detectors.localisation import ObjectLocaliser
 from modalities.detectors.yolo import YoloConfig
@@ -112,6 +115,14 @@ def main(args: argparse.Namespace) -> int:
 
     events = EventLog(clock, keep=LIVE_EVENTS)
     events.listeners.append(print_event)
+    recorder = None
+    if args.record != "none":
+        path = Path(args.record) if args.record else default_path()
+        if path.suffix.lower() != ".mcap":
+            raise InputError(f"--record {args.record}: expected an .mcap file, or none")
+        session = {"kind": "run", "name": f"run {args.camera} {args.speech}", "cell": cell.source}
+        recorder = SessionRecorder(path, session, {"cell.yaml": Path(cell.source)}, images_hz=args.record_images,
+                                   clock=clock)  # fmt: skip
     voice = make_voice(args.voice, clock)
     step = None
     perception: CameraThread | None = None
@@ -133,6 +144,7 @@ def main(args: argparse.Namespace) -> int:
         operator = InteractiveOperator(cell, args.hand, error, script, np.random.default_rng(args.seed))
         sim = SimulatedCell(cell, clock, events, operator, rng=np.random.default_rng(args.seed), workplane=calibrated)
         inputs, utterances, robot, step = sim.inputs, sim.utterances, sim.robot, sim.step
+        hearing, pipeline = sim.hearing, sim.perception
 
         known = {*(o.id for o in cell.objects), *cell.areas}
 
@@ -174,12 +186,19 @@ def main(args: argparse.Namespace) -> int:
             detect_every=p.detect_every,
         )  # fmt: skip
         perception = CameraThread(camera, pipeline, clock, events, on_frame=follow)
-    hearing = Hearing(cell, clock, events, utterances, inputs)
+        if recorder is not None:
+            keep = recorder
+            perception.on_image = lambda t, rgb: keep.image(t, rgb[..., ::-1], cell.camera.frame)
+        hearing = Hearing(cell, clock, events, utterances, inputs)
     if args.speech != "sim":
         source = speech_source(args, cell, hearing, on_line)
     speaker = Speaker(voice, events)
-    ports = CellPorts(cell, clock, events, utterances, inputs, create_servers(cell, inputs, clock), robot, speaker)
+    tree_robot = recorder.robot(robot) if recorder is not None else robot
+    ports = CellPorts(cell, clock, events, utterances, inputs, create_servers(cell, inputs, clock), tree_robot, speaker)
     tree = build_decision_layer(cell, ports)
+    observer = SessionObserver(cell, clock, inputs, pipeline).attach(tree, events)
+    if recorder is not None:
+        recorder.attach(observer, inputs, hearing)
     loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll, step)
     idle_since: list[float | None] = [None]
 
@@ -199,21 +218,36 @@ def main(args: argparse.Namespace) -> int:
 
     print(f"live run: camera {args.camera}, speech {args.speech}, robot {args.robot}, voice {args.voice}; "
           "Ctrl-C stops the robot and ends the run", file=sys.stderr, flush=True)  # fmt: skip
+    with serving(args.viewer, cell, f"run {args.camera} {args.speech}") as sinks:
+        observer.sinks.extend(sinks)
+        interrupted = drive(loop, finished, tree, robot, speaker, events, perception, source)
+        if recorder is not None:
+            recorder.close()
+            print(f"recording: {recorder.path} (python -m app replay {recorder.path})", file=sys.stderr)
+    done = [e for e in events.of("skill")]
+    print(f"run ended after {clock():.1f} s: {len(events.of('heard'))} utterances heard, "
+          f"{sum(e.fields['ok'] for e in done)} of {len(done)} skills done", file=sys.stderr)  # fmt: skip
+    return 130 if interrupted else 0  # 130: ended by Ctrl-C, the shell's convention
+
+
+def drive(loop: TickLoop, finished: Any, tree: Any, robot: Any, speaker: Speaker, events: EventLog,
+          perception: CameraThread | None, source: Any) -> bool:  # fmt: skip
+    """Runs the tick loop until ``finished``; Ctrl-C stops the robot first (True: interrupted),
+    a bug stops it and is raised; perception is stopped in any case."""
     if perception is not None:
         perception.start()
     source.start()
-    interrupted = False
     try:
         loop.run(until=finished)
     except KeyboardInterrupt:
         robot.stop()  # the robot first
-        interrupted = True
         events.record("decision", stop=True, reason="Ctrl-C")
         for _ in range(3):  # the tree sees the skill end and logs it
             tree.tick()
         tree.interrupt()  # whatever still runs is cancelled
         robot.stop()
         speaker.stop()
+        return True
     except Exception:  # a bug: reported by the command line's error path, never with the robot moving
         robot.stop()
         speaker.stop()
@@ -221,10 +255,7 @@ def main(args: argparse.Namespace) -> int:
     finally:
         if perception is not None:
             perception.stopping.set()
-    done = [e for e in events.of("skill")]
-    print(f"run ended after {clock():.1f} s: {len(events.of('heard'))} utterances heard, "
-          f"{sum(e.fields['ok'] for e in done)} of {len(done)} skills done", file=sys.stderr)  # fmt: skip
-    return 130 if interrupted else 0  # 130: ended by Ctrl-C, the shell's convention
+    return False
 
 
 class ScriptSource:

@@ -1,12 +1,15 @@
-"""`python -m app scenario FILE [--json] [--snapshots]`: a scripted session on simulated time
-(the file format is in the README; loading and running in :mod:`app.sim.scenario`)."""
+"""`python -m app scenario FILE [--json] [--snapshots] [--record OUT.mcap] [--viewer [HOST:]PORT
+[--linger S]] [--speed fast|realtime]`: a scripted session on simulated time (the file format
+is in the README; loading and running in :mod:`app.sim.scenario`), recorded, watched."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from app.sim.scenario import load_scenario, run
+from app.runtime.session import SimulatedSession
+from app.sim.scenario import load_scenario, recorder_for, run
+from app.viewer.server import serving
 from modalities.schema import ConfigError
 
 
@@ -18,7 +21,16 @@ def main(args: argparse.Namespace) -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    result = run(scenario, snapshots=args.snapshots, out=sys.stderr if args.json else sys.stdout)
+    recorder = recorder_for(scenario, args.record) if args.record else None
+    with serving(args.viewer, scenario.cell, f"scenario {scenario.name}", linger=args.linger) as sinks:
+
+        def prepare(session: SimulatedSession) -> None:
+            session.observer.sinks.extend(sinks)
+            if args.speed == "realtime":
+                session.in_real_time()
+
+        result = run(scenario, snapshots=args.snapshots, out=sys.stderr if args.json else sys.stdout,
+                     recorder=recorder, prepare=prepare)  # fmt: skip
     if args.json:
         print_json(result)
     else:

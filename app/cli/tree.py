@@ -7,8 +7,10 @@ import argparse
 import shutil
 import sys
 from pathlib import Path
+from typing import Any
 
 import py_trees
+import pydot
 
 from app.cell import CellConfig
 from app.cli.errors import InputError
@@ -30,7 +32,9 @@ def main(args: argparse.Namespace) -> int:
     suffixes = {"dot": (".dot", ".gv"), "svg": (".svg",), "png": (".png",)}[fmt]
     if args.out and Path(args.out).suffix.lower() not in suffixes:
         raise InputError(f"--out {args.out}: --format {fmt} writes a {' or '.join(suffixes)} file")
-    graph = py_trees.display.dot_tree(root)
+    if args.split and fmt in ("svg", "png"):
+        return _split(root, fmt, Path(args.out or f"tree.{fmt}"))
+    graph = readable(py_trees.display.dot_tree(root))
     if fmt == "dot":
         text = graph.to_string()
         if args.out:
@@ -40,12 +44,110 @@ def main(args: argparse.Namespace) -> int:
         return 0
     if shutil.which("dot") is None:
         raise InputError(f"--format {fmt} needs graphviz's 'dot' (Debian package graphviz); dot and ascii work without")
-    out = Path(args.out or f"tree.{fmt}")
+    _render(graph, fmt, Path(args.out or f"tree.{fmt}"))
+    return 0
+
+
+def _render(graph: Any, fmt: str, out: Path) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     data = graph.create(format=fmt)
     out.write_bytes(data if isinstance(data, bytes) else data.encode())
     print(f"wrote {out}")
+
+
+OVERVIEW_DEPTH = 2  # the overview: the root, its parts, and the flows under the priorities
+
+
+def _split(root: Any, fmt: str, out: Path) -> int:
+    """The overview (down to ``OVERVIEW_DEPTH``) in ``out`` and each flow of the priorities
+    (``Pick flow``, ...) in ``out``'s folder as ``STEM-pick-flow.FMT``: each fits a screen."""
+    if shutil.which("dot") is None:
+        raise InputError(f"--format {fmt} needs graphviz's 'dot' (Debian package graphviz); dot and ascii work without")
+    overview = readable(py_trees.display.dot_tree(root), f"The decision layer, down to its flows ({out.name})")
+    _prune(overview, root.name, OVERVIEW_DEPTH)
+    _render(overview, fmt, out)
+    priorities = next(c for c in root.children if isinstance(c, py_trees.composites.Selector))
+    for flow in priorities.children:
+        if not flow.children:
+            continue
+        stem = flow.name.lower().replace(" ", "-")
+        graph = readable(py_trees.display.dot_tree(flow), f"{flow.name}, under {root.name} / {priorities.name}")
+        _render(graph, fmt, out.with_name(f"{out.stem}-{stem}{out.suffix}"))
     return 0
+
+
+def _prune(graph: Any, root_name: str, depth: int) -> None:
+    """Drops the nodes deeper than ``depth`` below ``root_name`` (a mark says what is folded)."""
+    children: dict[str, list[str]] = {}
+    for edge in graph.get_edges():
+        children.setdefault(edge.get_source().strip('"'), []).append(edge.get_destination().strip('"'))
+    keep, level = {root_name}, [root_name]
+    for _ in range(depth):
+        level = [c for n in level for c in children.get(n, [])]
+        keep.update(level)
+    for edge in list(graph.get_edges()):
+        if edge.get_destination().strip('"') not in keep:
+            graph.del_edge(edge.get_source(), edge.get_destination())
+    for node in list(graph.get_nodes()):
+        name = node.get_name().strip('"')
+        if name in ("graph", "node", "edge") or name.startswith("legend_"):
+            continue
+        if name not in keep:
+            graph.del_node(node.get_name())
+        elif children.get(name) and not any(c in keep for c in children[name]):
+            node.set("label", f"{(node.get('label') or name).strip(chr(34))} (+{_count(children, name)} below)")
+
+
+def _count(children: dict[str, list[str]], name: str) -> int:
+    return sum(1 + _count(children, c) for c in children.get(name, []))
+
+
+LEGEND = (  # py_trees' shapes and colours for each kind of node, as dot_tree draws them
+    ("sequence", "box", "orange", "sequence: children in turn, until one fails"),
+    ("selector", "octagon", "cyan", "selector: children in turn, until one succeeds"),
+    ("parallel", "parallelogram", "gold", "parallel: children together (a race of snap servers)"),
+    ("decorator", "ellipse", "ghostwhite", "decorator: changes its child's status"),
+    ("behaviour", "ellipse", "gray", "behaviour: a check or an action"),
+)
+FONT = "DejaVu Sans"
+WRAP = 16  # characters per line of a node's label
+
+
+def readable(graph: Any, title: str = "The decision layer (python -m app tree)") -> Any:
+    """py_trees' dot graph, readable at 100 %: laid out left to right (the tree's depth across
+    the page, its leaves down it, so a wide flow never shrinks the rest), named for what it
+    is, the memory mark spelled ``(m)`` (fonts without the circled M draw an empty box), a
+    font that every Debian machine has, and a legend of the shapes and colours."""
+    graph.set_name("decision_layer")
+    title += ". (m): with memory, it resumes its running child"
+    for key, value in {"rankdir": "LR", "nodesep": "0.06", "ranksep": "0.2", "labelloc": "t", "fontsize": "14",
+                       "label": title}.items():  # fmt: skip
+        graph.set(key, value)
+    for node in graph.get_nodes():
+        if node.get_name() in ("graph", "node", "edge"):  # py_trees' defaults
+            node.set("fontname", FONT)
+            continue
+        label = node.get("label")
+        if label is not None:
+            text = label[1:-1] if len(label) > 1 and label[0] == label[-1] == '"' else label
+            node.set("label", _wrapped(text.replace("\u24c2", "(m)")))
+        node.set("fontsize", "11")
+        node.set("height", "0.3")
+    legend = pydot.Cluster("legend", label="Legend", fontname=FONT, fontsize="12", style="rounded", color="gray50")
+    for kind, shape, colour, words in LEGEND:
+        legend.add_node(pydot.Node(f"legend_{kind}", label=_wrapped(words, 24), shape=shape, style="filled",
+                                   fillcolor=colour, fontname=FONT, fontsize="11"))  # fmt: skip
+    legend.set("rank", "same")  # one rank: stacked down the page beside the root
+    graph.add_subgraph(legend)
+    return graph
+
+
+def _wrapped(label: str, width: int = WRAP) -> str:
+    """A label broken into lines of about ``width`` characters (dot's ``\\n``): narrow nodes keep
+    a deep tree within a screen's width."""
+    import textwrap
+
+    return '"' + "\\n".join(textwrap.wrap(label.replace('\\"', '"'), width) or [""]).replace('"', '\\"') + '"'
 
 
 def box_drawn(text: str, indent: int = 4) -> str:

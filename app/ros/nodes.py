@@ -37,7 +37,9 @@ from app.ros.robot_server import RobotActionServers
 from app.ros.snap_actions import ActionSnapServer, SnapActionServers
 from app.runtime.decision import build_decision_layer, snapshot
 from app.runtime.hearing import Hearing
+from app.runtime.observation import SessionObserver
 from app.runtime.tick import TickLoop
+from app.viewer.server import serving
 from modalities.detection import DetectionFilter
 from modalities.speech import UtteranceQueue
 from skills.events import LIVE_EVENTS, Event, EventLog
@@ -123,7 +125,8 @@ class TopicVoice:
         self._until = -1.0
 
 
-def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0) -> None:
+def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
+             viewer: tuple[str, int] | None = None) -> None:  # fmt: skip
     init_node("decision")
     clock = rospy.get_time
     events = EventLog(clock, keep=LIVE_EVENTS)
@@ -159,13 +162,16 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0) -> No
             tree_pub.publish(String(data=json.dumps(shot.as_dict())))
 
     tree.add_post_tick_handler(publish_tree)
-    ready = say_ready("decision")  # kept: the latched line lives as long as its publisher
-    rospy.loginfo("decision layer up")
-    loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll)
-    rospy.on_shutdown(loop.stopping.set)
-    loop.run()
-    robot.stop()
-    ready.unregister()
+    observer = SessionObserver(cell, clock, inputs).attach(tree, events)
+    with serving(viewer, cell, f"ROS decision node {rospy.get_name()}") as sinks:
+        observer.sinks.extend(sinks)
+        ready = say_ready("decision")  # kept: the latched line lives as long as its publisher
+        rospy.loginfo("decision layer up")
+        loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll)
+        rospy.on_shutdown(loop.stopping.set)
+        loop.run()
+        robot.stop()
+        ready.unregister()
 
 
 READY = "/cell/ready"  # latched by each node that listens to the cell (snap, decision) once it is up
@@ -302,7 +308,7 @@ def main(args: argparse.Namespace) -> int:
 
         speech_node.run(cell, args.wav)
     elif args.node == "decision":
-        decision(cell, args.voice, wait_s=args.wait)
+        decision(cell, args.voice, wait_s=args.wait, viewer=args.viewer)
     else:
         sim_cell(cell, args.scenario, wait_s=args.wait)
     return master.RESTART_EXIT if master.restarted.is_set() else 0  # 75: start me again, registered

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from app.cell import CellConfig
 from modalities.speech import Utterance, UtteranceParser, UtteranceQueue
 from skills.clock import Clock
@@ -19,11 +21,14 @@ class Hearing:
         self.parser = UtteranceParser(cell)
         self.min_confidence = cell.speech.min_confidence
         self.clock, self.events, self.utterances, self.inputs = clock, events, utterances, inputs
+        self.taps: list[Callable[[str, float | None], None]] = []  # see each transcript (a recording)
 
     def hear(self, text: str, confidence: float | None = None) -> Utterance:
         """``text`` heard now; ``confidence`` in [0, 1] from a recogniser (None: typed, or a
         simulated operator, taken as sure). The utterance as the cell understood it."""
         now = self.clock()
+        for tap in self.taps:
+            tap(text, confidence)
         utterance = self.parser.heard(text, confidence, self.min_confidence)
         fields = {"confidence": None if confidence is None else round(confidence, 3), "doubt": utterance.doubt,
                   "refused": utterance.refused}  # fmt: skip

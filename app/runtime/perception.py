@@ -114,7 +114,7 @@ class CameraThread:
     ``stopping`` is set; a camera or model failing mid-run is logged as an error event.
 
     ``on_frame`` sees each :class:`PerceptionFrame` (the live run's simulated robot follows
-    the detections; a viewer could draw it).
+    the detections); ``on_image`` each colour image with its stamp (a recording).
     """
 
     camera: Camera
@@ -122,6 +122,7 @@ class CameraThread:
     clock: Clock
     events: EventLog
     on_frame: Callable[[PerceptionFrame], None] | None = None
+    on_image: Callable[[float, Any], None] | None = None
     stopping: threading.Event = field(default_factory=threading.Event)
     ended: threading.Event = field(default_factory=threading.Event)
 
@@ -136,7 +137,10 @@ class CameraThread:
                 frame = self.camera.read()
                 if frame is None:
                     break
-                result = self.pipeline.frame(self.clock(), frame.color_rgb, frame.depth)
+                stamp = self.clock()
+                if self.on_image is not None:
+                    self.on_image(stamp, frame.color_rgb)
+                result = self.pipeline.frame(stamp, frame.color_rgb, frame.depth)
                 if self.on_frame is not None:
                     self.on_frame(result)
         except Exception as e:  # a camera or model failing mid-run: said, and the run ends

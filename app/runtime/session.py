@@ -8,6 +8,7 @@ the same seed gives the same run. Watch the ticks with ``session.tree``'s post-t
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -16,6 +17,8 @@ import py_trees
 
 from app.cell import CellConfig
 from app.runtime.decision import build_decision_layer
+from app.runtime.observation import SessionObserver
+from app.runtime.recording import SessionRecorder
 from app.sim.cell import SimulatedCell, SimulatedOperator
 from app.sim.detector import DetectorErrors
 from app.sim.robot import Faults
@@ -37,6 +40,19 @@ class SimulatedSession:
     sim: SimulatedCell
     ports: CellPorts
     tree: py_trees.trees.BehaviourTree
+    observer: SessionObserver
+
+    def in_real_time(self) -> None:
+        """From now on each tick waits until the wall clock catches up with the session's (a
+        session that can be watched as it happens: ``--speed realtime``)."""
+        start_wall, start_sim = time.perf_counter(), self.clock()
+
+        def wait(_: py_trees.trees.BehaviourTree) -> None:
+            lag = (self.clock() - start_sim) - (time.perf_counter() - start_wall)
+            if lag > 0:
+                time.sleep(lag)
+
+        self.tree.add_post_tick_handler(wait)
 
     def run_until(self, t_end: float) -> None:
         """Step the cell every frame and tick the tree at its rate until ``t_end`` seconds."""
@@ -62,9 +78,11 @@ def simulated_session(
     seed: int = 0,
     workplane: Workplane | None = None,
     keep_events: int | None = None,
+    recorder: SessionRecorder | None = None,
 ) -> SimulatedSession:
     """The whole simulated cell with the decision layer set up on it (its event log keeps
-    ``keep_events`` events, None: all)."""
+    ``keep_events`` events, None: all), recorded by ``recorder`` when given. Its ``observer``
+    gives each tick, seen from outside, to its sinks (a viewer)."""
     clock = ManualClock()
     events = EventLog(clock, keep=keep_events)
     sim = SimulatedCell(
@@ -73,5 +91,12 @@ def simulated_session(
     )  # fmt: skip
     speaker = Speaker(voice or ConsoleVoice(clock), events)
     servers = create_servers(cell, sim.inputs, clock)
-    ports = CellPorts(cell, clock, events, sim.utterances, sim.inputs, servers, sim.robot, speaker)
-    return SimulatedSession(cell, clock, events, sim, ports, build_decision_layer(cell, ports))
+    if recorder is not None:
+        recorder.clock = clock
+    robot = recorder.robot(sim.robot) if recorder is not None else sim.robot
+    ports = CellPorts(cell, clock, events, sim.utterances, sim.inputs, servers, robot, speaker)
+    tree = build_decision_layer(cell, ports)
+    observer = SessionObserver(cell, clock, sim.inputs, sim.perception).attach(tree, events)
+    if recorder is not None:
+        recorder.attach(observer, sim.inputs, sim.hearing)
+    return SimulatedSession(cell, clock, events, sim, ports, tree, observer)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import sys
-from collections.abc import Collection
+from collections.abc import Callable, Collection
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -23,6 +23,7 @@ import py_trees
 
 from app.cell import CellConfig
 from app.runtime.decision import snapshot
+from app.runtime.recording import SessionRecorder
 from app.runtime.session import SimulatedSession, simulated_session
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.detector import DetectorErrors
@@ -64,16 +65,20 @@ class Bystander:
     script: tuple[Point, ...]
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file.
+def load_scenario(path: str | Path, text: str | None = None,
+                  cell_file: tuple[str | Path, str | None] | None = None) -> Scenario:  # fmt: skip
+    """Read and validate a scenario file (``text``: its text, already read; ``cell_file``: the
+    cell file's path and its text (None: read it), instead of the file's ``cell`` key: a replay).
 
     Raises:
         ConfigError: naming the file and the key.
     """
-    top = load_yaml(path)
+    top = load_yaml(path, text)
     name = top.text("name", Path(path).stem)
     seed = top.integer("seed", 0, min=0)
-    cell = CellConfig.load(_resolve(top, top.text("cell", str(ROOT / "config" / "cell.yaml")), Path(path)))
+    cell_key = top.text("cell", str(ROOT / "config" / "cell.yaml"))
+    cell_path, cell_text = cell_file if cell_file is not None else (_resolve(top, cell_key, Path(path)), None)
+    cell = CellConfig.load(cell_path, cell_text)
     op = top.section("operator")
     hand = op.text("hand", choices=("right", "left"))
     pointing = _pointing(op, hand, cell.operator.handedness)
@@ -256,20 +261,37 @@ def people_for(scenario: Scenario) -> tuple[SimulatedOperator, list[SimulatedOpe
     return operator, bystanders
 
 
-def session_for(scenario: Scenario, voice: Voice | None = None, keep_events: int | None = None) -> SimulatedSession:
+def session_for(scenario: Scenario, voice: Voice | None = None, keep_events: int | None = None,
+                recorder: SessionRecorder | None = None) -> SimulatedSession:  # fmt: skip
     """The simulated session a scenario runs in: its people, detector and faults (and every
-    event kept, unless ``keep_events`` says how many)."""
+    event kept, unless ``keep_events`` says how many), recorded by ``recorder``."""
     operator, bystanders = people_for(scenario)
     return simulated_session(scenario.cell, operator, bystanders=bystanders, detector_errors=scenario.detector,
                              faults=scenario.faults, seed=scenario.seed, voice=voice,
-                             keep_events=keep_events)  # fmt: skip
+                             keep_events=keep_events, recorder=recorder)  # fmt: skip
 
 
-def run(scenario: Scenario, snapshots: bool = False, out: Any = None) -> dict[str, Any]:
-    session = session_for(scenario)
+def recorder_for(scenario: Scenario, path: str | Path) -> SessionRecorder:
+    """A recording of ``scenario``'s session into ``path``, with its scenario and cell files."""
+    session = {"kind": "scenario", "name": scenario.name, "scenario": scenario.source, "cell": scenario.cell.source}
+    files = {"scenario.yaml": Path(scenario.source), "cell.yaml": Path(scenario.cell.source)}
+    return SessionRecorder(path, session, files)
+
+
+def run(scenario: Scenario, snapshots: bool = False, out: Any = None, recorder: SessionRecorder | None = None,
+        prepare: Callable[[SimulatedSession], None] | None = None) -> dict[str, Any]:  # fmt: skip
+    """Runs ``scenario`` and reports on it, recorded by ``recorder`` (closed at the end);
+    ``prepare`` sees the session before it starts (a viewer)."""
+    session = session_for(scenario, recorder=recorder)
+    if prepare is not None:
+        prepare(session)
     if snapshots:
         session.tree.add_post_tick_handler(_snapshot_printer(session, out or sys.stdout))
-    session.run_until(scenario.until)
+    try:
+        session.run_until(scenario.until)
+    finally:
+        if recorder is not None:
+            recorder.close()
     return report(scenario, session)
 
 

@@ -7,6 +7,8 @@ safe; everything is stamped on the injected clock.
 Gesture points of every tracked person are kept, keyed by (person, arm); the perception
 pipeline's operator policy says which person is the operator (:meth:`SnapInputs.set_operator`),
 and strategies read only the operator's points: a bystander never selects anything.
+``taps`` see every write (a session recording): ``("gesture", point)``, ``("operator",
+person_id)`` on a change, ``("detections", list)``.
 """
 
 from __future__ import annotations
@@ -14,7 +16,8 @@ from __future__ import annotations
 import math
 import threading
 from collections import deque
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
 
 from modalities.detection import Detection, DetectionFilter
 from modalities.refinery import GesturePoint
@@ -40,17 +43,25 @@ class SnapInputs:
         self._version = 0  # bumped by set_detections; with `now`, keys the filtered cache
         self._filtered: tuple[float, int, list[Detection]] | None = None
         self._utterances: deque[tuple[float, Utterance]] = deque()
+        self.taps: list[Callable[[str, Any], None]] = []  # see every write: ("gesture", point) ...
+
+    def _tap(self, kind: str, value: Any) -> None:
+        for tap in self.taps:
+            tap(kind, value)
 
     def add_gesture(self, point: GesturePoint) -> None:
         with self._lock:
             self._gestures.append(point)
             while self._gestures and point.stamp - self._gestures[0].stamp > self.history_s:
                 self._gestures.popleft()
+        self._tap("gesture", point)
 
     def set_operator(self, person_id: int | None) -> None:
         """The person track whose gestures select (None: nobody's do)."""
         with self._lock:
-            self._operator = person_id
+            changed, self._operator = person_id != self._operator, person_id
+        if changed:
+            self._tap("operator", person_id)
 
     @property
     def operator(self) -> int | None:
@@ -69,6 +80,7 @@ class SnapInputs:
                 horizon = max(d.stamp for d in detections) - self.detection_filter.params.max_age_s
                 self._detections = {i: d for i, d in self._detections.items() if d.stamp >= horizon}
             self._version += 1
+        self._tap("detections", list(detections))
 
     def add_utterance(self, stamp: float, utterance: Utterance) -> None:
         with self._lock:

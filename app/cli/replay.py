@@ -1,0 +1,77 @@
+"""`python -m app replay FILE.mcap [--cell C] [--json] [--viewer PORT]` and
+`python -m app record-info FILE.mcap`: a session recording, replayed or summarised
+(:mod:`app.runtime.replay`). Replay exits 0 when every decision is reproduced, 1 when one
+differs, 2 for a file that is not a recording."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from app.runtime.replay import cell_of, read_recording, replay
+
+SHOWN = 20  # differences printed (all of them with --json)
+
+
+def main(args: argparse.Namespace) -> int:
+    from app.cli import print_json
+
+    recording = read_recording(args.file)
+    cell = cell_of(recording, args.cell)
+    with viewer_for(args, cell) as sinks:
+        result = replay(recording, cell, sinks=sinks)
+    if args.json:
+        print_json(result.as_dict())
+    else:
+        print(f"replayed {args.file}: {result.ticks} ticks, {recording.duration:.1f} s of "
+              f"{recording.session.get('kind', 'session')} {recording.session.get('name', '')}".rstrip())  # fmt: skip
+        for d in result.differences[:SHOWN]:
+            said = (
+                f"; said {d.said['recorded']} -> {d.said['replayed']}"
+                if d.said["recorded"] != d.said["replayed"]
+                else ""
+            )
+            print(
+                f"  tick {d.tick} ({d.t:.2f} s) {d.node or 'said'}: recorded {d.recorded}, replayed {d.replayed}{said}"
+            )
+        if len(result.differences) > SHOWN:
+            print(f"  ... and {len(result.differences) - SHOWN} more (--json lists all)")
+        print("every decision reproduced" if not result.differences else
+              f"{len(result.differences)} differences; the first at tick {result.differences[0].tick}")  # fmt: skip
+    return 1 if result.differences else 0
+
+
+def viewer_for(args: argparse.Namespace, cell: Any) -> Any:
+    from app.viewer.server import serving
+
+    return serving(getattr(args, "viewer", None), cell, linger=getattr(args, "linger", 0.0))
+
+
+def info(args: argparse.Namespace) -> int:
+    from app.cli import print_json
+
+    recording = read_recording(args.file)
+    summary: dict[str, Any] = {
+        "file": str(recording.path),
+        "session": recording.session,
+        "duration_s": round(recording.duration, 3),
+        "files": {name: len(data) for name, data in recording.files.items()},
+        "channels": {
+            topic: {"schema": recording.schemas[topic], "messages": n} for topic, n in sorted(recording.counts.items())
+        },
+        "ticks": recording.counts.get("/tree/tick", 0),
+        "said": [line for m in recording.of("/tree/tick") for line in m["said"]],
+    }
+    if args.json:
+        print_json(summary)
+        return 0
+    print(f"{recording.path}: {recording.session.get('kind', 'session')} {recording.session.get('name', '')}, "
+          f"{summary['duration_s']:.1f} s, {summary['ticks']} ticks")  # fmt: skip
+    for key in ("cell", "scenario"):
+        if key in recording.session:
+            print(f"  {key}: {recording.session[key]}")
+    for topic, c in summary["channels"].items():
+        print(f"  {topic:22s} {c['messages']:7d}  {c['schema']}")
+    print(f"  said: {len(summary['said'])} lines", file=sys.stdout)
+    return 0

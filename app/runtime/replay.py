@@ -1,0 +1,280 @@
+"""Reading a session recording back, and replaying its decisions.
+
+:func:`read_recording` loads an MCAP file written by :class:`~app.runtime.recording.SessionRecorder`.
+:func:`replay` re-runs the decision layer (the same builder as every session) on simulated
+time on the recorded inputs: at each recorded input's time it is given again (transcripts
+parsed again, gesture points, the operator, detections), the robot port answers the tree
+from the recorded answers (:class:`ReplayedRobot`), and at each recorded tick the tree ticks
+and every node's status and the lines said are compared with the recording. What differs
+is a :class:`Difference`; none on unchanged code.
+
+Limits: the snap servers run in the process (a ROS session's snap nodes are replayed by the
+same strategies); in a live run an input that arrived while a tick ran is replayed before
+that tick.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import deque
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from app.cell import CellConfig
+from app.cli.errors import InputError
+from app.runtime.decision import build_decision_layer
+from app.runtime.hearing import Hearing
+from app.runtime.observation import SessionObserver, TickRecord
+from app.runtime.recording import FORMAT, detection_from, gesture_from
+from modalities.detection import DetectionFilter
+from modalities.speech import UtteranceQueue
+from skills.clock import ManualClock
+from skills.events import EventLog
+from skills.robot import RobotFailure, RobotState, SkillStatus
+from skills.snap.factory import create_servers
+from skills.snap.goal import SnapResult
+from skills.snap.inputs import SnapInputs
+from skills.speaker import ConsoleVoice, Speaker
+from trees.ports import CellPorts
+
+Vec3 = tuple[float, float, float]
+
+
+class RecordingError(InputError):
+    """The file is not a readable session recording (one line naming it)."""
+
+
+@dataclass
+class Recording:
+    """A session recording, read: ``session`` (its metadata), ``files`` (attachment name ->
+    bytes), ``messages`` ((topic, message) in the order written), ``counts`` per topic and
+    ``schemas`` (topic -> schema name)."""
+
+    path: Path
+    session: dict[str, str]
+    files: dict[str, bytes]
+    messages: list[tuple[str, dict[str, Any]]]
+    schemas: dict[str, str]
+
+    @property
+    def counts(self) -> dict[str, int]:
+        counts: dict[str, int] = {}
+        for topic, _ in self.messages:
+            counts[topic] = counts.get(topic, 0) + 1
+        return counts
+
+    def of(self, topic: str) -> Iterator[dict[str, Any]]:
+        return (m for t, m in self.messages if t == topic)
+
+    @property
+    def duration(self) -> float:
+        return max((m.get("t", 0.0) for _, m in self.messages), default=0.0)
+
+
+def read_recording(path: str | Path) -> Recording:
+    """Raises: RecordingError naming the file (missing, not MCAP, not a session recording)."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+
+    path = Path(path)
+    try:
+        with path.open("rb") as f:
+            reader = make_reader(f)
+            session: dict[str, str] = {}
+            for m in reader.iter_metadata():
+                if m.name == "session":
+                    session = dict(m.metadata)
+            files = {a.name: bytes(a.data) for a in reader.iter_attachments()}
+            rows, schemas = [], {}
+            for schema, channel, message in reader.iter_messages(log_time_order=False):
+                rows.append((message.sequence, channel.topic, json.loads(message.data)))
+                schemas[channel.topic] = schema.name if schema is not None else ""
+    except OSError as e:
+        raise RecordingError(f"{path}: not readable ({e.strerror})") from e
+    except (McapError, ValueError, KeyError, EOFError, AssertionError) as e:
+        raise RecordingError(f"{path}: not an MCAP recording ({type(e).__name__}: {e})") from e
+    if session.get("format") != FORMAT:
+        raise RecordingError(f"{path}: not a session recording of this project (metadata 'session' with "
+                             f"format {FORMAT} expected)")  # fmt: skip
+    rows.sort(key=lambda r: r[0])
+    return Recording(path, session, files, [(t, m) for _, t, m in rows], schemas)
+
+
+def cell_of(recording: Recording, cell_path: str | None = None) -> CellConfig:
+    """The cell the session ran on: ``cell_path`` when given, else the recorded cell file's
+    text (read as if at its recorded path, so paths in it resolve as they did); a scenario's
+    world (objects, areas) on top, from the recorded scenario file.
+
+    Raises:
+        ConfigError: a file does not load (named).
+    """
+    from app.sim.scenario import load_scenario
+
+    recorded = recording.session.get("cell", "cell.yaml")
+    text = None if cell_path else recording.files.get("cell.yaml", b"").decode("utf-8")
+    cell_file = cell_path or recorded
+    if "scenario.yaml" in recording.files:
+        scenario = recording.session.get("scenario", "scenario.yaml")
+        return load_scenario(scenario, text=recording.files["scenario.yaml"].decode("utf-8"),
+                             cell_file=(cell_file, text)).cell  # fmt: skip
+    return CellConfig.load(cell_file, text=text)
+
+
+@dataclass(frozen=True)
+class Difference:
+    """A decision that differs: at ``tick`` (time ``t``), ``node`` (its path; ``robot`` for a
+    call on the robot port, None for the lines said alone) was ``recorded`` and is
+    ``replayed``; ``said``: the lines said at that tick, recorded and replayed."""
+
+    tick: int
+    t: float
+    node: str | None
+    recorded: str
+    replayed: str
+    said: dict[str, list[str]]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"tick": self.tick, "t": self.t, "node": self.node, "recorded": self.recorded,
+                "replayed": self.replayed, "said": self.said}  # fmt: skip
+
+
+@dataclass
+class ReplayResult:
+    ticks: int = 0
+    differences: list[Difference] = field(default_factory=list)
+    records: list[TickRecord] = field(default_factory=list)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"ticks": self.ticks, "differences": [d.as_dict() for d in self.differences]}
+
+
+class ReplayedRobot:
+    """The robot port answering from a recording: each call takes the next recorded answer
+    (status, failure, state) when it is the same call on the same target; another call is a
+    difference (told to ``mismatch``) and is answered ``FAILED`` / not answering."""
+
+    def __init__(self, mismatch: Callable[[str, str], None]) -> None:
+        self.recorded: deque[dict[str, Any]] = deque()
+        self.mismatch = mismatch
+        self._state = RobotState(busy=False, holding=None)
+        self._failure: RobotFailure | None = None
+
+    def feed(self, message: dict[str, Any]) -> None:
+        if message["call"] == "init":
+            self._take(message)
+        else:
+            self.recorded.append(message)
+
+    def _take(self, m: dict[str, Any]) -> None:
+        self._failure = RobotFailure[m["failure"]] if m["failure"] else None
+        self._state = RobotState(**m["state"])
+
+    def _answer(self, call: str, target: str) -> SkillStatus:
+        m = self.recorded[0] if self.recorded else None
+        if m is None or m["call"] != call or _target(m["call"], m["target"]) != target:
+            was = "nothing" if m is None else f"{m['call']} {_target(m['call'], m['target'])}".strip()
+            self.mismatch(was, f"{call} {target}".strip())
+            self._failure = RobotFailure.NOT_ANSWERING
+            return SkillStatus.FAILED
+        self.recorded.popleft()
+        self._take(m)
+        return SkillStatus(m["status"]) if m["status"] else SkillStatus.RUNNING
+
+    def pick(self, target: SnapResult) -> None:
+        self._answer("pick", target.target_id)
+
+    def place(self, p_base: Vec3, area_id: str | None = None) -> None:
+        self._answer("place", _target("place", {"p_base": list(p_base), "area": area_id}))
+
+    def give(self, target: SnapResult | None = None) -> None:
+        self._answer("give", target.target_id if target is not None else "")
+
+    def stop(self) -> None:
+        self._answer("stop", "")
+
+    def poll(self) -> SkillStatus:
+        return self._answer("poll", "")
+
+    @property
+    def failure(self) -> RobotFailure | None:
+        return self._failure
+
+    @property
+    def state(self) -> RobotState:
+        return self._state
+
+
+def _target(call: str, target: Any) -> str:
+    """A call's target in words: an instance id, or a place's area (or spot, to the mm)."""
+    if call == "place" and isinstance(target, dict):
+        if target.get("area"):
+            return str(target["area"])
+        return "at " + ",".join(f"{v:.3f}" for v in target["p_base"])
+    if isinstance(target, dict):
+        return str(target.get("target_id", ""))
+    return ""
+
+
+def replay(recording: Recording, cell: CellConfig, sinks: list[Callable[[TickRecord], None]] | None = None,
+           keep_records: bool = False) -> ReplayResult:  # fmt: skip
+    """Re-runs the decision layer on ``recording``'s inputs on simulated time (see the module).
+    ``sinks`` see each replayed tick (the viewer)."""
+    result = ReplayResult()
+    clock = ManualClock()
+    events = EventLog(clock)
+    inputs = SnapInputs(DetectionFilter(cell.detection))
+    utterances = UtteranceQueue()
+    hearing = Hearing(cell, clock, events, utterances, inputs)
+    tick_now = {"tick": 0}
+    robot_mismatches: list[tuple[str, str]] = []
+    robot = ReplayedRobot(lambda was, now: robot_mismatches.append((was, now)))
+    speaker = Speaker(ConsoleVoice(clock), events)
+    ports = CellPorts(cell, clock, events, utterances, inputs, create_servers(cell, inputs, clock), robot, speaker)
+    tree = build_decision_layer(cell, ports)
+    replayed: list[TickRecord] = []
+    SessionObserver(cell, clock, inputs, sinks=[replayed.append, *(sinks or [])]).attach(tree, events)
+    recorded: dict[str, str] = {}
+    structure = next(recording.of("/tree/structure"), None)
+    if structure is not None:
+        recorded = {n["path"]: "INVALID" for n in structure["nodes"]}
+    for topic, m in recording.messages:
+        clock.now = max(clock.now, float(m.get("t", clock.now)))
+        if topic == "/inputs/heard":
+            hearing.hear(m["text"], m["confidence"])
+        elif topic == "/inputs/gesture":
+            inputs.add_gesture(gesture_from(m))
+        elif topic == "/inputs/operator":
+            inputs.set_operator(m["person_id"])
+        elif topic == "/inputs/detections":
+            inputs.set_detections([detection_from(d) for d in m["detections"]])
+        elif topic == "/robot":
+            robot.feed(m)
+        elif topic == "/tree/tick":
+            tick_now["tick"] = m["tick"]
+            robot_mismatches.clear()
+            tree.tick()
+            speaker.poll()
+            record = replayed.pop()
+            if keep_records:
+                result.records.append(record)
+            for path, status, _ in m["changes"]:
+                recorded[path] = status
+            result.ticks += 1
+            result.differences += _compare(m, recorded, record, robot_mismatches)
+    return result
+
+
+def _compare(m: dict[str, Any], recorded: dict[str, str], record: TickRecord,
+             robot: list[tuple[str, str]]) -> list[Difference]:  # fmt: skip
+    said = {"recorded": list(m["said"]), "replayed": list(record.said)}
+    now = {n["path"]: n["status"] for n in record.nodes}
+    out = [Difference(m["tick"], m["t"], "robot", was, instead, said) for was, instead in robot]
+    for path in [*recorded, *(p for p in now if p not in recorded)]:
+        was, instead = recorded.get(path, "absent"), now.get(path, "absent")
+        if was != instead and {was, instead} != {"absent", "INVALID"}:  # a node that is not there never ran
+            out.append(Difference(m["tick"], m["t"], path, was, instead, said))
+    if not out and said["recorded"] != said["replayed"]:
+        out.append(Difference(m["tick"], m["t"], None, "; ".join(said["recorded"]), "; ".join(said["replayed"]), said))
+    return out

@@ -1,0 +1,1 @@
+"""The live viewer of a session, in the browser (``--viewer``)."""

@@ -1,0 +1,191 @@
+// The pointing cell's viewer: polls its own server (/api/session, /api/ticks) and draws the
+// tree, the workplane map, the events, the blackboard and perception's health at any tick.
+"use strict";
+
+const KIND = { sequence: "[->]", selector: "[?]", parallel: "[=]", decorator: "[~]", behaviour: "" };
+const ARM = { right: "#d32f2f", left: "#1e50e6" };
+let session = null;
+let records = [];       // every tick record received, in order
+let current = -1;       // the index (into records) shown
+let mode = "follow";    // follow (live), paused, playing (a recording, at the tick rate)
+let nodes = [];         // the tree's DOM nodes, in the structure's order
+let boardCache = [];    // boardCache[i]: the blackboard after records[i]
+
+const $ = (id) => document.getElementById(id);
+const esc = (s) => String(s).replace(/[&<>"]/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;" })[c]);
+
+async function getJSON(url) {
+  const r = await fetch(url, { cache: "no-store" });
+  if (!r.ok) throw new Error(`${url}: ${r.status}`);
+  return r.json();
+}
+
+function buildTree() {
+  const root = document.createElement("ul");
+  const lists = [];
+  nodes = session.structure.map((n, i) => {
+    const li = document.createElement("li");
+    const label = document.createElement("span");
+    label.className = "node" + (n.kind === "behaviour" ? "" : " composite");
+    label.dataset.index = i;
+    li.appendChild(label);
+    if (n.kind !== "behaviour") {
+      const ul = document.createElement("ul");
+      li.appendChild(ul);
+      lists[i] = ul;
+      label.addEventListener("click", () => li.classList.toggle("folded"));
+    }
+    (n.parent === null ? root : lists[n.parent]).appendChild(li);
+    return label;
+  });
+  $("tree").replaceChildren(root);
+}
+
+function drawTree(r) {
+  const ran = new Set(r.ran);
+  session.structure.forEach((n, i) => {
+    const status = r.status[i];
+    const fb = r.feedback[i] ? `<span class="fb">${esc(r.feedback[i])}</span>` : "";
+    nodes[i].className = `node ${n.kind === "behaviour" ? "" : "composite"} ${ran.has(i) ? "ran" : ""}`;
+    nodes[i].dataset.status = status;
+    nodes[i].dataset.path = n.path;
+    nodes[i].innerHTML = `${KIND[n.kind] || ""} ${esc(n.name)}${n.memory ? " (m)" : ""} `
+      + `<span class="st ${esc(status)}">${esc(status.toLowerCase())}</span>${fb}`;
+  });
+}
+
+function drawMap(scene) {
+  const [w, h] = scene.board, m = 0.05;
+  const svg = $("map");
+  svg.setAttribute("viewBox", `${-m} ${-m} ${w + 2 * m} ${h + 2 * m}`);
+  const Y = (y) => h - y; // the workplane's y points away from the operator: up on the screen
+  const parts = [`<rect x="0" y="0" width="${w}" height="${h}" fill="#f1f1e8" stroke="#444" stroke-width="0.003"/>`,
+    `<text x="${w}" y="${h + 0.03}" font-size="0.018" text-anchor="end" fill="#555">workplane x &#8594; (${w} m)</text>`,
+    `<text x="-0.012" y="0" font-size="0.018" text-anchor="end" fill="#555" transform="rotate(-90 -0.012 0)">y &#8594; (${h} m)</text>`,
+    `<text x="0" y="${h + 0.03}" font-size="0.018" fill="#555">origin</text>`];
+  for (const a of scene.areas) {
+    const [cx, cy] = a.center, [sx, sy] = a.size;
+    parts.push(`<rect class="area" data-id="${esc(a.id)}" x="${cx - sx / 2}" y="${Y(cy + sy / 2)}" width="${sx}" height="${sy}" fill="#e3f2e5" stroke="#2e7d32" stroke-width="0.002"/>`,
+      `<text x="${cx}" y="${Y(cy)}" font-size="0.02" text-anchor="middle" fill="#2e7d32">${esc(a.id)}</text>`);
+  }
+  for (const d of scene.detections) {
+    parts.push(`<rect class="detection" data-id="${esc(d.id)}" x="${d.x - 0.01}" y="${Y(d.y) - 0.01}" width="0.02" height="0.02" fill="#607d8b"><title>${esc(d.id)}: ${esc(d.class)}, score ${d.score}</title></rect>`,
+      `<text x="${d.x}" y="${Y(d.y) - 0.014}" font-size="0.014" text-anchor="middle">${esc(d.id)}</text>`,
+      `<text x="${d.x}" y="${Y(d.y) + 0.022}" font-size="0.010" text-anchor="middle" fill="#555">${esc(d.class)}</text>`);
+  }
+  for (const g of scene.gestures) {
+    const colour = ARM[g.arm] || "#777", [mx, my] = g.mean;
+    const op = g.person === scene.operator;
+    for (const [x, y] of g.hits) parts.push(`<circle cx="${x}" cy="${Y(y)}" r="0.003" fill="${colour}" opacity="0.6"/>`);
+    parts.push(`<circle class="gesture" data-arm="${esc(g.arm)}" cx="${mx}" cy="${Y(my)}" r="${g.radius}" fill="none" stroke="${colour}" stroke-width="0.002" stroke-dasharray="${op ? "none" : "0.006"}"/>`,
+      `<circle cx="${mx}" cy="${Y(my)}" r="0.007" fill="${colour}"/>`,
+      `<text x="${mx}" y="${Y(my) + 0.03}" font-size="0.016" text-anchor="middle" fill="${colour}">person ${g.person} ${esc(g.arm)}${op ? " (operator)" : ""}</text>`);
+  }
+  for (const s of scene.selected) {
+    parts.push(`<circle class="selected" data-id="${esc(s.id)}" data-role="${esc(s.role)}" cx="${s.x}" cy="${Y(s.y)}" r="0.025" fill="none" stroke="#ffa000" stroke-width="0.005"/>`,
+      `<text x="${s.x}" y="${Y(s.y) - 0.032}" font-size="0.016" text-anchor="middle" fill="#e65100">${s.role}: ${esc(s.id)}</text>`);
+  }
+  svg.innerHTML = parts.join("");
+}
+
+function boardAt(i) {
+  for (let j = boardCache.length; j <= i; j++) {
+    const board = Object.assign({}, j > 0 ? boardCache[j - 1] : {});
+    for (const [k, v] of Object.entries(records[j].blackboard)) board[k] = { value: v, tick: records[j].tick, t: records[j].t };
+    boardCache[j] = board;
+  }
+  return boardCache[i];
+}
+
+function drawBlackboard(i) {
+  const board = boardAt(i), tick = records[i].tick;
+  $("blackboard").tBodies[0].innerHTML = Object.keys(board).sort().map((k) => {
+    const e = board[k];
+    const text = JSON.stringify(e.value), shown = text.length > 240 ? text.slice(0, 240) + " ..." : text;
+    return `<tr class="${e.tick === tick ? "fresh" : ""}"><td>${esc(k)}</td><td class="v" title="${esc(text)}">${esc(shown)}</td>`
+      + `<td>tick ${e.tick} (${e.t.toFixed(2)} s)</td></tr>`;
+  }).join("");
+}
+
+function drawEvents(i) {
+  const out = [];
+  for (let j = i; j >= 0 && out.length < 200; j--) {
+    for (const e of records[j].events.slice().reverse()) {
+      const { t, kind, ...fields } = e;
+      out.push(`<li class="k-${esc(kind)}">${t.toFixed(2)} s ${esc(kind)} ${esc(JSON.stringify(fields))}</li>`);
+      if (out.length >= 200) break;
+    }
+  }
+  $("events").innerHTML = out.join("");
+}
+
+function drawHealth(i) {
+  const r = records[i];
+  if (!r.health || r.health.frames === undefined) { $("health").textContent = "no perception pipeline in this session"; return; }
+  let j = i;
+  while (j > 0 && r.t - records[j - 1].t <= 1.0) j--;
+  const dt = r.t - records[j].t;
+  const fps = dt > 0 ? ((r.health.frames - records[j].health.frames) / dt).toFixed(1) : "-";
+  const drops = Object.entries(r.health.drops).map(([k, n]) => `${esc(k)} ${n}`).join(", ") || "none";
+  $("health").innerHTML = `camera and pose: ${fps} frames/s (${r.health.frames} frames), ${r.health.hits} hits; dropped samples: ${drops}`;
+}
+
+function show(i) {
+  if (i < 0 || i >= records.length) return;
+  current = i;
+  const r = records[i];
+  drawTree(r); drawMap(r.scene); drawBlackboard(i); drawEvents(i); drawHealth(i);
+  $("clock").textContent = `t = ${r.t.toFixed(2)} s, tick ${r.tick}`;
+  $("scrub").max = records.length - 1;
+  $("scrub").value = i;
+  document.body.dataset.tick = r.tick;
+}
+
+function badge() {
+  const b = $("live");
+  const state = mode === "follow" ? (session.ended ? "ended" : "live") : mode;
+  b.textContent = state; b.className = `badge ${state}`;
+  $("play").textContent = mode === "follow" || mode === "playing" ? "pause" : "play";
+}
+
+async function poll() {
+  try {
+    if (!session || !session.structure.length) {
+      session = await getJSON("/api/session");
+      if (session.structure.length) { buildTree(); $("title").textContent = session.title || `cell ${session.cell}`; }
+    }
+    if (session.structure.length) {
+      const since = records.length ? records[records.length - 1].i : session.first - 1;
+      const got = await getJSON(`/api/ticks?since=${since}`);
+      session.ended = got.ended;
+      if (got.ticks.length) {
+        records.push(...got.ticks);
+        if (mode === "follow") show(records.length - 1);
+        else $("scrub").max = records.length - 1;
+      }
+    }
+    badge();
+  } catch (e) {
+    $("live").textContent = "no connection"; $("live").className = "badge";
+  }
+  const hz = session && session.tick_hz ? session.tick_hz : 10;
+  setTimeout(poll, session && session.ended && mode !== "playing" ? 1000 : 1000 / hz);
+}
+
+function playStep() {
+  if (mode !== "playing") return;
+  if (current + 1 < records.length) show(current + 1);
+  else { mode = "follow"; badge(); return; }
+  setTimeout(playStep, 1000 / (session.tick_hz || 10));
+}
+
+$("play").addEventListener("click", () => {
+  if (mode === "follow" || mode === "playing") mode = "paused";
+  else if (current < records.length - 1) { mode = "playing"; playStep(); }
+  else mode = "follow";
+  badge();
+});
+$("back").addEventListener("click", () => { mode = "paused"; show(current - 1); badge(); });
+$("step").addEventListener("click", () => { mode = "paused"; show(current + 1); badge(); });
+$("scrub").addEventListener("input", (e) => { mode = "paused"; show(Number(e.target.value)); badge(); });
+poll();

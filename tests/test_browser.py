@@ -1,0 +1,116 @@
+"""The viewer in a real browser: Debian's chromium driven by playwright (nothing downloaded),
+on a scenario served live with ``--viewer``. Screenshots go to ``out/browser/``. Skipped, with
+the reason, only where chromium or playwright cannot be had (the bootstrap installs both)."""
+
+import shutil
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+
+from .conftest import ROOT
+
+sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (make test installs it)")
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed (make test installs it)")
+SHOTS = ROOT / "out" / "browser"
+STOP_DURING_PICK = """name: stop during the pick, watched
+seed: 5
+operator: {hand: right, pointing: exact}
+script:
+- {at: 8.0, say: pick}
+- {at: 8.5, point: bb1, for: 2.0}
+- {at: 11.0, say: 'stop, stop!'}
+until: 13.0
+expect:
+- {said: "Stop received. Task aborted."}
+"""  # the pick late enough for the browser to be on the page before it
+STOP_GUARD = "Cell/Priorities/Stop guard"
+RACE = "Race for object"
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def page(tmp_path_factory):
+    """A stop during a pick, in real time with a viewer, and a browser on its page."""
+    port = _free_port()
+    scenario = tmp_path_factory.mktemp("browser") / "stop_during_pick.yaml"
+    scenario.write_text(STOP_DURING_PICK)
+    cmd = [sys.executable, "-m", "app", "scenario", str(scenario), "--speed", "realtime",
+           "--viewer", f"127.0.0.1:{port}", "--linger", "60"]  # fmt: skip
+    child = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        tab = browser.new_page(viewport={"width": 1600, "height": 1000})
+        deadline = time.monotonic() + 30
+        while True:
+            try:
+                tab.goto(f"http://127.0.0.1:{port}/")
+                break
+            except sync_api.Error:
+                assert time.monotonic() < deadline, "the viewer did not come up"
+                time.sleep(0.3)
+        tab.wait_for_selector(f'[data-path="{STOP_GUARD}"]', timeout=30_000)
+        yield tab
+        browser.close()
+    child.terminate()
+    child.wait(timeout=30)
+
+
+def _status(tab, path_end):
+    return tab.eval_on_selector(f'[data-path$="{path_end}"]', "e => e.dataset.status")
+
+
+def test_the_race_and_the_stop_guard_change_colour_as_the_scenario_runs(page):
+    t = float(page.inner_text("#clock").split()[2])
+    assert t < 7.5, f"the browser reached the page at t = {t} s, after the pick began"
+    race, colours = set(), set()
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and not page.evaluate("document.querySelector('#live').textContent == 'ended'"):
+        race.add(_status(page, RACE))
+        colours.add(page.eval_on_selector(f'[data-path$="{RACE}"] .st', "e => getComputedStyle(e).backgroundColor"))
+        time.sleep(0.05)
+    page.screenshot(path=str(SHOTS / "viewer-live-end.png"))
+    assert "RUNNING" in race and len(race) >= 2, race  # seen live: asked, then answered (or cancelled)
+    assert len(colours) >= 2, colours
+    # the stop guard succeeds for the one tick the stop is heard: step through the timeline to it
+    page.click("#play")  # pause
+    ticks = int(page.get_attribute("#scrub", "max")) + 1
+    guard = {}
+    for i in range(ticks):
+        page.eval_on_selector("#scrub", f"(e) => {{ e.value = {i}; e.dispatchEvent(new Event('input')); }}")
+        guard[i] = _status(page, STOP_GUARD)
+    stopped = [i for i, s in guard.items() if s == "SUCCESS"]
+    assert stopped and set(guard.values()) >= {"SUCCESS", "FAILURE"}, guard
+    page.eval_on_selector("#scrub", f"(e) => {{ e.value = {stopped[0]}; e.dispatchEvent(new Event('input')); }}")
+    colour = page.eval_on_selector(f'[data-path="{STOP_GUARD}"] .st', "e => getComputedStyle(e).backgroundColor")
+    assert colour == "rgb(200, 230, 201)"  # the legend's green for success
+    assert "Stop received. Task aborted." in page.inner_text("#events")
+    page.screenshot(path=str(SHOTS / "viewer-stop-heard.png"))
+
+
+def test_the_map_shows_the_selected_target_and_the_step_buttons_move_one_tick(page):
+    page.click("#play") if page.inner_text("#play") == "pause" else None
+    ticks = int(page.get_attribute("#scrub", "max")) + 1
+    selected_at = None
+    for i in range(ticks):
+        page.eval_on_selector("#scrub", f"(e) => {{ e.value = {i}; e.dispatchEvent(new Event('input')); }}")
+        if page.query_selector('#map .selected[data-id="bb1"]') is not None:
+            selected_at = i
+            break
+    assert selected_at is not None, "bb1 was selected at some tick and drawn on the map"
+    assert page.query_selector('#map .detection[data-id="bb1"]') is not None
+    tick = int(page.evaluate("document.body.dataset.tick"))
+    page.click("#step")
+    assert int(page.evaluate("document.body.dataset.tick")) == tick + 1
+    page.click("#back")
+    assert int(page.evaluate("document.body.dataset.tick")) == tick
+    page.screenshot(path=str(SHOTS / "viewer-selected.png"))

@@ -1,0 +1,156 @@
+"""Session recordings (MCAP) and deterministic replay: a recorded scenario read back with the
+``mcap`` reader (every channel's schema and message count), replayed with no difference on
+unchanged code, and replayed after deliberate changes to the tree that are reported where
+they diverge."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+import yaml
+from mcap.reader import make_reader
+
+from app.runtime.replay import cell_of, read_recording, replay
+from app.sim.scenario import load_scenario, recorder_for, run
+
+from .conftest import ROOT
+
+SCENARIO = ROOT / "tests" / "scenarios" / "t1_sort_right.yaml"
+FOXGLOVE = {"/events": "foxglove.Log", "/workplane/scene": "foxglove.SceneUpdate"}
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """The T1 scenario, recorded, with its report."""
+    path = tmp_path_factory.mktemp("rec") / "t1.mcap"
+    scenario = load_scenario(SCENARIO)
+    report = run(scenario, recorder=recorder_for(scenario, path))
+    assert report["passed"]
+    return path, scenario, report
+
+
+def _read(path):
+    with path.open("rb") as f:
+        reader = make_reader(f)
+        counts, schemas = {}, {}
+        for schema, channel, message in reader.iter_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            schemas[channel.topic] = (schema.name, schema.encoding, channel.message_encoding)
+            json.loads(message.data)  # every message is JSON
+        attachments = {a.name: a.data for a in reader.iter_attachments()}
+        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    return counts, schemas, attachments, metadata
+
+
+def test_every_channel_has_its_schema_and_the_messages_the_session_made(recorded):
+    path, scenario, report = recorded
+    counts, schemas, attachments, metadata = _read(path)
+    spoken = yaml.safe_load(SCENARIO.read_text())["script"]
+    assert counts["/inputs/heard"] == sum("say" in a for a in spoken)
+    assert counts["/tree/tick"] == round(scenario.until * scenario.cell.dialogue.tick_hz)
+    assert counts["/tree/structure"] == 1
+    assert counts["/events"] == len(report["events"])
+    assert counts["/inputs/gesture"] > 0 and counts["/inputs/detections"] > 0 and counts["/inputs/operator"] >= 1
+    robot_calls = [m for m in read_recording(path).of("/robot") if m["call"] in ("pick", "place", "give")]
+    assert [(m["call"]) for m in robot_calls] == [s["skill"] for s in report["skills"]]
+    for topic, (name, encoding, message_encoding) in schemas.items():
+        assert encoding == "jsonschema" and message_encoding == "json", topic
+        assert name == FOXGLOVE.get(topic, name) and (topic in FOXGLOVE or name.startswith("pointing_cell.")), topic
+    assert attachments["scenario.yaml"] == SCENARIO.read_bytes()
+    assert attachments["cell.yaml"] == (ROOT / "config" / "cell.yaml").read_bytes()
+    assert metadata["session"]["kind"] == "scenario"
+
+
+def test_the_foxglove_messages_have_foxglove_fields(recorded):
+    recording = read_recording(recorded[0])
+    log = next(recording.of("/events"))
+    assert set(log) >= {"timestamp", "level", "message", "name"} and set(log["timestamp"]) == {"sec", "nsec"}
+    scene = next(recording.of("/workplane/scene"))
+    ids = {e["id"] for e in scene["entities"]}
+    assert "board" in ids and {f"area/{a}" for a in recorded[1].cell.areas} <= ids
+    assert all(e["frame_id"] == "workplane" for e in scene["entities"])
+
+
+def test_a_replay_on_unchanged_code_reproduces_every_decision(recorded):
+    recording = read_recording(recorded[0])
+    result = replay(recording, cell_of(recording))
+    assert result.ticks == recording.counts["/tree/tick"]
+    assert result.differences == []
+
+
+def test_a_replay_after_a_change_to_the_tree_says_where_it_diverges(recorded, monkeypatch):
+    from py_trees.common import Status
+
+    from trees.robot_skills import RobotSkill
+
+    recording = read_recording(recorded[0])
+    started = next(m for m in recording.of("/tree/tick") if any(p.endswith("/Robot pick") and s == "RUNNING"
+                                                                 for p, s, _ in m["changes"]))  # fmt: skip
+    original = RobotSkill.update
+
+    def refuses_picks(self):
+        return Status.FAILURE if self.skill == "pick" else original(self)
+
+    monkeypatch.setattr(RobotSkill, "update", refuses_picks)
+    result = replay(recording, cell_of(recording))
+    assert result.differences[0].tick == started["tick"]
+    at_first = [d for d in result.differences if d.tick == started["tick"]]
+    pick = next(d for d in at_first if d.node.endswith("/Robot pick"))
+    assert (pick.recorded, pick.replayed) == ("RUNNING", "FAILURE")
+    assert "Sorry, that failed: unknown." in pick.said["replayed"]  # what was said instead
+    assert "Sorry, that failed: unknown." not in pick.said["recorded"]
+
+
+def test_a_replay_on_another_cell_shows_the_question_it_would_have_asked(recorded, tmp_path):
+    changed = _changed_cell(tmp_path, "  confirm: when_unsure", "  confirm: always")
+    recording = read_recording(recorded[0])
+    result = replay(recording, cell_of(recording, str(changed)))
+    assert any(d.replayed == "RUNNING" and d.node.endswith("Yes or no?") for d in result.differences)
+
+
+def _changed_cell(folder, line, instead):
+    """The default cell file with ``line`` replaced by ``instead`` (once; it must be there)."""
+    text = (ROOT / "config" / "cell.yaml").read_text()
+    assert text.count(line) == 1
+    changed = folder / "cell.yaml"
+    changed.write_text(text.replace(line, instead))
+    return changed
+
+
+def _app(*args, cwd=ROOT):
+    return subprocess.run([sys.executable, "-m", "app", *map(str, args)], cwd=cwd, capture_output=True, text=True,
+                          timeout=120)  # fmt: skip
+
+
+def test_the_command_line_records_replays_and_summarises(tmp_path):
+    out = tmp_path / "out.mcap"
+    assert _app("scenario", ROOT / "tests/scenarios/contract_example.yaml", "--record", out).returncode == 0
+    done = _app("replay", out, "--json")
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert report["ticks"] > 0 and report["differences"] == []
+    info = _app("record-info", out, "--json")
+    summary = json.loads(info.stdout)
+    assert summary["ticks"] == report["ticks"] and summary["channels"]["/tree/tick"]["schema"] == "pointing_cell.Tick"
+
+
+def test_a_replay_that_differs_exits_1_and_a_file_that_is_no_recording_exits_2(recorded, tmp_path):
+    changed = _changed_cell(tmp_path, 'picking: "Picking the {object}."', 'picking: "Now picking {object}."')
+    differs = _app("replay", recorded[0], "--cell", changed, "--json")
+    assert differs.returncode == 1, differs.stderr
+    assert any("Now picking" in " ".join(d["said"]["replayed"]) for d in json.loads(differs.stdout)["differences"])
+    for bad in (tmp_path / "missing.mcap", changed):
+        refused = _app("replay", bad)
+        assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) == 1, refused.stderr
+        assert str(bad) in refused.stderr
+
+
+def test_run_records_by_default_and_refuses_a_recording_that_is_not_mcap(tmp_path):
+    done = _app("run", "--camera", "sim", "--speech", "sim", "--seconds", "3", "--cell", ROOT / "config/cell.yaml",
+                cwd=tmp_path)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    (recording,) = (tmp_path / "out" / "sessions").glob("*.mcap")
+    assert read_recording(recording).counts["/tree/tick"] >= 20
+    refused = _app("run", "--record", tmp_path / "x.txt", "--seconds", "1")
+    assert refused.returncode == 2 and "--record" in refused.stderr
