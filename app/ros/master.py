@@ -4,11 +4,16 @@
 and watches it afterwards: rospy never registers again with a restarted master, so a node
 whose master came back with another ``/run_id`` ends with ``RESTART_EXIT`` for its
 supervisor (roslaunch's ``respawn``, compose's ``restart``) to start it again, registered.
+A node told to end (SIGINT, SIGTERM, a restarted master) has ended ``SHUTDOWN_GRACE_S`` later,
+whatever its threads wait for; it prints every thread's stack on stderr on ``SIGUSR1`` (``kill
+-USR1 PID``) and before such a forced end: what it was waiting for.
 """
 
 from __future__ import annotations
 
+import faulthandler
 import os
+import signal
 import sys
 import threading
 import time
@@ -21,6 +26,7 @@ from app.cli.errors import InputError
 WAIT_S = 60.0  # how long a node waits for the master and for the nodes it needs (``ros --wait``)
 WATCH_EVERY_S = 1.0
 RESTART_EXIT = 75  # sysexits' EX_TEMPFAIL: start me again
+SHUTDOWN_GRACE_S = 10.0  # a node told to end has ended by then, whatever its threads wait for
 restarted = threading.Event()  # set when this node's master restarted
 
 
@@ -56,7 +62,26 @@ def init_node(name: str, wait_s: float | None = None, **kwargs: object) -> None:
         time.sleep(0.5)
         run_id = _run_id()
     rospy.init_node(name, **kwargs)
+    faulthandler.register(signal.SIGUSR1, all_threads=True)  # what a hung node is doing, on stderr
+    rospy.on_shutdown(lambda: _end_within(name, SHUTDOWN_GRACE_S))
     threading.Thread(target=_watch, args=(name, run_id), name="master-watch", daemon=True).start()
+
+
+def _end_within(name: str, grace_s: float) -> None:
+    """A shutdown hook: the process ends ``grace_s`` after rospy's shutdown even when one of
+    its threads never returns (rospy's queued publisher threads wait without a timeout); the
+    threads still running are printed on stderr first. What shuts down in time (the robot
+    stopped, the main loop ended) is not cut short."""
+
+    def watchdog() -> None:
+        time.sleep(grace_s)
+        print(f"{name}: still running {grace_s:g} s after shutdown; ending now. Its threads:", file=sys.stderr,
+              flush=True)  # fmt: skip
+        faulthandler.dump_traceback(file=sys.stderr, all_threads=True)
+        sys.stderr.flush()
+        os._exit(RESTART_EXIT if restarted.is_set() else 0)
+
+    threading.Thread(target=watchdog, name="shutdown-watchdog", daemon=True).start()
 
 
 def _watch(name: str, run_id: str) -> None:
@@ -67,6 +92,5 @@ def _watch(name: str, run_id: str) -> None:
         if now is not None and now != run_id:
             rospy.logwarn(f"{name}: the ROS master restarted; ending so that this node starts again, registered")
             restarted.set()
-            rospy.signal_shutdown("the ROS master restarted")  # the node's main returns RESTART_EXIT
-            time.sleep(10.0)  # what shuts down (a robot stopped) gets its time; a main that hangs does not
-            os._exit(RESTART_EXIT)
+            rospy.signal_shutdown("the ROS master restarted")  # main returns RESTART_EXIT (or _end_within ends it)
+            return
