@@ -131,3 +131,25 @@ def test_scenario_with_viewer_keeps_serving_while_it_lingers():
     finally:
         child.terminate()
         child.wait(timeout=30)
+
+
+def test_a_camera_runs_projection_image_is_served_and_none_without_a_camera(served, cell, true_workplane):
+    import cv2
+    import numpy as np
+
+    from app.cli.run import projected
+    from app.runtime.perception import PerceptionFrame
+    from app.viewer.server import Viewer
+
+    server, _, _ = served
+    assert _get(server, "/api/camera.jpg")[0] == 404  # a scenario has no camera
+    k = cell.camera.intrinsics
+    followed = []
+    camera = argparse.Namespace(image=np.full((k.height, k.width, 3), 90, np.uint8))  # what CameraThread keeps
+    on_frame = projected(followed.append, camera, true_workplane, k, Viewer(server.state))
+    on_frame(PerceptionFrame(0.0, (), None))
+    on_frame(PerceptionFrame(0.1, (), None))  # within half a second: drawn once
+    status, kind, body = _get(server, "/api/camera.jpg")
+    assert status == 200 and kind == "image/jpeg" and len(followed) == 2
+    assert cv2.imdecode(np.frombuffer(body, np.uint8), cv2.IMREAD_COLOR).shape == (k.height, k.width, 3)
+    assert json.loads(_get(server, "/api/session")[2])["camera"] is True

@@ -112,8 +112,8 @@ def main(args: argparse.Namespace) -> int:
     session.tree.add_post_tick_handler(narrator.on_tick)
     if args.speed == "realtime":
         session.in_real_time()
-    with serving(args.viewer, cell, "demo", linger=args.linger) as sinks:
-        session.observer.sinks.extend(sinks)
+    with serving(args.viewer, cell, "demo", linger=args.linger) as shown:
+        session.observer.sinks.extend(shown.sinks)
         try:
             session.run_until(until)
         finally:

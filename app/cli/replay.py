@@ -19,8 +19,8 @@ def main(args: argparse.Namespace) -> int:
 
     recording = read_recording(args.file)
     cell = cell_of(recording, args.cell)
-    with viewer_for(args, cell) as sinks:
-        result = replay(recording, cell, sinks=sinks)
+    with viewer_for(args, cell) as shown:
+        result = replay(recording, cell, sinks=shown.sinks)
     if args.json:
         print_json(result.as_dict())
     else:
@@ -45,7 +45,7 @@ def main(args: argparse.Namespace) -> int:
 def viewer_for(args: argparse.Namespace, cell: Any) -> Any:
     from app.viewer.server import serving
 
-    return serving(getattr(args, "viewer", None), cell, linger=getattr(args, "linger", 0.0))
+    return serving(getattr(args, "viewer", None), cell, f"replay of {args.file}", linger=getattr(args, "linger", 0.0))
 
 
 def info(args: argparse.Namespace) -> int:

@@ -13,6 +13,7 @@ import argparse
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,7 @@ from app.runtime.decision import build_decision_layer
 from app.runtime.hearing import Hearing
 from app.runtime.observation import SessionObserver
 from app.runtime.perception import CameraThread, PerceptionFrame, PerceptionPipeline, base_from_camera
+from app.runtime.projection import draw_projection
 from app.runtime.recording import SessionRecorder, default_path
 from app.runtime.speech_sources import MicSource, TextSource, WavSource
 from app.runtime.tick import TickLoop
@@ -33,7 +35,7 @@ from app.sim.cell import Point, Say, SimulatedCell, SimulatedOperator
 from app.sim.operator import PointingError
 from app.sim.robot import SimulatedRobot
 from app.sim.world import SimObject, World
-from app.viewer.server import serving
+from app.viewer.server import Viewer, serving
 from modalities.detection import DetectionFilter
 from modalities.detectors.localisation import ObjectLocaliser
 from modalities.detectors.yolo import YoloConfig
@@ -86,6 +88,30 @@ def parse_objects(spec: str, cell: CellConfig) -> ArucoObjectsConfig | YoloConfi
         except ValueError as e:
             raise InputError(f"--objects {spec!r}: {e}") from None
     raise InputError(f"--objects {spec!r}: expected none, aruco:DICT:ID=CLASS,... or yolo:MODEL:LAYOUT:LABEL=CLASS,...")
+
+
+def projected(follow: Callable[[PerceptionFrame], None] | None, camera: CameraThread, workplane: Workplane,
+              intrinsics: Any, viewer: Viewer, hz: float = 2.0) -> Callable[[PerceptionFrame], None]:  # fmt: skip
+    """``follow``, and then, at most ``hz`` times a second, the frame's projection (skeletons,
+    rays, hits) drawn on its colour image for the viewer (as the ROS gesturing node draws it)."""
+    import cv2
+
+    last = [-float("inf")]
+
+    def on_frame(frame: PerceptionFrame) -> None:
+        if follow is not None:
+            follow(frame)
+        if frame.stamp - last[0] < 1.0 / hz or camera.image is None:
+            return
+        last[0] = frame.stamp
+        everyone = [p for person in frame.people for p in person.points.values()]
+        drawn = draw_projection(np.ascontiguousarray(camera.image[:, :, ::-1]), workplane, intrinsics,
+                                list(frame.people), everyone)  # fmt: skip
+        ok, jpeg = cv2.imencode(".jpg", drawn, [cv2.IMWRITE_JPEG_QUALITY, 75])
+        if ok:
+            viewer.image(jpeg.tobytes())
+
+    return on_frame
 
 
 def make_voice(name: str, clock: Any, sound: Path = Path("/dev/snd"), wav_dir: Path = Path("out/run/voice")) -> Voice:
@@ -218,8 +244,10 @@ def main(args: argparse.Namespace) -> int:
 
     print(f"live run: camera {args.camera}, speech {args.speech}, robot {args.robot}, voice {args.voice}; "
           "Ctrl-C stops the robot and ends the run", file=sys.stderr, flush=True)  # fmt: skip
-    with serving(args.viewer, cell, f"run {args.camera} {args.speech}") as sinks:
-        observer.sinks.extend(sinks)
+    with serving(args.viewer, cell, f"run {args.camera} {args.speech}") as shown:
+        observer.sinks.extend(shown.sinks)
+        if perception is not None and shown.shows:
+            perception.on_frame = projected(perception.on_frame, perception, workplane, camera.intrinsics, shown)
         interrupted = drive(loop, finished, tree, robot, speaker, events, perception, source)
         if recorder is not None:
             recorder.close()

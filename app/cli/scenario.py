@@ -22,10 +22,10 @@ def main(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     recorder = recorder_for(scenario, args.record) if args.record else None
-    with serving(args.viewer, scenario.cell, f"scenario {scenario.name}", linger=args.linger) as sinks:
+    with serving(args.viewer, scenario.cell, f"scenario {scenario.name}", linger=args.linger) as shown:
 
         def prepare(session: SimulatedSession) -> None:
-            session.observer.sinks.extend(sinks)
+            session.observer.sinks.extend(shown.sinks)
             if args.speed == "realtime":
                 session.in_real_time()
 

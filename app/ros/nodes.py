@@ -163,8 +163,8 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
 
     tree.add_post_tick_handler(publish_tree)
     observer = SessionObserver(cell, clock, inputs).attach(tree, events)
-    with serving(viewer, cell, f"ROS decision node {rospy.get_name()}") as sinks:
-        observer.sinks.extend(sinks)
+    with serving(viewer, cell, f"ROS decision node {rospy.get_name()}") as viewing:
+        observer.sinks.extend(viewing.sinks)
         ready = say_ready("decision")  # kept: the latched line lives as long as its publisher
         rospy.loginfo("decision layer up")
         loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll)

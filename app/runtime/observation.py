@@ -120,6 +120,7 @@ class SessionObserver:
     event_sinks: list[Callable[[Event], None]] = field(default_factory=list)
     _said: list[str] = field(default_factory=list)
     _events: list[dict[str, Any]] = field(default_factory=list)
+    _shape: list[tuple[Any, dict[str, Any]]] = field(default_factory=list)
     _blackboard: dict[str, Any] = field(default_factory=dict)
     _lock: threading.Lock = field(default_factory=threading.Lock)
 
@@ -141,14 +142,24 @@ class SessionObserver:
         if not self.sinks:
             return
         now = self.clock()
-        snap = snapshot(tree, now)
-        nodes = with_paths(snap)
+        nodes = self.nodes(tree, now)
         with self._lock:
             said, self._said, events, self._events = self._said, [], self._events, []
-        record = TickRecord(snap.t, snap.tick, nodes, said, events, self.blackboard_changes(), self.scene(now),
-                            self.health())  # fmt: skip
+        record = TickRecord(round(now, 4), tree.count, nodes, said, events, self.blackboard_changes(),
+                            self.scene(now), self.health())  # fmt: skip
         for sink in self.sinks:
             sink(record)
+
+    def nodes(self, tree: py_trees.trees.BehaviourTree, now: float) -> list[dict[str, Any]]:
+        """The snapshot's nodes with their paths (:func:`with_paths`). The tree's shape is
+        read once (its first snapshot); each tick reads only every node's status, feedback and
+        whether it ran, from the same ``SnapshotVisitor``."""
+        if not self._shape:
+            by_id = {str(node.id): node for node in tree.root.iterate()}
+            self._shape = [(by_id[n["id"]], n) for n in with_paths(snapshot(tree, now))]
+        ran = next(v for v in tree.visitors if isinstance(v, py_trees.visitors.SnapshotVisitor)).visited
+        return [{**fixed, "status": node.status.value, "feedback": node.feedback_message, "ran": node.id in ran}
+                for node, fixed in self._shape]  # fmt: skip
 
     def blackboard_changes(self) -> dict[str, Any]:
         """The decision layer's keys whose JSON value changed since the last call."""

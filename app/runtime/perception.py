@@ -125,6 +125,7 @@ class CameraThread:
     on_image: Callable[[float, Any], None] | None = None
     stopping: threading.Event = field(default_factory=threading.Event)
     ended: threading.Event = field(default_factory=threading.Event)
+    image: Any = None  # the latest colour image (RGB)
 
     def start(self) -> threading.Thread:
         thread = threading.Thread(target=self._run, name="perception", daemon=True)
@@ -138,6 +139,7 @@ class CameraThread:
                 if frame is None:
                     break
                 stamp = self.clock()
+                self.image = frame.color_rgb
                 if self.on_image is not None:
                     self.on_image(stamp, frame.color_rgb)
                 result = self.pipeline.frame(stamp, frame.color_rgb, frame.depth)

@@ -9,6 +9,7 @@ library, nothing from elsewhere) and the session's data as JSON, from the same s
   ``tick``, every node's status, feedback and whether it ran (aligned with the structure),
   the lines said, the events, the blackboard keys that changed, the workplane map and
   perception's counters), at most ``BATCH`` at a time.
+- ``GET /api/camera.jpg``: a camera run's latest projection image (404 without a camera).
 
 Nothing else: any other path (``/../../etc/passwd`` included) is 404, any other method 405.
 It binds 127.0.0.1 unless another address is given, and says so on stderr when it is.
@@ -50,6 +51,7 @@ class ViewerState:
         self.records: list[dict[str, Any]] = []
         self.first = 0  # the index of records[0]
         self.ended = False
+        self.image: bytes | None = None  # the camera's projection image (JPEG), when there is a camera
         self._lock = threading.Lock()
 
     def add(self, record: TickRecord) -> None:
@@ -75,7 +77,7 @@ class ViewerState:
         with self._lock:
             return {"title": self.title, "cell": self.cell.name, "tick_hz": self.cell.dialogue.tick_hz,
                     "board": list(self.cell.board.size), "structure": self.structure, "ended": self.ended,
-                    "first": self.first}  # fmt: skip
+                    "first": self.first, "camera": self.image is not None}  # fmt: skip
 
     def ticks(self, since: int) -> dict[str, Any]:
         with self._lock:
@@ -107,6 +109,11 @@ def _handler(state: ViewerState) -> type[BaseHTTPRequestHandler]:
                 except ValueError:
                     return self._send(400, "text/plain; charset=utf-8", b"since: expected an integer")
                 return self._json(state.ticks(since))
+            if url.path == "/api/camera.jpg":
+                image = state.image
+                if image is None:
+                    return self._send(404, "text/plain; charset=utf-8", b"no camera in this session")
+                return self._send(200, "image/jpeg", image)
             file = files.get(url.path)
             if file is None:
                 return self._send(404, "text/plain; charset=utf-8", b"not found")
@@ -173,19 +180,37 @@ def _loopback(host: str) -> bool:
         return False
 
 
+class Viewer:
+    """What a session gives its viewer: ``sinks`` for its observer (none when nothing is
+    served) and :meth:`image` for a camera's projection image (JPEG)."""
+
+    def __init__(self, state: ViewerState | None = None) -> None:
+        self.state = state
+        self.sinks: list[Callable[[TickRecord], None]] = [state.add] if state is not None else []
+
+    @property
+    def shows(self) -> bool:
+        return self.state is not None
+
+    def image(self, jpeg: bytes) -> None:
+        if self.state is not None:
+            self.state.image = jpeg
+
+
 @contextlib.contextmanager
-def serving(address: tuple[str, int] | None, cell: CellConfig, title: str = "",
-            linger: float = 0.0) -> Iterator[list[Callable[[TickRecord], None]]]:  # fmt: skip
+def serving(
+    address: tuple[str, int] | None, cell: CellConfig, title: str = "", linger: float = 0.0
+) -> Iterator[Viewer]:
     """With ``address``, a viewer for the session while the block runs (and ``linger`` seconds
-    after); yields the sinks to give the session's observer (none without ``address``)."""
+    after); without, a :class:`Viewer` that shows nothing."""
     if address is None:
-        yield []
+        yield Viewer()
         return
     state = ViewerState(cell, title)
     server = ViewerServer(state, *address)
     print(f"viewer: {server.url}", file=sys.stderr, flush=True)
     try:
-        yield [state.add]
+        yield Viewer(state)
     finally:
         state.ended = True
         if linger > 0:

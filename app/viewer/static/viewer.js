@@ -188,4 +188,13 @@ $("play").addEventListener("click", () => {
 $("back").addEventListener("click", () => { mode = "paused"; show(current - 1); badge(); });
 $("step").addEventListener("click", () => { mode = "paused"; show(current + 1); badge(); });
 $("scrub").addEventListener("input", (e) => { mode = "paused"; show(Number(e.target.value)); badge(); });
+function camera() {  // a camera run's projection image, refreshed twice a second while live
+  const img = $("camera");
+  img.onload = () => { $("camera-panel").hidden = false; };
+  img.onerror = () => { $("camera-panel").hidden = true; };
+  img.src = `/api/camera.jpg?${Date.now()}`;
+  if (!(session && session.ended)) setTimeout(camera, 500);
+}
+
 poll();
+camera();
