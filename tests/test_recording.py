@@ -154,3 +154,22 @@ def test_run_records_by_default_and_refuses_a_recording_that_is_not_mcap(tmp_pat
     assert read_recording(recording).counts["/tree/tick"] >= 20
     refused = _app("run", "--record", tmp_path / "x.txt", "--seconds", "1")
     assert refused.returncode == 2 and "--record" in refused.stderr
+
+
+def test_a_recording_its_session_never_closed_is_read_up_to_its_last_whole_chunk(tmp_path, monkeypatch):
+    monkeypatch.setattr("app.runtime.recording.CHUNK_BYTES", 16 * 1024)  # several chunks in a short session
+    path = tmp_path / "whole.mcap"
+    scenario = load_scenario(SCENARIO)
+    run(scenario, recorder=recorder_for(scenario, path))
+    whole = path.read_bytes()
+    cut = tmp_path / "killed.mcap"
+    cut.write_bytes(whole[: int(len(whole) * 0.7)])  # the session was killed: no summary, a chunk cut short
+    done = _app("replay", cut, "--json")
+    assert done.returncode == 0, done.stderr  # what it holds replays with no difference
+    ticks = json.loads(done.stdout)["ticks"]
+    assert 0 < ticks < read_recording(path).counts["/tree/tick"]
+    assert "ends early" in done.stderr and str(cut) in done.stderr
+    garbage = tmp_path / "garbage.mcap"
+    garbage.write_bytes(b"\x89MCAP0\r\n" + bytes(range(256)) * 4)
+    refused = _app("replay", garbage)
+    assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) == 1, refused.stderr

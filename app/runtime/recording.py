@@ -49,6 +49,7 @@ from skills.snap.inputs import SnapInputs
 
 Vec3 = tuple[float, float, float]
 FORMAT = "pointing-cell-session/1"
+CHUNK_BYTES = 256 * 1024  # a session killed before it closes its file loses at most its last chunk
 
 _NUM = {"type": "number"}
 _STR = {"type": "string"}
@@ -105,7 +106,7 @@ class SessionRecorder:
         self.path, self.clock, self.images_hz = Path(path), clock, images_hz
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file: BinaryIO = self.path.open("wb")
-        self._writer = Writer(self._file)
+        self._writer = Writer(self._file, chunk_size=CHUNK_BYTES)
         self._writer.start(profile="", library="pointing-cell")
         self._lock = threading.Lock()
         self._channels: dict[str, int] = {}
