@@ -20,7 +20,8 @@ lint: bootstrap
 typecheck: bootstrap
 	$(PY) -m mypy
 
-unit: bootstrap
+unit:
+	@./bootstrap.sh --test
 	$(PY) -m pytest -q
 
 test: lint typecheck unit

@@ -7,17 +7,22 @@ cd "$(dirname "$0")"
 
 # Debian packages the project needs. Later parts add theirs here.
 APT_PACKAGES=(python3 python3-venv python3-dev espeak-ng graphviz libusb-1.0-0 libportaudio2
-  chromium  # the viewer's browser tests (playwright drives it; nothing is downloaded)
   # ROS1 (Debian's ros_comm 1.15): roscore, rospy, actionlib, tf2, roslaunch, messages, genmsg/genpy
   ros-core python3-rospy python3-actionlib python3-tf2-ros python3-roslaunch python3-genmsg python3-genpy
   python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-visualization-msgs python3-actionlib-msgs
   ros-std-msgs ros-geometry-msgs ros-actionlib-msgs ros-sensor-msgs ros-visualization-msgs libactionlib-msgs-dev)
 
+# `./bootstrap.sh --test` (what `make test` runs): also chromium, the browser the viewer's tests
+# drive through playwright (nothing is downloaded); a cell's image does without it.
 # `./bootstrap.sh --bench`: also the synthesisers `python -m app bench asr` builds its set with
 # (flite and festival voices; the bench skips, with a note, any that is missing).
-if [ "${1:-}" = "--bench" ]; then
-  APT_PACKAGES+=(flite festival festvox-kallpc16k festvox-us-slt-hts)
-fi
+for arg in "$@"; do
+  case "$arg" in
+    --test) APT_PACKAGES+=(chromium) ;;
+    --bench) APT_PACKAGES+=(flite festival festvox-kallpc16k festvox-us-slt-hts) ;;
+    *) echo "bootstrap.sh: unknown option $arg (expected --test or --bench)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
