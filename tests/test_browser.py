@@ -114,3 +114,13 @@ def test_the_map_shows_the_selected_target_and_the_step_buttons_move_one_tick(pa
     page.click("#back")
     assert int(page.evaluate("document.body.dataset.tick")) == tick
     page.screenshot(path=str(SHOTS / "viewer-selected.png"))
+
+
+def test_a_composite_folds_and_unfolds_its_subtree(page):
+    flow = page.locator('[data-path="Cell/Priorities/Pick flow"]')
+    child = page.locator('[data-path="Cell/Priorities/Pick flow/Pick?"]')
+    assert child.is_visible()
+    flow.click()
+    assert not child.is_visible()
+    flow.click()
+    assert child.is_visible()
