@@ -173,3 +173,17 @@ def test_a_recording_its_session_never_closed_is_read_up_to_its_last_whole_chunk
     garbage.write_bytes(b"\x89MCAP0\r\n" + bytes(range(256)) * 4)
     refused = _app("replay", garbage)
     assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) == 1, refused.stderr
+
+
+def test_a_recording_whose_cell_does_not_load_here_says_so_and_how_to_replay_it(tmp_path):
+    from app.runtime.recording import SessionRecorder
+
+    broken = tmp_path / "cell.yaml"
+    broken.write_text("name: [not, a, name\n")
+    path = tmp_path / "old.mcap"
+    SessionRecorder(path, {"kind": "run", "cell": str(broken)}, {"cell.yaml": broken}).close()
+    refused = _app("replay", path)
+    assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) == 1, refused.stderr
+    assert str(path) in refused.stderr and "--cell" in refused.stderr
+    elsewhere = _app("replay", path, "--cell", ROOT / "config" / "cell.yaml", "--json")
+    assert elsewhere.returncode == 0 and json.loads(elsewhere.stdout) == {"ticks": 0, "differences": []}

@@ -123,8 +123,23 @@ def cell_of(recording: Recording, cell_path: str | None = None) -> CellConfig:
     world (objects, areas) on top, from the recorded scenario file.
 
     Raises:
-        ConfigError: a file does not load (named).
+        ConfigError: ``cell_path`` does not load (named).
+        RecordingError: the cell or scenario recorded in the file does not load with this
+            code (which file, and what it says).
     """
+    from modalities.schema import ConfigError
+
+    if cell_path is not None:
+        return _loaded(recording, cell_path)
+    try:
+        return _loaded(recording, None)
+    except (ConfigError, UnicodeDecodeError) as e:
+        raise RecordingError(f"{recording.path}: the cell it was recorded on does not load here ({e}); "
+                             "replay it on another with --cell") from e  # fmt: skip
+
+
+def _loaded(recording: Recording, cell_path: str | None) -> CellConfig:
+    """The cell (``cell_path``, else the recorded text) with the recorded scenario's world."""
     from app.sim.scenario import load_scenario
 
     recorded = recording.session.get("cell", "cell.yaml")
