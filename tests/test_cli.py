@@ -313,3 +313,26 @@ def test_a_wrong_marker_size_is_named_not_reported_as_a_bad_board(files, size):
                  str(files / "intrinsics.yaml"), "--marker-size", size)  # fmt: skip
     lines = result.stderr.strip().splitlines()
     assert result.returncode == 2 and len(lines) == 1 and f"--marker-size {size}:" in lines[0], result.stderr
+
+
+def test_the_demo_summary_sets_what_was_meant_beside_what_was_selected(cell, capsys):
+    import numpy as np
+
+    from app.cli.demo import meant_at, print_summary
+    from app.runtime.session import simulated_session
+    from app.sim.cell import Point, Say, SimulatedOperator
+    from app.sim.operator import PointingError
+
+    script = [Say(0.0, "pick"), Point(0.5, "bb2", 2.0, meant="bb1"),  # aimed at the neighbour of what is meant
+              Say(7.0, "place"), Point(7.5, "right_area", 2.0),
+              Say(13.0, "give me the screwdriver", meant="sd1")]  # fmt: skip
+    assert [meant_at(script, t) for t in (0.05, 7.1, 13.2)] == ["bb1", "right_area", "sd1"]
+    operator = SimulatedOperator(cell, "right", PointingError.exact(), script, np.random.default_rng(0))
+    session = simulated_session(cell, operator)
+    session.run_until(24.0)
+    capsys.readouterr()
+    print_summary(session)
+    rows = {line.split()[1]: line for line in capsys.readouterr().out.splitlines()[2:] if line.split()[1:2]}
+    assert "bb1" in rows["pick"] and "bb2" in rows["pick"] and rows["pick"].rstrip().endswith("done on a WRONG TARGET")
+    assert rows["place"].split()[2:4] == ["right_area", "right_area"] and rows["place"].rstrip().endswith("done")
+    assert rows["give"].split()[2:4] == ["sd1", "sd1"]

@@ -66,12 +66,12 @@ def script_for(cell: CellConfig) -> tuple[list[Say | Point], float]:
         t += 13.0
     named = cell.classes[several[0]].names[0]
     x, y = next(o.at for o in cell.objects if o.id == first[1])
-    s += [Say(t, f"pick up the {named}"), Point(t + 0.5, (x, max(y - 0.04, 0.0)), 2.0),
-          Say(t + 7.0, f"put it in the {first_area.names[0]}")]  # fmt: skip
+    s += [Say(t, f"pick up the {named}"), Point(t + 0.5, (x, max(y - 0.04, 0.0)), 2.0, meant=first[1]),
+          Say(t + 7.0, f"put it in the {first_area.names[0]}", meant=first_area.id)]  # fmt: skip
     t += 12.0
     single = [c for c, ids in by_class.items() if len(ids) == 1]
     if single:
-        s += [Say(t, f"give me the {cell.classes[single[0]].names[0]} please")]  # T3, by speech alone
+        s += [Say(t, f"give me the {cell.classes[single[0]].names[0]} please", meant=by_class[single[0]][0])]  # T3
         t += 9.0
     return s, t
 
@@ -186,25 +186,46 @@ class Narrator:
             print(f"            tree: {' > '.join(reversed(path))}")
 
 
+def meant_at(script: list[Say | Point], t: float) -> str | None:
+    """What the operator meant by the command said last before ``t``: the words' own
+    ``meant``, else what the pointing that follows them (before the next words) means."""
+    said = [a for a in script if isinstance(a, Say) and a.at <= t + 1e-9]
+    if not said:
+        return None
+    last = said[-1]
+    if last.meant is not None:
+        return last.meant
+    later = [a for a in script if isinstance(a, Say) and a.at > last.at]
+    until = later[0].at if later else float("inf")
+    return next((a.means for a in script if isinstance(a, Point) and last.at <= a.at < until), None)
+
+
 def print_summary(session: SimulatedSession) -> None:
+    """One row per task: what the operator meant beside what was selected; a task done on
+    another target than the one meant says so."""
     rows: list[list[str]] = []
     task: dict[str, str] = {}
+    script = list(session.sim.operator.script)
     for e in session.events.events:
         f = e.fields
         if e.kind == "decision" and "command" in f:
-            task = {"t": f"{e.t:.1f}", "command": f["command"], "said": "", "target": "-", "by": "-", "robot": "-"}
+            task = {"t": f"{e.t:.1f}", "command": f["command"], "said": "", "target": "-", "by": "-", "robot": "-",
+                    "meant": meant_at(script, e.t) or "-", "last": ""}  # fmt: skip
         elif e.kind == "heard" and task and not task["said"]:
             task["said"] = f["text"]
         elif e.kind == "snap" and task:
             task["target"] = f["target"] if task["target"] == "-" else f"{task['target']}, {f['target']}"
+            task["last"] = str(f["target"])
             task["by"] = f["server"] if task["by"] == "-" else f"{task['by']}, {f['server']}"
         elif e.kind == "skill" and task:
             task["robot"] = f"{f['skill']} {'ok' if f['ok'] else 'failed'}"
         elif e.kind == "decision" and "done" in f and task:
-            task["result"] = "done" if f["ok"] else "failed"
-            rows.append([task["t"], task["command"], task["target"], task["by"], task["robot"], task["result"]])
+            wrong = task["meant"] != "-" and task["last"] not in ("", task["meant"])
+            task["result"] = ("done on a WRONG TARGET" if wrong else "done") if f["ok"] else "failed"
+            rows.append([task["t"], task["command"], task["meant"], task["target"], task["by"], task["robot"],
+                         task["result"]])  # fmt: skip
             task = {}
-    header = ["t (s)", "command", "selected", "by", "robot", "result"]
+    header = ["t (s)", "command", "meant", "selected", "by", "robot", "result"]
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
     for r in [header, ["-" * w for w in widths], *rows]:
         print("  " + "  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)))

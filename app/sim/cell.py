@@ -42,15 +42,28 @@ _RAY_JOINTS = {f"{arm}_{j}" for arm in ("right", "left") for j in ("shoulder", "
 
 @dataclass(frozen=True)
 class Say:
+    """Words said at ``at``; ``meant``: the object or area they are about, when the script
+    knows it (a command by speech alone), so that what was selected can be judged."""
+
     at: float
     text: str
+    meant: str | None = None
 
 
 @dataclass(frozen=True)
 class Point:
+    """Pointing at ``target`` (an object id, an area id, or a board point) from ``at`` for
+    ``duration`` seconds; ``meant``: the object or area the operator means when the target
+    is a board point (a gesture aimed short of it, the name deciding)."""
+
     at: float
-    target: str | tuple[float, float]  # an object id, an area id, or a board point
+    target: str | tuple[float, float]
     duration: float
+    meant: str | None = None
+
+    @property
+    def means(self) -> str | None:
+        return self.meant if self.meant is not None else (self.target if isinstance(self.target, str) else None)
 
 
 class SimulatedOperator:
