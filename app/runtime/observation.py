@@ -16,7 +16,7 @@ import dataclasses
 import enum
 import math
 import threading
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -100,10 +100,6 @@ class TickRecord:
     blackboard: dict[str, Any]
     scene: dict[str, Any]
     health: dict[str, Any]
-
-    def as_dict(self) -> dict[str, Any]:
-        return {"t": self.t, "tick": self.tick, "nodes": self.nodes, "said": self.said, "events": self.events,
-                "blackboard": self.blackboard, "scene": self.scene, "health": self.health}  # fmt: skip
 
 
 @dataclass
@@ -214,13 +210,3 @@ def _selected(result: Any, role: str) -> dict[str, Any] | None:
     if p is None:
         return None
     return {"role": role, "id": getattr(result, "target_id", None), "x": p[0], "y": p[1]}
-
-
-def changed_keys(records: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
-    """The blackboard at the end of ``records`` (tick records as dicts): each key's value and
-    the tick and time of its last change."""
-    board: dict[str, dict[str, Any]] = {}
-    for r in records:
-        for key, value in r.get("blackboard", {}).items():
-            board[key] = {"value": value, "tick": r["tick"], "t": r["t"]}
-    return board

@@ -206,7 +206,6 @@ class Difference:
 class ReplayResult:
     ticks: int = 0
     differences: list[Difference] = field(default_factory=list)
-    records: list[TickRecord] = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
         return {"ticks": self.ticks, "differences": [d.as_dict() for d in self.differences]}
@@ -279,8 +278,9 @@ def _target(call: str, target: Any) -> str:
     return ""
 
 
-def replay(recording: Recording, cell: CellConfig, sinks: list[Callable[[TickRecord], None]] | None = None,
-           keep_records: bool = False) -> ReplayResult:  # fmt: skip
+def replay(
+    recording: Recording, cell: CellConfig, sinks: list[Callable[[TickRecord], None]] | None = None
+) -> ReplayResult:
     """Re-runs the decision layer on ``recording``'s inputs on simulated time (see the module).
     ``sinks`` see each replayed tick (the viewer)."""
     result = ReplayResult()
@@ -319,8 +319,6 @@ def replay(recording: Recording, cell: CellConfig, sinks: list[Callable[[TickRec
             tree.tick()
             speaker.poll()
             record = replayed.pop()
-            if keep_records:
-                result.records.append(record)
             for path, status, _ in m["changes"]:
                 recorded[path] = status
             result.ticks += 1
