@@ -207,6 +207,8 @@ def test_missing_tools_are_clear_errors(monkeypatch, capsys):
     monkeypatch.setattr("shutil.which", lambda name: None)
     assert cli.main(["tree", "--format", "svg", "--out", "/tmp/never.svg"]) == 2
     assert "graphviz" in capsys.readouterr().err
+    assert cli.main(["tree", "--format", "png", "--split", "--out", "/tmp/never.png"]) == 2
+    assert "graphviz" in capsys.readouterr().err
     assert cli.main(["demo", "--voice", "--out", "/tmp/never-demo"]) == 2
     assert "espeak-ng is not installed" in capsys.readouterr().err
 

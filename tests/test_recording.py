@@ -187,3 +187,25 @@ def test_a_recording_whose_cell_does_not_load_here_says_so_and_how_to_replay_it(
     assert str(path) in refused.stderr and "--cell" in refused.stderr
     elsewhere = _app("replay", path, "--cell", ROOT / "config" / "cell.yaml", "--json")
     assert elsewhere.returncode == 0 and json.loads(elsewhere.stdout) == {"ticks": 0, "differences": []}
+
+
+def test_camera_images_are_kept_at_the_rate_asked_and_open_as_jpeg(tmp_path):
+    import base64
+
+    import cv2
+    import numpy as np
+
+    from app.runtime.recording import SessionRecorder
+
+    clock = {"t": 0.0}
+    path = tmp_path / "images.mcap"
+    recorder = SessionRecorder(path, {"kind": "run", "cell": "c"}, {}, images_hz=2.0, clock=lambda: clock["t"])
+    frame = np.zeros((48, 64, 3), np.uint8)
+    for i in range(50):  # 10 frames a second for 5 s
+        clock["t"] = i / 10
+        recorder.image(clock["t"], frame)
+    recorder.close()
+    images = list(read_recording(path).of("/camera/image"))
+    assert len(images) == 10 and images[0]["format"] == "jpeg"
+    jpeg = np.frombuffer(base64.b64decode(images[0]["data"]), np.uint8)
+    assert cv2.imdecode(jpeg, cv2.IMREAD_COLOR).shape == (48, 64, 3)

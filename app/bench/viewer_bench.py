@@ -6,8 +6,9 @@
   client thread reading ``/api/ticks`` as the page does); with a recording. Each tick's time
   (the tree's tick and every post-tick handler) is measured on the wall clock.
 - A recording's size per minute: the same session recorded without images, and with the
-  simulated camera's rendered 1280x720 colour frame kept at 2 Hz as a camera run keeps them
-  (JPEG, quality 80).
+  simulated camera's rendered 1280x720 colour frames (fresh sensor noise in each, as in a
+  real camera's: the same frame again would be squeezed away by the compression) kept at
+  2 Hz as a camera run keeps them (JPEG, quality 80).
 """
 
 from __future__ import annotations
@@ -102,13 +103,19 @@ def _one(cell: CellConfig, mode: str, folder: Path) -> list[float]:
     return _timed(session, until)
 
 
-def _recorded(cell: CellConfig, path: Path, hz: float, bgr: Any) -> dict[str, Any]:
-    """The demo's session recorded into ``path``, with ``bgr`` as the camera's image at ``hz``."""
+def _recorded(cell: CellConfig, path: Path, hz: float, frame: Callable[[], Any]) -> dict[str, Any]:
+    """The demo's session recorded into ``path``, with ``frame()`` (a new BGR image each
+    call: a camera's frames differ at least by their noise) as the camera's image at ``hz``."""
     recorder = SessionRecorder(path, {"kind": "bench", "cell": cell.source}, {"cell.yaml": Path(cell.source)},
                                images_hz=hz)  # fmt: skip
     session, until = _session(cell, recorder)
+
+    def keep_image(_: Any) -> None:
+        if recorder.wants_image(session.clock()):
+            recorder.image(session.clock(), frame(), cell.camera.frame)
+
     if hz > 0:
-        session.tree.add_post_tick_handler(lambda _: recorder.image(session.clock(), bgr, cell.camera.frame))
+        session.tree.add_post_tick_handler(keep_image)
     session.run_until(until)
     recorder.close()
     size = path.stat().st_size
@@ -118,12 +125,15 @@ def _recorded(cell: CellConfig, path: Path, hz: float, bgr: Any) -> dict[str, An
 def recording_sizes(cell: CellConfig, folder: Path, images_hz: float = 2.0) -> dict[str, Any]:
     """MB per minute of session, without and with camera images."""
     mount = cell.camera
-    frame = SimulatedCamera(mount.intrinsics, mount.camera_from_workplane, mount.depth_scale_m).render_board(
-        cell.board, blur_px=0.8, noise=3.0, rng=np.random.default_rng(0))  # fmt: skip
-    bgr = np.ascontiguousarray(frame[..., ::-1]) if frame.ndim == 3 else frame  # rendered as RGB
-    sizes = {name: _recorded(cell, folder / f"{hz:g}.mcap", hz, bgr)
-             for name, hz in (("without images", 0.0), ("with images", images_hz))}  # fmt: skip
-    sizes["image"] = {"width": int(frame.shape[1]), "height": int(frame.shape[0]), "hz": images_hz}
+    camera = SimulatedCamera(mount.intrinsics, mount.camera_from_workplane, mount.depth_scale_m)
+    rng = np.random.default_rng(0)
+
+    def frame() -> Any:  # rendered as RGB, with fresh sensor noise: no two frames alike
+        return np.ascontiguousarray(camera.render_board(cell.board, blur_px=0.8, noise=3.0, rng=rng)[..., ::-1])
+
+    sizes: dict[str, Any] = {name: _recorded(cell, folder / f"{hz:g}.mcap", hz, frame)
+                             for name, hz in (("without images", 0.0), ("with images", images_hz))}  # fmt: skip
+    sizes["image"] = {"width": mount.intrinsics.width, "height": mount.intrinsics.height, "hz": images_hz}
     return sizes
 
 

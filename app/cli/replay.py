@@ -45,7 +45,7 @@ def main(args: argparse.Namespace) -> int:
 def viewer_for(args: argparse.Namespace, cell: Any) -> Any:
     from app.viewer.server import serving
 
-    return serving(getattr(args, "viewer", None), cell, f"replay of {args.file}", linger=getattr(args, "linger", 0.0))
+    return serving(args.viewer, cell, f"replay of {args.file}", linger=args.linger)
 
 
 def info(args: argparse.Namespace) -> int:

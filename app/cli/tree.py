@@ -32,11 +32,8 @@ def main(args: argparse.Namespace) -> int:
     suffixes = {"dot": (".dot", ".gv"), "svg": (".svg",), "png": (".png",)}[fmt]
     if args.out and Path(args.out).suffix.lower() not in suffixes:
         raise InputError(f"--out {args.out}: --format {fmt} writes a {' or '.join(suffixes)} file")
-    if args.split and fmt in ("svg", "png"):
-        return _split(root, fmt, Path(args.out or f"tree.{fmt}"))
-    graph = readable(py_trees.display.dot_tree(root))
     if fmt == "dot":
-        text = graph.to_string()
+        text = readable(py_trees.display.dot_tree(root)).to_string()
         if args.out:
             _write(args.out, text)
         else:
@@ -44,7 +41,11 @@ def main(args: argparse.Namespace) -> int:
         return 0
     if shutil.which("dot") is None:
         raise InputError(f"--format {fmt} needs graphviz's 'dot' (Debian package graphviz); dot and ascii work without")
-    _render(graph, fmt, Path(args.out or f"tree.{fmt}"))
+    out = Path(args.out or f"tree.{fmt}")
+    if args.split:
+        _split(root, fmt, out)
+    else:
+        _render(readable(py_trees.display.dot_tree(root)), fmt, out)
     return 0
 
 
@@ -58,11 +59,9 @@ def _render(graph: Any, fmt: str, out: Path) -> None:
 OVERVIEW_DEPTH = 2  # the overview: the root, its parts, and the flows under the priorities
 
 
-def _split(root: Any, fmt: str, out: Path) -> int:
+def _split(root: Any, fmt: str, out: Path) -> None:
     """The overview (down to ``OVERVIEW_DEPTH``) in ``out`` and each flow of the priorities
-    (``Pick flow``, ...) in ``out``'s folder as ``STEM-pick-flow.FMT``: each fits a screen."""
-    if shutil.which("dot") is None:
-        raise InputError(f"--format {fmt} needs graphviz's 'dot' (Debian package graphviz); dot and ascii work without")
+    (``Pick flow``, ...) in ``out``'s folder as ``STEM-pick-flow.FMT``."""
     overview = readable(py_trees.display.dot_tree(root), f"The decision layer, down to its flows ({out.name})")
     _prune(overview, root.name, OVERVIEW_DEPTH)
     _render(overview, fmt, out)
@@ -73,7 +72,6 @@ def _split(root: Any, fmt: str, out: Path) -> int:
         stem = flow.name.lower().replace(" ", "-")
         graph = readable(py_trees.display.dot_tree(flow), f"{flow.name}, under {root.name} / {priorities.name}")
         _render(graph, fmt, out.with_name(f"{out.stem}-{stem}{out.suffix}"))
-    return 0
 
 
 def _prune(graph: Any, root_name: str, depth: int) -> None:

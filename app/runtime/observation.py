@@ -120,6 +120,9 @@ class SessionObserver:
     _blackboard: dict[str, Any] = field(default_factory=dict)
     _lock: threading.Lock = field(default_factory=threading.Lock)
 
+    def __post_init__(self) -> None:
+        self._workplane_from_base = self.cell.robot.base_from_workplane.inverse()  # the mount does not change
+
     def attach(self, tree: py_trees.trees.BehaviourTree, events: EventLog) -> SessionObserver:
         tree.add_post_tick_handler(self.after_tick)
         events.listeners.append(self.on_event)
@@ -181,7 +184,7 @@ class SessionObserver:
         ``areas``, ``detections`` (id, class, x, y, score), ``gestures`` (per person and arm:
         the buffered hits, their mean, the stability radius), ``operator`` (a person id or
         None) and ``selected`` (the task's object or place: id, x, y)."""
-        workplane_from_base = self.cell.robot.base_from_workplane.inverse()
+        workplane_from_base = self._workplane_from_base
         detections = []
         for d in self.inputs.detections(now):
             x, y, _ = workplane_from_base.apply(d.p_base).tolist()

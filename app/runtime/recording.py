@@ -189,9 +189,13 @@ class SessionRecorder:
     def event(self, event: Event) -> None:
         self.write("/events", event.t, log_message(event))
 
+    def wants_image(self, t: float) -> bool:
+        """Whether an image stamped ``t`` would be kept (``images_hz`` allows it)."""
+        return self.images_hz > 0 and t - self._last_image >= 1.0 / self.images_hz
+
     def image(self, t: float, bgr: Any, frame_id: str = "camera") -> None:
-        """A camera image, kept when ``images_hz`` allows (JPEG, quality 80)."""
-        if self.images_hz <= 0 or t - self._last_image < 1.0 / self.images_hz:
+        """A camera image, kept when :meth:`wants_image` (JPEG, quality 80)."""
+        if not self.wants_image(t):
             return
         import cv2
 

@@ -15,10 +15,11 @@ that tick.
 
 from __future__ import annotations
 
+import functools
 import json
 import struct
 import sys
-from collections import deque
+from collections import Counter, deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -60,12 +61,9 @@ class Recording:
     messages: list[tuple[str, dict[str, Any]]]
     schemas: dict[str, str]
 
-    @property
+    @functools.cached_property
     def counts(self) -> dict[str, int]:
-        counts: dict[str, int] = {}
-        for topic, _ in self.messages:
-            counts[topic] = counts.get(topic, 0) + 1
-        return counts
+        return dict(Counter(topic for topic, _ in self.messages))
 
     def of(self, topic: str) -> Iterator[dict[str, Any]]:
         return (m for t, m in self.messages if t == topic)
@@ -76,44 +74,52 @@ class Recording:
 
 
 def read_recording(path: str | Path) -> Recording:
-    """The recording in ``path``, read whole; one that a session never closed (killed, a full
-    disk) is read up to its last complete chunk, and that is said on stderr.
+    """The recording in ``path``, read from its start, record by record (an MCAP file is a
+    stream: its summary adds nothing a replay needs). One that a session never closed
+    (killed, a full disk) is read up to its last whole chunk, and that is said on stderr.
 
     Raises:
         RecordingError: naming the file (missing, not MCAP, not a session recording).
     """
     from mcap.exceptions import McapError
-    from mcap.reader import make_reader
+    from mcap.records import Attachment, Channel, Message, Metadata, Schema
+    from mcap.stream_reader import StreamReader
 
     path = Path(path)
-    unreadable = (McapError, ValueError, KeyError, EOFError, AssertionError, struct.error)
     session: dict[str, str] = {}
     files: dict[str, bytes] = {}
     rows: list[tuple[int, str, dict[str, Any]]] = []
-    schemas: dict[str, str] = {}
+    names: dict[int, str] = {}
+    topics: dict[int, tuple[str, int]] = {}
+    cut: BaseException | None = None
     try:
         with path.open("rb") as f:
-            reader = make_reader(f)
-            for m in reader.iter_metadata():
-                if m.name == "session":
-                    session = dict(m.metadata)
-            files = {a.name: bytes(a.data) for a in reader.iter_attachments()}
-            for schema, channel, message in reader.iter_messages(log_time_order=False):
-                rows.append((message.sequence, channel.topic, json.loads(message.data)))
-                schemas[channel.topic] = schema.name if schema is not None else ""
+            try:
+                for record in StreamReader(f).records:
+                    if isinstance(record, Schema):
+                        names[record.id] = record.name
+                    elif isinstance(record, Channel):
+                        topics[record.id] = (record.topic, record.schema_id)
+                    elif isinstance(record, Message) and record.channel_id in topics:
+                        rows.append((record.sequence, topics[record.channel_id][0], json.loads(record.data)))
+                    elif isinstance(record, Metadata) and record.name == "session":
+                        session = dict(record.metadata)
+                    elif isinstance(record, Attachment):
+                        files[record.name] = bytes(record.data)
+            except (McapError, ValueError, KeyError, EOFError, AssertionError, struct.error) as e:
+                cut = e  # not MCAP, or a file its session never closed
     except OSError as e:
         raise RecordingError(f"{path}: not readable ({e.strerror})") from e
-    except unreadable as e:
-        session, files, rows, schemas, complete = _read_linearly(path, unreadable)
-        if not session:
-            raise RecordingError(f"{path}: not an MCAP recording ({type(e).__name__}: {e})") from e
-        if not complete:
-            print(f"{path}: the recording ends early (its session did not close it); read up to its last whole "
-                  f"chunk: {len(rows)} messages", file=sys.stderr)  # fmt: skip
+    if cut is not None and not session:
+        raise RecordingError(f"{path}: not an MCAP recording ({type(cut).__name__}: {cut})") from cut
     if session.get("format") != FORMAT:
         raise RecordingError(f"{path}: not a session recording of this project (metadata 'session' with "
                              f"format {FORMAT} expected)")  # fmt: skip
+    if cut is not None:
+        print(f"{path}: the recording ends early (its session did not close it); read up to its last whole "
+              f"chunk: {len(rows)} messages", file=sys.stderr)  # fmt: skip
     rows.sort(key=lambda r: r[0])
+    schemas = {topic: names.get(schema_id, "") for topic, schema_id in topics.values()}
     return Recording(path, session, files, [(t, m) for _, t, m in rows], schemas)
 
 
@@ -150,38 +156,6 @@ def _loaded(recording: Recording, cell_path: str | None) -> CellConfig:
         return load_scenario(scenario, text=recording.files["scenario.yaml"].decode("utf-8"),
                              cell_file=(cell_file, text)).cell  # fmt: skip
     return CellConfig.load(cell_file, text=text)
-
-
-def _read_linearly(path: Path, unreadable: tuple[type[BaseException], ...]) -> tuple[Any, ...]:
-    """Every record of ``path`` from its start up to the first that cannot be read: the
-    session metadata, the attachments, the messages, the schema of each topic, and whether
-    the file was read to its end."""
-    from mcap.records import Attachment, Channel, Message, Metadata, Schema
-    from mcap.stream_reader import StreamReader
-
-    session: dict[str, str] = {}
-    files: dict[str, bytes] = {}
-    rows: list[tuple[int, str, dict[str, Any]]] = []
-    names: dict[int, str] = {}
-    topics: dict[int, tuple[str, int]] = {}
-    complete = True
-    with path.open("rb") as f:
-        try:
-            for record in StreamReader(f).records:
-                if isinstance(record, Schema):
-                    names[record.id] = record.name
-                elif isinstance(record, Channel):
-                    topics[record.id] = (record.topic, record.schema_id)
-                elif isinstance(record, Message) and record.channel_id in topics:
-                    rows.append((record.sequence, topics[record.channel_id][0], json.loads(record.data)))
-                elif isinstance(record, Metadata) and record.name == "session":
-                    session = dict(record.metadata)
-                elif isinstance(record, Attachment):
-                    files[record.name] = bytes(record.data)
-        except unreadable:
-            complete = False
-    schemas = {topic: names.get(schema_id, "") for topic, schema_id in topics.values()}
-    return session, files, rows, schemas, complete
 
 
 @dataclass(frozen=True)
