@@ -55,6 +55,7 @@ from modalities.cell import (
 )
 from modalities.detection import DetectionFilterParams
 from modalities.perception import PerceptionConfig
+from modalities.pointing_calibration import OperatorCalibration, read_calibration
 from modalities.refinery import RefineryParams
 from modalities.schema import Section, load_yaml
 from skills.snap.params import SnapParams
@@ -85,6 +86,7 @@ class CellConfig:
     feedback: MappingProxyType[str, str]
     perception: PerceptionConfig = field(default_factory=PerceptionConfig)
     speech: SpeechConfig = field(default_factory=SpeechConfig)
+    calibration: OperatorCalibration | None = None  # the operator's pointing (operator.calibration)
 
     @staticmethod
     def load(path: str | Path, text: str | None = None) -> CellConfig:
@@ -107,7 +109,9 @@ def _assemble(top: Section) -> CellConfig:
     camera = read_camera(top.section("camera"))
     check_camera_sees_board(top.section("camera"), camera, board)
     robot = read_robot(top.section("robot"))
-    operator = read_operator(top.section("operator"))
+    operator_section = top.section("operator")
+    calibration = read_calibration(operator_section)
+    operator = read_operator(operator_section)
     gesture = RefineryParams.from_section(top.section("gesture", {}))
     groups = unique(top, "groups", [read_group(s) for s in top.sections("groups", [])])
     classes = unique(top, "classes", [read_class(s, groups) for s in top.sections("classes")])
@@ -127,5 +131,5 @@ def _assemble(top: Section) -> CellConfig:
     return CellConfig(
         top.source, name, board, camera, robot, operator, gesture, snap, detection, dialogue,
         MappingProxyType(classes), MappingProxyType(groups), MappingProxyType(areas), objects, vocabulary,
-        MappingProxyType(feedback), perception, speech,
+        MappingProxyType(feedback), perception, speech, calibration,
     )  # fmt: skip

@@ -47,6 +47,7 @@ operator:                       # where the operator stands (who is the operator
   zone_radius: 0.5              # who is the operator: a tracked person standing this close to position ...
   policy: nearest               # ... the nearest one (or last_pointing: the one who pointed last)
   hold: 1.0                     # seconds the operator stays chosen while not seen
+  # calibration: operators/alice.yaml   # their pointing calibration (python -m app calibrate operator)
 
 gesture:                        # the gesturing refinery
   ray: shoulder_wrist           # shoulder_wrist | elbow_wrist | eye_wrist
@@ -58,6 +59,8 @@ gesture:                        # the gesturing refinery
   depth_range: [0.2, 6.0]
   min_ray_length: 0.08          # shoulder and wrist closer than this make no ray
   track_gate: 120.0             # pixels; poses without ids join the nearest track within this
+  activation: true              # only an arm that points gives samples: raised, extended, plausible bones (no
+                                # ghost wrist on the other arm), the wrist still; false: any ray on the board
 
 snap:                           # snap-to-target: which object or area is meant
   samples: 15                   # gesture points averaged for a selection (the paper's N)
@@ -67,6 +70,11 @@ snap:                           # snap-to-target: which object or area is meant
   timeout: 20.0                 # a selection not made by then is aborted (and said)
   policy: first_valid           # first_valid | best_within_window
   window: 0.5                   # best_within_window: answers this soon after the first compete
+  rule: posterior               # posterior: select once a candidate's posterior reaches threshold, ask which
+                                # when two stay close | nearest: the paper's (mean of samples, nearest object)
+  threshold: 0.95               # posterior: a selection needs this much
+  min_samples: 5                # posterior: gesture points before it may select (often well before samples)
+  uncalibrated: {gesture_sd: 0.04, sample_sd: 0.01}   # an operator's spread (m, per axis) without calibration
   servers:                      # the strategies asked in parallel, per target type
     object: [gesture_object, speech_object]
     area: [gesture_area, speech_area]
@@ -80,9 +88,10 @@ detection:                      # the detection filter (the reference's, bounds 
 
 dialogue:                       # how the decision layer talks
   prompt: list_objects          # list_objects ("I see: ...") | point ("Point at the object.")
-  confirm: when_unsure          # a motion command heard unsure is asked back ("Pick the big bolt?") before
+  confirm: when_unsure          # a motion command heard unsure is asked back ("Pick the big bolt?"), a target
+                                # pointed at unsure is asked about ("The left or the right big bolt?"), before
                                 # anything moves | always: also "Confirm?" after each selection | never:
-                                # nothing asked, an unsure motion command is refused
+                                # nothing asked, an unsure command or target is refused
   confirm_timeout: 10.0
   default_place: [0.40, 0.50]   # where a held object goes when a pick needs the hand free
   tick_hz: 10.0                 # the tree's tick rate
@@ -131,6 +140,11 @@ vocabulary:
     repeat: [repeat, excuse me, say again, pardon]
   yes: [yes, yeah, yep, correct, confirm]
   no: [no, nope, wrong, incorrect]
+  directions:                   # answers to "the left or the right one?" (the operator's left and right)
+    left: [left, left one]
+    right: [right, right one]
+    near: [near, nearer, closer, near one, front]
+    far: [far, farther, further, far one, back]
   # words the parser skips; any other word not in the cell's phrases makes it refuse the utterance
   fillers: [please, the, it, me, a, an, that, this, one, to, in, on, into, onto, at, for, up, down, over, there,
             now, just, robot, can you, could you, would you, will you, go ahead and, i want you to]
@@ -161,6 +175,9 @@ feedback:                       # what the cell says; {placeholders} are filled 
   cannot_grasp: "I cannot pick the {object}."
   confirm_command: "{command}?"   # {command}: what was understood, as a sentence ("Pick the big bolt")
   unsure_refused: "Sorry, I am not sure I heard that right: {text}."
+  which: "The {first} or the {second} {object}?"    # two close candidates: "The left or the right big bolt?"
+  which_class: "The {first} or the {second}?"       # ... of two classes: "The small bolt or the screwdriver?"
+  unsure_target: "I am not sure which {object} you mean, so I do nothing"
 
 speech:                         # what hears the operator (python -m app listen, run --speech mic|wav:...)
   engine: whisper               # whisper (faster-whisper, tiny.en, Silero VAD) | sphinx (pocketsphinx + grammar)

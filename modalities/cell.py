@@ -13,7 +13,7 @@ the workplane frame (origin at the lower-left corner as the camera sees it).
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Protocol
 
@@ -110,14 +110,24 @@ class PlaceArea:
         return abs(x - self.center[0]) <= self.size[0] / 2 and abs(y - self.center[1]) <= self.size[1] / 2
 
 
+DIRECTIONS: dict[str, tuple[str, ...]] = {
+    "left": ("left", "left one"),
+    "right": ("right", "right one"),
+    "near": ("near", "nearer", "closer", "near one", "front"),
+    "far": ("far", "farther", "further", "far one", "back"),
+}
+
+
 @dataclass(frozen=True)
 class Vocabulary:
-    """Spoken phrases: per command, yes, no, and filler words the parser ignores."""
+    """Spoken phrases: per command, yes, no, filler words the parser ignores, and the
+    directions that answer "the left or the right one?" (the operator's left and right)."""
 
     commands: MappingProxyType[str, tuple[str, ...]]
     yes: tuple[str, ...]
     no: tuple[str, ...]
     fillers: tuple[str, ...]
+    directions: MappingProxyType[str, tuple[str, ...]] = field(default_factory=lambda: MappingProxyType(DIRECTIONS))
 
 
 class Catalogue(Protocol):
@@ -353,9 +363,22 @@ def read_vocabulary(s: Section) -> Vocabulary:
         _phrases(s, "yes"),
         _phrases(s, "no"),
         tuple(" ".join(p.lower().split()) for p in s.texts("fillers", [])),
+        MappingProxyType(_directions(s)),
     )
     s.done()
     return v
+
+
+def _directions(s: Section) -> dict[str, tuple[str, ...]]:
+    d = s.section("directions", {})
+    out = {}
+    for name, _ in d.items():
+        if name not in DIRECTIONS:
+            raise d.error(name, f"a direction among {', '.join(DIRECTIONS)}", name)
+    for name, default in DIRECTIONS.items():
+        out[name] = _phrases(d, name) if name in d else default
+    d.done()
+    return out
 
 
 def check_spoken_names(

@@ -11,7 +11,13 @@ Per person and per arm, every frame:
    too-short rays are dropped;
 4. the hit is kept only inside the board's polygon (the reference used the axis-aligned box
    of the corners in the camera frame);
-5. hits go into that person's and arm's own buffer (the reference mixed people), which is
+5. with ``activation``, only an arm that points is a sample (:meth:`GesturingRefinery._activity`):
+   raised towards the board (not hanging), extended, with plausible bones (an upper arm and
+   forearm of human proportions: a wrist estimated on top of the other arm makes a forearm
+   far too long, the paper's ghost gestures of overlapping arms), its wrist still (not in
+   transit, not coming down) and not on the other arm's wrist (then the less extended arm is
+   the ghost);
+6. hits go into that person's and arm's own buffer (the reference mixed people), which is
    cleared after a gap longer than ``stale_after_s`` (the reference kept a stale mean alive
    through up to 10 misses); with ``min_samples`` hits buffered the running mean is a
    :class:`GesturePoint`.
@@ -65,6 +71,17 @@ class DropReason(Enum):
     PARALLEL_RAY = "parallel_ray"
     POINTING_AWAY = "pointing_away"
     OUTSIDE_WORKPLANE = "outside_workplane"
+    INACTIVE = "arm_inactive"  # resting, lowered, bent or moving: not pointing (activation)
+    GHOST = "ghost_arm"  # implausible bones or on the other arm's wrist (activation)
+
+
+# Activation (``gesture.activation``): what makes an arm's sample a pointing one.
+RAISED_MIN = 0.3  # the shoulder->wrist direction's share along the board (a hanging arm: < 0.1)
+EXTENDED_MIN = 0.85  # |shoulder->wrist| over upper arm + forearm (a straight arm: 1)
+FOREARM_RATIO = (0.55, 1.6)  # forearm over upper arm (people: about 0.8-1.1)
+STILL_MAX_M_S = 0.6  # the wrist's speed between two frames (a transit: 1 m/s and more)
+STILL_GAP_S = 0.2  # frames further apart than this do not measure a speed
+SAME_WRIST_M = 0.06  # both wrists this close: one of the arms is a ghost
 
 
 @dataclass(frozen=True)
@@ -81,6 +98,8 @@ class RefineryParams:
         depth_min_m, depth_max_m: valid depth range.
         min_ray_length_m: origin and through joints closer than this make no ray.
         track_gate_px: a pose without a track id joins the nearest track within this distance.
+        activation: only an arm that points gives samples (raised, extended, plausible and
+            still; step 5 above); off: every arm whose ray meets the board does (the paper's).
     """
 
     ray: RayKind = RayKind.SHOULDER_WRIST
@@ -93,6 +112,7 @@ class RefineryParams:
     depth_max_m: float = 6.0
     min_ray_length_m: float = 0.08
     track_gate_px: float = 120.0
+    activation: bool = True
 
     def __post_init__(self) -> None:
         if self.buffer_size < 1:
@@ -125,6 +145,7 @@ class RefineryParams:
             depth_max_m=depth_range[1],
             min_ray_length_m=s.number("min_ray_length", 0.08, min=0.0),
             track_gate_px=s.number("track_gate", 120.0, min=0.0, exclusive_min=True),
+            activation=s.boolean("activation", True),
         )
         s.done()
         return params
@@ -250,6 +271,7 @@ class GesturingRefinery:
         self._joint_index: dict[str, tuple[NDArray[np.intp], tuple[bool, ...]]] = {}
         self._buffers: dict[tuple[int, str], _ArmBuffer] = {}
         self._tracks: dict[int, tuple[float, float, float]] = {}  # id -> (stamp, u, v)
+        self._wrists: dict[tuple[int, str], tuple[float, Vec3]] = {}  # (id, arm) -> (stamp, wrist): speed
         self._next_track = 0
         self.drops: Counter[DropReason] = Counter()
         self.hits = 0
@@ -258,6 +280,7 @@ class GesturingRefinery:
         """Forget all buffers, tracks and counts."""
         self._buffers.clear()
         self._tracks.clear()
+        self._wrists.clear()
         self.drops.clear()
         self.hits = 0
 
@@ -289,9 +312,12 @@ class GesturingRefinery:
             pid = self._track(pose, stamp, pixels)
             arms: dict[str, ArmSample] = {}
             points: dict[str, GesturePoint] = {}
+            inactive = self._activity(pid, stamp, joints[4:]) if self.params.activation else {}
             for a, arm in enumerate(ARMS):
                 origin, through = joints[2 * a], joints[2 * a + 1]
                 sample = self._arm(arm, origin, through)
+                if sample.dropped is None and arm in inactive:
+                    sample = sample._replace(hit_workplane=None, hit_camera=None, dropped=inactive[arm])
                 arms[arm] = sample
                 if sample.dropped is not None:
                     self.drops[sample.dropped] += 1
@@ -364,17 +390,69 @@ class GesturingRefinery:
             return ArmSample(arm, origin, through, None, None, DropReason.OUTSIDE_WORKPLANE)
         return ArmSample(arm, origin, through, (wx, wy, wz), (hx, hy, hz), None)
 
+    def moved(self, point: GesturePoint, xy: tuple[float, float]) -> GesturePoint:
+        """``point`` moved to ``xy`` on the board (workplane frame; a calibration's
+        correction), its hits shifted with it and its other frames recomputed."""
+        dx, dy = xy[0] - point.p_workplane[0], xy[1] - point.p_workplane[1]
+        p: Vec3 = (xy[0], xy[1], point.p_workplane[2])
+        hits = tuple((h[0] + dx, h[1] + dy, h[2]) for h in point.hits_workplane)
+        p_base = None if self._base is None else _affine(self._base, p)
+        return point._replace(p_workplane=p, p_camera=_affine(self._camera, p), p_base=p_base, hits_workplane=hits)
+
     def _point(self, person_id: int, arm: str, buf: _ArmBuffer) -> GesturePoint:
         p = buf.mean()  # the mean commutes with rigid transforms: transform it, not each hit
         p_base = None if self._base is None else _affine(self._base, p)
         return GesturePoint(person_id, arm, buf.last_stamp, p, _affine(self._camera, p), p_base, tuple(buf.rows))
 
+    def _activity(self, pid: int, stamp: float, limbs: Sequence[Vec3 | DropReason]) -> dict[str, DropReason]:
+        """The arms that do not point this frame, and why (``limbs``: shoulder, elbow, wrist
+        of the right arm, then of the left, camera frame). An arm whose joints are unknown is
+        not judged here (its ray decides)."""
+        out: dict[str, DropReason] = {}
+        extension: dict[str, float] = {}
+        wrists: dict[str, Vec3] = {}
+        nx, ny, nz = self._normal
+        for a, arm in enumerate(ARMS):
+            s, e, w = limbs[3 * a : 3 * a + 3]
+            if type(w) is tuple:
+                wrists[arm] = w
+                last = self._wrists.get((pid, arm))
+                self._wrists[(pid, arm)] = (stamp, w)
+                dt = stamp - last[0] if last is not None else math.inf
+                if last is not None and 0 < dt <= STILL_GAP_S and math.dist(w, last[1]) / dt > STILL_MAX_M_S:
+                    out[arm] = DropReason.INACTIVE  # in transit, or coming down
+            if type(s) is not tuple or type(w) is not tuple:
+                continue
+            reach = math.dist(s, w)
+            if reach <= 1e-9:
+                continue
+            along_normal = abs((w[0] - s[0]) * nx + (w[1] - s[1]) * ny + (w[2] - s[2]) * nz) / reach
+            if math.sqrt(max(0.0, 1 - along_normal**2)) < RAISED_MIN:
+                out.setdefault(arm, DropReason.INACTIVE)  # hanging, or lowered
+            if type(e) is tuple:
+                upper, fore = math.dist(s, e), math.dist(e, w)
+                if upper <= 1e-9 or not FOREARM_RATIO[0] <= fore / upper <= FOREARM_RATIO[1]:
+                    out[arm] = DropReason.GHOST
+                    continue
+                extension[arm] = reach / (upper + fore)
+                if extension[arm] < EXTENDED_MIN:
+                    out.setdefault(arm, DropReason.INACTIVE)  # bent
+        if len(wrists) == 2 and math.dist(wrists["right"], wrists["left"]) < SAME_WRIST_M:
+            # one wrist seen on top of the other: the less extended arm is the ghost
+            ghost = min(ARMS, key=lambda arm: extension.get(arm, 0.0))
+            out[ghost] = DropReason.GHOST
+        return out
+
     def _indices(self, layout: KeypointLayout) -> tuple[NDArray[np.intp], tuple[bool, ...]]:
-        """Rows of (right origin, right through, left origin, left through), and which of
+        """Rows of (right origin, right through, left origin, left through), then with
+        activation the arms' joints (right shoulder, elbow, wrist, left ...), and which of
         them the layout lacks."""
         cached = self._joint_index.get(layout.name)
         if cached is None:
-            found = [layout.index(j) for arm in ARMS for j in self.params.ray.joints(arm)]
+            names = [j for arm in ARMS for j in self.params.ray.joints(arm)]
+            if self.params.activation:
+                names += [f"{arm}_{j}" for arm in ARMS for j in ("shoulder", "elbow", "wrist")]
+            found = [layout.index(j) for j in names]
             index = np.array([0 if f is None else f for f in found], dtype=np.intp)
             cached = self._joint_index[layout.name] = (index, tuple(f is None for f in found))
         return cached
@@ -388,6 +466,7 @@ class GesturingRefinery:
             del self._tracks[t]  # the person left: forget them and their buffers
             for arm in ARMS:
                 self._buffers.pop((t, arm), None)
+                self._wrists.pop((t, arm), None)
         best = None
         if pixels:
             cu = sum(u for u, _ in pixels) / len(pixels)

@@ -55,6 +55,9 @@ class Utterance:
         refused: why nothing of it was taken (words the cell does not know, a command in
             the middle of a sentence), or None.
         then: the second command of a compound one ("... and put it in the left area").
+        direction: ``left``, ``right`` (the operator's), ``near`` or ``far`` when one was said
+            ("the left one"), also where the word names an area too: it answers "the left or
+            the right big bolt?".
     """
 
     text: str
@@ -67,11 +70,13 @@ class Utterance:
     doubt: str | None = None
     refused: str | None = None
     then: Utterance | None = None
+    direction: str | None = None
 
     @property
     def understood(self) -> bool:
         """True when anything in it means something to the cell."""
-        return any(v is not None for v in (self.command, self.object_class, self.group, self.area, self.answer))
+        return any(v is not None for v in (self.command, self.object_class, self.group, self.area, self.answer,
+                                           self.direction))  # fmt: skip
 
     def doubted(self, why: str) -> Utterance:
         """The same, unsure for ``why`` (the compound's second command too)."""
@@ -94,7 +99,9 @@ class UtteranceParser:
             table.update({_words(n): ("object_class", c.id) for n in c.names})
         for g in cell.groups.values():
             table.update({_words(n): ("group", g.id) for n in g.names})
-        for a in cell.areas.values():
+        self._direction_of = {_words(p): d for d, phrases in v.directions.items() for p in phrases}
+        table.update({k: ("direction", d) for k, d in self._direction_of.items()})
+        for a in cell.areas.values():  # an area named "left" stays an area (a direction too, see _one)
             table.update({_words(n): ("area", a.id) for n in a.names})
         fillers = {_words(f): ("filler", "") for f in v.fillers}
         # a filler never hides a meaningful phrase ("it" as filler, "pick it" still a command)
@@ -156,14 +163,16 @@ class UtteranceParser:
         commands: list[tuple[int, str]] = []  # (how many meaningful phrases came before, command)
         unknown: list[str] = []
         meaningful = 0
-        for i, _, match in self._segments(words):
+        for i, n, match in self._segments(words):
             if match is None:
                 unknown.append(words[i])
                 continue
             kind, value = match
+            if words[i : i + n] in self._direction_of:
+                found.setdefault("direction", self._direction_of[words[i : i + n]])
             if kind == "command":
                 commands.append((meaningful + len(unknown), value))
-            elif kind != "filler":
+            elif kind not in ("filler", "direction"):
                 found.setdefault(kind, value)
             meaningful += kind != "filler"
         refused = None
@@ -179,7 +188,7 @@ class UtteranceParser:
             return Utterance(text, unknown=tuple(unknown), refused=refused)
         command = commands[0][1] if commands else None
         return Utterance(text, command, found.get("object_class"), found.get("group"), found.get("area"),
-                         found.get("answer"), ())  # fmt: skip
+                         found.get("answer"), (), direction=found.get("direction"))  # fmt: skip
 
     def _snap(self, words: tuple[str, ...]) -> tuple[str, str, tuple[str, ...]] | None:
         """The one run of unknown words in ``words`` (at most ``MAX_SNAPPED``) that is a near miss of a

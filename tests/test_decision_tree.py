@@ -9,6 +9,7 @@ import pytest
 from app.runtime.session import simulated_session
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.operator import PointingError
+from modalities.refinery import DropReason
 from modalities.workplane import Workplane
 from skills.snap.server import SnapStatus
 from trees.errors import TreeSetupError
@@ -247,13 +248,19 @@ def test_data_gathering_copies_the_inputs_to_the_blackboard(cell):
     assert bb.get("/inputs/robot").holding is None
 
 
-def test_ghost_gestures_make_the_resting_arm_point_too(cell):
+def test_ghost_gestures_make_the_resting_arm_point_too_unless_activation_rejects_them(cell):
     ghostly = dataclasses.replace(PointingError.exact(), ghost_rate=1.0)
-    operator = SimulatedOperator(cell, "left", ghostly, [Point(0.0, "bb2", 2.0)], np.random.default_rng(0))
-    s = simulated_session(cell, operator)
+    paper = dataclasses.replace(cell, gesture=dataclasses.replace(cell.gesture, activation=False))
+    operator = SimulatedOperator(paper, "left", ghostly, [Point(0.0, "bb2", 2.0)], np.random.default_rng(0))
+    s = simulated_session(paper, operator)
     s.run_until(1.5)
     arms = {arm for arm in ("right", "left") if s.ports.inputs.gestures_since(-1.0, [arm])}
     assert arms == {"right", "left"}  # the right arm, resting, seems to point as well
+    operator = SimulatedOperator(cell, "left", ghostly, [Point(0.0, "bb2", 2.0)], np.random.default_rng(0))
+    s = simulated_session(cell, operator)  # activation on (the cell's default)
+    s.run_until(1.5)
+    assert {arm for arm in ("right", "left") if s.ports.inputs.gestures_since(-1.0, [arm])} == {"left"}
+    assert s.sim.perception.refinery.drops[DropReason.GHOST] >= 40  # every frame of the gesture
     operator = SimulatedOperator(
         cell, "left", PointingError.exact(), [Point(0.0, "bb2", 2.0)], np.random.default_rng(0)
     )

@@ -47,7 +47,8 @@ def test_every_channel_has_its_schema_and_the_messages_the_session_made(recorded
     path, scenario, report = recorded
     counts, schemas, attachments, metadata = _read(path)
     spoken = yaml.safe_load(SCENARIO.read_text())["script"]
-    assert counts["/inputs/heard"] == sum("say" in a for a in spoken)
+    heard = sum(e["kind"] == "heard" for e in report["events"])  # the script's lines, and answers to questions
+    assert counts["/inputs/heard"] == heard >= sum("say" in a for a in spoken)
     assert counts["/tree/tick"] == round(scenario.until * scenario.cell.dialogue.tick_hz)
     assert counts["/tree/structure"] == 1
     assert counts["/events"] == len(report["events"])

@@ -116,7 +116,9 @@ def test_a_too_short_ray_is_degenerate(cell, camera, table, true_workplane):
 
 
 def test_running_mean_of_the_last_samples_and_staleness(cell, camera, table, true_workplane):
-    refinery = make(cell, true_workplane, buffer_size=5, min_samples=3, stale_after_s=0.5)
+    # the arm jumps from A to B between two frames: without activation (which would drop that
+    # transit) the buffer's mean is what this test is about
+    refinery = make(cell, true_workplane, buffer_size=5, min_samples=3, stale_after_s=0.5, activation=False)
     a, depth_a = frame(camera, table, skeleton(cell.operator, {"right": (0.2, 0.2)}))
     b, depth_b = frame(camera, table, skeleton(cell.operator, {"right": (0.6, 0.4)}))
     t = 0.0
@@ -220,3 +222,56 @@ def test_the_fast_observation_matches_keypoints_and_patches(cell, camera, true_w
     assert math.dist(out.points["right"].xy, (0.3, 0.3)) < 0.003
     camera.restore(a, saved)
     assert np.array_equal(a.data, camera.table_image().data)
+
+
+# -- activation: only an arm that points gives samples ------------------------------------------
+def _held(refinery, camera, table, joints, frames=6, t0=0.0):
+    pose, depth = frame(camera, table, joints)
+    return [refinery.process(t0 + i / 30, [pose], depth)[0] for i in range(frames)]
+
+
+def test_a_ghost_wrist_on_the_pointing_arm_is_dropped_and_the_pointing_arm_kept(cell, camera, table, true_workplane):
+    joints = skeleton(cell.operator, {"left": (0.45, 0.30)})
+    joints["right_wrist"] = joints["left_wrist"].copy()  # the resting arm's wrist seen on the pointing one
+    off = _held(make(cell, true_workplane, activation=False), camera, table, joints)[-1]
+    assert set(off.points) == {"left", "right"}  # the paper's: the resting arm seems to point too
+    assert math.dist(off.points["right"].xy, (0.45, 0.30)) > 0.05
+    refinery = make(cell, true_workplane)
+    on = _held(refinery, camera, table, joints)[-1]
+    assert set(on.points) == {"left"} and math.dist(on.points["left"].xy, (0.45, 0.30)) < 0.005
+    assert on.arms["right"].dropped is DropReason.GHOST
+    assert refinery.drops[DropReason.GHOST] == 6
+
+
+def test_a_bent_arm_does_not_point(cell, camera, table, true_workplane):
+    joints = skeleton(cell.operator, {"right": (0.30, 0.30)})
+    s = joints["right_shoulder"]
+    down = np.array([0.0, 0.15, -1.0]) / np.hypot(0.15, 1.0)  # the elbow down by the body
+    elbow = s + cell.operator.upper_arm * down  # the upper arm mostly down, the forearm to the board
+    to_target = np.array([0.30, 0.05, 0.0]) - elbow
+    wrist = elbow + cell.operator.forearm * to_target / np.linalg.norm(to_target)
+    joints["right_elbow"], joints["right_wrist"] = elbow, wrist
+    assert np.linalg.norm(wrist - s) / (cell.operator.upper_arm + cell.operator.forearm) < 0.85  # bent
+    off = _held(make(cell, true_workplane, activation=False), camera, table, joints)[-1]
+    assert "right" in off.points  # its ray meets the board
+    out = _held(make(cell, true_workplane), camera, table, joints)[-1]
+    assert out.arms["right"].dropped is DropReason.INACTIVE and "right" not in out.points
+
+
+def test_a_wrist_in_transit_is_not_a_sample_and_one_held_again_is(cell, camera, table, true_workplane):
+    refinery = make(cell, true_workplane)
+    _held(refinery, camera, table, skeleton(cell.operator, {"right": (0.20, 0.20)}))
+    moved = _held(refinery, camera, table, skeleton(cell.operator, {"right": (0.60, 0.40)}), frames=2, t0=0.2)
+    assert moved[0].arms["right"].dropped is DropReason.INACTIVE  # 27 cm of wrist in 33 ms
+    assert moved[1].arms["right"].dropped is None  # held: a sample again
+
+
+def test_activation_is_a_cell_setting(tmp_path):
+    from pathlib import Path
+
+    from app.cell import CellConfig
+
+    text = Path("config/cell.yaml").read_text().replace("  activation: true", "  activation: false")
+    (tmp_path / "cell.yaml").write_text(text)
+    assert CellConfig.load("config/cell.yaml").gesture.activation is True
+    assert CellConfig.load(tmp_path / "cell.yaml").gesture.activation is False

@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import pytest
@@ -74,11 +75,22 @@ def test_the_group_limits_the_candidates(rig):
     assert server.result.target_id == "sb1"
 
 
-def test_no_object_within_reach_keeps_watching(rig):
+def by_rule(cell, rule: str) -> Rig:
+    """A rig whose gesture servers select by ``rule`` (``posterior``, ``nearest``)."""
+    r = Rig(dataclasses.replace(cell, snap=dataclasses.replace(cell.snap, rule=rule)))
+    r.detect(BOLTS)
+    return r
+
+
+@pytest.mark.parametrize(
+    ("rule", "said"), [("nearest", "No object within 10 cm"), ("posterior", "You point at no object")]
+)
+def test_no_object_within_reach_keeps_watching(cell, rule, said):
+    rig = by_rule(cell, rule)
     server = rig.servers["gesture_object"]
     server.send(OBJECT)
     assert rig.run(server, rig.hold((0.75, 0.55), 40)).value == "active"
-    assert "No object within 10 cm" in server.feedback.text
+    assert said in server.feedback.text
 
 
 @pytest.mark.parametrize(
@@ -109,7 +121,19 @@ def test_an_object_missed_in_a_frame_is_still_there_until_it_is_older_than_max_a
     assert list(rig.inputs._detections) == ["bb1"]
 
 
-def test_gesture_area_inside_and_fallback(rig):
+def test_gesture_area_outside_every_area_is_no_area_by_the_posterior(rig):
+    server = rig.servers["gesture_area"]
+    server.send(AREA)
+    assert rig.run(server, rig.hold((0.55, 0.20), 40)).value == "active"  # 13 cm and more from both areas
+    assert "You point at no area" in server.feedback.text
+    assert rig.run(server, rig.hold((0.66, 0.47), 20, noise=0.003)).value == "succeeded"
+    r = server.result
+    assert (r.target_id, r.fallback, r.unsure) == ("left_area", False, False)
+    assert r.posterior[0].id == "left_area" and r.posterior[0].p >= rig.cell.snap.threshold
+
+
+def test_gesture_area_inside_and_fallback_by_the_papers_rule(cell):
+    rig = by_rule(cell, "nearest")
     server = rig.servers["gesture_area"]
     server.send(AREA)
     assert rig.run(server, rig.hold((0.15, 0.50), 20, noise=0.003)).value == "succeeded"

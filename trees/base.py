@@ -35,7 +35,8 @@ from py_trees.common import Access, Status
 from trees.errors import TreeSetupError
 from trees.ports import CellPorts
 
-TASK_KEYS = ("command", "group", "area", "doubt", "then", "object", "place", "spot", "carried", "give_held", "failure")
+TASK_KEYS = ("command", "group", "area", "doubt", "then", "object", "place", "spot", "carried", "give_held", "failure",
+             "question")  # fmt: skip
 INPUT_KEYS = ("utterance", "detections", "robot", "gestures", "operator")
 
 

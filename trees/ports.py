@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from modalities.cell import Catalogue, RobotMount
+from modalities.cell import Board, Catalogue, OperatorBody, RobotMount
 from modalities.refinery import RefineryParams
 from modalities.speech import UtteranceQueue
 from skills.clock import Clock
@@ -21,7 +21,8 @@ from trees.settings import DialogueParams
 
 class TreeCell(Catalogue, Protocol):
     """What the decision layer reads of a cell: its catalogue, dialogue, phrases, snap
-    dispatch, the gesture points' freshness and the robot's mount."""
+    dispatch, the gesture points' freshness, the robot's mount, the board and where the
+    operator stands (the left and right of a question are theirs)."""
 
     @property
     def dialogue(self) -> DialogueParams: ...
@@ -31,6 +32,10 @@ class TreeCell(Catalogue, Protocol):
     def gesture(self) -> RefineryParams: ...
     @property
     def robot(self) -> RobotMount: ...
+    @property
+    def board(self) -> Board: ...
+    @property
+    def operator(self) -> OperatorBody: ...
     def phrase(self, key: str, **fields: Any) -> str: ...
 
 

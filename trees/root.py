@@ -43,6 +43,7 @@ from trees.dialogue import (
     held_name,
     object_name,  # fmt: skip
 )
+from trees.doubt import MAX_QUESTIONS, AskWhich, IsSure, ListenForChoice, RefuseDoubt
 from trees.inputs import GatherInputs, IsHolding, ObjectsSeen
 from trees.ports import TreeCell
 from trees.robot_skills import RobotSkill
@@ -111,8 +112,8 @@ def heard_right(cell: TreeCell, command: str, body: Behaviour) -> Behaviour:
 
 def selection(cell: TreeCell, clock: Clock | None, target: TargetType, into: str) -> Behaviour:
     """Ask the snap servers for ``target`` in parallel (reminding the operator to point when
-    they stop) and keep the answer in ``/task/<into>`` (then, with ``dialogue.confirm``, ask
-    for a yes)."""
+    they stop), keep the answer in ``/task/<into>``, make sure of it (:func:`make_sure`),
+    then, with ``dialogue.confirm: always``, ask for a yes."""
     snap = cell.snap
     race = create_snap_selection(
         f"Race for {target.value}", snap.servers[target.value], policy=snap.policy, window_s=snap.window_s, clock=clock
@@ -124,10 +125,37 @@ def selection(cell: TreeCell, clock: Clock | None, target: TargetType, into: str
         policy=py_trees.common.ParallelPolicy.SuccessOnSelected(children=[race_or_not]),
         children=[race_or_not, RemindToPoint(target)],
     )
-    steps: list[Behaviour] = [PrepareSelection(target), waiting, TakeSelection(into)]
+    steps: list[Behaviour] = [
+        PrepareSelection(target),
+        waiting,
+        TakeSelection(into),
+        make_sure(cell, clock, target, into),
+    ]
     if cell.dialogue.confirm == "always":
         steps += [Say("confirm"), WaitForAnswer("Yes or no?")]
     return Sequence(f"Select {target.value}", memory=True, children=steps)
+
+
+def make_sure(cell: TreeCell, clock: Clock | None, target: TargetType, into: str) -> Behaviour:
+    """A sure selection goes on; an unsure one is asked about ("The left or the right big
+    bolt?") and answered by speech or by a gesture sure among the two, asked at most
+    ``MAX_QUESTIONS`` times; with ``dialogue.confirm: never`` it is refused. Nothing moves on
+    doubt."""
+    if cell.dialogue.confirm == "never":
+        doubt: Behaviour = RefuseDoubt(into)
+    else:
+        gestures = [s for s in cell.snap.servers[target.value] if s.startswith("gesture_")]
+        answers: list[Behaviour] = [ListenForChoice(into)]
+        if gestures:
+            again = create_snap_selection(f"Point again at the {target.value}", gestures, policy="first_valid",
+                                          window_s=0.0, clock=clock)  # fmt: skip
+            answers.append(Sequence(f"Pointed {into}", memory=True, children=[again, TakeSelection(into)]))
+        answered = py_trees.composites.Parallel(
+            f"Answer which {into}", policy=py_trees.common.ParallelPolicy.SuccessOnOne(), children=answers
+        )
+        ask = Sequence(f"Ask which {into} once", memory=True, children=[AskWhich(into), answered])
+        doubt = py_trees.decorators.Retry(f"Ask which {into}", ask, num_failures=MAX_QUESTIONS)
+    return Selector(f"Sure of the {into}", memory=True, children=[IsSure(into), doubt])
 
 
 def choose_object(cell: TreeCell, clock: Clock | None) -> Behaviour:

@@ -19,11 +19,11 @@ class PrepareSelection(CellBehaviour):
     Always SUCCESS.
 
     Blackboard: reads ``/task/group``, ``/task/area``; writes ``/snap/target``,
-    ``/snap/group``, ``/snap/area``.
+    ``/snap/group``, ``/snap/area``, ``/snap/among`` (None: every candidate).
     """
 
     reads = ("/task/group", "/task/area")
-    writes = ("/snap/target", "/snap/group", "/snap/area")
+    writes = ("/snap/target", "/snap/group", "/snap/area", "/snap/among")
 
     def __init__(self, target: TargetType) -> None:
         self.target = target
@@ -35,12 +35,14 @@ class PrepareSelection(CellBehaviour):
         self.bb.set("/snap/target", self.target)
         self.bb.set("/snap/group", group)
         self.bb.set("/snap/area", area)
+        self.bb.set("/snap/among", None)
         return self.done(f"{self.target.value}" + (f" of {group}" if group else "") + (f" in {area}" if area else ""))
 
 
 class TakeSelection(CellBehaviour):
-    """Moves the snap answer to ``/task/object`` or ``/task/place``; FAILURE (with the
-    reasons) when the selection failed.
+    """Moves the snap answer to ``/task/object`` or ``/task/place`` (an unsure one too: it
+    holds the candidates a question asks about); FAILURE (with the reasons) when the
+    selection failed.
 
     Blackboard: reads ``/snap/result``, ``/snap/server``, ``/snap/failure``; writes
     ``/task/object`` or ``/task/place``, ``/task/failure``.
@@ -62,8 +64,11 @@ class TakeSelection(CellBehaviour):
         server = self.bb.get("/snap/server")
         self.p.events.record(
             "snap", target=result.target_id, target_type=result.target.value, cls=result.class_id,
-            server=server, confidence=round(result.confidence, 3), fallback=result.fallback,
+            server=server, confidence=round(result.confidence, 3), fallback=result.fallback, unsure=result.unsure,
+            posterior={b.id: round(b.p, 3) for b in result.posterior}, reason=result.reason,
         )  # fmt: skip
+        if result.unsure:
+            return self.done(f"unsure, {result.reason}")
         return self.done(f"{result.target_id} from {server}")
 
 

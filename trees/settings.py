@@ -35,6 +35,9 @@ FEEDBACK_FIELDS: dict[str, frozenset[str]] = {
     "cannot_grasp": frozenset({"object"}),
     "confirm_command": frozenset({"command"}),
     "unsure_refused": frozenset({"text"}),
+    "which": frozenset({"first", "second", "object"}),
+    "which_class": frozenset({"first", "second"}),
+    "unsure_target": frozenset({"object"}),
 }
 # Phrases a cell file may leave out (added after cell files were written): their default.
 FEEDBACK_DEFAULTS = {
@@ -42,6 +45,9 @@ FEEDBACK_DEFAULTS = {
     "queued_instead": "I will {command} instead of {previous} after the {current}.",
     "confirm_command": "{command}?",
     "unsure_refused": "Sorry, I am not sure I heard that right: {text}.",
+    "which": "The {first} or the {second} {object}?",
+    "which_class": "The {first} or the {second}?",
+    "unsure_target": "I am not sure which {object} you mean, so I do nothing",
 }
 CONFIRM = ("always", "when_unsure", "never")
 
@@ -54,7 +60,9 @@ class DialogueParams:
         (``Utterance.doubt``) is asked back ("Pick the big bolt?") and waits for yes or no
         before anything moves; ``always``: that, and "Confirm?" after every selection too;
         ``never``: nothing is asked, and an unsure motion command is refused with what was
-        heard. ``true`` and ``false`` are read as ``always`` and ``never``.
+        heard. ``true`` and ``false`` are read as ``always`` and ``never``. The same holds for
+        a selection left unsure by the posterior (two close candidates): asked about ("The
+        left or the right big bolt?", :mod:`trees.doubt`) unless ``never``, which refuses it.
     confirm_timeout_s: no answer by then counts as no.
     default_place: where a held object goes when a pick needs the hand free (board x, y).
     tick_hz: how often the tree ticks.

@@ -9,6 +9,7 @@ target      read   the :class:`~skills.snap.goal.TargetType` asked for (set by t
 group       r/w    a class or group id restricting objects; the composite writes it when
                    speech names a class with several instances (the paper's T2 flow)
 area        read   an area id named with the command, or None
+among       read   only these ids (a question's follow-up by gesture), or None
 result      write  the winning :class:`~skills.snap.goal.SnapResult` (None until then)
 server      write  the name of the server that gave it
 failure     write  why every server failed (a sentence the cell can say), or None
@@ -34,7 +35,7 @@ from skills.snap.goal import SnapFailure, SnapGoal, SnapResult, TargetType
 from skills.snap.server import SnapServerPort, SnapStatus
 from trees.errors import TreeSetupError
 
-KEYS = ("target", "group", "area", "result", "server", "failure")
+KEYS = ("target", "group", "area", "result", "server", "failure", "among")
 
 
 def snap_blackboard(name: str) -> py_trees.blackboard.Client:
@@ -51,7 +52,7 @@ def snap_blackboard(name: str) -> py_trees.blackboard.Client:
 class RequestSnap(py_trees.behaviour.Behaviour):
     """Sends a goal to one snap server on ``initialise`` and polls it on every ``update``.
 
-    Blackboard: reads ``/snap/target``, ``/snap/group``, ``/snap/area``.
+    Blackboard: reads ``/snap/target``, ``/snap/group``, ``/snap/area``, ``/snap/among``.
 
     SUCCESS: the server answered (see :attr:`result`). FAILURE: it aborted (see
     :attr:`failure`; the reason is the feedback message). RUNNING: it is still collecting;
@@ -73,7 +74,7 @@ class RequestSnap(py_trees.behaviour.Behaviour):
         self.failure: SnapFailure | None = None
         self._group: str | None = None
         self.blackboard = self.attach_blackboard_client(name=self.name)
-        for key in ("target", "group", "area"):
+        for key in ("target", "group", "area", "among"):
             self.blackboard.register_key(key=f"/snap/{key}", access=Access.READ)
 
     def setup(self, **kwargs: Any) -> None:
@@ -91,7 +92,10 @@ class RequestSnap(py_trees.behaviour.Behaviour):
     def _send(self) -> None:
         assert self.server is not None, f"{self.name}: setup() was not called"
         self._group = self.blackboard.get("/snap/group")
-        self.server.send(SnapGoal(self.blackboard.get("/snap/target"), self._group, self.blackboard.get("/snap/area")))
+        bb = self.blackboard
+        self.server.send(
+            SnapGoal(bb.get("/snap/target"), self._group, bb.get("/snap/area"), among=bb.get("/snap/among"))
+        )
 
     def update(self) -> Status:
         assert self.server is not None

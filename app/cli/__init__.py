@@ -25,6 +25,23 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
+def features_list(text: str) -> frozenset[str]:
+    """An argparse type: ``none``, ``all`` or a comma-separated list of the evaluation's
+    features (``calibration``, ``activation``, ``posterior``)."""
+    from app.evaluation.protocols import FEATURES
+
+    words = [w.strip() for w in text.split(",") if w.strip()]
+    if words == ["none"]:
+        return frozenset()
+    if words == ["all"]:
+        return frozenset(FEATURES)
+    unknown = [w for w in words if w not in FEATURES]
+    if not words or unknown:
+        raise argparse.ArgumentTypeError(f"expected none, all or a comma-separated list of {', '.join(FEATURES)}, "
+                                         f"got {text!r}")  # fmt: skip
+    return frozenset(words)
+
+
 def at_least(low: int) -> Callable[[str], int]:
     """An argparse type: a whole number >= ``low`` (argparse then names the option)."""
 
@@ -232,6 +249,9 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--candidates", type=at_least(1), default=600, help="fit: candidates of the random search")
     evaluate.add_argument("--corrections", type=at_least(0), default=2,
                           help="fit: rounds of correcting the surrogate by the whole pipeline")  # fmt: skip
+    evaluate.add_argument("--features", type=features_list, default=frozenset(),
+                          help="beyond the paper: none (the paper's system, the default), all, or some of "
+                          "calibration,activation,posterior")  # fmt: skip
     evaluate.add_argument("--cell", default=str(DEFAULT_CELL))
     evaluate.add_argument("--json", action="store_true", help="print the figures as JSON")
     evaluate.set_defaults(run=_run("app.cli.evaluate"))

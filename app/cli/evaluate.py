@@ -1,4 +1,10 @@
-"""`python -m app evaluate p1|p2|p3|p4|all|fit [--hand right|left|both] [--seed N] [--out DIR] [--json]`."""
+"""`python -m app evaluate p1|p2|p3|p4|all|fit [--hand right|left|both] [--seed N] [--features F] [--out DIR] [--json]`.
+
+``--features`` switches on what goes beyond the paper (``none``: the paper's system, as it
+was measured; ``all``; or some of ``calibration``, ``activation``, ``posterior``); with
+``calibration`` the simulated operator is calibrated first (``app.evaluation.calibration``,
+its own seed stream) and the protocols run with that calibration.
+"""
 
 from __future__ import annotations
 
@@ -13,9 +19,11 @@ import numpy as np
 
 from app.cell import CellConfig
 from app.cli import print_json
+from app.evaluation import calibration as operator_calibration
 from app.evaluation import protocols
 from app.evaluation.layouts import P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM, p3_tiles
 from app.sim.operator import PointingError
+from modalities.pointing_calibration import SPOTS
 
 
 class ProgressBar:
@@ -57,22 +65,31 @@ def main(args: argparse.Namespace) -> int:
     if args.protocol == "fit":
         return fit(cell, hands, args)
     which = ["p1", "p2", "p3", "p4"] if args.protocol == "all" else [args.protocol]
+    features: frozenset[str] = args.features
     rng = np.random.default_rng(args.seed)
-    bar = ProgressBar(steps(which, hands, args.runs))
+    bar = ProgressBar(steps(which, hands, args.runs) + (len(hands) * len(SPOTS) if "calibration" in features else 0))
     planes = protocols.workplanes(cell, rng)
-    results: dict[str, Any] = {"seed": args.seed, "hands": hands}
+    results: dict[str, Any] = {"seed": args.seed, "hands": hands, "features": sorted(features)}
+    calibration = None
+    if "calibration" in features:  # the simulated operator's, on what perception believes the board is
+        errors = {h: PointingError.paper(h, cell.operator.handedness) for h in hands}
+        calibration = operator_calibration.simulated(cell, planes["aruco"], "simulated operator", hands, errors,
+                                                     seed=args.seed + CALIBRATION_SEED, progress=bar)  # fmt: skip
+        results["calibration"] = {h: _arm_summary(c) for h, c in calibration.arms.items()}
+    used = protocols.featured(cell, features, calibration)
     for name in which:
         results[name] = {}
         for hand in hands:
             error = PointingError.paper(hand, cell.operator.handedness)
             if name == "p1":  # the operator holds the arm on each marker (the paper's P1)
-                results[name][hand] = protocols.p1(cell, hand, error.held(), rng, planes, bar)
+                results[name][hand] = protocols.p1(used, hand, error.held(), rng, planes, bar)
             elif name == "p2":
-                results[name][hand] = protocols.p2(cell, hand, error, rng, planes["aruco"], bar)
+                results[name][hand] = protocols.p2(used, hand, error, rng, planes["aruco"], bar)
             elif name == "p3":
-                results[name][hand] = protocols.p3(cell, hand, error, rng, planes["aruco"], bar)
+                results[name][hand] = protocols.p3(used, hand, error, rng, planes["aruco"], bar)
             else:
-                results[name][hand] = protocols.p4(cell, hand, bar, runs=args.runs, seed=args.seed)
+                results[name][hand] = protocols.p4(cell, hand, bar, runs=args.runs, seed=args.seed,
+                                                   features=features, calibration=calibration)  # fmt: skip
     bar.close()
     from app.evaluation import report
 
@@ -87,8 +104,22 @@ def main(args: argparse.Namespace) -> int:
     return 0
 
 
+CALIBRATION_SEED = 1000  # the calibration's random stream: apart from the protocols'
+
+
+def _arm_summary(c: Any) -> dict[str, Any]:
+    return {
+        "model": c.model,
+        "residual_cm": round(c.residual_cm, 3),
+        "gesture_sd_cm": round(c.pointing.gesture_sd_m * 100, 3),
+    }
+
+
 def summary(results: dict[str, Any]) -> dict[str, Any]:
-    """The figures of ``--json``: rates in 0..1, errors in cm."""
+    """The figures of ``--json``: rates in 0..1, errors in cm, times in seconds. Per protocol
+    and hand also ``wrong_rate`` (selections or tasks on another target than the one meant)
+    and ``questions_per_selection``; ``selection_latency_s`` (its ``median``) per hand: from
+    a held gesture's first point to a selection made without a question (P2 and P3)."""
     out: dict[str, Any] = {}
     for hand, r in results.get("p1", {}).items():
         out.setdefault("p1", {})[hand] = {
@@ -102,6 +133,16 @@ def summary(results: dict[str, Any]) -> dict[str, Any]:
         out.setdefault("p3", {})[hand] = dict(r["rates"])
     for hand, r in results.get("p4", {}).items():
         out.setdefault("p4", {})[hand] = {"pick": r["pick"], "place_and_give": r["place_and_give"], "flows": r["flows"]}
+    latencies: dict[str, list[float]] = {}
+    for name in ("p1", "p2", "p3", "p4"):
+        for hand, r in results.get(name, {}).items():
+            out[name][hand]["wrong_rate"] = r["wrong_rate"]
+            out[name][hand]["questions_per_selection"] = r["questions_per_selection"]
+            if "selection_latency_s" in r:
+                out[name][hand]["selection_latency_s"] = r["selection_latency_s"]
+                latencies.setdefault(hand, []).extend(r["latencies_s"])
+    if latencies:
+        out["selection_latency_s"] = {hand: protocols.latency(v) for hand, v in latencies.items()}
     return out
 
 

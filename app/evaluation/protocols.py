@@ -1,11 +1,19 @@
 """The protocols P1-P4 of the paper, run on the simulated cell with the real refinery,
-strategies and tree. Each returns plain figures (dicts) that the report and ``--json`` use."""
+strategies and tree. Each returns plain figures (dicts) that the report and ``--json`` use.
+
+Features beyond the paper (``FEATURES``) are switched on in the cell the protocols run on
+(:func:`featured`); with none, the cell is the paper's system. Every selection is judged
+against what the operator meant: right, wrong (another target: the robot would move to it),
+or none; a question ("The left or the right bolt?") is answered by the simulated operator,
+who knows what they meant, and counted.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Collection
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -22,14 +30,67 @@ from app.sim.scenario import load_scenario, run
 from modalities.calibration import corners_from_aruco, corners_from_pixels
 from modalities.cell import PlaceArea
 from modalities.detection import Detection
+from modalities.pointing_calibration import OperatorCalibration
 from modalities.refinery import GesturePoint
 from modalities.workplane import Workplane
 from skills.snap.gesture import GestureToArea, GestureToObject
 from skills.snap.goal import SnapGoal, SnapResult, TargetType
 from skills.snap.inputs import SnapInputs
 from skills.snap.strategy import SnapContext
+from trees.doubt import MAX_QUESTIONS
 
 Progress = Callable[[str], None]
+FEATURES = ("calibration", "activation", "posterior")
+
+
+def featured(cell: CellConfig, features: frozenset[str], calibration: OperatorCalibration | None = None) -> CellConfig:
+    """``cell`` with exactly ``features`` on: ``calibration`` (the operator's, given), gesture
+    ``activation``, the ``posterior`` rule (off: the paper's nearest-object rule)."""
+    unknown = set(features) - set(FEATURES)
+    if unknown:
+        raise ValueError(f"unknown features {sorted(unknown)}, expected some of {', '.join(FEATURES)}")
+    if "calibration" in features and calibration is None:
+        raise ValueError("the calibration feature needs the operator's calibration")
+    return dataclasses.replace(
+        cell,
+        snap=dataclasses.replace(cell.snap, rule="posterior" if "posterior" in features else "nearest"),
+        gesture=dataclasses.replace(cell.gesture, activation="activation" in features),
+        calibration=calibration if "calibration" in features else None,
+    )
+
+
+@dataclass(frozen=True)
+class Selection:
+    """One selection judged: what was chosen (after any question), how many questions it
+    took, and the time from the gesture's first point to a selection made without one."""
+
+    meant: str
+    chosen: str | None
+    questions: int = 0
+    latency_s: float | None = None
+
+    @property
+    def wrong(self) -> bool:
+        return self.chosen is not None and self.chosen != self.meant
+
+
+def judged(selections: list[Selection]) -> dict[str, Any]:
+    """Right, wrong and question rates and the latency of clear selections."""
+    n = len(selections)
+    latencies = [s.latency_s for s in selections if s.latency_s is not None]
+    return {
+        "right_rate": round(sum(s.chosen == s.meant for s in selections) / n, 4) if n else None,
+        "wrong_rate": round(sum(s.wrong for s in selections) / n, 4) if n else None,
+        "questions_per_selection": round(sum(s.questions for s in selections) / n, 4) if n else None,
+        "selection_latency_s": latency(latencies),
+        "latencies_s": [round(v, 4) for v in latencies],
+    }
+
+
+def latency(values: list[float]) -> dict[str, Any]:
+    return {"median": round(float(np.median(values)), 4) if values else None, "n": len(values)}
+
+
 ROOT = Path(__file__).resolve().parent.parent.parent
 PROTOCOLS = Path(__file__).resolve().parent / "protocols"  # the paper's T1-T3 as scenario files
 
@@ -87,10 +148,18 @@ def p1(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
             out["targets"] = per_target
     aruco = out["definitions"]["aruco"]["camera"]
     out["mean_cm"], out["std_cm"] = aruco["mean_cm"], aruco["std_cm"]
+    # as a selection: each target's held gesture snapped to the nearest of the ten targets
+    chosen = [_nearest(P1_TARGETS, t["mean_point"]) for t in out["targets"]]
+    p1_judged = judged([Selection(str(k), str(c)) for k, c in enumerate(chosen)])
+    out.update({k: p1_judged[k] for k in ("right_rate", "wrong_rate", "questions_per_selection")})
     defs = out["definitions"]
     out["workplane_minus_camera_cm"] = round(defs["aruco"]["workplane"]["mean_cm"] - aruco["mean_cm"], 3)
     out["aruco_minus_clicked_cm"] = round(aruco["mean_cm"] - defs["clicked"]["camera"]["mean_cm"], 3)
     return out
+
+
+def _nearest(points: list[tuple[float, float]], xy: list[float]) -> int:
+    return min(range(len(points)), key=lambda i: math.dist(points[i], xy))
 
 
 def _stats(errors_m: np.ndarray) -> dict[str, float]:
@@ -102,20 +171,23 @@ def _mean(rows: list[dict[str, Any]], key: str, stat: str) -> float:
 
 
 def _context(cell: CellConfig, inputs: SnapInputs, areas: dict[str, PlaceArea]) -> SnapContext:
-    return SnapContext(inputs, cell.snap, cell.classes, cell.groups, areas, cell.robot.base_from_workplane)
+    return SnapContext(inputs, cell.snap, cell.classes, cell.groups, areas, cell.robot.base_from_workplane,
+                       cell.board.size[0] * cell.board.size[1], cell.calibration)  # fmt: skip
 
 
 def _select(pointer: Pointer, strategy: GestureToObject | GestureToArea, hand: str,
-            target: tuple[float, float], error: PointingError, goal: SnapGoal,
-            before: Callable[[float], None] | None = None) -> SnapResult | None:  # fmt: skip
-    """One selection: the operator points until the strategy answers (at most 3 s)."""
+            target: tuple[float, float], error: PointingError, goal: SnapGoal, meant: str,
+            before: Callable[[float], None] | None = None) -> tuple[Selection, SnapResult | None]:  # fmt: skip
+    """One selection: the operator points until the strategy answers (at most 3 s). An
+    unsure answer is a question: the operator names the one meant when it is one of the two
+    asked about (one question), else the cell asks again and gives up (``MAX_QUESTIONS``)."""
     answer: list[SnapResult | None] = []
-    started = [False]
+    stamps: list[float] = []
 
     def step(point: GesturePoint) -> bool:
-        if not started[0]:
+        if not stamps:
             strategy.reset(goal, point.stamp - 1e-6)
-            started[0] = True
+        stamps.append(point.stamp)
         if before is not None:
             before(point.stamp)
         outcome = strategy.step(point.stamp)
@@ -125,7 +197,15 @@ def _select(pointer: Pointer, strategy: GestureToObject | GestureToArea, hand: s
         return True
 
     pointer.gesture(hand, target, error, 3 * 30, until=step)
-    return answer[0] if answer else None
+    result = answer[0] if answer else None
+    if result is None:
+        return Selection(meant, None), None
+    if result.unsure:
+        asked = [b.id for b in result.posterior[:2]]
+        if meant in asked:
+            return Selection(meant, meant, questions=1), result
+        return Selection(meant, None, questions=MAX_QUESTIONS), result
+    return Selection(meant, result.target_id, latency_s=stamps[-1] - stamps[0]), result
 
 
 def p2(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generator, plane: Workplane,
@@ -135,6 +215,7 @@ def p2(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
     pointer = Pointer(cell, plane, rng)
     to_base = cell.robot.base_from_workplane
     rates: dict[str, dict[str, float]] = {}
+    by_side: dict[str, list[Selection]] = {}
     for side_cm in P2_SIDES_CM:
         bolts = p2_bolts(side_cm / 100)
         inputs = pointer.inputs
@@ -145,16 +226,18 @@ def p2(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
             inputs.set_detections([Detection("big_bolt", bid, p, 0.9, now) for bid, p in dets])
 
         rates[str(side_cm)] = {}
+        judged_side = by_side[str(side_cm)] = []
         for bolt, at in bolts.items():
             progress(f"P2 {hand} l={side_cm} cm {bolt}")
-            ok = 0
-            for _ in range(selections):
-                result = _select(pointer, strategy, hand, at, error, SnapGoal(TargetType.OBJECT), detect)
-                ok += result is not None and result.target_id == bolt
-            rates[str(side_cm)][bolt] = ok / selections
+            made = [_select(pointer, strategy, hand, at, error, SnapGoal(TargetType.OBJECT), bolt, detect)[0]
+                    for _ in range(selections)]  # fmt: skip
+            rates[str(side_cm)][bolt] = sum(s.chosen == bolt for s in made) / selections
+            judged_side += made
     small = [s for s in ("10", "8", "6", "4", "2")]
     overall = {b: round(float(np.mean([rates[s][b] for s in small])), 3) for b in ("B1", "B2", "B3", "B4")}
-    return {"rates": rates, "small_spacing_rates": overall}
+    every = [s for made in by_side.values() for s in made]
+    return {"rates": rates, "small_spacing_rates": overall, **judged(every),
+            "judged_by_side_cm": {side: judged(made) for side, made in by_side.items()}}  # fmt: skip
 
 
 def p3(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generator, plane: Workplane,
@@ -162,7 +245,8 @@ def p3(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
     """Square areas of side l tiling the board, all present; ``gestures`` at each area;
     success = the area pointed at is selected (the nearest-centre fallback counted)."""
     pointer = Pointer(cell, plane, rng)
-    out: dict[str, Any] = {"rates": {}, "fallback": {}, "maps": {}, "offsets_cm": {}}
+    out: dict[str, Any] = {"rates": {}, "fallback": {}, "maps": {}, "offsets_cm": {}, "judged_by_side_cm": {}}
+    every: list[Selection] = []
     for side_cm in P3_SIDES_CM:
         tiles = p3_tiles(side_cm / 100)
         areas = {a.id: a for a in tiles}
@@ -170,16 +254,19 @@ def p3(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
         ok = fallbacks = total = 0
         cells: list[dict[str, Any]] = []
         offsets = []
+        made: list[Selection] = []
         for k, area in enumerate(tiles):
             progress(f"P3 {hand} l={side_cm} cm area {k + 1}/{len(tiles)}")
             hits = 0
             for _ in range(gestures):
-                result = _select(pointer, strategy, hand, area.center, error, SnapGoal(TargetType.AREA))
+                selection, result = _select(pointer, strategy, hand, area.center, error, SnapGoal(TargetType.AREA),
+                                            area.id)  # fmt: skip
+                made.append(selection)
                 total += 1
                 if result is None:
                     continue
                 fallbacks += result.fallback
-                hits += result.target_id == area.id
+                hits += selection.chosen == area.id
                 mean = np.mean(result.samples, axis=0)
                 offsets.append([float(mean[0] - area.center[0]), float(mean[1] - area.center[1])])
             ok += hits
@@ -189,6 +276,9 @@ def p3(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
         out["fallback"][key] = round(fallbacks / total, 4)
         out["maps"][key] = cells
         out["offsets_cm"][key] = np.round(np.mean(offsets, axis=0) * 100, 2).tolist() if offsets else None
+        out["judged_by_side_cm"][key] = judged(made)
+        every += made
+    out.update(judged(every))
     return out
 
 
@@ -198,10 +288,14 @@ P4_ERRORS = DetectorErrors(noise_m=0.003, miss_rate=0.02, ghost_rate=0.05, miscl
 P4_GRASP_FAIL_RATE = 0.05
 
 
-def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int = 0) -> dict[str, Any]:
+def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int = 0,
+       features: frozenset[str] = frozenset(),
+       calibration: OperatorCalibration | None = None) -> dict[str, Any]:  # fmt: skip
     """T1, T2 and T3 with the paper's pointing and a detector making ghosts and
-    misclassifications; success rates of the picks, and of the places and gives."""
+    misclassifications; success rates of the picks, and of the places and gives; the tasks
+    done on another target than the one meant, and the questions asked per task."""
     counts = {"pick": [0, 0], "place": [0, 0], "give": [0, 0]}
+    tasks = wrong = questions = 0
     per_flow: dict[str, dict[str, float]] = {}
     for flow in ("t1_sort", "t2_group", "t3_give"):
         flow_counts = {"pick": [0, 0], "place": [0, 0], "give": [0, 0]}
@@ -211,9 +305,12 @@ def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int
             faults = Faults(grasp_fail_rate=P4_GRASP_FAIL_RATE, rng=np.random.default_rng(seed * 100 + r + 7))
             scenario = dataclasses.replace(
                 scenario, seed=seed * 100 + r, pointing=PointingError.paper(hand, cell.operator.handedness),
-                detector=P4_ERRORS, faults=faults,
+                detector=P4_ERRORS, faults=faults, cell=featured(scenario.cell, features, calibration),
             )  # fmt: skip
             result = run(scenario)
+            tasks += sum(1 for e in result["expectations"] if "skill" in e and (e.get("target") or e.get("area")))
+            wrong += len(wrong_targets(scenario.script, result["skills"], scenario.cell.areas))
+            questions += sum(e["kind"] == "question" for e in result["events"])
             for e in result["expectations"]:
                 if "skill" in e and (e.get("target") or e.get("area")):
                     for c in (flow_counts, counts):
@@ -229,4 +326,26 @@ def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int
         "runs": runs,
         "detector_errors": dataclasses.asdict(P4_ERRORS),
         "grasp_fail_rate": P4_GRASP_FAIL_RATE,
+        "tasks": tasks,
+        "wrong_rate": round(wrong / tasks, 4) if tasks else None,
+        "questions_per_selection": round(questions / tasks, 4) if tasks else None,
     }
+
+
+def wrong_targets(script: list[Any], skills: list[dict[str, Any]], areas: Collection[str]) -> list[dict[str, Any]]:
+    """The skills started on another target than the one the operator meant: for a pick or
+    a give, the object of their latest gesture at an object before it started; for a place,
+    their latest gesture at an area."""
+    from app.sim.cell import Point
+
+    wrong = []
+    for s in skills:
+        target = s.get("area") if s["skill"] == "place" else s.get("target")
+        if target is None:
+            continue
+        place = s["skill"] == "place"
+        begun = [a for a in script if isinstance(a, Point) and a.at <= s["t"] and a.means is not None
+                 and (a.means in areas) == place]  # fmt: skip
+        if begun and begun[-1].means != target:
+            wrong.append({**s, "meant": begun[-1].means})
+    return wrong

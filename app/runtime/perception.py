@@ -25,6 +25,7 @@ from modalities.geometry.depth import DepthImage
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.keypoints import Pose2D
 from modalities.operator import OperatorPolicy
+from modalities.pointing_calibration import OperatorCalibration
 from modalities.pose import PoseEstimator
 from modalities.refinery import GesturingRefinery, PersonFrame
 from modalities.workplane import Workplane
@@ -58,27 +59,32 @@ class PerceptionPipeline:
         pose: the 2-D pose estimator for :meth:`frame` (None: poses come from the source).
         detector, localiser: objects in the image, placed in the base frame.
         detect_every: run the detector on every n-th frame (it is the slow part).
+        calibration: the operator's pointing calibration: their gesture points are corrected
+            (per arm) before anything else sees them: the frame, the snap inputs, a recording.
     """
 
     def __init__(self, refinery: GesturingRefinery, policy: OperatorPolicy, inputs: SnapInputs, *,
                  pose: PoseEstimator | None = None, detector: ObjectDetector | None = None,
-                 localiser: ObjectLocaliser | None = None, detect_every: int = 5) -> None:  # fmt: skip
+                 localiser: ObjectLocaliser | None = None, detect_every: int = 5,
+                 calibration: OperatorCalibration | None = None) -> None:  # fmt: skip
         if detect_every < 1:
             raise ValueError(f"detect_every must be at least 1, got {detect_every}")
         self.refinery, self.policy, self.inputs = refinery, policy, inputs
         self.pose, self.detector, self.localiser, self.detect_every = pose, detector, localiser, detect_every
+        self.calibration = calibration
         self.frames = 0
 
     @staticmethod
     def for_cell(cell: CellConfig, workplane: Workplane, inputs: SnapInputs, *,
                  intrinsics: CameraIntrinsics | None = None, **stages: Any) -> PerceptionPipeline:  # fmt: skip
         """The pipeline of ``cell`` on a calibrated ``workplane``: its refinery (for the
-        camera's ``intrinsics``; default: the cell's camera) and operator policy, and the
-        ``stages`` (``pose``, ``detector``, ``localiser``, ``detect_every``) as given."""
+        camera's ``intrinsics``; default: the cell's camera), operator policy and operator
+        calibration, and the ``stages`` (``pose``, ``detector``, ``localiser``,
+        ``detect_every``) as given."""
         refinery = GesturingRefinery(workplane, intrinsics or cell.camera.intrinsics, cell.gesture,
                                      cell.robot.base_from_workplane)  # fmt: skip
         policy = OperatorPolicy(cell.operator.policy)
-        return PerceptionPipeline(refinery, policy, inputs, **stages)
+        return PerceptionPipeline(refinery, policy, inputs, **{"calibration": cell.calibration, **stages})
 
     def frame(self, stamp: float, color_rgb: Any, depth: DepthImage) -> PerceptionFrame:
         """One camera frame: pose estimation, then :meth:`poses`; the detector on every n-th."""
@@ -96,12 +102,19 @@ class PerceptionPipeline:
         gesture point handed to the inputs."""
         people = self.refinery.process(stamp, poses, depth)
         operator = self.policy.choose(stamp, people)
+        if self.calibration is not None and operator is not None:
+            people = [self._corrected(p) if p.person_id == operator else p for p in people]
         self.inputs.set_operator(operator)
         for person in people:
             for point in person.points.values():
                 self.inputs.add_gesture(point)
         self.frames += 1
         return PerceptionFrame(stamp, tuple(people), operator)
+
+    def _corrected(self, person: PersonFrame) -> PersonFrame:
+        assert self.calibration is not None
+        moved = {arm: self.refinery.moved(p, self.calibration.correct(arm, p.xy)) for arm, p in person.points.items()}
+        return person._replace(points=moved)
 
     def detections(self, found: Sequence[Detection]) -> None:
         """The detector's latest list (localised, base frame)."""

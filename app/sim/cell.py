@@ -32,7 +32,7 @@ from modalities.keypoints import Pose2D, layout
 from modalities.speech import UtteranceQueue
 from modalities.workplane import Workplane
 from skills.clock import Clock
-from skills.events import EventLog
+from skills.events import Event, EventLog
 from skills.snap.inputs import SnapInputs
 
 KEYPOINT_NOISE_PX = 1.0
@@ -66,15 +66,25 @@ class Point:
         return self.meant if self.meant is not None else (self.target if isinstance(self.target, str) else None)
 
 
+REPLY_DELAY_S = 1.0  # a simulated operator answers a question this long after it is asked
+
+
 class SimulatedOperator:
     """Follows a script of things to say and places to point at, with one hand.
 
     ``position`` (workplane x, y) puts the person elsewhere than the cell's operator position:
-    a bystander (whose script only points; bystanders do not speak to the cell).
+    a bystander (whose script only points; bystanders do not speak to the cell). With
+    ``answers``, asked which of two targets they mean ("The left or the right big bolt?"),
+    the operator says the one their last gesture meant ("the left one"), ``REPLY_DELAY_S``
+    later; nothing when it is neither.
     """
 
     def __init__(self, cell: CellConfig, hand: str, error: PointingError, script: list[Say | Point],
-                 rng: np.random.Generator, position: tuple[float, float] | None = None) -> None:  # fmt: skip
+                 rng: np.random.Generator, position: tuple[float, float] | None = None,
+                 answers: bool = True) -> None:  # fmt: skip
+        self.cell = cell
+        self.answers = answers
+        self._replies: list[tuple[float, str]] = []
         self.body = cell.operator if position is None else dataclasses.replace(cell.operator, position=position)
         self.hand = hand
         self.error = error
@@ -87,7 +97,27 @@ class SimulatedOperator:
         says = [a for a in self.script if isinstance(a, Say)]
         due = [a.text for a in says[self._said :] if a.at <= now]
         self._said += len(due)
-        return due
+        replies = [text for at, text in self._replies if at <= now]
+        self._replies = [(at, text) for at, text in self._replies if at > now]
+        return due + replies
+
+    def meant_at(self, now: float) -> str | None:
+        """What the operator's latest gesture begun by ``now`` means (an object or area id)."""
+        begun = [a for a in self.script if isinstance(a, Point) and a.at <= now]
+        return begun[-1].means if begun else None
+
+    def asked(self, now: float, kind: str, options: dict[str, str]) -> None:
+        """The cell asked which of ``options`` (answer -> candidate id) is meant."""
+        meant = self.meant_at(now)
+        word = next((w for w, target in options.items() if target == meant), None)
+        if not self.answers or word is None:
+            return
+        if kind == "class":
+            c = self.cell.classes.get(word)
+            reply = f"the {c.names[0] if c else word.replace('_', ' ')}"
+        else:
+            reply = f"the {word} one"
+        self._replies.append((now + REPLY_DELAY_S, reply))
 
     def pointing_at(self, now: float) -> str | tuple[float, float] | None:
         for a in self.script:
@@ -147,6 +177,12 @@ class SimulatedCell:
         self.robot = SimulatedRobot(self.world, clock, cell.robot.base_from_workplane, faults=faults)
         self.layout = layout("openpose18")
         self._resting = False
+        events.listeners.append(self._heard_by_operator)
+
+    def _heard_by_operator(self, event: Event) -> None:
+        """The operator hears the cell's questions (and answers them, see SimulatedOperator)."""
+        if event.kind == "question":
+            self.operator.asked(event.t, event.fields["kind"], event.fields["options"])
 
     def position_of(self, target: str | tuple[float, float]) -> tuple[float, float]:
         if isinstance(target, tuple):

@@ -31,6 +31,7 @@ from app.sim.operator import PointingError
 from app.sim.robot import Faults
 from app.sim.world import WorldObject, read_object
 from modalities.cell import PlaceArea, check_area, check_spoken_names
+from modalities.pointing_calibration import read_calibration
 from modalities.schema import Section, load_yaml
 from skills.speaker import Voice
 
@@ -53,6 +54,7 @@ class Scenario:
     detector: DetectorErrors
     faults: Faults
     bystanders: tuple[Bystander, ...] = ()
+    answers: bool = True  # the operator answers the cell's "which one?" questions
 
 
 @dataclass(frozen=True)
@@ -82,6 +84,10 @@ def load_scenario(path: str | Path, text: str | None = None,
     op = top.section("operator")
     hand = op.text("hand", choices=("right", "left"))
     pointing = _pointing(op, hand, cell.operator.handedness)
+    answers = op.boolean("answers", True)
+    calibration = read_calibration(op)  # the operator's pointing calibration, applied as in a live cell
+    if calibration is not None:
+        cell = dataclasses.replace(cell, calibration=calibration)
     op.done()
     cell = _world(top, cell)
     script = _script(top, cell)
@@ -94,7 +100,8 @@ def load_scenario(path: str | Path, text: str | None = None,
     faults = _faults(top.section("faults", {}), {o.id for o in cell.objects})
     bystanders = tuple(_bystander(b, cell) for b in top.sections("bystanders", []))
     top.done()
-    return Scenario(top.source, name, seed, cell, hand, pointing, script, until, expect, detector, faults, bystanders)
+    return Scenario(top.source, name, seed, cell, hand, pointing, script, until, expect, detector, faults, bystanders,
+                    answers)  # fmt: skip
 
 
 def _resolve(top: Section, value: str, scenario_path: Path) -> Path:
@@ -174,7 +181,9 @@ def _point(s: Section, at: float, cell: CellConfig) -> Point:
     else:
         xy = s.numbers("point", 2)
         target = (xy[0], xy[1])
-    return Point(at, target, s.number("for", min=0.0, exclusive_min=True))
+    duration = s.number("for", min=0.0, exclusive_min=True)
+    meant = _known(s, "meant", known, "an object id or an area id", None) if "meant" in s else None
+    return Point(at, target, duration, meant)
 
 
 def _bystander(b: Section, cell: CellConfig) -> Bystander:
@@ -253,7 +262,8 @@ def _faults(s: Section, objects: Collection[str]) -> Faults:
 def people_for(scenario: Scenario) -> tuple[SimulatedOperator, list[SimulatedOperator]]:
     """The scenario's operator and bystanders (who point exactly where they point)."""
     rng = np.random.default_rng(scenario.seed)
-    operator = SimulatedOperator(scenario.cell, scenario.hand, scenario.pointing, scenario.script, rng)
+    operator = SimulatedOperator(scenario.cell, scenario.hand, scenario.pointing, scenario.script, rng,
+                                 answers=scenario.answers)  # fmt: skip
     bystanders = [
         SimulatedOperator(scenario.cell, b.hand, PointingError.exact(), list(b.script), rng, position=b.position)
         for b in scenario.bystanders

@@ -40,6 +40,7 @@ def phrases(cell: CellVocabulary) -> dict[str, set[str]]:
         things |= {_clean(n) for n in g.names}
     for a in cell.areas.values():
         things |= {_clean(n) for n in a.names}
+    things |= {_clean(p) for ps in v.directions.values() for p in ps}  # "the left one", answering a question
     return {
         "motion": {_clean(p) for c, ps in v.commands.items() if c in MOTIONS for p in ps},
         "bare": {_clean(p) for c, ps in v.commands.items() if c not in MOTIONS for p in ps},

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from typing import Protocol
 
-from modalities.cell import Catalogue, RobotMount
+from modalities.cell import Board, Catalogue, RobotMount
+from modalities.pointing_calibration import OperatorCalibration
 from skills.clock import Clock
 from skills.snap.gesture import GestureToArea, GestureToObject
 from skills.snap.inputs import SnapInputs
@@ -20,16 +21,21 @@ STRATEGIES: dict[str, type[SnapStrategy]] = {
 
 class SnapCell(Catalogue, Protocol):
     """What the snap servers read of a cell: the catalogue, the snap settings, the robot's
-    mount."""
+    mount, the board, and the operator's calibration (or None)."""
 
     @property
     def snap(self) -> SnapParams: ...
     @property
     def robot(self) -> RobotMount: ...
+    @property
+    def board(self) -> Board: ...
+    @property
+    def calibration(self) -> OperatorCalibration | None: ...
 
 
 def create_servers(cell: SnapCell, inputs: SnapInputs, clock: Clock) -> dict[str, SnapServer]:
     """One server per strategy named in the cell's ``snap.servers``, all on ``inputs``."""
-    context = SnapContext(inputs, cell.snap, cell.classes, cell.groups, cell.areas, cell.robot.base_from_workplane)
+    context = SnapContext(inputs, cell.snap, cell.classes, cell.groups, cell.areas, cell.robot.base_from_workplane,
+                          cell.board.size[0] * cell.board.size[1], cell.calibration)  # fmt: skip
     names = dict.fromkeys(n for names in cell.snap.servers.values() for n in names)
     return {n: SnapServer(n, STRATEGIES[n](context), clock, cell.snap.timeout_s) for n in names}

@@ -1,12 +1,25 @@
-"""Gesture strategies (the paper's): the mean of N stable gesture samples, snapped to the
-nearest detected object or to the place area containing it."""
+"""Gesture strategies: the operator's held gesture snapped to a detected object or a place
+area.
+
+Two rules (``snap.rule``): ``nearest``, the paper's (the mean of N stable gesture samples,
+the nearest object, or the area containing it), and ``posterior`` (the default): a posterior
+over the candidates (:mod:`skills.snap.posterior`) under the operator's spread for that arm,
+selecting as soon as one candidate reaches ``snap.threshold`` (from ``snap.min_samples``
+samples on), and, when ``samples`` stable samples still leave two candidates close, an
+``unsure`` answer naming them: the cell asks which one is meant; the robot does not move.
+"""
 
 from __future__ import annotations
 
 import math
 
+from modalities.detection import Detection
 from skills.snap.goal import SnapFailure, SnapGoal, SnapResult, TargetType
+from skills.snap.posterior import Belief, Candidate, describe, posterior
 from skills.snap.strategy import GestureWindow, SnapContext, SnapStrategy, StableGesture
+
+STILL_M = 0.015  # the posterior rule: a window's halves' means this close (the arm is held)
+UNSURE_KEEP = 0.05  # an unsure answer names the candidates at least this probable (two at least)
 
 
 class GestureStrategy(SnapStrategy):
@@ -22,11 +35,45 @@ class GestureStrategy(SnapStrategy):
         self.feedback = self.window.feedback()
 
     def stable(self) -> StableGesture | None:
-        """The stable window once there is one; until then the feedback says how it goes."""
-        stable = self.window.update(self.context.inputs)
+        """The stable window once there is one (``min_samples`` points by the posterior
+        rule, ``samples`` by the paper's); until then the feedback says how it goes."""
+        p = self.context.params
+        if p.rule == "posterior":
+            stable = self.window.update(self.context.inputs, p.min_samples, STILL_M)
+        else:
+            stable = self.window.update(self.context.inputs)
         if stable is None:
             self.feedback = self.window.feedback()
         return stable
+
+    def among(self, ids: list[str]) -> list[str]:
+        """``ids`` narrowed to the goal's ``among`` (a follow-up to a question)."""
+        assert self.goal is not None
+        return ids if self.goal.among is None else [i for i in ids if i in self.goal.among]
+
+    def decide(self, stable: StableGesture, candidates: list[Candidate], what: str) -> tuple[
+            Belief, tuple[Belief, ...], bool, str] | None:  # fmt: skip
+        """The posterior rule: (the most probable, the posterior, unsure?, why), or None to
+        keep watching (the feedback says why)."""
+        ctx, p = self.context, self.context.params
+        n = len(stable.samples)
+        beliefs, nothing = posterior(candidates, stable.mean, ctx.pointing(stable.arm).sd_m(n),
+                                     board_area_m2=ctx.board_area_m2)  # fmt: skip
+        why = f"{stable.arm} arm, {n} samples: {describe(beliefs, nothing)}"
+        best = beliefs[0]
+        if best.p >= p.threshold:
+            return best, beliefs, False, why
+        if n < p.samples:
+            self.feedback = self.window.feedback(f"Hold still: {describe(beliefs, nothing, 2)} so far.")
+            return None
+        if nothing >= best.p:
+            self.feedback = self.window.feedback(f"You point at no {what}.")
+            return None
+        if self.goal is not None and self.goal.among is not None:  # a follow-up answers only when sure
+            self.feedback = self.window.feedback(f"Still unsure: {describe(beliefs, nothing, 2)}.")
+            return None
+        kept = tuple(b for k, b in enumerate(beliefs) if k < 2 or b.p >= UNSURE_KEEP)
+        return best, kept, True, why
 
 
 class GestureToObject(GestureStrategy):
@@ -54,6 +101,8 @@ class GestureToObject(GestureStrategy):
             candidates = [d for d in candidates if d.class_id in wanted]
         if not candidates:
             return SnapFailure(f"I see no {ctx.spoken(group)}" if group else "I see no objects")
+        if ctx.params.rule == "posterior":
+            return self._by_posterior(stable, candidates)
         ranked = sorted((math.dist(ctx.to_workplane(d.p_base)[:2], stable.mean), i) for i, d in enumerate(candidates))
         d1, nearest = ranked[0]
         max_d = ctx.params.max_object_distance_m
@@ -75,6 +124,26 @@ class GestureToObject(GestureStrategy):
             stable.samples,
         )
 
+    def _by_posterior(self, stable: StableGesture, detections: list[Detection]) -> SnapResult | None:
+        ctx = self.context
+        by_id = {d.instance_id: d for d in detections}
+        ids = self.among(list(by_id))
+        if not ids:
+            self.feedback = self.window.feedback("None of the objects asked about is seen.")
+            return None
+        candidates = []
+        for i in ids:
+            x, y, _ = ctx.to_workplane(by_id[i].p_base)
+            candidates.append(Candidate(i, (x, y), by_id[i].score, class_id=by_id[i].class_id))
+        decided = self.decide(stable, candidates, "object")
+        if decided is None:
+            return None
+        best, beliefs, unsure, why = decided
+        det = by_id[best.id]
+        return SnapResult(det.instance_id, TargetType.OBJECT, det.class_id, det.p_base, ctx.to_workplane(det.p_base),
+                          False, best.p, self.name, stable.samples, posterior=beliefs, unsure=unsure,
+                          reason=f"gesture, {why}")  # fmt: skip
+
 
 class GestureToArea(GestureStrategy):
     """The place area containing the stable gesture mean; when it is outside every area, the
@@ -93,6 +162,8 @@ class GestureToArea(GestureStrategy):
         stable = self.stable()
         if stable is None:
             return None
+        if ctx.params.rule == "posterior":
+            return self._by_posterior(stable)
         inside = [a for a in ctx.areas.values() if a.contains(stable.mean)]
         by_distance = sorted(inside or ctx.areas.values(), key=lambda a: math.dist(a.center, stable.mean))
         area = by_distance[0]
@@ -115,3 +186,20 @@ class GestureToArea(GestureStrategy):
             stable.samples,
             fallback=not inside,
         )
+
+    def _by_posterior(self, stable: StableGesture) -> SnapResult | None:
+        ctx = self.context
+        ids = self.among(list(ctx.areas))
+        if not ids:
+            self.feedback = self.window.feedback("None of the areas asked about is known.")
+            return None
+        candidates = [Candidate(i, ctx.areas[i].center, size=ctx.areas[i].size) for i in ids]
+        decided = self.decide(stable, candidates, "area")
+        if decided is None:
+            return None
+        best, beliefs, unsure, why = decided
+        area = ctx.areas[best.id]
+        p_workplane = (area.center[0], area.center[1], 0.0)
+        return SnapResult(area.id, TargetType.AREA, None, ctx.to_base(p_workplane), p_workplane, False, best.p,
+                          self.name, stable.samples, fallback=not area.contains(stable.mean), posterior=beliefs,
+                          unsure=unsure, reason=f"gesture, {why}")  # fmt: skip

@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
+from skills.snap.posterior import Belief
+
 Vec3 = tuple[float, float, float]
 
 
@@ -23,12 +25,15 @@ class SnapGoal:
             The reference's ``group_id`` (-1: any).
         area: an area id already named (e.g. "place it in the left area").
         timeout_s: abort after this long; None: the server's default.
+        among: only these object or area ids (the answer to "the left or the right one?"
+            by a new gesture); the server then answers only when it is sure.
     """
 
     target: TargetType
     group: str | None = None
     area: str | None = None
     timeout_s: float | None = None
+    among: tuple[str, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -46,6 +51,11 @@ class SnapResult:
         strategy: the strategy that answered.
         samples: the gesture points (workplane x, y) the answer rests on.
         fallback: an area chosen as the nearest centre, the mean being outside every area.
+        posterior: the candidates' probabilities, most probable first (a gesture's, by the
+            ``posterior`` rule; speech naming one target: that target, 1).
+        unsure: no candidate is clear: ``posterior``'s first ones are close and the cell must
+            ask which is meant. Never a target to move to.
+        reason: why it was decided: what was said, which arm, how many samples.
     """
 
     target_id: str
@@ -58,6 +68,9 @@ class SnapResult:
     strategy: str
     samples: tuple[tuple[float, float], ...] = ()
     fallback: bool = False
+    posterior: tuple[Belief, ...] = ()
+    unsure: bool = False
+    reason: str = ""
 
 
 @dataclass(frozen=True)

@@ -6,10 +6,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
+from modalities.pointing_calibration import PointingModel
 from modalities.schema import Section
 
 SNAP_STRATEGIES = {"object": ("gesture_object", "speech_object"), "area": ("gesture_area", "speech_area")}
 SNAP_POLICIES = ("first_valid", "best_within_window")
+SNAP_RULES = ("posterior", "nearest")
 
 
 @dataclass(frozen=True)
@@ -23,6 +25,13 @@ class SnapParams:
     policy: ``first_valid`` (the first valid answer wins) or ``best_within_window``
         (answers within ``window_s`` of the first compete on confidence).
     servers: per target type (``object``, ``area``), the strategies asked in parallel.
+    rule: how a gesture selects: ``posterior`` (a candidate's posterior reaches
+        ``threshold``, from ``min_samples`` samples on; two candidates left close after
+        ``samples``: the cell asks which) or ``nearest`` (the paper's: the mean of ``samples``
+        stable samples, the nearest object or the area containing it).
+    threshold: the posterior a selection needs (``posterior``).
+    min_samples: gesture points before a posterior may select (``posterior``).
+    pointing: an operator's spread when no calibration says it (``uncalibrated:`` in the file).
     """
 
     samples: int = 15
@@ -33,6 +42,10 @@ class SnapParams:
     policy: str = "first_valid"
     window_s: float = 0.5
     servers: MappingProxyType[str, tuple[str, ...]] = field(default_factory=lambda: MappingProxyType(SNAP_STRATEGIES))
+    rule: str = "posterior"
+    threshold: float = 0.95
+    min_samples: int = 5
+    pointing: PointingModel = field(default_factory=PointingModel)
 
     @staticmethod
     def from_section(s: Section) -> SnapParams:
@@ -48,8 +61,15 @@ class SnapParams:
                 raise servers_section.error(target, "at least one strategy, none twice", list(names))
             servers[target] = names
         servers_section.done()
+        spread = s.section("uncalibrated", {})
+        pointing = PointingModel(
+            spread.number("gesture_sd", PointingModel.gesture_sd_m, min=0.0, max=0.5, exclusive_min=True),
+            spread.number("sample_sd", PointingModel.sample_sd_m, min=0.0, max=0.5, exclusive_min=True),
+        )
+        spread.done()
+        samples = s.integer("samples", 15, min=1, max=1000)
         params = SnapParams(
-            s.integer("samples", 15, min=1, max=1000),
+            samples,
             s.number("radius", 0.05, min=0.0, exclusive_min=True),
             s.number("max_object_distance", 0.10, min=0.0, exclusive_min=True),
             s.text("arm", "both", choices=("right", "left", "both")),
@@ -57,6 +77,10 @@ class SnapParams:
             s.text("policy", "first_valid", choices=SNAP_POLICIES),
             s.number("window", 0.5, min=0.0),
             MappingProxyType(servers),
+            s.text("rule", "posterior", choices=SNAP_RULES),
+            s.number("threshold", 0.95, min=0.5, max=1.0, exclusive_min=True),
+            s.integer("min_samples", min(5, samples), min=1, max=samples),
+            pointing,
         )
         s.done()
         return params

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 from modalities.cell import ObjectClass, ObjectGroup, PlaceArea, classes_of
 from modalities.geometry.transform import RigidTransform
+from modalities.pointing_calibration import OperatorCalibration, PointingModel
 from modalities.refinery import ARMS
 from skills.snap.goal import SnapFailure, SnapFeedback, SnapGoal, SnapResult
 from skills.snap.inputs import SnapInputs
@@ -26,6 +27,9 @@ class SnapContext:
     Attributes:
         areas: the place areas (the cell's, or a scenario's world).
         base_from_workplane: the workplane in the robot base frame.
+        board_area_m2: the board's area (a posterior's "pointing at nothing").
+        calibration: the operator's, for their spread per arm (the correction itself is
+            applied where gestures enter, :class:`~app.runtime.perception.PerceptionPipeline`).
     """
 
     inputs: SnapInputs
@@ -34,10 +38,17 @@ class SnapContext:
     groups: Mapping[str, ObjectGroup]
     areas: Mapping[str, PlaceArea]
     base_from_workplane: RigidTransform
+    board_area_m2: float = 0.48
+    calibration: OperatorCalibration | None = None
     workplane_from_base: RigidTransform = field(init=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "workplane_from_base", self.base_from_workplane.inverse())
+
+    def pointing(self, arm: str) -> PointingModel:
+        """The operator's spread with ``arm``: calibrated, else the cell's ``uncalibrated``."""
+        calibrated = self.calibration.pointing(arm) if self.calibration is not None else None
+        return calibrated or self.params.pointing
 
     def classes_of(self, group: str) -> frozenset[str]:
         """Class ids a goal's group means: the class itself, or a group's classes."""
@@ -108,8 +119,14 @@ class GestureWindow:
         self._cursor = now
         self.spread_m = None
 
-    def update(self, inputs: SnapInputs) -> StableGesture | None:
-        """Take the new gesture points; the stable window with the least spread, or None."""
+    def update(
+        self, inputs: SnapInputs, needed: int | None = None, still_m: float | None = None
+    ) -> StableGesture | None:
+        """Take the new gesture points; of the windows holding ``needed`` points or more
+        (default: ``samples``), the stable one with the least spread, or None. With
+        ``still_m``, a window is stable only if its two halves' means are that close too (an
+        arm still moving, however slowly, is not held)."""
+        needed = self.params.samples if needed is None else needed
         for point in inputs.gestures_since(self._cursor, self.arms):
             key = (point.person_id, point.arm)
             if key not in self._samples:
@@ -119,11 +136,13 @@ class GestureWindow:
         best: StableGesture | None = None
         self.spread_m = None
         for (person, arm), window in self._samples.items():
-            if len(window) < self.params.samples:
+            if len(window) < needed:
                 continue
             n = len(window)
             mean = (sum(p[0] for p in window) / n, sum(p[1] for p in window) / n)
             spread = max(math.dist(p, mean) for p in window)
+            if still_m is not None and _drift(window) > still_m:
+                spread = max(spread, self.params.radius_m + _drift(window))  # moving: not held
             if self.spread_m is None or spread < self.spread_m:
                 self.spread_m = spread
                 if spread <= self.params.radius_m:
@@ -142,3 +161,15 @@ class GestureWindow:
             else:
                 text = f"Hold still: the samples spread {100 * (self.spread_m or 0):.1f} cm."
         return SnapFeedback(text, self.collected, needed, self.spread_m)
+
+
+def _drift(window: deque[tuple[float, float]]) -> float:
+    """How far the mean of a window's newer half is from its older half's, metres."""
+    points = list(window)
+    half = len(points) // 2
+    old, new = points[:half], points[len(points) - half :]
+    if not old:
+        return 0.0
+    mo = (sum(p[0] for p in old) / half, sum(p[1] for p in old) / half)
+    mn = (sum(p[0] for p in new) / half, sum(p[1] for p in new) / half)
+    return math.dist(mo, mn)
