@@ -72,7 +72,7 @@ snap:                           # snap-to-target: which object or area is meant
   window: 0.5                   # best_within_window: answers this soon after the first compete
   rule: posterior               # posterior: select once a candidate's posterior reaches threshold, ask which
                                 # when two stay close | nearest: the paper's (mean of samples, nearest object)
-  threshold: 0.95               # posterior: a selection needs this much
+  threshold: 0.99               # posterior: a selection needs this much
   min_samples: 5                # posterior: gesture points before it may select (often well before samples)
   uncalibrated: {gesture_sd: 0.04, sample_sd: 0.01}   # an operator's spread (m, per axis) without calibration
   servers:                      # the strategies asked in parallel, per target type

@@ -33,6 +33,8 @@ class Detection:
         p_base: (x, y, z) in the robot base frame, metres.
         score: detector confidence in [0, 1].
         stamp: when it was seen, seconds (the injected clock).
+        merged: the other instances the filter merged into this one (closer than
+            ``merge_radius``): objects too close together to tell apart, or one seen twice.
     """
 
     class_id: str
@@ -40,6 +42,7 @@ class Detection:
     p_base: Vec3
     score: float
     stamp: float
+    merged: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -166,5 +169,7 @@ def _merge(detections: list[Detection], radius: float) -> list[Detection]:
         best = max(members, key=lambda d: d.score)
         n = len(members)
         centre = (total[0] / n, total[1] / n, total[2] / n)
-        merged.append(Detection(best.class_id, best.instance_id, centre, best.score, max(d.stamp for d in members)))
+        others = tuple(sorted({d.instance_id for d in members} - {best.instance_id}))
+        merged.append(Detection(best.class_id, best.instance_id, centre, best.score, max(d.stamp for d in members),
+                                others))  # fmt: skip
     return merged

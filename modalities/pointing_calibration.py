@@ -48,7 +48,8 @@ MODELS = ("none", "offset", "affine")
 # Where the operator points during a calibration (workplane x, y, metres; a 3 x 3 grid of
 # printed targets 10-15 cm inside the edges of the 80 x 60 cm board, away from P1's targets).
 SPOTS: tuple[XY, ...] = tuple((x, y) for y in (0.10, 0.30, 0.50) for x in (0.15, 0.40, 0.65))
-GESTURES_PER_SPOT = 3
+HELD_PER_SPOT = 2  # careful gestures, held on the printed target: they fit the correction
+QUICK_PER_SPOT = 2  # gestures as at work: what is left of their error is the operator's spread
 ARMS = ("right", "left")
 
 
@@ -190,18 +191,21 @@ def _read_arm(s: Section) -> ArmCorrection:
 # -- fitting ---------------------------------------------------------------------------------
 @dataclass
 class ArmGestures:
-    """What one arm's calibration collected: per spot (workplane x, y), each held gesture's
-    mean and the spread of its points (metres, per axis)."""
+    """What one arm's calibration collected: per spot (workplane x, y), the means of its
+    careful, held gestures and of its quick ones (as at work), and the spread of single
+    points about their gesture's mean (metres, per axis)."""
 
     spots: list[XY] = field(default_factory=list)
     means: list[list[XY]] = field(default_factory=list)
+    quick: list[list[XY]] = field(default_factory=list)
     point_sd_m: list[float] = field(default_factory=list)
 
-    def add(self, spot: XY, mean: XY, point_sd_m: float) -> None:
+    def add(self, spot: XY, mean: XY, point_sd_m: float, held: bool = True) -> None:
         if spot not in self.spots:
             self.spots.append(spot)
             self.means.append([])
-        self.means[self.spots.index(spot)].append(mean)
+            self.quick.append([])
+        (self.means if held else self.quick)[self.spots.index(spot)].append(mean)
         self.point_sd_m.append(point_sd_m)
 
 
@@ -217,11 +221,12 @@ def _fit(model: str, measured: np.ndarray, truth: np.ndarray) -> tuple[np.ndarra
 
 
 def fit_arm(gestures: ArmGestures) -> ArmCorrection:
-    """The model with the least leave-one-spot-out error (an affine map needs 4 spots), its
-    parameters fitted on every spot, and what is left of the error.
+    """The model with the least leave-one-spot-out error on the held gestures (an affine
+    map needs 4 spots), its parameters fitted on every spot, and what is left of the error:
+    of the quick gestures after the correction when there are any, else of the held ones.
 
     Raises:
-        ValueError: fewer than 3 spots, or a spot without a gesture.
+        ValueError: fewer than 3 spots, or a spot without a held gesture.
     """
     if len(gestures.spots) < 3 or any(not m for m in gestures.means):
         raise ValueError(f"a calibration needs held gestures at 3 spots or more, got {len(gestures.spots)}")
@@ -246,6 +251,11 @@ def fit_arm(gestures: ArmGestures) -> ArmCorrection:
     # norm of a 2-D normal is sd * sqrt(pi / 2)), whichever is larger: never below 2 mm
     fitted_sd = float(np.sqrt(np.mean((corrected - truth) ** 2)))
     gesture_sd = max(fitted_sd, float(scores[best][0]) / math.sqrt(math.pi / 2), 0.002)
+    quick = [(s, m) for s, ms in zip(gestures.spots, gestures.quick, strict=True) for m in ms]
+    if len(quick) >= 2:  # the spread as at work: the quick gestures' error after the correction
+        q_truth, q_measured = np.array([s for s, _ in quick]), np.array([m for _, m in quick])
+        q_corrected = q_measured @ matrix.T + offset
+        gesture_sd = max(float(np.sqrt(np.mean((q_corrected - q_truth) ** 2))), gesture_sd)
     sample_sd = max(float(np.mean(gestures.point_sd_m)), 0.001)
     spots = tuple(SpotResidual(s, r * 100) for s, r in zip(gestures.spots, scores[best][1], strict=True))
     (a, b), (c, d) = matrix.tolist()

@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from modalities.geometry.depth import DepthImage, robust_depths_at
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.geometry.plane import RayOutcome, intersect_ray_xyz
-from modalities.geometry.polygon import point_in_polygon
+from modalities.geometry.polygon import dilated, point_in_polygon
 from modalities.geometry.transform import RigidTransform
 from modalities.keypoints import KeypointLayout, Pose2D
 from modalities.schema import Section
@@ -247,6 +247,9 @@ class GesturingRefinery:
         intrinsics: the colour stream's intrinsics (depth aligned to it).
         params: refinery settings.
         base_from_workplane: the workplane in the robot base frame, for ``p_base``.
+        outline_margin_m: hits this far outside the board still count (an operator's
+            calibration may bring them back onto it; the caller then drops the points that
+            stay outside, see :meth:`on_board`).
     """
 
     def __init__(
@@ -255,6 +258,7 @@ class GesturingRefinery:
         intrinsics: CameraIntrinsics,
         params: RefineryParams | None = None,
         base_from_workplane: RigidTransform | None = None,
+        outline_margin_m: float = 0.0,
     ) -> None:
         self.workplane = workplane
         self.intrinsics = intrinsics
@@ -267,7 +271,8 @@ class GesturingRefinery:
         self._offset = workplane.plane_camera.offset
         self._camera = _rows(t)
         self._base = None if base_from_workplane is None else _rows(base_from_workplane)
-        self._outline = [(float(x), float(y)) for x, y in workplane.outline_workplane]
+        self.board_outline = [(float(x), float(y)) for x, y in workplane.outline_workplane]
+        self._outline = dilated(self.board_outline, outline_margin_m)
         self._joint_index: dict[str, tuple[NDArray[np.intp], tuple[bool, ...]]] = {}
         self._buffers: dict[tuple[int, str], _ArmBuffer] = {}
         self._tracks: dict[int, tuple[float, float, float]] = {}  # id -> (stamp, u, v)
@@ -389,6 +394,10 @@ class GesturingRefinery:
         if not point_in_polygon(wx, wy, self._outline):
             return ArmSample(arm, origin, through, None, None, DropReason.OUTSIDE_WORKPLANE)
         return ArmSample(arm, origin, through, (wx, wy, wz), (hx, hy, hz), None)
+
+    def on_board(self, point: GesturePoint) -> bool:
+        """Whether a gesture point lies on the board itself (not only within the margin)."""
+        return point_in_polygon(point.p_workplane[0], point.p_workplane[1], self.board_outline)
 
     def moved(self, point: GesturePoint, xy: tuple[float, float]) -> GesturePoint:
         """``point`` moved to ``xy`` on the board (workplane frame; a calibration's

@@ -113,8 +113,45 @@ def test_a_follow_up_among_two_answers_only_when_sure(cell):
     assert rig.run(server, rig.hold((0.40, 0.30), 60)).value == "active"  # still between them: no answer
     assert "Still unsure" in server.feedback.text
     server.send(SnapGoal(TargetType.OBJECT, among=("bb1", "bb2")))
+    assert rig.run(server, rig.hold((0.375, 0.30), 30)).value == "active"  # the same gesture moving on: not an answer
+    assert "lower your arm" in server.feedback.text
+    rig.clock.advance(0.5)  # the arm down, then a new gesture
     assert rig.run(server, rig.hold((0.375, 0.30), 60)).value == "succeeded"  # at bb1 (0.5 cm beyond it)
     assert (server.result.target_id, server.result.unsure) == ("bb1", False)
+
+
+def test_a_follow_up_waits_until_both_objects_asked_about_are_seen(cell):
+    rig = calibrated(cell, 0.01)
+    server = rig.servers["gesture_object"]
+    rig.clock.advance(1.5)
+    rig.detect([o for o in CLOSE if o[0] != "bb2"])  # bb2 drops out of the detections (for over max_age)
+    server.send(SnapGoal(TargetType.OBJECT, among=("bb1", "bb2")))
+    assert rig.run(server, rig.hold((0.375, 0.30), 40)).value == "active"
+    assert "Waiting to see the bb2" in server.feedback.text
+    rig.detect(CLOSE)
+    assert rig.run(server, rig.hold((0.375, 0.30), 40)).value == "succeeded"
+
+
+def test_an_object_that_drops_out_still_counts_against_its_neighbour(cell, rig):
+    server = rig.servers["gesture_object"]
+    server.send(OBJECT)
+    assert rig.run(server, rig.hold((0.41, 0.30), 3)).value == "active"  # both bolts seen at first
+    rig.detect([o for o in CLOSE if o[0] != "bb1"])  # then bb1's detection drops out ...
+    rig.clock.advance(1.2)
+    rig.detect([o for o in CLOSE if o[0] != "bb1"])
+    assert "bb1" not in {d.instance_id for d in rig.inputs.detections(rig.clock())}  # ... for longer than max_age
+    assert rig.run(server, rig.hold((0.41, 0.30), 30)).value == "succeeded"
+    assert server.result.unsure and {b.id for b in server.result.posterior[:2]} == {"bb1", "bb2"}
+
+
+def test_objects_merged_as_one_detection_are_not_selected(cell):
+    rig = calibrated(cell, 0.005)
+    rig.detect([("bb1", "big_bolt", (0.40, 0.30)), ("bb2", "big_bolt", (0.42, 0.30))])  # 2 cm: one detection
+    assert [d.instance_id for d in rig.inputs.detections(rig.clock()) if d.class_id == "big_bolt"] == ["bb1"]
+    server = rig.servers["gesture_object"]
+    server.send(OBJECT)
+    assert rig.run(server, rig.hold((0.41, 0.30), 30)).value == "aborted"
+    assert "too close together to tell apart (bb1, bb2)" in server.failure.reason
 
 
 def test_a_calibrated_operator_is_sure_where_an_uncalibrated_one_is_asked(cell, rig):

@@ -126,6 +126,30 @@ def add_viewer_options(parser: argparse.ArgumentParser, linger: bool = True) -> 
                             help="with --viewer: keep serving S seconds after the end (default 0)")  # fmt: skip
 
 
+def add_calibration_option(parser: argparse.ArgumentParser) -> None:
+    """``--calibration FILE``: the operator's pointing calibration (instead of the cell's)."""
+    parser.add_argument("--calibration", metavar="FILE",
+                        help="the operator's pointing calibration (python -m app calibrate operator), instead of "
+                        "the cell file's operator.calibration")  # fmt: skip
+
+
+def load_cell(args: argparse.Namespace) -> Any:
+    """The cell of ``--cell``, with the operator file of ``--calibration`` when one is given.
+
+    Raises:
+        ConfigError: either file is not what it should be (named, with line and column).
+    """
+    import dataclasses
+
+    from app.cell import CellConfig
+    from modalities.pointing_calibration import OperatorCalibration
+
+    cell = CellConfig.load(args.cell)
+    if getattr(args, "calibration", None):
+        cell = dataclasses.replace(cell, calibration=OperatorCalibration.load(args.calibration))
+    return cell
+
+
 def _writable(folder: Path) -> None:
     """The nearest folder that exists above ``folder`` (or itself) must be one we may write in."""
     existing = folder.absolute()
@@ -162,6 +186,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     demo.add_argument("--snapshots", action="store_true", help="print the whole tree with statuses at each decision")
     demo.add_argument("--record", type=output_file(".mcap"), metavar="OUT.mcap", help="record the session (MCAP)")
+    add_calibration_option(demo)
     add_viewer_options(demo)
     demo.set_defaults(run=_run("app.cli.demo"))
 
@@ -203,6 +228,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _calibration_outputs(corners)
     corners.set_defaults(run=_run("app.cli.calibrate"))
+    operator = cal.add_parser("operator", help="an operator's pointing: they point at 9 printed targets, asked aloud")
+    operator.add_argument("--name", required=True, help="the operator's name (the file's default name)")
+    source = operator.add_mutually_exclusive_group(required=True)
+    source.add_argument("--sim", action="store_true", help="the simulated operator (the paper's pointing error)")
+    source.add_argument("--camera", help="realsense[:SERIAL] or folder:DIR (a recorded RGB-D folder)")
+    operator.add_argument("--workplane", help="--camera: the workplane YAML (from calibrate aruco|corners)")
+    operator.add_argument("--hand", choices=["right", "left", "both"], default="both",
+                          help="the arms to calibrate (default: %(default)s)")  # fmt: skip
+    operator.add_argument("--seed", type=at_least(0), default=0, help="--sim: seed of every random generator")
+    operator.add_argument("--voice", choices=["console", "espeak", "pyttsx3"], default="console",
+                          help="how the prompts are said (default: %(default)s)")  # fmt: skip
+    operator.add_argument("--out", type=output_file(".yaml", ".yml"),
+                          help="operator file to write (default: out/operators/NAME.yaml)")  # fmt: skip
+    operator.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file (default: %(default)s)")
+    operator.add_argument("--json", action="store_true", help="print the result as JSON")
+    operator.set_defaults(run=_run("app.cli.calibrate_operator"))
 
     point = sub.add_parser("point", help="where each arm points in one RGB-D frame")
     point.add_argument("--workplane", required=True, help="workplane YAML (from calibrate)")
@@ -252,6 +293,9 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--features", type=features_list, default=frozenset(),
                           help="beyond the paper: none (the paper's system, the default), all, or some of "
                           "calibration,activation,posterior")  # fmt: skip
+    evaluate.add_argument("--compare", action="store_true",
+                          help="run with no feature, each feature alone and all of them, on the same seed, and write "
+                          "comparison.md beside the report (of all)")  # fmt: skip
     evaluate.add_argument("--cell", default=str(DEFAULT_CELL))
     evaluate.add_argument("--json", action="store_true", help="print the figures as JSON")
     evaluate.set_defaults(run=_run("app.cli.evaluate"))
@@ -313,6 +357,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="HZ",
         help="camera images kept in the recording per second (default %(default)s; 0: none)",
     )
+    add_calibration_option(run)
     add_viewer_options(run, linger=False)
     run.add_argument("--cell", default=str(DEFAULT_CELL))
     run.set_defaults(run=_run("app.cli.run"))

@@ -21,6 +21,7 @@ import numpy as np
 import py_trees
 
 from app.cell import CellConfig
+from app.cli import load_cell
 from app.cli.errors import InputError
 from app.cli.images import write_image
 from app.cli.narration import print_event
@@ -77,7 +78,7 @@ def script_for(cell: CellConfig) -> tuple[list[Say | Point], float]:
 
 
 def main(args: argparse.Namespace) -> int:
-    cell = CellConfig.load(args.cell)
+    cell = load_cell(args)
     out_dir = Path(args.out)
     rng = np.random.default_rng(args.seed)
     print(f"cell: {cell.name} ({cell.source}); the operator points with the {args.hand} hand\n")

@@ -19,6 +19,7 @@ import numpy as np
 
 from app.cell import CellConfig
 from app.cli import print_json
+from app.cli.errors import InputError
 from app.evaluation import calibration as operator_calibration
 from app.evaluation import protocols
 from app.evaluation.layouts import P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM, p3_tiles
@@ -65,9 +66,42 @@ def main(args: argparse.Namespace) -> int:
     if args.protocol == "fit":
         return fit(cell, hands, args)
     which = ["p1", "p2", "p3", "p4"] if args.protocol == "all" else [args.protocol]
-    features: frozenset[str] = args.features
+    if args.compare and args.features:
+        raise InputError("--compare runs without features, with each, and with all: leave out --features")
+    runs = COMPARED if args.compare else [args.features]
+    per_run = steps(which, hands, args.runs)
+    bar = ProgressBar(sum(per_run + (len(hands) * len(SPOTS) if "calibration" in f else 0) for f in runs))
+    compared = [(label(f), evaluate(cell, which, hands, args, f, bar)) for f in runs]
+    bar.close()
+    from app.evaluation import report
+
+    model = {h: dataclasses.asdict(PointingError.paper(h, cell.operator.handedness)) for h in hands}
+    files = report.write(compared[-1][1], Path(args.out), model)
+    if args.compare:
+        files.insert(1, report.write_comparison(compared, Path(args.out)))
+    if args.json:
+        print_json({name: summary(r) for name, r in compared} if args.compare else summary(compared[0][1]))
+    else:
+        print(f"report: {files[0]}")
+        for f in files[1:]:
+            print(f"{'table' if f.suffix == '.md' else 'plot'}:   {f}")
+    return 0
+
+
+# --compare: the paper's system, each feature alone, and all of them, on the same seed
+COMPARED = [frozenset(), *(frozenset([f]) for f in protocols.FEATURES), frozenset(protocols.FEATURES)]
+
+
+def label(features: frozenset[str]) -> str:
+    if not features:
+        return "none"
+    return "all" if features == frozenset(protocols.FEATURES) else ",".join(sorted(features))
+
+
+def evaluate(cell: CellConfig, which: list[str], hands: list[str], args: argparse.Namespace,
+             features: frozenset[str], bar: ProgressBar) -> dict[str, Any]:  # fmt: skip
+    """The protocols ``which`` for ``hands`` with ``features`` on (seeded by ``--seed``)."""
     rng = np.random.default_rng(args.seed)
-    bar = ProgressBar(steps(which, hands, args.runs) + (len(hands) * len(SPOTS) if "calibration" in features else 0))
     planes = protocols.workplanes(cell, rng)
     results: dict[str, Any] = {"seed": args.seed, "hands": hands, "features": sorted(features)}
     calibration = None
@@ -90,18 +124,7 @@ def main(args: argparse.Namespace) -> int:
             else:
                 results[name][hand] = protocols.p4(cell, hand, bar, runs=args.runs, seed=args.seed,
                                                    features=features, calibration=calibration)  # fmt: skip
-    bar.close()
-    from app.evaluation import report
-
-    model = {h: dataclasses.asdict(PointingError.paper(h, cell.operator.handedness)) for h in hands}
-    files = report.write(results, Path(args.out), model)
-    if args.json:
-        print_json(summary(results))
-    else:
-        print(f"report: {files[0]}")
-        for f in files[1:]:
-            print(f"plot:   {f}")
-    return 0
+    return results
 
 
 CALIBRATION_SEED = 1000  # the calibration's random stream: apart from the protocols'

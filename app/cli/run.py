@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from app.cell import CellConfig
+from app.cli import load_cell
 from app.cli.errors import InputError
 from app.cli.narration import print_event
 from app.runtime.cameras import open_camera
@@ -133,7 +134,7 @@ def make_voice(name: str, clock: Any, sound: Path = Path("/dev/snd"), wav_dir: P
 def main(args: argparse.Namespace) -> int:
     if args.speech == "sim" and args.camera != "sim":
         raise InputError("--speech sim needs --camera sim (the simulated operator speaks and points)")
-    cell = CellConfig.load(args.cell)
+    cell = load_cell(args)
     start = time.monotonic()
 
     def clock() -> float:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Collection
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -309,7 +309,7 @@ def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int
             )  # fmt: skip
             result = run(scenario)
             tasks += sum(1 for e in result["expectations"] if "skill" in e and (e.get("target") or e.get("area")))
-            wrong += len(wrong_targets(scenario.script, result["skills"], scenario.cell.areas))
+            wrong += len(wrong_targets(scenario.script, result["skills"], scenario.cell))
             questions += sum(e["kind"] == "question" for e in result["events"])
             for e in result["expectations"]:
                 if "skill" in e and (e.get("target") or e.get("area")):
@@ -332,20 +332,33 @@ def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int
     }
 
 
-def wrong_targets(script: list[Any], skills: list[dict[str, Any]], areas: Collection[str]) -> list[dict[str, Any]]:
-    """The skills started on another target than the one the operator meant: for a pick or
-    a give, the object of their latest gesture at an object before it started; for a place,
-    their latest gesture at an area."""
-    from app.sim.cell import Point
+def wrong_targets(script: list[Any], skills: list[dict[str, Any]], cell: CellConfig) -> list[dict[str, Any]]:
+    """The skills started on another target than the one the operator meant: the target of
+    their latest gesture at an object (a pick, a give) or an area (a place) before it
+    started, or of their latest words naming one (an area, or a class with one object of it
+    on the board) if those came later."""
+    from app.sim.cell import Point, Say
+    from modalities.speech import UtteranceParser
 
+    parser = UtteranceParser(cell)
+    meanings: list[tuple[float, str]] = []  # (when, object or area id), in script order
+    for action in sorted(script, key=lambda a: a.at):
+        if isinstance(action, Point) and action.means is not None:
+            meanings.append((action.at, action.means))
+        elif isinstance(action, Say):
+            u = parser.parse(action.text)
+            of_class = [o.id for o in cell.objects if o.class_id == u.object_class]
+            if u.area is not None:
+                meanings.append((action.at, u.area))
+            elif len(of_class) == 1:
+                meanings.append((action.at, of_class[0]))
     wrong = []
     for s in skills:
-        target = s.get("area") if s["skill"] == "place" else s.get("target")
+        place = s["skill"] == "place"
+        target = s.get("area") if place else s.get("target")
         if target is None:
             continue
-        place = s["skill"] == "place"
-        begun = [a for a in script if isinstance(a, Point) and a.at <= s["t"] and a.means is not None
-                 and (a.means in areas) == place]  # fmt: skip
-        if begun and begun[-1].means != target:
-            wrong.append({**s, "meant": begun[-1].means})
+        before = [m for t, m in meanings if t <= s["t"] and (m in cell.areas) == place]
+        if before and before[-1] != target:
+            wrong.append({**s, "meant": before[-1]})
     return wrong

@@ -28,6 +28,7 @@ def write(results: dict[str, Any], out: Path, model: dict[str, Any]) -> list[Pat
               "camera, the real refinery and the real snap strategies (P4: the whole decision layer).", ""]  # fmt: skip
     lines += _model_section(model)
     lines += _verdicts(results)
+    lines += _beyond(results)
     if "p1" in results:
         lines += _p1(results["p1"])
         files += [_plot_p1_errors(results["p1"], out), _plot_p1_offsets(results["p1"], out)]
@@ -100,6 +101,151 @@ def _verdicts(results: dict[str, Any]) -> list[str]:
              "| figure | hand | paper | ours | met |", "|---|---|---|---|---|"]  # fmt: skip
     lines += [f"| {f} | {h} | {p} | {o} | {'yes' if ok else '**no**'} |" for f, h, p, o, ok in rows]
     return [*lines, ""]
+
+
+# The goals beyond the paper (on the simulated cell, both hands, every feature on).
+GOALS_P1_CM = {"right": 1.5, "left": 2.5}
+GOAL_LATENCY_S = 0.3
+
+
+def goals(results: dict[str, Any]) -> list[tuple[str, str, str, str, bool]]:
+    """Each goal beyond the paper against our figure: (goal, hand, target, ours, met)."""
+    rows: list[tuple[str, str, str, str, bool]] = []
+    for hand, r in results.get("p1", {}).items():
+        ours = r["mean_cm"]
+        rows.append(("P1 mean error (cm)", hand, f"<= {GOALS_P1_CM[hand]}", f"{ours:.2f}", ours <= GOALS_P1_CM[hand]))
+    for hand, r in results.get("p2", {}).items():
+        j = r["judged_by_side_cm"]["4"]
+        rows += [("P2 at 4 cm: right selections", hand, ">= 95 %", f"{j['right_rate']:.1%}", j["right_rate"] >= 0.95),
+                 ("P2 at 4 cm: wrong selections", hand, "<= 1 %", f"{j['wrong_rate']:.1%}", j["wrong_rate"] <= 0.01),
+                 ("P2 at 4 cm: questions per selection", hand, "<= 1", f"{j['questions_per_selection']:.2f}",
+                  j["questions_per_selection"] <= 1.0)]  # fmt: skip
+    for hand, r in results.get("p3", {}).items():
+        rows.append(("P3 at 10 cm", hand, ">= 95 %", f"{r['rates']['10']:.1%}", r["rates"]["10"] >= 0.95))
+        if hand == "right":
+            rows.append(("P3 at 5 cm", hand, ">= 80 %", f"{r['rates']['5']:.1%}", r["rates"]["5"] >= 0.80))
+    for hand, r in results.get("p4", {}).items():
+        done = r["counts"]["pick"][0] + r["counts"]["place_and_give"][0]
+        tasks = r["counts"]["pick"][1] + r["counts"]["place_and_give"][1]
+        rows.append(("P4 tasks done right", hand, ">= 95 %", f"{done / tasks:.1%}", done / tasks >= 0.95))
+        rows.append(("P4 tasks on a wrong target", hand, "none", f"{r['wrong_rate']:.1%}", r["wrong_rate"] == 0))
+    for hand in results.get("hands", []):
+        values = [v for name in ("p2", "p3") for v in results.get(name, {}).get(hand, {}).get("latencies_s", [])]
+        if values:
+            median = float(np.median(values))
+            rows.append(("median time from a held gesture to a clear selection (s)", hand, f"< {GOAL_LATENCY_S}",
+                         f"{median:.3f}", median < GOAL_LATENCY_S))  # fmt: skip
+    return rows
+
+
+def _beyond(results: dict[str, Any]) -> list[str]:
+    """What the operator meant against what was selected, the questions asked, and the goals."""
+    features = results.get("features", [])
+    on = ", ".join(features) if features else "none (the paper's system)"
+    lines = ["## Beyond the paper: what was meant, what was selected", "",
+             f"Features on: {on} "
+             "(`--features`; `--compare` runs each). A wrong selection is one the robot would move to "
+             "although the operator meant another target; a question (\"The left or the right big bolt?\") is "
+             "answered by the simulated operator, who knows what they meant; the time is from a held gesture's first "
+             "point to a selection made without a question.", "",
+             "| protocol | hand | right | wrong | questions per selection | median time (s) |",
+             "|---|---|---|---|---|---|"]  # fmt: skip
+    for name in ("p1", "p2", "p3", "p4"):
+        for hand, r in results.get(name, {}).items():
+            lat = (r.get("selection_latency_s") or {}).get("median")
+            right = r.get("right_rate")
+            if name == "p4":
+                done = r["counts"]["pick"][0] + r["counts"]["place_and_give"][0]
+                right = done / max(1, r["counts"]["pick"][1] + r["counts"]["place_and_give"][1])
+            lines.append(f"| {name.upper()} | {hand} | {_pct(right)} | {_pct(r.get('wrong_rate'))} | "
+                         f"{r['questions_per_selection']:.2f} | {'-' if lat is None else f'{lat:.3f}'} |")  # fmt: skip
+    if "calibration" in results:
+        arms = [f"{h}: {c['model']}, {c['residual_cm']:.1f} cm left at the spots, spread {c['gesture_sd_cm']:.1f} cm"
+                for h, c in results["calibration"].items()]  # fmt: skip
+        lines += ["", "The simulated operator's calibration (9 printed targets, 2 careful and 2 quick gestures each): "
+                  + "; ".join(arms) + "."]  # fmt: skip
+    rows = goals(results)
+    if rows and features:
+        met = sum(r[4] for r in rows)
+        lines += ["", f"Goals: {met} of {len(rows)} met.", "", "| goal | hand | target | ours | met |",
+                  "|---|---|---|---|---|"]  # fmt: skip
+        lines += [f"| {g} | {h} | {t} | {o} | {'yes' if ok else '**no**'} |" for g, h, t, o, ok in rows]
+    lines += ["", "These are simulated figures: the operator's error model was fitted to the paper's (see above), "
+              "and a calibration or a posterior tuned on it is only as good as that model is true of a real "
+              "operator.", ""]  # fmt: skip
+    return lines
+
+
+def _pct(v: float | None) -> str:
+    return "-" if v is None else f"{v * 100:.1f} %"
+
+
+def write_comparison(compared: list[tuple[str, dict[str, Any]]], out: Path) -> Path:
+    """``comparison.md``: for every figure, the paper's, ours with no feature, with each, with all."""
+    out.mkdir(parents=True, exist_ok=True)
+    names = [n for n, _ in compared]
+    first = compared[0][1]
+    lines = ["# The paper, our reproduction, and each feature beyond it", "",
+             f"Seed {first['seed']}, the same for every column; `none` is the paper's system (the reproduction).", "",
+             "| figure | hand | paper | " + " | ".join(names) + " |",
+             "|---|---|---|" + "---|" * len(names)]  # fmt: skip
+
+    def row(title: str, hand: str, ref: str, value: Any) -> None:
+        cells = []
+        for _, r in compared:
+            try:
+                cells.append(value(r, hand))
+            except (KeyError, TypeError):
+                cells.append("-")
+        lines.append(f"| {title} | {hand} | {ref} | " + " | ".join(cells) + " |")
+
+    for hand in first["hands"]:
+        if "p1" in first:
+            row("P1 mean error (cm)", hand, _range(paper.P1_MEAN_CM[hand]), lambda r, h: f"{r['p1'][h]['mean_cm']:.2f}")
+        if "p2" in first:
+            ref = ", ".join(f"{b} {v:.0%}" for b, v in paper.P2[hand].items() if v is not None)
+            row("P2, l <= 10 cm, mean of the bolts", hand, ref,
+                lambda r, h: f"{np.mean(list(r['p2'][h]['small_spacing_rates'].values())):.0%}")  # fmt: skip
+            row("P2 at 4 cm: right", hand, "-", lambda r, h: _pct(_at4(r, h)["right_rate"]))
+            row("P2 at 4 cm: wrong", hand, "-", lambda r, h: _pct(_at4(r, h)["wrong_rate"]))
+            row("P2 at 4 cm: questions", hand, "-", lambda r, h: f"{_at4(r, h)['questions_per_selection']:.2f}")
+        if "p3" in first:
+            for side in ("20", "10", "5"):
+                row(
+                    f"P3 {side} cm areas",
+                    hand,
+                    f"{paper.P3[hand][side]:.0%}",
+                    lambda r, h, s=side: f"{r['p3'][h]['rates'][s]:.0%}",
+                )
+        if "p4" in first:
+            row("P4 pick", hand, _range(paper.P4[hand]["pick"], True), lambda r, h: f"{r['p4'][h]['pick']:.0%}")
+            row("P4 place and give", hand, _range(paper.P4[hand]["place_and_give"], True),
+                lambda r, h: f"{r['p4'][h]['place_and_give']:.0%}")  # fmt: skip
+        for name in ("p2", "p3", "p4"):
+            if name in first:
+                row(f"{name.upper()} wrong selections", hand, "-", lambda r, h, n=name: _pct(r[n][h]["wrong_rate"]))
+                row(f"{name.upper()} questions per selection", hand, "-",
+                    lambda r, h, n=name: f"{r[n][h]['questions_per_selection']:.2f}")  # fmt: skip
+        row(
+            "median time to a clear selection (s)",
+            hand,
+            "0.5 (15 samples at 30 Hz)",
+            _median_latency,
+        )
+    lines += ["", "Simulated evidence: the operator's error model was fitted to the paper's figures.", ""]
+    path = out / "comparison.md"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+def _median_latency(results: dict[str, Any], hand: str) -> str:
+    values = [v for n in ("p2", "p3") if n in results for v in results[n][hand]["latencies_s"]]
+    return f"{np.median(values):.3f}" if values else "-"
+
+
+def _at4(results: dict[str, Any], hand: str) -> dict[str, Any]:
+    judged: dict[str, Any] = results["p2"][hand]["judged_by_side_cm"]["4"]
+    return judged
 
 
 def _range(r: tuple[float, float], pct: bool = False) -> str:

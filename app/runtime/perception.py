@@ -27,11 +27,13 @@ from modalities.keypoints import Pose2D
 from modalities.operator import OperatorPolicy
 from modalities.pointing_calibration import OperatorCalibration
 from modalities.pose import PoseEstimator
-from modalities.refinery import GesturingRefinery, PersonFrame
+from modalities.refinery import DropReason, GesturingRefinery, PersonFrame
 from modalities.workplane import Workplane
 from skills.clock import Clock
 from skills.events import EventLog
 from skills.snap.inputs import SnapInputs
+
+CALIBRATED_MARGIN_M = 0.10  # with a calibration, hits this far off the board may be corrected onto it
 
 
 @dataclass(frozen=True)
@@ -81,8 +83,9 @@ class PerceptionPipeline:
         camera's ``intrinsics``; default: the cell's camera), operator policy and operator
         calibration, and the ``stages`` (``pose``, ``detector``, ``localiser``,
         ``detect_every``) as given."""
+        margin = CALIBRATED_MARGIN_M if cell.calibration is not None else 0.0
         refinery = GesturingRefinery(workplane, intrinsics or cell.camera.intrinsics, cell.gesture,
-                                     cell.robot.base_from_workplane)  # fmt: skip
+                                     cell.robot.base_from_workplane, margin)  # fmt: skip
         policy = OperatorPolicy(cell.operator.policy)
         return PerceptionPipeline(refinery, policy, inputs, **{"calibration": cell.calibration, **stages})
 
@@ -102,8 +105,8 @@ class PerceptionPipeline:
         gesture point handed to the inputs."""
         people = self.refinery.process(stamp, poses, depth)
         operator = self.policy.choose(stamp, people)
-        if self.calibration is not None and operator is not None:
-            people = [self._corrected(p) if p.person_id == operator else p for p in people]
+        if self.calibration is not None:  # the operator's points corrected; off the board, none's kept
+            people = [self._corrected(p) if p.person_id == operator else self._on_board(p) for p in people]
         self.inputs.set_operator(operator)
         for person in people:
             for point in person.points.values():
@@ -114,7 +117,12 @@ class PerceptionPipeline:
     def _corrected(self, person: PersonFrame) -> PersonFrame:
         assert self.calibration is not None
         moved = {arm: self.refinery.moved(p, self.calibration.correct(arm, p.xy)) for arm, p in person.points.items()}
-        return person._replace(points=moved)
+        return self._on_board(person._replace(points=moved))
+
+    def _on_board(self, person: PersonFrame) -> PersonFrame:
+        kept = {arm: p for arm, p in person.points.items() if self.refinery.on_board(p)}
+        self.refinery.drops[DropReason.OUTSIDE_WORKPLANE] += len(person.points) - len(kept)
+        return person._replace(points=kept) if len(kept) != len(person.points) else person
 
     def detections(self, found: Sequence[Detection]) -> None:
         """The detector's latest list (localised, base frame)."""

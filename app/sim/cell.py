@@ -54,12 +54,14 @@ class Say:
 class Point:
     """Pointing at ``target`` (an object id, an area id, or a board point) from ``at`` for
     ``duration`` seconds; ``meant``: the object or area the operator means when the target
-    is a board point (a gesture aimed short of it, the name deciding)."""
+    is a board point (a gesture aimed short of it, the name deciding); ``careful``: held
+    carefully on a printed target (a calibration's: the error model's held pointing)."""
 
     at: float
     target: str | tuple[float, float]
     duration: float
     meant: str | None = None
+    careful: bool = False
 
     @property
     def means(self) -> str | None:
@@ -123,8 +125,9 @@ class SimulatedOperator:
         for a in self.script:
             if isinstance(a, Point) and a.at <= now < a.at + a.duration:
                 if self._gesture is None or self._gesture[0] is not a:  # a new gesture
-                    ghost = bool(self.error.ghost_rate) and bool(self.rng.random() < self.error.ghost_rate)
-                    self._gesture = (a, self.error.gesture_offset(self.rng), ghost)
+                    error = self.error.held() if a.careful else self.error
+                    ghost = bool(error.ghost_rate) and bool(self.rng.random() < error.ghost_rate)
+                    self._gesture = (a, error.gesture_offset(self.rng), ghost)
                 return a.target
         return None
 

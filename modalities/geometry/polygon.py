@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -24,6 +26,33 @@ def points_in_polygon(points: ArrayLike, polygon: ArrayLike) -> NDArray[np.bool_
     crossings = (straddles & (x < x_cross)).sum(axis=1)
     inside: NDArray[np.bool_] = (crossings % 2) == 1
     return inside
+
+
+def dilated(polygon: list[tuple[float, float]], margin: float) -> list[tuple[float, float]]:
+    """A convex polygon with every edge moved ``margin`` outwards (metres; its corners on the
+    bisectors, as far as keeps each edge at that distance).
+
+    Raises:
+        ValueError: a negative margin, or fewer than three corners.
+    """
+    if margin < 0 or len(polygon) < 3:
+        raise ValueError(f"dilated: needs a margin >= 0 and 3 corners or more, got {margin} and {len(polygon)}")
+    if margin == 0:
+        return list(polygon)
+    n = len(polygon)
+    area = sum(polygon[i][0] * polygon[(i + 1) % n][1] - polygon[(i + 1) % n][0] * polygon[i][1] for i in range(n))
+    turn = 1.0 if area > 0 else -1.0  # counter-clockwise: outward normals point right of each edge
+    normals = []
+    for i in range(n):
+        (x0, y0), (x1, y1) = polygon[i], polygon[(i + 1) % n]
+        length = math.hypot(x1 - x0, y1 - y0) or 1.0
+        normals.append((turn * (y1 - y0) / length, -turn * (x1 - x0) / length))
+    out = []
+    for i in range(n):
+        (ax, ay), (bx, by) = normals[i - 1], normals[i]  # the edges before and after corner i
+        scale = margin / max(1e-9, 1 + ax * bx + ay * by)
+        out.append((polygon[i][0] + (ax + bx) * scale, polygon[i][1] + (ay + by) * scale))
+    return out
 
 
 def point_in_polygon(x: float, y: float, polygon: list[tuple[float, float]]) -> bool:

@@ -20,6 +20,8 @@ from skills.snap.strategy import GestureWindow, SnapContext, SnapStrategy, Stabl
 
 STILL_M = 0.015  # the posterior rule: a window's halves' means this close (the arm is held)
 UNSURE_KEEP = 0.05  # an unsure answer names the candidates at least this probable (two at least)
+REMEMBER_S = 5.0  # an object seen during a selection stays an alternative this long after
+PAUSE_S = 0.4  # a follow-up takes a new gesture: the operator's points must pause this long first
 
 
 class GestureStrategy(SnapStrategy):
@@ -33,11 +35,21 @@ class GestureStrategy(SnapStrategy):
         self.goal = goal
         self.window.reset(now)
         self.feedback = self.window.feedback()
+        self._await_pause = goal.among is not None
 
-    def stable(self) -> StableGesture | None:
+    def stable(self, now: float) -> StableGesture | None:
         """The stable window once there is one (``min_samples`` points by the posterior
-        rule, ``samples`` by the paper's); until then the feedback says how it goes."""
+        rule, ``samples`` by the paper's); until then the feedback says how it goes. A
+        follow-up (``among``) takes only a new gesture: points that go on from the one asked
+        about are skipped until the operator's arm has paused for ``PAUSE_S``."""
         p = self.context.params
+        if self._await_pause:
+            latest = max((g.stamp for g in self.context.inputs.latest_gestures()), default=None)
+            if latest is not None and now - latest < PAUSE_S:
+                self.window.reset(now)  # still the gesture asked about
+                self.feedback = self.window.feedback("Answer, or lower your arm and point again.")
+                return None
+            self._await_pause = False
         if p.rule == "posterior":
             stable = self.window.update(self.context.inputs, p.min_samples, STILL_M)
         else:
@@ -91,18 +103,19 @@ class GestureToObject(GestureStrategy):
     def step(self, now: float) -> SnapResult | SnapFailure | None:
         assert self.goal is not None, "step() before reset()"
         ctx = self.context
-        stable = self.stable()
-        if stable is None:
-            return None
         candidates = ctx.inputs.detections(now)
         group = self.goal.group
         if group is not None:
             wanted = ctx.classes_of(group)
             candidates = [d for d in candidates if d.class_id in wanted]
+        self._seen.update({d.instance_id: d for d in candidates})  # every step: the posterior's memory
+        stable = self.stable(now)
+        if stable is None:
+            return None
         if not candidates:
             return SnapFailure(f"I see no {ctx.spoken(group)}" if group else "I see no objects")
         if ctx.params.rule == "posterior":
-            return self._by_posterior(stable, candidates)
+            return self._by_posterior(now, stable, candidates)
         ranked = sorted((math.dist(ctx.to_workplane(d.p_base)[:2], stable.mean), i) for i, d in enumerate(candidates))
         d1, nearest = ranked[0]
         max_d = ctx.params.max_object_distance_m
@@ -124,22 +137,45 @@ class GestureToObject(GestureStrategy):
             stable.samples,
         )
 
-    def _by_posterior(self, stable: StableGesture, detections: list[Detection]) -> SnapResult | None:
+    def reset(self, goal: SnapGoal, now: float) -> None:
+        super().reset(goal, now)
+        self._seen: dict[str, Detection] = {}
+
+    def _by_posterior(
+        self, now: float, stable: StableGesture, detections: list[Detection]
+    ) -> SnapResult | SnapFailure | None:
+        """Every candidate seen since the goal began stays an alternative (an object whose
+        detection drops out for a while must not make its neighbour look sure), but only one
+        seen now is selected; a follow-up waits until both objects asked about are seen."""
         ctx = self.context
-        by_id = {d.instance_id: d for d in detections}
-        ids = self.among(list(by_id))
-        if not ids:
-            self.feedback = self.window.feedback("None of the objects asked about is seen.")
+        present = {d.instance_id: d for d in detections}
+        seen = {
+            i: d for i, d in self._seen.items() if now - d.stamp <= ctx.inputs.detection_filter.params.max_age_s * 5
+        }
+        ids = self.among(list(seen))
+        assert self.goal is not None
+        missing = [i for i in self.goal.among or () if i not in present]
+        if not ids or missing:
+            self.feedback = self.window.feedback(
+                f"Waiting to see the {' and the '.join(missing) or 'objects asked about'}."
+            )
             return None
         candidates = []
         for i in ids:
-            x, y, _ = ctx.to_workplane(by_id[i].p_base)
-            candidates.append(Candidate(i, (x, y), by_id[i].score, class_id=by_id[i].class_id))
+            x, y, _ = ctx.to_workplane(seen[i].p_base)
+            candidates.append(Candidate(i, (x, y), seen[i].score, class_id=seen[i].class_id))
         decided = self.decide(stable, candidates, "object")
         if decided is None:
             return None
         best, beliefs, unsure, why = decided
-        det = by_id[best.id]
+        det = present.get(best.id)
+        if det is None:
+            self.feedback = self.window.feedback(f"The {best.id} is not seen now.")
+            return None
+        if det.merged and not unsure:  # several objects the detector could not tell apart
+            return SnapFailure(
+                f"the objects there are too close together to tell apart ({', '.join((det.instance_id, *det.merged))})"
+            )
         return SnapResult(det.instance_id, TargetType.OBJECT, det.class_id, det.p_base, ctx.to_workplane(det.p_base),
                           False, best.p, self.name, stable.samples, posterior=beliefs, unsure=unsure,
                           reason=f"gesture, {why}")  # fmt: skip
@@ -159,7 +195,7 @@ class GestureToArea(GestureStrategy):
         ctx = self.context
         if not ctx.areas:
             return SnapFailure("there are no place areas")
-        stable = self.stable()
+        stable = self.stable(now)
         if stable is None:
             return None
         if ctx.params.rule == "posterior":

@@ -43,7 +43,7 @@ class SnapParams:
     window_s: float = 0.5
     servers: MappingProxyType[str, tuple[str, ...]] = field(default_factory=lambda: MappingProxyType(SNAP_STRATEGIES))
     rule: str = "posterior"
-    threshold: float = 0.95
+    threshold: float = 0.99
     min_samples: int = 5
     pointing: PointingModel = field(default_factory=PointingModel)
 
@@ -78,7 +78,7 @@ class SnapParams:
             s.number("window", 0.5, min=0.0),
             MappingProxyType(servers),
             s.text("rule", "posterior", choices=SNAP_RULES),
-            s.number("threshold", 0.95, min=0.5, max=1.0, exclusive_min=True),
+            s.number("threshold", 0.99, min=0.5, max=1.0, exclusive_min=True),
             s.integer("min_samples", min(5, samples), min=1, max=samples),
             pointing,
         )

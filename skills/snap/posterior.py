@@ -5,8 +5,8 @@ The mean ``m`` of a gesture's points falls about the spot meant with the operato
 is left of their error). For a candidate object at ``t`` the likelihood is the normal density
 of ``m`` about ``t``; for an area, the operator may mean any spot in it: the density is the
 normal's mass over the area divided by its size. A "nothing" hypothesis (pointing at none of
-them: uniform over the board) keeps a gesture far from every candidate from selecting the
-least far one. The prior is the detections' confidence (speech has already narrowed the
+them: uniform over the part of the board the candidates leave free) keeps a gesture far
+from every candidate from selecting the least far one. The prior is the detections' confidence (speech has already narrowed the
 candidates to a named class or group).
 
 The strategy selects as soon as one candidate's posterior reaches ``threshold``; never below.
@@ -79,7 +79,8 @@ def posterior(candidates: Sequence[Candidate], mean: XY, sd_m: float, *, board_a
         raise ValueError(f"board_area_m2 must be positive, got {board_area_m2!r}")
     total_prior = sum(max(c.prior, 0.0) for c in candidates) or 1.0
     weights = [(1 - nothing_prior) * max(c.prior, 0.0) / total_prior * likelihood(c, mean, sd_m) for c in candidates]
-    nothing = nothing_prior / board_area_m2
+    covered = sum(c.size[0] * c.size[1] for c in candidates if c.size is not None)  # areas tiling the board: 1
+    nothing = nothing_prior * max(0.0, 1 - covered / board_area_m2) / board_area_m2
     z = sum(weights) + nothing
     beliefs = sorted((Belief(c.id, w / z, c.xy, c.class_id) for c, w in zip(candidates, weights, strict=True)),
                      key=lambda b: (-b.p, b.id))  # fmt: skip

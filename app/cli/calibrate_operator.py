@@ -1,0 +1,169 @@
+"""`python -m app calibrate operator --name NAME (--sim | --camera SPEC --workplane FILE)`: the
+operator's pointing calibration, asked aloud (:mod:`app.runtime.operator_calibration`), fitted
+per arm and written to an operator file that ``run``, ``demo``, ``scenario`` and the cell
+file (``operator.calibration``) take."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import re
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from app.cell import CellConfig
+from app.cli import print_json
+from app.cli.errors import InputError
+from app.runtime.operator_calibration import CalibrationDialogue
+from modalities.pointing_calibration import OperatorCalibration
+from skills.clock import ManualClock
+from skills.events import EventLog
+from skills.speaker import Speaker
+
+FPS = 30.0
+TICK_HZ = 10.0
+REACT_S = 0.5  # the simulated operator points this long after the prompt ...
+HOLD_S = {True: 2.5, False: 1.2}  # ... for this long (careful, quick)
+
+
+def main(args: argparse.Namespace) -> int:
+    cell = dataclasses.replace(CellConfig.load(args.cell), calibration=None)  # measured without any correction
+    hands = ["right", "left"] if args.hand == "both" else [args.hand]
+    out = Path(args.out) if args.out else Path("out/operators") / f"{_file_name(args.name)}.yaml"
+    started = time.perf_counter()
+    dialogue = _simulated(cell, hands, args) if args.sim else _live(cell, hands, args)
+    try:
+        calibration = dialogue.fit(args.name)
+    except ValueError as exc:
+        raise InputError(f"calibrate operator: {exc}; nothing written") from exc
+    calibration.save(out)
+    before = _before(dialogue)
+    if args.json:
+        print_json({"file": str(out), "arms": {arm: _arm(c, before.get(arm)) for arm, c in calibration.arms.items()}})
+        return 0
+    print(f"calibrated {args.name} in {time.perf_counter() - started:.1f} s: {out}")
+    for arm, c in calibration.arms.items():
+        print(f"  {arm} arm: {c.model} correction; error at the spots {before.get(arm, float('nan')):.1f} cm "
+              f"before, {c.residual_cm:.1f} cm after (each spot fitted without it); spread left "
+              f"{c.pointing.gesture_sd_m * 100:.1f} cm")  # fmt: skip
+        print("    " + "  ".join(f"({s.at[0]:.2f}, {s.at[1]:.2f}) {s.residual_cm:.1f}" for s in c.spots))
+    print(f"use it: python -m app run ... --calibration {out}  (or operator.calibration in the cell file)")
+    return 0
+
+
+def _file_name(name: str) -> str:
+    slug = re.sub(r"[^a-z0-9_-]+", "_", name.strip().lower()).strip("_")
+    if not slug:
+        raise InputError(f"--name {name!r}: expected a name with letters or digits")
+    return slug
+
+
+def _arm(c: Any, before_cm: float | None) -> dict[str, Any]:
+    return {"model": c.model, "before_cm": None if before_cm is None else round(before_cm, 3),
+            "residual_cm": round(c.residual_cm, 3), "gesture_sd_cm": round(c.pointing.gesture_sd_m * 100, 3),
+            "spots": [{"at": list(s.at), "residual_cm": s.residual_cm} for s in c.spots]}  # fmt: skip
+
+
+def _before(dialogue: CalibrationDialogue) -> dict[str, float]:
+    """Per arm, the mean distance of the held gestures from their spots, uncorrected (cm)."""
+    out = {}
+    for arm, g in dialogue.collected.items():
+        d = [np.hypot(m[0] - s[0], m[1] - s[1]) for s, ms in zip(g.spots, g.means, strict=True) for m in ms]
+        if d:
+            out[arm] = float(np.mean(d)) * 100
+    return out
+
+
+def _simulated(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> CalibrationDialogue:
+    """The dialogue with the simulated operator, who points where each prompt says (with the
+    paper's pointing error of that hand), on simulated time."""
+    from app.sim.cell import Point, SimulatedCell, SimulatedOperator
+    from app.sim.operator import PointingError
+
+    if args.workplane:
+        raise InputError("--workplane: for --camera; the simulated camera sees the cell's own board")
+    clock = ManualClock()
+    events = EventLog(clock)
+    people: dict[str, SimulatedOperator] = {}
+    rng = np.random.default_rng(args.seed)
+    for hand in hands:
+        people[hand] = SimulatedOperator(cell, hand, PointingError.paper(hand, cell.operator.handedness), [], rng)
+    sim = SimulatedCell(cell, clock, events, people[hands[0]], rng=rng)
+    speaker = Speaker(_voice(args.voice, clock), events)
+    dialogue = CalibrationDialogue(sim.inputs, speaker, clock, events, hands)
+
+    def react(event: Any) -> None:  # the simulated operator does as asked
+        asked = event.fields.get("asked") if event.kind == "calibration" else None
+        if asked is not None:
+            person = people[asked["arm"]]
+            sim.operator = person
+            sim.people = (person,)
+            spot = dialogue.asks[dialogue._k].at
+            person.script.append(Point(event.t + REACT_S, spot, HOLD_S[asked["careful"]], careful=asked["careful"]))
+
+    events.listeners.append(react)
+    frames_per_tick = round(FPS / TICK_HZ)
+    frame = 0
+    while True:
+        sim.step()
+        if frame % frames_per_tick == 0 and dialogue.step():
+            break
+        speaker.poll()
+        frame += 1
+        clock.advance(1 / FPS)
+        if frame % (10 * round(FPS)) == 0:
+            print(f"  {clock():.0f} s: {dialogue._k}/{len(dialogue.asks)} gestures asked", file=sys.stderr, flush=True)
+    return dialogue
+
+
+def _live(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> CalibrationDialogue:
+    """The dialogue with a person at a real (or recorded) camera, on the monotonic clock."""
+    from app.runtime.cameras import open_camera
+    from app.runtime.perception import CameraThread, PerceptionPipeline
+    from modalities.detection import DetectionFilter
+    from modalities.perception import build_pose
+    from modalities.workplane import Workplane
+    from skills.snap.inputs import SnapInputs
+
+    if not args.workplane:
+        raise InputError("--workplane is needed with --camera (python -m app calibrate aruco ... --out FILE)")
+    workplane = Workplane.load(args.workplane)
+    camera = open_camera(args.camera, paced=True)
+    start = time.monotonic()
+
+    def clock() -> float:
+        return time.monotonic() - start
+
+    events = EventLog(clock)
+    inputs = SnapInputs(DetectionFilter(cell.detection))
+    pipeline = PerceptionPipeline.for_cell(cell, workplane, inputs, intrinsics=camera.intrinsics,
+                                           pose=build_pose(cell.perception.pose))  # fmt: skip
+    thread = CameraThread(camera, pipeline, clock, events)
+    speaker = Speaker(_voice(args.voice, clock), events)
+    dialogue = CalibrationDialogue(inputs, speaker, clock, events, hands)
+    thread.start()
+    try:
+        while not dialogue.step():
+            speaker.poll()
+            if thread.ended.is_set():
+                errors = events.of("error")
+                why = errors[-1].fields.get("message", "it ended") if errors else "it ended"
+                raise InputError(f"--camera {args.camera}: {why} before the calibration was done "
+                                 f"({dialogue._k} of {len(dialogue.asks)} gestures asked)")  # fmt: skip
+            time.sleep(1 / TICK_HZ)
+    finally:
+        thread.stopping.set()
+    return dialogue
+
+
+def _voice(name: str, clock: Any) -> Any:
+    from app.cli.run import make_voice
+
+    return make_voice(name, clock)
+
+
+__all__ = ["OperatorCalibration", "main"]
