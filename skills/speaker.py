@@ -155,7 +155,9 @@ class Speaker:
 
     A line that has waited longer than ``stale_after_s`` when the voice comes free is dropped
     (and logged as ``unsaid``), unless it is the newest: a backlog never makes the operator
-    listen to what no longer holds, and the answer to the latest command is always heard.
+    listen to what no longer holds, and the answer to the latest command is always heard. A
+    question (:meth:`ask`) is never dropped: the lines waiting before it are (they are old
+    news once the cell asks something), and it is said next.
     """
 
     def __init__(self, voice: Voice, events: EventLog, stale_after_s: float = STALE_AFTER_S) -> None:
@@ -164,21 +166,32 @@ class Speaker:
         self.voice = voice
         self.events = events
         self.stale_after_s = stale_after_s
-        self.queue: deque[tuple[float, str]] = deque()  # (when it was said, the line)
+        self.queue: deque[tuple[float, str, bool]] = deque()  # (when it was said, the line, a question?)
         self.last: str | None = None
 
     def say(self, text: str) -> None:
         event = self.events.record("said", text=text)
         self.last = text
-        self.queue.append((event.t, text))
+        self.queue.append((event.t, text, False))
+        self.poll()
+
+    def ask(self, text: str) -> None:
+        """A question: said next, never dropped; the lines still waiting are dropped."""
+        event = self.events.record("said", text=text)
+        self.last = text
+        for said_at, waiting, question in list(self.queue):
+            if not question:
+                self.queue.remove((said_at, waiting, question))
+                self.events.record("unsaid", text=waiting, waited_s=round(event.t - said_at, 3))
+        self.queue.append((event.t, text, True))
         self.poll()
 
     def poll(self) -> None:
         if not self.queue or self.voice.speaking():
             return
         now = self.events.clock()
-        while len(self.queue) > 1 and now - self.queue[0][0] > self.stale_after_s:
-            said_at, text = self.queue.popleft()
+        while len(self.queue) > 1 and not self.queue[0][2] and now - self.queue[0][0] > self.stale_after_s:
+            said_at, text, _ = self.queue.popleft()
             self.events.record("unsaid", text=text, waited_s=round(now - said_at, 3))
         self.voice.start(self.queue.popleft()[1])
 

@@ -203,7 +203,9 @@ def test_a_waiting_command_replaced_by_a_later_one_is_said(cell):
     s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(1.5, "give"), Say(2.0, "place")])
     s.run_until(2.5)
     replaced = cell.phrase("queued_instead", command="place", previous="give", current="pick")
-    assert said(s)[-2:] == [cell.phrase("queued", command="give", current="pick"), replaced]
+    queued = cell.phrase("queued", command="give", current="pick")
+    lines = said(s)  # the pick's own lines ("Picking the big bolt.") may come between
+    assert lines[-1] == replaced and queued in lines and lines.index(queued) < lines.index(replaced)
     assert s.events.of("decision")[-1].fields == {"queued": "place", "busy_with": "pick", "replaces": "give"}
 
 

@@ -124,3 +124,123 @@ def test_combine_adds_figures_leaf_by_leaf():
     b = {"p1_mean_cm": 0.5, "p3": {"10": 0.25}}
     assert combine(a, b) == {"p1_mean_cm": 3.5, "p3": {"10": 0.75}}
     assert combine(a, b, -1.0) == {"p1_mean_cm": 2.5, "p3": {"10": 0.25}}
+
+
+# -- beyond the paper: features, what was meant, what was selected --------------------------------
+def test_the_features_switch_on_exactly_what_they_name(cell):
+    from modalities.pointing_calibration import OperatorCalibration
+
+    paper = protocols.featured(cell, frozenset())
+    assert (paper.snap.rule, paper.gesture.activation, paper.calibration) == ("nearest", False, None)
+    posterior = protocols.featured(cell, frozenset({"posterior"}))
+    assert (posterior.snap.rule, posterior.gesture.activation) == ("posterior", False)
+    cal = OperatorCalibration("ann", {})
+    assert protocols.featured(cell, frozenset({"calibration"}), cal).calibration is cal
+    assert protocols.featured(cell, frozenset({"activation"}), cal).calibration is None  # not asked for
+    with pytest.raises(ValueError, match="needs the operator's calibration"):
+        protocols.featured(cell, frozenset({"calibration"}))
+    with pytest.raises(ValueError, match="unknown features"):
+        protocols.featured(cell, frozenset({"telepathy"}))
+
+
+def test_selections_are_judged_right_wrong_or_none_with_their_questions():
+    S = protocols.Selection
+    j = protocols.judged([S("a", "a", latency_s=0.2), S("a", "b"), S("a", None, questions=2), S("b", "b", questions=1)])
+    assert (j["right_rate"], j["wrong_rate"], j["questions_per_selection"]) == (0.5, 0.25, 0.75)
+    assert j["selection_latency_s"] == {"median": 0.2, "n": 1}  # only a selection made without a question
+
+
+def test_a_task_is_wrong_when_the_robot_took_another_target_than_the_script_meant(cell):
+    from app.sim.cell import Point, Say
+
+    script = [Say(0.0, "pick"), Point(0.5, "bb1", 2.0), Say(5.0, "place"), Point(5.5, "left_area", 2.0),
+              Say(10.0, "give me the screwdriver"), Say(20.0, "place it in the right area")]  # fmt: skip
+    skills = [{"t": 1.0, "skill": "pick", "target": "bb2", "area": None, "ok": True},
+              {"t": 6.0, "skill": "place", "target": "bb2", "area": "left_area", "ok": True},
+              {"t": 11.0, "skill": "give", "target": "sd1", "area": None, "ok": True},
+              {"t": 21.0, "skill": "place", "target": "bb1", "area": "left_area", "ok": True},
+              {"t": 22.0, "skill": "place", "target": "bb1", "area": None, "ok": True}]  # fmt: skip  # a put-down
+    wrong = protocols.wrong_targets(script, skills, cell)
+    assert [(w["t"], w["meant"]) for w in wrong] == [(1.0, "bb1"), (21.0, "right_area")]
+
+
+def test_an_unsure_selection_is_a_question_the_operator_answers_and_a_clear_one_is_fast(cell, planes):
+    used = protocols.featured(cell, frozenset({"posterior", "activation"}))
+    r2 = protocols.p2(used, "right", PointingError.exact(), np.random.default_rng(2), planes["aruco"], quiet,
+                      selections=1)  # fmt: skip
+    at4, at40 = r2["judged_by_side_cm"]["4"], r2["judged_by_side_cm"]["40"]
+    assert at40["questions_per_selection"] == 0 and at40["right_rate"] == 1.0
+    assert at40["selection_latency_s"]["median"] < 0.3  # the paper's 15 samples take 0.5 s
+    assert at4["wrong_rate"] == 0 and at4["right_rate"] == 1.0  # uncalibrated: asked, answered
+    assert at4["questions_per_selection"] >= 0.5
+    s = summary({"seed": 2, "hands": ["right"], "features": ["posterior", "activation"], "p2": {"right": r2}})
+    assert set(summary({"seed": 2, "hands": ["right"], "p2": {"right": r2}})["p2"]["right"]) == {
+        "small_spacing",
+        "by_side_cm",
+    }  # no feature: the reproduction's layout, as it was
+    assert set(s["p2"]["right"]) >= {"wrong_rate", "questions_per_selection", "selection_latency_s"}
+    assert s["selection_latency_s"]["right"]["median"] < 0.3
+
+
+def _evaluate(*args, timeout=600):
+    import subprocess
+    import sys
+
+    from .conftest import ROOT
+
+    return subprocess.run([sys.executable, "-m", "app", "evaluate", *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=timeout)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("args", "said"),
+    [(["--features", "calibration,magic"], "expected none, all or a comma-separated list"),
+     (["--features", ""], "expected none, all or a comma-separated list"),
+     (["--compare", "--features", "all"], "--compare runs without features")],
+)  # fmt: skip
+def test_a_wrong_features_option_is_one_line_and_exit_2(tmp_path, args, said):
+    result = _evaluate("p1", "--out", str(tmp_path), *args, timeout=120)
+    assert result.returncode == 2 and said in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
+
+
+def test_evaluate_with_calibration_calibrates_first_and_keeps_the_json_layout(tmp_path):
+    import json
+
+    result = _evaluate("p1", "--hand", "left", "--features", "calibration", "--out", str(tmp_path), "--json")
+    assert result.returncode == 0, result.stderr
+    figures = json.loads(result.stdout)
+    left = figures["p1"]["left"]
+    assert set(left) >= {"mean_cm", "std_cm", "clicked_mean_cm", "workplane_mean_cm", "wrong_rate",
+                         "questions_per_selection"}  # fmt: skip
+    assert left["mean_cm"] < 2.5  # the paper: 6.4-6.7 cm for the left hand
+    assert "calibration" in (tmp_path / "report.md").read_text()
+
+
+def test_a_fitted_pointing_model_is_written_and_taken_by_evaluate_demo_and_scenarios(tmp_path):
+    import json
+
+    from app.sim.operator import PAPER_FIT, load_pointing
+    from app.sim.scenario import load_scenario
+
+    from .conftest import ROOT
+
+    model = tmp_path / "pointing.yaml"
+    result = _evaluate("fit", "--hand", "right", "--candidates", "5", "--corrections", "0", "--save", str(model),
+                       "--json", timeout=300)  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    fitted = json.loads(result.stdout)["right"]["error"]
+    models = load_pointing(model)
+    assert models["dominant"].bias_m == pytest.approx(fitted["bias_m"], abs=1e-5)
+    assert models["other"] == PAPER_FIT["other"]  # not fitted: the paper model, said in the file
+    assert "the rest: the paper fit" in model.read_text()
+    scenario = tmp_path / "s.yaml"
+    text = (ROOT / "tests/scenarios/contract_example.yaml").read_text()
+    scenario.write_text(text.replace("pointing: {bias_m: 0.03, noise_m: 0.005}", "pointing: pointing.yaml", 1))
+    assert load_scenario(scenario).pointing == models["dominant"]
+    scenario.write_text(text.replace("pointing: {bias_m: 0.03, noise_m: 0.005}", "pointing: missing.yaml", 1))
+    with pytest.raises(Exception, match=r"operator\.pointing"):
+        load_scenario(scenario)
+    p1 = _evaluate("p1", "--hand", "right", "--pointing", str(model), "--out", str(tmp_path / "ev"), "--json")
+    assert p1.returncode == 0, p1.stderr
+    assert f"| right | {models['dominant'].bias_m * 100:.1f} |" in (tmp_path / "ev" / "report.md").read_text()

@@ -198,3 +198,26 @@ def test_a_live_event_log_keeps_only_the_newest():
     assert len(EventLog(clock).events) == 0 and EventLog(clock).events.maxlen is None
     with pytest.raises(ValueError, match="0"):
         EventLog(clock, keep=0)
+
+
+def test_a_question_is_said_next_and_never_dropped_the_lines_before_it_are():
+    clock = ManualClock()
+    events = EventLog(clock)
+    started = []
+
+    class Recording(ConsoleVoice):
+        def start(self, text):
+            started.append(text)
+            super().start(text)
+
+    speaker = Speaker(Recording(clock), events, stale_after_s=1.0)
+    speaker.say("x" * 100)  # 6.5 s of speaking
+    speaker.say("Snapped to object big bolt.")
+    speaker.ask("The left or the right big bolt?")
+    speaker.say("I will give after the pick.")  # said after the question, it is newer
+    assert [e.fields["text"] for e in events.of("unsaid")] == ["Snapped to object big bolt."]
+    while speaker.busy:
+        clock.advance(0.1)
+        speaker.poll()
+    assert started == ["x" * 100, "The left or the right big bolt?", "I will give after the pick."]
+    assert len(events.of("unsaid")) == 1  # the question waited 6.5 s, over stale_after_s, and was said

@@ -280,6 +280,27 @@ def test_conversions_round_trip(cell):
     assert back.keypoints[2].tolist() == [100, 200, 1.0] and back.keypoints[0][2] == 0.0
 
 
+def test_an_unsure_snap_result_stays_unsure_through_the_action_and_a_follow_up_keeps_its_candidates(cell):
+    """An unsure answer that came back sure would move the robot on doubt."""
+    from app.ros import convert
+    from skills.snap.goal import SnapGoal, SnapResult, TargetType
+    from skills.snap.posterior import Belief
+
+    classes = list(cell.classes)
+    posterior = (Belief("bb1", 0.55, (0.38, 0.3), "big_bolt"), Belief("bb2", 0.44, (0.42, 0.3), "big_bolt"))
+    to_wp = cell.robot.base_from_workplane.inverse()
+    p_base = tuple(cell.robot.base_from_workplane.apply([0.38, 0.3, 0.0]).tolist())
+    result = SnapResult("bb1", TargetType.OBJECT, "big_bolt", p_base, (0.38, 0.3, 0.0), False, 0.55, "gesture_object",
+                        posterior=posterior, unsure=True, reason="gesture, right arm, 15 samples")  # fmt: skip
+    back = convert.snap_result(convert.snap_result_msg(result, classes), TargetType.OBJECT, "gesture_object", to_wp)
+    assert back.unsure and back.reason == result.reason
+    assert [(b.id, b.class_id) for b in back.posterior] == [("bb1", "big_bolt"), ("bb2", "big_bolt")]
+    assert [round(b.p, 4) for b in back.posterior] == [0.55, 0.44] and back.posterior[1].xy == (0.42, 0.3)
+    goal = SnapGoal(TargetType.OBJECT, among=("bb1", "bb2"))
+    assert convert.snap_goal(convert.snap_goal_msg(goal, classes), classes).among == ("bb1", "bb2")
+    assert convert.snap_goal(convert.snap_goal_msg(SnapGoal(TargetType.OBJECT), classes), classes).among is None
+
+
 def test_the_gesturing_node_turns_opendr_poses_and_depth_into_pointers(cell, roscore, tmp_path):
     from geometry_msgs.msg import PointStamped
     from pointing_cell_msgs.msg import OpenDRPose2D

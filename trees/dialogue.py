@@ -198,7 +198,7 @@ class AskBack(CellBehaviour):
 
     def update(self) -> Status:
         text = self.p.cell.phrase("confirm_command", command=command_sentence(self))
-        self.p.speaker.say(text)
+        self.p.speaker.ask(text)
         return self.done(text)
 
 

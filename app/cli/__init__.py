@@ -25,6 +25,23 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
+def pointing_spec(text: str) -> str:
+    """An argparse type: ``exact``, ``paper`` or a pointing file that reads as one."""
+    if text in ("exact", "paper"):
+        return text
+    from app.sim.operator import load_pointing
+    from modalities.schema import ConfigError
+
+    if not Path(text).is_file():
+        raise argparse.ArgumentTypeError(f"expected exact, paper or a pointing file (evaluate fit --save FILE), "
+                                         f"got {text!r}")  # fmt: skip
+    try:
+        load_pointing(text)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
 def features_list(text: str) -> frozenset[str]:
     """An argparse type: ``none``, ``all`` or a comma-separated list of the evaluation's
     features (``calibration``, ``activation``, ``posterior``)."""
@@ -130,7 +147,7 @@ def add_calibration_option(parser: argparse.ArgumentParser) -> None:
     """``--calibration FILE``: the operator's pointing calibration (instead of the cell's)."""
     parser.add_argument("--calibration", metavar="FILE",
                         help="the operator's pointing calibration (python -m app calibrate operator), instead of "
-                        "the cell file's operator.calibration")  # fmt: skip
+                        "the cell file's operator.calibration; none: no calibration")  # fmt: skip
 
 
 def load_cell(args: argparse.Namespace) -> Any:
@@ -145,7 +162,9 @@ def load_cell(args: argparse.Namespace) -> Any:
     from modalities.pointing_calibration import OperatorCalibration
 
     cell = CellConfig.load(args.cell)
-    if getattr(args, "calibration", None):
+    if getattr(args, "calibration", None) == "none":
+        cell = dataclasses.replace(cell, calibration=None)
+    elif getattr(args, "calibration", None):
         cell = dataclasses.replace(cell, calibration=OperatorCalibration.load(args.calibration))
     return cell
 
@@ -177,7 +196,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", type=output_folder, default="out/demo", help="folder for the pictures (default: %(default)s)"
     )
     demo.add_argument("--hand", choices=["right", "left"], default="right", help="the pointing hand")
-    demo.add_argument("--pointing", choices=["exact", "paper"], default="paper", help="the operator's pointing error")
+    demo.add_argument("--pointing", type=pointing_spec, default="paper",
+                      help="the operator's pointing error: exact, paper (the default) or a pointing file (evaluate fit "
+                      "--save FILE)")  # fmt: skip
     demo.add_argument(
         "--speed", choices=["fast", "realtime"], default="fast", help="simulated time: as fast as possible or real time"
     )
@@ -237,6 +258,8 @@ def build_parser() -> argparse.ArgumentParser:
     operator.add_argument("--hand", choices=["right", "left", "both"], default="both",
                           help="the arms to calibrate (default: %(default)s)")  # fmt: skip
     operator.add_argument("--seed", type=at_least(0), default=0, help="--sim: seed of every random generator")
+    operator.add_argument("--pointing", type=pointing_spec, default="paper",
+                          help="--sim: the operator's pointing error: exact, paper or a pointing file")  # fmt: skip
     operator.add_argument("--voice", choices=["console", "espeak", "pyttsx3"], default="console",
                           help="how the prompts are said (default: %(default)s)")  # fmt: skip
     operator.add_argument("--out", type=output_file(".yaml", ".yml"),
@@ -296,6 +319,11 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--compare", action="store_true",
                           help="run with no feature, each feature alone and all of them, on the same seed, and write "
                           "comparison.md beside the report (of all)")  # fmt: skip
+    evaluate.add_argument("--pointing", type=pointing_spec, default="paper",
+                          help="the simulated operator's pointing error: paper (the fit to the paper, the default) or "
+                          "a pointing file (evaluate fit --save FILE)")  # fmt: skip
+    evaluate.add_argument("--save", type=output_file(".yaml", ".yml"), metavar="FILE",
+                          help="fit: write the fitted model here (demo, run, scenarios, evaluate take it)")  # fmt: skip
     evaluate.add_argument("--cell", default=str(DEFAULT_CELL))
     evaluate.add_argument("--json", action="store_true", help="print the figures as JSON")
     evaluate.set_defaults(run=_run("app.cli.evaluate"))
@@ -337,7 +365,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--objects", help="real camera, instead of the cell's perception.objects: none, "
                      "aruco:DICT:ID=CLASS,... or yolo:MODEL:LAYOUT:LABEL=CLASS,...")  # fmt: skip
     run.add_argument("--hand", choices=["right", "left"], default="right", help="sim: the pointing hand")
-    run.add_argument("--pointing", choices=["exact", "paper"], default="paper", help="sim: the pointing error")
+    run.add_argument("--pointing", type=pointing_spec, default="paper",
+                     help="sim: the pointing error: exact, paper or a pointing file")  # fmt: skip
     run.add_argument("--seed", type=at_least(0), default=0)
     run.add_argument("--seconds", type=positive_number, help="end the run after this long")
     run.add_argument(

@@ -35,7 +35,9 @@ def main(args: argparse.Namespace) -> int:
     hands = ["right", "left"] if args.hand == "both" else [args.hand]
     out = Path(args.out) if args.out else Path("out/operators") / f"{_file_name(args.name)}.yaml"
     started = time.perf_counter()
-    dialogue = _simulated(cell, hands, args) if args.sim else _live(cell, hands, args)
+    if args.sim and args.workplane:
+        raise InputError("--workplane: for --camera; the simulated camera sees the cell's own board")
+    dialogue = simulated(cell, hands, args.pointing, args.seed, progress=True) if args.sim else _live(cell, hands, args)
     try:
         calibration = dialogue.fit(args.name)
     except ValueError as exc:
@@ -78,22 +80,21 @@ def _before(dialogue: CalibrationDialogue) -> dict[str, float]:
     return out
 
 
-def _simulated(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> CalibrationDialogue:
-    """The dialogue with the simulated operator, who points where each prompt says (with the
-    paper's pointing error of that hand), on simulated time."""
+def simulated(cell: CellConfig, hands: list[str], pointing: str, seed: int, progress: bool = False,
+              voice: str = "console") -> CalibrationDialogue:  # fmt: skip
+    """The dialogue done with the simulated operator, who points where each prompt says (with
+    the ``pointing`` error of that hand: exact, paper or a pointing file), on simulated time."""
     from app.sim.cell import Point, SimulatedCell, SimulatedOperator
-    from app.sim.operator import PointingError
+    from app.sim.operator import pointing_for
 
-    if args.workplane:
-        raise InputError("--workplane: for --camera; the simulated camera sees the cell's own board")
     clock = ManualClock()
     events = EventLog(clock)
     people: dict[str, SimulatedOperator] = {}
-    rng = np.random.default_rng(args.seed)
+    rng = np.random.default_rng(seed)
     for hand in hands:
-        people[hand] = SimulatedOperator(cell, hand, PointingError.paper(hand, cell.operator.handedness), [], rng)
+        people[hand] = SimulatedOperator(cell, hand, pointing_for(pointing, hand, cell.operator.handedness), [], rng)
     sim = SimulatedCell(cell, clock, events, people[hands[0]], rng=rng)
-    speaker = Speaker(_voice(args.voice, clock), events)
+    speaker = Speaker(_voice(voice, clock), events)
     dialogue = CalibrationDialogue(sim.inputs, speaker, clock, events, hands)
 
     def react(event: Any) -> None:  # the simulated operator does as asked
@@ -115,7 +116,7 @@ def _simulated(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> 
         speaker.poll()
         frame += 1
         clock.advance(1 / FPS)
-        if frame % (10 * round(FPS)) == 0:
+        if progress and frame % (10 * round(FPS)) == 0:
             print(f"  {clock():.0f} s: {dialogue._k}/{len(dialogue.asks)} gestures asked", file=sys.stderr, flush=True)
     return dialogue
 

@@ -12,6 +12,7 @@ no ROS, camera, microphone or robot.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 from typing import Any
@@ -31,7 +32,7 @@ from app.runtime.recording import SessionRecorder
 from app.runtime.session import SimulatedSession, simulated_session
 from app.sim.camera import SimulatedCamera
 from app.sim.cell import Point, Say, SimulatedOperator
-from app.sim.operator import PointingError
+from app.sim.operator import pointing_for
 from app.viewer.server import serving
 from modalities.calibration import corners_from_aruco
 from modalities.workplane import CORNER_NAMES, Workplane
@@ -92,10 +93,9 @@ def main(args: argparse.Namespace) -> int:
             raise InputError(f"--voice: {exc}") from exc
         print(f"voice: espeak-ng{f' (no sound device: WAV files in {wav_dir})' if wav_dir else ''}\n")
     workplane, board_image = calibrate(cell, rng)
+    cell = calibrate_operator(cell, args, out_dir)
     script, until = script_for(cell)
-    error = (
-        PointingError.paper(args.hand, cell.operator.handedness) if args.pointing == "paper" else PointingError.exact()
-    )
+    error = pointing_for(args.pointing, args.hand, cell.operator.handedness)
     operator = SimulatedOperator(cell, args.hand, error, script, rng)
     recorder = None
     if args.record:
@@ -106,7 +106,7 @@ def main(args: argparse.Namespace) -> int:
         session.ports.speaker.voice = ConsoleVoice(session.clock)  # lines are printed as events
 
     pace = "real time" if args.speed == "realtime" else "as fast as possible"
-    print(f"2. the session ({until:.0f} s of simulated time, {pace})")
+    print(f"3. the session ({until:.0f} s of simulated time, {pace})")
     narrator = Narrator(session, args.snapshots)
     session.events.listeners.append(narrator.on_event)
     start = time.perf_counter()
@@ -126,7 +126,7 @@ def main(args: argparse.Namespace) -> int:
             session.ports.speaker.poll()
             time.sleep(0.05)
 
-    print(f"\n3. summary ({until:.0f} s simulated in {wall:.2f} s, {until / wall:.0f}x real time)")
+    print(f"\n4. summary ({until:.0f} s simulated in {wall:.2f} s, {until / wall:.0f}x real time)")
     print_summary(session)
     write_image(out_dir / "board.png", picture(session, board_image, workplane))
     print(f"\npicture of the board and the selections: {out_dir / 'board.png'}")
@@ -155,6 +155,30 @@ def calibrate(cell: CellConfig, rng: np.random.Generator) -> tuple[Workplane, An
         f"of the truth (worst: {worst}); board {workplane.size_m[0] * 100:.1f} x {workplane.size_m[1] * 100:.1f} cm\n"
     )
     return workplane, images[0]
+
+
+def calibrate_operator(cell: CellConfig, args: argparse.Namespace, out_dir: Path) -> CellConfig:
+    """The operator's pointing calibration: the one given (``--calibration`` or the cell's),
+    none (``--calibration none``), or, by default, the simulated operator's, asked for and
+    fitted as ``calibrate operator --sim`` does, written to ``OUT/operator.yaml``."""
+    if args.calibration == "none" or cell.calibration is not None:
+        what = "none (--calibration none)" if cell.calibration is None else f"{cell.calibration.source}"
+        print(f"2. the operator's pointing calibration: {what}\n")
+        return cell
+    from app.cli.calibrate_operator import simulated
+
+    started = time.perf_counter()
+    dialogue = simulated(cell, [args.hand], args.pointing, args.seed)
+    calibration = dialogue.fit("simulated operator")
+    path = calibration.save(out_dir / "operator.yaml")
+    arm = calibration.arms[args.hand]
+    means = dialogue.collected[args.hand]
+    before = np.mean([np.hypot(m[0] - s[0], m[1] - s[1]) for s, ms in zip(means.spots, means.means, strict=True)
+                      for m in ms]) * 100  # fmt: skip
+    print(f"2. the operator's pointing calibration: {len(dialogue.asks)} gestures at 9 printed targets asked aloud "
+          f"({time.perf_counter() - started:.1f} s); {arm.model} correction of the {args.hand} arm: "
+          f"{before:.1f} cm off before, {arm.residual_cm:.1f} cm after; {path}\n")  # fmt: skip
+    return dataclasses.replace(cell, calibration=calibration)
 
 
 class Narrator:

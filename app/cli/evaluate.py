@@ -23,7 +23,7 @@ from app.cli.errors import InputError
 from app.evaluation import calibration as operator_calibration
 from app.evaluation import protocols
 from app.evaluation.layouts import P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM, p3_tiles
-from app.sim.operator import PointingError
+from app.sim.operator import PAPER_FIT, PointingError, pointing_for, save_pointing
 from modalities.pointing_calibration import SPOTS
 
 
@@ -75,12 +75,12 @@ def main(args: argparse.Namespace) -> int:
     bar.close()
     from app.evaluation import report
 
-    model = {h: dataclasses.asdict(PointingError.paper(h, cell.operator.handedness)) for h in hands}
+    model = {h: dataclasses.asdict(_error(args, cell, h)) for h in hands}
     files = report.write(compared[-1][1], Path(args.out), model)
     if args.compare:
         files.insert(1, report.write_comparison(compared, Path(args.out)))
     if args.json:
-        print_json({name: summary(r) for name, r in compared} if args.compare else summary(compared[0][1]))
+        print_json({name: summary(r, judged=True) for name, r in compared} if args.compare else summary(compared[0][1]))
     else:
         print(f"report: {files[0]}")
         for f in files[1:]:
@@ -106,7 +106,7 @@ def evaluate(cell: CellConfig, which: list[str], hands: list[str], args: argpars
     results: dict[str, Any] = {"seed": args.seed, "hands": hands, "features": sorted(features)}
     calibration = None
     if "calibration" in features:  # the simulated operator's, on what perception believes the board is
-        errors = {h: PointingError.paper(h, cell.operator.handedness) for h in hands}
+        errors = {h: _error(args, cell, h) for h in hands}
         calibration = operator_calibration.simulated(cell, planes["aruco"], "simulated operator", hands, errors,
                                                      seed=args.seed + CALIBRATION_SEED, progress=bar)  # fmt: skip
         results["calibration"] = {h: _arm_summary(c) for h, c in calibration.arms.items()}
@@ -114,7 +114,7 @@ def evaluate(cell: CellConfig, which: list[str], hands: list[str], args: argpars
     for name in which:
         results[name] = {}
         for hand in hands:
-            error = PointingError.paper(hand, cell.operator.handedness)
+            error = _error(args, cell, hand)
             if name == "p1":  # the operator holds the arm on each marker (the paper's P1)
                 results[name][hand] = protocols.p1(used, hand, error.held(), rng, planes, bar)
             elif name == "p2":
@@ -123,8 +123,13 @@ def evaluate(cell: CellConfig, which: list[str], hands: list[str], args: argpars
                 results[name][hand] = protocols.p3(used, hand, error, rng, planes["aruco"], bar)
             else:
                 results[name][hand] = protocols.p4(cell, hand, bar, runs=args.runs, seed=args.seed,
-                                                   features=features, calibration=calibration)  # fmt: skip
+                                                   features=features, calibration=calibration, error=error)  # fmt: skip
     return results
+
+
+def _error(args: argparse.Namespace, cell: CellConfig, hand: str) -> PointingError:
+    """The simulated operator's pointing error for ``hand`` (``--pointing``)."""
+    return pointing_for(args.pointing, hand, cell.operator.handedness)
 
 
 CALIBRATION_SEED = 1000  # the calibration's random stream: apart from the protocols'
@@ -138,11 +143,13 @@ def _arm_summary(c: Any) -> dict[str, Any]:
     }
 
 
-def summary(results: dict[str, Any]) -> dict[str, Any]:
-    """The figures of ``--json``: rates in 0..1, errors in cm, times in seconds. Per protocol
-    and hand also ``wrong_rate`` (selections or tasks on another target than the one meant)
-    and ``questions_per_selection``; ``selection_latency_s`` (its ``median``) per hand: from
-    a held gesture's first point to a selection made without a question (P2 and P3)."""
+def summary(results: dict[str, Any], judged: bool | None = None) -> dict[str, Any]:
+    """The figures of ``--json``: rates in 0..1, errors in cm, times in seconds. With
+    features on (or ``judged``), per protocol and hand also ``wrong_rate`` (selections or
+    tasks on another target than the one meant) and ``questions_per_selection``, and
+    ``selection_latency_s`` (its ``median``) per hand: from a held gesture's first point to a
+    selection made without a question (P2 and P3). With no feature, the layout is the paper
+    reproduction's, as it always was."""
     out: dict[str, Any] = {}
     for hand, r in results.get("p1", {}).items():
         out.setdefault("p1", {})[hand] = {
@@ -156,6 +163,8 @@ def summary(results: dict[str, Any]) -> dict[str, Any]:
         out.setdefault("p3", {})[hand] = dict(r["rates"])
     for hand, r in results.get("p4", {}).items():
         out.setdefault("p4", {})[hand] = {"pick": r["pick"], "place_and_give": r["place_and_give"], "flows": r["flows"]}
+    if not (judged if judged is not None else results.get("features")):
+        return out
     latencies: dict[str, list[float]] = {}
     for name in ("p1", "p2", "p3", "p4"):
         for hand, r in results.get(name, {}).items():
@@ -173,10 +182,19 @@ def fit(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> int:
     from app.evaluation.fit import fit as run_fit
 
     results = {}
+    fitted: dict[str, PointingError] = {}
     for hand in hands:
         print(f"fitting the {hand} hand ({args.candidates} candidates) ...", file=sys.stderr, flush=True)
         error, figures = run_fit(cell, hand, candidates=args.candidates, seed=args.seed, corrections=args.corrections)
         results[hand] = {"error": dataclasses.asdict(error), "surrogate": figures}
+        fitted["dominant" if hand == cell.operator.handedness else "other"] = error
+    if args.save:
+        # ghost gestures are not fitted: the other hand keeps the paper model's rate; a hand not
+        # fitted keeps the paper model
+        models = {**PAPER_FIT, **fitted}
+        models["other"] = dataclasses.replace(models["other"], ghost_rate=PAPER_FIT["other"].ghost_rate)
+        note = f"Fitted by python -m app evaluate fit --seed {args.seed} ({', '.join(hands)}; the rest: the paper fit)."
+        print(f"pointing model: {save_pointing(args.save, models, note)}", file=sys.stderr)
     if args.json:
         print_json(results)
     else:

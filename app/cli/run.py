@@ -33,7 +33,7 @@ from app.runtime.recording import SessionRecorder, default_path
 from app.runtime.speech_sources import MicSource, TextSource, WavSource
 from app.runtime.tick import TickLoop
 from app.sim.cell import Point, Say, SimulatedCell, SimulatedOperator
-from app.sim.operator import PointingError
+from app.sim.operator import pointing_for
 from app.sim.robot import SimulatedRobot
 from app.sim.world import SimObject, World
 from app.viewer.server import Viewer, serving
@@ -160,8 +160,7 @@ def main(args: argparse.Namespace) -> int:
             raise InputError(f"--objects {args.objects}: for a real camera; the simulated one (--camera sim) "
                              "detects the cell's own objects")  # fmt: skip
         calibrated = Workplane.load(args.workplane) if args.workplane else None  # checked, and used
-        error = PointingError.paper(args.hand, cell.operator.handedness) if args.pointing == "paper" else \
-            PointingError.exact()  # fmt: skip
+        error = pointing_for(args.pointing, args.hand, cell.operator.handedness)
         script: list[Say | Point] = []
         if args.speech == "sim":  # the demo's session, said and pointed by the simulated operator
             from app.cli.demo import script_for

@@ -289,9 +289,9 @@ P4_GRASP_FAIL_RATE = 0.05
 
 
 def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int = 0,
-       features: frozenset[str] = frozenset(),
-       calibration: OperatorCalibration | None = None) -> dict[str, Any]:  # fmt: skip
-    """T1, T2 and T3 with the paper's pointing and a detector making ghosts and
+       features: frozenset[str] = frozenset(), calibration: OperatorCalibration | None = None,
+       error: PointingError | None = None) -> dict[str, Any]:  # fmt: skip
+    """T1, T2 and T3 with the paper's pointing (or ``error``) and a detector making ghosts and
     misclassifications; success rates of the picks, and of the places and gives; the tasks
     done on another target than the one meant, and the questions asked per task."""
     counts = {"pick": [0, 0], "place": [0, 0], "give": [0, 0]}
@@ -304,7 +304,7 @@ def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int
             scenario = load_scenario(PROTOCOLS / f"{flow}_{hand}.yaml")
             faults = Faults(grasp_fail_rate=P4_GRASP_FAIL_RATE, rng=np.random.default_rng(seed * 100 + r + 7))
             scenario = dataclasses.replace(
-                scenario, seed=seed * 100 + r, pointing=PointingError.paper(hand, cell.operator.handedness),
+                scenario, seed=seed * 100 + r, pointing=error or PointingError.paper(hand, cell.operator.handedness),
                 detector=P4_ERRORS, faults=faults, cell=featured(scenario.cell, features, calibration),
             )  # fmt: skip
             result = run(scenario)

@@ -25,6 +25,7 @@ from modalities.keypoints import Pose2D, layout
 from modalities.refinery import GesturePoint
 from skills.robot import RobotFailure, RobotState, Vec3
 from skills.snap.goal import SnapGoal, SnapResult, TargetType
+from skills.snap.posterior import Belief
 
 BASE_FRAME = "panda_link0"
 WORKPLANE_FRAME = "workplane"
@@ -48,14 +49,15 @@ def class_index(classes: Sequence[str], class_id: str | None) -> int:
 
 def snap_goal_msg(goal: SnapGoal, classes: Sequence[str]) -> SnapGoalMsg:
     return SnapGoalMsg(group_id=class_index(classes, goal.group), target_type=goal.target.value,
-                       group=goal.group or "", area=goal.area or "", timeout_s=goal.timeout_s or 0.0)  # fmt: skip
+                       group=goal.group or "", area=goal.area or "", timeout_s=goal.timeout_s or 0.0,
+                       among=list(goal.among or ()))  # fmt: skip
 
 
 def snap_goal(msg: SnapGoalMsg, classes: Sequence[str]) -> SnapGoal:
     """Our fields first; a reference client sends only ``group_id``."""
     group = msg.group or (classes[msg.group_id] if 0 <= msg.group_id < len(classes) else None)
     target = TargetType(msg.target_type) if msg.target_type else TargetType.OBJECT
-    return SnapGoal(target, group, msg.area or None, msg.timeout_s or None)
+    return SnapGoal(target, group, msg.area or None, msg.timeout_s or None, tuple(msg.among) or None)
 
 
 def snap_result_msg(result: SnapResult, classes: Sequence[str]) -> SnapResultMsg:
@@ -63,7 +65,10 @@ def snap_result_msg(result: SnapResult, classes: Sequence[str]) -> SnapResultMsg
     return SnapResultMsg(
         target_id=class_index(classes, result.class_id), is_group=result.is_group, target_pose=target_pose,
         target=result.target_id, target_class=result.class_id or "", confidence=result.confidence,
-        fallback=result.fallback,
+        fallback=result.fallback, unsure=result.unsure, candidates=[b.id for b in result.posterior],
+        candidate_classes=[b.class_id or "" for b in result.posterior], probabilities=[b.p for b in result.posterior],
+        candidates_x=[b.xy[0] for b in result.posterior], candidates_y=[b.xy[1] for b in result.posterior],
+        reason=result.reason,
     )  # fmt: skip
 
 
@@ -77,8 +82,12 @@ def snap_target(goal: Any, workplane_from_base: RigidTransform) -> SnapResult:
 def snap_result(msg: SnapResultMsg, target: TargetType, strategy: str, workplane_from_base: Any) -> SnapResult:
     p_base = vec3(msg.target_pose.pose)
     x, y, z = (float(v) for v in workplane_from_base.apply(p_base))
+    posterior = tuple(Belief(i, float(p), (float(bx), float(by)), c or None) for i, c, p, bx, by in
+                      zip(msg.candidates, msg.candidate_classes, msg.probabilities, msg.candidates_x, msg.candidates_y,
+                          strict=True))  # fmt: skip
     return SnapResult(msg.target, target, msg.target_class or None, p_base, (x, y, z), msg.is_group,
-                      float(msg.confidence), strategy, fallback=msg.fallback)  # fmt: skip
+                      float(msg.confidence), strategy, fallback=msg.fallback, posterior=posterior,
+                      unsure=bool(msg.unsure), reason=msg.reason)  # fmt: skip
 
 
 def point_stamped(p: Vec3, frame: str, stamp: Any) -> PointStamped:

@@ -10,7 +10,9 @@
   (:mod:`app.ros.speech_node`);
 - ``decision``: the tree; hears ``speech_transcript``, says on ``feedback_text`` (and aloud with
   ``--voice espeak|pyttsx3``), selects through
-  the snap actions and moves the robot through its actions; the tree as text on ``~tree``.
+  the snap actions and moves the robot through its actions; the tree as text on ``~tree``; each
+  question it asks ("The left or the right big bolt?") also as JSON on ``QUESTIONS`` (its
+  kind and options: a display can show them; the simulated operator answers them).
 """
 
 from __future__ import annotations
@@ -144,6 +146,13 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
                              "(python -m app ros snap starts them)")  # fmt: skip
     robot = ActionRobot(cell.classes)
     robot.connect(wait_s)
+    questions = rospy.Publisher(QUESTIONS, String, queue_size=10)
+
+    def publish_question(event: Any) -> None:
+        if event.kind == "question":
+            questions.publish(String(data=json.dumps({"t": event.t, **event.fields})))
+
+    events.listeners.append(publish_question)
     spoken: Any = TopicVoice(rospy.Publisher("feedback_text", String, queue_size=20), clock)
     if voice != "topic":
         from skills.speaker import EspeakVoice, Pyttsx3Voice
@@ -175,6 +184,7 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
 
 
 READY = "/cell/ready"  # latched by each node that listens to the cell (snap, decision) once it is up
+QUESTIONS = "/cell/question"  # the decision node's questions, JSON: text, kind, options (answer -> id)
 SETTLE_S = 1.0  # after the last connection: the board's detections reach every node's filter
 
 
@@ -253,6 +263,15 @@ def sim_cell(cell: CellConfig, scenario: str | None, wait_s: float = 60.0) -> No
         transcripts.publish(String(data=text))
 
     sim.hearing.hear = said  # type: ignore[method-assign,assignment]  # the operator's words go out on the topic
+
+    def asked(msg: String) -> None:  # the operator hears the cell's question (and answers it)
+        try:
+            q = json.loads(msg.data)
+            operator.asked(clock(), str(q["kind"]), {str(k): str(v) for k, v in dict(q["options"]).items()})
+        except (ValueError, KeyError, TypeError, AttributeError) as exc:
+            rospy.logwarn(f"{QUESTIONS}: not a question ({exc}): {msg.data[:80]!r}")
+
+    rospy.Subscriber(QUESTIONS, String, asked, queue_size=10)
     sent: dict[tuple[int, str], float] = {}
     rate = rospy.Rate(30)
 

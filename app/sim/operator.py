@@ -7,12 +7,14 @@ added to the target, :class:`PointingError`); the other arm hangs by the side.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from modalities.cell import OperatorBody
+from modalities.schema import Section, load_yaml
 
 FloatArray = NDArray[np.float64]
 
@@ -156,3 +158,63 @@ PAPER_FIT = {
         ghost_rate=0.5,
     ),
 }
+
+
+# -- a pointing error model in a file (python -m app evaluate fit --save FILE) ------------------------
+ROLES = ("dominant", "other")  # the operator's dominant hand, and the other one
+
+
+def load_pointing(path: str | Path, text: str | None = None) -> dict[str, PointingError]:
+    """The models of a pointing file: ``dominant:`` and ``other:``, each with the fields of
+    :class:`PointingError` (metres; ``overshoot`` per metre; ``ghost_rate`` per gesture).
+
+    Raises:
+        ConfigError: naming the file (line and column), the key and what was expected.
+    """
+    top = load_yaml(path, text)
+    out = {role: _read_error(top.section(role)) for role in ROLES}
+    top.done()
+    return out
+
+
+def _read_error(s: Section) -> PointingError:
+    values = {}
+    for f in fields(PointingError):
+        default = getattr(PointingError, f.name)
+        low, high = (-0.5, 0.5) if f.name in ("bias_m", "lateral_m", "overshoot") else (0.0, 2.0)
+        if f.name == "ghost_rate":
+            low, high = 0.0, 1.0
+        values[f.name] = s.number(f.name, default, min=low, max=high)
+    s.done()
+    return PointingError(**values)
+
+
+def save_pointing(path: str | Path, models: dict[str, PointingError], note: str = "") -> Path:
+    """Writes ``models`` (``dominant``, ``other``) where :func:`load_pointing` reads them."""
+    import yaml
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = {role: {k: round(v, 5) for k, v in asdict(models[role]).items()} for role in ROLES}
+    header = "# A simulated operator's pointing error (app/sim/operator.py, PointingError), per hand.\n"
+    header += f"# {note}\n" if note else ""
+    path.write_text(header + yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def pointing_for(spec: str, hand: str, dominant: str, base: Path | None = None) -> PointingError:
+    """``exact``, ``paper`` (the fit to the paper), or a pointing file's model for ``hand``
+    (relative to ``base``).
+
+    Raises:
+        ConfigError: the file is not a pointing file.
+        FileNotFoundError: there is no such file.
+    """
+    if spec == "exact":
+        return PointingError.exact()
+    if spec == "paper":
+        return PointingError.paper(hand, dominant)
+    path = Path(spec) if base is None or Path(spec).is_absolute() else base / spec
+    if not path.is_file():
+        raise FileNotFoundError(f"{spec}: expected exact, paper or a pointing file (evaluate fit --save FILE)")
+    return load_pointing(path)["dominant" if hand == dominant else "other"]

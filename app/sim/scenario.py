@@ -27,7 +27,7 @@ from app.runtime.recording import SessionRecorder
 from app.runtime.session import SimulatedSession, simulated_session
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.detector import DetectorErrors
-from app.sim.operator import PointingError
+from app.sim.operator import PointingError, pointing_for
 from app.sim.robot import Faults
 from app.sim.world import WorldObject, read_object
 from modalities.cell import PlaceArea, check_area, check_spoken_names
@@ -118,13 +118,18 @@ def _pointing(op: Section, hand: str, dominant: str) -> PointingError:
         return PointingError.exact()
     if raw == "paper":
         return PointingError.paper(hand, dominant)
+    if isinstance(raw, str) and raw.endswith((".yaml", ".yml")):  # a pointing file (evaluate fit --save FILE)
+        path = Path(raw) if Path(raw).is_absolute() else Path(op.source).parent / raw
+        if not path.is_file():
+            raise op.error("pointing", "a pointing file that exists (python -m app evaluate fit --save FILE)", raw)
+        return pointing_for(str(path), hand, dominant)
     if isinstance(raw, dict):
         p = op.section("pointing")
         error = PointingError(bias_m=p.number("bias_m", 0.0), noise_m=p.number("noise_m", 0.0, min=0.0))
         # bias_m: a constant overshoot along the pointing direction; noise_m: per frame
         p.done()
         return error
-    raise op.error("pointing", "exact, paper, or {bias_m: metres, noise_m: metres}", raw)
+    raise op.error("pointing", "exact, paper, a pointing file (.yaml) or {bias_m: metres, noise_m: metres}", raw)
 
 
 def _world(top: Section, cell: CellConfig) -> CellConfig:

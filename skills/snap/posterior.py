@@ -6,8 +6,8 @@ is left of their error). For a candidate object at ``t`` the likelihood is the n
 of ``m`` about ``t``; for an area, the operator may mean any spot in it: the density is the
 normal's mass over the area divided by its size. A "nothing" hypothesis (pointing at none of
 them: uniform over the part of the board the candidates leave free) keeps a gesture far
-from every candidate from selecting the least far one. The prior is the detections' confidence (speech has already narrowed the
-candidates to a named class or group).
+from every candidate from selecting the least far one. The prior is the detections'
+confidence (speech has already narrowed the candidates to a named class or group).
 
 The strategy selects as soon as one candidate's posterior reaches ``threshold``; never below.
 """
