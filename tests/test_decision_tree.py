@@ -298,3 +298,63 @@ def test_the_simulated_cell_perceives_with_the_workplane_it_is_given(cell, true_
     operator = SimulatedOperator(cell, "right", PointingError.exact(), [], np.random.default_rng(0))
     s = simulated_session(cell, operator, workplane=shifted)
     assert s.sim.workplane is shifted and s.sim.perception.refinery.workplane is shifted
+
+
+# -- an unsure selection: asked about, answered, or refused; never a motion on doubt -------------------
+CLOSE_BOLTS = [("bb1", (0.38, 0.30)), ("bb2", (0.42, 0.30))]  # 4 cm apart
+
+
+def close_bolts(cell, **dialogue):
+    from app.sim.world import WorldObject
+
+    objects = tuple(WorldObject(i, "big_bolt", xy) for i, xy in CLOSE_BOLTS)
+    return dataclasses.replace(cell, objects=objects, dialogue=dataclasses.replace(cell.dialogue, **dialogue))
+
+
+def calibrated(cell, gesture_sd_m):
+    from modalities.pointing_calibration import ArmCorrection, OperatorCalibration, PointingModel
+
+    arm = ArmCorrection("none", ((1.0, 0.0), (0.0, 1.0)), (0.0, 0.0), PointingModel(gesture_sd_m, 0.002))
+    return dataclasses.replace(cell, calibration=OperatorCalibration("ann", {"right": arm}))
+
+
+def test_an_unsure_selection_is_refused_with_confirm_never_and_nothing_moves(cell):
+    c = close_bolts(cell, confirm="never")
+    s = session(c, [Say(0.0, "pick"), Point(0.3, (0.40, 0.30), 2.0, meant="bb2")])
+    refused = next(n for n in s.tree.root.iterate() if n.name == "Refuse an unsure object")
+    seen = []
+    s.tree.add_post_tick_handler(lambda _: seen.append(refused.status))
+    s.run_until(4.0)
+    assert c.phrase("unsure_target", object="big bolt") in said(s)
+    assert not s.events.of("question") and s.sim.robot.history == []
+    assert py_trees.common.Status.FAILURE in seen and py_trees.common.Status.RUNNING not in seen
+
+
+def test_an_unsure_selection_asked_twice_without_an_answer_gives_up_and_moves_nothing(cell):
+    c = close_bolts(cell, confirm_timeout_s=3.0)
+    operator = SimulatedOperator(c, "right", PointingError.exact(), [Say(0.0, "pick"), Point(0.3, (0.40, 0.30), 2.0)],
+                                 np.random.default_rng(0), answers=False)  # fmt: skip
+    s = simulated_session(c, operator)
+    s.run_until(1.5)
+    asked = next(n for n in s.tree.root.iterate() if n.name == "Ask at most 2 times")
+    assert asked.status is py_trees.common.Status.RUNNING and len(s.events.of("question")) == 1
+    s.run_until(5.0)
+    assert len(s.events.of("question")) == 2  # no answer within 3 s: asked again
+    s.run_until(9.0)
+    assert said(s)[-1] == c.phrase("unsure_target", object="big bolt") and s.sim.robot.history == []
+    assert s.events.of("error")[-1].fields["message"] == c.phrase("unsure_target", object="big bolt")
+
+
+def test_a_new_gesture_sure_between_the_two_answers_the_question(cell):
+    c = calibrated(close_bolts(cell), 0.008)
+    script = [Say(0.0, "pick"), Point(0.3, (0.40, 0.30), 1.5), Point(2.6, "bb2", 2.0)]  # the arm down, then at bb2
+    operator = SimulatedOperator(c, "right", PointingError.exact(), script, np.random.default_rng(0), answers=False)
+    s = simulated_session(c, operator)
+    s.run_until(2.4)
+    question = s.events.of("question")
+    assert len(question) == 1 and question[0].fields["options"] == {"left": "bb2", "right": "bb1"}
+    assert s.sim.robot.history == []  # nothing moves while it asks
+    s.run_until(8.0)
+    assert [(h["skill"], h["target"]) for h in s.sim.robot.history] == [("pick", "bb2")]
+    snaps = s.events.of("snap")
+    assert snaps[0].fields["unsure"] and not snaps[-1].fields["unsure"] and snaps[-1].fields["target"] == "bb2"

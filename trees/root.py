@@ -153,8 +153,8 @@ def make_sure(cell: TreeCell, clock: Clock | None, target: TargetType, into: str
         answered = py_trees.composites.Parallel(
             f"Answer which {into}", policy=py_trees.common.ParallelPolicy.SuccessOnOne(), children=answers
         )
-        ask = Sequence(f"Ask which {into} once", memory=True, children=[AskWhich(into), answered])
-        doubt = py_trees.decorators.Retry(f"Ask which {into}", ask, num_failures=MAX_QUESTIONS)
+        ask = Sequence(f"Question about the {into}", memory=True, children=[AskWhich(into), answered])
+        doubt = py_trees.decorators.Retry(f"Ask at most {MAX_QUESTIONS} times", ask, num_failures=MAX_QUESTIONS)
     return Selector(f"Sure of the {into}", memory=True, children=[IsSure(into), doubt])
 
 

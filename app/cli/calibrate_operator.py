@@ -19,7 +19,6 @@ from app.cell import CellConfig
 from app.cli import print_json
 from app.cli.errors import InputError
 from app.runtime.operator_calibration import CalibrationDialogue
-from modalities.pointing_calibration import OperatorCalibration
 from skills.clock import ManualClock
 from skills.events import EventLog
 from skills.speaker import Speaker
@@ -103,7 +102,8 @@ def simulated(cell: CellConfig, hands: list[str], pointing: str, seed: int, prog
             person = people[asked["arm"]]
             sim.operator = person
             sim.people = (person,)
-            spot = dialogue.asks[dialogue._k].at
+            assert dialogue.current is not None
+            spot = dialogue.current.at
             person.script.append(Point(event.t + REACT_S, spot, HOLD_S[asked["careful"]], careful=asked["careful"]))
 
     events.listeners.append(react)
@@ -117,7 +117,9 @@ def simulated(cell: CellConfig, hands: list[str], pointing: str, seed: int, prog
         frame += 1
         clock.advance(1 / FPS)
         if progress and frame % (10 * round(FPS)) == 0:
-            print(f"  {clock():.0f} s: {dialogue._k}/{len(dialogue.asks)} gestures asked", file=sys.stderr, flush=True)
+            print(
+                f"  {clock():.0f} s: {dialogue.asked}/{len(dialogue.asks)} gestures asked", file=sys.stderr, flush=True
+            )
     return dialogue
 
 
@@ -154,7 +156,7 @@ def _live(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> Calib
                 errors = events.of("error")
                 why = errors[-1].fields.get("message", "it ended") if errors else "it ended"
                 raise InputError(f"--camera {args.camera}: {why} before the calibration was done "
-                                 f"({dialogue._k} of {len(dialogue.asks)} gestures asked)")  # fmt: skip
+                                 f"({dialogue.asked} of {len(dialogue.asks)} gestures asked)")  # fmt: skip
             time.sleep(1 / TICK_HZ)
     finally:
         thread.stopping.set()
@@ -165,6 +167,3 @@ def _voice(name: str, clock: Any) -> Any:
     from app.cli.run import make_voice
 
     return make_voice(name, clock)
-
-
-__all__ = ["OperatorCalibration", "main"]

@@ -75,7 +75,13 @@ class CalibrationDialogue:
 
     @property
     def current(self) -> Ask | None:
+        """The gesture being asked for, None once every one was."""
         return self.asks[self._k] if self._k < len(self.asks) else None
+
+    @property
+    def asked(self) -> int:
+        """How many gestures were asked for so far (the current one included)."""
+        return min(self._k + 1, len(self.asks))
 
     def step(self) -> bool:
         """Advance the dialogue by one tick (never blocks); True once every gesture was asked."""
