@@ -157,3 +157,14 @@ def test_no_sure_motion_from_words_the_cell_does_not_know(cell, words):
         assert all(known), (text, u)
     if u.refused:
         assert not u.understood and u.then is None
+
+
+@pytest.mark.parametrize(
+    ("text", "direction", "area"),
+    [("the left one", "left", None), ("left", "left", "left_area"), ("the nearer one", "near", None),
+     ("further", "far", None), ("pick the right big bolt", "right", "right_area"),  # an area is for a place only
+     ("put it in the left area", None, "left_area"), ("pick the big bolt", None, None)],
+)  # fmt: skip
+def test_a_direction_answers_which_one_and_an_area_named_left_stays_an_area(cell, text, direction, area):
+    u = UtteranceParser(cell).parse(text)
+    assert (u.direction, u.area, u.refused) == (direction, area, None) and u.understood

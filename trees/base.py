@@ -36,7 +36,7 @@ from trees.errors import TreeSetupError
 from trees.ports import CellPorts
 
 TASK_KEYS = ("command", "group", "area", "doubt", "then", "object", "place", "spot", "carried", "give_held", "failure",
-             "question")  # fmt: skip
+             "question", "direction")  # fmt: skip
 INPUT_KEYS = ("utterance", "detections", "robot", "gestures", "operator")
 
 

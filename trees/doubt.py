@@ -76,8 +76,8 @@ class AskWhich(CellBehaviour):
     def update(self) -> Status:
         cell = self.p.cell
         result: SnapResult = self.bb.get(f"/task/{self.into}")
-        centre = (cell.board.size[0] / 2, cell.board.size[1] / 2)
-        question = ask_which(result.posterior, cell.operator.position, centre, lambda c: _kind_noun(self, result, c))
+        question = ask_which(result.posterior, cell.operator.position, _centre(self),
+                             lambda c: _kind_noun(self, result, c))  # fmt: skip
         self.bb.set("/task/question", question)
         self.bb.set("/snap/target", result.target)
         self.bb.set("/snap/group", None)
@@ -91,6 +91,35 @@ class AskWhich(CellBehaviour):
         self.p.events.record("question", text=text, kind=question.kind,
                              options={w: i for w, i in question.options}, posterior=_posterior(result))  # fmt: skip
         return self.done(text)
+
+
+class SaidWhich(CellBehaviour):
+    """SUCCESS when the command already said which of the two is meant ("pick the left big
+    bolt": ``/task/direction``): ``/task/<into>`` becomes that candidate, sure, and nothing
+    is asked; FAILURE when it did not say, or what it said tells neither apart.
+
+    Blackboard: reads ``/task/direction``, ``/inputs/detections``, ``/task/object`` or
+    ``/task/place``; writes ``/task/object`` or ``/task/place``.
+    """
+
+    def __init__(self, into: str) -> None:
+        self.into = into
+        self.reads = ("/task/direction", "/inputs/detections", f"/task/{into}")
+        self.writes: tuple[str, ...] = (f"/task/{into}",)
+        super().__init__(f"Said which {into}?")
+
+    def update(self) -> Status:
+        direction = self.bb.get("/task/direction")
+        result: SnapResult = self.bb.get(f"/task/{self.into}")
+        if direction is None:
+            return self.no("the command said no direction")
+        question = ask_which(result.posterior, self.p.cell.operator.position, _centre(self), lambda c: c or "")
+        chosen = answer(question, Utterance(direction, direction=direction))
+        if chosen is None:
+            return self.no(f"{direction!r} tells neither apart ({' or '.join(question.said)})")
+        self.bb.set(f"/task/{self.into}", chosen_result(self, result, chosen, f"said {direction!r} with the command"))
+        self.p.events.record("answer", text=direction, chosen=chosen)
+        return self.done(f"{chosen}: said {direction!r}")
 
 
 class ListenForChoice(CellBehaviour):
@@ -118,7 +147,8 @@ class ListenForChoice(CellBehaviour):
         chosen = answer(question, u) if u is not None else None
         if chosen is not None and u is not None:
             previous: SnapResult = self.bb.get(f"/task/{self.into}")
-            self.bb.set(f"/task/{self.into}", self._result(previous, chosen, u.text))
+            why = f"answered {u.text!r} to which of {', '.join(b.id for b in previous.posterior[:2])}"
+            self.bb.set(f"/task/{self.into}", chosen_result(self, previous, chosen, why))
             self.p.events.record("answer", text=u.text, chosen=chosen)
             return self.done(f"{chosen}: {u.text!r}")
         if self.p.clock() >= self._until:
@@ -127,25 +157,26 @@ class ListenForChoice(CellBehaviour):
         self.feedback_message = "waiting for " + " or ".join(question.said)
         return Status.RUNNING
 
-    def _result(self, previous: SnapResult, chosen: str, text: str) -> SnapResult:
-        """The chosen candidate as a sure selection (where it is, from the detections or the
-        cell's areas)."""
-        why = f"answered {text!r} to which of {', '.join(b.id for b in previous.posterior[:2])}"
-        belief = next(b for b in previous.posterior if b.id == chosen)
-        if previous.target is TargetType.OBJECT:
-            det = next((d for d in self.bb.get("/inputs/detections") if d.instance_id == chosen), None)
-            to_wp = self.p.cell.robot.base_from_workplane.inverse()
-            if det is not None:
-                x, y, z = (float(v) for v in to_wp.apply(det.p_base))
-                sure = (Belief(chosen, 1.0, belief.xy, det.class_id),)
-                return SnapResult(chosen, TargetType.OBJECT, det.class_id, det.p_base, (x, y, z), False, 1.0,
-                                  "question", previous.samples, posterior=sure, reason=why)  # fmt: skip
-        x, y = belief.xy
-        to_base = self.p.cell.robot.base_from_workplane
-        bx, by, bz = (float(v) for v in to_base.apply([x, y, 0.0]))
-        return SnapResult(chosen, previous.target, belief.class_id, (bx, by, bz), (x, y, 0.0), False, 1.0, "question",
-                          previous.samples, posterior=(Belief(chosen, 1.0, belief.xy, belief.class_id),),
-                          reason=why)  # fmt: skip
+
+def chosen_result(b: CellBehaviour, previous: SnapResult, chosen: str, why: str) -> SnapResult:
+    """The chosen candidate of ``previous`` as a sure selection (where it is: from the
+    detections, else where the posterior saw it)."""
+    belief = next(c for c in previous.posterior if c.id == chosen)
+    sure = (Belief(chosen, 1.0, belief.xy, belief.class_id),)
+    if previous.target is TargetType.OBJECT:
+        det = next((d for d in b.bb.get("/inputs/detections") if d.instance_id == chosen), None)
+        if det is not None:
+            x, y, z = (float(v) for v in b.p.cell.robot.base_from_workplane.inverse().apply(det.p_base))
+            return SnapResult(chosen, TargetType.OBJECT, det.class_id, det.p_base, (x, y, z), False, 1.0, "question",
+                              previous.samples, posterior=sure, reason=why)  # fmt: skip
+    x, y = belief.xy
+    bx, by, bz = (float(v) for v in b.p.cell.robot.base_from_workplane.apply([x, y, 0.0]))
+    return SnapResult(chosen, previous.target, belief.class_id, (bx, by, bz), (x, y, 0.0), False, 1.0, "question",
+                      previous.samples, posterior=sure, reason=why)  # fmt: skip
+
+
+def _centre(b: CellBehaviour) -> tuple[float, float]:
+    return b.p.cell.board.size[0] / 2, b.p.cell.board.size[1] / 2
 
 
 def _pair(result: SnapResult | None) -> str:

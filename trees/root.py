@@ -43,7 +43,7 @@ from trees.dialogue import (
     held_name,
     object_name,  # fmt: skip
 )
-from trees.doubt import MAX_QUESTIONS, AskWhich, IsSure, ListenForChoice, RefuseDoubt
+from trees.doubt import MAX_QUESTIONS, AskWhich, IsSure, ListenForChoice, RefuseDoubt, SaidWhich
 from trees.inputs import GatherInputs, IsHolding, ObjectsSeen
 from trees.ports import TreeCell
 from trees.robot_skills import RobotSkill
@@ -137,7 +137,8 @@ def selection(cell: TreeCell, clock: Clock | None, target: TargetType, into: str
 
 
 def make_sure(cell: TreeCell, clock: Clock | None, target: TargetType, into: str) -> Behaviour:
-    """A sure selection goes on; an unsure one is asked about ("The left or the right big
+    """A sure selection goes on; an unsure one the command already settled ("pick the left
+    big bolt") takes the one it named; else it is asked about ("The left or the right big
     bolt?") and answered by speech or by a gesture sure among the two, asked at most
     ``MAX_QUESTIONS`` times; with ``dialogue.confirm: never`` it is refused. Nothing moves on
     doubt."""
@@ -155,7 +156,7 @@ def make_sure(cell: TreeCell, clock: Clock | None, target: TargetType, into: str
         )
         ask = Sequence(f"Question about the {into}", memory=True, children=[AskWhich(into), answered])
         doubt = py_trees.decorators.Retry(f"Ask at most {MAX_QUESTIONS} times", ask, num_failures=MAX_QUESTIONS)
-    return Selector(f"Sure of the {into}", memory=True, children=[IsSure(into), doubt])
+    return Selector(f"Sure of the {into}", memory=True, children=[IsSure(into), SaidWhich(into), doubt])
 
 
 def choose_object(cell: TreeCell, clock: Clock | None) -> Behaviour:

@@ -48,6 +48,7 @@ class AcceptCommand(CellBehaviour):
             self.bb.set("/task/area", u.area)
             self.bb.set("/task/doubt", u.doubt)
             self.bb.set("/task/then", u.then)
+            self.bb.set("/task/direction", u.direction)  # "pick the left one": answers a question before it is asked
             self.p.events.record("decision", command=u.command, group=u.object_class or u.group, area=u.area,
                                  doubt=u.doubt, then=None if u.then is None else u.then.command)  # fmt: skip
             return self.done(f"task: {u.command}")
