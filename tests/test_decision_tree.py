@@ -200,12 +200,13 @@ def test_picked_says_what_the_robot_holds_not_what_was_detected(cell):
 
 
 def test_a_waiting_command_replaced_by_a_later_one_is_said(cell):
-    s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(1.5, "give"), Say(2.0, "place")])
-    s.run_until(2.5)
+    # said while the robot picks (the selection asked which big bolt; answered at 1.9 s)
+    s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0), Say(3.0, "give"), Say(3.5, "place")])
+    s.run_until(4.0)
+    assert s.sim.robot.state.busy
     replaced = cell.phrase("queued_instead", command="place", previous="give", current="pick")
     queued = cell.phrase("queued", command="give", current="pick")
-    lines = said(s)  # the pick's own lines ("Picking the big bolt.") may come between
-    assert lines[-1] == replaced and queued in lines and lines.index(queued) < lines.index(replaced)
+    assert said(s)[-2:] == [queued, replaced]
     assert s.events.of("decision")[-1].fields == {"queued": "place", "busy_with": "pick", "replaces": "give"}
 
 
@@ -358,3 +359,17 @@ def test_a_new_gesture_sure_between_the_two_answers_the_question(cell):
     assert [(h["skill"], h["target"]) for h in s.sim.robot.history] == [("pick", "bb2")]
     snaps = s.events.of("snap")
     assert snaps[0].fields["unsure"] and not snaps[-1].fields["unsure"] and snaps[-1].fields["target"] == "bb2"
+
+
+def test_a_command_heard_while_the_selection_waits_ends_it_and_takes_the_next_gesture(cell):
+    """The operator points where nothing is (no selection), then says place and points at the
+    area: the pick still waiting must not take the area's gesture for an object."""
+    script = [Say(0.0, "pick"), Point(0.3, (0.70, 0.55), 1.5), Say(4.0, "place"), Point(4.5, "right_area", 2.0)]
+    s = session(cell, script)
+    guard = next(n for n in s.tree.root.iterate() if n.name == "No command after the object?")
+    s.run_until(3.5)
+    assert guard.status is py_trees.common.Status.RUNNING and s.sim.robot.history == []
+    s.run_until(4.4)
+    expected = cell.phrase("failed", reason="you said place before the object was chosen")
+    assert expected in said(s) and s.sim.robot.history == []
+    assert s.events.of("decision")[-1].fields["command"] == "place"  # the waiting place starts

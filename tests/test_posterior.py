@@ -216,3 +216,14 @@ def test_a_class_question_is_answered_by_the_class():
     parser = UtteranceParser(CellConfig.load("config/cell.yaml"))
     assert answer(q, parser.parse("the screwdriver")) == "sd1"
     assert answer(q, parser.parse("the left one")) is None
+
+
+def test_picking_first_for_a_place_takes_nothing_that_lies_in_a_place_area(cell):
+    rig = Rig(cell)
+    rig.detect([("bb1", "big_bolt", (0.12, 0.45)), ("bb2", "big_bolt", (0.40, 0.30))])  # bb1 in right_area
+    server = rig.servers["gesture_object"]
+    server.send(SnapGoal(TargetType.OBJECT, outside_areas=True))
+    assert rig.run(server, rig.hold((0.12, 0.45), 40)).value == "active"  # the area's gesture is for the place
+    assert "You point at no object" in server.feedback.text
+    server.send(SnapGoal(TargetType.OBJECT))
+    assert rig.run(server, rig.hold((0.12, 0.45), 40)).value == "succeeded" and server.result.target_id == "bb1"

@@ -298,6 +298,8 @@ def test_an_unsure_snap_result_stays_unsure_through_the_action_and_a_follow_up_k
     assert [round(b.p, 4) for b in back.posterior] == [0.55, 0.44] and back.posterior[1].xy == (0.42, 0.3)
     goal = SnapGoal(TargetType.OBJECT, among=("bb1", "bb2"))
     assert convert.snap_goal(convert.snap_goal_msg(goal, classes), classes).among == ("bb1", "bb2")
+    first = SnapGoal(TargetType.OBJECT, outside_areas=True)
+    assert convert.snap_goal(convert.snap_goal_msg(first, classes), classes).outside_areas
     assert convert.snap_goal(convert.snap_goal_msg(SnapGoal(TargetType.OBJECT), classes), classes).among is None
 
 

@@ -88,7 +88,7 @@ class AskWhich(CellBehaviour):
         else:
             text = cell.phrase("which", first=question.said[0], second=question.said[1], object=question.noun)
         self.p.speaker.ask(text)
-        self.p.events.record("question", text=text, kind=question.kind,
+        self.p.events.record("question", text=text, by=question.kind,
                              options={w: i for w, i in question.options}, posterior=_posterior(result))  # fmt: skip
         return self.done(text)
 

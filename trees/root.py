@@ -51,6 +51,7 @@ from trees.selection import (
     CheckGraspable,
     ChooseSpot,
     DecideWhatToGive,
+    NoNewerCommand,
     NoteCarried,
     PrepareSelection,
     TakeSelection,  # fmt: skip
@@ -110,10 +111,13 @@ def heard_right(cell: TreeCell, command: str, body: Behaviour) -> Behaviour:
     return Sequence(f"{command.capitalize()} as heard", memory=True, children=[check, body])
 
 
-def selection(cell: TreeCell, clock: Clock | None, target: TargetType, into: str) -> Behaviour:
+def selection(
+    cell: TreeCell, clock: Clock | None, target: TargetType, into: str, outside_areas: bool = False
+) -> Behaviour:
     """Ask the snap servers for ``target`` in parallel (reminding the operator to point when
     they stop), keep the answer in ``/task/<into>``, make sure of it (:func:`make_sure`),
-    then, with ``dialogue.confirm: always``, ask for a yes."""
+    then, with ``dialogue.confirm: always``, ask for a yes; all of it ends, failing, when
+    another command is heard meanwhile."""
     snap = cell.snap
     race = create_snap_selection(
         f"Race for {target.value}", snap.servers[target.value], policy=snap.policy, window_s=snap.window_s, clock=clock
@@ -126,14 +130,20 @@ def selection(cell: TreeCell, clock: Clock | None, target: TargetType, into: str
         children=[race_or_not, RemindToPoint(target)],
     )
     steps: list[Behaviour] = [
-        PrepareSelection(target),
+        PrepareSelection(target, outside_areas),
         waiting,
         TakeSelection(into),
         make_sure(cell, clock, target, into),
     ]
     if cell.dialogue.confirm == "always":
         steps += [Say("confirm"), WaitForAnswer("Yes or no?")]
-    return Sequence(f"Select {target.value}", memory=True, children=steps)
+    select = Sequence(f"Select {target.value}", memory=True, children=steps)
+    # a command heard meanwhile ends the selection: the gestures that follow are for that one
+    return py_trees.composites.Parallel(
+        f"Select {target.value} until another command",
+        policy=py_trees.common.ParallelPolicy.SuccessOnSelected(children=[select]),
+        children=[select, NoNewerCommand(target)],
+    )
 
 
 def make_sure(cell: TreeCell, clock: Clock | None, target: TargetType, into: str) -> Behaviour:
@@ -159,15 +169,16 @@ def make_sure(cell: TreeCell, clock: Clock | None, target: TargetType, into: str
     return Selector(f"Sure of the {into}", memory=True, children=[IsSure(into), SaidWhich(into), doubt])
 
 
-def choose_object(cell: TreeCell, clock: Clock | None) -> Behaviour:
-    """Something seen, a prompt, the selection, and only a class the robot may grasp."""
+def choose_object(cell: TreeCell, clock: Clock | None, for_place: bool = False) -> Behaviour:
+    """Something seen, a prompt, the selection, and only a class the robot may grasp; for a
+    place (picking first), nothing that already lies in a place area."""
     return Sequence(
         "Choose object",
         memory=True,
         children=[
             ObjectsSeen("Objects seen?"),
             Prompt(TargetType.OBJECT),
-            selection(cell, clock, TargetType.OBJECT, "object"),
+            selection(cell, clock, TargetType.OBJECT, "object", outside_areas=for_place),
             CheckGraspable("Graspable?"),
             Say("snapped_object", object_name),
         ],
@@ -188,14 +199,14 @@ def hands_free() -> Behaviour:
     )
 
 
-def pick(cell: TreeCell, clock: Clock | None, name: str = "Pick object") -> Behaviour:
-    """Hands free, choose the object, pick it."""
+def pick(cell: TreeCell, clock: Clock | None, name: str = "Pick object", for_place: bool = False) -> Behaviour:
+    """Hands free, choose the object (for a place: not one lying in an area), pick it."""
     return Sequence(
         name,
         memory=True,
         children=[
             hands_free(),
-            choose_object(cell, clock),
+            choose_object(cell, clock, for_place),
             Say("picking", object_name),
             RobotSkill("pick"),
             Say("picked", held_name),  # what the robot reports holding, not what was meant
@@ -210,7 +221,11 @@ def place(cell: TreeCell, clock: Clock | None) -> Behaviour:
         memory=True,
         children=[
             IsHolding("Holding?"),
-            Sequence("Pick first", memory=True, children=[Say("nothing_held"), pick(cell, clock, "Pick it first")]),
+            Sequence(
+                "Pick first",
+                memory=True,
+                children=[Say("nothing_held"), pick(cell, clock, "Pick it first", for_place=True)],
+            ),
         ],
     )
     return Sequence(

@@ -19,15 +19,21 @@ class PrepareSelection(CellBehaviour):
     Always SUCCESS.
 
     Blackboard: reads ``/task/group``, ``/task/area``; writes ``/snap/target``,
-    ``/snap/group``, ``/snap/area``, ``/snap/among`` (None: every candidate).
+    ``/snap/group``, ``/snap/area``, ``/snap/among`` (None: every candidate),
+    ``/snap/outside_areas``.
+
+    Args:
+        outside_areas: objects lying in a place area are no candidates (a pick first, for
+            a place).
     """
 
     reads = ("/task/group", "/task/area")
-    writes = ("/snap/target", "/snap/group", "/snap/area", "/snap/among")
+    writes = ("/snap/target", "/snap/group", "/snap/area", "/snap/among", "/snap/outside_areas")
 
-    def __init__(self, target: TargetType) -> None:
+    def __init__(self, target: TargetType, outside_areas: bool = False) -> None:
         self.target = target
-        super().__init__(f"Ask for {target.value}")
+        self.outside_areas = outside_areas
+        super().__init__(f"Ask for {target.value}" + (" outside the areas" if outside_areas else ""))
 
     def update(self) -> Status:
         group = self.bb.get("/task/group") if self.target is TargetType.OBJECT else None
@@ -36,7 +42,33 @@ class PrepareSelection(CellBehaviour):
         self.bb.set("/snap/group", group)
         self.bb.set("/snap/area", area)
         self.bb.set("/snap/among", None)
+        self.bb.set("/snap/outside_areas", self.outside_areas)
         return self.done(f"{self.target.value}" + (f" of {group}" if group else "") + (f" in {area}" if area else ""))
+
+
+class NoNewerCommand(CellBehaviour):
+    """RUNNING while no other command waits; FAILURE, saying why, once one does: a selection
+    still waiting when the operator has moved on to the next command ("place" while the pick
+    still waits for a gesture) would take the gesture meant for that one. Run beside a
+    selection, it ends it (and the task) so that the waiting command starts.
+
+    Blackboard: reads ``/task/next``; writes ``/task/failure``.
+    """
+
+    reads = ("/task/next",)
+    writes = ("/task/failure",)
+
+    def __init__(self, target: TargetType) -> None:
+        self.target = target
+        super().__init__(f"No command after the {target.value}?")
+
+    def update(self) -> Status:
+        waiting = self.bb.get("/task/next")
+        if waiting is None:
+            self.feedback_message = "no other command waits"
+            return Status.RUNNING
+        reason = f"you said {waiting.command} before the {self.target.value} was chosen"
+        return self.fail(self.p.cell.phrase("failed", reason=reason))
 
 
 class TakeSelection(CellBehaviour):

@@ -10,6 +10,7 @@ group       r/w    a class or group id restricting objects; the composite writes
                    speech names a class with several instances (the paper's T2 flow)
 area        read   an area id named with the command, or None
 among       read   only these ids (a question's follow-up by gesture), or None
+outside_areas read no object lying in a place area (a pick first, for a place), or None
 result      write  the winning :class:`~skills.snap.goal.SnapResult` (None until then)
 server      write  the name of the server that gave it
 failure     write  why every server failed (a sentence the cell can say), or None
@@ -35,7 +36,7 @@ from skills.snap.goal import SnapFailure, SnapGoal, SnapResult, TargetType
 from skills.snap.server import SnapServerPort, SnapStatus
 from trees.errors import TreeSetupError
 
-KEYS = ("target", "group", "area", "result", "server", "failure", "among")
+KEYS = ("target", "group", "area", "result", "server", "failure", "among", "outside_areas")
 
 
 def snap_blackboard(name: str) -> py_trees.blackboard.Client:
@@ -52,7 +53,8 @@ def snap_blackboard(name: str) -> py_trees.blackboard.Client:
 class RequestSnap(py_trees.behaviour.Behaviour):
     """Sends a goal to one snap server on ``initialise`` and polls it on every ``update``.
 
-    Blackboard: reads ``/snap/target``, ``/snap/group``, ``/snap/area``, ``/snap/among``.
+    Blackboard: reads ``/snap/target``, ``/snap/group``, ``/snap/area``, ``/snap/among``,
+    ``/snap/outside_areas``.
 
     SUCCESS: the server answered (see :attr:`result`). FAILURE: it aborted (see
     :attr:`failure`; the reason is the feedback message). RUNNING: it is still collecting;
@@ -74,7 +76,7 @@ class RequestSnap(py_trees.behaviour.Behaviour):
         self.failure: SnapFailure | None = None
         self._group: str | None = None
         self.blackboard = self.attach_blackboard_client(name=self.name)
-        for key in ("target", "group", "area", "among"):
+        for key in ("target", "group", "area", "among", "outside_areas"):
             self.blackboard.register_key(key=f"/snap/{key}", access=Access.READ)
 
     def setup(self, **kwargs: Any) -> None:
@@ -93,9 +95,9 @@ class RequestSnap(py_trees.behaviour.Behaviour):
         assert self.server is not None, f"{self.name}: setup() was not called"
         self._group = self.blackboard.get("/snap/group")
         bb = self.blackboard
-        self.server.send(
-            SnapGoal(bb.get("/snap/target"), self._group, bb.get("/snap/area"), among=bb.get("/snap/among"))
-        )
+        goal = SnapGoal(bb.get("/snap/target"), self._group, bb.get("/snap/area"), among=bb.get("/snap/among"),
+                        outside_areas=bool(bb.get("/snap/outside_areas")))  # fmt: skip
+        self.server.send(goal)
 
     def update(self) -> Status:
         assert self.server is not None

@@ -50,14 +50,15 @@ def class_index(classes: Sequence[str], class_id: str | None) -> int:
 def snap_goal_msg(goal: SnapGoal, classes: Sequence[str]) -> SnapGoalMsg:
     return SnapGoalMsg(group_id=class_index(classes, goal.group), target_type=goal.target.value,
                        group=goal.group or "", area=goal.area or "", timeout_s=goal.timeout_s or 0.0,
-                       among=list(goal.among or ()))  # fmt: skip
+                       among=list(goal.among or ()), outside_areas=goal.outside_areas)  # fmt: skip
 
 
 def snap_goal(msg: SnapGoalMsg, classes: Sequence[str]) -> SnapGoal:
     """Our fields first; a reference client sends only ``group_id``."""
     group = msg.group or (classes[msg.group_id] if 0 <= msg.group_id < len(classes) else None)
     target = TargetType(msg.target_type) if msg.target_type else TargetType.OBJECT
-    return SnapGoal(target, group, msg.area or None, msg.timeout_s or None, tuple(msg.among) or None)
+    return SnapGoal(target, group, msg.area or None, msg.timeout_s or None, tuple(msg.among) or None,
+                    bool(msg.outside_areas))  # fmt: skip
 
 
 def snap_result_msg(result: SnapResult, classes: Sequence[str]) -> SnapResultMsg:

@@ -267,7 +267,7 @@ def sim_cell(cell: CellConfig, scenario: str | None, wait_s: float = 60.0) -> No
     def asked(msg: String) -> None:  # the operator hears the cell's question (and answers it)
         try:
             q = json.loads(msg.data)
-            operator.asked(clock(), str(q["kind"]), {str(k): str(v) for k, v in dict(q["options"]).items()})
+            operator.asked(clock(), str(q["by"]), {str(k): str(v) for k, v in dict(q["options"]).items()})
         except (ValueError, KeyError, TypeError, AttributeError) as exc:
             rospy.logwarn(f"{QUESTIONS}: not a question ({exc}): {msg.data[:80]!r}")
 

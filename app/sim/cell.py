@@ -185,7 +185,7 @@ class SimulatedCell:
     def _heard_by_operator(self, event: Event) -> None:
         """The operator hears the cell's questions (and answers them, see SimulatedOperator)."""
         if event.kind == "question":
-            self.operator.asked(event.t, event.fields["kind"], event.fields["options"])
+            self.operator.asked(event.t, event.fields["by"], event.fields["options"])
 
     def position_of(self, target: str | tuple[float, float]) -> tuple[float, float]:
         if isinstance(target, tuple):

@@ -108,6 +108,9 @@ class GestureToObject(GestureStrategy):
         if group is not None:
             wanted = ctx.classes_of(group)
             candidates = [d for d in candidates if d.class_id in wanted]
+        if self.goal.outside_areas:  # a pick first, for a place: what lies in an area is not it
+            areas = list(ctx.areas.values())
+            candidates = [d for d in candidates if not any(a.contains(ctx.to_workplane(d.p_base)[:2]) for a in areas)]
         self._seen.update({d.instance_id: d for d in candidates})  # every step: the posterior's memory
         stable = self.stable(now)
         if stable is None:

@@ -27,6 +27,8 @@ class SnapGoal:
         timeout_s: abort after this long; None: the server's default.
         among: only these object or area ids (the answer to "the left or the right one?"
             by a new gesture); the server then answers only when it is sure.
+        outside_areas: objects lying in a place area are no candidates (a pick first, for a
+            place: a gesture into an area then is for the place, not for what lies there).
     """
 
     target: TargetType
@@ -34,6 +36,7 @@ class SnapGoal:
     area: str | None = None
     timeout_s: float | None = None
     among: tuple[str, ...] | None = None
+    outside_areas: bool = False
 
 
 @dataclass(frozen=True)
