@@ -66,7 +66,7 @@ def test_ctrl_c_in_any_command_is_one_line_and_exit_130():
                                stderr=subprocess.PIPE, cwd=ROOT, text=True)  # fmt: skip
     assert process.stdout is not None
     deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and "2. the session" not in process.stdout.readline():
+    while time.monotonic() < deadline and ". the session (" not in process.stdout.readline():
         pass
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=60)
