@@ -116,7 +116,8 @@ class GestureToObject(GestureStrategy):
         if stable is None:
             return None
         if not candidates:
-            return SnapFailure(f"I see no {ctx.spoken(group)}" if group else "I see no objects")
+            where = " outside the place areas" if self.goal.outside_areas else ""
+            return SnapFailure(f"I see no {ctx.spoken(group) if group else 'objects'}{where}")
         if ctx.params.rule == "posterior":
             return self._by_posterior(now, stable, candidates)
         ranked = sorted((math.dist(ctx.to_workplane(d.p_base)[:2], stable.mean), i) for i, d in enumerate(candidates))
@@ -152,9 +153,7 @@ class GestureToObject(GestureStrategy):
         seen now is selected; a follow-up waits until both objects asked about are seen."""
         ctx = self.context
         present = {d.instance_id: d for d in detections}
-        seen = {
-            i: d for i, d in self._seen.items() if now - d.stamp <= ctx.inputs.detection_filter.params.max_age_s * 5
-        }
+        seen = {i: d for i, d in self._seen.items() if now - d.stamp <= REMEMBER_S}
         ids = self.among(list(seen))
         assert self.goal is not None
         missing = [i for i in self.goal.among or () if i not in present]
