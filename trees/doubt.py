@@ -1,9 +1,10 @@
 """When a selection is unsure: ask which one is meant, and take the answer, spoken or pointed.
 
 A snap answer that is ``unsure`` (two candidates left close by the posterior) never reaches
-the robot. With ``dialogue.confirm`` other than ``never`` the cell asks ("The left or the
-right big bolt?", :mod:`skills.snap.question`) and takes either a spoken answer ("the left
-one", "the big bolt") or a new gesture that is sure among the two; no answer within
+the robot. A command that already said which ("pick the left big bolt") settles it; else,
+with ``dialogue.confirm`` other than ``never``, the cell asks ("The left or the right big
+bolt?", :mod:`skills.snap.question`) and takes either a spoken answer ("the left one", "the
+big bolt") or a new gesture that is sure among the two; no answer within
 ``dialogue.confirm_timeout`` asks again; after ``MAX_QUESTIONS`` unanswered questions the cell
 gives up and says so. With ``never`` an unsure selection is refused at once.
 """
