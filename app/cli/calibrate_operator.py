@@ -18,15 +18,12 @@ import numpy as np
 from app.cell import CellConfig
 from app.cli import print_json
 from app.cli.errors import InputError
-from app.runtime.operator_calibration import CalibrationDialogue
-from skills.clock import ManualClock
+from app.runtime.operator_calibration import CalibrationDialogue, simulated
+from app.sim.operator import pointing_for
 from skills.events import EventLog
 from skills.speaker import Speaker
 
-FPS = 30.0
 TICK_HZ = 10.0
-REACT_S = 0.5  # the simulated operator points this long after the prompt ...
-HOLD_S = {True: 2.5, False: 1.2}  # ... for this long (careful, quick)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -36,7 +33,11 @@ def main(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     if args.sim and args.workplane:
         raise InputError("--workplane: for --camera; the simulated camera sees the cell's own board")
-    dialogue = simulated(cell, hands, args.pointing, args.seed, progress=True) if args.sim else _live(cell, hands, args)
+    if args.sim:
+        errors = {h: pointing_for(args.pointing, h, cell.operator.handedness) for h in hands}
+        dialogue = simulated(cell, errors, args.seed, voice=lambda clock: _voice(args.voice, clock), progress=_progress)
+    else:
+        dialogue = _live(cell, hands, args)
     try:
         calibration = dialogue.fit(args.name)
     except ValueError as exc:
@@ -79,50 +80,6 @@ def _before(dialogue: CalibrationDialogue) -> dict[str, float]:
     return out
 
 
-def simulated(cell: CellConfig, hands: list[str], pointing: str, seed: int, progress: bool = False,
-              voice: str = "console") -> CalibrationDialogue:  # fmt: skip
-    """The dialogue done with the simulated operator, who points where each prompt says (with
-    the ``pointing`` error of that hand: exact, paper or a pointing file), on simulated time."""
-    from app.sim.cell import Point, SimulatedCell, SimulatedOperator
-    from app.sim.operator import pointing_for
-
-    clock = ManualClock()
-    events = EventLog(clock)
-    people: dict[str, SimulatedOperator] = {}
-    rng = np.random.default_rng(seed)
-    for hand in hands:
-        people[hand] = SimulatedOperator(cell, hand, pointing_for(pointing, hand, cell.operator.handedness), [], rng)
-    sim = SimulatedCell(cell, clock, events, people[hands[0]], rng=rng)
-    speaker = Speaker(_voice(voice, clock), events)
-    dialogue = CalibrationDialogue(sim.inputs, speaker, clock, events, hands)
-
-    def react(event: Any) -> None:  # the simulated operator does as asked
-        asked = event.fields.get("asked") if event.kind == "calibration" else None
-        if asked is not None:
-            person = people[asked["arm"]]
-            sim.operator = person
-            sim.people = (person,)
-            assert dialogue.current is not None
-            spot = dialogue.current.at
-            person.script.append(Point(event.t + REACT_S, spot, HOLD_S[asked["careful"]], careful=asked["careful"]))
-
-    events.listeners.append(react)
-    frames_per_tick = round(FPS / TICK_HZ)
-    frame = 0
-    while True:
-        sim.step()
-        if frame % frames_per_tick == 0 and dialogue.step():
-            break
-        speaker.poll()
-        frame += 1
-        clock.advance(1 / FPS)
-        if progress and frame % (10 * round(FPS)) == 0:
-            print(
-                f"  {clock():.0f} s: {dialogue.asked}/{len(dialogue.asks)} gestures asked", file=sys.stderr, flush=True
-            )
-    return dialogue
-
-
 def _live(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> CalibrationDialogue:
     """The dialogue with a person at a real (or recorded) camera, on the monotonic clock."""
     from app.runtime.cameras import open_camera
@@ -161,6 +118,11 @@ def _live(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> Calib
     finally:
         thread.stopping.set()
     return dialogue
+
+
+def _progress(dialogue: CalibrationDialogue, now: float) -> None:
+    if dialogue.asked % 12 == 0:  # every third target
+        print(f"  {now:.0f} s: {dialogue.asked}/{len(dialogue.asks)} gestures asked", file=sys.stderr, flush=True)
 
 
 def _voice(name: str, clock: Any) -> Any:

@@ -27,6 +27,7 @@ from app.cli.errors import InputError
 from app.cli.images import write_image
 from app.cli.narration import print_event
 from app.runtime.decision import snapshot
+from app.runtime.operator_calibration import simulated
 from app.runtime.projection import draw_projection
 from app.runtime.recording import SessionRecorder
 from app.runtime.session import SimulatedSession, simulated_session
@@ -165,10 +166,9 @@ def calibrate_operator(cell: CellConfig, args: argparse.Namespace, out_dir: Path
         what = "none (--calibration none)" if cell.calibration is None else f"{cell.calibration.source}"
         print(f"2. the operator's pointing calibration: {what}\n")
         return cell
-    from app.cli.calibrate_operator import simulated
-
     started = time.perf_counter()
-    dialogue = simulated(cell, [args.hand], args.pointing, args.seed)
+    errors = {args.hand: pointing_for(args.pointing, args.hand, cell.operator.handedness)}
+    dialogue = simulated(cell, errors, args.seed)
     calibration = dialogue.fit("simulated operator")
     path = calibration.save(out_dir / "operator.yaml")
     arm = calibration.arms[args.hand]

@@ -2,8 +2,9 @@
 
 ``--features`` switches on what goes beyond the paper (``none``: the paper's system, as it
 was measured; ``all``; or some of ``calibration``, ``activation``, ``posterior``); with
-``calibration`` the simulated operator is calibrated first (``app.evaluation.calibration``,
-its own seed stream) and the protocols run with that calibration.
+``calibration`` the simulated operator is calibrated first (the dialogue of ``calibrate
+operator --sim``, ``app.runtime.operator_calibration``, on its own seed stream) and the
+protocols run with that calibration.
 """
 
 from __future__ import annotations
@@ -20,11 +21,10 @@ import numpy as np
 from app.cell import CellConfig
 from app.cli import print_json
 from app.cli.errors import InputError
-from app.evaluation import calibration as operator_calibration
 from app.evaluation import protocols
 from app.evaluation.layouts import P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM, p3_tiles
+from app.runtime.operator_calibration import plan, simulated
 from app.sim.operator import PAPER_FIT, PointingError, pointing_for, save_pointing
-from modalities.pointing_calibration import SPOTS
 
 
 class ProgressBar:
@@ -70,7 +70,7 @@ def main(args: argparse.Namespace) -> int:
         raise InputError("--compare runs without features, with each, and with all: leave out --features")
     runs = COMPARED if args.compare else [args.features]
     per_run = steps(which, hands, args.runs)
-    bar = ProgressBar(sum(per_run + (len(hands) * len(SPOTS) if "calibration" in f else 0) for f in runs))
+    bar = ProgressBar(sum(per_run + (len(plan(hands)) if "calibration" in f else 0) for f in runs))
     compared = [(label(f), evaluate(cell, which, hands, args, f, bar)) for f in runs]
     bar.close()
     from app.evaluation import report
@@ -107,8 +107,9 @@ def evaluate(cell: CellConfig, which: list[str], hands: list[str], args: argpars
     calibration = None
     if "calibration" in features:  # the simulated operator's, on what perception believes the board is
         errors = {h: _error(args, cell, h) for h in hands}
-        calibration = operator_calibration.simulated(cell, planes["aruco"], "simulated operator", hands, errors,
-                                                     seed=args.seed + CALIBRATION_SEED, progress=bar)  # fmt: skip
+        dialogue = simulated(cell, errors, args.seed + CALIBRATION_SEED, workplane=planes["aruco"],
+                             progress=lambda d, _: bar(f"calibration: gesture {d.asked}/{len(d.asks)}"))  # fmt: skip
+        calibration = dialogue.fit("simulated operator")
         results["calibration"] = {h: _arm_summary(c) for h, c in calibration.arms.items()}
     used = protocols.featured(cell, features, calibration)
     for name in which:
