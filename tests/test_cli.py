@@ -239,6 +239,13 @@ def test_missing_tools_are_clear_errors(monkeypatch, capsys):
         (("run", "--camera", "sim", "--objects", "garbage", "--seconds", "1"), "--objects"),  # not used: refused
         (("run", "--camera", "sim", "--workplane", "no/such.yaml", "--seconds", "1"), "no/such.yaml"),
         (("run", "--speech", "wav:README.md", "--seconds", "1"), "README.md"),  # not a WAV: before the run
+        (("demo", "--pointing", "no/such.yaml"), "--pointing"),
+        (("demo", "--pointing", "config/cell.yaml"), "--pointing"),  # a YAML file, not a pointing model
+        (("demo", "--calibration", "config/cell.yaml"), "cell.yaml"),  # not an operator file
+        (("evaluate", "p1", "--pointing", "Makefile"), "--pointing"),
+        (("calibrate", "operator", "--name", "x", "--sim", "--workplane", "w.yaml"), "--workplane"),
+        (("calibrate", "operator", "--name", "!!!", "--sim"), "--name"),
+        (("calibrate", "operator", "--name", "x", "--sim", "--camera", "folder:x"), "--camera"),  # one or the other
     ],
 )
 def test_bad_options_are_one_line_naming_the_option_and_exit_2(args, option):

@@ -166,3 +166,26 @@ def test_a_scenario_and_the_cell_file_name_the_operator_file(tmp_path):
     cell_text = (ROOT / "config/cell.yaml").read_text()
     (tmp_path / "cell.yaml").write_text(cell_text.replace("  hold: 1.0", "  calibration: ann.yaml\n  hold: 1.0", 1))
     assert CellConfig.load(tmp_path / "cell.yaml").calibration.arms["right"].model in ("offset", "affine")
+
+
+def test_a_dialogue_nobody_answers_skips_every_target_says_so_and_fits_nothing():
+    from app.runtime.operator_calibration import CalibrationDialogue
+    from skills.clock import ManualClock
+    from skills.events import EventLog
+    from skills.snap.inputs import SnapInputs
+    from skills.speaker import ConsoleVoice, Speaker
+
+    clock = ManualClock()
+    events = EventLog(clock)
+    dialogue = CalibrationDialogue(SnapInputs(), Speaker(ConsoleVoice(clock), events), clock, events, ["right"],
+                                   timeout_s=0.5)  # fmt: skip
+    ticks = 0
+    while not dialogue.step():
+        clock.advance(0.1)
+        ticks += 1
+        assert ticks < 10_000
+    skipped = [e for e in events.of("calibration") if "skipped" in e.fields]
+    assert len(skipped) == len(dialogue.asks) and "I did not see you hold it. Next one." in [
+        e.fields["text"] for e in events.of("said")]  # fmt: skip
+    with pytest.raises(ValueError, match="3 spots or more"):
+        dialogue.fit("nobody")
