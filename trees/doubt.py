@@ -190,13 +190,12 @@ def _posterior(result: SnapResult) -> dict[str, float]:
     return {b.id: round(b.p, 3) for b in result.posterior}
 
 
-def _kind_noun(b: CellBehaviour, result: SnapResult, class_id: str | None) -> str:
-    if result.target is TargetType.AREA:
+def _kind_noun(b: CellBehaviour, result: SnapResult | None, class_id: str | None) -> str:
+    """How a candidate of ``result`` is said: "area" for areas, else its class ("big bolt")."""
+    if result is not None and result.target is TargetType.AREA:
         return "area"
     return spoken_class(b.p, class_id)
 
 
 def _noun(b: CellBehaviour, result: SnapResult | None) -> str:
-    if result is None or result.target is TargetType.AREA:
-        return "area" if result is not None else "object"
-    return spoken_class(b.p, result.class_id)
+    return _kind_noun(b, result, result.class_id if result is not None else None)

@@ -104,9 +104,9 @@ def evaluate(cell: CellConfig, which: list[str], hands: list[str], args: argpars
     rng = np.random.default_rng(args.seed)
     planes = protocols.workplanes(cell, rng)
     results: dict[str, Any] = {"seed": args.seed, "hands": hands, "features": sorted(features)}
+    errors = {h: _error(args, cell, h) for h in hands}  # a pointing file is read once
     calibration = None
     if "calibration" in features:  # the simulated operator's, on what perception believes the board is
-        errors = {h: _error(args, cell, h) for h in hands}
         dialogue = simulated(cell, errors, args.seed + CALIBRATION_SEED, workplane=planes["aruco"],
                              progress=lambda d, _: bar(f"calibration: gesture {d.asked}/{len(d.asks)}"))  # fmt: skip
         calibration = dialogue.fit("simulated operator")
@@ -115,7 +115,7 @@ def evaluate(cell: CellConfig, which: list[str], hands: list[str], args: argpars
     for name in which:
         results[name] = {}
         for hand in hands:
-            error = _error(args, cell, hand)
+            error = errors[hand]
             if name == "p1":  # the operator holds the arm on each marker (the paper's P1)
                 results[name][hand] = protocols.p1(used, hand, error.held(), rng, planes, bar)
             elif name == "p2":
