@@ -208,12 +208,14 @@ class PersonFrame(NamedTuple):
 
     ``xy_workplane``: where the person stands, the mean of their rays' origins (the
     shoulders, by default) in the workplane's x, y, metres; None when no origin was seen.
+    ``pose``: the 2-D pose this was refined from (its keypoints, for pictures of the frame).
     """
 
     person_id: int
     arms: dict[str, ArmSample]
     points: dict[str, GesturePoint]
     xy_workplane: tuple[float, float] | None = None
+    pose: Pose2D | None = None
 
 
 class _ArmBuffer:
@@ -335,7 +337,7 @@ class GesturingRefinery:
                 buf.add(stamp, sample.hit_workplane, self.params.stale_after_s)
                 if len(buf.rows) >= self.params.min_samples:
                     points[arm] = self._point(pid, arm, buf)
-            frames.append(PersonFrame(pid, arms, points, self._standing(joints[0], joints[2])))
+            frames.append(PersonFrame(pid, arms, points, self._standing(joints[0], joints[2]), pose))
         return frames
 
     def _standing(self, *origins: Vec3 | DropReason) -> tuple[float, float] | None:

@@ -276,6 +276,9 @@ def build_parser() -> argparse.ArgumentParser:
     point.add_argument("--keypoints", required=True, help="OpenPose JSON (people[].pose_keypoints_2d)")
     point.add_argument("--layout", required=True, choices=["openpose18", "body25", "coco17", "blazepose33"])
     point.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file for the refinery settings")
+    point.add_argument("--color", help="--annotate: draw on this colour image (default: on the depth image)")
+    point.add_argument("--annotate", type=output_file(".png", ".jpg", ".jpeg"), metavar="OUT.png",
+                       help="write a picture: the skeletons, each arm's ray and hit, why an arm gave none")  # fmt: skip
     point.add_argument("--json", action="store_true", help="print JSON")
     point.set_defaults(run=_run("app.cli.point"))
 
@@ -351,6 +354,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="the live pipeline: camera, speech, robot, with the same tree")
     run.add_argument("--camera", default="sim", help="realsense[:SERIAL], folder:DIR or sim (default: %(default)s)")
+    run.add_argument("--loop", action="store_true",
+                     help="folder:DIR: play the recording over and over (a short one)")  # fmt: skip
     run.add_argument(
         "--speech", default="text", help="text, wav:FILE[,FILE...], mic[:DEVICE] or sim (default: %(default)s)"
     )
@@ -432,6 +437,12 @@ def build_parser() -> argparse.ArgumentParser:
     models.add_argument("--check", action="store_true", help="only check that every model file is there and intact")
     models.set_defaults(run=_run("app.cli.models"))
 
+    samples = sub.add_parser("samples", help="write the sample data again (config/samples/), or check it is current")
+    samples.add_argument("--out", type=output_folder, help="write here instead (default: config/samples)")
+    samples.add_argument("--check", action="store_true",
+                         help="regenerate into a scratch folder and name each file that differs (exit 1)")  # fmt: skip
+    samples.set_defaults(run=_run("app.cli.samples"))
+
     bench = sub.add_parser("bench", help="benchmarks that print figures")
     bench.add_argument("what", choices=["refinery", "scenarios", "pose", "asr", "soak", "viewer"])
     bench.add_argument("--quick", action="store_true", help="asr: two voices, one condition each")
@@ -466,6 +477,9 @@ def _calibration_outputs(p: argparse.ArgumentParser) -> None:
     p.add_argument("--depth-scale", type=positive_number, default=0.001, help="metres per depth unit (default 0.001)")
     p.add_argument("--frame", default="st_cam_color_optical_frame", help="camera frame name")
     p.add_argument("--out", type=output_file(".yaml", ".yml"), help="write the workplane YAML here")
+    p.add_argument("--annotate", type=output_file(".png", ".jpg", ".jpeg"), metavar="OUT.png",
+                   help="write a picture: the markers found and their ids, the corners, the board's outline, the "
+                   "planarity residual")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print JSON")
 
 

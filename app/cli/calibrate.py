@@ -8,7 +8,7 @@ from typing import Any
 from app.cell import CellConfig
 from app.cli import print_json
 from app.cli.errors import InputError
-from app.cli.images import read_color, read_depth
+from app.cli.images import read_color, read_depth, write_image
 from modalities.calibration import corners_from_aruco, corners_from_pixels
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.workplane import Workplane, WorkplaneError
@@ -77,6 +77,8 @@ def main(args: argparse.Namespace) -> int:
         _check_board_size(workplane, CellConfig.load(args.cell), monocular, args.marker_size)
     if args.out:
         workplane.save(args.out)
+    if args.annotate:
+        _annotate(args, intrinsics, workplane)
     report = workplane.to_dict() | extra
     if args.json:
         print_json(report)
@@ -90,4 +92,21 @@ def main(args: argparse.Namespace) -> int:
             print(f"  {name:12s} [{c[0]:+.4f}, {c[1]:+.4f}, {c[2]:+.4f}] m (camera frame)")
         if args.out:
             print(f"saved to {args.out}")
+        if args.annotate:
+            print(f"picture: {args.annotate}")
     return 0
+
+
+def _annotate(args: argparse.Namespace, intrinsics: CameraIntrinsics, workplane: Workplane) -> None:
+    """The picture of what was used: the (first) image with the markers found, the corners
+    and the board's outline."""
+    from app.runtime.annotation import draw_calibration
+    from modalities.calibration import detect_markers
+
+    if args.method == "aruco":
+        image = read_color(args.image[0], intrinsics)
+        drawn = draw_calibration(image, detect_markers(image, args.dictionary), args.ids, workplane, intrinsics)
+    else:
+        image = read_color(args.color, intrinsics)
+        drawn = draw_calibration(image, {}, (), workplane, intrinsics, [parse_pixel(p) for p in args.pixels])
+    write_image(args.annotate, drawn)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,9 +27,9 @@ from app.cli import load_cell
 from app.cli.errors import InputError
 from app.cli.images import write_image
 from app.cli.narration import print_event
+from app.runtime.annotation import Choice, draw_outcome, draw_projection
 from app.runtime.decision import snapshot
 from app.runtime.operator_calibration import simulated
-from app.runtime.projection import draw_projection
 from app.runtime.recording import SessionRecorder
 from app.runtime.session import SimulatedSession, simulated_session
 from app.sim.camera import SimulatedCamera
@@ -225,31 +226,54 @@ def meant_at(script: list[Say | Point], t: float) -> str | None:
     return next((a.means for a in script if isinstance(a, Point) and last.at <= a.at < until), None)
 
 
-def print_summary(session: SimulatedSession) -> None:
-    """One row per task: what the operator meant beside what was selected; a task done on
-    another target than the one meant says so."""
-    rows: list[list[str]] = []
-    task: dict[str, str] = {}
+@dataclass
+class Task:
+    """One task of the session as the summary shows it: when it started, the command, what the
+    operator meant beside what was selected (ids, in order), by which server, the robot's
+    outcome and the result."""
+
+    t: float
+    command: str
+    meant: str | None
+    selected: list[str] = field(default_factory=list)
+    by: list[str] = field(default_factory=list)
+    robot: str = "-"
+    result: str = ""
+
+    @property
+    def wrong(self) -> bool:
+        """Done on another target than the one meant."""
+        return self.meant is not None and bool(self.selected) and self.selected[-1] != self.meant
+
+
+def session_tasks(session: SimulatedSession) -> list[Task]:
+    """The tasks that ended, from the session's events."""
+    tasks: list[Task] = []
+    task: Task | None = None
     script = list(session.sim.operator.script)
     for e in session.events.events:
         f = e.fields
         if e.kind == "decision" and "command" in f:
-            task = {"t": f"{e.t:.1f}", "command": f["command"], "said": "", "target": "-", "by": "-", "robot": "-",
-                    "meant": meant_at(script, e.t) or "-", "last": ""}  # fmt: skip
-        elif e.kind == "heard" and task and not task["said"]:
-            task["said"] = f["text"]
-        elif e.kind == "snap" and task:
-            task["target"] = f["target"] if task["target"] == "-" else f"{task['target']}, {f['target']}"
-            task["last"] = str(f["target"])
-            task["by"] = f["server"] if task["by"] == "-" else f"{task['by']}, {f['server']}"
-        elif e.kind == "skill" and task:
-            task["robot"] = f"{f['skill']} {'ok' if f['ok'] else 'failed'}"
-        elif e.kind == "decision" and "done" in f and task:
-            wrong = task["meant"] != "-" and task["last"] not in ("", task["meant"])
-            task["result"] = ("done on a WRONG TARGET" if wrong else "done") if f["ok"] else "failed"
-            rows.append([task["t"], task["command"], task["meant"], task["target"], task["by"], task["robot"],
-                         task["result"]])  # fmt: skip
-            task = {}
+            task = Task(e.t, f["command"], meant_at(script, e.t))
+        elif task is None:
+            continue
+        elif e.kind == "snap":
+            task.selected.append(str(f["target"]))
+            task.by.append(str(f["server"]))
+        elif e.kind == "skill":
+            task.robot = f"{f['skill']} {'ok' if f['ok'] else 'failed'}"
+        elif e.kind == "decision" and "done" in f:
+            task.result = ("done on a WRONG TARGET" if task.wrong else "done") if f["ok"] else "failed"
+            tasks.append(task)
+            task = None
+    return tasks
+
+
+def print_summary(session: SimulatedSession) -> None:
+    """One row per task: what the operator meant beside what was selected; a task done on
+    another target than the one meant says so."""
+    rows = [[f"{t.t:.1f}", t.command, t.meant or "-", ", ".join(t.selected) or "-", ", ".join(t.by) or "-",
+             t.robot, t.result] for t in session_tasks(session)]  # fmt: skip
     header = ["t (s)", "command", "meant", "selected", "by", "robot", "result"]
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
     for r in [header, ["-" * w for w in widths], *rows]:
@@ -261,8 +285,9 @@ def print_summary(session: SimulatedSession) -> None:
 
 
 def picture(session: SimulatedSession, image: Any, workplane: Workplane) -> Any:
-    """The board as the camera saw it at calibration, with the place areas, where each object
-    started (cross) and ended (dot, with an arrow when it moved), and what was handed over."""
+    """The board as the camera saw it at calibration, cropped and enlarged: the place areas,
+    where each object started and where the robot moved it, each selection beside what the
+    operator meant, and which side is the operator's right (they face the camera)."""
     cell, world = session.cell, session.sim.world
     k, to_camera = cell.camera.intrinsics, cell.camera.camera_from_workplane
 
@@ -270,29 +295,30 @@ def picture(session: SimulatedSession, image: Any, workplane: Workplane) -> Any:
         u, v = k.project(to_camera.apply([xy[0], xy[1], 0.0]))
         return round(float(u)), round(float(v))
 
-    out = draw_projection(image, workplane, k)
-    for area in world.areas.values():
-        (cx, cy), (w, h) = area.center, area.size
-        corners = [px((cx + sx * w / 2, cy + sy * h / 2)) for sx, sy in ((-1, -1), (-1, 1), (1, 1), (1, -1))]
-        cv2.polylines(out, [np.array(corners, dtype=np.int32)], True, (200, 120, 30), 2, cv2.LINE_AA)
-        cv2.putText(out, area.id, (corners[1][0] + 4, corners[1][1] + 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
-                    (200, 120, 30), 1, cv2.LINE_AA)  # fmt: skip
     start = {o.id: o.at for o in cell.objects}
-    for o in world.objects.values():
-        a = px(start[o.id])
-        cv2.drawMarker(out, a, (0, 0, 0), cv2.MARKER_CROSS, 12, 2, cv2.LINE_AA)
-        label = o.id if o.state != "given" else f"{o.id} (given)"
-        cv2.putText(out, label, (a[0] + 6, a[1] + 14), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (60, 60, 60), 1, cv2.LINE_AA)
-        if o.state == "table" and o.xy != start[o.id]:
-            b = px(o.xy)
-            cv2.arrowedLine(out, a, b, (40, 160, 40), 2, cv2.LINE_AA, tipLength=0.06)
-            cv2.circle(out, b, 6, (40, 160, 40), -1, cv2.LINE_AA)
-    # crop to the board and enlarge: the camera sees much more than the board
+
+    def where(target: str | None) -> tuple[float, float] | None:
+        if target is None:
+            return None
+        return start[target] if target in start else cell.areas[target].center if target in cell.areas else None
+
+    choices = [Choice(t.command, where(t.meant), where(t.selected[-1]) if t.selected else None, t.wrong)
+               for t in session_tasks(session)]  # fmt: skip
+    moves = [(o.id if o.state != "given" else f"{o.id} (given)", start[o.id],
+              o.xy if o.state == "table" else None) for o in world.objects.values()]  # fmt: skip
+    areas = {a.id: (a.center, a.size) for a in world.areas.values()}
+    x0, h = cell.operator.position[0], cell.board.size[1]
+    right = ((x0 + 0.12, h + 0.10), (x0 - 0.12, h + 0.10))  # facing the camera (-y), their right is -x
     board = np.array([px((float(x), float(y))) for x, y, _ in cell.board.corners_workplane])
     (u0, v0), (u1, v1) = board.min(axis=0) - 40, board.max(axis=0) + 40
     v0 = max(v0 - 40, 0)
-    crop = out[max(v0, 0) : min(v1, out.shape[0]), max(u0, 0) : min(u1, out.shape[1])]
-    crop = np.asarray(cv2.resize(crop, None, fx=1.6, fy=1.6, interpolation=cv2.INTER_CUBIC), dtype=np.uint8)
-    cv2.putText(crop, "+ start    -> moved by the robot    boxes: place areas", (12, 26), cv2.FONT_HERSHEY_SIMPLEX,
-                0.65, (255, 255, 255), 1, cv2.LINE_AA)  # fmt: skip
-    return crop
+    outlined = draw_projection(image, workplane, k, show_legend=False)  # the calibrated board's outline
+    crop = outlined[max(v0, 0) : min(v1, image.shape[0]), max(u0, 0) : min(u1, image.shape[1])]
+    scale = 1.6
+    big = np.asarray(cv2.resize(crop, None, fx=scale, fy=scale, interpolation=cv2.INTER_CUBIC), dtype=np.uint8)
+
+    def big_px(xy: tuple[float, float]) -> tuple[int, int]:
+        u, v = px(xy)
+        return round((u - max(u0, 0)) * scale), round((v - max(v0, 0)) * scale)
+
+    return draw_outcome(big, big_px, areas, moves, choices, right)

@@ -23,12 +23,12 @@ from app.cell import CellConfig
 from app.cli import load_cell
 from app.cli.errors import InputError
 from app.cli.narration import print_event
+from app.runtime.annotation import draw_projection
 from app.runtime.cameras import open_camera
 from app.runtime.decision import build_decision_layer
 from app.runtime.hearing import Hearing
 from app.runtime.observation import SessionObserver
 from app.runtime.perception import CameraThread, PerceptionFrame, PerceptionPipeline, base_from_camera
-from app.runtime.projection import draw_projection
 from app.runtime.recording import SessionRecorder, default_path
 from app.runtime.speech_sources import MicSource, TextSource, WavSource
 from app.runtime.tick import TickLoop
@@ -107,7 +107,7 @@ def projected(follow: Callable[[PerceptionFrame], None] | None, camera: CameraTh
         last[0] = frame.stamp
         everyone = [p for person in frame.people for p in person.points.values()]
         drawn = draw_projection(np.ascontiguousarray(camera.image[:, :, ::-1]), workplane, intrinsics,
-                                list(frame.people), everyone)  # fmt: skip
+                                list(frame.people), everyone, operator=frame.operator)  # fmt: skip
         ok, jpeg = cv2.imencode(".jpg", drawn, [cv2.IMWRITE_JPEG_QUALITY, 75])
         if ok:
             viewer.image(jpeg.tobytes())
@@ -190,7 +190,9 @@ def main(args: argparse.Namespace) -> int:
         if not args.workplane:
             raise InputError("--workplane is needed with a real camera (python -m app calibrate ... --out FILE)")
         workplane = Workplane.load(args.workplane)
-        camera = open_camera(args.camera, paced=True)
+        if args.loop and not args.camera.startswith("folder:"):
+            raise InputError(f"--loop: plays a recorded folder over and over (--camera folder:DIR), not {args.camera}")
+        camera = open_camera(args.camera, paced=True, loop=args.loop)
         from modalities.perception import build_detector, build_pose
 
         p = cell.perception
@@ -283,6 +285,7 @@ def drive(loop: TickLoop, finished: Any, tree: Any, robot: Any, speaker: Speaker
     finally:
         if perception is not None:
             perception.stopping.set()
+            perception.ended.wait(timeout=5.0)  # a model torn down mid-frame at exit aborts the process
     return False
 
 

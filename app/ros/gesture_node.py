@@ -39,8 +39,8 @@ from app.ros.convert import (
 )
 from app.ros.master import init_node
 from app.ros.nodes import PEOPLE
+from app.runtime.annotation import draw_projection
 from app.runtime.perception import PerceptionPipeline
-from app.runtime.projection import draw_projection
 from modalities.geometry.depth import DepthImage
 from modalities.keypoints import Pose2D
 from modalities.workplane import Workplane
@@ -151,7 +151,7 @@ class GesturingNode:
             self.people.publish(people_msg(everyone, frame.operator, stamp))
         if rgb is not None and self.projection.get_num_connections():
             drawn = draw_projection(np.ascontiguousarray(rgb[:, :, ::-1]), self.workplane, self.intrinsics,
-                                    list(frame.people), everyone)  # fmt: skip
+                                    list(frame.people), everyone, operator=frame.operator)  # fmt: skip
             self.projection.publish(image_msg(np.ascontiguousarray(drawn[:, :, ::-1]), "rgb8", "", stamp))
 
 

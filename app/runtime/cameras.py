@@ -5,9 +5,10 @@ from __future__ import annotations
 from modalities.cameras import Camera, CameraError
 
 
-def open_camera(spec: str, width: int = 1280, height: int = 720, fps: int = 30, paced: bool = False) -> Camera:
+def open_camera(spec: str, width: int = 1280, height: int = 720, fps: int = 30, paced: bool = False,
+                loop: bool = False) -> Camera:  # fmt: skip
     """The camera ``spec`` names (``realsense[:SERIAL]`` or ``folder:DIR``; ``paced``: a
-    recording plays at the pace it was recorded).
+    recording plays at the pace it was recorded; ``loop``: over and over).
 
     Raises:
         CameraError: an unknown spec, or the source cannot be opened.
@@ -20,5 +21,5 @@ def open_camera(spec: str, width: int = 1280, height: int = 720, fps: int = 30, 
     if kind == "folder" and arg:
         from modalities.cameras.folder import FolderCamera
 
-        return FolderCamera(arg, paced=paced)
+        return FolderCamera(arg, loop=loop, paced=paced)
     raise CameraError(f"unknown camera {spec!r}: expected realsense[:SERIAL] or folder:DIR")

@@ -184,6 +184,29 @@ class CameraIntrinsics:
             "coeffs": list(self.coeffs),
         }
 
+    def to_camera_info(self) -> dict[str, Any]:
+        """ROS ``camera_info`` YAML (camera_calibration's layout), as :meth:`from_section` reads
+        it: ``plumb_bob`` coefficients (zeros for a camera without distortion).
+
+        Raises:
+            ValueError: a distortion that camera_info's plumb_bob cannot hold (RealSense's
+                inverse or modified Brown-Conrady with coefficients), with the model.
+        """
+        if any(self.coeffs) and self.model is not DistortionModel.BROWN_CONRADY:
+            raise ValueError(f"camera_info has no {self.model.value} distortion (coefficients {list(self.coeffs)})")
+        k = [self.fx, 0.0, self.ppx, 0.0, self.fy, self.ppy, 0.0, 0.0, 1.0]
+        p = [self.fx, 0.0, self.ppx, 0.0, 0.0, self.fy, self.ppy, 0.0, 0.0, 0.0, 1.0, 0.0]
+        return {
+            "image_width": self.width,
+            "image_height": self.height,
+            "camera_name": "camera",
+            "camera_matrix": {"rows": 3, "cols": 3, "data": k},
+            "distortion_model": "plumb_bob",
+            "distortion_coefficients": {"rows": 1, "cols": 5, "data": list(self.coeffs)},
+            "rectification_matrix": {"rows": 3, "cols": 3, "data": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]},
+            "projection_matrix": {"rows": 3, "cols": 4, "data": p},
+        }
+
 
 def _model(section: Section, key: str, default: str) -> DistortionModel:
     name = section.text(key, default).lower()

@@ -1,0 +1,341 @@
+"""The one drawing module: pictures of what the cell saw, drawn on the camera's image (BGR).
+
+- :func:`draw_projection`: the reference's ``/gesture_projection`` and ``point --annotate``:
+  the board's outline, every person's skeleton (the operator marked), each arm's ray from its
+  origin joint through the wrist to the board, the hit, why an arm gave no hit, and the gesture
+  points. ``run``'s viewer image and the ROS gesturing node draw it too.
+- :func:`draw_calibration`: ``calibrate ... --annotate``: the markers found with their ids,
+  the four corners by name, the board's outline and the planarity residual.
+- :func:`draw_outcome`: the demo's board picture: the place areas, what the operator meant
+  beside what was selected, what the robot moved, and which side is the operator's right.
+
+Every picture carries a legend of the marks it uses; labels sit on a dark box so that they
+read on any background.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from modalities.geometry.intrinsics import CameraIntrinsics
+from modalities.keypoints import Pose2D
+from modalities.refinery import GesturePoint, PersonFrame
+from modalities.workplane import CORNER_NAMES, Workplane
+
+Image = NDArray[np.uint8]
+Colour = tuple[int, int, int]
+
+ARM_COLOURS: dict[str, Colour] = {"right": (60, 60, 230), "left": (230, 120, 40)}  # BGR: red, blue
+BOARD: Colour = (40, 200, 40)
+OPERATOR: Colour = (0, 215, 255)  # amber
+OTHER: Colour = (190, 190, 190)
+WHITE: Colour = (255, 255, 255)
+FONT = cv2.FONT_HERSHEY_SIMPLEX
+MIN_CONFIDENCE = 0.3  # keypoints below this are not drawn (the refinery does not use them either)
+LIMBS = (("right_shoulder", "left_shoulder"), ("right_shoulder", "right_elbow"), ("right_elbow", "right_wrist"),
+         ("left_shoulder", "left_elbow"), ("left_elbow", "left_wrist"), ("right_shoulder", "right_hip"),
+         ("left_shoulder", "left_hip"), ("right_hip", "left_hip"), ("right_hip", "right_knee"),
+         ("right_knee", "right_ankle"), ("left_hip", "left_knee"), ("left_knee", "left_ankle"),
+         ("neck", "nose"), ("nose", "right_eye"), ("nose", "left_eye"))  # fmt: skip
+
+
+def px(intrinsics: CameraIntrinsics, p_camera: Iterable[float]) -> tuple[int, int] | None:
+    """The pixel of a camera-frame point (metres), or None behind the camera or far outside."""
+    p = np.asarray(list(p_camera), dtype=np.float64)
+    if not np.all(np.isfinite(p)) or p[2] <= 1e-6:
+        return None
+    uv = intrinsics.project(p)
+    if not np.all(np.isfinite(uv)) or np.any(np.abs(uv) > 1e5):
+        return None
+    return round(float(uv[0])), round(float(uv[1]))
+
+
+def label(image: Image, text: str, at: tuple[int, int], colour: Colour = WHITE, scale: float = 0.5) -> None:
+    """``text`` with its top-left corner at ``at``, on a dark box, kept inside the image."""
+    (w, h), base = cv2.getTextSize(text, FONT, scale, 1)
+    x = min(max(at[0], 0), max(image.shape[1] - w - 6, 0))
+    y = min(max(at[1], 0), max(image.shape[0] - h - base - 6, 0))
+    overlay = image[y : y + h + base + 6, x : x + w + 6]
+    overlay[:] = (overlay * 0.35).astype(np.uint8)
+    cv2.putText(image, text, (x + 3, y + h + 3), FONT, scale, colour, 1, cv2.LINE_AA)
+
+
+@dataclass(frozen=True)
+class Mark:
+    """One line of a legend: how the mark looks and what it means."""
+
+    kind: str  # line, arrow, dot, ring, cross, diamond, box, text
+    colour: Colour
+    text: str
+
+
+def legend_height(marks: Sequence[Mark], scale: float = 0.5) -> int:
+    return round(26 * scale / 0.5) * len(marks) + 10
+
+
+def legend(image: Image, marks: Sequence[Mark], corner: str = "top-left", scale: float = 0.5) -> None:
+    """A box listing ``marks`` in a ``corner`` of the image (top-left or bottom-left)."""
+    if not marks:
+        return
+    row = round(26 * scale / 0.5)
+    width = max(cv2.getTextSize(m.text, FONT, scale, 1)[0][0] for m in marks) + 60
+    height = legend_height(marks, scale)
+    x0 = 8
+    y0 = 8 if corner == "top-left" else image.shape[0] - height - 8
+    region = image[y0 : y0 + height, x0 : x0 + width]
+    region[:] = (region * 0.3).astype(np.uint8)
+    for i, m in enumerate(marks):
+        y = y0 + 8 + i * row + row // 2
+        a, b = (x0 + 8, y), (x0 + 40, y)
+        if m.kind == "line":
+            cv2.line(image, a, b, m.colour, 2, cv2.LINE_AA)
+        elif m.kind == "arrow":
+            cv2.arrowedLine(image, a, b, m.colour, 2, cv2.LINE_AA, tipLength=0.35)
+        elif m.kind == "dot":
+            cv2.circle(image, (x0 + 24, y), 6, m.colour, -1, cv2.LINE_AA)
+        elif m.kind == "ring":
+            cv2.circle(image, (x0 + 24, y), 8, m.colour, 2, cv2.LINE_AA)
+        elif m.kind == "cross":
+            _cross(image, (x0 + 24, y), m.colour)
+        elif m.kind == "diamond":
+            cv2.drawMarker(image, (x0 + 24, y), m.colour, cv2.MARKER_DIAMOND, 16, 2, cv2.LINE_AA)
+        elif m.kind == "box":
+            cv2.rectangle(image, (x0 + 12, y - 7), (x0 + 36, y + 7), m.colour, 2, cv2.LINE_AA)
+        cv2.putText(image, m.text, (x0 + 50, y + 5), FONT, scale, m.colour if m.kind == "text" else WHITE, 1,
+                    cv2.LINE_AA)  # fmt: skip
+
+
+def draw_board(image: Image, workplane: Workplane, intrinsics: CameraIntrinsics, colour: Colour = BOARD) -> bool:
+    """The board's outline (the calibrated corners); False when a corner is not in view."""
+    corners = [px(intrinsics, c) for c in workplane.corners_camera]
+    if any(c is None for c in corners):
+        return False
+    cv2.polylines(image, [np.array(corners, dtype=np.int32)], True, colour, 2, cv2.LINE_AA)
+    return True
+
+
+def draw_skeleton(image: Image, pose: Pose2D, colour: Colour, min_confidence: float = MIN_CONFIDENCE) -> None:
+    """A 2-D pose's limbs and joints (the right side's joints red, the left's blue)."""
+    k = pose.keypoints
+
+    def seen(name: str) -> tuple[int, int] | None:
+        i = pose.layout.index(name)
+        if i is None or k[i, 2] < min_confidence or not np.all(np.isfinite(k[i, :2])) or k[i, 0] < 0:
+            return None
+        return round(float(k[i, 0])), round(float(k[i, 1]))
+
+    for a, b in LIMBS:
+        pa, pb = seen(a), seen(b)
+        if pa and pb:
+            cv2.line(image, pa, pb, colour, 2, cv2.LINE_AA)
+    for name in {n for limb in LIMBS for n in limb}:
+        p = seen(name)
+        if p:
+            side = ARM_COLOURS["right"] if name.startswith("right") else ARM_COLOURS["left"] if name.startswith(
+                "left") else colour  # fmt: skip
+            cv2.circle(image, p, 4, side, -1, cv2.LINE_AA)
+
+
+def draw_projection(
+    image: Image,
+    workplane: Workplane,
+    intrinsics: CameraIntrinsics,
+    people: Sequence[PersonFrame] = (),
+    points: Sequence[GesturePoint] = (),
+    targets_camera: Iterable[Iterable[float]] = (),
+    operator: int | None = None,
+    show_legend: bool = True,
+) -> Image:
+    """A copy of ``image`` with what perception saw in one frame: the board, each person's
+    skeleton (their pose; the ``operator`` in amber, named), each arm's ray origin -> wrist ->
+    hit (an arrow in the arm's colour), the hit (ring), why an arm gave none (at its wrist),
+    the gesture points (filled dots) and ``targets_camera``, intended targets (crosses)."""
+    out = image.copy()
+    marks = [Mark("line", BOARD, "board (calibrated corners)")]
+    for target in targets_camera:
+        centre = px(intrinsics, target)
+        if centre:
+            cv2.drawMarker(out, centre, (0, 0, 0), cv2.MARKER_CROSS, 14, 2, cv2.LINE_AA)
+    if targets_camera:
+        marks.append(Mark("cross", (0, 0, 0), "meant target"))
+    draw_board(out, workplane, intrinsics)
+    dropped_any = False
+    for person in people:
+        is_operator = person.person_id == operator
+        colour = OPERATOR if is_operator else OTHER
+        if person.pose is not None:
+            draw_skeleton(out, person.pose, colour)
+        shoulders = [p for p in (px(intrinsics, s.origin_camera) for s in person.arms.values()) if p]
+        if shoulders:  # between the shoulders, a little below them
+            u, v = np.mean(shoulders, axis=0)
+            name = f"person {person.person_id}" + (" (operator)" if is_operator else "")
+            label(out, name, (round(u) - 45, round(v) + 24), colour)
+        for arm, sample in person.arms.items():
+            arm_colour = ARM_COLOURS.get(arm, OTHER)
+            origin, through = px(intrinsics, sample.origin_camera), px(intrinsics, sample.through_camera)
+            if sample.dropped is None and origin and through and sample.hit_camera is not None:
+                hit = px(intrinsics, sample.hit_camera)
+                cv2.line(out, origin, through, arm_colour, 2, cv2.LINE_AA)
+                if hit:
+                    cv2.arrowedLine(out, through, hit, arm_colour, 2, cv2.LINE_AA, tipLength=_tip(through, hit))
+                    cv2.circle(out, hit, 9, arm_colour, 2, cv2.LINE_AA)
+                    if sample.hit_workplane is not None:
+                        x, y = sample.hit_workplane[0], sample.hit_workplane[1]
+                        label(out, f"({x:.3f}, {y:.3f}) m", (hit[0] + 12, hit[1] + 6), arm_colour, 0.4)
+                continue
+            if sample.dropped is not None:
+                dropped_any = True
+                at = through or origin or _pose_pixel(person.pose, f"{arm}_wrist") or _pose_pixel(
+                    person.pose, f"{arm}_shoulder")  # fmt: skip
+                if at is not None:
+                    label(out, f"{arm}: {sample.dropped.value}", (at[0] + 8, at[1] + 4), arm_colour, 0.45)
+    for point in points:
+        centre = px(intrinsics, point.p_camera)
+        if centre:
+            cv2.circle(out, centre, 7, ARM_COLOURS.get(point.arm, OTHER), -1, cv2.LINE_AA)
+            cv2.circle(out, centre, 7, WHITE, 1, cv2.LINE_AA)
+    if people:
+        marks += [Mark("line", OPERATOR, "operator's skeleton"), Mark("line", OTHER, "another person's")]
+        marks += [
+            Mark("arrow", ARM_COLOURS["right"], "right arm: shoulder -> wrist -> board"),
+            Mark("arrow", ARM_COLOURS["left"], "left arm"),
+            Mark("ring", WHITE, "where the ray meets the board (x, y)"),
+        ]
+    if points:
+        marks.append(Mark("dot", WHITE, "gesture point (mean of the last hits)"))
+    if dropped_any:
+        marks.append(Mark("text", WHITE, "arm: reason = no hit from that arm, and why"))
+    if show_legend:
+        legend(out, marks)
+    return out
+
+
+def draw_calibration(
+    image: Image,
+    markers: Mapping[int, NDArray[np.float64]],
+    corner_ids: Sequence[int],
+    workplane: Workplane | None,
+    intrinsics: CameraIntrinsics,
+    corner_pixels: Sequence[tuple[float, float]] = (),
+) -> Image:
+    """A copy of ``image`` with what a calibration used: each ArUco marker found (outlined,
+    its id; the board's corner markers in green, others grey), the four corners by name (at
+    ``corner_pixels`` when given: clicked ones), the board's outline and its planarity."""
+    out = np.asarray(image.copy() if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR), dtype=np.uint8)
+    for marker_id, corners in markers.items():
+        colour = BOARD if marker_id in corner_ids else OTHER
+        cv2.polylines(out, [np.round(corners).astype(np.int32)], True, colour, 2, cv2.LINE_AA)
+        top = corners[np.argmin(corners[:, 1])]
+        label(out, f"id {marker_id}", (round(top[0]) - 20, round(top[1]) - 26), colour, 0.45)
+    marks = [Mark("box", BOARD, "a corner marker found (id)")]
+    if any(i not in corner_ids for i in markers):
+        marks.append(Mark("box", OTHER, "another marker (a tagged object)"))
+    if workplane is not None:
+        draw_board(out, workplane, intrinsics, OPERATOR)
+        pixels = [px(intrinsics, c) for c in workplane.corners_camera]
+        marks.append(Mark("line", OPERATOR, "board outline (the workplane's corners)"))
+    else:
+        pixels = []
+    if corner_pixels:
+        pixels = [(round(u), round(v)) for u, v in corner_pixels]
+    for name, p in zip(CORNER_NAMES, pixels, strict=False):
+        if p is not None:
+            cv2.drawMarker(out, p, OPERATOR, cv2.MARKER_TILTED_CROSS, 18, 2, cv2.LINE_AA)
+            label(out, name.replace("_", "-"), (p[0] + 10, p[1] + 8), OPERATOR)
+    if pixels:
+        marks.append(Mark("cross", OPERATOR, "corner, by name"))
+    if workplane is not None:
+        w, h = workplane.size_m
+        marks.append(Mark("text", WHITE, f"board {w * 100:.1f} x {h * 100:.1f} cm; planarity residual "
+                                         f"{workplane.rms_residual_m * 1000:.1f} mm rms, "
+                                         f"{workplane.max_residual_m * 1000:.1f} mm max"))  # fmt: skip
+    legend(out, marks)
+    return out
+
+
+@dataclass(frozen=True)
+class Choice:
+    """One selection of a session: what the operator meant and what the cell chose (board x,
+    y in metres each; None where there was none), with a short name for the picture."""
+
+    name: str
+    meant: tuple[float, float] | None
+    selected: tuple[float, float] | None
+    wrong: bool
+
+
+def draw_outcome(
+    image: Image,
+    workplane_to_pixel: object,
+    areas: Mapping[str, tuple[tuple[float, float], tuple[float, float]]],
+    moves: Sequence[tuple[str, tuple[float, float], tuple[float, float] | None]],
+    choices: Sequence[Choice],
+    operator_right: tuple[tuple[float, float], tuple[float, float]],
+) -> Image:
+    """The board after a session. ``workplane_to_pixel``: a function of a board (x, y) to its
+    pixel; ``areas``: id -> (centre, size); ``moves``: (object label, start, end or None when
+    it left the board); ``choices``: each selection; ``operator_right``: two board points, from
+    the operator's left towards their right, for the arrow that says which side that is."""
+    to_px = workplane_to_pixel
+    assert callable(to_px)
+    area_colour, moved, meant_colour, selected_colour, wrong_colour = (255, 170, 70), (0, 140, 255), (
+        255, 0, 255), OPERATOR, (0, 0, 255)  # fmt: skip
+    marks = [Mark("line", BOARD, "the board (calibrated corners)"), Mark("box", area_colour, "place area"),
+             Mark("cross", WHITE, "where an object lay at the start"),
+             Mark("arrow", moved, "moved by the robot"), Mark("ring", meant_colour, "what the operator meant"),
+             Mark("diamond", selected_colour, "what the cell selected (in the ring: the one meant)")]  # fmt: skip
+    if any(c.wrong for c in choices):
+        marks.append(Mark("diamond", wrong_colour, "a WRONG selection (not the one meant)"))
+    band = legend_height(marks, 0.45) + 16  # the legend goes below the board, covering nothing
+    out = np.concatenate([image, np.full((band, image.shape[1], 3), 40, np.uint8)], axis=0)
+    for area_id, ((cx, cy), (w, h)) in areas.items():
+        corners = [to_px((cx + sx * w / 2, cy + sy * h / 2)) for sx, sy in ((-1, -1), (-1, 1), (1, 1), (1, -1))]
+        cv2.polylines(out, [np.array(corners, dtype=np.int32)], True, area_colour, 2, cv2.LINE_AA)
+        top = min(corners, key=lambda p: (p[1], p[0]))
+        label(out, area_id, (top[0] + 4, top[1] + 4), WHITE, 0.45)
+    for _, start, end in moves:
+        a = to_px(start)
+        if end is not None and end != start:
+            b = to_px(end)
+            cv2.arrowedLine(out, a, b, moved, 2, cv2.LINE_AA, tipLength=_tip(a, b))
+    for name, start, _ in moves:
+        a = to_px(start)
+        _cross(out, a, WHITE)
+        label(out, name, (a[0] + 8, a[1] + 6), WHITE, 0.4)
+    for c in choices:
+        if c.meant is not None:
+            cv2.circle(out, to_px(c.meant), 11, meant_colour, 2, cv2.LINE_AA)
+        if c.selected is not None:
+            s = to_px(c.selected)
+            cv2.drawMarker(out, s, wrong_colour if c.wrong else selected_colour, cv2.MARKER_DIAMOND, 16, 2,
+                           cv2.LINE_AA)  # fmt: skip
+    a, b = to_px(operator_right[0]), to_px(operator_right[1])
+    cv2.arrowedLine(out, a, b, WHITE, 2, cv2.LINE_AA, tipLength=_tip(a, b))
+    label(out, "the operator's right (they face the camera)", (b[0] - 200, b[1] - 30), WHITE, 0.45)
+    legend(out, marks, corner="bottom-left", scale=0.45)
+    return out
+
+
+def _cross(image: Image, at: tuple[int, int], colour: Colour, size: int = 13) -> None:
+    """A cross in ``colour`` with a dark outline: it reads on a light board and a dark legend."""
+    cv2.drawMarker(image, at, (20, 20, 20), cv2.MARKER_CROSS, size + 2, 4, cv2.LINE_AA)
+    cv2.drawMarker(image, at, colour, cv2.MARKER_CROSS, size, 2, cv2.LINE_AA)
+
+
+def _tip(a: tuple[int, int], b: tuple[int, int], length_px: float = 14.0) -> float:
+    """An arrowhead of about ``length_px`` whatever the arrow's length (OpenCV's is a fraction)."""
+    return float(min(0.5, length_px / max(np.hypot(b[0] - a[0], b[1] - a[1]), 1.0)))
+
+
+def _pose_pixel(pose: Pose2D | None, name: str) -> tuple[int, int] | None:
+    if pose is None or (i := pose.layout.index(name)) is None:
+        return None
+    u, v, c = pose.keypoints[i]
+    if c < MIN_CONFIDENCE or not (np.isfinite(u) and np.isfinite(v)) or u < 0:
+        return None
+    return round(float(u)), round(float(v))

@@ -1,0 +1,88 @@
+"""The sample data in config/samples/ is what the code makes now, and the pictures drawn on it
+show what was seen."""
+
+import subprocess
+import sys
+
+import cv2
+import numpy as np
+import pytest
+
+from app.runtime.annotation import ARM_COLOURS, BOARD
+from app.sim import samples
+
+from .conftest import ROOT
+
+S = ROOT / "config" / "samples"
+
+
+def app(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "app", *args], cwd=ROOT, capture_output=True, text=True, timeout=120)
+
+
+def test_the_samples_are_current():
+    """Regenerated from the simulator and espeak-ng, byte for byte (run `python -m app
+    samples` after changing what makes them)."""
+    import shutil
+
+    if shutil.which("espeak-ng") is None:
+        pytest.skip("espeak-ng is not installed")
+    assert samples.differences() == []
+
+
+def test_a_changed_sample_is_named(tmp_path):
+    import shutil
+
+    if shutil.which("espeak-ng") is None:
+        pytest.skip("espeak-ng is not installed")
+    copy = tmp_path / "samples"
+    shutil.copytree(S, copy)
+    (copy / "workplane.yaml").write_text((copy / "workplane.yaml").read_text() + "# edited\n")
+    (copy / "voice" / "stop.wav").unlink()
+    (copy / "notes.txt").write_text("mine")
+    assert samples.differences(copy) == ["voice/stop.wav: missing", "notes.txt: not made by the generator",
+                                         "workplane.yaml: differs"]  # fmt: skip
+
+
+def test_the_samples_stay_small():
+    size = sum(p.stat().st_size for p in S.rglob("*") if p.is_file())
+    assert size < 3e6, f"{size / 1e6:.1f} MB"
+
+
+def _near(image, uv, colour, radius=12):
+    """Whether a pixel of ``colour`` (BGR, within 40 per channel) lies within ``radius`` of ``uv``."""
+    u, v = round(uv[0]), round(uv[1])
+    patch = image[v - radius : v + radius + 1, u - radius : u + radius + 1].astype(int)
+    return bool(np.any(np.all(np.abs(patch - np.array(colour)) <= 40, axis=-1)))
+
+
+def test_calibrate_annotate_outlines_the_markers_it_found(tmp_path, cell):
+    out = tmp_path / "aruco.png"
+    result = app("calibrate", "aruco", "--image", str(S / "session/color/000000.png"), "--depth",
+                 str(S / "session/depth/000000.png"), "--intrinsics", str(S / "camera_info.yaml"), "--annotate",
+                 str(out))  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    drawn = cv2.imread(str(out))
+    plain = cv2.imread(str(S / "session/color/000000.png"))
+    assert drawn.shape == plain.shape
+    from modalities.calibration import detect_markers
+
+    markers = detect_markers(plain, cell.board.marker_dictionary)
+    for marker_id in cell.board.marker_ids:  # each corner marker's outline is drawn in the board's green
+        corner = markers[marker_id][0]
+        assert _near(drawn, corner, BOARD, 4), marker_id
+    assert "picture: " in result.stdout
+
+
+def test_point_annotate_draws_each_hit_in_its_arms_colour(tmp_path, cell):
+    out = tmp_path / "point.png"
+    result = app("point", "--workplane", str(S / "workplane.yaml"), "--intrinsics", str(S / "camera_info.yaml"),
+                 "--depth", str(S / "pointing/depth.png"), "--keypoints", str(S / "pointing/keypoints.json"),
+                 "--layout", "body25", "--color", str(S / "pointing/color.png"), "--annotate", str(out))  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    drawn = cv2.imread(str(out))
+    to_pixel = cell.camera.intrinsics.project
+    for aim in (samples.OPERATOR_AIM, samples.BYSTANDER_AIM):  # both right arms hit near where they aimed
+        uv = to_pixel(cell.camera.camera_from_workplane.apply([aim[0], aim[1], 0.0]))
+        assert _near(drawn, uv, ARM_COLOURS["right"], 14), aim
+    assert not _near(cv2.imread(str(S / "pointing/color.png")), uv, ARM_COLOURS["right"], 14)
