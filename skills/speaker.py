@@ -52,6 +52,26 @@ class ConsoleVoice:
         self._until = -1.0
 
 
+class WavFiles:
+    """The numbered WAV files a voice writes when there is no sound device (``001.wav``...),
+    with ``index.tsv`` beside them: each file and the line it says."""
+
+    def __init__(self, folder: str | Path) -> None:
+        self.folder = Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.index = self.folder / "index.tsv"
+        self.index.write_text("file\tsays\n", encoding="utf-8")
+        self.count = 0
+
+    def next(self, text: str) -> Path:
+        """The file for ``text``, listed in the index."""
+        self.count += 1
+        path = self.folder / f"{self.count:03d}.wav"
+        with self.index.open("a", encoding="utf-8") as f:
+            f.write(f"{path.name}\t{' '.join(text.split())}\n")
+        return path
+
+
 class EspeakVoice:
     """espeak-ng in a child process (never waited for). With ``wav_dir`` it writes each line
     to a numbered WAV file instead of the audio device (a machine without sound)."""
@@ -61,19 +81,16 @@ class EspeakVoice:
         if self.binary is None:
             raise FileNotFoundError("espeak-ng is not installed (Debian package espeak-ng)")
         self.wav_dir = Path(wav_dir) if wav_dir is not None else None
-        if self.wav_dir is not None:
-            self.wav_dir.mkdir(parents=True, exist_ok=True)
+        self._files = WavFiles(self.wav_dir) if self.wav_dir is not None else None
         self.voice = voice
         self.words_per_minute = words_per_minute
         self._process: subprocess.Popen[bytes] | None = None
-        self._count = 0
 
     def start(self, text: str) -> None:
         assert self.binary is not None
         args = [self.binary, "-v", self.voice, "-s", str(self.words_per_minute)]
-        if self.wav_dir is not None:
-            self._count += 1
-            args += ["-w", str(self.wav_dir / f"{self._count:03d}.wav")]
+        if self._files is not None:
+            args += ["-w", str(self._files.next(text))]
         self._process = subprocess.Popen([*args, "--", text], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
     def speaking(self) -> bool:
@@ -99,15 +116,13 @@ class Pyttsx3Voice:
         except ImportError as e:
             raise FileNotFoundError("pyttsx3 is not installed (pip install pyttsx3)") from e
         self.wav_dir = Path(wav_dir) if wav_dir is not None else None
-        if self.wav_dir is not None:
-            self.wav_dir.mkdir(parents=True, exist_ok=True)
+        self._files = WavFiles(self.wav_dir) if self.wav_dir is not None else None
         self.words_per_minute = words_per_minute
         self._lines: queue.Queue[str] = queue.Queue()
         self._busy = threading.Event()
         self._ready = threading.Event()
         self._engine: object | None = None
         self._error: BaseException | None = None
-        self._count = 0
         threading.Thread(target=self._work, name="pyttsx3-voice", daemon=True).start()
         self._ready.wait(10.0)
         if self._error is not None:
@@ -128,9 +143,8 @@ class Pyttsx3Voice:
         while True:
             text = self._lines.get()
             try:
-                if self.wav_dir is not None:
-                    self._count += 1
-                    engine.save_to_file(text, str(self.wav_dir / f"{self._count:03d}.wav"))
+                if self._files is not None:
+                    engine.save_to_file(text, str(self._files.next(text)))
                 else:
                     engine.say(text)
                 engine.runAndWait()

@@ -345,3 +345,42 @@ def test_the_demo_summary_sets_what_was_meant_beside_what_was_selected(cell, cap
     assert "bb1" in rows["pick"] and "bb2" in rows["pick"] and rows["pick"].rstrip().endswith("done on a WRONG TARGET")
     assert rows["place"].split()[2:4] == ["right_area", "right_area"] and rows["place"].rstrip().endswith("done")
     assert rows["give"].split()[2:4] == ["sd1", "sd1"]
+
+
+def _options(parser, name="app"):
+    import argparse
+
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub_name, sub in action.choices.items():
+                yield from _options(sub, f"{name} {sub_name}")
+        elif action.option_strings and action.dest != "help":
+            yield name, parser, action
+
+
+def test_help_names_every_options_default():
+    """Every option says what it is for, and --help shows the default of each that has one."""
+    from app.cli import build_parser
+
+    for name, parser, action in _options(build_parser()):
+        assert action.help, f"{name} {action.option_strings[0]}: no help"
+        if action.default is None or action.default is False or action.dest == "version":
+            continue
+        shown = " ".join(parser.format_help().split())
+        line = " ".join(parser._get_formatter()._expand_help(action).split())
+        assert "default" in line, f"{name} {action.option_strings[0]}: {line!r}"
+        assert line in shown
+
+
+def test_help_shows_paths_in_the_repository_as_typed():
+    result = app("evaluate", "--help")
+    assert result.returncode == 0 and "(default: config/cell.yaml)" in " ".join(result.stdout.split())
+    assert "seed of every random generator (default: 0)" in " ".join(result.stdout.split())
+
+
+def test_version_is_the_projects():
+    import tomllib
+
+    result = app("--version")
+    number = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    assert result.returncode == 0 and result.stdout.startswith(f"pointing-cell {number}")

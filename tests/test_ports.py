@@ -147,6 +147,7 @@ def test_espeak_voice_writes_wav_files(tmp_path):
     voice._process.wait(timeout=30)
     with wave.open(str(tmp_path / "001.wav")) as w:
         assert w.getnframes() / w.getframerate() > 0.5  # about a second of speech
+    assert (tmp_path / "index.tsv").read_text() == "file\tsays\n001.wav\tPicked the big bolt.\n"
 
 
 def test_pyttsx3_voice_speaks_lines_on_its_own_thread_into_wav_files(tmp_path):
@@ -166,6 +167,8 @@ def test_pyttsx3_voice_speaks_lines_on_its_own_thread_into_wav_files(tmp_path):
     for name in ("001.wav", "002.wav"):
         with wave.open(str(tmp_path / name)) as w:
             assert w.getnframes() / w.getframerate() > 0.5
+    index = (tmp_path / "index.tsv").read_text().splitlines()
+    assert index == ["file\tsays", "001.wav\tPicked the big bolt.", "002.wav\tWhere should I place it?"]
 
 
 def test_simulated_detector_rates_are_seeded(cell):

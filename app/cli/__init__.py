@@ -17,9 +17,65 @@ ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_CELL = ROOT / "config" / "cell.yaml"
 
 
+class DefaultsHelpFormatter(argparse.HelpFormatter):
+    """``--help`` names each option's default: a help text that does not say it itself gets
+    ``(default: X)``; options without one (None, a flag's False) get nothing."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if "default" in text.lower() or default is None or default is False or default == argparse.SUPPRESS:
+            return text
+        if not action.option_strings:
+            return text
+        return f"{text} (default: %(default)s)".strip()
+
+    def _expand_help(self, action: argparse.Action) -> str:
+        """A default as one would type it: a list space-separated, a path in the repository
+        relative to it."""
+        default = action.default
+        if isinstance(default, list | tuple):
+            default = " ".join(str(v) for v in default)
+        elif isinstance(default, str) and Path(default).is_absolute():
+            default = _relative(default)
+        if default is not action.default:
+            import copy
+
+            action = copy.copy(action)
+            action.default = default
+        return super()._expand_help(action)
+
+
+def _relative(path: str) -> str:
+    """A path inside the repository as the README writes it (``config/cell.yaml``)."""
+    try:
+        return str(Path(path).relative_to(ROOT))
+    except ValueError:
+        return path
+
+
+def version() -> str:
+    """The project's version (``pyproject.toml``), and the commit when run from a git checkout."""
+    import subprocess
+    import tomllib
+
+    number = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["version"]
+    try:
+        commit = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty"], capture_output=True,
+                                text=True, timeout=5, check=True).stdout.strip()  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
+    return f"pointing-cell {number}" + (f" (git {commit})" if commit else "")
+
+
 class OneLineParser(argparse.ArgumentParser):
     """argparse, with a mistake reported in one line (``python -m app run: error: argument
-    --gap: ...``) and exit 2, without the usage block (``--help`` shows it)."""
+    --gap: ...``) and exit 2, without the usage block (``--help`` shows it); ``--help``
+    names every option's default (:class:`DefaultsHelpFormatter`)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", DefaultsHelpFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
@@ -187,6 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="python -m app",
         description="Voice-and-gesture target selection for a collaborative robot cell.",
     )
+    parser.add_argument("--version", action="version", version=version(), help="print the version and exit")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     demo = sub.add_parser("demo", help="run the main job on the simulated default cell")
@@ -222,7 +279,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="aligned 16-bit depth PNG (one, or one per image)",
     )
     aruco.add_argument("--intrinsics", required=True, help="camera_info or RealSense-style YAML")
-    aruco.add_argument("--dictionary", default="DICT_ARUCO_ORIGINAL")
+    aruco.add_argument("--dictionary", default="DICT_ARUCO_ORIGINAL", help="the markers' ArUco dictionary")
     aruco.add_argument(
         "--ids",
         type=int,
@@ -274,7 +331,8 @@ def build_parser() -> argparse.ArgumentParser:
     point.add_argument("--depth", required=True, help="aligned 16-bit depth PNG")
     point.add_argument("--depth-scale", type=positive_number, default=0.001, help="metres per depth unit")
     point.add_argument("--keypoints", required=True, help="OpenPose JSON (people[].pose_keypoints_2d)")
-    point.add_argument("--layout", required=True, choices=["openpose18", "body25", "coco17", "blazepose33"])
+    point.add_argument("--layout", required=True, choices=["openpose18", "body25", "coco17", "blazepose33"],
+                       help="the keypoints' layout (OpenPose's BODY_25 is body25)")  # fmt: skip
     point.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file for the refinery settings")
     point.add_argument("--color", help="--annotate: draw on this colour image (default: on the depth image)")
     point.add_argument("--annotate", type=output_file(".png", ".jpg", ".jpeg"), metavar="OUT.png",
@@ -307,8 +365,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     evaluate = sub.add_parser("evaluate", help="the paper's protocols P1-P4 on the simulated cell, with a report")
     evaluate.add_argument("protocol", choices=["p1", "p2", "p3", "p4", "all", "fit"])
-    evaluate.add_argument("--hand", choices=["right", "left", "both"], default="both")
-    evaluate.add_argument("--seed", type=at_least(0), default=0)
+    evaluate.add_argument("--hand", choices=["right", "left", "both"], default="both", help="the pointing hands")
+    evaluate.add_argument("--seed", type=at_least(0), default=0, help="seed of every random generator")
     evaluate.add_argument(
         "--out", type=output_folder, default="out/evaluation", help="report folder (default: %(default)s)"
     )
@@ -327,16 +385,17 @@ def build_parser() -> argparse.ArgumentParser:
                           "a pointing file (evaluate fit --save FILE)")  # fmt: skip
     evaluate.add_argument("--save", type=output_file(".yaml", ".yml"), metavar="FILE",
                           help="fit: write the fitted model here (demo, run, scenarios, evaluate take it)")  # fmt: skip
-    evaluate.add_argument("--cell", default=str(DEFAULT_CELL))
+    evaluate.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file")
     evaluate.add_argument("--json", action="store_true", help="print the figures as JSON")
     evaluate.set_defaults(run=_run("app.cli.evaluate"))
 
     tree = sub.add_parser("tree", help="render the decision layer offline")
-    tree.add_argument("--format", choices=["ascii", "unicode", "dot", "svg", "png"], default="unicode")
+    tree.add_argument("--format", choices=["ascii", "unicode", "dot", "svg", "png"], default="unicode",
+                      help="text on the terminal, graphviz dot, or a picture")  # fmt: skip
     tree.add_argument("--out", type=output_file(), help="write to this file (svg/png default: tree.FORMAT)")
     tree.add_argument("--split", action="store_true",
                       help="svg, png: OUT shows the tree down to its flows; each flow beside it")  # fmt: skip
-    tree.add_argument("--cell", default=str(DEFAULT_CELL))
+    tree.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file")
     tree.set_defaults(run=_run("app.cli.tree"))
 
     pose = sub.add_parser("pose", help="the people in one image (BlazePose, offline)")
@@ -349,7 +408,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="write the image with the skeleton drawn",
     )
     pose.add_argument("--models", help="model folder (default: $POINTING_CELL_MODELS or ~/.cache/pointing-cell/models)")
-    pose.add_argument("--threads", type=at_least(1), default=2)
+    pose.add_argument("--threads", type=at_least(1), default=2, help="LiteRT threads per model")
     pose.set_defaults(run=_run("app.cli.pose"))
 
     run = sub.add_parser("run", help="the live pipeline: camera, speech, robot, with the same tree")
@@ -365,14 +424,15 @@ def build_parser() -> argparse.ArgumentParser:
         default="sim",
         help="the robot: sim (a ROS cell drives its robot through python -m app ros decision)",
     )
-    run.add_argument("--voice", choices=["console", "espeak", "pyttsx3"], default="console")
+    run.add_argument("--voice", choices=["console", "espeak", "pyttsx3"], default="console",
+                     help="how the cell speaks: printed, espeak-ng or pyttsx3 (WAV files without sound)")  # fmt: skip
     run.add_argument("--workplane", help="workplane YAML (needed with a real camera)")
     run.add_argument("--objects", help="real camera, instead of the cell's perception.objects: none, "
                      "aruco:DICT:ID=CLASS,... or yolo:MODEL:LAYOUT:LABEL=CLASS,...")  # fmt: skip
     run.add_argument("--hand", choices=["right", "left"], default="right", help="sim: the pointing hand")
     run.add_argument("--pointing", type=pointing_spec, default="paper",
                      help="sim: the pointing error: exact, paper or a pointing file")  # fmt: skip
-    run.add_argument("--seed", type=at_least(0), default=0)
+    run.add_argument("--seed", type=at_least(0), default=0, help="sim: seed of every random generator")
     run.add_argument("--seconds", type=positive_number, help="end the run after this long")
     run.add_argument(
         "--linger", type=non_negative_number, default=1.0, help="when the speech has ended: idle seconds before ending"
@@ -393,23 +453,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_calibration_option(run)
     add_viewer_options(run, linger=False)
-    run.add_argument("--cell", default=str(DEFAULT_CELL))
+    run.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file")
     run.set_defaults(run=_run("app.cli.run"))
 
     listen = sub.add_parser("listen", help="recognise speech in WAV files (the cell's engine, and the stop detector)")
     listen.add_argument("--wav", nargs="+", required=True, metavar="F", help="WAV files, one utterance each")
     listen.add_argument("--json", action="store_true", help="one JSON line per file")
     listen.add_argument("--engine", choices=ENGINES, help="the recogniser (default: the cell's speech.engine)")
-    listen.add_argument("--cell", default=str(DEFAULT_CELL))
+    listen.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file (its phrases and speech settings)")
     listen.set_defaults(run=_run("app.cli.listen"))
 
     record = sub.add_parser("record", help="save RGB-D frames into a folder (played back by --camera folder:DIR)")
     record.add_argument("--camera", required=True, help="realsense[:SERIAL] or folder:DIR")
     record.add_argument("--out", type=output_folder, required=True, help="the new recording's folder")
     record.add_argument("--frames", type=at_least(1), help="stop after this many frames (default: Ctrl-C)")
-    record.add_argument("--width", type=at_least(1), default=1280)
-    record.add_argument("--height", type=at_least(1), default=720)
-    record.add_argument("--fps", type=at_least(1), default=30)
+    record.add_argument("--width", type=at_least(1), default=1280, help="realsense: image width")
+    record.add_argument("--height", type=at_least(1), default=720, help="realsense: image height")
+    record.add_argument("--fps", type=at_least(1), default=30, help="realsense: frames per second")
     record.set_defaults(run=_run("app.cli.record"))
 
     ros = sub.add_parser("ros", help="run one of the cell's ROS nodes (needs a roscore)")
@@ -424,7 +484,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_viewer_options(ros, linger=False)
     ros.add_argument("--wait", type=positive_number, default=60.0,
                      help="seconds to wait for the ROS master and the nodes this one needs (default 60)")  # fmt: skip
-    ros.add_argument("--cell", default=str(DEFAULT_CELL))
+    ros.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file")
     ros.set_defaults(run=_run("app.ros.nodes"))
 
     ros_msgs = sub.add_parser("ros-msgs", help="generate the ROS messages and actions (genmsg/genpy, no catkin)")
@@ -454,8 +514,8 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         help="scenarios: a folder of scenario files (repeat for several; default: tests/scenarios)",
     )
-    bench.add_argument("--cell", default=str(DEFAULT_CELL))
-    bench.add_argument("--frames", type=at_least(1), default=3000)
+    bench.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file")
+    bench.add_argument("--frames", type=at_least(1), default=3000, help="refinery: frames timed")
     bench.add_argument("--sessions", type=at_least(1), default=100, help="soak: random sessions (default 100)")
     bench.add_argument("--seed", type=at_least(0), default=0, help="soak: the seed of the sessions (default 0)")
     bench.add_argument("--start", type=at_least(0), default=0, help="soak: the first session's number (default 0)")

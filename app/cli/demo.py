@@ -93,7 +93,8 @@ def main(args: argparse.Namespace) -> int:
             voice = EspeakVoice(wav_dir=wav_dir)
         except FileNotFoundError as exc:
             raise InputError(f"--voice: {exc}") from exc
-        print(f"voice: espeak-ng{f' (no sound device: WAV files in {wav_dir})' if wav_dir else ''}\n")
+        where = f" (no sound device: WAV files in {wav_dir}; {wav_dir}/index.tsv: which says what)" if wav_dir else ""
+        print(f"voice: espeak-ng{where}\n")
     workplane, board_image = calibrate(cell, rng)
     cell = calibrate_operator(cell, args, out_dir)
     script, until = script_for(cell)

@@ -21,6 +21,8 @@ def describe(e: Event) -> str | None:
         if "command" in f:
             return f"decides {f['command']}" + (f" (the {f['group'].replace('_', ' ')})" if f.get("group") else "")
         return "decides stop" if f.get("stop") else None
+    if e.kind == "notice":
+        return f"notice  {f['text']}"
     return f"{e.kind:7s} {f}"
 
 

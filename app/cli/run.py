@@ -30,6 +30,7 @@ from app.runtime.hearing import Hearing
 from app.runtime.observation import SessionObserver
 from app.runtime.perception import CameraThread, PerceptionFrame, PerceptionPipeline, base_from_camera
 from app.runtime.recording import SessionRecorder, default_path
+from app.runtime.scene_watch import SceneWatch
 from app.runtime.speech_sources import MicSource, TextSource, WavSource
 from app.runtime.tick import TickLoop
 from app.sim.cell import Point, Say, SimulatedCell, SimulatedOperator
@@ -214,6 +215,9 @@ def main(args: argparse.Namespace) -> int:
             detect_every=p.detect_every,
         )  # fmt: skip
         perception = CameraThread(camera, pipeline, clock, events, on_frame=follow)
+        board = cell.board
+        perception.watch = SceneWatch(events, (board.marker_dictionary, board.marker_ids), marker_ids,
+                                      watch_objects=detector is not None).frame  # fmt: skip
         if recorder is not None:
             keep = recorder
             perception.on_image = lambda t, rgb: keep.image(t, rgb[..., ::-1], cell.camera.frame)
@@ -255,7 +259,7 @@ def main(args: argparse.Namespace) -> int:
             recorder.close()
             print(f"recording: {recorder.path} (python -m app replay {recorder.path})", file=sys.stderr)
     done = [e for e in events.of("skill")]
-    print(f"run ended after {clock():.1f} s: {len(events.of('heard'))} utterances heard, "
+    print(f"run ended after {clock():.1f} s: {_count(len(events.of('heard')), 'utterance')} heard, "
           f"{sum(e.fields['ok'] for e in done)} of {len(done)} skills done", file=sys.stderr)  # fmt: skip
     return 130 if interrupted else 0  # 130: ended by Ctrl-C, the shell's convention
 
@@ -321,3 +325,14 @@ def speech_source(args: argparse.Namespace, cell: CellConfig, hearing: Hearing, 
         return MicSource(hearing.hear, recogniser(cell, engine, cell.speech.model), device=rest or None,
                          stops=StopSpotter(cell))  # fmt: skip
     raise InputError(f"--speech {args.speech!r}: expected text, wav:FILE[,FILE...], mic[:DEVICE] or sim")
+
+
+def marker_ids(image_bgr: Any, dictionary: str) -> list[int]:
+    """The ids of the ArUco markers of ``dictionary`` found in the image."""
+    from modalities.calibration import detect_markers
+
+    return list(detect_markers(image_bgr, dictionary))
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"

@@ -135,7 +135,8 @@ class CameraThread:
     ``stopping`` is set; a camera or model failing mid-run is logged as an error event.
 
     ``on_frame`` sees each :class:`PerceptionFrame` (the live run's simulated robot follows
-    the detections); ``on_image`` each colour image with its stamp (a recording).
+    the detections); ``on_image`` each colour image with its stamp (a recording); ``watch``
+    each frame with its colour image (:class:`~app.runtime.scene_watch.SceneWatch`).
     """
 
     camera: Camera
@@ -144,6 +145,7 @@ class CameraThread:
     events: EventLog
     on_frame: Callable[[PerceptionFrame], None] | None = None
     on_image: Callable[[float, Any], None] | None = None
+    watch: Callable[[PerceptionFrame, Any], None] | None = None
     stopping: threading.Event = field(default_factory=threading.Event)
     ended: threading.Event = field(default_factory=threading.Event)
     image: Any = None  # the latest colour image (RGB)
@@ -166,6 +168,8 @@ class CameraThread:
                 result = self.pipeline.frame(stamp, frame.color_rgb, frame.depth)
                 if self.on_frame is not None:
                     self.on_frame(result)
+                if self.watch is not None:
+                    self.watch(result, frame.color_rgb)
         except Exception as e:  # a camera or model failing mid-run: said, and the run ends
             self.events.record("error", what=f"perception stopped: {e}")
         finally:

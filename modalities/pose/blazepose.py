@@ -19,7 +19,12 @@ when someone is lost); a region that drifts onto a person already tracked is dro
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import sys
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +49,30 @@ def _sigmoid(x: FloatArray) -> FloatArray:
     return out
 
 
+BANNER = b"INFO: Created TensorFlow Lite XNNPACK delegate for CPU."
+
+
+@contextlib.contextmanager
+def _without_banner() -> Iterator[None]:
+    """LiteRT's native code prints BANNER on stderr for every interpreter it builds: the
+    process's stderr is caught while one is built and given back without that line (anything
+    else written meanwhile still reaches stderr)."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as caught:
+        os.dup2(caught.fileno(), 2)
+        try:
+            yield
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+            caught.seek(0)
+            rest = b"".join(line for line in caught.read().splitlines(keepends=True) if line.rstrip() != BANNER)
+            if rest:
+                os.write(2, rest)
+
+
 class _Model:
     """One LiteRT model, its input and outputs by shape."""
 
@@ -52,8 +81,9 @@ class _Model:
             from ai_edge_litert.interpreter import Interpreter
         except ImportError as e:  # pragma: no cover - a dependency of the project
             raise ModelError("the LiteRT interpreter is missing: pip install ai-edge-litert") from e
-        self.interpreter: Any = Interpreter(model_path=str(path), num_threads=threads)
-        self.interpreter.allocate_tensors()
+        with _without_banner():
+            self.interpreter: Any = Interpreter(model_path=str(path), num_threads=threads)
+            self.interpreter.allocate_tensors()
         self.input = self.interpreter.get_input_details()[0]["index"]
         self.outputs = [d["index"] for d in self.interpreter.get_output_details()]
 
