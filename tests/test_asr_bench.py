@@ -42,6 +42,9 @@ def test_the_summary_counts_right_wrong_and_motions_from_chatter():
     assert e["intents_right"] == 0.5 and e["wrong_intent"] == 0.25  # 2 of 4 right; 1 of 4 another intent
     assert e["intents_right_held_out"] == round(2 / 3, 4) and e["intents_right_tuning"] == 0.0
     assert e["motion_from_other"] == 1 and e["false_commands"][0]["input"] == "take a break"
+    # the command heard as another motion is named by its input, with what it meant and became
+    assert [(f["input"], f["meant"], f["command"]) for f in e["false_motions"]] == [("pick the big bolt", "pick",
+                                                                                     "give")]  # fmt: skip
     stop = out["stop_detector"]
     assert stop["recall"] == 1.0 and stop["false_stops"] == 1
     assert stop["false_stops_per_hour"] == round(1 / 10.0 * 3600, 1)  # one in the 10 s of the other five clips

@@ -92,6 +92,22 @@ def test_evaluate_command_prints_the_figures_and_writes_the_report(tmp_path):
     assert "6.4-6.7" in report and (tmp_path / "p1_offsets.png").stat().st_size > 1000
 
 
+def test_evaluate_prints_each_protocols_figures_as_it_ends_and_the_acceptance_table(tmp_path):
+    import re
+
+    result = _evaluate("p1", "--hand", "left", "--out", str(tmp_path), timeout=300)
+    assert result.returncode == 0, result.stderr
+    line = next(x for x in result.stderr.splitlines() if "P1 left" in x)
+    mean = float(re.search(r"mean error ([0-9.]+) cm", line).group(1))
+    assert mean > 1.0  # the left hand's error without a calibration (the paper: 6.4-6.7 cm)
+    out = result.stdout.splitlines()
+    head = next(i for i, x in enumerate(out) if x.startswith("Against the paper: "))
+    met = int(re.match(r"Against the paper: (\d) of 1 figures", out[head]).group(1))
+    row = next(x.split() for x in out[head:] if x.strip().startswith("P1 mean error"))
+    assert row[-3:] == ["6.4-6.7", f"{mean:.2f}", "yes" if met else "NO"]
+    assert f"| P1 mean error (cm) | left | 6.4-6.7 | {mean:.2f} |" in (tmp_path / "report.md").read_text()
+
+
 def test_wilson_interval_contains_the_rate_and_narrows_with_trials():
     lo, hi = wilson(12, 16)
     assert lo < 0.75 < hi and hi - lo > 0.3

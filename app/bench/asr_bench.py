@@ -427,7 +427,19 @@ def summarise(rows: list[dict[str, Any]], engines: list[str], skipped: list[str]
                 }
                 for r in other
                 if motion(r) or asked(r)
-            ][:20],
+            ],
+            "false_motions": [  # commands heard as another motion, and not asked back: each one, by its input
+                {
+                    "input": r["said"],
+                    "meant": r["meant"][0],
+                    "voice": r["voice"],
+                    "condition": r["condition"],
+                    "heard": r["engines"][name]["heard"],
+                    "command": r["engines"][name]["recognised"][0],
+                }
+                for r in speech
+                if wrong_motion(r)
+            ],
             "unsure_motions_confirmed": _rate(
                 [r for r in speech if r["engines"][name]["recognised"][0] in MOTIONS],
                 unsure,

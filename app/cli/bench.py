@@ -174,12 +174,17 @@ def asr(args: argparse.Namespace) -> int:
     print(f"  {'end of speech -> intent, s':34s}{latency}   <= {goal['end_of_speech_to_intent_s']}")
     print(f"  {'real-time factor':34s}" + "".join(f"{result['engines'][n]['real_time_factor']:>12.3f}" for n in names))
     for n in names:
-        for f in result["engines"][n]["false_commands"][:8]:
+        false = result["engines"][n]["false_commands"]
+        motions = result["engines"][n]["false_motions"]
+        print(f"  {n}: {len(false)} commands from chit-chat and sounds, {len(motions)} motions not meant "
+              f"(each input, what was heard, what it became):")  # fmt: skip
+        for f in false:
             asked = " (asked back)" if f["asked_back"] else ""
-            print(
-                f"    {n}: {f['input']!r} ({f['voice']}, {f['condition']}) heard {f['heard']!r} "
-                f"-> {f['command']}{asked}"
-            )
+            print(f"    not for the cell: {f['input']!r} ({f['voice']}, {f['condition']}) heard {f['heard']!r} "
+                  f"-> {f['command']}{asked}")  # fmt: skip
+        for f in motions:
+            print(f"    meant {f['meant']}: {f['input']!r} ({f['voice']}, {f['condition']}) heard {f['heard']!r} "
+                  f"-> {f['command']}")  # fmt: skip
     st = result["stop_detector"]
     print(f"  stop detector: recall {pct(st['recall'])} % (held out {pct(st['recall_held_out'])} %, clean to 20 dB "
           f"{pct(st['recall_20_db_or_better'])} %; goal >= {goal['stop_recall_20_db'] * 100:.1f}), latency median "
@@ -189,6 +194,8 @@ def asr(args: argparse.Namespace) -> int:
     print("    by word: " + ", ".join(f"{w} {pct(r)} %" for w, r in st["recall_by_word"].items()))
     for m in st["missed"][:8]:
         print(f"    missed {m['said']!r} ({m['voice']}, {m['condition']})")
+    for f in st["false_stop_examples"][:8]:
+        print(f"    false stop in {f['said']!r} ({f['voice']}): spotted {', '.join(map(str, f['spotted']))}")
     return 0
 
 

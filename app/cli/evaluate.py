@@ -28,8 +28,8 @@ from app.sim.operator import PAPER_FIT, PointingError, pointing_for, save_pointi
 
 
 class ProgressBar:
-    """A one-line progress bar on stderr (it stays quiet when stderr is not a terminal, except
-    for the line that ends each protocol)."""
+    """A one-line progress bar on stderr while a protocol runs (only when stderr is a
+    terminal), and a line with its figures when it ends (always)."""
 
     def __init__(self, total: int) -> None:
         self.total, self.done, self.start = max(total, 1), 0, time.perf_counter()
@@ -43,6 +43,12 @@ class ProgressBar:
             sys.stderr.write(f"\r[{'#' * filled}{'.' * (30 - filled)}] {100 * self.done / self.total:3.0f}% "
                              f"{elapsed:5.0f} s  {label:40.40s}")  # fmt: skip
             sys.stderr.flush()
+
+    def finished(self, text: str) -> None:
+        """A line of its own (the bar, when there is one, is drawn again below it)."""
+        if self.tty:
+            sys.stderr.write("\r\033[K")
+        print(text, file=sys.stderr, flush=True)
 
     def close(self) -> None:
         if self.tty:
@@ -82,7 +88,11 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         print_json({name: summary(r, judged=True) for name, r in compared} if args.compare else summary(compared[0][1]))
     else:
-        print(f"report: {files[0]}")
+        from app.evaluation.report import terminal_tables
+
+        for line in terminal_tables(compared[-1][1]):
+            print(line)
+        print(f"\nreport: {files[0]}")
         for f in files[1:]:
             print(f"{'table' if f.suffix == '.md' else 'plot'}:   {f}")
     return 0
@@ -111,10 +121,15 @@ def evaluate(cell: CellConfig, which: list[str], hands: list[str], args: argpars
                              progress=lambda d, _: bar(f"calibration: gesture {d.asked}/{len(d.asks)}"))  # fmt: skip
         calibration = dialogue.fit("simulated operator")
         results["calibration"] = {h: _arm_summary(c) for h, c in calibration.arms.items()}
+        arms = "; ".join(f"{h} {c.model}, {c.residual_cm:.1f} cm left" for h, c in calibration.arms.items())
+        bar.finished(f"{label(features):>11s} calibration: {arms}")
     used = protocols.featured(cell, features, calibration)
+    from app.evaluation.report import headline
+
     for name in which:
         results[name] = {}
         for hand in hands:
+            started = time.perf_counter()
             error = errors[hand]
             if name == "p1":  # the operator holds the arm on each marker (the paper's P1)
                 results[name][hand] = protocols.p1(used, hand, error.held(), rng, planes, bar)
@@ -125,6 +140,8 @@ def evaluate(cell: CellConfig, which: list[str], hands: list[str], args: argpars
             else:
                 results[name][hand] = protocols.p4(cell, hand, bar, runs=args.runs, seed=args.seed,
                                                    features=features, calibration=calibration, error=error)  # fmt: skip
+            bar.finished(f"{label(features):>11s} {name.upper()} {hand:5s} ({time.perf_counter() - started:5.1f} s): "
+                         f"{headline(name, results[name][hand])}")  # fmt: skip
     return results
 
 

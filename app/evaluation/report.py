@@ -176,6 +176,47 @@ def _beyond(results: dict[str, Any]) -> list[str]:
     return lines
 
 
+def headline(name: str, r: dict[str, Any]) -> str:
+    """A protocol's figures for one hand in one line, as the terminal shows it when the
+    protocol ends."""
+    if name == "p1":
+        line = f"mean error {r['mean_cm']:.2f} cm (sd {r['std_cm']:.2f})"
+    elif name == "p2":
+        line = "small spacing: " + ", ".join(f"{b} {v:.0%}" for b, v in r["small_spacing_rates"].items())
+    elif name == "p3":
+        line = "areas " + ", ".join(f"{side} cm {v:.0%}" for side, v in r["rates"].items())
+    else:
+        line = f"pick {r['pick']:.0%}, place and give {r['place_and_give']:.0%}"
+    if r.get("wrong_rate") is not None and "questions_per_selection" in r:
+        line += f"; wrong {r['wrong_rate']:.1%}, {r['questions_per_selection']:.2f} questions per selection"
+    return line
+
+
+def terminal_tables(results: dict[str, Any]) -> list[str]:
+    """The acceptance ("Against the paper") and, with features on, the goals, as aligned
+    text for the terminal (the same rows as ``report.md``)."""
+    lines: list[str] = []
+    rows = verdicts(results)
+    if rows:
+        met = sum(r[4] for r in rows)
+        lines += [f"Against the paper: {met} of {len(rows)} figures meet the acceptance", ""]
+        lines += _aligned(["figure", "hand", "paper", "ours", "met"],
+                          [[f, h, p, o, "yes" if ok else "NO"] for f, h, p, o, ok in rows])  # fmt: skip
+    targets = goals(results) if results.get("features") else []
+    if targets:
+        met = sum(r[4] for r in targets)
+        lines += ["", f"Beyond the paper: {met} of {len(targets)} goals met", ""]
+        lines += _aligned(["goal", "hand", "target", "ours", "met"],
+                          [[g, h, t, o, "yes" if ok else "NO"] for g, h, t, o, ok in targets])  # fmt: skip
+    return lines
+
+
+def _aligned(header: list[str], rows: list[list[str]]) -> list[str]:
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
+    return ["  " + "  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip()
+            for r in [header, ["-" * w for w in widths], *rows]]  # fmt: skip
+
+
 def _pct(v: float | None) -> str:
     return "-" if v is None else f"{v * 100:.1f} %"
 
