@@ -69,7 +69,7 @@ def label(image: Image, text: str, at: tuple[int, int], colour: Colour = WHITE, 
 class Mark:
     """One line of a legend: how the mark looks and what it means."""
 
-    kind: str  # line, arrow, dot, ring, cross, diamond, box, text
+    kind: str  # line, arrow, dot, ring, cross, x, diamond, box, text
     colour: Colour
     text: str
 
@@ -102,6 +102,8 @@ def legend(image: Image, marks: Sequence[Mark], corner: str = "top-left", scale:
             cv2.circle(image, (x0 + 24, y), 8, m.colour, 2, cv2.LINE_AA)
         elif m.kind == "cross":
             _cross(image, (x0 + 24, y), m.colour)
+        elif m.kind == "x":
+            cv2.drawMarker(image, (x0 + 24, y), m.colour, cv2.MARKER_TILTED_CROSS, 14, 2, cv2.LINE_AA)
         elif m.kind == "diamond":
             cv2.drawMarker(image, (x0 + 24, y), m.colour, cv2.MARKER_DIAMOND, 16, 2, cv2.LINE_AA)
         elif m.kind == "box":
@@ -232,7 +234,7 @@ def draw_calibration(
         cv2.polylines(out, [np.round(corners).astype(np.int32)], True, colour, 2, cv2.LINE_AA)
         top = corners[np.argmin(corners[:, 1])]
         label(out, f"id {marker_id}", (round(top[0]) - 20, round(top[1]) - 26), colour, 0.45)
-    marks = [Mark("box", BOARD, "a corner marker found (id)")]
+    marks = [Mark("box", BOARD, "a corner marker found (id)")] if markers else []
     if any(i not in corner_ids for i in markers):
         marks.append(Mark("box", OTHER, "another marker (a tagged object)"))
     if workplane is not None:
@@ -248,7 +250,7 @@ def draw_calibration(
             cv2.drawMarker(out, p, OPERATOR, cv2.MARKER_TILTED_CROSS, 18, 2, cv2.LINE_AA)
             label(out, name.replace("_", "-"), (p[0] + 10, p[1] + 8), OPERATOR)
     if pixels:
-        marks.append(Mark("cross", OPERATOR, "corner, by name"))
+        marks.append(Mark("x", OPERATOR, "corner, by name" + (" (the pixels given)" if corner_pixels else "")))
     if workplane is not None:
         w, h = workplane.size_m
         marks.append(Mark("text", WHITE, f"board {w * 100:.1f} x {h * 100:.1f} cm; planarity residual "
