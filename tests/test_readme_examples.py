@@ -20,7 +20,7 @@ EXPECT = {
     "run": ["selects big_bolt_1 (big_bolt) by speech_object", "2 of 2 skills done", "notice  nobody seen for 3 s"],
     "samples": ["config/samples: current"],
 }
-PICTURES = ["aruco.png", "corners.png", "point.png", "pose.png", "tree.png", "demo/board.png"]
+PICTURES = ["aruco.png", "corners.png", "point.png", "pose.png", "tree.png", "demo/board.png", "operator.png"]
 
 
 def examples() -> list[str]:

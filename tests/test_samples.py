@@ -86,3 +86,14 @@ def test_point_annotate_draws_each_hit_in_its_arms_colour(tmp_path, cell):
         uv = to_pixel(cell.camera.camera_from_workplane.apply([aim[0], aim[1], 0.0]))
         assert _near(drawn, uv, ARM_COLOURS["right"], 14), aim
     assert not _near(cv2.imread(str(S / "pointing/color.png")), uv, ARM_COLOURS["right"], 14)
+
+
+def test_calibrate_operator_annotate_draws_each_target_and_only_the_calibrated_arm(tmp_path, cell):
+    out = tmp_path / "operator.png"
+    result = app("calibrate", "operator", "--name", "t", "--sim", "--hand", "right", "--out",
+                 str(tmp_path / "t.yaml"), "--annotate", str(out))  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    drawn = cv2.imread(str(out))
+    body = drawn[160:]  # below the legend
+    assert np.any(np.all(np.abs(body.astype(int) - ARM_COLOURS["right"]) <= 30, axis=-1))
+    assert not np.any(np.all(np.abs(body.astype(int) - ARM_COLOURS["left"]) <= 30, axis=-1))

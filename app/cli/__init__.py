@@ -322,6 +322,8 @@ def build_parser() -> argparse.ArgumentParser:
     operator.add_argument("--out", type=output_file(".yaml", ".yml"),
                           help="operator file to write (default: out/operators/NAME.yaml)")  # fmt: skip
     operator.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file (default: %(default)s)")
+    operator.add_argument("--annotate", type=output_file(".png", ".jpg", ".jpeg"), metavar="OUT.png",
+                          help="write a picture: the targets, each careful gesture before and after")  # fmt: skip
     operator.add_argument("--json", action="store_true", help="print the result as JSON")
     operator.set_defaults(run=_run("app.cli.calibrate_operator"))
 

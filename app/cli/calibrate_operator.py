@@ -44,6 +44,13 @@ def main(args: argparse.Namespace) -> int:
         raise InputError(f"calibrate operator: {exc}; nothing written") from exc
     calibration.save(out)
     before = _before(dialogue)
+    if args.annotate:
+        from app.cli.images import write_image
+        from app.runtime.annotation import draw_operator_calibration
+
+        gestures = {arm: (g.spots, g.means) for arm, g in dialogue.collected.items()}
+        fixes = {arm: c.correct for arm, c in calibration.arms.items()}
+        write_image(args.annotate, draw_operator_calibration(cell.board.size, gestures, fixes))
     if args.json:
         print_json({"file": str(out), "arms": {arm: _arm(c, before.get(arm)) for arm, c in calibration.arms.items()}})
         return 0
@@ -53,6 +60,8 @@ def main(args: argparse.Namespace) -> int:
               f"before, {c.residual_cm:.1f} cm after (each spot fitted without it); spread left "
               f"{c.pointing.gesture_sd_m * 100:.1f} cm")  # fmt: skip
         print("    " + "  ".join(f"({s.at[0]:.2f}, {s.at[1]:.2f}) {s.residual_cm:.1f}" for s in c.spots))
+    if args.annotate:
+        print(f"picture: {args.annotate}")
     print(f"use it: python -m app run ... --calibration {out}  (or operator.calibration in the cell file)")
     return 0
 
@@ -84,6 +93,7 @@ def _live(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> Calib
     """The dialogue with a person at a real (or recorded) camera, on the monotonic clock."""
     from app.runtime.cameras import open_camera
     from app.runtime.perception import CameraThread, PerceptionPipeline
+    from app.runtime.scene_watch import SceneWatch
     from modalities.detection import DetectionFilter
     from modalities.perception import build_pose
     from modalities.workplane import Workplane
@@ -103,6 +113,9 @@ def _live(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> Calib
     pipeline = PerceptionPipeline.for_cell(cell, workplane, inputs, intrinsics=camera.intrinsics,
                                            pose=build_pose(cell.perception.pose))  # fmt: skip
     thread = CameraThread(camera, pipeline, clock, events)
+    thread.watch = SceneWatch.for_cell(cell, events, watch_objects=False).frame  # "nobody seen for 3 s: ..."
+    events.listeners.append(lambda e: print(f"  {e.fields['text']}", file=sys.stderr, flush=True)
+                            if e.kind == "notice" else None)  # fmt: skip
     speaker = Speaker(_voice(args.voice, clock), events)
     dialogue = CalibrationDialogue(inputs, speaker, clock, events, hands)
     thread.start()

@@ -215,9 +215,7 @@ def main(args: argparse.Namespace) -> int:
             detect_every=p.detect_every,
         )  # fmt: skip
         perception = CameraThread(camera, pipeline, clock, events, on_frame=follow)
-        board = cell.board
-        perception.watch = SceneWatch(events, (board.marker_dictionary, board.marker_ids), marker_ids,
-                                      watch_objects=detector is not None).frame  # fmt: skip
+        perception.watch = SceneWatch.for_cell(cell, events, watch_objects=detector is not None).frame
         if recorder is not None:
             keep = recorder
             perception.on_image = lambda t, rgb: keep.image(t, rgb[..., ::-1], cell.camera.frame)
@@ -325,13 +323,6 @@ def speech_source(args: argparse.Namespace, cell: CellConfig, hearing: Hearing, 
         return MicSource(hearing.hear, recogniser(cell, engine, cell.speech.model), device=rest or None,
                          stops=StopSpotter(cell))  # fmt: skip
     raise InputError(f"--speech {args.speech!r}: expected text, wav:FILE[,FILE...], mic[:DEVICE] or sim")
-
-
-def marker_ids(image_bgr: Any, dictionary: str) -> list[int]:
-    """The ids of the ArUco markers of ``dictionary`` found in the image."""
-    from modalities.calibration import detect_markers
-
-    return list(detect_markers(image_bgr, dictionary))
 
 
 def _count(n: int, noun: str) -> str:

@@ -6,6 +6,9 @@
   points. ``run``'s viewer image and the ROS gesturing node draw it too.
 - :func:`draw_calibration`: ``calibrate ... --annotate``: the markers found with their ids,
   the four corners by name, the board's outline and the planarity residual.
+- :func:`draw_operator_calibration`: ``calibrate operator --annotate``: the board from above,
+  the printed targets, where each careful gesture landed before and after the fitted
+  correction, per arm.
 - :func:`draw_outcome`: the demo's board picture: the place areas, what the operator meant
   beside what was selected, what the robot moved, and which side is the operator's right.
 
@@ -320,6 +323,48 @@ def draw_outcome(
     cv2.arrowedLine(out, a, b, WHITE, 2, cv2.LINE_AA, tipLength=_tip(a, b))
     label(out, "the operator's right (they face the camera)", (b[0] - 200, b[1] - 30), WHITE, 0.45)
     legend(out, marks, corner="bottom-left", scale=0.45)
+    return out
+
+
+def draw_operator_calibration(board_size_m: tuple[float, float], gestures: Mapping[str, tuple[
+        Sequence[tuple[float, float]], Sequence[Sequence[tuple[float, float]]]]], corrected: Mapping[str, object],
+        px_per_m: float = 1200.0) -> Image:  # fmt: skip
+    """The board from above (x to the right, y up, as the camera sees it), the targets
+    (crosses), and per arm each careful gesture's mean before the correction (a ring, joined
+    to its target) and after it (a dot). ``gestures``: arm -> (targets, means per target);
+    ``corrected``: arm -> a function of an (x, y) to its corrected (x, y)."""
+    w, h = board_size_m
+    margin = 40
+    legend_rows = 5
+    top = legend_height([Mark("text", WHITE, "")] * legend_rows) + 16
+    width, height = round(w * px_per_m) + 2 * margin, round(h * px_per_m) + 2 * margin + top
+    out = np.full((height, width, 3), 235, np.uint8)
+
+    def to_px(xy: tuple[float, float]) -> tuple[int, int]:
+        return round(margin + xy[0] * px_per_m), round(top + margin + (h - xy[1]) * px_per_m)
+
+    cv2.rectangle(out, to_px((0.0, h)), to_px((w, 0.0)), BOARD, 2, cv2.LINE_AA)
+    out[:top] = 40
+    for arm, (targets, means) in gestures.items():
+        colour = ARM_COLOURS.get(arm, OTHER)
+        fix = corrected.get(arm)
+        for target, held in zip(targets, means, strict=True):
+            t = to_px(target)
+            for m in held:
+                cv2.line(out, t, to_px(m), colour, 1, cv2.LINE_AA)
+                cv2.circle(out, to_px(m), 6, colour, 2, cv2.LINE_AA)
+                if callable(fix):
+                    cv2.circle(out, to_px(fix(m)), 5, colour, -1, cv2.LINE_AA)
+    for target in {t for targets, _ in gestures.values() for t in targets}:
+        _cross(out, to_px(target), WHITE, 17)
+    marks = [
+        Mark("cross", WHITE, "a printed target"),
+        Mark("line", BOARD, "the board from above (camera below, operator above)"),
+    ]
+    marks += [Mark("ring", ARM_COLOURS.get(arm, OTHER), f"{arm} arm: a careful gesture, as pointed")
+              for arm in gestures]  # fmt: skip
+    marks += [Mark("dot", WHITE, "the same gesture after the fitted correction")]
+    legend(out, marks[: legend_rows + 1])
     return out
 
 

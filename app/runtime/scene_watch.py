@@ -8,6 +8,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from app.cell import CellConfig
 from app.runtime.perception import PerceptionFrame
 from skills.events import EventLog
 
@@ -61,6 +62,12 @@ class SceneWatch:
         "(or --objects) the detector they need?"))  # fmt: skip
     _board_checked: float = -float("inf")
 
+    @staticmethod
+    def for_cell(cell: CellConfig, events: EventLog, watch_objects: bool = True) -> SceneWatch:
+        """The watch of ``cell``'s board markers (found with OpenCV's ArUco detector)."""
+        board = cell.board
+        return SceneWatch(events, (board.marker_dictionary, board.marker_ids), marker_ids, watch_objects)
+
     def frame(self, frame: PerceptionFrame, color_rgb: Any) -> None:
         """One frame: what it showed, and a notice for what has been missing long enough."""
         t = frame.stamp
@@ -75,3 +82,10 @@ class SceneWatch:
 
     def _say(self, text: str) -> None:
         self.events.record("notice", text=text)
+
+
+def marker_ids(image_bgr: Any, dictionary: str) -> list[int]:
+    """The ids of the ArUco markers of ``dictionary`` found in the image."""
+    from modalities.calibration import detect_markers
+
+    return list(detect_markers(image_bgr, dictionary))
