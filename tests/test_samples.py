@@ -37,11 +37,30 @@ def test_a_changed_sample_is_named(tmp_path):
         pytest.skip("espeak-ng is not installed")
     copy = tmp_path / "samples"
     shutil.copytree(S, copy)
-    (copy / "workplane.yaml").write_text((copy / "workplane.yaml").read_text() + "# edited\n")
+    (copy / "workplane.yaml").write_text((copy / "workplane.yaml").read_text().replace("aruco_depth", "corners"))
     (copy / "voice" / "stop.wav").unlink()
     (copy / "notes.txt").write_text("mine")
     assert samples.differences(copy) == ["voice/stop.wav: missing", "notes.txt: not made by the generator",
                                          "workplane.yaml: differs"]  # fmt: skip
+
+
+def test_what_another_librarys_rounding_changes_is_still_current(tmp_path):
+    """Content within the tolerances is the same sample; beyond them it is not."""
+    import shutil
+
+    image, depth = cv2.imread(str(S / "session/color/000000.png"), cv2.IMREAD_UNCHANGED), tmp_path / "d.png"
+    for delta, expected in ((samples.PIXEL_TOLERANCE, True), (samples.PIXEL_TOLERANCE + 1, False)):
+        shifted = np.clip(image.astype(int) + delta, 0, 255).astype(np.uint8)
+        cv2.imwrite(str(tmp_path / "c.png"), shifted)
+        assert samples.same(S / "session/color/000000.png", tmp_path / "c.png") is expected
+    shutil.copy(S / "pointing/depth.png", depth)
+    assert samples.same(S / "pointing/depth.png", depth)
+    text = (S / "workplane.yaml").read_text()
+    (tmp_path / "w.yaml").write_text(text.replace("planarity_rms_m: ", "planarity_rms_m: 0.000001 + ", 1))
+    assert not samples.same(S / "workplane.yaml", tmp_path / "w.yaml")  # not a number any more
+    assert samples._close({"a": [1.0, 2.0]}, {"a": [1.0 + 5e-6, 2.0]})
+    assert not samples._close({"a": [1.0, 2.0]}, {"a": [1.001, 2.0]})
+    assert not samples._close({"a": 1.0}, {"b": 1.0})
 
 
 def test_the_samples_stay_small():

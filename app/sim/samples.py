@@ -161,6 +161,14 @@ def write_voice(folder: Path) -> None:
     (folder / "index.tsv").write_text(index, encoding="utf-8")
 
 
+def write_readme(path: Path) -> None:
+    """What the folder holds (this module's description of it)."""
+    doc = (__doc__ or "").split("What is made", 1)[-1].split(":", 1)[-1].strip()
+    path.write_text("# Sample data\n\nMade by `python -m app samples` (app/sim/samples.py); `python -m app samples "
+                    "--check` says whether it is current. The README's \"Try every command on the sample data\" "
+                    f"runs each command on it.\n\n{doc}\n", encoding="utf-8")  # fmt: skip
+
+
 def generate(folder: Path, cell: CellConfig | None = None, progress: Callable[[str], None] = lambda _: None) -> list[
         Path]:  # fmt: skip
     """Writes every sample file into ``folder`` (which must not hold a session yet) and
@@ -177,6 +185,7 @@ def generate(folder: Path, cell: CellConfig | None = None, progress: Callable[[s
     write_pointing(folder / "pointing", cell, rng)
     progress(f"voice/ ({len(PHRASES)} WAVs, espeak-ng)")
     write_voice(folder / "voice")
+    write_readme(folder / "README.md")
     return sorted(p for p in folder.rglob("*") if p.is_file())
 
 
@@ -191,6 +200,45 @@ def differences(folder: Path = FOLDER, cell: CellConfig | None = None) -> list[s
         )
         out = [f"{name}: missing" for name in sorted(made - have)]
         out += [f"{name}: not made by the generator" for name in sorted(have - made)]
-        out += [f"{name}: differs" for name in sorted(made & have)
-                if not filecmp.cmp(fresh / name, folder / name, shallow=False)]  # fmt: skip
+        out += [f"{name}: differs" for name in sorted(made & have) if not same(fresh / name, folder / name)]
     return out
+
+
+PIXEL_TOLERANCE = 2  # grey levels, or depth units (mm): another OpenCV's rounding, not another scene
+NUMBER_TOLERANCE = 1e-5  # metres, pixels...: the last digits of another library's arithmetic
+SAMPLE_TOLERANCE = 8  # of 32767, in a WAV: another build's rounding, not another sound
+
+
+def same(made: Path, kept: Path) -> bool:
+    """Whether ``kept`` is what was ``made``: equal bytes, or, for what a library version may
+    round differently, equal content within a tolerance: images pixel by pixel, YAML and JSON
+    number by number, WAVs sample by sample."""
+    if filecmp.cmp(made, kept, shallow=False):
+        return True
+    suffix = made.suffix.lower()
+    try:
+        if suffix == ".png":
+            a, b = (cv2.imread(str(p), cv2.IMREAD_UNCHANGED) for p in (made, kept))
+            return a is not None and b is not None and a.shape == b.shape and a.dtype == b.dtype and int(
+                np.abs(a.astype(np.int64) - b.astype(np.int64)).max()) <= PIXEL_TOLERANCE  # fmt: skip
+        if suffix in (".yaml", ".json"):
+            load = json.loads if suffix == ".json" else yaml.safe_load
+            return _close(load(made.read_text(encoding="utf-8")), load(kept.read_text(encoding="utf-8")))
+        if suffix == ".wav":
+            from modalities.asr.audio import read_wav
+
+            a, b = read_wav(made), read_wav(kept)
+            return a.shape == b.shape and int(np.abs(a.astype(np.int64) - b).max(initial=0)) <= SAMPLE_TOLERANCE
+    except (OSError, ValueError, yaml.YAMLError):
+        return False
+    return False
+
+
+def _close(a: Any, b: Any) -> bool:
+    if isinstance(a, bool) or isinstance(b, bool) or not isinstance(a, int | float) or not isinstance(b, int | float):
+        if isinstance(a, dict) and isinstance(b, dict):
+            return a.keys() == b.keys() and all(_close(a[k], b[k]) for k in a)
+        if isinstance(a, list) and isinstance(b, list):
+            return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b, strict=True))
+        return bool(a == b)
+    return abs(a - b) <= NUMBER_TOLERANCE + NUMBER_TOLERANCE * abs(b)
