@@ -18,7 +18,7 @@ read on any background.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 import cv2
@@ -32,6 +32,8 @@ from modalities.workplane import CORNER_NAMES, Workplane
 
 Image = NDArray[np.uint8]
 Colour = tuple[int, int, int]
+XY = tuple[float, float]
+ToPixel = Callable[[XY], tuple[int, int]]
 
 ARM_COLOURS: dict[str, Colour] = {"right": (60, 60, 230), "left": (230, 120, 40)}  # BGR: red, blue
 BOARD: Colour = (40, 200, 40)
@@ -276,7 +278,7 @@ class Choice:
 
 def draw_outcome(
     image: Image,
-    workplane_to_pixel: object,
+    workplane_to_pixel: ToPixel,
     areas: Mapping[str, tuple[tuple[float, float], tuple[float, float]]],
     moves: Sequence[tuple[str, tuple[float, float], tuple[float, float] | None]],
     choices: Sequence[Choice],
@@ -287,7 +289,6 @@ def draw_outcome(
     it left the board); ``choices``: each selection; ``operator_right``: two board points, from
     the operator's left towards their right, for the arrow that says which side that is."""
     to_px = workplane_to_pixel
-    assert callable(to_px)
     area_colour, moved, meant_colour, selected_colour, wrong_colour = (255, 170, 70), (0, 140, 255), (
         255, 0, 255), OPERATOR, (0, 0, 255)  # fmt: skip
     marks = [Mark("line", BOARD, "the board (calibrated corners)"), Mark("box", area_colour, "place area"),
@@ -327,7 +328,7 @@ def draw_outcome(
 
 
 def draw_operator_calibration(board_size_m: tuple[float, float], gestures: Mapping[str, tuple[
-        Sequence[tuple[float, float]], Sequence[Sequence[tuple[float, float]]]]], corrected: Mapping[str, object],
+        Sequence[XY], Sequence[Sequence[XY]]]], corrected: Mapping[str, Callable[[XY], XY]],
         px_per_m: float = 1200.0) -> Image:  # fmt: skip
     """The board from above (x to the right, y up, as the camera sees it), the targets
     (crosses), and per arm each careful gesture's mean before the correction (a ring, joined
@@ -353,7 +354,7 @@ def draw_operator_calibration(board_size_m: tuple[float, float], gestures: Mappi
             for m in held:
                 cv2.line(out, t, to_px(m), colour, 1, cv2.LINE_AA)
                 cv2.circle(out, to_px(m), 6, colour, 2, cv2.LINE_AA)
-                if callable(fix):
+                if fix is not None:
                     cv2.circle(out, to_px(fix(m)), 5, colour, -1, cv2.LINE_AA)
     for target in {t for targets, _ in gestures.values() for t in targets}:
         _cross(out, to_px(target), WHITE, 17)

@@ -50,7 +50,7 @@ SCHEMAS: dict[str, dict[str, Any]] = {
         "data": {"type": "string", "contentEncoding": "base64"}, "format": {"type": "string"}}},
 }  # fmt: skip
 
-LEVELS = {"error": 4, "said": 2, "heard": 2, "decision": 2, "snap": 2, "skill": 2}
+LEVELS = {"error": 4, "notice": 3, "said": 2, "heard": 2, "decision": 2, "snap": 2, "skill": 2}
 
 
 def stamp(t: float) -> dict[str, int]:

@@ -93,18 +93,19 @@ def write_session(folder: Path, cell: CellConfig) -> None:
 
 
 def write_workplane(folder: Path, cell: CellConfig) -> None:
-    """What ``calibrate aruco`` makes of the session's first frames (with their depth)."""
-    from app.cli.images import read_color, read_depth
+    """What ``calibrate aruco`` makes of the session's first frames (with their depth), read
+    back as ``--camera folder:DIR`` reads them."""
     from modalities.calibration import corners_from_aruco
+    from modalities.cameras.folder import FolderCamera
     from modalities.workplane import Workplane
 
-    k = cell.camera.intrinsics
-    images = [read_color(folder / "session" / "color" / f"{i:06d}.png", k) for i in range(CALIBRATION_FRAMES)]
-    depths = [read_depth(folder / "session" / "depth" / f"{i:06d}.png", cell.camera.depth_scale_m, k)
-              for i in range(CALIBRATION_FRAMES)]  # fmt: skip
+    camera = FolderCamera(folder / "session")
+    frames = [camera.read() for _ in range(CALIBRATION_FRAMES)]
+    images = [np.ascontiguousarray(f.color_rgb[..., ::-1]) for f in frames if f is not None]
+    depths = [f.depth for f in frames if f is not None]
     m = cell.board
-    found = corners_from_aruco(images, k, depths=depths, dictionary=m.marker_dictionary, ids=m.marker_ids,
-                               marker_size_m=m.marker_size_m)  # fmt: skip
+    found = corners_from_aruco(images, camera.intrinsics, depths=depths, dictionary=m.marker_dictionary,
+                               ids=m.marker_ids, marker_size_m=m.marker_size_m)  # fmt: skip
     Workplane.from_corners(found.corners_camera, source="aruco_depth", camera_frame=cell.camera.frame).save(
         folder / "workplane.yaml"
     )
