@@ -56,3 +56,10 @@ def test_without_a_detector_objects_are_not_watched():
     for i in range(50):
         w.frame(PerceptionFrame(i / 10, (PERSON,), 0, ()), IMAGE)
     assert notices(events) == []
+
+
+def test_poses_without_an_image_watch_people_but_not_the_board():
+    w, events, _ = watch([])
+    for i in range(50):  # poses from OpenDR's topic: no image to look for the board in
+        w.frame(PerceptionFrame(i / 10, (), None), None)
+    assert [n.split(" for ")[0] for n in notices(events)] == ["nobody seen"]

@@ -41,9 +41,11 @@ from app.ros.master import init_node
 from app.ros.nodes import PEOPLE
 from app.runtime.annotation import draw_projection
 from app.runtime.perception import PerceptionPipeline
+from app.runtime.scene_watch import SceneWatch
 from modalities.geometry.depth import DepthImage
 from modalities.keypoints import Pose2D
 from modalities.workplane import Workplane
+from skills.events import EventLog
 from skills.snap.inputs import SnapInputs
 
 COLOR = "/st_cam/color/image_raw"
@@ -80,6 +82,9 @@ class GesturingNode:
         self.people = rospy.Publisher(PEOPLE, PersonPointerArray, queue_size=10)
         self.projection = rospy.Publisher("/gesture_projection", Image, queue_size=2)
         self.tf = tf2_ros.StaticTransformBroadcaster()
+        events = EventLog(rospy.get_time)  # what the camera stopped showing, said once on the node's log
+        events.listeners.append(lambda e: rospy.logwarn(e.fields["text"]) if e.kind == "notice" else None)
+        self.watch = SceneWatch.for_cell(cell, events, watch_objects=False)
         self.estimator = None
         if not use_pose_topic:
             from modalities.perception import build_pose
@@ -141,6 +146,7 @@ class GesturingNode:
         if depth is None or pipeline is None:
             return
         frame = pipeline.poses(stamp.to_sec(), poses, depth)
+        self.watch.frame(frame, rgb)
         operator = frame.operator_frame
         for arm, point in (operator.points if operator is not None else {}).items():  # the reference's topics
             msg = point_stamped(point.p_workplane, WORKPLANE_FRAME, stamp)

@@ -69,16 +69,18 @@ class SceneWatch:
         return SceneWatch(events, (board.marker_dictionary, board.marker_ids), marker_ids, watch_objects)
 
     def frame(self, frame: PerceptionFrame, color_rgb: Any) -> None:
-        """One frame: what it showed, and a notice for what has been missing long enough."""
+        """One frame: what it showed, and a notice for what has been missing long enough
+        (``color_rgb`` None: poses from elsewhere, the board is not looked for)."""
         t = frame.stamp
         self._person.seen(bool(frame.people), t, self.after_s, self._say)
         if self.watch_objects and frame.detections is not None:
             self._objects.seen(bool(frame.detections), t, self.after_s, self._say)
-        if self.board is not None and self.find_markers is not None and t - self._board_checked >= BOARD_EVERY_S:
+        board, find = self.board, self.find_markers
+        due = t - self._board_checked >= BOARD_EVERY_S
+        if board is not None and find is not None and color_rgb is not None and due:
             self._board_checked = t
-            dictionary, ids = self.board
-            found = set(self.find_markers(color_rgb[..., ::-1], dictionary))
-            self._board.seen(bool(found & set(ids)), t, self.after_s, self._say)
+            found = set(find(color_rgb[..., ::-1], board[0]))
+            self._board.seen(bool(found & set(board[1])), t, self.after_s, self._say)
 
     def _say(self, text: str) -> None:
         self.events.record("notice", text=text)
