@@ -30,6 +30,11 @@ def test_the_samples_are_current():
     assert samples.differences() == []
 
 
+def test_the_generator_makes_the_files_it_says_it_makes():
+    have = {p.relative_to(S).as_posix() for p in S.rglob("*") if p.is_file()}
+    assert have == samples.expected_files()
+
+
 def test_a_changed_sample_is_named(tmp_path):
     import shutil
 
@@ -116,3 +121,12 @@ def test_calibrate_operator_annotate_draws_each_target_and_only_the_calibrated_a
     body = drawn[160:]  # below the legend
     assert np.any(np.all(np.abs(body.astype(int) - ARM_COLOURS["right"]) <= 30, axis=-1))
     assert not np.any(np.all(np.abs(body.astype(int) - ARM_COLOURS["left"]) <= 30, axis=-1))
+
+
+def test_samples_never_overwrite_a_folder_that_is_not_one(tmp_path):
+    (tmp_path / "mine.txt").write_text("mine")
+    result = app("samples", "--out", str(tmp_path))
+    assert result.returncode == 2 and "holds files the samples do not (mine.txt)" in result.stderr
+    assert (tmp_path / "mine.txt").read_text() == "mine" and len(result.stderr.strip().splitlines()) == 1
+    stale = app("samples", "--out", str(tmp_path / "none"), "--check")
+    assert stale.returncode == 1 and "voice/stop.wav: missing" in stale.stdout

@@ -4,9 +4,11 @@
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
 from pathlib import Path
 
+from app.cli.errors import InputError
 from app.sim import samples
 
 
@@ -19,14 +21,14 @@ def main(args: argparse.Namespace) -> int:
             print(f"{folder}/{line}")
         print(f"{folder}: {'current' if not stale else f'{len(stale)} files not current (python -m app samples)'}")
         return 1 if stale else 0
-    if folder.exists():
-        import shutil
-
-        if not (folder / "session" / "frames.csv").is_file() and any(folder.iterdir()):
-            from app.cli.errors import InputError
-
-            raise InputError(f"--out {folder}: a folder with other files is there; expected a samples folder or "
-                             "a new one")  # fmt: skip
+    if folder.is_dir():  # nothing the user put there is lost
+        known = samples.expected_files()
+        others = sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*")
+                        if p.is_file() and p.relative_to(folder).as_posix() not in known)  # fmt: skip
+        if others:
+            listed = ", ".join(others[:3]) + (" ..." if len(others) > 3 else "")
+            raise InputError(f"--out {folder}: holds files the samples do not ({listed}); expected a samples "
+                             "folder or a new one, nothing written")  # fmt: skip
         shutil.rmtree(folder)
     made = samples.generate(folder, progress=lambda what: print(f"writing {what}", file=sys.stderr, flush=True))
     size = sum(p.stat().st_size for p in made)

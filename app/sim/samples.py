@@ -170,6 +170,14 @@ def write_readme(path: Path) -> None:
                     f"runs each command on it.\n\n{doc}\n", encoding="utf-8")  # fmt: skip
 
 
+def expected_files() -> set[str]:
+    """The paths (in the folder, POSIX) :func:`generate` writes, known before it runs."""
+    frames = {f"session/{kind}/{i:06d}.png" for kind in ("color", "depth") for i in range(FRAMES)}
+    return {"README.md", "camera_info.yaml", "workplane.yaml", "session/camera.yaml", "session/frames.csv", *frames,
+            "pointing/color.png", "pointing/depth.png", "pointing/keypoints.json", "voice/index.tsv",
+            *(f"voice/{name}" for name in PHRASES)}  # fmt: skip
+
+
 def generate(folder: Path, cell: CellConfig | None = None, progress: Callable[[str], None] = lambda _: None) -> list[
         Path]:  # fmt: skip
     """Writes every sample file into ``folder`` (which must not hold a session yet) and
