@@ -154,22 +154,15 @@ def draw_projection(
     intrinsics: CameraIntrinsics,
     people: Sequence[PersonFrame] = (),
     points: Sequence[GesturePoint] = (),
-    targets_camera: Iterable[Iterable[float]] = (),
     operator: int | None = None,
     show_legend: bool = True,
 ) -> Image:
     """A copy of ``image`` with what perception saw in one frame: the board, each person's
     skeleton (their pose; the ``operator`` in amber, named), each arm's ray origin -> wrist ->
     hit (an arrow in the arm's colour), the hit (ring), why an arm gave none (at its wrist),
-    the gesture points (filled dots) and ``targets_camera``, intended targets (crosses)."""
+    and the gesture points (filled dots)."""
     out = image.copy()
     marks = [Mark("line", BOARD, "board (calibrated corners)")]
-    for target in targets_camera:
-        centre = px(intrinsics, target)
-        if centre:
-            cv2.drawMarker(out, centre, (0, 0, 0), cv2.MARKER_CROSS, 14, 2, cv2.LINE_AA)
-    if targets_camera:
-        marks.append(Mark("cross", (0, 0, 0), "meant target"))
     draw_board(out, workplane, intrinsics)
     dropped_any = False
     for person in people:
