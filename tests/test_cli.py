@@ -246,6 +246,45 @@ def test_missing_tools_are_clear_errors(monkeypatch, capsys):
         (("calibrate", "operator", "--name", "x", "--sim", "--workplane", "w.yaml"), "--workplane"),
         (("calibrate", "operator", "--name", "!!!", "--sim"), "--name"),
         (("calibrate", "operator", "--name", "x", "--sim", "--camera", "folder:x"), "--camera"),  # one or the other
+        (("run", "--camera", "sim", "--loop", "--seconds", "1"), "--loop"),  # only a recorded folder loops
+        (
+            (
+                "point",
+                "--workplane",
+                "w",
+                "--intrinsics",
+                "k",
+                "--depth",
+                "d",
+                "--keypoints",
+                "j",
+                "--layout",
+                "body25",
+                "--color",
+                "c.png",
+            ),
+            "--color",
+        ),  # an image to draw on, and nothing drawn
+        (
+            (
+                "point",
+                "--workplane",
+                "w",
+                "--intrinsics",
+                "k",
+                "--depth",
+                "d",
+                "--keypoints",
+                "j",
+                "--layout",
+                "body25",
+                "--annotate",
+                "out.txt",
+            ),
+            "--annotate",
+        ),
+        (("calibrate", "operator", "--name", "x", "--sim", "--annotate", "o.yaml"), "--annotate"),
+        (("samples", "--out", "README.md"), "--out"),
     ],
 )
 def test_bad_options_are_one_line_naming_the_option_and_exit_2(args, option):

@@ -11,6 +11,7 @@ import numpy as np
 
 from app.cell import CellConfig
 from app.cli import print_json
+from app.cli.errors import InputError
 from app.cli.images import read_color, read_depth, write_image
 from app.runtime.annotation import draw_projection
 from app.runtime.perception import PerceptionFrame, PerceptionPipeline
@@ -31,6 +32,8 @@ def arm_report(sample: ArmSample) -> dict[str, Any]:
 
 
 def main(args: argparse.Namespace) -> int:
+    if args.color and not args.annotate:
+        raise InputError("--color: the image to draw on with --annotate OUT.png; give --annotate too")
     cell = CellConfig.load(args.cell)
     intrinsics = CameraIntrinsics.from_file(args.intrinsics)
     workplane = Workplane.load(args.workplane)

@@ -156,6 +156,8 @@ def main(args: argparse.Namespace) -> int:
     perception: CameraThread | None = None
     on_line = None
     operator: InteractiveOperator | None = None
+    if args.loop and not args.camera.startswith("folder:"):
+        raise InputError(f"--loop: plays a recorded folder over and over (--camera folder:DIR), not {args.camera}")
     if args.camera == "sim":
         if args.objects:
             raise InputError(f"--objects {args.objects}: for a real camera; the simulated one (--camera sim) "
@@ -191,8 +193,6 @@ def main(args: argparse.Namespace) -> int:
         if not args.workplane:
             raise InputError("--workplane is needed with a real camera (python -m app calibrate ... --out FILE)")
         workplane = Workplane.load(args.workplane)
-        if args.loop and not args.camera.startswith("folder:"):
-            raise InputError(f"--loop: plays a recorded folder over and over (--camera folder:DIR), not {args.camera}")
         camera = open_camera(args.camera, paced=True, loop=args.loop)
         from modalities.perception import build_detector, build_pose
 
