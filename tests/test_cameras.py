@@ -46,6 +46,22 @@ def test_a_recorded_folder_plays_back_exactly(tmp_path):
         FolderRecorder(tmp_path / "rec", INTRINSICS, 0.001)
 
 
+def test_a_grey_recording_plays_back_as_colour_and_loops(tmp_path):
+    import cv2
+
+    recorder = FolderRecorder(tmp_path / "rec", INTRINSICS, 0.001, grey=True, png_compression=9)
+    written = [RgbdFrame(f.stamp, np.repeat(f.color_rgb[..., :1], 3, axis=2), f.depth) for f in _frames(2)]
+    for f in written:
+        recorder.write(f)
+    recorder.close()
+    assert cv2.imread(str(tmp_path / "rec/color/000000.png"), cv2.IMREAD_UNCHANGED).ndim == 2  # one channel kept
+    camera = open_camera(f"folder:{tmp_path / 'rec'}", loop=True)
+    for f in [*written, *written]:  # once through, and again
+        np.testing.assert_array_equal(camera.read().color_rgb, f.color_rgb)
+    with pytest.raises(ValueError, match="png_compression"):
+        FolderRecorder(tmp_path / "other", INTRINSICS, 0.001, png_compression=12)
+
+
 def test_folder_errors_name_the_file(tmp_path):
     with pytest.raises(CameraError, match=r"no camera\.yaml"):
         FolderCamera(tmp_path)

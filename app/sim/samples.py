@@ -79,17 +79,13 @@ def write_session(folder: Path, cell: CellConfig) -> None:
     """The recorded folder: the board and the tagged objects. Grey frames (one channel) keep
     the folder small; the camera reads them as colour."""
     camera = _camera(cell)
-    recorder = FolderRecorder(folder, cell.camera.intrinsics, cell.camera.depth_scale_m, cell.camera.frame)
+    recorder = FolderRecorder(folder, cell.camera.intrinsics, cell.camera.depth_scale_m, cell.camera.frame, grey=True,
+                              png_compression=9)  # fmt: skip
     table = camera.table_image()
     for i in range(FRAMES):
-        grey = camera.render_board(cell.board, tags=TAGS, blur_px=COLOUR_BLUR_PX)[..., 0]
-        recorder.write(RgbdFrame(round(i * PERIOD_S, 6), np.ascontiguousarray(grey[..., None].repeat(3, 2)), table))
+        grey = camera.render_board(cell.board, tags=TAGS, blur_px=COLOUR_BLUR_PX)
+        recorder.write(RgbdFrame(round(i * PERIOD_S, 6), np.ascontiguousarray(grey[..., ::-1]), table))
     recorder.close()
-    for i in range(FRAMES):  # rewritten grey and at the strongest compression (the recorder writes colour)
-        path = folder / "color" / f"{i:06d}.png"
-        _write_png(path, cv2.imread(str(path), cv2.IMREAD_GRAYSCALE))
-        depth = folder / "depth" / f"{i:06d}.png"
-        _write_png(depth, cv2.imread(str(depth), cv2.IMREAD_UNCHANGED))
 
 
 def write_workplane(folder: Path, cell: CellConfig) -> None:

@@ -5,7 +5,7 @@ Layout::
 
     DIR/camera.yaml     intrinsics (flat layout), depth_scale_m, frame_id
     DIR/frames.csv      index,stamp_s   (one row per frame)
-    DIR/color/000000.png    colour (8-bit, 3 channels)
+    DIR/color/000000.png    colour (8-bit, 3 channels; or 1, grey)
     DIR/depth/000000.png    depth aligned to colour (16-bit, units of depth_scale_m; 0 = none)
 """
 
@@ -103,10 +103,18 @@ class FolderCamera:
 
 
 class FolderRecorder:
-    """Writes frames into a folder that :class:`FolderCamera` plays back."""
+    """Writes frames into a folder that :class:`FolderCamera` plays back.
+
+    ``grey``: colour frames stored as one grey channel (a third of the size; they play back
+    as colour with three equal channels); ``png_compression``: zlib's level, 0-9 (9: smallest,
+    slowest)."""
 
     def __init__(self, folder: str | Path, intrinsics: CameraIntrinsics, depth_scale_m: float,
-                 frame_id: str = "camera_color_optical_frame") -> None:  # fmt: skip
+                 frame_id: str = "camera_color_optical_frame", grey: bool = False,
+                 png_compression: int = 1) -> None:  # fmt: skip
+        if not 0 <= png_compression <= 9:
+            raise ValueError(f"png_compression must be 0-9, got {png_compression}")
+        self.grey, self._png = grey, [cv2.IMWRITE_PNG_COMPRESSION, png_compression]
         self.folder = Path(folder)
         if (self.folder / "frames.csv").exists():
             raise CameraError(f"{self.folder}: already holds a recording; choose another folder")
@@ -120,8 +128,9 @@ class FolderRecorder:
 
     def write(self, frame: RgbdFrame) -> None:
         name = f"{self.count:06d}.png"
-        ok = cv2.imwrite(str(self.folder / "color" / name), frame.color_rgb[:, :, ::-1])
-        ok &= cv2.imwrite(str(self.folder / "depth" / name), np.asarray(frame.depth.data, dtype=np.uint16))
+        color = frame.color_rgb[:, :, 0] if self.grey else frame.color_rgb[:, :, ::-1]
+        ok = cv2.imwrite(str(self.folder / "color" / name), np.ascontiguousarray(color), self._png)
+        ok &= cv2.imwrite(str(self.folder / "depth" / name), np.asarray(frame.depth.data, dtype=np.uint16), self._png)
         if not ok:
             raise CameraError(f"{self.folder}: could not write frame {self.count}")
         self._csv.write(f"{self.count},{frame.stamp:.6f}\n")
