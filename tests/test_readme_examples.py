@@ -16,7 +16,7 @@ EXPECT = {
     "calibrate aruco": ["80.1 x 60.0 cm", "planarity residual 0.1 mm"],
     "point": ["person 0 right arm: board (0.248, 0.318) m", "operator: person 0", "person 1 right arm: board"],
     "listen": ["-> command pick, group big_bolt", "-> command place, group None, area left_area", "-> command stop"],
-    "pose": ["0 people"],
+    "pose": ["config/samples/person.jpg: 1 person"],
     "run": ["selects big_bolt_1 (big_bolt) by speech_object", "2 of 2 skills done", "notice  nobody seen for 3 s"],
     "samples": ["config/samples: current"],
 }

@@ -10,7 +10,7 @@ import numpy as np
 
 from app.cli import print_json
 from app.cli.images import read_color, write_image
-from app.runtime.annotation import OPERATOR, draw_skeleton
+from app.runtime.annotation import ARM_COLOURS, MIN_CONFIDENCE, OPERATOR, Mark, draw_skeleton, legend
 from modalities.keypoints import Pose2D, layout
 from modalities.pose.blazepose import BlazePose
 
@@ -38,6 +38,9 @@ def main(args: argparse.Namespace) -> int:
         drawn = image.copy()
         for pose in poses:
             draw_skeleton(drawn, pose, OPERATOR)
+        legend(drawn, [Mark("line", OPERATOR, f"skeleton: keypoints of confidence >= {MIN_CONFIDENCE}"),
+                       Mark("dot", ARM_COLOURS["right"], "the person's right side"),
+                       Mark("dot", ARM_COLOURS["left"], "the person's left side")])  # fmt: skip
         write_image(args.annotate, drawn)  # says so when nothing could be written
     if args.json:
         print_json({"people": people})

@@ -18,6 +18,8 @@ What is made (the README's "Try every command" section uses each file):
 - ``pointing/``: one RGB-D frame with two people (the operator, right arm at the big bolt;
   a bystander, right arm at the small bolt), their OpenPose BODY_25 keypoints
   (``keypoints.json``) and the colour image with their silhouettes;
+- ``person.jpg``: a photograph of a person (scikit-image's ``astronaut``, a NASA picture in
+  the public domain) on a 1280x720 canvas, for ``pose``;
 - ``voice/``: command WAVs (16 kHz, espeak-ng en-us) and ``voice/index.tsv`` (file, what it
   says).
 """
@@ -60,6 +62,7 @@ PHRASES = {
     "place_it_in_the_left_area.wav": "place it in the left area",
     "stop.wav": "stop",
 }
+PHOTO_QUALITY = 90  # JPEG
 WORDS_PER_MINUTE = 160  # the cell's own voice's pace
 CALIBRATION_FRAMES = 3
 
@@ -139,6 +142,16 @@ def silhouettes(grey: NDArray[np.uint8], depth_m: NDArray[np.floating], table_m:
     return np.asarray(np.clip(image, 0, 255), dtype=np.uint8)
 
 
+def write_person(path: Path) -> None:
+    """A photograph of a person for ``pose`` (the simulator draws no one a pose estimator
+    finds): scikit-image's ``astronaut`` on a 1280x720 canvas, as ``bench pose`` times it."""
+    from app.bench.pose_bench import frame
+
+    rgb = frame(1280, 720)
+    if not cv2.imwrite(str(path), np.ascontiguousarray(rgb[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, PHOTO_QUALITY]):
+        raise OSError(f"{path}: could not write the image")
+
+
 def write_camera_info(path: Path, cell: CellConfig) -> None:
     path.write_text(yaml.safe_dump(cell.camera.intrinsics.to_camera_info(), sort_keys=False), encoding="utf-8")
 
@@ -169,9 +182,9 @@ def write_readme(path: Path) -> None:
 def expected_files() -> set[str]:
     """The paths (in the folder, POSIX) :func:`generate` writes, known before it runs."""
     frames = {f"session/{kind}/{i:06d}.png" for kind in ("color", "depth") for i in range(FRAMES)}
-    return {"README.md", "camera_info.yaml", "workplane.yaml", "session/camera.yaml", "session/frames.csv", *frames,
-            "pointing/color.png", "pointing/depth.png", "pointing/keypoints.json", "voice/index.tsv",
-            *(f"voice/{name}" for name in PHRASES)}  # fmt: skip
+    return {"README.md", "camera_info.yaml", "workplane.yaml", "person.jpg", "session/camera.yaml",
+            "session/frames.csv", *frames, "pointing/color.png", "pointing/depth.png", "pointing/keypoints.json",
+            "voice/index.tsv", *(f"voice/{name}" for name in PHRASES)}  # fmt: skip
 
 
 def generate(folder: Path, cell: CellConfig | None = None, progress: Callable[[str], None] = lambda _: None) -> list[
@@ -188,6 +201,8 @@ def generate(folder: Path, cell: CellConfig | None = None, progress: Callable[[s
     write_workplane(folder, cell)
     progress("pointing/ (two people)")
     write_pointing(folder / "pointing", cell, rng)
+    progress("person.jpg (a photograph for pose)")
+    write_person(folder / "person.jpg")
     progress(f"voice/ ({len(PHRASES)} WAVs, espeak-ng)")
     write_voice(folder / "voice")
     write_readme(folder / "README.md")
@@ -222,7 +237,7 @@ def same(made: Path, kept: Path) -> bool:
         return True
     suffix = made.suffix.lower()
     try:
-        if suffix == ".png":
+        if suffix in (".png", ".jpg"):
             a, b = (cv2.imread(str(p), cv2.IMREAD_UNCHANGED) for p in (made, kept))
             return a is not None and b is not None and a.shape == b.shape and a.dtype == b.dtype and int(
                 np.abs(a.astype(np.int64) - b.astype(np.int64)).max()) <= PIXEL_TOLERANCE  # fmt: skip
