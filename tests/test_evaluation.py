@@ -108,6 +108,16 @@ def test_evaluate_prints_each_protocols_figures_as_it_ends_and_the_acceptance_ta
     assert f"| P1 mean error (cm) | left | 6.4-6.7 | {mean:.2f} |" in (tmp_path / "report.md").read_text()
 
 
+def test_each_protocols_headline_gives_its_figures():
+    from app.evaluation.report import headline
+
+    assert headline("p1", {"mean_cm": 3.14159, "std_cm": 1.0}) == "mean error 3.14 cm (sd 1.00)"
+    assert headline("p2", {"small_spacing_rates": {"B1": 0.6, "B2": 0.875}}) == "small spacing: B1 60%, B2 88%"
+    assert headline("p3", {"rates": {"20": 1.0, "5": 0.25}}) == "areas 20 cm 100%, 5 cm 25%"
+    line = headline("p4", {"pick": 0.8, "place_and_give": 0.85, "wrong_rate": 0.0, "questions_per_selection": 0.5})
+    assert line == "pick 80%, place and give 85%; wrong 0.0%, 0.50 questions per selection"
+
+
 def test_wilson_interval_contains_the_rate_and_narrows_with_trials():
     lo, hi = wilson(12, 16)
     assert lo < 0.75 < hi and hi - lo > 0.3

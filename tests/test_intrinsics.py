@@ -137,3 +137,20 @@ def test_bad_intrinsics_name_the_file_and_key(tmp_path, text, key):
 def test_missing_intrinsics_file_is_a_clear_error(tmp_path):
     with pytest.raises(ConfigError, match="readable file"):
         CameraIntrinsics.from_file(tmp_path / "nope.yaml")
+
+
+def test_writes_ros_camera_info_that_reads_back_and_refuses_what_it_cannot_hold(tmp_path):
+    import yaml
+
+    k = CameraIntrinsics(1280, 720, 912.5, 911.8, 641.2, 362.7, DistortionModel.BROWN_CONRADY,
+                         (0.1, -0.2, 0.001, 0.002, 0.05))  # fmt: skip
+    path = tmp_path / "camera_info.yaml"
+    path.write_text(yaml.safe_dump(k.to_camera_info()))
+    assert CameraIntrinsics.from_file(path) == k
+    plain = CameraIntrinsics(640, 480, 600.0, 600.0, 320.0, 240.0)
+    path.write_text(yaml.safe_dump(plain.to_camera_info()))
+    assert CameraIntrinsics.from_file(path) == plain
+    realsense = CameraIntrinsics(848, 480, 610.1, 609.9, 423.2, 239.8, DistortionModel.INVERSE_BROWN_CONRADY,
+                                 (0.01, 0, 0, 0, 0))  # fmt: skip
+    with pytest.raises(ValueError, match="no inverse_brown_conrady distortion"):
+        realsense.to_camera_info()

@@ -195,3 +195,15 @@ def test_blazepose_gets_both_people_of_a_picture_with_two_and_keeps_their_ids():
     assert len(single.estimate(image)) == 1
     with pytest.raises(ValueError, match="at least 1, got 0"):
         BlazePose(threads=1, max_people=0)
+
+
+def test_the_litert_banner_is_caught_and_everything_else_written_meanwhile_kept(capfd):
+    import os
+
+    from modalities.pose.blazepose import BANNER, _without_banner
+
+    with _without_banner():
+        os.write(2, BANNER + b"\n")
+        os.write(2, b"ERROR: a real problem\n")
+    err = capfd.readouterr().err
+    assert "XNNPACK" not in err and "ERROR: a real problem" in err
