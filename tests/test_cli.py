@@ -213,6 +213,9 @@ def test_missing_tools_are_clear_errors(monkeypatch, capsys):
     assert "espeak-ng is not installed" in capsys.readouterr().err
 
 
+POINT = ("point", "--workplane", "w", "--intrinsics", "k", "--depth", "d", "--keypoints", "j", "--layout", "body25")
+
+
 @pytest.mark.parametrize(
     ("args", "option"),
     [
@@ -247,42 +250,8 @@ def test_missing_tools_are_clear_errors(monkeypatch, capsys):
         (("calibrate", "operator", "--name", "!!!", "--sim"), "--name"),
         (("calibrate", "operator", "--name", "x", "--sim", "--camera", "folder:x"), "--camera"),  # one or the other
         (("run", "--camera", "sim", "--loop", "--seconds", "1"), "--loop"),  # only a recorded folder loops
-        (
-            (
-                "point",
-                "--workplane",
-                "w",
-                "--intrinsics",
-                "k",
-                "--depth",
-                "d",
-                "--keypoints",
-                "j",
-                "--layout",
-                "body25",
-                "--color",
-                "c.png",
-            ),
-            "--color",
-        ),  # an image to draw on, and nothing drawn
-        (
-            (
-                "point",
-                "--workplane",
-                "w",
-                "--intrinsics",
-                "k",
-                "--depth",
-                "d",
-                "--keypoints",
-                "j",
-                "--layout",
-                "body25",
-                "--annotate",
-                "out.txt",
-            ),
-            "--annotate",
-        ),
+        ((*POINT, "--color", "c.png"), "--color"),  # an image to draw on, and nothing drawn
+        ((*POINT, "--annotate", "out.txt"), "--annotate"),
         (("calibrate", "operator", "--name", "x", "--sim", "--annotate", "o.yaml"), "--annotate"),
         (("samples", "--out", "README.md"), "--out"),
     ],
