@@ -68,6 +68,17 @@ def version() -> str:
     return f"pointing-cell {number}" + (f" (git {commit})" if commit else "")
 
 
+class VersionAction(argparse.Action):
+    """``--version``: :func:`version`, worked out only when asked for (it runs git)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, help: str | None = None) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, help=help)
+
+    def __call__(self, parser: argparse.ArgumentParser, *_: Any) -> None:
+        print(version())  # on stdout, as argparse's own version action does
+        parser.exit(0)
+
+
 class OneLineParser(argparse.ArgumentParser):
     """argparse, with a mistake reported in one line (``python -m app run: error: argument
     --gap: ...``) and exit 2, without the usage block (``--help`` shows it); ``--help``
@@ -243,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="python -m app",
         description="Voice-and-gesture target selection for a collaborative robot cell.",
     )
-    parser.add_argument("--version", action="version", version=version(), help="print the version and exit")
+    parser.add_argument("--version", action=VersionAction, help="print the version and exit")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     demo = sub.add_parser("demo", help="run the main job on the simulated default cell")

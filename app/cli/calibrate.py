@@ -61,7 +61,7 @@ def main(args: argparse.Namespace) -> int:
             "spread_m": [round(s, 6) for s in found.spread_m],
         }
     else:
-        read_color(args.color, intrinsics)  # the pixels refer to it: it must exist and match
+        images = [read_color(args.color, intrinsics)]  # the pixels refer to it: it must exist and match
         depth = read_depth(args.depth, args.depth_scale, intrinsics)
         corners = corners_from_pixels([parse_pixel(p) for p in args.pixels], depth, intrinsics)
         source = "corners"
@@ -78,7 +78,7 @@ def main(args: argparse.Namespace) -> int:
     if args.out:
         workplane.save(args.out)
     if args.annotate:
-        _annotate(args, intrinsics, workplane)
+        _annotate(args, images[0], intrinsics, workplane)
     report = workplane.to_dict() | extra
     if args.json:
         print_json(report)
@@ -97,16 +97,14 @@ def main(args: argparse.Namespace) -> int:
     return 0
 
 
-def _annotate(args: argparse.Namespace, intrinsics: CameraIntrinsics, workplane: Workplane) -> None:
+def _annotate(args: argparse.Namespace, image: Any, intrinsics: CameraIntrinsics, workplane: Workplane) -> None:
     """The picture of what was used: the (first) image with the markers found, the corners
     and the board's outline."""
     from app.runtime.annotation import draw_calibration
     from modalities.calibration import detect_markers
 
     if args.method == "aruco":
-        image = read_color(args.image[0], intrinsics)
         drawn = draw_calibration(image, detect_markers(image, args.dictionary), args.ids, workplane, intrinsics)
     else:
-        image = read_color(args.color, intrinsics)
         drawn = draw_calibration(image, {}, (), workplane, intrinsics, [parse_pixel(p) for p in args.pixels])
     write_image(args.annotate, drawn)

@@ -27,7 +27,7 @@ from app.cli import load_cell
 from app.cli.errors import InputError
 from app.cli.images import write_image
 from app.cli.narration import print_event
-from app.runtime.annotation import Choice, draw_outcome, draw_projection
+from app.runtime.annotation import Choice, draw_board, draw_outcome
 from app.runtime.decision import snapshot
 from app.runtime.operator_calibration import simulated
 from app.runtime.recording import SessionRecorder
@@ -313,7 +313,8 @@ def picture(session: SimulatedSession, image: Any, workplane: Workplane) -> Any:
     board = np.array([px((float(x), float(y))) for x, y, _ in cell.board.corners_workplane])
     (u0, v0), (u1, v1) = board.min(axis=0) - 40, board.max(axis=0) + 40
     v0 = max(v0 - 40, 0)
-    outlined = draw_projection(image, workplane, k, show_legend=False)  # the calibrated board's outline
+    outlined = image.copy()
+    draw_board(outlined, workplane, k)  # the calibrated board's outline
     crop = outlined[max(v0, 0) : min(v1, image.shape[0]), max(u0, 0) : min(u1, image.shape[1])]
     scale = 1.6
     big = np.asarray(cv2.resize(crop, None, fx=scale, fy=scale, interpolation=cv2.INTER_CUBIC), dtype=np.uint8)

@@ -6,14 +6,11 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-import cv2
-import numpy as np
-
 from app.cell import CellConfig
 from app.cli import print_json
 from app.cli.errors import InputError
 from app.cli.images import read_color, read_depth, write_image
-from app.runtime.annotation import draw_projection
+from app.runtime.annotation import depth_picture, draw_projection
 from app.runtime.perception import PerceptionFrame, PerceptionPipeline
 from modalities.geometry.depth import DepthImage
 from modalities.geometry.intrinsics import CameraIntrinsics
@@ -74,15 +71,7 @@ def main(args: argparse.Namespace) -> int:
 def _annotate(args: argparse.Namespace, intrinsics: CameraIntrinsics, workplane: Workplane, depth: DepthImage,
               frame: PerceptionFrame) -> None:  # fmt: skip
     """The frame's picture: on ``--color`` when given, else on the depth image in grey."""
-    if args.color:
-        image = read_color(args.color, intrinsics)
-    else:
-        metres = depth.data.astype(np.float64) * depth.scale_m
-        seen = metres[metres > 0]
-        near, far = (float(np.percentile(seen, 1)), float(np.percentile(seen, 99))) if seen.size else (0.0, 1.0)
-        grey = np.clip(255 * (far - metres) / max(far - near, 1e-6), 0, 255).astype(np.uint8)
-        grey[metres <= 0] = 0
-        image = np.asarray(cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR), dtype=np.uint8)
+    image = read_color(args.color, intrinsics) if args.color else depth_picture(depth)
     points = [p for person in frame.people for p in person.points.values()]
     write_image(args.annotate, draw_projection(image, workplane, intrinsics, frame.people, points,
                                                operator=frame.operator))  # fmt: skip

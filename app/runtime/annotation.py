@@ -25,6 +25,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from modalities.geometry.depth import DepthImage
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.keypoints import Pose2D
 from modalities.refinery import GesturePoint, PersonFrame
@@ -117,6 +118,17 @@ def legend(image: Image, marks: Sequence[Mark], corner: str = "top-left", scale:
                     cv2.LINE_AA)  # fmt: skip
 
 
+def depth_picture(depth: DepthImage) -> Image:
+    """A depth image to draw on (BGR): near light, far dark, the 1st-99th percentile spread
+    over the grey levels; no depth black."""
+    metres = depth.data.astype(np.float64) * depth.scale_m
+    seen = metres[metres > 0]
+    near, far = (float(np.percentile(seen, 1)), float(np.percentile(seen, 99))) if seen.size else (0.0, 1.0)
+    grey = np.clip(255 * (far - metres) / max(far - near, 1e-6), 0, 255).astype(np.uint8)
+    grey[metres <= 0] = 0
+    return np.asarray(cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR), dtype=np.uint8)
+
+
 def draw_board(image: Image, workplane: Workplane, intrinsics: CameraIntrinsics, colour: Colour = BOARD) -> bool:
     """The board's outline (the calibrated corners); False when a corner is not in view."""
     corners = [px(intrinsics, c) for c in workplane.corners_camera]
@@ -155,7 +167,6 @@ def draw_projection(
     people: Sequence[PersonFrame] = (),
     points: Sequence[GesturePoint] = (),
     operator: int | None = None,
-    show_legend: bool = True,
 ) -> Image:
     """A copy of ``image`` with what perception saw in one frame: the board, each person's
     skeleton (their pose; the ``operator`` in amber, named), each arm's ray origin -> wrist ->
@@ -210,8 +221,7 @@ def draw_projection(
         marks.append(Mark("dot", WHITE, "gesture point (mean of the last hits)"))
     if dropped_any:
         marks.append(Mark("text", WHITE, "arm: reason = no hit from that arm, and why"))
-    if show_legend:
-        legend(out, marks)
+    legend(out, marks)
     return out
 
 
@@ -329,8 +339,14 @@ def draw_operator_calibration(board_size_m: tuple[float, float], gestures: Mappi
     ``corrected``: arm -> a function of an (x, y) to its corrected (x, y)."""
     w, h = board_size_m
     margin = 40
-    legend_rows = 5
-    top = legend_height([Mark("text", WHITE, "")] * legend_rows) + 16
+    marks = [
+        Mark("cross", WHITE, "a printed target"),
+        Mark("line", BOARD, "the board from above (camera below, operator above)"),
+    ]
+    marks += [Mark("ring", ARM_COLOURS.get(arm, OTHER), f"{arm} arm: a careful gesture, as pointed")
+              for arm in gestures]  # fmt: skip
+    marks += [Mark("dot", WHITE, "the same gesture after the fitted correction")]
+    top = legend_height(marks) + 16
     width, height = round(w * px_per_m) + 2 * margin, round(h * px_per_m) + 2 * margin + top
     out = np.full((height, width, 3), 235, np.uint8)
 
@@ -351,14 +367,7 @@ def draw_operator_calibration(board_size_m: tuple[float, float], gestures: Mappi
                     cv2.circle(out, to_px(fix(m)), 5, colour, -1, cv2.LINE_AA)
     for target in {t for targets, _ in gestures.values() for t in targets}:
         _cross(out, to_px(target), WHITE, 17)
-    marks = [
-        Mark("cross", WHITE, "a printed target"),
-        Mark("line", BOARD, "the board from above (camera below, operator above)"),
-    ]
-    marks += [Mark("ring", ARM_COLOURS.get(arm, OTHER), f"{arm} arm: a careful gesture, as pointed")
-              for arm in gestures]  # fmt: skip
-    marks += [Mark("dot", WHITE, "the same gesture after the fitted correction")]
-    legend(out, marks[: legend_rows + 1])
+    legend(out, marks)
     return out
 
 
