@@ -40,8 +40,10 @@ from modalities.cell import (
     PlaceArea,
     RobotMount,
     Vocabulary,
+    check_areas_apart,
     check_bounds_meet_board,
     check_camera_sees_board,
+    check_operator_near_board,
     check_spoken_names,
     read_area,
     read_board,
@@ -103,7 +105,12 @@ class CellConfig:
         return self.feedback[key].format(**fields)
 
 
+CELL_KEYS = ("name", "board", "camera", "robot", "operator", "gesture", "groups", "classes", "areas", "snap",
+             "detection", "dialogue", "objects", "vocabulary", "feedback", "perception", "speech")  # fmt: skip
+
+
 def _assemble(top: Section) -> CellConfig:
+    top.known(*CELL_KEYS)  # a typo of a top-level key is named first, not what its absence causes
     name = top.text("name", "cell")
     board = read_board(top.section("board"))
     camera = read_camera(top.section("camera"))
@@ -112,10 +119,12 @@ def _assemble(top: Section) -> CellConfig:
     operator_section = top.section("operator")
     calibration = read_calibration(operator_section)
     operator = read_operator(operator_section)
+    check_operator_near_board(operator_section, operator, board)
     gesture = RefineryParams.from_section(top.section("gesture", {}))
     groups = unique(top, "groups", [read_group(s) for s in top.sections("groups", [])])
     classes = unique(top, "classes", [read_class(s, groups) for s in top.sections("classes")])
     areas = unique(top, "areas", [read_area(s, board) for s in top.sections("areas")])
+    check_areas_apart(top, "areas", list(areas.values()))
     snap = SnapParams.from_section(top.section("snap", {}))
     detection = DetectionFilterParams.from_section(top.section("detection", {}), classes)
     check_bounds_meet_board(top.section("detection", {}), detection, robot, board)

@@ -45,7 +45,7 @@ operator:                       # where the operator stands (who is the operator
   forearm: 0.28
   handedness: right
   zone_radius: 0.5              # who is the operator: a tracked person standing this close to position ...
-  policy: nearest               # ... the nearest one (or last_pointing: the one who pointed last)
+  policy: nearest               # ... the nearest one
   hold: 1.0                     # seconds the operator stays chosen while not seen
   # calibration: operators/alice.yaml   # their pointing calibration (python -m app calibrate operator)
 
@@ -178,6 +178,9 @@ feedback:                       # what the cell says; {placeholders} are filled 
   which: "The {first} or the {second} {object}?"    # two close candidates: "The left or the right big bolt?"
   which_class: "The {first} or the {second}?"       # ... of two classes: "The small bolt or the screwdriver?"
   unsure_target: "I am not sure which {object} you mean, so I do nothing"
+  confirm_target: "The {object}?"                   # one candidate against "nothing": "The big bolt?"
+  declined: "All right, I do nothing."              # "no" to a question about the target
+  replaced: "I will {command} instead of the {current}."   # a command heard while a target is chosen
 
 speech:                         # what hears the operator (python -m app listen, run --speech mic|wav:...)
   engine: whisper               # whisper (faster-whisper, tiny.en, Silero VAD) | sphinx (pocketsphinx + grammar)

@@ -12,7 +12,8 @@ the workplane frame (origin at the lower-left corner as the camera sees it).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+import math
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Protocol
@@ -222,9 +223,13 @@ def _transform(s: Section) -> RigidTransform:
 def read_camera(s: Section) -> CameraMount:
     frame = s.text("frame", "camera_color_optical_frame")
     intrinsics = CameraIntrinsics.from_section(s.section("intrinsics"))
-    depth_scale = s.number("depth_scale", 0.001, min=0.0, exclusive_min=True)
+    # metres per depth unit: 16-bit depth images hold 1e-5 (10 um) to 0.01 (1 cm) per unit
+    depth_scale = s.number("depth_scale", 0.001, min=1e-5, max=0.01)
     pose = s.section("pose")
     position, target = pose.numbers("position", 3), pose.numbers("look_at", 3)
+    for key, xyz in (("position", position), ("look_at", target)):
+        if max(abs(v) for v in xyz) > MAX_CAMERA_DISTANCE_M:  # a camera watching a table from another room
+            raise pose.error(key, f"a point within {MAX_CAMERA_DISTANCE_M} m of the board's corner", list(xyz))
     try:
         workplane_from_camera = look_at(position, target)
     except ValueError as exc:
@@ -242,7 +247,9 @@ def check_camera_sees_board(s: Section, camera: CameraMount, board: Board) -> No
     pixels = k.project(corners)
     for name, p, uv in zip(("lower-left", "upper-left", "upper-right", "lower-right"), corners, pixels, strict=True):
         if not (p[2] > 0 and 0 <= uv[0] < k.width and 0 <= uv[1] < k.height):
-            where = "behind the camera" if p[2] <= 0 else f"at pixel ({uv[0]:.0f}, {uv[1]:.0f})"
+            far = not (abs(uv[0]) < 1e6 and abs(uv[1]) < 1e6)
+            where = "behind the camera" if p[2] <= 0 else "far outside the image" if far else \
+                f"at pixel ({uv[0]:.0f}, {uv[1]:.0f})"  # fmt: skip
             raise s.error("pose", f"a pose from which the camera sees the whole board (its {name} corner is "
                           f"{where}, the image is {k.width}x{k.height})")  # fmt: skip
 
@@ -278,6 +285,19 @@ def read_operator(s: Section) -> OperatorBody:
     )
     s.done()
     return body
+
+
+MAX_CAMERA_DISTANCE_M = 10.0
+OPERATOR_REACH_M = 2.0  # an operator pointing at the board stands at most this far from its edge
+
+
+def check_operator_near_board(s: Section, body: OperatorBody, board: Board) -> None:
+    """The operator stands where they can point at the board: within ``OPERATOR_REACH_M``
+    of it (``operator.position``)."""
+    (x, y), (w, h) = body.position, board.size
+    off = math.hypot(max(0.0, -x, x - w), max(0.0, -y, y - h))
+    if off > OPERATOR_REACH_M:
+        raise s.error("position", f"a place within {OPERATOR_REACH_M} m of the {w} x {h} m board", list(body.position))
 
 
 def _ident(s: Section, key: str = "id") -> str:
@@ -326,10 +346,23 @@ def read_area(s: Section, board: Board) -> PlaceArea:
     return a
 
 
+MIN_AREA_SIDE_M = 0.02
+
+
+def check_areas_apart(top: Section, key: str, areas: Sequence[PlaceArea]) -> None:
+    """No two place areas overlap: a spot in both would be placed in either."""
+    for j, b in enumerate(areas):
+        for a in areas[:j]:
+            if all(abs(a.center[k] - b.center[k]) < (a.size[k] + b.size[k]) / 2 for k in (0, 1)):
+                raise ConfigError(top.source, f"{top.key(key)}[{j}]", f"an area not overlapping {a.id}", b.id,
+                                  at=top.where(key))  # fmt: skip
+
+
 def check_area(s: Section, a: PlaceArea, board: Board) -> None:
     """A positive size, and all of the area on the board (not only its centre)."""
-    if min(a.size) <= 0:
-        raise s.error("size", "a positive [width, depth] in metres", list(a.size))
+    if min(a.size) < MIN_AREA_SIDE_M:
+        raise s.error("size", f"a [width, depth] of at least {MIN_AREA_SIDE_M} m each (room for an object)",
+                      list(a.size))  # fmt: skip
     (x, y), (w, d) = a.center, a.size
     bw, bh = board.size
     if not (x - w / 2 >= 0 and x + w / 2 <= bw and y - d / 2 >= 0 and y + d / 2 <= bh):
@@ -398,6 +431,7 @@ def check_spoken_names(
     entries += [(f"classes.{c.id}.names", c.names) for c in classes.values()]
     entries += [(f"groups.{g.id}.names", g.names) for g in groups.values()]
     entries += [(f"{areas_key}.{a.id}.names", a.names) for a in areas.values()]
+    entries += [("vocabulary.fillers", vocabulary.fillers)]  # skipped words: never a word that means something
     for key, phrases in entries:
         for phrase in phrases:
             if phrase in meaning and meaning[phrase] != key:

@@ -145,17 +145,31 @@ def read_openpose_json(path: str | Path, layout_name: str) -> list[Pose2D]:
         if len(flat) != 3 * kp_layout.size:
             raise ConfigError(source, key, f"{3 * kp_layout.size} numbers for layout {kp_layout.name}", len(flat))
         rows = np.array(flat, dtype=np.float64).reshape(-1, 3)
-        bad = np.flatnonzero(~np.isfinite(rows).all(axis=1) | (rows[:, 2] < 0) | (rows[:, 2] > 1))
+        with np.errstate(invalid="ignore"):
+            bad = np.flatnonzero(~np.isfinite(rows).all(axis=1) | (rows[:, 2] < 0) | (rows[:, 2] > 1)
+                                 | (np.abs(rows[:, :2]) > MAX_PIXEL).any(axis=1))  # fmt: skip
         if bad.size:
             j = int(bad[0])
-            expected = f"finite u, v and a confidence in [0, 1] ({kp_layout.names[j]})"
+            expected = f"u, v within 1e5 px, a confidence in [0, 1] ({kp_layout.names[j]})"
             raise ConfigError(source, f"{key}[{3 * j}:{3 * j + 3}]", expected, rows[j].tolist())
-        pid = person.get("person_id")
-        if isinstance(pid, list):
-            pid = pid[0] if pid else None
-        valid_id = isinstance(pid, int | float) and not isinstance(pid, bool) and math.isfinite(pid) and pid >= 0
-        poses.append(Pose2D(kp_layout, rows, int(pid) if valid_id else None))  # -1: OpenPose's "not tracked"
+        poses.append(Pose2D(kp_layout, rows, _person_id(source, f"people[{i}].person_id", person.get("person_id"))))
     return poses
+
+
+MAX_PIXEL = 100_000  # no camera's image is this large; a keypoint farther out is nonsense
+MAX_PERSON_ID = 2**31 - 1
+
+
+def _person_id(source: str, key: str, value: Any) -> int | None:
+    """OpenPose's ``person_id`` (a number, or a list of one): a track id from 0 to 2^31 - 1,
+    or -1 (or absent) for "not tracked" (None)."""
+    pid = value[0] if isinstance(value, list) and len(value) == 1 else value
+    if pid is None or (isinstance(value, list) and not value):
+        return None
+    integral = isinstance(pid, int | float) and not isinstance(pid, bool) and math.isfinite(pid) and pid == int(pid)
+    if not integral or not -1 <= pid <= MAX_PERSON_ID:
+        raise ConfigError(source, key, f"a track id from 0 to {MAX_PERSON_ID}, or -1 (not tracked)", value)
+    return None if pid == -1 else int(pid)
 
 
 def openpose_json(poses: list[Pose2D]) -> dict[str, Any]:

@@ -129,6 +129,8 @@ class RefineryParams:
         ray = s.text("ray", "shoulder_wrist", choices=[r.value for r in RayKind])
         buffer_size = s.integer("buffer", 5, min=1, max=1000)
         depth_range = s.numbers("depth_range", 2, default=[0.2, 6.0], min=0.0)
+        if depth_range[1] > 20.0:  # what RGB-D cameras measure
+            raise s.error("depth_range", "[min, max] within 20 m", list(depth_range))
         depth_window = s.integer("depth_window", 5, min=1, max=99)
         if depth_window % 2 == 0:
             raise s.error("depth_window", "an odd number of pixels", depth_window)
@@ -138,13 +140,13 @@ class RefineryParams:
             ray=RayKind(ray),
             buffer_size=buffer_size,
             min_samples=s.integer("min_samples", buffer_size, min=1, max=buffer_size),
-            stale_after_s=s.number("stale_after", 0.5, min=0.0, exclusive_min=True),
+            stale_after_s=s.number("stale_after", 0.5, min=0.0, max=10.0, exclusive_min=True),
             min_confidence=s.number("min_confidence", 0.3, min=0.0, max=1.0),
             depth_window_px=depth_window,
             depth_min_m=depth_range[0],
             depth_max_m=depth_range[1],
-            min_ray_length_m=s.number("min_ray_length", 0.08, min=0.0),
-            track_gate_px=s.number("track_gate", 120.0, min=0.0, exclusive_min=True),
+            min_ray_length_m=s.number("min_ray_length", 0.08, min=0.0, max=0.5),  # shoulder to wrist is < 0.7 m
+            track_gate_px=s.number("track_gate", 120.0, min=0.0, max=10000.0, exclusive_min=True),
             activation=s.boolean("activation", True),
         )
         s.done()

@@ -8,6 +8,7 @@ typo never silently falls back to a default.
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from collections.abc import Iterator, Mapping, Sequence
@@ -176,20 +177,44 @@ class Section:
         return name in self.data
 
     def raw(self, name: str, default: Any = _MISSING) -> Any:
-        """The value under ``name`` as parsed; a missing key without default is an error."""
+        """The value under ``name`` as parsed; a missing key without default is an error,
+        reported as the typo it most likely is when a key of the section nobody asked for
+        is close to it ("untill" for "until")."""
         self._used.add(name)
         if name not in self.data:
             if default is _MISSING:
+                typo = self._typo_of(name)
+                if typo is not None:
+                    raise self.error(typo, f"a known key (did you mean '{name}'?)", typo)
                 raise self.error(name, "this key to be present")
             return default
         return self.data[name]
 
+    def known(self, *names: str) -> None:
+        """Raise on the first key (in the file's order) that is none of ``names``, naming the
+        closest of them: called before anything is read, a typo ("wrold") is named itself,
+        not a later consequence of its key being missing."""
+        for key in map(str, self.data):
+            if key not in names:
+                raise self._unknown(key, names)
+
     def done(self) -> None:
         """Raise on keys nobody asked for (typos, unsupported options)."""
-        unknown = sorted(set(map(str, self.data)) - self._used)
+        unknown = [k for k in map(str, self.data) if k not in self._used]
         if unknown:
-            known = ", ".join(sorted(self._used)) or "none"
-            raise self.error(unknown[0], f"a known key (one of: {known})", unknown[0])
+            raise self._unknown(unknown[0], sorted(self._used))
+
+    def _unknown(self, key: str, names: Sequence[str]) -> ConfigError:
+        close = difflib.get_close_matches(key, names, n=1, cutoff=0.6)
+        if close:
+            return self.error(key, f"a known key (did you mean '{close[0]}'?)", key)
+        return self.error(key, f"a known key (one of: {', '.join(sorted(names)) or 'none'})", key)
+
+    def _typo_of(self, name: str) -> str | None:
+        """A key of this section nobody asked for that is close to ``name``, or None."""
+        unread = [k for k in map(str, self.data) if k not in self._used]
+        close = difflib.get_close_matches(name, unread, n=1, cutoff=0.75)
+        return close[0] if close else None
 
     # -- typed readers ----------------------------------------------------------------------
     def section(self, name: str, default: Any = _MISSING) -> Section:

@@ -8,6 +8,7 @@ camera's side (right-handed). Points on the board have z = 0 in it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -200,11 +201,10 @@ class Workplane:
         if "camera_from_workplane" in s:
             f = s.section("camera_from_workplane")
             translation, quaternion = f.numbers("translation", 3), f.numbers("quaternion_xyzw", 4)
-            try:
-                saved = RigidTransform.from_quaternion(translation, quaternion)
-            except ValueError as exc:
-                raise f.error("quaternion_xyzw", "a rotation quaternion x, y, z, w (finite, not zero)",
-                              list(quaternion)) from exc  # fmt: skip
+            if not all(abs(v) <= 1.0 + 1e-6 for v in quaternion) or not 0.99 <= math.hypot(*quaternion) <= 1.01:
+                raise f.error("quaternion_xyzw", "a unit quaternion x, y, z, w (as calibrate writes it)",
+                              list(quaternion))  # fmt: skip
+            saved = RigidTransform.from_quaternion(translation, quaternion)
             f.done()
             if not np.allclose(saved.as_matrix(), wp.camera_from_workplane.as_matrix(), atol=1e-4):
                 raise s.error(

@@ -136,7 +136,7 @@ def load_edited(tmp_path, old, new):
             "sees the whole board (its lower-left corner is behind the camera",
         ),  # looking away from it
         ("  x_range: [0.20, 0.80]", "  x_range: [2.0, 3.0]", "detection.x_range", "bounds that overlap the board"),
-        ("  policy: nearest ", "  policy: closest ", "operator.policy", "one of nearest, last_pointing"),
+        ("  policy: nearest ", "  policy: closest ", "operator.policy", "one of nearest"),
         ("  engine: whisper ", "  engine: vosk ", "speech.engine", "one of whisper, sphinx"),
         ("  min_confidence: 0.6 ", "  min_confidence: 6 ", "speech.min_confidence", "a number in [0.0, 1.0]"),
         (
@@ -230,6 +230,26 @@ detect_every: 3
 def test_perception_errors_name_the_key(tmp_path, text, key):
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         CellConfig.load(_perception(tmp_path, text))
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key"),
+    [
+        ("center: [0.12, 0.45], size: [0.20, 0.20]}", "center: [0.12, 0.45], size: [1.0e-9, 0.20]}", "areas[0].size"),
+        ("center: [0.68, 0.45], size: [0.20, 0.20]}", "center: [0.20, 0.45], size: [0.20, 0.20]}", "areas[1]"),
+        ("  timeout: 20.0 ", "  timeout: 1.0e300 ", "snap.timeout"),
+        ("  radius: 0.05 ", "  radius: 1000 ", "snap.radius"),
+        ("  stale_after: 0.5 ", "  stale_after: 1.0e300 ", "gesture.stale_after"),
+        ("  min_ray_length: 0.08 ", "  min_ray_length: 1000 ", "gesture.min_ray_length"),
+        ("  position: [0.40, 0.85]", "  position: [50, 50]", "operator.position"),
+        ("  depth_scale: 0.001 ", "  depth_scale: 1.0 ", "camera.depth_scale"),
+        ("  fillers: [please, the,", "  fillers: [please, stop, the,", "vocabulary.fillers"),
+    ],
+)  # fmt: skip
+def test_a_value_no_real_cell_could_have_is_refused(tmp_path, old, new, key):
+    with pytest.raises(ConfigError) as err:
+        CellConfig.load(load_edited(tmp_path, old, new))
+    assert err.value.key == key, str(err.value)
 
 
 @pytest.mark.parametrize(

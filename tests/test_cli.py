@@ -254,6 +254,8 @@ POINT = ("point", "--workplane", "w", "--intrinsics", "k", "--depth", "d", "--ke
         ((*POINT, "--annotate", "out.txt"), "--annotate"),
         (("calibrate", "operator", "--name", "x", "--sim", "--annotate", "o.yaml"), "--annotate"),
         (("samples", "--out", "README.md"), "--out"),
+        (("tree", "--out", "/nonexistent-pointing-cell/dir/x.png"), "--out"),  # never a new top-level folder
+        (("demo", "--out", "/nonexistent-pointing-cell/demo"), "--out"),
     ],
 )
 def test_bad_options_are_one_line_naming_the_option_and_exit_2(args, option):
@@ -341,10 +343,12 @@ def test_the_demo_summary_sets_what_was_meant_beside_what_was_selected(cell, cap
     from app.sim.operator import PointingError
 
     script = [Say(0.0, "pick"), Point(0.5, "bb2", 2.0, meant="bb1"),  # aimed at the neighbour of what is meant
+              Say(2.5, "yes"),  # ... and "The big bolt?" confirmed without a look: a wrong pick
               Say(7.0, "place"), Point(7.5, "right_area", 2.0),
               Say(13.0, "give me the screwdriver", meant="sd1")]  # fmt: skip
     assert [meant_at(script, t) for t in (0.05, 7.1, 13.2)] == ["bb1", "right_area", "sd1"]
-    operator = SimulatedOperator(cell, "right", PointingError.exact(), script, np.random.default_rng(0))
+    operator = SimulatedOperator(cell, "right", PointingError.exact(), script, np.random.default_rng(0),
+                                 answers=False)  # fmt: skip
     session = simulated_session(cell, operator)
     session.run_until(24.0)
     capsys.readouterr()

@@ -370,6 +370,19 @@ def test_a_command_heard_while_the_selection_waits_ends_it_and_takes_the_next_ge
     s.run_until(3.5)
     assert guard.status is py_trees.common.Status.RUNNING and s.sim.robot.history == []
     s.run_until(4.4)
-    expected = cell.phrase("failed", reason="you said place before the object was chosen")
-    assert expected in said(s) and s.sim.robot.history == []
+    # one announcement of the one decision: never "I will place after the pick." before it
+    assert said(s).count(cell.phrase("replaced", command="place", current="pick")) == 1
+    assert cell.phrase("queued", command="place", current="pick") not in said(s) and s.sim.robot.history == []
     assert s.events.of("decision")[-1].fields["command"] == "place"  # the waiting place starts
+
+
+def test_a_command_that_waited_before_the_selection_began_leaves_it_be(cell):
+    """Heard while the held object is put down: announced to come after the give, so the
+    give's selection that follows goes on (and is not ended contradicting that)."""
+    script = [Say(0.0, "pick the screwdriver"), Say(4.0, "give me the small bolt"), Say(5.0, "pick"),
+              Point(8.0, "sb2", 3.0)]  # fmt: skip
+    s = session(cell, script)
+    s.run_until(25.0)
+    assert cell.phrase("queued", command="pick", current="give") in said(s)
+    assert not any("instead" in t for t in said(s))
+    assert [h["skill"] for h in s.sim.robot.history][:3] == ["pick", "place", "give"]

@@ -61,9 +61,29 @@ def test_keypoints_that_are_not_finite_or_confidences_outside_0_1_are_refused(tm
     assert len(str(err.value)) < 200  # the keypoint's three numbers, not 54
 
 
-def test_an_infinite_or_negative_person_id_is_no_id(tmp_path):
+def test_minus_one_or_no_person_id_is_not_tracked(tmp_path):
     path = tmp_path / "k.json"
-    people = [{"person_id": [float("inf")], "pose_keypoints_2d": [1.0, 2.0, 0.5] * 18},
-              {"person_id": [-1], "pose_keypoints_2d": [1.0, 2.0, 0.5] * 18}]  # fmt: skip
+    flat = [1.0, 2.0, 0.5] * 18
+    people = [{"person_id": [-1], "pose_keypoints_2d": flat}, {"pose_keypoints_2d": flat},
+              {"person_id": 7.0, "pose_keypoints_2d": flat}]  # fmt: skip
     path.write_text(json.dumps({"people": people}))
-    assert [p.person_id for p in read_openpose_json(path, "openpose18")] == [None, None]
+    assert [p.person_id for p in read_openpose_json(path, "openpose18")] == [None, None, 7]
+
+
+@pytest.mark.parametrize("pid", [[float("inf")], float("nan"), 1e300, "3", [1, 2], -2, 2.5, True])
+def test_a_person_id_that_is_no_track_id_is_refused(tmp_path, pid):
+    path = tmp_path / "k.json"
+    path.write_text(json.dumps({"people": [{"person_id": pid, "pose_keypoints_2d": [1.0, 2.0, 0.5] * 18}]}))
+    with pytest.raises(ConfigError) as err:
+        read_openpose_json(path, "openpose18")
+    assert err.value.key == "people[0].person_id"
+
+
+def test_a_keypoint_a_billion_pixels_out_is_refused(tmp_path):
+    path = tmp_path / "k.json"
+    flat = [1.0, 2.0, 0.5] * 18
+    flat[4 * 3] = 1e9  # the right wrist of openpose18
+    path.write_text(json.dumps({"people": [{"pose_keypoints_2d": flat}]}))
+    with pytest.raises(ConfigError) as err:
+        read_openpose_json(path, "openpose18")
+    assert err.value.key == "people[0].pose_keypoints_2d[12:15]"

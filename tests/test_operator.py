@@ -28,26 +28,27 @@ def test_nobody_in_the_zone_is_nobody_after_the_hold():
     assert policy.choose(1.6, []) is None
 
 
-def test_last_pointing_follows_who_pointed_last_inside_the_zone():
-    policy = OperatorPolicy(OperatorPolicyParams((0.4, 0.85), zone_radius_m=0.6, policy="last_pointing"))
-    a, b = (0.35, 0.85), (0.60, 0.90)
-    assert policy.choose(0.0, [person(1, a), person(2, b)]) == 1  # nobody pointed: the nearest
-    assert policy.choose(0.1, [person(1, a), person(2, b, pointing=True)]) == 2
-    assert policy.choose(0.2, [person(1, a), person(2, b)]) == 2
-    assert policy.choose(0.3, [person(1, a, pointing=True), person(2, b)]) == 1
-    assert policy.choose(0.4, [person(1, a), person(9, (1.5, 0.9), pointing=True)]) == 1  # outside the zone
+def test_a_bystander_in_the_zone_who_points_never_becomes_the_operator():
+    """The operator stands at their place; a bystander 0.41 m away, inside the 0.5 m zone,
+    points after them, for as long as they like: the operator stays the operator."""
+    policy = OperatorPolicy(OperatorPolicyParams((0.4, 0.85), zone_radius_m=0.5))
+    operator, bystander = (0.40, 0.86), (0.80, 0.95)
+    assert policy.choose(0.0, [person(1, operator, pointing=True), person(2, bystander)]) == 1
+    for t in range(1, 100):
+        assert policy.choose(0.1 * t, [person(1, operator), person(2, bystander, pointing=True)]) == 1
 
 
-def test_last_pointing_forgets_old_pointing_and_keeps_its_memory_small():
-    from modalities.operator import FORGET_POINTING_S
+def test_the_removed_last_pointing_policy_is_refused_saying_why(tmp_path):
+    from app.cell import CellConfig
+    from modalities.schema import ConfigError
 
-    policy = OperatorPolicy(OperatorPolicyParams((0.4, 0.85), zone_radius_m=0.6, policy="last_pointing"))
-    a, b = (0.35, 0.85), (0.60, 0.90)
-    assert policy.choose(0.0, [person(1, a), person(2, b, pointing=True)]) == 2
-    assert policy.choose(FORGET_POINTING_S + 1, [person(1, a), person(2, b)]) == 1  # long ago: the nearest again
-    for t in range(1000):  # a thousand short-lived tracks point, far from the operator's place
-        policy.choose(100.0 + t, [person(100 + t, (1.5, 0.9), pointing=True)])
-    assert len(policy._pointed_at) <= FORGET_POINTING_S + 1
+    from .conftest import CELL_PATH
+
+    path = tmp_path / "cell.yaml"
+    path.write_text(CELL_PATH.read_text().replace("  policy: nearest ", "  policy: last_pointing "))
+    with pytest.raises(ConfigError, match="last_pointing is gone: a bystander") as err:
+        CellConfig.load(path)
+    assert err.value.key == "operator.policy"
 
 
 def test_bad_parameters_are_refused_with_the_value():

@@ -10,7 +10,7 @@ from modalities.pointing_calibration import ArmCorrection, OperatorCalibration, 
 from modalities.speech import UtteranceParser
 from skills.snap.goal import SnapGoal, TargetType
 from skills.snap.posterior import Belief, Candidate, posterior
-from skills.snap.question import answer, ask_which
+from skills.snap.question import COULD_BE_MEANT, answer, ask_which, declines
 
 from .snap_helpers import Rig
 
@@ -192,9 +192,27 @@ def test_candidates_of_two_classes_are_asked_by_class():
     assert (q.kind, q.said) == ("class", ("small bolt", "screwdriver"))
 
 
-def test_a_question_needs_two_candidates():
-    with pytest.raises(ValueError, match="two candidates"):
-        ask_which([Belief("bb1", 0.6, (0.4, 0.3), "big_bolt")], OPERATOR, CENTRE, noun)
+def test_one_candidate_against_nothing_is_a_yes_or_no_question(cell):
+    q = ask_which([Belief("bb1", 0.6, (0.4, 0.3), "big_bolt")], OPERATOR, CENTRE, noun)
+    assert (q.kind, q.ids, q.said) == ("confirm", ("bb1",), ("big bolt",))
+    parser = UtteranceParser(cell)
+    assert [answer(q, parser.parse(t)) for t in ("yes", "the big bolt", "no", "the left one", "the small bolt")] == [
+        "bb1", "bb1", None, None, None]  # fmt: skip
+    assert declines(parser.parse("no")) and not declines(parser.parse("yes"))
+
+
+def test_a_candidate_that_could_not_be_meant_is_not_offered():
+    """Pointing just outside the left area: the right area at 0.00 is no option (one left)."""
+    beliefs = [Belief("left_area", 0.70, (0.1, 0.5), None), Belief("right_area", 0.001, (0.1, 0.1), None)]
+    q = ask_which(beliefs, OPERATOR, CENTRE, noun)
+    assert (q.kind, q.ids) == ("confirm", ("left_area",))
+    beliefs[1] = Belief("right_area", COULD_BE_MEANT, (0.1, 0.1), None)
+    assert ask_which(beliefs, OPERATOR, CENTRE, noun).ids == ("left_area", "right_area")
+
+
+def test_a_question_needs_a_candidate():
+    with pytest.raises(ValueError, match="needs a candidate"):
+        ask_which([], OPERATOR, CENTRE, noun)
 
 
 @pytest.mark.parametrize(

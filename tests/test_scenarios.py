@@ -103,6 +103,20 @@ def test_exit_1_when_an_expectation_does_not_hold(tmp_path):
         (lambda d: d.update(faults={"grasp_fails": ["bb9"]}), "faults.grasp_fails"),
         (lambda d: d["script"].append({"at": 99.0, "say": "pick"}), "script[2].at"),  # after until: never said
         (lambda d: d.update(until=1e8), "until"),
+        (lambda d: d["operator"].update(pointing={"noise_m": 1e300}), "operator.pointing.noise_m"),
+        (lambda d: d["operator"].update(pointing={"bias_m": -3.0}), "operator.pointing.bias_m"),
+        (lambda d: d["script"].append({"at": 1.0, "point": [1e308, -1e308], "for": 1.0}), "script[2].point"),
+        (lambda d: d["script"].append({"at": 1.0, "point": [0.3, 0.3], "for": 1e300}), "script[2].for"),
+        (lambda d: d.update(bystanders=[{"position": [50, 50], "script": []}]), "bystanders[0].position"),
+        (
+            lambda d: d.setdefault("world", {}).update(
+                areas=[
+                    {"id": "a", "center": [0.3, 0.3], "size": [0.1, 0.1]},
+                    {"id": "b", "center": [0.35, 0.3], "size": [0.1, 0.1]},
+                ]
+            ),
+            "world.areas[1]",
+        ),  # overlapping areas
     ],
 )
 def test_invalid_files_exit_2_naming_the_file_and_key(tmp_path, edit, key):
@@ -115,6 +129,31 @@ def test_invalid_files_exit_2_naming_the_file_and_key(tmp_path, edit, key):
     assert err.value.key == key and str(path) in str(err.value)
     result = app("scenario", str(path))
     assert result.returncode == 2 and str(path) in result.stderr and key in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("typo", "meant"),
+    [("untill", "until"), ("wrold", "world"), ("scirpt", "script"), ("operater", "operator")],
+)
+def test_a_mistyped_key_is_named_first_with_what_was_meant(tmp_path, typo, meant):
+    """Not "key 'until' missing" at 2:1, nor a later consequence of the key's absence."""
+    doc = yaml.safe_load((ROOT / "tests/scenarios/close_bolts_asks_which.yaml").read_text())
+    doc[typo] = doc.pop(meant)
+    path = tmp_path / "typo.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ConfigError) as err:
+        load_scenario(path)
+    assert err.value.key == typo and f"did you mean '{meant}'" in str(err.value)
+
+
+def test_a_missing_key_of_a_nested_section_is_reported_as_its_typo(tmp_path):
+    doc = yaml.safe_load((ROOT / "tests/scenarios/close_bolts_asks_which.yaml").read_text())
+    doc["operator"]["hnad"] = doc["operator"].pop("hand")
+    path = tmp_path / "typo.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ConfigError) as err:
+        load_scenario(path)
+    assert err.value.key == "operator.hnad" and "did you mean 'hand'" in str(err.value)
 
 
 def test_snapshots_show_the_tree_at_each_decision():

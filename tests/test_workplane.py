@@ -1,3 +1,5 @@
+import warnings
+
 import numpy as np
 import pytest
 import yaml
@@ -128,6 +130,10 @@ def test_camera_workplane_base_chain(true_workplane, cell):
         (lambda w: w["camera_from_workplane"].update(quaternion_xyzw=[0, 0, 0, 0]),
          "workplane.camera_from_workplane.quaternion_xyzw"),
         (lambda w: w.update(planarity_rms_m=float("nan")), "workplane.planarity_rms_m"),
+        (lambda w: w["camera_from_workplane"].update(quaternion_xyzw=[1e300, 0, 0, 1]),
+         "workplane.camera_from_workplane.quaternion_xyzw"),  # no numpy overflow warning before the error
+        (lambda w: w["camera_from_workplane"].update(quaternion_xyzw=[0.5, 0, 0, 0.5]),
+         "workplane.camera_from_workplane.quaternion_xyzw"),  # not what calibrate writes: a unit one
     ],
 )  # fmt: skip
 def test_derived_fields_of_a_workplane_file_are_checked(tmp_path, true_workplane, edit, key):
@@ -135,6 +141,7 @@ def test_derived_fields_of_a_workplane_file_are_checked(tmp_path, true_workplane
     edit(data["workplane"])
     path = tmp_path / "edited.yaml"
     path.write_text(yaml.safe_dump(data))
-    with pytest.raises(ConfigError) as err:
+    with warnings.catch_warnings(), pytest.raises(ConfigError) as err:
+        warnings.simplefilter("error")  # nothing on stderr but the one line
         Workplane.load(path)
     assert err.value.key == key and str(path) in str(err.value)

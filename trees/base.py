@@ -21,6 +21,9 @@ key                   meaning
 /task/carried         the class id of the object being carried (for what is said)
 /task/give_held       whether a give hands over what is held (decided once per give)
 /task/failure         the sentence to say when the task fails, or None
+/task/question        the question asked about the target (:class:`~skills.snap.question.Question`)
+/task/declined        True once the operator answered a question about the target with "no"
+/task/selecting       the target type a selection waits for now (set while it runs), or None
 /task/next            a command heard while busy (an Utterance), started when the task ends
 ====================  =====================================================================
 """
@@ -36,7 +39,7 @@ from trees.errors import TreeSetupError
 from trees.ports import CellPorts
 
 TASK_KEYS = ("command", "group", "area", "doubt", "then", "object", "place", "spot", "carried", "give_held", "failure",
-             "question", "direction")  # fmt: skip
+             "question", "direction", "declined", "selecting")  # fmt: skip
 INPUT_KEYS = ("utterance", "detections", "robot", "gestures", "operator")
 
 

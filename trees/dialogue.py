@@ -144,7 +144,8 @@ class RepeatLast(CellBehaviour):
 
 class WaitForAnswer(CellBehaviour):
     """SUCCESS on "yes"; FAILURE on "no" or when no answer comes within the timeout; RUNNING
-    meanwhile.
+    meanwhile. Only what is heard after the question answers it (the "yes" that answered
+    the question before, in the same tick, does not).
 
     Blackboard: reads ``/inputs/utterance``; writes ``/task/failure``.
 
@@ -158,12 +159,17 @@ class WaitForAnswer(CellBehaviour):
     def __init__(self, name: str, asked: str = "the selection") -> None:
         self.asked = asked
         super().__init__(name)
+        self._until = 0.0
+        self._heard_before: object = None
 
     def initialise(self) -> None:
         self._until = self.p.clock() + self.p.cell.dialogue.confirm_timeout_s
+        self._heard_before = self.bb.get("/inputs/utterance")  # answered something else: not this
 
     def update(self) -> Status:
         u = self.bb.get("/inputs/utterance")
+        if u is self._heard_before:
+            u = None
         if u is not None and u.answer == "yes":
             return self.done("confirmed")
         if u is not None and u.answer == "no":

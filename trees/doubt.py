@@ -16,7 +16,7 @@ from py_trees.common import Status
 from modalities.speech import Utterance
 from skills.snap.goal import SnapResult, TargetType
 from skills.snap.posterior import Belief
-from skills.snap.question import Question, answer, ask_which
+from skills.snap.question import Question, answer, ask_which, declines
 from trees.base import CellBehaviour
 from trees.dialogue import spoken_class
 
@@ -59,24 +59,32 @@ class RefuseDoubt(CellBehaviour):
 
 
 class AskWhich(CellBehaviour):
-    """Asks which of the two most probable candidates is meant ("The left or the right big
-    bolt?"), records the question as an event, and narrows the gesture servers to the two
-    (``/snap/among``). Always SUCCESS.
+    """Asks about the candidates that could be meant: which of the two most probable ("The
+    left or the right big bolt?"), or, with only one against pointing at nothing, whether it
+    is that one ("The big bolt?"); records the question as an event and narrows the gesture
+    servers to what was asked about (``/snap/among``). SUCCESS once asked; FAILURE, saying
+    why, when the operator declined an earlier question of this task ("no") or there is
+    nothing to ask about.
 
-    Blackboard: reads ``/task/object`` or ``/task/place``; writes ``/task/question``,
-    ``/snap/target``, ``/snap/group``, ``/snap/area``, ``/snap/among``.
+    Blackboard: reads ``/task/object`` or ``/task/place``, ``/task/declined``; writes
+    ``/task/question``, ``/task/failure``, ``/snap/target``, ``/snap/group``, ``/snap/area``,
+    ``/snap/among``.
     """
 
-    writes = ("/task/question", "/snap/target", "/snap/group", "/snap/area", "/snap/among")
+    writes = ("/task/question", "/task/failure", "/snap/target", "/snap/group", "/snap/area", "/snap/among")
 
     def __init__(self, into: str) -> None:
         self.into = into
-        self.reads = (f"/task/{into}",)
+        self.reads = (f"/task/{into}", "/task/declined")
         super().__init__(f"Ask which {into}")
 
     def update(self) -> Status:
         cell = self.p.cell
-        result: SnapResult = self.bb.get(f"/task/{self.into}")
+        result: SnapResult | None = self.bb.get(f"/task/{self.into}")
+        if self.bb.get("/task/declined"):
+            return self.fail(cell.phrase("declined"))
+        if result is None or not result.posterior:
+            return self.fail(cell.phrase("unsure_target", object=_noun(self, result)))
         question = ask_which(result.posterior, cell.operator.position, _centre(self),
                              lambda c: _kind_noun(self, result, c))  # fmt: skip
         self.bb.set("/task/question", question)
@@ -86,6 +94,8 @@ class AskWhich(CellBehaviour):
         self.bb.set("/snap/among", question.ids)
         if question.kind == "class":
             text = cell.phrase("which_class", first=question.said[0], second=question.said[1])
+        elif question.kind == "confirm":
+            text = cell.phrase("confirm_target", object=_candidate_name(self, result, question.ids[0]))
         else:
             text = cell.phrase("which", first=question.said[0], second=question.said[1], object=question.noun)
         self.p.speaker.ask(text)
@@ -111,9 +121,11 @@ class SaidWhich(CellBehaviour):
 
     def update(self) -> Status:
         direction = self.bb.get("/task/direction")
-        result: SnapResult = self.bb.get(f"/task/{self.into}")
+        result: SnapResult | None = self.bb.get(f"/task/{self.into}")
         if direction is None:
             return self.no("the command said no direction")
+        if result is None or not result.posterior:
+            return self.no("no candidate to tell apart")
         question = ask_which(result.posterior, self.p.cell.operator.position, _centre(self), lambda c: c or "")
         chosen = answer(question, Utterance(direction, direction=direction))
         if chosen is None:
@@ -125,33 +137,42 @@ class SaidWhich(CellBehaviour):
 
 class ListenForChoice(CellBehaviour):
     """Waits for a spoken answer to ``/task/question``: SUCCESS when it chooses one of the
-    options (``/task/<into>`` becomes that candidate, sure); FAILURE when no answer chooses
-    one within ``dialogue.confirm_timeout`` ("no" chooses none); RUNNING meanwhile.
+    options (``/task/<into>`` becomes that candidate, sure); FAILURE, saying so, on "no"
+    (none of them is meant: ``/task/declined``, and nothing is asked again) or when no answer
+    chooses one within ``dialogue.confirm_timeout``; RUNNING meanwhile.
 
     Blackboard: reads ``/inputs/utterance``, ``/inputs/detections``, ``/task/question``;
-    writes ``/task/object`` or ``/task/place``, ``/task/failure``.
+    writes ``/task/object`` or ``/task/place``, ``/task/failure``, ``/task/declined``.
     """
 
     def __init__(self, into: str) -> None:
         self.into = into
         self.reads = ("/inputs/utterance", "/inputs/detections", "/task/question", f"/task/{into}")
-        self.writes: tuple[str, ...] = ("/task/failure", f"/task/{into}")
+        self.writes: tuple[str, ...] = ("/task/failure", "/task/declined", f"/task/{into}")
         super().__init__(f"Listen which {into}")
         self._until = 0.0
+        self._heard_before: Utterance | None = None
 
     def initialise(self) -> None:
         self._until = self.p.clock() + self.p.cell.dialogue.confirm_timeout_s
+        self._heard_before = self.bb.get("/inputs/utterance")  # heard before the question: no answer
 
     def update(self) -> Status:
         question: Question = self.bb.get("/task/question")
         u: Utterance | None = self.bb.get("/inputs/utterance")
+        if u is self._heard_before:
+            u = None
         chosen = answer(question, u) if u is not None else None
         if chosen is not None and u is not None:
             previous: SnapResult = self.bb.get(f"/task/{self.into}")
-            why = f"answered {u.text!r} to which of {', '.join(b.id for b in previous.posterior[:2])}"
+            why = f"answered {u.text!r} to which of {', '.join(question.ids)}"
             self.bb.set(f"/task/{self.into}", chosen_result(self, previous, chosen, why))
             self.p.events.record("answer", text=u.text, chosen=chosen)
             return self.done(f"{chosen}: {u.text!r}")
+        if u is not None and declines(u):
+            self.bb.set("/task/declined", True)
+            self.p.events.record("answer", text=u.text, chosen=None)
+            return self.fail(self.p.cell.phrase("declined"))
         if self.p.clock() >= self._until:
             result = self.bb.get(f"/task/{self.into}")
             return self.fail(self.p.cell.phrase("unsure_target", object=_noun(self, result)))
@@ -195,6 +216,15 @@ def _kind_noun(b: CellBehaviour, result: SnapResult | None, class_id: str | None
     if result is not None and result.target is TargetType.AREA:
         return "area"
     return spoken_class(b.p, class_id)
+
+
+def _candidate_name(b: CellBehaviour, result: SnapResult, candidate: str) -> str:
+    """How one candidate of ``result`` is said: an area by its name ("left area"), an object
+    by its class ("big bolt")."""
+    if result.target is TargetType.AREA:
+        area = b.p.cell.areas.get(candidate)
+        return area.names[0] if area is not None else candidate.replace("_", " ")
+    return spoken_class(b.p, next((c.class_id for c in result.posterior if c.id == candidate), result.class_id))
 
 
 def _noun(b: CellBehaviour, result: SnapResult | None) -> str:

@@ -47,28 +47,41 @@ class PrepareSelection(CellBehaviour):
 
 
 class NoNewerCommand(CellBehaviour):
-    """RUNNING while no other command waits; FAILURE, saying why, once one does: a selection
-    still waiting when the operator has moved on to the next command ("place" while the pick
-    still waits for a gesture) would take the gesture meant for that one. Run beside a
-    selection, it ends it (and the task) so that the waiting command starts.
+    """RUNNING while no command heard since the selection began waits; FAILURE, saying so
+    ("I will place instead of the pick."), once one does: a selection still waiting when the
+    operator has moved on to the next command ("place" while the pick still waits for a
+    gesture) would take the gesture meant for that one. Run beside a selection, it ends it
+    (and the task) so that the waiting command starts. A command already waiting when the
+    selection began was announced to come after this task, and leaves it be. While it runs,
+    ``/task/selecting`` says so (:class:`~trees.task.AcceptCommand` then leaves the one
+    announcement to this behaviour).
 
-    Blackboard: reads ``/task/next``; writes ``/task/failure``.
+    Blackboard: reads ``/task/next``, ``/task/command``; writes ``/task/failure``,
+    ``/task/selecting``.
     """
 
-    reads = ("/task/next",)
-    writes = ("/task/failure",)
+    reads = ("/task/next", "/task/command")
+    writes = ("/task/failure", "/task/selecting")
 
     def __init__(self, target: TargetType) -> None:
         self.target = target
         super().__init__(f"No command after the {target.value}?")
+        self._announced: object = None
+
+    def initialise(self) -> None:
+        self._announced = self.bb.get("/task/next")
+        self.bb.set("/task/selecting", self.target.value)
 
     def update(self) -> Status:
         waiting = self.bb.get("/task/next")
-        if waiting is None:
-            self.feedback_message = "no other command waits"
+        if waiting is None or waiting is self._announced:
+            self.feedback_message = "no other command waits" if waiting is None else "the waiting one comes after"
             return Status.RUNNING
-        reason = f"you said {waiting.command} before the {self.target.value} was chosen"
-        return self.fail(self.p.cell.phrase("failed", reason=reason))
+        current = self.bb.get("/task/command") or "task"
+        return self.fail(self.p.cell.phrase("replaced", command=waiting.command, current=current))
+
+    def terminate(self, new_status: Status) -> None:
+        self.bb.set("/task/selecting", None)
 
 
 class TakeSelection(CellBehaviour):

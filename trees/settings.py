@@ -38,6 +38,9 @@ FEEDBACK_FIELDS: dict[str, frozenset[str]] = {
     "which": frozenset({"first", "second", "object"}),
     "which_class": frozenset({"first", "second"}),
     "unsure_target": frozenset({"object"}),
+    "confirm_target": frozenset({"object"}),
+    "declined": frozenset(),
+    "replaced": frozenset({"command", "current"}),
 }
 # Phrases a cell file may leave out (added after cell files were written): their default.
 FEEDBACK_DEFAULTS = {
@@ -48,6 +51,9 @@ FEEDBACK_DEFAULTS = {
     "which": "The {first} or the {second} {object}?",
     "which_class": "The {first} or the {second}?",
     "unsure_target": "I am not sure which {object} you mean, so I do nothing",
+    "confirm_target": "The {object}?",
+    "declined": "All right, I do nothing.",
+    "replaced": "I will {command} instead of the {current}.",
 }
 CONFIRM = ("always", "when_unsure", "never")
 

@@ -14,13 +14,16 @@ class AcceptCommand(CellBehaviour):
     command heard while idle becomes the task (with the class or area said with it, how
     sure the hearing was, and the second command of a compound one); one
     heard while a task runs waits in ``/task/next`` (said aloud; one waiting already is
-    replaced, and that is said too) and starts when the task ends; anything else heard while
-    idle is answered with "not understood". Always SUCCESS.
+    replaced, and that is said too) and starts when the task ends, except while the task
+    still waits for its target (``/task/selecting``): then the selection ends the task and
+    says so, once; anything else heard while idle is answered with "not understood".
+    Always SUCCESS.
 
-    Blackboard: reads ``/inputs/utterance``; writes ``/task/*`` and ``/task/next``.
+    Blackboard: reads ``/inputs/utterance``, ``/task/selecting``; writes ``/task/*`` and
+    ``/task/next``.
     """
 
-    reads = ("/inputs/utterance",)
+    reads = ("/inputs/utterance", "/task/selecting")
     writes = (*(f"/task/{k}" for k in TASK_KEYS), "/task/next")
 
     def update(self) -> Status:
@@ -29,6 +32,12 @@ class AcceptCommand(CellBehaviour):
         step = CommandQueue.step(self.bb.get("/inputs/utterance"), busy_with, waiting)
         self.bb.set("/task/next", step.pending)
         u = step.utterance
+        if step.action is Action.QUEUED and self.bb.get("/task/selecting") is not None:
+            assert u is not None and u.command is not None
+            # the task still waits for its target: the new command ends it, which the
+            # selection's NoNewerCommand says this tick ("I will place instead of the pick.")
+            self.p.events.record("decision", replaces=busy_with, command=u.command)
+            return self.done(f"{u.command} replaces the {busy_with}, said by the selection")
         if step.action is Action.QUEUED:
             assert u is not None and u.command is not None and busy_with is not None
             if waiting is not None:  # an announced command is replaced: never silently

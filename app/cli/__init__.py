@@ -237,12 +237,20 @@ def load_cell(args: argparse.Namespace) -> Any:
 
 
 def _writable(folder: Path) -> None:
-    """The nearest folder that exists above ``folder`` (or itself) must be one we may write in."""
+    """The nearest folder that exists above ``folder`` (or itself) must be one we may write in,
+    and not the filesystem's root: a missing folder is created inside an existing one
+    (``out/samples``, ``/tmp/run``), never as a new top-level folder (``/nonexistent/dir``
+    is a typo far more often than a wish)."""
     existing = folder.absolute()
     while not existing.exists():
         existing = existing.parent
     if not existing.is_dir():
         raise argparse.ArgumentTypeError(f"{folder}: {existing} is a file, not a folder")
+    if existing != folder.absolute() and existing.parent == existing:
+        missing = folder.absolute().parts[1]
+        raise argparse.ArgumentTypeError(
+            f"{folder}: there is no folder {existing}{missing}; expected a path inside an existing folder"
+        )
     import os
 
     if not os.access(existing, os.W_OK):

@@ -78,7 +78,8 @@ class SimulatedOperator:
     a bystander (whose script only points; bystanders do not speak to the cell). With
     ``answers``, asked which of two targets they mean ("The left or the right big bolt?"),
     the operator says the one their last gesture meant ("the left one"), ``REPLY_DELAY_S``
-    later; nothing when it is neither.
+    later; nothing when it is neither; asked whether it is the one ("The big bolt?"), yes or
+    no.
     """
 
     def __init__(self, cell: CellConfig, hand: str, error: PointingError, script: list[Say | Point],
@@ -112,7 +113,12 @@ class SimulatedOperator:
         """The cell asked which of ``options`` (answer -> candidate id) is meant."""
         meant = self.meant_at(now)
         word = next((w for w, target in options.items() if target == meant), None)
-        if not self.answers or word is None:
+        if not self.answers or meant is None:
+            return
+        if kind == "confirm":  # "The big bolt?": yes when it is the one meant, else no
+            self._replies.append((now + REPLY_DELAY_S, "yes" if word is not None else "no"))
+            return
+        if word is None:
             return
         if kind == "class":
             c = self.cell.classes.get(word)

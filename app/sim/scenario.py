@@ -30,7 +30,7 @@ from app.sim.detector import DetectorErrors
 from app.sim.operator import PointingError, pointing_for
 from app.sim.robot import Faults
 from app.sim.world import WorldObject, read_object
-from modalities.cell import PlaceArea, check_area, check_spoken_names
+from modalities.cell import PlaceArea, check_area, check_areas_apart, check_operator_near_board, check_spoken_names
 from modalities.pointing_calibration import read_calibration
 from modalities.schema import Section, load_yaml
 from skills.speaker import Voice
@@ -38,6 +38,8 @@ from skills.speaker import Voice
 ROOT = Path(__file__).resolve().parents[2]
 SKILLS = ("pick", "place", "give")
 MAX_UNTIL_S = 3600.0  # an hour of simulated time: longer is a typo, not a session
+MAX_POINTING_ERROR_M = 0.5  # a pointing error model's bias or noise: more points at another table
+MAX_OFF_BOARD_M = 1.0  # a spot pointed at [x, y] lies on the board or at most this far beside it
 
 
 @dataclass(frozen=True)
@@ -67,6 +69,10 @@ class Bystander:
     script: tuple[Point, ...]
 
 
+SCENARIO_KEYS = ("name", "seed", "cell", "operator", "world", "script", "bystanders", "until", "expect", "detection",
+                 "faults")  # fmt: skip
+
+
 def load_scenario(path: str | Path, text: str | None = None,
                   cell_file: tuple[str | Path, str | None] | None = None) -> Scenario:  # fmt: skip
     """Read and validate a scenario file (``text``: its text, already read; ``cell_file``: the
@@ -76,6 +82,7 @@ def load_scenario(path: str | Path, text: str | None = None,
         ConfigError: naming the file and the key.
     """
     top = load_yaml(path, text)
+    top.known(*SCENARIO_KEYS)  # "untill", "wrold": named first, not a later consequence
     name = top.text("name", Path(path).stem)
     seed = top.integer("seed", 0, min=0)
     cell_key = top.text("cell", str(ROOT / "config" / "cell.yaml"))
@@ -125,7 +132,8 @@ def _pointing(op: Section, hand: str, dominant: str) -> PointingError:
         return pointing_for(str(path), hand, dominant)
     if isinstance(raw, dict):
         p = op.section("pointing")
-        error = PointingError(bias_m=p.number("bias_m", 0.0), noise_m=p.number("noise_m", 0.0, min=0.0))
+        error = PointingError(bias_m=p.number("bias_m", 0.0, min=-MAX_POINTING_ERROR_M, max=MAX_POINTING_ERROR_M),
+                              noise_m=p.number("noise_m", 0.0, min=0.0, max=MAX_POINTING_ERROR_M))  # fmt: skip
         # bias_m: a constant overshoot along the pointing direction; noise_m: per frame
         p.done()
         return error
@@ -153,6 +161,7 @@ def _world(top: Section, cell: CellConfig) -> CellConfig:
             areas[aid] = PlaceArea(aid, names, (center[0], center[1]), (size[0], size[1]))
             check_area(s, areas[aid], cell.board)
             s.done()
+        check_areas_apart(w, "areas", list(areas.values()))
         check_spoken_names(top, cell.classes, cell.groups, areas, cell.vocabulary, areas_key="world.areas")
     w.done()
     return dataclasses.replace(cell, objects=objects, areas=MappingProxyType(areas))
@@ -186,13 +195,18 @@ def _point(s: Section, at: float, cell: CellConfig) -> Point:
     else:
         xy = s.numbers("point", 2)
         target = (xy[0], xy[1])
-    duration = s.number("for", min=0.0, exclusive_min=True)
+        w, h = cell.board.size
+        m = MAX_OFF_BOARD_M
+        if not (-m <= xy[0] <= w + m and -m <= xy[1] <= h + m):
+            raise s.error("point", f"[x, y] within {m} m of the {w} x {h} m board (or an id)", list(xy))
+    duration = s.number("for", min=0.0, exclusive_min=True, max=MAX_UNTIL_S)
     meant = _known(s, "meant", known, "an object id or an area id", None) if "meant" in s else None
     return Point(at, target, duration, meant)
 
 
 def _bystander(b: Section, cell: CellConfig) -> Bystander:
     position = b.numbers("position", 2)
+    check_operator_near_board(b, dataclasses.replace(cell.operator, position=(position[0], position[1])), cell.board)
     hand = b.text("hand", "right", choices=("right", "left"))
     script = []
     for s in b.sections("script", []):

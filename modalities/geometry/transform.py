@@ -110,10 +110,10 @@ class RigidTransform:
 def rotation_from_quaternion(quaternion_xyzw: ArrayLike) -> FloatArray:
     """(3, 3) rotation of a quaternion (x, y, z, w); it is normalised, a zero one is an error."""
     q = np.asarray(quaternion_xyzw, dtype=np.float64).reshape(-1)
-    norm = float(np.linalg.norm(q)) if q.shape == (4,) else 0.0
-    if q.shape != (4,) or not np.isfinite(norm) or norm < 1e-9:
+    if q.shape != (4,) or not np.isfinite(q).all() or not np.abs(q).max() >= 1e-9:
         raise ValueError(f"quaternion must be 4 finite numbers (x, y, z, w), not zero; got {q!r}")
-    x, y, z, w = q / norm
+    q = q / np.abs(q).max()  # its norm, then, never overflows (1e300) nor underflows
+    x, y, z, w = q / np.linalg.norm(q)
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],

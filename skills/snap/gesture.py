@@ -16,10 +16,10 @@ import math
 from modalities.detection import Detection
 from skills.snap.goal import SnapFailure, SnapGoal, SnapResult, TargetType
 from skills.snap.posterior import Belief, Candidate, describe, posterior
+from skills.snap.question import could_be_meant
 from skills.snap.strategy import GestureWindow, SnapContext, SnapStrategy, StableGesture
 
 STILL_M = 0.015  # the posterior rule: a window's halves' means this close (the arm is held)
-UNSURE_KEEP = 0.05  # an unsure answer names the candidates at least this probable (two at least)
 REMEMBER_S = 5.0  # an object seen during a selection stays an alternative this long after
 PAUSE_S = 0.4  # a follow-up takes a new gesture: the operator's points must pause this long first
 
@@ -84,8 +84,7 @@ class GestureStrategy(SnapStrategy):
         if self.goal is not None and self.goal.among is not None:  # a follow-up answers only when sure
             self.feedback = self.window.feedback(f"Still unsure: {describe(beliefs, nothing, 2)}.")
             return None
-        kept = tuple(b for k, b in enumerate(beliefs) if k < 2 or b.p >= UNSURE_KEEP)
-        return best, kept, True, why
+        return best, could_be_meant(beliefs), True, why  # a question offers only what could be meant
 
 
 class GestureToObject(GestureStrategy):

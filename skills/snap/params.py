@@ -70,12 +70,12 @@ class SnapParams:
         samples = s.integer("samples", 15, min=1, max=1000)
         params = SnapParams(
             samples,
-            s.number("radius", 0.05, min=0.0, exclusive_min=True),
-            s.number("max_object_distance", 0.10, min=0.0, exclusive_min=True),
+            s.number("radius", 0.05, min=0.0, max=0.5, exclusive_min=True),  # a gesture's spread on a table
+            s.number("max_object_distance", 0.10, min=0.0, max=1.0, exclusive_min=True),
             s.text("arm", "both", choices=("right", "left", "both")),
-            s.number("timeout", 20.0, min=0.0, exclusive_min=True),
+            s.number("timeout", 20.0, min=0.0, max=600.0, exclusive_min=True),  # ten minutes at most
             s.text("policy", "first_valid", choices=SNAP_POLICIES),
-            s.number("window", 0.5, min=0.0),
+            s.number("window", 0.5, min=0.0, max=10.0),
             MappingProxyType(servers),
             s.text("rule", "posterior", choices=SNAP_RULES),
             s.number("threshold", 0.99, min=0.5, max=1.0, exclusive_min=True),
