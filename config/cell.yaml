@@ -83,7 +83,7 @@ detection:                      # the detection filter (the reference's, bounds 
   accepted_classes: all
   x_range: [0.20, 0.80]         # robot base frame
   y_range: [-0.40, 0.40]
-  max_age: 1.0                  # seconds since a detection was last seen
+  max_age: 5.0                  # seconds a detection is kept, unless 3 detector runs in a row miss it
   merge_radius: 0.03            # same-class detections closer than this are one object
 
 dialogue:                       # how the decision layer talks
@@ -180,6 +180,7 @@ feedback:                       # what the cell says; {placeholders} are filled 
   unsure_target: "I am not sure which {object} you mean, so I do nothing"
   confirm_target: "The {object}?"                   # one candidate against "nothing": "The big bolt?"
   declined: "All right, I do nothing."              # "no" to a question about the target
+  no_object_seen_because: "No object seen: {reason}."   # objects were detected, none is kept: why
   replaced: "I will {command} instead of the {current}."   # a command heard while a target is chosen
 
 speech:                         # what hears the operator (python -m app listen, run --speech mic|wav:...)

@@ -77,7 +77,7 @@ class DetectionFilterParams:
             classes,
             (x[0], x[1]),
             (y[0], y[1]),
-            s.number("max_age", 1.0, min=0.0, exclusive_min=True),
+            s.number("max_age", 1.0, min=0.0, max=60.0, exclusive_min=True),
             s.number("merge_radius", 0.03, min=0.0),
             s.number("class_window", 2.0, min=0.0, exclusive_min=True, max=60.0),
             s.number("class_agreement", 0.8, min=0.5, exclusive_min=True, max=1.0),
@@ -129,20 +129,34 @@ class DetectionFilter:
 
     def __call__(self, detections: Sequence[Detection], now: float) -> list[Detection]:
         """The detections worth snapping to at time ``now``, merged; in input order."""
+        return _merge([d for d in detections if self.dropped_because(d, now) is None], self.params.merge_radius_m)
+
+    def dropped_because(self, d: Detection, now: float) -> str | None:
+        """Why ``d`` is no detection worth snapping to at ``now`` (None: it is one)."""
         p = self.params
-        kept: list[Detection] = []
-        for d in detections:
-            if self.agreement(d) < p.class_agreement:
-                continue
-            x, y, _ = d.p_base
-            if p.accepted_classes is not None and d.class_id not in p.accepted_classes:
-                continue
-            if not (p.x_range_m[0] <= x <= p.x_range_m[1] and p.y_range_m[0] <= y <= p.y_range_m[1]):
-                continue
-            if not (0.0 <= now - d.stamp <= p.max_age_s):
-                continue
-            kept.append(d)
-        return _merge(kept, p.merge_radius_m)
+        if self.agreement(d) < p.class_agreement:
+            return "changes class from frame to frame"
+        x, y, _ = d.p_base
+        if p.accepted_classes is not None and d.class_id not in p.accepted_classes:
+            return "is not of detection.accepted_classes"
+        if not (p.x_range_m[0] <= x <= p.x_range_m[1] and p.y_range_m[0] <= y <= p.y_range_m[1]):
+            return "lies outside detection.x_range and y_range"
+        if now - d.stamp > p.max_age_s:
+            return (
+                f"was seen {now - d.stamp:.1f} s ago, more than detection.max_age ({p.max_age_s:g} s): frames are late"
+            )
+        if now < d.stamp:
+            return f"is stamped {d.stamp - now:.1f} s ahead: the camera's clock is not the cell's"
+        return None
+
+    def why_none(self, detections: Sequence[Detection], now: float) -> str | None:
+        """When ``detections`` hold objects and none is worth snapping to at ``now``: why
+        (for the newest one), else None."""
+        if not detections:
+            return None
+        newest = max(detections, key=lambda d: d.stamp)
+        why = self.dropped_because(newest, now)
+        return None if why is None else f"{newest.instance_id} ({newest.class_id.replace('_', ' ')}) {why}"
 
 
 def _merge(detections: list[Detection], radius: float) -> list[Detection]:

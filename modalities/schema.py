@@ -212,8 +212,8 @@ class Section:
 
     def _typo_of(self, name: str) -> str | None:
         """A key of this section nobody asked for that is close to ``name``, or None."""
-        unread = [k for k in map(str, self.data) if k not in self._used]
-        close = difflib.get_close_matches(name, unread, n=1, cutoff=0.75)
+        unread = [k for k in map(str, self.data) if k not in self._used and abs(len(k) - len(name)) <= 2]
+        close = difflib.get_close_matches(name, unread, n=1, cutoff=0.75)  # "untill", not "no_object_seen_because"
         return close[0] if close else None
 
     # -- typed readers ----------------------------------------------------------------------

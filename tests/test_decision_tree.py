@@ -386,3 +386,28 @@ def test_a_command_that_waited_before_the_selection_began_leaves_it_be(cell):
     assert cell.phrase("queued", command="pick", current="give") in said(s)
     assert not any("instead" in t for t in said(s))
     assert [h["skill"] for h in s.sim.robot.history][:3] == ["pick", "place", "give"]
+
+
+def test_the_simulated_robots_history_stays_bounded_over_a_shift(cell, monkeypatch):
+    """A live cell runs for hours: what the robot remembers of its skills is the latest only."""
+    import app.sim.robot as robot_module
+
+    monkeypatch.setattr(robot_module, "MAX_HISTORY", 2)
+    script = [Say(0.0, "pick the screwdriver"), Say(5.0, "place it in the left area"),
+              Say(12.0, "pick the screwdriver"), Say(17.0, "place it in the right area")]  # fmt: skip
+    s = session(cell, script)
+    s.run_until(25.0)
+    assert [(h["skill"], h["area"]) for h in s.sim.robot.history] == [("pick", None), ("place", "right_area")]
+
+
+def test_no_object_seen_says_why_when_objects_were_detected(cell, monkeypatch):
+    """The frames stop coming (a stalled camera thread): the cell does not just say "No
+    object seen." while the last frames showed objects, it says what is wrong."""
+    s = session(cell, [Say(8.0, "pick")])
+    s.run_until(1.0)
+    assert s.ports.inputs.detections(s.clock())  # the table as the last frames showed it
+    monkeypatch.setattr(s.ports.inputs, "set_detections", lambda detections: None)  # no frame since
+    s.run_until(9.0)
+    line = next(t for t in said(s) if t.startswith("No object seen"))
+    assert "more than detection.max_age (5 s): frames are late" in line
+    assert s.sim.robot.history == []

@@ -167,3 +167,26 @@ def test_espeak_without_a_sound_device_writes_wav_files_and_says_so(tmp_path, ca
     voice = make_voice("espeak", lambda: 0.0, sound=tmp_path / "no-snd", wav_dir=tmp_path / "voice")
     assert isinstance(voice, EspeakVoice) and voice.wav_dir == tmp_path / "voice"
     assert "no sound device" in capsys.readouterr().err
+
+
+SAMPLE_RUN = [sys.executable, "-m", "app", "run", "--camera", "folder:config/samples/session", "--loop",
+              "--workplane", "config/samples/workplane.yaml", "--speech",
+              "wav:config/samples/voice/pick_the_big_bolt.wav,config/samples/voice/place_it_in_the_left_area.wav",
+              "--record", "none"]  # fmt: skip
+
+
+def test_ctrl_c_at_random_moments_of_a_run_with_whisper_always_exits_130():
+    """Found from outside: a Ctrl-C while Whisper still decoded the first WAV crashed the
+    process (a signal, no traceback) in 4 of 9 tries: the decode's native threads outlived
+    the interpreter. Seeded moments from the imports and the model's loading to the pick."""
+    import random
+
+    rng = random.Random(22)
+    for attempt in range(12):
+        process = subprocess.Popen(SAMPLE_RUN, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(rng.uniform(0.3, 7.0))  # from the imports to the pick
+        process.send_signal(signal.SIGINT)
+        out, err = process.communicate(timeout=120)
+        assert process.returncode == 130 and "Traceback" not in err, (attempt, process.returncode, err[-500:])
+        if "Picking the" in out:  # a pick was under way: the robot was stopped before anything else
+            assert "decides stop" in out, (attempt, out[-800:])

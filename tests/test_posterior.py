@@ -9,6 +9,7 @@ import pytest
 from modalities.pointing_calibration import ArmCorrection, OperatorCalibration, PointingModel
 from modalities.speech import UtteranceParser
 from skills.snap.goal import SnapGoal, TargetType
+from skills.snap.inputs import MISSES_TO_FORGET
 from skills.snap.posterior import Belief, Candidate, posterior
 from skills.snap.question import COULD_BE_MEANT, answer, ask_which, declines
 
@@ -136,10 +137,10 @@ def test_an_object_that_drops_out_still_counts_against_its_neighbour(cell, rig):
     server = rig.servers["gesture_object"]
     server.send(OBJECT)
     assert rig.run(server, rig.hold((0.41, 0.30), 3)).value == "active"  # both bolts seen at first
-    rig.detect([o for o in CLOSE if o[0] != "bb1"])  # then bb1's detection drops out ...
-    rig.clock.advance(1.2)
-    rig.detect([o for o in CLOSE if o[0] != "bb1"])
-    assert "bb1" not in {d.instance_id for d in rig.inputs.detections(rig.clock())}  # ... for longer than max_age
+    for _ in range(MISSES_TO_FORGET):  # then bb1's detection drops out, for long enough to be forgotten
+        rig.clock.advance(0.4)
+        rig.detect([o for o in CLOSE if o[0] != "bb1"])
+    assert "bb1" not in {d.instance_id for d in rig.inputs.detections(rig.clock())}
     assert rig.run(server, rig.hold((0.41, 0.30), 30)).value == "succeeded"
     assert server.result.unsure and {b.id for b in server.result.posterior[:2]} == {"bb1", "bb2"}
 

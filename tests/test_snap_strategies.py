@@ -95,11 +95,13 @@ def test_no_object_within_reach_keeps_watching(cell, rule, said):
 
 @pytest.mark.parametrize(
     ("detections", "age"),
-    [([], None), (BOLTS, 1.5), ([("far", "big_bolt", (0.4, 0.3))], None)],
+    [([], None), (BOLTS, "older than max_age"), ([("far", "big_bolt", (0.4, 0.3))], None)],
     ids=["empty", "stale", "outside-workspace"],
 )
 def test_no_usable_detection_fails_with_a_reason(cell, detections, age):
     rig = Rig(cell)  # nothing seen before
+    if age == "older than max_age":
+        age = cell.detection.max_age_s + 0.5
     if detections and detections[0][0] == "far":  # a robot workspace that excludes the board
         rig.inputs.detection_filter.params = type(rig.cell.detection)(None, (0.9, 1.0), (-0.1, 0.1))
     rig.detect(detections, age=age)
@@ -109,16 +111,29 @@ def test_no_usable_detection_fails_with_a_reason(cell, detections, age):
     assert server.failure.reason == "I see no objects"
 
 
-def test_an_object_missed_in_a_frame_is_still_there_until_it_is_older_than_max_age(rig):
-    rig.clock.advance(0.5)
-    rig.detect([])  # a frame that misses every bolt
-    assert len(rig.inputs.detections(rig.clock())) == len(BOLTS)
-    rig.clock.advance(0.6)  # 1.1 s since they were last seen
-    rig.detect([])
-    assert rig.inputs.detections(rig.clock()) == []
+def test_an_object_missed_in_a_frame_is_still_there_until_runs_contradict_it(rig):
+    from skills.snap.inputs import MISSES_TO_FORGET
+
+    for _ in range(MISSES_TO_FORGET - 1):
+        rig.clock.advance(0.2)
+        rig.detect([])  # a detector run that misses every bolt
+        assert len(rig.inputs.detections(rig.clock())) == len(BOLTS)
+    rig.clock.advance(0.2)
     rig.objects = BOLTS[:1]
-    rig.detect(BOLTS[:1])  # the next frame with anything in it forgets the old ones
+    rig.detect(BOLTS[:1])  # the third run in a row without them: the others were taken away
     assert list(rig.inputs._detections) == ["bb1"]
+
+
+def test_late_frames_keep_what_was_seen_until_max_age(rig):
+    """A busy cell computer: the next detector run comes 2.8 s late; nothing contradicted the
+    objects meanwhile, so they are still on the table (the reference's 1 s made it empty)."""
+    rig.clock.advance(2.8)
+    assert len(rig.inputs.detections(rig.clock())) == len(BOLTS)
+    assert rig.inputs.why_none(rig.clock()) is None
+    rig.clock.advance(rig.cell.detection.max_age_s)
+    assert rig.inputs.detections(rig.clock()) == []
+    why = rig.inputs.why_none(rig.clock())
+    assert why is not None and "more than detection.max_age" in why and "frames are late" in why
 
 
 def test_gesture_area_outside_every_area_is_no_area_by_the_posterior(rig):
@@ -214,7 +229,7 @@ def test_filtered_detections_follow_time_and_updates(rig):
     now = rig.clock.now
     first = rig.inputs.detections(now)
     assert first == rig.inputs.detections(now) and len(first) == len(BOLTS)
-    assert rig.inputs.detections(now + 2.0) == []  # stale later, the cache does not hide it
+    assert rig.inputs.detections(now + rig.cell.detection.max_age_s + 1) == []  # stale later: not cached
     rig.detect([("bb1", "big_bolt", (0.20, 0.40))])  # bb1 moved: a new list is seen at once
     moved = {d.instance_id: d.p_base for d in rig.inputs.detections(now)}
     assert moved.keys() == {"bb1", "bb2", "sb1", "sd1"}  # the others were seen within max_age

@@ -17,18 +17,22 @@ class GatherInputs(CellBehaviour):
     the filtered detections, the operator's fresh gesture points and the robot's state.
     Always SUCCESS.
 
-    Blackboard: writes ``/inputs/utterance``, ``/inputs/detections``, ``/inputs/robot``,
-    ``/inputs/gestures``, ``/inputs/operator``.
+    Blackboard: writes ``/inputs/utterance``, ``/inputs/detections``,
+    ``/inputs/unseen_because`` (why no detection is kept when objects were detected),
+    ``/inputs/robot``, ``/inputs/gestures``, ``/inputs/operator``.
     """
 
-    writes = ("/inputs/utterance", "/inputs/detections", "/inputs/robot", "/inputs/gestures", "/inputs/operator")
+    writes = ("/inputs/utterance", "/inputs/detections", "/inputs/unseen_because", "/inputs/robot",
+              "/inputs/gestures", "/inputs/operator")  # fmt: skip
 
     def update(self) -> Status:
         p = self.p
         heard = p.utterances.pop()
         self.bb.set("/inputs/utterance", None if heard is None else heard[1])
         now = p.clock()
-        self.bb.set("/inputs/detections", p.inputs.detections(now))
+        detections = p.inputs.detections(now)
+        self.bb.set("/inputs/detections", detections)
+        self.bb.set("/inputs/unseen_because", None if detections else p.inputs.why_none(now))
         stale = p.cell.gesture.stale_after_s
         fresh = {(g.person_id, g.arm): g for g in p.inputs.latest_gestures(since=now - stale)}
         self.bb.set("/inputs/gestures", fresh)
@@ -55,12 +59,14 @@ class IsHolding(CellBehaviour):
 
 class ObjectsSeen(CellBehaviour):
     """SUCCESS when something (of the task's group, if any) is detected; FAILURE with
-    "No object seen." otherwise.
+    "No object seen." otherwise, or, when objects were detected and none is kept, with why
+    ("No object seen: bb1 (big bolt) was seen 2.8 s ago, more than detection.max_age ...").
 
-    Blackboard: reads ``/inputs/detections``, ``/task/group``; writes ``/task/failure``.
+    Blackboard: reads ``/inputs/detections``, ``/inputs/unseen_because``, ``/task/group``;
+    writes ``/task/failure``.
     """
 
-    reads = ("/inputs/detections", "/task/group")
+    reads = ("/inputs/detections", "/inputs/unseen_because", "/task/group")
     writes = ("/task/failure",)
 
     def update(self) -> Status:
@@ -71,4 +77,8 @@ class ObjectsSeen(CellBehaviour):
             detections = [d for d in detections if d.class_id in wanted]
         if detections:
             return self.done(f"{len(detections)} seen")
+        because = self.bb.get("/inputs/unseen_because")
+        if because is not None and group is None:
+            self.p.events.record("notice", text=f"no object kept: {because}")
+            return self.fail(self.p.cell.phrase("no_object_seen_because", reason=because))
         return self.fail(self.p.cell.phrase("no_object_seen"))

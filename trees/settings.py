@@ -40,6 +40,7 @@ FEEDBACK_FIELDS: dict[str, frozenset[str]] = {
     "unsure_target": frozenset({"object"}),
     "confirm_target": frozenset({"object"}),
     "declined": frozenset(),
+    "no_object_seen_because": frozenset({"reason"}),
     "replaced": frozenset({"command", "current"}),
 }
 # Phrases a cell file may leave out (added after cell files were written): their default.
@@ -53,6 +54,7 @@ FEEDBACK_DEFAULTS = {
     "unsure_target": "I am not sure which {object} you mean, so I do nothing",
     "confirm_target": "The {object}?",
     "declined": "All right, I do nothing.",
+    "no_object_seen_because": "No object seen: {reason}.",
     "replaced": "I will {command} instead of the {current}.",
 }
 CONFIRM = ("always", "when_unsure", "never")

@@ -43,6 +43,7 @@ import dataclasses
 import gc
 import math
 import re
+import sys
 import time
 import traceback
 from collections import deque
@@ -551,6 +552,7 @@ def long_session(cell: CellConfig, seed: int, length_s: float,
     counted at the end of its first and last thirds."""
     drawn = draw_session(cell, np.random.default_rng([seed, 1 << 30]), f"{seed}-long", length_s=length_s)
     counts: list[int] = []
+    blocks: list[int] = []  # every allocated block, strings too (the gc sees only containers)
     marks = [drawn.scenario.until * k / 3 for k in (1, 3)]
 
     def on_tick(session: SimulatedSession) -> None:
@@ -560,14 +562,16 @@ def long_session(cell: CellConfig, seed: int, length_s: float,
         if len(counts) < len(marks) and session.clock() >= marks[len(counts)] - 0.2:
             gc.collect()
             counts.append(len(gc.get_objects()))
+            blocks.append(sys.getallocatedblocks())
 
     monitor = run_session(drawn, on_tick=on_tick, keep_events=200, end_when_idle=False)
     if len(counts) == 2:
-        growth = (counts[1] - counts[0]) / counts[0]
-        if growth > MEMORY_GROWTH:
-            monitor.violate("memory_growth", f"live objects {counts[0]} -> {counts[1]} ({growth * 100:+.1f} %)")
+        for what, (first, last) in (("live objects", counts), ("allocated blocks", blocks)):
+            growth = (last - first) / first
+            if growth > MEMORY_GROWTH:
+                monitor.violate("memory_growth", f"{what} {first} -> {last} ({growth * 100:+.1f} %)")
     if progress is not None:
-        progress(f"long session: {drawn.scenario.until:.0f} s simulated, live objects {counts}")
+        progress(f"long session: {drawn.scenario.until:.0f} s simulated, live objects {counts}, blocks {blocks}")
     return {
         "long_session_s": round(drawn.scenario.until, 1),
         "live_objects": counts,

@@ -592,8 +592,38 @@ def _finite(data: Any) -> Any:
     return data
 
 
+class _CtrlC:
+    """Python's own SIGINT handler, remembering that Ctrl-C came: a native module being
+    initialised when it comes (onnxruntime's, at a model's first load) turns the
+    KeyboardInterrupt into "ImportError: initialization failed", which is still Ctrl-C."""
+
+    def __init__(self) -> None:
+        self.pressed = False
+
+    def __call__(self, signum: int, frame: Any) -> None:
+        self.pressed = True
+        raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    import signal
+    import threading
+
+    ctrl_c = _CtrlC()
+    installed = threading.current_thread() is threading.main_thread() and \
+        signal.getsignal(signal.SIGINT) is signal.default_int_handler  # fmt: skip
+    if installed:
+        signal.signal(signal.SIGINT, ctrl_c)
+    try:
+        return _command(args, ctrl_c)
+    finally:
+        if installed:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def _command(args: argparse.Namespace, ctrl_c: _CtrlC) -> int:
+    """The command, through the one error path."""
     try:
         code: int = args.run(args)
         return code
@@ -609,6 +639,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except Exception as exc:  # a bug, not the user's input: a short message, the traceback kept in a file
+        if ctrl_c.pressed:  # what a Ctrl-C became inside a native module: still Ctrl-C
+            print("interrupted (Ctrl-C)", file=sys.stderr)
+            return 130
         print(f"internal error: {type(exc).__name__}: {_short(str(exc))} (a bug, not your input; "
               f"{_save_traceback(exc)})", file=sys.stderr)  # fmt: skip
         return INTERNAL_ERROR

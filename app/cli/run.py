@@ -10,6 +10,7 @@ is needed, BlazePose finds the operator, and ``--objects`` says how objects are 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import threading
 import time
@@ -288,7 +289,27 @@ def drive(loop: TickLoop, finished: Any, tree: Any, robot: Any, speaker: Speaker
         if perception is not None:
             perception.stopping.set()
             perception.ended.wait(timeout=5.0)  # a model torn down mid-frame at exit aborts the process
+        close_speech(source)
     return False
+
+
+SPEECH_SHUTDOWN_S = 30.0  # the longest a decode under way may take to finish at exit
+
+
+def close_speech(source: Any) -> None:
+    """The speech source shut down in order: the recogniser's decode under way finishes
+    before the interpreter frees its model (a Ctrl-C during Whisper's first decode crashed
+    the process with a segfault). One that does not finish in ``SPEECH_SHUTDOWN_S`` is
+    abandoned: the process ends at once (the robot is stopped already), never tearing the
+    model down under it."""
+    close = getattr(source, "close", None)
+    if close is None or close(0.5):
+        return
+    print("run: waiting for the speech recogniser to finish its decode", file=sys.stderr, flush=True)
+    if not close(SPEECH_SHUTDOWN_S):
+        print("run: the recogniser did not finish; ending without tearing it down", file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        os._exit(130)
 
 
 class ScriptSource:

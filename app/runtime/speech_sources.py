@@ -1,7 +1,10 @@
 """Where a live run hears the operator: typed text, WAV files, or the microphone. Each runs on
 a thread of its own and hands transcripts to ``hear`` (with the recogniser's confidence, or
 None for typed text); ``ended`` is set when the source has nothing more to say (end of
-input, last file).
+input, last file). ``close(timeout)`` shuts a source down in order: no new decode starts,
+and it returns once the one under way has finished (True), so that the recogniser's native
+threads are done before its model is freed at exit (a decode still running when the
+interpreter tears down crashes the process).
 
 Audio sources run the stop detector (:class:`~modalities.asr.stop.StopSpotter`) beside the
 recogniser: a stop word it spots is handed on at once, before the recogniser has finished
@@ -39,6 +42,10 @@ class TextSource:
     def start(self) -> None:
         threading.Thread(target=self._run, name="text-speech", daemon=True).start()
 
+    def close(self, timeout: float) -> bool:
+        """Nothing native runs here (a line read waits in Python): closed at once."""
+        return True
+
     def _run(self) -> None:
         try:
             for line in self.stream:
@@ -68,20 +75,33 @@ class WavSource:
         self.audio = [read_wav(f) for f in files]
         self.hear, self.recogniser, self.files, self.gap_s, self.stops = hear, recogniser, files, gap_s, stops
         self.ended = threading.Event()
+        self.stopping = threading.Event()
+        self._started = False
 
     def start(self) -> None:
+        self._started = True
         threading.Thread(target=self._run, name="wav-speech", daemon=True).start()
+
+    def close(self, timeout: float) -> bool:
+        """No next file is decoded; True once the decode under way (if any) has finished."""
+        self.stopping.set()
+        return not self._started or self.ended.wait(timeout)
 
     def _run(self) -> None:
         try:
             for audio in self.audio:
+                if self.stopping.is_set():
+                    return
                 spotted = self.stops.spot(audio) if self.stops is not None else []
                 if spotted:
                     self.hear(spotted[0].word, None)
+                if self.stopping.is_set():
+                    return
                 heard = self.recogniser.recognise(audio)
                 if heard.text and not said_again(heard.text, spotted):
                     self.hear(heard.text, heard.confidence)
-                time.sleep(self.gap_s)
+                if self.stopping.wait(self.gap_s):
+                    return
         finally:
             self.ended.set()
 
@@ -121,13 +141,28 @@ class MicSource:
         self.sd, self.hear, self.recogniser, self.device, self.stops = sounddevice, hear, recogniser, device, stops
         self.segmenter = Segmenter(SileroVad(), vad)
         self.ended = threading.Event()  # never set: the microphone does not end
+        self.stopping = threading.Event()
+        self._threads: list[threading.Thread] = []
         self._segments: list[tuple[np.ndarray, list[SpottedStop]]] = []
         self._ready = threading.Condition()
         self._spotted: list[SpottedStop] = []  # stops spotted in the utterance being cut
 
     def start(self) -> None:
-        threading.Thread(target=self._recognise, name="mic-recognise", daemon=True).start()
-        threading.Thread(target=self._listen, name="mic-listen", daemon=True).start()
+        self._threads = [threading.Thread(target=self._recognise, name="mic-recognise", daemon=True),
+                         threading.Thread(target=self._listen, name="mic-listen", daemon=True)]  # fmt: skip
+        for thread in self._threads:
+            thread.start()
+
+    def close(self, timeout: float) -> bool:
+        """The microphone stream is closed and no next utterance is decoded; True once the
+        decode under way (if any) has finished."""
+        self.stopping.set()
+        with self._ready:
+            self._ready.notify_all()
+        deadline = time.monotonic() + timeout
+        for thread in self._threads:
+            thread.join(max(0.0, deadline - time.monotonic()))
+        return not any(t.is_alive() for t in self._threads)
 
     def take(self, block: np.ndarray) -> None:
         """One block of 16 kHz samples from the microphone (the audio thread's step)."""
@@ -149,20 +184,23 @@ class MicSource:
     def _listen(self) -> None:
         with self.sd.InputStream(device=self.device, channels=1, samplerate=16000, dtype="int16",
                                  blocksize=CHUNK) as stream:  # fmt: skip
-            while True:
+            while not self.stopping.is_set():
                 block, _ = stream.read(CHUNK)
                 self.take(block.reshape(-1))
 
     def _recognise(self) -> None:
-        while True:
+        while not self.stopping.is_set():
             self.recognise_next()
 
     def recognise_next(self) -> None:
         """Waits for the next utterance cut, recognises it and hands the transcript on (unless
-        it says again a stop the detector handed on already)."""
+        it says again a stop the detector handed on already); returns without one once the
+        source is closing."""
         with self._ready:
             while not self._segments:
-                self._ready.wait()
+                if self.stopping.is_set():
+                    return
+                self._ready.wait(0.5)
             audio, spotted = self._segments.pop(0)
         heard = self.recogniser.recognise(audio)
         if heard.text and not said_again(heard.text, spotted):

@@ -14,6 +14,7 @@ from skills.robot import RobotFailure, RobotState, SkillStatus, Vec3
 from skills.snap.goal import SnapResult
 
 GRASP_TOLERANCE_M = 0.03  # the gripper closes on an object this close to where it was sent
+MAX_HISTORY = 2000  # skills kept in ``history``: an hour's scenario is about 600
 
 
 @dataclass
@@ -54,7 +55,8 @@ class SimulatedRobot:
         self._done_at = 0.0
         self._finish: tuple[str, str | None, tuple[float, float] | None] | None = None
         # what each skill was sent and how it ended: {t, skill, target, area, ok, sent_class, sent_xy}
-        # (sent_xy: where it was sent, workplane x, y; target: what it took, once it ends)
+        # (sent_xy: where it was sent, workplane x, y; target: what it took, once it ends); the
+        # latest MAX_HISTORY only: a cell runs for a shift
         self.history: list[dict[str, Any]] = []
 
     # -- the port ---------------------------------------------------------------------------
@@ -121,6 +123,7 @@ class SimulatedRobot:
         self._failure = None
         self.history.append({"t": self.clock(), "skill": skill, "target": target, "area": area, "ok": None,
                              "sent_class": sent_class, "sent_xy": sent_xy})  # fmt: skip
+        del self.history[:-MAX_HISTORY]  # a shift's worth of skills is plenty; memory stays flat
         return False
 
     def _go(

@@ -23,6 +23,8 @@ from modalities.detection import Detection, DetectionFilter
 from modalities.refinery import GesturePoint
 from modalities.speech import Utterance
 
+MISSES_TO_FORGET = 3  # detector runs in a row that do not see an object: it is gone
+
 
 class SnapInputs:
     """Recent gesture points (per person and arm), the operator, the recent detections (each
@@ -40,6 +42,7 @@ class SnapInputs:
         self._gestures: deque[GesturePoint] = deque()
         self._operator: int | None = None
         self._detections: dict[str, Detection] = {}  # instance id -> its newest detection
+        self._misses: dict[str, int] = {}  # instance id -> detector runs in a row that did not see it
         self._version = 0  # bumped by set_detections; with `now`, keys the filtered cache
         self._filtered: tuple[float, int, list[Detection]] | None = None
         self._utterances: deque[tuple[float, Utterance]] = deque()
@@ -69,16 +72,25 @@ class SnapInputs:
             return self._operator
 
     def set_detections(self, detections: Sequence[Detection]) -> None:
-        """The detector's latest list: each instance's newest detection is kept until the
-        filter's ``max_age_s`` has passed (an object missed in one frame is still there), and
-        their classes are counted."""
+        """One detector run's list (empty: it saw nothing): each instance's newest detection
+        is kept until it is contradicted (``MISSES_TO_FORGET`` runs in a row did not see it:
+        an object missed in one frame is still there, one taken away is gone) or the
+        filter's ``max_age_s`` has passed; their classes are counted."""
         self.detection_filter.observe(detections)
         with self._lock:
+            seen = {d.instance_id for d in detections}
             for d in detections:
                 self._detections[d.instance_id] = d
+                self._misses.pop(d.instance_id, None)
+            for i in [i for i in self._detections if i not in seen]:
+                self._misses[i] = self._misses.get(i, 0) + 1
+                if self._misses[i] >= MISSES_TO_FORGET:
+                    del self._detections[i], self._misses[i]
             if detections:
                 horizon = max(d.stamp for d in detections) - self.detection_filter.params.max_age_s
-                self._detections = {i: d for i, d in self._detections.items() if d.stamp >= horizon}
+                for i in [i for i, d in self._detections.items() if d.stamp < horizon]:
+                    del self._detections[i]
+                    self._misses.pop(i, None)
             self._version += 1
         self._tap("detections", list(detections))
 
@@ -126,6 +138,13 @@ class SnapInputs:
         with self._lock:
             self._filtered = (now, version, filtered)
         return list(filtered)
+
+    def why_none(self, now: float) -> str | None:
+        """When objects were detected and none of them is worth snapping to at ``now``: why
+        (the newest one's reason: too old, outside the bounds...), else None."""
+        with self._lock:
+            raw = list(self._detections.values())
+        return self.detection_filter.why_none(raw, now)
 
     def utterances_since(self, stamp: float) -> list[tuple[float, Utterance]]:
         with self._lock:
