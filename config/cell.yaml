@@ -74,7 +74,10 @@ snap:                           # snap-to-target: which object or area is meant
                                 # when two stay close | nearest: the paper's (mean of samples, nearest object)
   threshold: 0.99               # posterior: a selection needs this much
   min_samples: 5                # posterior: gesture points before it may select (often well before samples)
-  uncalibrated: {gesture_sd: 0.04, sample_sd: 0.01}   # an operator's spread (m, per axis) without calibration
+  uncalibrated:                 # an operator's spread (m, per axis) without calibration: the dominant arm's
+    gesture_sd: 0.04            # (the paper's 3.0-3.3 cm mean error would say 2.5 cm, but then the dominant
+    other_arm_gesture_sd: 0.052 # arm's ghost gestures are sure; see README), the other arm's (6.4-6.7 cm)
+    sample_sd: 0.01
   servers:                      # the strategies asked in parallel, per target type
     object: [gesture_object, speech_object]
     area: [gesture_area, speech_area]

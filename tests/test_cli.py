@@ -343,7 +343,7 @@ def test_the_demo_summary_sets_what_was_meant_beside_what_was_selected(cell, cap
     from app.sim.operator import PointingError
 
     script = [Say(0.0, "pick"), Point(0.5, "bb2", 2.0, meant="bb1"),  # aimed at the neighbour of what is meant
-              Say(2.5, "yes"),  # ... and "The big bolt?" confirmed without a look: a wrong pick
+              Say(2.5, "the left one"),  # ... and "The left or the right big bolt?" answered for it: wrong
               Say(7.0, "place"), Point(7.5, "right_area", 2.0),
               Say(13.0, "give me the screwdriver", meant="sd1")]  # fmt: skip
     assert [meant_at(script, t) for t in (0.05, 7.1, 13.2)] == ["bb1", "right_area", "sd1"]

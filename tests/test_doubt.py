@@ -15,6 +15,7 @@ from app.sim.cell import Say, SimulatedOperator
 from app.sim.operator import PointingError
 from skills.snap.goal import SnapFailure, SnapFeedback, SnapGoal, SnapResult, TargetType
 from skills.snap.posterior import Belief
+from skills.snap.question import COULD_BE_MEANT
 from skills.snap.server import SnapStatus
 
 
@@ -98,7 +99,7 @@ def beliefs_from(pool, draw_p):
     )
 
 
-PROBABILITY = st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, 0.04999, 0.05, 0.5, 0.99, 1.0]))
+PROBABILITY = st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, 0.00999, 0.01, 0.05, 0.5, 0.99, 1.0]))
 
 
 @settings(max_examples=60)
@@ -131,7 +132,7 @@ def test_no_posterior_and_no_answer_makes_a_tick_raise_or_moves_on_doubt(
         posterior = q["posterior"]
         offered = set(q["options"].values())
         best = max(posterior, key=posterior.get)
-        assert all(i == best or posterior[i] >= 0.05 for i in offered), q
+        assert all(i == best or posterior[i] >= COULD_BE_MEANT - 5e-4 for i in offered), q  # (rounded to 3)
 
 
 def test_a_no_to_the_question_is_said_once_and_nothing_is_asked_again(cell, monkeypatch):

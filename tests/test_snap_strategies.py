@@ -112,15 +112,15 @@ def test_no_usable_detection_fails_with_a_reason(cell, detections, age):
 
 
 def test_an_object_missed_in_a_frame_is_still_there_until_runs_contradict_it(rig):
-    from skills.snap.inputs import MISSES_TO_FORGET
+    from skills.snap.inputs import CONTRADICTED_AFTER_S, MISSES_TO_FORGET
 
-    for _ in range(MISSES_TO_FORGET - 1):
-        rig.clock.advance(0.2)
-        rig.detect([])  # a detector run that misses every bolt
+    for _ in range(2 * MISSES_TO_FORGET):  # many runs in a row miss every bolt, within a moment
+        rig.clock.advance(0.1)  # (the arm hides them): they are still there
+        rig.detect([])
         assert len(rig.inputs.detections(rig.clock())) == len(BOLTS)
-    rig.clock.advance(0.2)
+    rig.clock.advance(CONTRADICTED_AFTER_S)
     rig.objects = BOLTS[:1]
-    rig.detect(BOLTS[:1])  # the third run in a row without them: the others were taken away
+    rig.detect(BOLTS[:1])  # and over a second too: the others were taken away
     assert list(rig.inputs._detections) == ["bb1"]
 
 

@@ -2,6 +2,7 @@
 violation it claims to (on a cell broken on purpose), and a short soak of the real cell finds
 none."""
 
+import dataclasses
 import json
 from collections import deque
 
@@ -181,3 +182,54 @@ def test_sessions_in_several_processes_give_the_same_results_as_in_one():
     one, two = run(1), run(2)
     assert one["violations"] == two["violations"] and one["examples"] == two["examples"]
     assert one["simulated_s"] == two["simulated_s"] > 0 and two["sessions"] == 6
+
+
+def test_a_line_said_again_after_its_stale_copy_was_dropped_is_not_late(cell):
+    """Found in `bench soak --seed 7 --start 81`: "Point at the object." said at 17.1 s was
+    dropped stale (unsaid), said again at 23.4 s and spoken at 27.5 s; the monitor took the
+    spoken one for the first, 10.4 s late."""
+    from app.bench.soak import Monitor
+    from app.runtime.session import simulated_session
+    from app.sim.cell import SimulatedOperator
+
+    session = simulated_session(cell, SimulatedOperator(cell, "right", PointingError.exact(), [],
+                                                        np.random.default_rng(0)))  # fmt: skip
+    monitor = Monitor(scripted(cell, [], {}))
+    monitor.attach(session)
+
+    def at(t, kind, text):
+        session.clock.advance(t - session.clock())
+        session.events.record(kind, text=text)
+
+    at(17.1, "said", "Point at the object.")
+    at(23.4, "said", "Point at the object.")
+    at(27.5, "unsaid", "Point at the object.")
+    monitor.line_started("Point at the object.")
+    assert monitor.violations == []
+    at(29.0, "said", "Point at the place area.")
+    session.clock.advance(11.0)  # a line that waits this long is late: still caught
+    monitor.line_started("Point at the place area.")
+    assert [v["invariant"] for v in monitor.violations] == ["speech_late"]
+
+
+@pytest.mark.parametrize("number", [82, 528])
+def test_found_by_the_soak_a_put_down_never_lands_on_an_object_whose_class_flickers(cell, number):
+    """Seed 90210, sessions 82 and 528: the detector called the bolt lying in the area
+    something else in one frame, the filter dropped it as a target (rightly), and the free
+    spot for the next place was chosen on top of it. Every detected object is an obstacle."""
+    m = run_session(draw_session(cell, np.random.default_rng([90210, number]), f"90210-{number}"))
+    assert m.violations == []
+
+
+def test_obstacles_are_every_object_detected_not_only_the_targets(cell):
+    from modalities.detection import Detection, DetectionFilter
+    from skills.snap.inputs import SnapInputs
+
+    inputs = SnapInputs(DetectionFilter(cell.detection))
+    bolt = Detection("big_bolt", "bb1", (0.5, 0.1, 0.0), 0.9, 0.0)
+    for t in range(10):  # mostly a big bolt, ...
+        inputs.set_detections([dataclasses.replace(bolt, stamp=0.1 * t)])
+    for t in range(10, 14):  # ... then called a pipe: its class flickers, no target now
+        inputs.set_detections([dataclasses.replace(bolt, class_id="pipe", stamp=0.1 * t)])
+    assert inputs.detections(1.35) == []
+    assert [d.instance_id for d in inputs.obstacles(1.35)] == ["bb1"]

@@ -8,6 +8,7 @@ key                   meaning
 ====================  =====================================================================
 /inputs/utterance     the utterance heard this tick (consumed once), or None
 /inputs/detections    the filtered detections, latest
+/inputs/obstacles     every object detected, unfiltered (where nothing may be put down)
 /inputs/unseen_because  why no detection is kept though objects were detected, or None
 /inputs/robot         the robot's :class:`~skills.robot.RobotState`, latest
 /inputs/gestures      (person, arm) -> the operator's newest
@@ -41,7 +42,7 @@ from trees.ports import CellPorts
 
 TASK_KEYS = ("command", "group", "area", "doubt", "then", "object", "place", "spot", "carried", "give_held", "failure",
              "question", "direction", "declined", "selecting")  # fmt: skip
-INPUT_KEYS = ("utterance", "detections", "unseen_because", "robot", "gestures", "operator")
+INPUT_KEYS = ("utterance", "detections", "obstacles", "unseen_because", "robot", "gestures", "operator")
 
 
 class CellBehaviour(py_trees.behaviour.Behaviour):

@@ -18,12 +18,13 @@ class GatherInputs(CellBehaviour):
     Always SUCCESS.
 
     Blackboard: writes ``/inputs/utterance``, ``/inputs/detections``,
+    ``/inputs/obstacles`` (everything detected, unfiltered: where nothing is put down),
     ``/inputs/unseen_because`` (why no detection is kept when objects were detected),
     ``/inputs/robot``, ``/inputs/gestures``, ``/inputs/operator``.
     """
 
-    writes = ("/inputs/utterance", "/inputs/detections", "/inputs/unseen_because", "/inputs/robot",
-              "/inputs/gestures", "/inputs/operator")  # fmt: skip
+    writes = ("/inputs/utterance", "/inputs/detections", "/inputs/obstacles", "/inputs/unseen_because",
+              "/inputs/robot", "/inputs/gestures", "/inputs/operator")  # fmt: skip
 
     def update(self) -> Status:
         p = self.p
@@ -32,6 +33,7 @@ class GatherInputs(CellBehaviour):
         now = p.clock()
         detections = p.inputs.detections(now)
         self.bb.set("/inputs/detections", detections)
+        self.bb.set("/inputs/obstacles", p.inputs.obstacles(now))
         self.bb.set("/inputs/unseen_because", None if detections else p.inputs.why_none(now))
         stale = p.cell.gesture.stale_after_s
         fresh = {(g.person_id, g.arm): g for g in p.inputs.latest_gestures(since=now - stale)}

@@ -156,13 +156,14 @@ class NoteCarried(CellBehaviour):
 class ChooseSpot(CellBehaviour):
     """Where the held object goes down: a free spot of the selected area ``/task/place`` (not
     its centre: a pile), or with ``default`` a free spot within ``DEFAULT_SPOT_M`` of the
-    cell's ``dialogue.default_place``. Writes ``(p_base, area_id)`` to ``/task/spot``.
-    Always SUCCESS.
+    cell's ``dialogue.default_place``, away from every object detected (``/inputs/obstacles``:
+    one the filter does not offer as a target, its class flickering, is still in the way).
+    Writes ``(p_base, area_id)`` to ``/task/spot``. Always SUCCESS.
 
-    Blackboard: reads ``/task/place``, ``/inputs/detections``; writes ``/task/spot``.
+    Blackboard: reads ``/task/place``, ``/inputs/obstacles``; writes ``/task/spot``.
     """
 
-    reads = ("/task/place", "/inputs/detections")
+    reads = ("/task/place", "/inputs/obstacles")
     writes = ("/task/spot",)
 
     def __init__(self, *, default: bool = False) -> None:
@@ -173,7 +174,7 @@ class ChooseSpot(CellBehaviour):
         cell = self.p.cell
         to_base = cell.robot.base_from_workplane
         to_wp = to_base.inverse()
-        occupied = [tuple(to_wp.apply(d.p_base)[:2].tolist()) for d in self.bb.get("/inputs/detections")]
+        occupied = [tuple(to_wp.apply(d.p_base)[:2].tolist()) for d in self.bb.get("/inputs/obstacles")]
         if self.default:  # a free spot near the configured one: put-downs never pile up
             area_id = None
             x, y = free_spot(PlaceArea("default_place", ("default place",), cell.dialogue.default_place,

@@ -314,6 +314,9 @@ class Monitor:
             self._unanswered.clear()
             self._pending_lines.append((event.t, event.fields["text"]))
             self._check_said(event.fields["text"])
+        elif event.kind == "unsaid":  # dropped stale from the voice's queue: never spoken, not late
+            text = event.fields["text"]
+            self._pending_lines = without_first(self._pending_lines, text)
 
     def _check_said(self, text: str) -> None:
         match = self._picked.match(text)
@@ -326,6 +329,8 @@ class Monitor:
             self.violate("said_wrong_object", f"said {text!r} holding {state.holding!r} ({state.holding_class})")
 
     def line_started(self, text: str) -> None:
+        """The voice began ``text``: the oldest pending line of that text (a line said twice,
+        once dropped as stale and once spoken, is judged by the spoken one's time)."""
         assert self.session is not None
         now = self.session.clock()
         for i, (t, line) in enumerate(self._pending_lines):
@@ -429,6 +434,14 @@ def _xy(xy: tuple[float, float]) -> str:
 
 
 # -- running ---------------------------------------------------------------------------------------
+def without_first(lines: list[tuple[float, str]], text: str) -> list[tuple[float, str]]:
+    """``lines`` (when said, the line) without the oldest one of ``text``."""
+    for i, (_, line) in enumerate(lines):
+        if line == text:
+            return lines[:i] + lines[i + 1 :]
+    return lines
+
+
 def run_session(soak: SoakSession, *, on_tick: Callable[[SimulatedSession], None] | None = None,
                 keep_events: int | None = 1000, end_when_idle: bool = True) -> Monitor:  # fmt: skip
     """Runs one drawn session under a monitor; an exception is a violation, not a crash. The

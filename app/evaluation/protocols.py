@@ -172,7 +172,7 @@ def _mean(rows: list[dict[str, Any]], key: str, stat: str) -> float:
 
 def _context(cell: CellConfig, inputs: SnapInputs, areas: dict[str, PlaceArea]) -> SnapContext:
     return SnapContext(inputs, cell.snap, cell.classes, cell.groups, areas, cell.robot.base_from_workplane,
-                       cell.board.size[0] * cell.board.size[1], cell.calibration)  # fmt: skip
+                       cell.board.size[0] * cell.board.size[1], cell.calibration, cell.operator.handedness)  # fmt: skip
 
 
 def _select(pointer: Pointer, strategy: GestureToObject | GestureToArea, hand: str,

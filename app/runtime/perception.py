@@ -96,7 +96,7 @@ class PerceptionPipeline:
         found = None
         if self.detector is not None and self.localiser is not None and self.frames % self.detect_every == 0:
             found = self.localiser.locate(self.detector.detect(color_rgb), depth, stamp)
-            self.detections(found)
+            self.detections(found, stamp)
         result = self.poses(stamp, self.pose.estimate(color_rgb), depth)
         return PerceptionFrame(result.stamp, result.people, result.operator, None if found is None else tuple(found))
 
@@ -124,9 +124,9 @@ class PerceptionPipeline:
         self.refinery.drops[DropReason.OUTSIDE_WORKPLANE] += len(person.points) - len(kept)
         return person._replace(points=kept) if len(kept) != len(person.points) else person
 
-    def detections(self, found: Sequence[Detection]) -> None:
-        """The detector's latest list (localised, base frame)."""
-        self.inputs.set_detections(found)
+    def detections(self, found: Sequence[Detection], stamp: float | None = None) -> None:
+        """The detector's latest list (localised, base frame) on the frame of ``stamp``."""
+        self.inputs.set_detections(found, stamp)
 
 
 @dataclass

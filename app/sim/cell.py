@@ -205,7 +205,7 @@ class SimulatedCell:
         now = self.clock()
         for text in self.operator.due_utterances(now):
             self.hear(text)
-        self.perception.detections(self.detector.detect(now))
+        self.perception.detections(self.detector.detect(now), now)
         targets = [person.pointing_at(now) for person in self.people]
         if all(t is None for t in targets) and self._resting:
             return  # arms at rest give the refinery nothing but dropped samples: skip the camera

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Protocol
 
-from modalities.cell import Board, Catalogue, RobotMount
+from modalities.cell import Board, Catalogue, OperatorBody, RobotMount
 from modalities.pointing_calibration import OperatorCalibration
 from skills.clock import Clock
 from skills.snap.gesture import GestureToArea, GestureToObject
@@ -21,7 +21,7 @@ STRATEGIES: dict[str, type[SnapStrategy]] = {
 
 class SnapCell(Catalogue, Protocol):
     """What the snap servers read of a cell: the catalogue, the snap settings, the robot's
-    mount, the board, and the operator's calibration (or None)."""
+    mount, the board, the operator (their handedness) and their calibration (or None)."""
 
     @property
     def snap(self) -> SnapParams: ...
@@ -31,11 +31,14 @@ class SnapCell(Catalogue, Protocol):
     def board(self) -> Board: ...
     @property
     def calibration(self) -> OperatorCalibration | None: ...
+    @property
+    def operator(self) -> OperatorBody: ...
 
 
 def create_servers(cell: SnapCell, inputs: SnapInputs, clock: Clock) -> dict[str, SnapServer]:
     """One server per strategy named in the cell's ``snap.servers``, all on ``inputs``."""
     context = SnapContext(inputs, cell.snap, cell.classes, cell.groups, cell.areas, cell.robot.base_from_workplane,
-                          cell.board.size[0] * cell.board.size[1], cell.calibration)  # fmt: skip
+                          cell.board.size[0] * cell.board.size[1], cell.calibration,
+                          cell.operator.handedness)  # fmt: skip
     names = dict.fromkeys(n for names in cell.snap.servers.values() for n in names)
     return {n: SnapServer(n, STRATEGIES[n](context), clock, cell.snap.timeout_s) for n in names}

@@ -23,7 +23,8 @@ from modalities.detection import Detection, DetectionFilter
 from modalities.refinery import GesturePoint
 from modalities.speech import Utterance
 
-MISSES_TO_FORGET = 3  # detector runs in a row that do not see an object: it is gone
+MISSES_TO_FORGET = 3  # detector runs in a row that do not see an object ...
+CONTRADICTED_AFTER_S = 1.0  # ... over at least this long (the reference's max_age): it is gone
 
 
 class SnapInputs:
@@ -43,6 +44,7 @@ class SnapInputs:
         self._operator: int | None = None
         self._detections: dict[str, Detection] = {}  # instance id -> its newest detection
         self._misses: dict[str, int] = {}  # instance id -> detector runs in a row that did not see it
+        self._last_run = -math.inf  # the newest detector run's frame stamp
         self._version = 0  # bumped by set_detections; with `now`, keys the filtered cache
         self._filtered: tuple[float, int, list[Detection]] | None = None
         self._utterances: deque[tuple[float, Utterance]] = deque()
@@ -71,20 +73,26 @@ class SnapInputs:
         with self._lock:
             return self._operator
 
-    def set_detections(self, detections: Sequence[Detection]) -> None:
-        """One detector run's list (empty: it saw nothing): each instance's newest detection
-        is kept until it is contradicted (``MISSES_TO_FORGET`` runs in a row did not see it:
-        an object missed in one frame is still there, one taken away is gone) or the
-        filter's ``max_age_s`` has passed; their classes are counted."""
+    def set_detections(self, detections: Sequence[Detection], stamp: float | None = None) -> None:
+        """One detector run's list (empty: it saw nothing) on the frame of ``stamp`` (None:
+        its detections' newest stamp): each instance's newest detection is kept until it is
+        contradicted (the runs of ``CONTRADICTED_AFTER_S`` since it was last seen, at least
+        ``MISSES_TO_FORGET`` of them, all missed it: an object the arm hides for a moment is
+        still there, one taken away is gone) or the filter's ``max_age_s`` has passed (late
+        frames do not empty the table); their classes are counted."""
         self.detection_filter.observe(detections)
         with self._lock:
+            if stamp is None:
+                stamp = max((d.stamp for d in detections), default=self._last_run)
+            self._last_run = max(self._last_run, stamp)
             seen = {d.instance_id for d in detections}
             for d in detections:
                 self._detections[d.instance_id] = d
                 self._misses.pop(d.instance_id, None)
             for i in [i for i in self._detections if i not in seen]:
                 self._misses[i] = self._misses.get(i, 0) + 1
-                if self._misses[i] >= MISSES_TO_FORGET:
+                if self._misses[i] >= MISSES_TO_FORGET and \
+                        self._last_run - self._detections[i].stamp >= CONTRADICTED_AFTER_S:  # fmt: skip
                     del self._detections[i], self._misses[i]
             if detections:
                 horizon = max(d.stamp for d in detections) - self.detection_filter.params.max_age_s
@@ -138,6 +146,15 @@ class SnapInputs:
         with self._lock:
             self._filtered = (now, version, filtered)
         return list(filtered)
+
+    def obstacles(self, now: float) -> list[Detection]:
+        """Everything detected and not yet contradicted nor older than ``max_age_s`` at
+        ``now``, unfiltered: an object whose class flickers, of a class not accepted, or
+        outside the robot's bounds is no target, but still lies where an object must not be
+        put down."""
+        max_age = self.detection_filter.params.max_age_s
+        with self._lock:
+            return [d for d in self._detections.values() if now - d.stamp <= max_age]
 
     def why_none(self, now: float) -> str | None:
         """When objects were detected and none of them is worth snapping to at ``now``: why

@@ -31,7 +31,9 @@ class SnapParams:
         stable samples, the nearest object or the area containing it).
     threshold: the posterior a selection needs (``posterior``).
     min_samples: gesture points before a posterior may select (``posterior``).
-    pointing: an operator's spread when no calibration says it (``uncalibrated:`` in the file).
+    pointing: an operator's spread with their dominant arm (``operator.handedness``) when
+        no calibration says it (``uncalibrated:`` in the file).
+    other_arm_pointing: ... with the other arm (about twice as wide, the paper found).
     """
 
     samples: int = 15
@@ -46,6 +48,7 @@ class SnapParams:
     threshold: float = 0.99
     min_samples: int = 5
     pointing: PointingModel = field(default_factory=PointingModel)
+    other_arm_pointing: PointingModel = field(default_factory=PointingModel)
 
     @staticmethod
     def from_section(s: Section) -> SnapParams:
@@ -62,10 +65,11 @@ class SnapParams:
             servers[target] = names
         servers_section.done()
         spread = s.section("uncalibrated", {})
-        pointing = PointingModel(
-            spread.number("gesture_sd", PointingModel.gesture_sd_m, min=0.0, max=0.5, exclusive_min=True),
-            spread.number("sample_sd", PointingModel.sample_sd_m, min=0.0, max=0.5, exclusive_min=True),
-        )
+        sample_sd = spread.number("sample_sd", PointingModel.sample_sd_m, min=0.0, max=0.5, exclusive_min=True)
+        gesture_sd = spread.number("gesture_sd", PointingModel.gesture_sd_m, min=0.0, max=0.5, exclusive_min=True)
+        pointing = PointingModel(gesture_sd, sample_sd)
+        other_arm = PointingModel(spread.number("other_arm_gesture_sd", gesture_sd, min=0.0, max=0.5,
+                                                exclusive_min=True), sample_sd)  # fmt: skip
         spread.done()
         samples = s.integer("samples", 15, min=1, max=1000)
         params = SnapParams(
@@ -81,6 +85,7 @@ class SnapParams:
             s.number("threshold", 0.99, min=0.5, max=1.0, exclusive_min=True),
             s.integer("min_samples", min(5, samples), min=1, max=samples),
             pointing,
+            other_arm,
         )
         s.done()
         return params

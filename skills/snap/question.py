@@ -21,7 +21,7 @@ from skills.snap.posterior import Belief
 
 XY = tuple[float, float]
 OPPOSITE = {"left": "right", "right": "left", "near": "far", "far": "near"}
-COULD_BE_MEANT = 0.05  # a candidate less probable than this is not offered in a question
+COULD_BE_MEANT = 0.01  # a candidate less probable than this is not offered in a question
 
 
 @dataclass(frozen=True)

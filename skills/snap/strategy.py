@@ -30,6 +30,7 @@ class SnapContext:
         board_area_m2: the board's area (a posterior's "pointing at nothing").
         calibration: the operator's, for their spread per arm (the correction itself is
             applied where gestures enter, :class:`~app.runtime.perception.PerceptionPipeline`).
+        dominant_arm: the operator's (``operator.handedness``): which uncalibrated spread.
     """
 
     inputs: SnapInputs
@@ -40,15 +41,19 @@ class SnapContext:
     base_from_workplane: RigidTransform
     board_area_m2: float = 0.48
     calibration: OperatorCalibration | None = None
+    dominant_arm: str = "right"
     workplane_from_base: RigidTransform = field(init=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "workplane_from_base", self.base_from_workplane.inverse())
 
     def pointing(self, arm: str) -> PointingModel:
-        """The operator's spread with ``arm``: calibrated, else the cell's ``uncalibrated``."""
+        """The operator's spread with ``arm``: calibrated, else the cell's ``uncalibrated``
+        for their dominant or their other arm."""
         calibrated = self.calibration.pointing(arm) if self.calibration is not None else None
-        return calibrated or self.params.pointing
+        if calibrated is not None:
+            return calibrated
+        return self.params.pointing if arm == self.dominant_arm else self.params.other_arm_pointing
 
     def classes_of(self, group: str) -> frozenset[str]:
         """Class ids a goal's group means: the class itself, or a group's classes."""
