@@ -184,9 +184,35 @@ def test_ctrl_c_at_random_moments_of_a_run_with_whisper_always_exits_130():
     rng = random.Random(22)
     for attempt in range(12):
         process = subprocess.Popen(SAMPLE_RUN, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        time.sleep(rng.uniform(0.3, 7.0))  # from the imports to the pick
+        time.sleep(rng.uniform(1.0, 7.0))  # from the imports (not the interpreter's own start) to the pick
         process.send_signal(signal.SIGINT)
         out, err = process.communicate(timeout=120)
         assert process.returncode == 130 and "Traceback" not in err, (attempt, process.returncode, err[-500:])
         if "Picking the" in out:  # a pick was under way: the robot was stopped before anything else
             assert "decides stop" in out, (attempt, out[-800:])
+
+
+def test_a_decode_that_does_not_finish_at_exit_is_abandoned_not_torn_down(monkeypatch, capsys):
+    """The error path of the ordered shutdown: the source's decode outlives the wait, so the
+    process ends at once (os._exit) instead of freeing the model under it."""
+    import app.cli.run as run_module
+
+    waits = []
+
+    class Stuck:
+        def close(self, timeout):
+            waits.append(timeout)
+            return False
+
+    class ExitedError(Exception):
+        pass
+
+    def exit_now(code):
+        raise ExitedError(code)
+
+    monkeypatch.setattr(run_module.os, "_exit", exit_now)
+    with pytest.raises(ExitedError, match="130"):
+        run_module.close_speech(Stuck())
+    assert waits == [0.5, run_module.SPEECH_SHUTDOWN_S]
+    assert "did not finish" in capsys.readouterr().err
+    run_module.close_speech(object())  # a source without close(): nothing to wait for
