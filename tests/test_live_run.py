@@ -1,6 +1,7 @@
 """The live run on the interactive simulated cell: typed speech, pointing on request, the same
 tree; Ctrl-C stops the robot first; bad options are clear errors."""
 
+import os
 import signal
 import subprocess
 import sys
@@ -192,6 +193,51 @@ def test_ctrl_c_at_random_moments_of_a_run_with_whisper_always_exits_130():
             assert "decides stop" in out, (attempt, out[-800:])
 
 
+def test_a_ctrl_c_inside_code_run_from_a_string_still_exits_130(tmp_path):
+    """Found by the random Ctrl-C test on a busy machine (exit -2 after "interrupted"): a
+    Ctrl-C that lands in an ``exec`` of a string (dataclasses builds its methods so, during
+    an import) marks the interpreter as ended by Ctrl-C, and it killed itself with SIGINT at
+    exit whatever the command returned. Here the command is interrupted exactly there."""
+    (tmp_path / "interrupted_in_exec.py").write_text(
+        "import runpy, sys\n"
+        "import app.cli\n"
+        "class Args:\n"
+        "    def run(self, args):\n"
+        "        exec('raise KeyboardInterrupt')\n"
+        "app.cli.build_parser = lambda: type('P', (), {'parse_args': lambda self, argv: Args()})()\n"
+        "runpy.run_module('app', run_name='__main__')\n",
+        encoding="utf-8",
+    )
+    result = subprocess.run([sys.executable, "-m", "interrupted_in_exec"], cwd=tmp_path, capture_output=True,
+                            text=True, timeout=60, env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    assert result.returncode == 130, result
+    assert result.stderr.strip().splitlines() == ["interrupted (Ctrl-C)"]
+
+
+def test_a_ctrl_c_that_a_native_module_turned_into_a_user_error_is_still_ctrl_c(capsys):
+    """Found the same way (exit 2, "the LiteRT interpreter is missing"): a Ctrl-C during the
+    interpreter's native start raised ImportError, which the model loader reports as the
+    user's error. Once Ctrl-C was pressed, any error is the Ctrl-C."""
+    import argparse
+
+    from app.cli import _command, _CtrlC
+    from modalities.pose.models import ModelError
+
+    def run(args):
+        ctrl_c.pressed = True
+        raise ModelError("the LiteRT interpreter is missing: pip install ai-edge-litert")
+
+    ctrl_c = _CtrlC()
+    assert _command(argparse.Namespace(run=run), ctrl_c) == 130
+    assert capsys.readouterr().err.strip() == "interrupted (Ctrl-C)"
+
+    def wrong(args):
+        raise ModelError("the LiteRT interpreter is missing: pip install ai-edge-litert")
+
+    assert _command(argparse.Namespace(run=wrong), _CtrlC()) == 2  # no Ctrl-C: the user's error
+    assert "error: the LiteRT interpreter is missing" in capsys.readouterr().err
+
+
 def test_a_decode_that_does_not_finish_at_exit_is_abandoned_not_torn_down(monkeypatch, capsys):
     """The error path of the ordered shutdown: the source's decode outlives the wait, so the
     process ends at once (os._exit) instead of freeing the model under it."""
@@ -216,3 +262,12 @@ def test_a_decode_that_does_not_finish_at_exit_is_abandoned_not_torn_down(monkey
     assert waits == [0.5, run_module.SPEECH_SHUTDOWN_S]
     assert "did not finish" in capsys.readouterr().err
     run_module.close_speech(object())  # a source without close(): nothing to wait for
+
+
+def test_a_run_whose_speech_ends_on_a_command_ends_when_the_command_is_done():
+    """Found on a loaded machine: the run ended once the speech had ended and the robot stood
+    still, with the last command heard and not yet acted on (and nothing said about it)."""
+    result = subprocess.run(RUN, input="give me the screwdriver\n", cwd=ROOT, capture_output=True, text=True,
+                            timeout=120)  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "robot   give done" in result.stdout and "1 of 1 skills done" in result.stderr, result.stdout

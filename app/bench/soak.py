@@ -55,6 +55,7 @@ import numpy as np
 import py_trees
 
 from app.cell import CellConfig
+from app.runtime.decision import still_going
 from app.runtime.session import SimulatedSession
 from app.sim.cell import Point, Say
 from app.sim.detector import DetectorErrors
@@ -424,7 +425,7 @@ class Monitor:
         s = self.session
         for t, text in self._unanswered:
             self.violate("unanswered", f"{text[:40]!r} heard at {t:.2f} s, nothing said after it")
-        going = _still_going(s)
+        going = still_going(s.ports)
         if going:
             self.violate("not_idle", ", ".join(going))
 
@@ -476,19 +477,9 @@ def _last_action_end(scenario: Scenario) -> float:
     return max((a.at + (a.duration if isinstance(a, Point) else 0.0) for a in actions), default=0.0)
 
 
-def _still_going(session: SimulatedSession) -> list[str]:
-    """What still runs or waits: the robot, a task, a queued command, utterances not taken."""
-    storage = py_trees.blackboard.Blackboard.storage
-    task, queued, heard = storage.get("/task/command"), storage.get("/task/next"), len(session.ports.utterances)
-    going = ["the robot moves"] if session.sim.robot.state.busy else []
-    going += [f"task {task!r}"] if task is not None else []
-    going += [f"{queued.command!r} waits"] if queued is not None else []
-    return going + ([f"{heard} utterance(s) not taken"] if heard else [])
-
-
 def _idle(session: SimulatedSession) -> bool:
     """Nothing runs, waits or is being said: with no action left, nothing will happen."""
-    return not (_still_going(session) or session.ports.speaker.busy)
+    return not (still_going(session.ports) or session.ports.speaker.busy)
 
 
 def soak(cell: CellConfig, sessions: int, seed: int, *, start: int = 0, long_s: float = 600.0, jobs: int = 1,

@@ -455,9 +455,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="sim: the pointing error: exact, paper or a pointing file")  # fmt: skip
     run.add_argument("--seed", type=at_least(0), default=0, help="sim: seed of every random generator")
     run.add_argument("--seconds", type=positive_number, help="end the run after this long")
-    run.add_argument(
-        "--linger", type=non_negative_number, default=1.0, help="when the speech has ended: idle seconds before ending"
-    )
+    run.add_argument("--linger", type=non_negative_number, default=1.0,
+                     help="idle seconds before ending, once the speech has ended and no task is left (nothing "
+                          "heard and not taken, no question, no motion)")  # fmt: skip
     run.add_argument("--gap", type=non_negative_number, default=4.0, help="wav: seconds between files")
     run.add_argument("--engine", choices=ENGINES, help="wav, mic: the recogniser (default: the cell's speech.engine)")
     run.add_argument(
@@ -627,12 +627,15 @@ def _command(args: argparse.Namespace, ctrl_c: _CtrlC) -> int:
     try:
         code: int = args.run(args)
         return code
-    except USER_ERRORS as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:  # Ctrl-C: one line, the shell's convention (a live run stops its robot first)
         print("interrupted (Ctrl-C)", file=sys.stderr)
         return 130
+    except USER_ERRORS as exc:
+        if ctrl_c.pressed:  # a Ctrl-C in a native module's start reads as its ImportError ("LiteRT is missing")
+            print("interrupted (Ctrl-C)", file=sys.stderr)
+            return 130
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     except BrokenPipeError:  # the output went to `head` or a closed pager: stop quietly
         import os
 

@@ -26,14 +26,15 @@ from app.cli.errors import InputError
 from app.cli.narration import print_event
 from app.runtime.annotation import draw_projection
 from app.runtime.cameras import open_camera
-from app.runtime.decision import build_decision_layer
+from app.runtime.decision import build_decision_layer, still_going
+from app.runtime.gate import InputGate
 from app.runtime.hearing import Hearing
 from app.runtime.observation import SessionObserver
 from app.runtime.perception import CameraThread, PerceptionFrame, PerceptionPipeline, base_from_camera
 from app.runtime.recording import SessionRecorder, default_path
 from app.runtime.scene_watch import SceneWatch
-from app.runtime.speech_sources import MicSource, TextSource, WavSource
-from app.runtime.tick import TickLoop
+from app.runtime.speech_sources import Hear, MicSource, TextSource, WavSource
+from app.runtime.tick import TickClock, TickLoop
 from app.sim.cell import Point, Say, SimulatedCell, SimulatedOperator
 from app.sim.operator import pointing_for
 from app.sim.robot import SimulatedRobot
@@ -142,7 +143,8 @@ def main(args: argparse.Namespace) -> int:
     def clock() -> float:
         return time.monotonic() - start
 
-    events = EventLog(clock, keep=LIVE_EVENTS)
+    tick_clock = TickClock(clock)  # what the tree, its robot calls and the recording read: one time a tick
+    events = EventLog(tick_clock, keep=LIVE_EVENTS)
     events.listeners.append(print_event)
     recorder = None
     if args.record != "none":
@@ -151,7 +153,7 @@ def main(args: argparse.Namespace) -> int:
             raise InputError(f"--record {args.record}: expected an .mcap file, or none")
         session = {"kind": "run", "name": f"run {args.camera} {args.speech}", "cell": cell.source}
         recorder = SessionRecorder(path, session, {"cell.yaml": Path(cell.source)}, images_hz=args.record_images,
-                                   clock=clock)  # fmt: skip
+                                   clock=tick_clock)  # fmt: skip
     voice = make_voice(args.voice, clock)
     step = None
     perception: CameraThread | None = None
@@ -172,9 +174,11 @@ def main(args: argparse.Namespace) -> int:
             script, script_end = script_for(cell)
             source = ScriptSource(clock, script_end)
         operator = InteractiveOperator(cell, args.hand, error, script, np.random.default_rng(args.seed))
-        sim = SimulatedCell(cell, clock, events, operator, rng=np.random.default_rng(args.seed), workplane=calibrated)
+        sim = SimulatedCell(cell, tick_clock, events, operator, rng=np.random.default_rng(args.seed),
+                            workplane=calibrated)  # fmt: skip
         inputs, utterances, robot, step = sim.inputs, sim.utterances, sim.robot, sim.step
         hearing, pipeline = sim.hearing, sim.perception
+        gate = InputGate(inputs, hearing, clock)  # typed lines wait for the tick (the frames come between ticks)
 
         known = {*(o.id for o in cell.objects), *cell.areas}
 
@@ -200,8 +204,10 @@ def main(args: argparse.Namespace) -> int:
         p = cell.perception
         detector = build_detector(parse_objects(args.objects, cell) if args.objects else p.objects)
         inputs, utterances = SnapInputs(DetectionFilter(cell.detection)), UtteranceQueue()
+        hearing = Hearing(cell, clock, events, utterances, inputs)
+        gate = InputGate(inputs, hearing, clock)  # the camera's and the recogniser's threads write through it
         world = World((), cell.areas)
-        robot = SimulatedRobot(world, clock, cell.robot.base_from_workplane)
+        robot = SimulatedRobot(world, tick_clock, cell.robot.base_from_workplane)
         workplane_from_base = cell.robot.base_from_workplane.inverse()
 
         def follow(frame: PerceptionFrame) -> None:  # the simulated robot's world follows what is seen
@@ -211,7 +217,7 @@ def main(args: argparse.Namespace) -> int:
                     world.objects[d.instance_id] = SimObject(d.instance_id, d.class_id, (x, y))
 
         pipeline = PerceptionPipeline.for_cell(
-            cell, workplane, inputs, intrinsics=camera.intrinsics, pose=build_pose(p.pose), detector=detector,
+            cell, workplane, gate, intrinsics=camera.intrinsics, pose=build_pose(p.pose), detector=detector,
             localiser=ObjectLocaliser(camera.intrinsics, base_from_camera(cell, workplane)),
             detect_every=p.detect_every,
         )  # fmt: skip
@@ -220,17 +226,17 @@ def main(args: argparse.Namespace) -> int:
         if recorder is not None:
             keep = recorder
             perception.on_image = lambda t, rgb: keep.image(t, rgb[..., ::-1], cell.camera.frame)
-        hearing = Hearing(cell, clock, events, utterances, inputs)
     if args.speech != "sim":
-        source = speech_source(args, cell, hearing, on_line)
+        source = speech_source(args, cell, gate.hear, on_line)
     speaker = Speaker(voice, events)
     tree_robot = recorder.robot(robot) if recorder is not None else robot
-    ports = CellPorts(cell, clock, events, utterances, inputs, create_servers(cell, inputs, clock), tree_robot, speaker)
+    servers = create_servers(cell, inputs, tick_clock)
+    ports = CellPorts(cell, tick_clock, events, utterances, inputs, servers, tree_robot, speaker)
     tree = build_decision_layer(cell, ports)
-    observer = SessionObserver(cell, clock, inputs, pipeline).attach(tree, events)
+    observer = SessionObserver(cell, tick_clock, inputs, pipeline).attach(tree, events)
     if recorder is not None:
         recorder.attach(observer, inputs, hearing)
-    loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll, step)
+    loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll, step, admit=gate.admit, clock=tick_clock)
     idle_since: list[float | None] = [None]
 
     def finished() -> bool:
@@ -240,7 +246,8 @@ def main(args: argparse.Namespace) -> int:
         if perception is not None and perception.ended.is_set() and events.of("error"):
             return True  # the camera or a model failed
         pointing = operator is not None and operator.pointing(now)
-        quiet = source.ended.is_set() and not robot.state.busy and not speaker.busy and not pointing
+        quiet = source.ended.is_set() and not gate.waiting and not still_going(ports) and not speaker.busy \
+            and not pointing  # fmt: skip
         if not quiet:
             idle_since[0] = None
             return False
@@ -276,7 +283,7 @@ def drive(loop: TickLoop, finished: Any, tree: Any, robot: Any, speaker: Speaker
         robot.stop()  # the robot first
         events.record("decision", stop=True, reason="Ctrl-C")
         for _ in range(3):  # the tree sees the skill end and logs it
-            tree.tick()
+            loop.tick()
         tree.interrupt()  # whatever still runs is cancelled
         robot.stop()
         speaker.stop()
@@ -328,20 +335,20 @@ class ScriptSource:
         threading.Thread(target=watch, name="script", daemon=True).start()
 
 
-def speech_source(args: argparse.Namespace, cell: CellConfig, hearing: Hearing, on_line: Any) -> Any:
+def speech_source(args: argparse.Namespace, cell: CellConfig, hear: Hear, on_line: Any) -> Any:
     kind, _, rest = args.speech.partition(":")
     if kind == "text":
-        return TextSource(hearing.hear, on_line=on_line)
+        return TextSource(hear, on_line=on_line)
     from modalities.asr.engines import recogniser
     from modalities.asr.stop import StopSpotter
 
     engine = args.engine or cell.speech.engine
     if kind == "wav" and rest:
         files = [Path(p) for p in rest.split(",")]
-        return WavSource(hearing.hear, recogniser(cell, engine, cell.speech.model), files, gap_s=args.gap,
+        return WavSource(hear, recogniser(cell, engine, cell.speech.model), files, gap_s=args.gap,
                          stops=StopSpotter(cell))  # fmt: skip
     if kind == "mic":
-        return MicSource(hearing.hear, recogniser(cell, engine, cell.speech.model), device=rest or None,
+        return MicSource(hear, recogniser(cell, engine, cell.speech.model), device=rest or None,
                          stops=StopSpotter(cell))  # fmt: skip
     raise InputError(f"--speech {args.speech!r}: expected text, wav:FILE[,FILE...], mic[:DEVICE] or sim")
 

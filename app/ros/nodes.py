@@ -38,15 +38,16 @@ from app.ros.robot_client import ActionRobot
 from app.ros.robot_server import RobotActionServers
 from app.ros.snap_actions import ActionSnapServer, SnapActionServers
 from app.runtime.decision import build_decision_layer, snapshot
+from app.runtime.gate import InputGate
 from app.runtime.hearing import Hearing
 from app.runtime.observation import SessionObserver
-from app.runtime.tick import TickLoop
+from app.runtime.tick import TickClock, TickLoop
 from app.viewer.server import serving
 from modalities.detection import DetectionFilter
 from modalities.speech import UtteranceQueue
 from skills.events import LIVE_EVENTS, Event, EventLog
 from skills.snap.factory import create_servers
-from skills.snap.inputs import SnapInputs
+from skills.snap.inputs import InputWriter, SnapInputs
 from skills.speaker import SECONDS_PER_CHARACTER, Speaker
 from trees.ports import CellPorts
 
@@ -61,9 +62,10 @@ def _log(e: Event) -> None:
 OPERATOR = 0  # the person id given to the pointer topics' points: they carry the operator's only
 
 
-def subscribe_inputs(cell: CellConfig, inputs: SnapInputs, clock: Callable[[], float]) -> list[Any]:
-    """The snap inputs fed from the pointer and detection topics, stamped on ``clock``. The
-    pointer topics carry only the operator's gestures (the gesturing node chose them)."""
+def subscribe_inputs(cell: CellConfig, inputs: InputWriter, clock: Callable[[], float]) -> list[Any]:
+    """The snap inputs (or the decision node's gate in front of them) fed from the pointer and
+    detection topics, stamped on ``clock``. The pointer topics carry only the operator's
+    gestures (the gesturing node chose them)."""
     base_from_workplane = cell.robot.base_from_workplane
     inputs.set_operator(OPERATOR)
 
@@ -130,13 +132,14 @@ class TopicVoice:
 def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
              viewer: tuple[str, int] | None = None) -> None:  # fmt: skip
     init_node("decision")
-    clock = rospy.get_time
+    clock = TickClock(rospy.get_time)  # one time a tick for the tree; the callbacks stamp with the time now
     events = EventLog(clock, keep=LIVE_EVENTS)
     events.listeners.append(_log)
     inputs, utterances = SnapInputs(DetectionFilter(cell.detection)), UtteranceQueue()
     hearing = Hearing(cell, clock, events, utterances, inputs)
-    subs = subscribe_inputs(cell, inputs, clock)
-    subs.append(rospy.Subscriber("speech_transcript", String, lambda m: hearing.hear(m.data), queue_size=10))
+    gate = InputGate(inputs, hearing, clock)  # the callbacks' inputs wait for the next tick
+    subs = subscribe_inputs(cell, gate, clock)
+    subs.append(rospy.Subscriber("speech_transcript", String, lambda m: gate.hear(m.data), queue_size=10))
     workplane_from_base = cell.robot.base_from_workplane.inverse()
     names = dict.fromkeys(n for ns in cell.snap.servers.values() for n in ns)
     servers = {n: ActionSnapServer(n, list(cell.classes), workplane_from_base) for n in names}
@@ -176,7 +179,7 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
         observer.sinks.extend(viewing.sinks)
         ready = say_ready("decision")  # kept: the latched line lives as long as its publisher
         rospy.loginfo("decision layer up")
-        loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll)
+        loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll, admit=gate.admit, clock=clock)
         rospy.on_shutdown(loop.stopping.set)
         loop.run()
         robot.stop()

@@ -24,6 +24,18 @@ from trees.root import create_root
 from trees.snap import snap_blackboard
 
 
+def still_going(ports: CellPorts) -> list[str]:
+    """What the decision layer still does or waits for, in words (empty: nothing): the robot
+    moving, a task under way (a question asked included), a queued command, utterances
+    heard and not yet taken. A session that ends while any holds cuts the operator off."""
+    storage = py_trees.blackboard.Blackboard.storage
+    task, queued, heard = storage.get("/task/command"), storage.get("/task/next"), len(ports.utterances)
+    going = ["the robot moves"] if ports.robot.state.busy else []
+    going += [f"task {task!r}"] if task is not None else []
+    going += [f"{queued.command!r} waits"] if queued is not None else []
+    return going + ([f"{heard} utterance(s) not taken"] if heard else [])
+
+
 class DecisionTree(py_trees.trees.BehaviourTree):
     """py_trees' ``BehaviourTree``, ticked the same way, less one empty pass: after each tick
     py_trees walks the whole tree for its "full" visitors even when none is attached, which

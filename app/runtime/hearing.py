@@ -21,14 +21,15 @@ class Hearing:
         self.parser = UtteranceParser(cell)
         self.min_confidence = cell.speech.min_confidence
         self.clock, self.events, self.utterances, self.inputs = clock, events, utterances, inputs
-        self.taps: list[Callable[[str, float | None], None]] = []  # see each transcript (a recording)
+        self.taps: list[Callable[[str, float | None, float], None]] = []  # see each transcript (a recording)
 
-    def hear(self, text: str, confidence: float | None = None) -> Utterance:
-        """``text`` heard now; ``confidence`` in [0, 1] from a recogniser (None: typed, or a
-        simulated operator, taken as sure). The utterance as the cell understood it."""
-        now = self.clock()
+    def hear(self, text: str, confidence: float | None = None, at: float | None = None) -> Utterance:
+        """``text`` heard at ``at`` (None: now); ``confidence`` in [0, 1] from a recogniser
+        (None: typed, or a simulated operator, taken as sure). The utterance as the cell
+        understood it. The taps see ``(text, confidence, at)``, the time filled in."""
+        now = self.clock() if at is None else at
         for tap in self.taps:
-            tap(text, confidence)
+            tap(text, confidence, now)
         utterance = self.parser.heard(text, confidence, self.min_confidence)
         fields = {"confidence": None if confidence is None else round(confidence, 3), "doubt": utterance.doubt,
                   "refused": utterance.refused}  # fmt: skip

@@ -31,7 +31,7 @@ from modalities.refinery import DropReason, GesturingRefinery, PersonFrame
 from modalities.workplane import Workplane
 from skills.clock import Clock
 from skills.events import EventLog
-from skills.snap.inputs import SnapInputs
+from skills.snap.inputs import InputWriter
 
 CALIBRATED_MARGIN_M = 0.10  # with a calibration, hits this far off the board may be corrected onto it
 
@@ -65,7 +65,7 @@ class PerceptionPipeline:
             (per arm) before anything else sees them: the frame, the snap inputs, a recording.
     """
 
-    def __init__(self, refinery: GesturingRefinery, policy: OperatorPolicy, inputs: SnapInputs, *,
+    def __init__(self, refinery: GesturingRefinery, policy: OperatorPolicy, inputs: InputWriter, *,
                  pose: PoseEstimator | None = None, detector: ObjectDetector | None = None,
                  localiser: ObjectLocaliser | None = None, detect_every: int = 5,
                  calibration: OperatorCalibration | None = None) -> None:  # fmt: skip
@@ -77,7 +77,7 @@ class PerceptionPipeline:
         self.frames = 0
 
     @staticmethod
-    def for_cell(cell: CellConfig, workplane: Workplane, inputs: SnapInputs, *,
+    def for_cell(cell: CellConfig, workplane: Workplane, inputs: InputWriter, *,
                  intrinsics: CameraIntrinsics | None = None, **stages: Any) -> PerceptionPipeline:  # fmt: skip
         """The pipeline of ``cell`` on a calibrated ``workplane``: its refinery (for the
         camera's ``intrinsics``; default: the cell's camera), operator policy and operator

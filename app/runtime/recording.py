@@ -5,10 +5,11 @@ Channels (the schema in brackets; ``pointing_cell.*`` are plain JSON schemas, th
 Foxglove's, see :mod:`app.runtime.foxglove`):
 
 - ``/inputs/heard`` [pointing_cell.Heard]: each transcript as the recogniser gave it (``text``,
-  ``confidence``), before parsing: a replay parses it again.
+  ``confidence``, ``at``: when it was heard), before parsing: a replay parses it again.
 - ``/inputs/gesture`` [pointing_cell.GesturePoint]: every person's gesture points, per arm.
 - ``/inputs/operator`` [pointing_cell.Operator]: who the operator is, on each change.
-- ``/inputs/detections`` [pointing_cell.Detections]: each detector update.
+- ``/inputs/detections`` [pointing_cell.Detections]: each detector run (``detections``, and
+  ``stamp``: its frame's, null when it was not given).
 - ``/robot`` [pointing_cell.RobotCall]: every call the tree made on the robot port (``pick``,
   ``place``, ``give``, ``stop``, ``poll``) with its answer (status, failure, state).
 - ``/tree/structure`` [pointing_cell.TreeStructure]: the tree's nodes (path, name, kind,
@@ -22,8 +23,12 @@ Foxglove's, see :mod:`app.runtime.foxglove`):
 
 Every message carries ``t``, the session clock in seconds (log time is the same in
 nanoseconds), and messages are written in the order things happened (one lock), which is the
-order a replay feeds them back. Attachments: ``cell.yaml`` (and ``scenario.yaml``), the files
-the session was started with; metadata ``session``: what ran, where those files were.
+order a replay feeds them back. A live cell lets inputs in between ticks
+(:class:`~app.runtime.gate.InputGate`) and ticks at one time (:class:`~app.runtime.tick.TickClock`),
+so each input lies between the tick that did not see it and the one that did, and each
+tick's ``t`` (and its robot calls') is the time every node of it read. Attachments:
+``cell.yaml`` (and ``scenario.yaml``), the files the session was started with; metadata
+``session``: what ran, where those files were.
 """
 
 from __future__ import annotations
@@ -55,12 +60,12 @@ _NUM = {"type": "number"}
 _STR = {"type": "string"}
 _ANY: dict[str, Any] = {}
 _PLAIN: dict[str, dict[str, Any]] = {
-    "pointing_cell.Heard": {"t": _NUM, "text": _STR, "confidence": {"type": ["number", "null"]}},
+    "pointing_cell.Heard": {"t": _NUM, "text": _STR, "confidence": {"type": ["number", "null"]}, "at": _NUM},
     "pointing_cell.GesturePoint": {"t": _NUM, "person_id": {"type": "integer"}, "arm": _STR, "stamp": _NUM,
                                    "p_workplane": {"type": "array"}, "p_camera": {"type": "array"},
                                    "p_base": {"type": ["array", "null"]}, "hits_workplane": {"type": "array"}},
     "pointing_cell.Operator": {"t": _NUM, "person_id": {"type": ["integer", "null"]}},
-    "pointing_cell.Detections": {"t": _NUM, "detections": {"type": "array"}},
+    "pointing_cell.Detections": {"t": _NUM, "detections": {"type": "array"}, "stamp": {"type": ["number", "null"]}},
     "pointing_cell.RobotCall": {"t": _NUM, "call": _STR, "target": _ANY, "status": _STR,
                                 "failure": {"type": ["string", "null"]}, "state": {"type": "object"}},
     "pointing_cell.TreeStructure": {"t": _NUM, "nodes": {"type": "array"}},
@@ -138,19 +143,21 @@ class SessionRecorder:
             self.counts[topic] = self.counts.get(topic, 0) + 1
 
     # --- taps -----------------------------------------------------------------------------
-    def heard(self, text: str, confidence: float | None) -> None:
-        self.write("/inputs/heard", self.clock(), {"t": self.clock(), "text": text, "confidence": confidence})
+    def heard(self, text: str, confidence: float | None, at: float) -> None:
+        t = self.clock()
+        self.write("/inputs/heard", t, {"t": t, "text": text, "confidence": confidence, "at": at})
 
     def input(self, kind: str, value: Any) -> None:
         """A :class:`SnapInputs` write: ``gesture`` (a GesturePoint), ``operator`` (a person id
-        or None) or ``detections`` (a list)."""
+        or None) or ``detections`` (the list, and the stamp given with it)."""
         t = self.clock()
         if kind == "gesture":
             self.write("/inputs/gesture", t, {"t": t, **value._asdict()})
         elif kind == "operator":
             self.write("/inputs/operator", t, {"t": t, "person_id": value})
         else:
-            self.write("/inputs/detections", t, {"t": t, "detections": [d.__dict__ for d in value]})
+            found, stamp = value
+            self.write("/inputs/detections", t, {"t": t, "detections": [d.__dict__ for d in found], "stamp": stamp})
 
     def robot(self, robot: RobotPort) -> RecordedRobot:
         """``robot``, recorded (its state now is the first ``/robot`` message, ``init``)."""

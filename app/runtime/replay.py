@@ -9,8 +9,10 @@ and every node's status and the lines said are compared with the recording. What
 is a :class:`Difference`; none on unchanged code.
 
 Limits: the snap servers run in the process (a ROS session's snap nodes are replayed by the
-same strategies); in a live run an input that arrived while a tick ran is replayed before
-that tick.
+same strategies). A live run's inputs enter between ticks and each tick reads one time (see
+:mod:`app.runtime.recording`), so a live run replays as exactly as a simulated one; what the
+live run judged from the wall clock outside the tree (the robot not answering) is in the
+robot's recorded answers, never judged again.
 """
 
 from __future__ import annotations
@@ -278,13 +280,13 @@ def replay(
     for topic, m in recording.messages:
         clock.now = max(clock.now, float(m.get("t", clock.now)))
         if topic == "/inputs/heard":
-            hearing.hear(m["text"], m["confidence"])
+            hearing.hear(m["text"], m["confidence"], m.get("at"))
         elif topic == "/inputs/gesture":
             inputs.add_gesture(gesture_from(m))
         elif topic == "/inputs/operator":
             inputs.set_operator(m["person_id"])
         elif topic == "/inputs/detections":
-            inputs.set_detections([detection_from(d) for d in m["detections"]])
+            inputs.set_detections([detection_from(d) for d in m["detections"]], m.get("stamp"))
         elif topic == "/robot":
             robot.feed(m)
         elif topic == "/tree/tick":

@@ -8,7 +8,10 @@ Gesture points of every tracked person are kept, keyed by (person, arm); the per
 pipeline's operator policy says which person is the operator (:meth:`SnapInputs.set_operator`),
 and strategies read only the operator's points: a bystander never selects anything.
 ``taps`` see every write (a session recording): ``("gesture", point)``, ``("operator",
-person_id)`` on a change, ``("detections", list)``.
+person_id)`` on a change, ``("detections", (list, stamp))`` with the stamp as given.
+
+:class:`InputWriter` is the writing side alone: what a perception pipeline or a ROS callback
+is handed (the inputs themselves, or a live cell's gate in front of them).
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import math
 import threading
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
-from typing import Any
+from typing import Any, Protocol
 
 from modalities.detection import Detection, DetectionFilter
 from modalities.refinery import GesturePoint
@@ -25,6 +28,16 @@ from modalities.speech import Utterance
 
 MISSES_TO_FORGET = 3  # detector runs in a row that do not see an object ...
 CONTRADICTED_AFTER_S = 1.0  # ... over at least this long (the reference's max_age): it is gone
+
+
+class InputWriter(Protocol):
+    """Where gesture points, the operator and detector runs are written."""
+
+    def add_gesture(self, point: GesturePoint) -> None: ...
+
+    def set_operator(self, person_id: int | None) -> None: ...
+
+    def set_detections(self, detections: Sequence[Detection], stamp: float | None = None) -> None: ...
 
 
 class SnapInputs:
@@ -81,6 +94,7 @@ class SnapInputs:
         still there, one taken away is gone) or the filter's ``max_age_s`` has passed (late
         frames do not empty the table); their classes are counted."""
         self.detection_filter.observe(detections)
+        given = stamp
         with self._lock:
             if stamp is None:
                 stamp = max((d.stamp for d in detections), default=self._last_run)
@@ -100,7 +114,7 @@ class SnapInputs:
                     del self._detections[i]
                     self._misses.pop(i, None)
             self._version += 1
-        self._tap("detections", list(detections))
+        self._tap("detections", (list(detections), given))
 
     def add_utterance(self, stamp: float, utterance: Utterance) -> None:
         with self._lock:
