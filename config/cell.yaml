@@ -78,6 +78,8 @@ snap:                           # snap-to-target: which object or area is meant
     gesture_sd: 0.04            # (the paper's 3.0-3.3 cm mean error would say 2.5 cm, but then the dominant
     other_arm_gesture_sd: 0.052 # arm's ghost gestures are sure; see README), the other arm's (6.4-6.7 cm)
     sample_sd: 0.01
+  learn: true                   # every pick by pointing the operator lets finish teaches the cell their offset
+                                # and spread per arm (the last 20, bounded; run --save-operator FILE keeps it)
   servers:                      # the strategies asked in parallel, per target type
     object: [gesture_object, speech_object]
     area: [gesture_area, speech_area]

@@ -141,7 +141,8 @@ class OperatorCalibration:
         top.done()
         return OperatorCalibration(name, arms, top.source)
 
-    def save(self, path: str | Path) -> Path:
+    def save(self, path: str | Path, made_by: str = "python -m app calibrate operator") -> Path:
+        """Writes the operator file (``made_by``: what made it, in its header)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         data: dict[str, Any] = {"name": self.name, "arms": {}}
@@ -154,7 +155,7 @@ class OperatorCalibration:
                 "sample_sd": round(c.pointing.sample_sd_m, 5),
                 "spots": [{"at": [round(v, 4) for v in s.at], "residual_cm": round(s.residual_cm, 2)} for s in c.spots],
             }
-        header = (f"# Pointing calibration of {self.name} (python -m app calibrate operator).\n"
+        header = (f"# Pointing calibration of {self.name} ({made_by}).\n"
                   "# corrected = matrix @ gestured + offset (workplane x, y, metres); gesture_sd, sample_sd: what is\n"
                   "# left of the error, per axis (metres); spots: each spot's error after the correction, fitted\n"
                   "# without that spot.\n")  # fmt: skip

@@ -3,7 +3,10 @@
 ``say`` queues a line and records it in the event log at once (so "everything the operator
 hears is logged" holds even when the voice is slow); ``poll`` (once a tick) starts the next
 line when the voice is free, dropping lines that went stale in the queue (logged as
-``unsaid``); ``stop`` empties the queue and silences the voice at once.
+``unsaid``); ``stop`` empties the queue and silences the voice at once. A prompt (``prompt``:
+a line asking the operator to act, "I see: ... Which item should be picked?") is over when
+the next line is said: dropped if it still waits, cut short (logged as ``cut``) if it is
+being spoken.
 
 Voices: :class:`ConsoleVoice` (prints, takes the time speaking would take on the clock),
 :class:`EspeakVoice` (espeak-ng, to the audio device or, when there is none, to WAV files),
@@ -171,7 +174,11 @@ class Speaker:
     (and logged as ``unsaid``), unless it is the newest: a backlog never makes the operator
     listen to what no longer holds, and the answer to the latest command is always heard. A
     question (:meth:`ask`) is never dropped: the lines waiting before it are (they are old
-    news once the cell asks something), and it is said next.
+    news once the cell asks something), and it is said next. A prompt (:meth:`prompt`) is
+    dropped, or cut short while it is spoken, by the next line said: what the cell says
+    after asking the operator to act is its answer to what they did (pointed, named it, said
+    something else), and a long prompt (the list of what is seen takes ten seconds) would
+    hold it back.
     """
 
     def __init__(self, voice: Voice, events: EventLog, stale_after_s: float = STALE_AFTER_S) -> None:
@@ -180,34 +187,59 @@ class Speaker:
         self.voice = voice
         self.events = events
         self.stale_after_s = stale_after_s
-        self.queue: deque[tuple[float, str, bool]] = deque()  # (when it was said, the line, a question?)
+        self.queue: deque[tuple[float, str, str]] = deque()  # (when it was said, the line, its kind)
         self.last: str | None = None
+        self._prompting: str | None = None  # the prompt the voice is saying, if it says one
 
     def say(self, text: str) -> None:
+        self._line(text, "line")
+
+    def prompt(self, text: str) -> None:
+        """A line asking the operator to act: cut short by the next line said while it is spoken."""
+        self._line(text, "prompt")
+
+    def _line(self, text: str, kind: str) -> None:
         event = self.events.record("said", text=text)
         self.last = text
-        self.queue.append((event.t, text, False))
+        self._cut_prompt()
+        self.queue.append((event.t, text, kind))
         self.poll()
+
+    def _cut_prompt(self) -> None:
+        """A new line is said: a prompt before it is over. Still waiting, it is dropped
+        (``unsaid``); being spoken, it is silenced (``cut``), so the new line comes next."""
+        now = self.events.clock()
+        for said_at, waiting, kind in list(self.queue):
+            if kind == "prompt":
+                self.queue.remove((said_at, waiting, kind))
+                self.events.record("unsaid", text=waiting, waited_s=round(now - said_at, 3))
+        if self._prompting is not None and self.voice.speaking():
+            self.voice.interrupt()
+            self.events.record("cut", text=self._prompting)
+        self._prompting = None
 
     def ask(self, text: str) -> None:
         """A question: said next, never dropped; the lines still waiting are dropped."""
         event = self.events.record("said", text=text)
         self.last = text
-        for said_at, waiting, question in list(self.queue):
-            if not question:
-                self.queue.remove((said_at, waiting, question))
+        for said_at, waiting, kind in list(self.queue):
+            if kind != "question":
+                self.queue.remove((said_at, waiting, kind))
                 self.events.record("unsaid", text=waiting, waited_s=round(event.t - said_at, 3))
-        self.queue.append((event.t, text, True))
+        self._cut_prompt()
+        self.queue.append((event.t, text, "question"))
         self.poll()
 
     def poll(self) -> None:
         if not self.queue or self.voice.speaking():
             return
         now = self.events.clock()
-        while len(self.queue) > 1 and not self.queue[0][2] and now - self.queue[0][0] > self.stale_after_s:
+        while len(self.queue) > 1 and self.queue[0][2] != "question" and now - self.queue[0][0] > self.stale_after_s:
             said_at, text, _ = self.queue.popleft()
             self.events.record("unsaid", text=text, waited_s=round(now - said_at, 3))
-        self.voice.start(self.queue.popleft()[1])
+        _, text, kind = self.queue.popleft()
+        self._prompting = text if kind == "prompt" else None
+        self.voice.start(text)
 
     @property
     def busy(self) -> bool:
@@ -216,4 +248,5 @@ class Speaker:
     def stop(self) -> None:
         """Silence at once: drop what is queued and interrupt the line being spoken."""
         self.queue.clear()
+        self._prompting = None
         self.voice.interrupt()

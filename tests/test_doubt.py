@@ -58,8 +58,8 @@ def run_with(cell, monkeypatch, object_result, area_result, said):
     servers with nothing; the operator says ``said`` (``(t, text)``)."""
     real = session_module.create_servers
 
-    def servers(cell, inputs, clock):
-        out = real(cell, inputs, clock)
+    def servers(cell, inputs, clock, learning=None):
+        out = real(cell, inputs, clock, learning)
         for name in out:
             result = object_result if name == "gesture_object" else area_result if name == "gesture_area" else None
             out[name] = AnsweringServer(name, result)

@@ -26,7 +26,7 @@ from app.sim.cell import Point, Say, SimulatedCell, SimulatedOperator
 from app.sim.operator import PointingError
 from skills.clock import ManualClock
 from skills.events import EventLog
-from skills.snap.factory import create_servers
+from skills.snap.factory import create_servers, operator_learning
 from skills.speaker import ConsoleVoice, Speaker
 from trees.ports import CellPorts
 
@@ -69,8 +69,10 @@ def live_session(path, gated):
     recorder = SessionRecorder(path, {"kind": "run", "cell": str(CELL)}, {"cell.yaml": CELL}, clock=tick_clock)
     robot = PollsLate(sim.robot, clock, gate.hear if gated else sim.hearing.hear, stop_at=4.0)
     speaker = Speaker(ConsoleVoice(clock), events)
-    servers = create_servers(cell, sim.inputs, tick_clock)
-    ports = CellPorts(cell, tick_clock, events, sim.utterances, sim.inputs, servers, recorder.robot(robot), speaker)
+    learning = operator_learning(cell)
+    servers = create_servers(cell, sim.inputs, tick_clock, learning)
+    ports = CellPorts(cell, tick_clock, events, sim.utterances, sim.inputs, servers, recorder.robot(robot), speaker,
+                      learning)  # fmt: skip
     tree = build_decision_layer(cell, ports)
     recorder.attach(SessionObserver(cell, tick_clock, sim.inputs).attach(tree, events), sim.inputs, sim.hearing)
     loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll, admit=gate.admit if gated else None,

@@ -224,3 +224,38 @@ def test_a_question_is_said_next_and_never_dropped_the_lines_before_it_are():
         speaker.poll()
     assert started == ["x" * 100, "The left or the right big bolt?", "I will give after the pick."]
     assert len(events.of("unsaid")) == 1  # the question waited 6.5 s, over stale_after_s, and was said
+
+
+def test_a_prompt_still_spoken_is_cut_short_by_the_next_line_a_question_or_a_line_is_not():
+    """Found by the soak (seed 31337, sessions 134, 1501, 1695): "I cannot pick the elbow
+    target." spoken 10.5 s after it was said, behind the list of what is seen ("I see: ...
+    Which item should be picked?") that the operator had answered by pointing at once."""
+    clock = ManualClock()
+    events = EventLog(clock)
+    started = []
+
+    class Recording(ConsoleVoice):
+        def start(self, text):
+            started.append((clock(), text))
+            super().start(text)
+
+    speaker = Speaker(Recording(clock), events)
+    listing = "I see: allen key, big bolt, cover target, elbow target and pipe. Which item should be picked?"
+    speaker.prompt(listing)
+    clock.advance(0.2)
+    speaker.poll()
+    assert speaker.voice.speaking()
+    speaker.say("I cannot pick the elbow target.")  # the operator pointed: the answer comes now
+    assert started == [(0.0, listing), (0.2, "I cannot pick the elbow target.")]
+    assert [e.fields["text"] for e in events.of("cut")] == [listing]
+    speaker.ask("The left or the right big bolt?")  # a line is not cut, and a question waits for it
+    assert len(started) == 2 and events.of("cut") != [] and len(events.of("cut")) == 1
+    speaker.prompt("Point at the object.")
+    speaker.prompt("Point at the place area.")  # still waiting when the next line is said: dropped
+    assert [e.fields["text"] for e in events.of("unsaid")] == ["Point at the object."]
+    while started[-1][1] != "The left or the right big bolt?":
+        clock.advance(0.1)
+        speaker.poll()
+    speaker.say("I will give after the pick.")  # said while the question is spoken: it waits
+    assert len(events.of("cut")) == 1 and started[-1][1] == "The left or the right big bolt?"
+    assert [text for _, text, _ in speaker.queue] == ["I will give after the pick."]

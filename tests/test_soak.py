@@ -103,6 +103,7 @@ def test_the_monitor_catches_slow_speech_and_unanswered_words(cell, monkeypatch)
 
 def _keeps_every_line(self, voice, events, stale_after_s=4.0):
     self.voice, self.events, self.stale_after_s, self.queue, self.last = voice, events, 1e9, deque(), None
+    self._prompting = None
 
 
 def test_the_monitor_catches_a_put_down_onto_another_object(cell, monkeypatch):
@@ -233,3 +234,27 @@ def test_obstacles_are_every_object_detected_not_only_the_targets(cell):
         inputs.set_detections([dataclasses.replace(bolt, class_id="pipe", stamp=0.1 * t)])
     assert inputs.detections(1.35) == []
     assert [d.instance_id for d in inputs.obstacles(1.35)] == ["bb1"]
+
+
+def test_the_long_session_catches_a_steady_leak(cell, monkeypatch):
+    """The memory check compares medians of counts at both ends (one count each was noise: a
+    flat 700 s session of seed 31337 was flagged at +2.4 %); a leak of a few objects a tick,
+    as the unbounded robot history was, is still caught."""
+    from app.bench.soak import long_session
+    from trees.inputs import GatherInputs
+
+    flat = long_session(cell, 3, 120.0)
+    assert [v["invariant"] for v in flat["violations"]] == [] and len(flat["live_objects"]) == 2
+    kept = []
+    gather = GatherInputs.update
+
+    def leaking(self):
+        kept.append([[i] for i in range(5)])  # six containers a tick, kept for ever
+        return gather(self)
+
+    monkeypatch.setattr(GatherInputs, "update", leaking)
+    leaked = long_session(cell, 3, 120.0)
+    assert {v["invariant"] for v in leaked["violations"]} == {"memory_growth"}, leaked
+    assert "live objects" in leaked["violations"][0]["detail"]
+    first, last = leaked["live_objects"]
+    assert last - first >= 6 * 10 * 60  # at least the last 60 s's leak, at 10 ticks a second

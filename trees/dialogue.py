@@ -74,7 +74,7 @@ class Prompt(CellBehaviour):
             text = cell.phrase("i_see", **seen_objects(self))
         else:
             text = cell.phrase("point_at_object")
-        self.p.speaker.say(text)
+        self.p.speaker.prompt(text)
         return self.done(text)
 
 
@@ -108,8 +108,8 @@ class RemindToPoint(CellBehaviour):
         elif after <= 0 or self._reminded >= self.MAX_REMINDERS:
             self.feedback_message = "no more reminders" if after > 0 else "reminders off"
         elif now - self._since >= after:
-            self.p.speaker.say(self.p.cell.phrase("point_at_area" if self.target is TargetType.AREA
-                                                  else "point_at_object"))  # fmt: skip
+            self.p.speaker.prompt(self.p.cell.phrase("point_at_area" if self.target is TargetType.AREA
+                                                     else "point_at_object"))  # fmt: skip
             self._since, self._reminded = now, self._reminded + 1
             self.feedback_message = f"reminded ({self._reminded})"
         else:

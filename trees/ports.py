@@ -13,6 +13,7 @@ from skills.clock import Clock
 from skills.events import EventLog
 from skills.robot import RobotPort
 from skills.snap.inputs import SnapInputs
+from skills.snap.learning import OperatorLearning
 from skills.snap.params import SnapParams
 from skills.snap.server import SnapServerPort
 from skills.speaker import Speaker
@@ -44,7 +45,9 @@ class CellPorts:
     """The ports of a cell (simulated or real), handed to every behaviour's ``setup``:
     ``BehaviourTree.setup(ports=..., snap_servers=ports.snap_servers)`` (see
     ``app.runtime.decision.build_decision_layer``). The place areas, objects and phrases are
-    the cell's (``cell``): one source for each fact.
+    the cell's (``cell``): one source for each fact. ``learning``: what the cell learns of
+    the operator's pointing (the snap servers' own, :func:`skills.snap.factory.operator_learning`),
+    told of each selection the operator let the robot finish; None: nothing is learned.
     """
 
     cell: TreeCell
@@ -55,3 +58,4 @@ class CellPorts:
     snap_servers: Mapping[str, SnapServerPort]
     robot: RobotPort
     speaker: Speaker
+    learning: OperatorLearning | None = None

@@ -17,6 +17,9 @@ class RobotSkill(CellBehaviour):
     place: at ``/task/spot`` (chosen by :class:`~trees.selection.ChooseSpot`);
     give: the held object, else ``/task/object`` (fetched first).
     SUCCESS/FAILURE: the skill's outcome (the reason goes to ``/task/failure``); RUNNING: moving.
+    A pick (or a give that fetched) of an object selected by a gesture, finished without a
+    stop, is a labelled gesture: the ports' ``learning`` is told where it fell and what it
+    meant.
 
     Blackboard: reads ``/task/object``, ``/task/spot``, ``/inputs/robot``; writes
     ``/task/failure``.
@@ -27,6 +30,7 @@ class RobotSkill(CellBehaviour):
 
     def __init__(self, skill: str, name: str | None = None) -> None:
         self.skill = skill
+        self._held_before = False
         super().__init__(name or f"Robot {skill}")
 
     def initialise(self) -> None:
@@ -40,13 +44,15 @@ class RobotSkill(CellBehaviour):
             robot.place(p_base, area_id)
         else:
             state = self.bb.get("/inputs/robot")
-            robot.give(None if state is not None and state.holding is not None else obj)
+            self._held_before = state is not None and state.holding is not None
+            robot.give(None if self._held_before else obj)
 
     def update(self) -> Status:
         robot = self.p.robot
         status = robot.poll()
         if status is SkillStatus.SUCCEEDED:
             self.p.events.record("skill", skill=self.skill, ok=True, holding=robot.state.holding)
+            self._learn()
             return self.done(f"{self.skill} done")
         if status is SkillStatus.FAILED:
             reason = robot.failure.value if robot.failure else "unknown"
@@ -54,6 +60,15 @@ class RobotSkill(CellBehaviour):
             return self.fail(self.p.cell.phrase("failed", reason=reason))
         self.feedback_message = f"{self.skill} running"
         return Status.RUNNING
+
+    def _learn(self) -> None:
+        obj: SnapResult | None = self.bb.get("/task/object")
+        learning = self.p.learning
+        if learning is None or obj is None or obj.arm is None or obj.gestured is None or self.skill == "place":
+            return
+        if self.skill == "give" and self._held_before:
+            return  # handed over what was held: no gesture chose it now
+        learning.learn(obj.arm, obj.gestured, (obj.p_workplane[0], obj.p_workplane[1]))
 
     def terminate(self, new_status: Status) -> None:
         if new_status is Status.INVALID and self.ports is not None and self.p.robot.state.busy:

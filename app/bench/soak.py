@@ -32,8 +32,9 @@ speech_late               a line spoken more than ``LATE_SPEECH_S`` after it was
 not_idle                  a minute after everybody's last action, the robot still moves,
                           a task runs or an utterance waits (a session ends as soon as the
                           cell is idle after its last action: nothing can happen after that)
-memory_growth             the long session's live objects grow by more than
-                          ``MEMORY_GROWTH`` between its first and last thirds
+memory_growth             the long session's live objects or allocated blocks grow by
+                          more than ``MEMORY_GROWTH`` from the end of its first third to
+                          its end (the medians of three counts at each)
 ========================  ===========================================================
 """
 
@@ -43,6 +44,7 @@ import dataclasses
 import gc
 import math
 import re
+import statistics
 import sys
 import time
 import traceback
@@ -73,6 +75,7 @@ INVARIANTS = (
 LATE_SPEECH_S = 10.0
 SETTLE_S = 60.0  # simulated time after the last action: a snap timeout, a queued task, a give
 MEMORY_GROWTH = 0.02  # of the live objects, between the long session's first and last thirds
+SAMPLES = 12  # counts of the live objects over the long session (three around each end compared)
 EXAMPLES = 20  # violations kept with their session, time and details
 
 CHATTER = (
@@ -552,12 +555,15 @@ def _sessions(cell: CellConfig, seed: int, numbers: range, jobs: int) -> Iterato
 def long_session(cell: CellConfig, seed: int, length_s: float,
                  progress: Callable[[str], None] | None = None) -> dict[str, Any]:  # fmt: skip
     """One session of ``length_s`` simulated seconds of drawn activity (the objects handed
-    over are put back on the board, as a colleague would); the live Python objects are
-    counted at the end of its first and last thirds."""
+    over are put back on the board, as a colleague would); the live Python objects and the
+    allocated blocks are counted ``SAMPLES`` times, and the median of the three samples
+    around the end of its first third is compared with that of its last three. (One sample
+    each was noise: the blocks of one 700 s session swing by 2 % from tick to tick with what
+    the bounded buffers hold, and flagged a session that was flat; a leak grows steadily.)"""
     drawn = draw_session(cell, np.random.default_rng([seed, 1 << 30]), f"{seed}-long", length_s=length_s)
     counts: list[int] = []
     blocks: list[int] = []  # every allocated block, strings too (the gc sees only containers)
-    marks = [drawn.scenario.until * k / 3 for k in (1, 3)]
+    marks = [drawn.scenario.until * k / SAMPLES for k in range(1, SAMPLES + 1)]
 
     def on_tick(session: SimulatedSession) -> None:
         for o in session.sim.world.objects.values():
@@ -569,11 +575,17 @@ def long_session(cell: CellConfig, seed: int, length_s: float,
             blocks.append(sys.getallocatedblocks())
 
     monitor = run_session(drawn, on_tick=on_tick, keep_events=200, end_when_idle=False)
-    if len(counts) == 2:
-        for what, (first, last) in (("live objects", counts), ("allocated blocks", blocks)):
+    third = SAMPLES // 3
+    compared: list[list[int]] = []
+    if len(counts) == SAMPLES:
+        for what, samples in (("live objects", counts), ("allocated blocks", blocks)):
+            first, last = statistics.median_low(samples[third - 2 : third + 1]), statistics.median_low(samples[-3:])
+            compared.append([first, last])
             growth = (last - first) / first
             if growth > MEMORY_GROWTH:
                 monitor.violate("memory_growth", f"{what} {first} -> {last} ({growth * 100:+.1f} %)")
+    if compared:
+        counts, blocks = compared
     if progress is not None:
         progress(f"long session: {drawn.scenario.until:.0f} s simulated, live objects {counts}, blocks {blocks}")
     return {

@@ -188,6 +188,19 @@ def output_file(*suffixes: str) -> Callable[[str], str]:
     return check
 
 
+def new_file(*suffixes: str) -> Callable[[str], str]:
+    """An output file (:func:`output_file`) that is not there yet: nothing the user has is
+    written over."""
+    check = output_file(*suffixes)
+
+    def new(text: str) -> str:
+        if Path(text).exists():
+            raise argparse.ArgumentTypeError(f"{text}: exists; expected a new file (it is kept as it is)")
+        return check(text)
+
+    return new
+
+
 def viewer_address(text: str) -> tuple[str, int]:
     """``[HOST:]PORT`` of ``--viewer`` (the host defaults to 127.0.0.1; port 0: any free one)."""
     host, _, port = text.rpartition(":")
@@ -459,6 +472,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="idle seconds before ending, once the speech has ended and no task is left (nothing "
                           "heard and not taken, no question, no motion)")  # fmt: skip
     run.add_argument("--gap", type=non_negative_number, default=4.0, help="wav: seconds between files")
+    run.add_argument("--save-operator", metavar="FILE.yaml", type=new_file(".yaml", ".yml"),
+                     help="at the end, what the cell learned of the operator's pointing (snap.learn) as an "
+                          "operator file for --calibration (a new file: none is written over)")  # fmt: skip
     run.add_argument("--engine", choices=ENGINES, help="wav, mic: the recogniser (default: the cell's speech.engine)")
     run.add_argument(
         "--record",
@@ -525,7 +541,7 @@ def build_parser() -> argparse.ArgumentParser:
     samples.set_defaults(run=_run("app.cli.samples"))
 
     bench = sub.add_parser("bench", help="benchmarks that print figures")
-    bench.add_argument("what", choices=["refinery", "scenarios", "pose", "asr", "soak", "viewer"])
+    bench.add_argument("what", choices=["refinery", "scenarios", "pose", "asr", "soak", "viewer", "learning"])
     bench.add_argument("--quick", action="store_true", help="asr: two voices, one condition each")
     bench.add_argument("--engines", help="asr: comma-separated recognisers side by side (default: whisper,sphinx)")
     bench.add_argument("--per-voice", type=at_least(1), default=2,
@@ -540,6 +556,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--sessions", type=at_least(1), default=100, help="soak: random sessions (default 100)")
     bench.add_argument("--seed", type=at_least(0), default=0, help="soak: the seed of the sessions (default 0)")
     bench.add_argument("--start", type=at_least(0), default=0, help="soak: the first session's number (default 0)")
+    bench.add_argument("--seeds", type=at_least(1), default=4, help="learning: sessions per row (default 4)")
     bench.add_argument("--jobs", type=at_least(1), default=1,
                        help="soak: processes running sessions side by side (default 1; the same results)")  # fmt: skip
     bench.add_argument(

@@ -24,6 +24,8 @@ def main(args: argparse.Namespace) -> int:
         return soak(args)
     if args.what == "viewer":
         return viewer(args)
+    if args.what == "learning":
+        return learning(args)
     cell = CellConfig.load(args.cell)
     if not args.json:
         print(
@@ -225,6 +227,24 @@ def soak(args: argparse.Namespace) -> int:
         print(f"  session {e['session']} at {e['t']:.2f} s, {e['invariant']}: {e['detail']}{rerun}")
     print("no violation" if not failed else "VIOLATIONS found")
     return 1 if failed else 0
+
+
+def learning(args: argparse.Namespace) -> int:
+    from app.bench import learning_bench
+
+    cell = CellConfig.load(args.cell)
+    result = learning_bench.run(cell, args.seeds, progress=_progress(args.json))
+    if args.json:
+        print_json(result)
+        return 0
+    print(f"twelve picks by pointing per session on {cell.name}, {args.seeds} sessions a row:")
+    print(f"  {'pointing':8s} {'hand':5s} {'learning':8s} {'first asked':>11s} {'asked from 6th':>14s} "
+          f"{'wrong':>7s} {'not picked':>10s}")  # fmt: skip
+    for r in result["rows"]:
+        print(f"  {r['pointing']:8s} {r['hand']:5s} {'on' if r['learn'] else 'off':8s} "
+              f"{r['first_asked']:>5d} of {r['sessions']:<2d} {r['asked_from_6th'] * 100:13.0f}% "
+              f"{r['wrong']:>3d}/{r['picks']:<3d} {r['not_picked']:>10d}")  # fmt: skip
+    return 0
 
 
 def viewer(args: argparse.Namespace) -> int:

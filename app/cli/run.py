@@ -47,8 +47,9 @@ from modalities.perception import ArucoObjectsConfig
 from modalities.speech import UtteranceQueue
 from modalities.workplane import Workplane
 from skills.events import LIVE_EVENTS, EventLog
-from skills.snap.factory import create_servers
+from skills.snap.factory import create_servers, operator_learning
 from skills.snap.inputs import SnapInputs
+from skills.snap.learning import OperatorLearning
 from skills.speaker import ConsoleVoice, EspeakVoice, Pyttsx3Voice, Speaker, Voice
 from trees.ports import CellPorts
 
@@ -230,8 +231,9 @@ def main(args: argparse.Namespace) -> int:
         source = speech_source(args, cell, gate.hear, on_line)
     speaker = Speaker(voice, events)
     tree_robot = recorder.robot(robot) if recorder is not None else robot
-    servers = create_servers(cell, inputs, tick_clock)
-    ports = CellPorts(cell, tick_clock, events, utterances, inputs, servers, tree_robot, speaker)
+    learning = operator_learning(cell)
+    servers = create_servers(cell, inputs, tick_clock, learning)
+    ports = CellPorts(cell, tick_clock, events, utterances, inputs, servers, tree_robot, speaker, learning)
     tree = build_decision_layer(cell, ports)
     observer = SessionObserver(cell, tick_clock, inputs, pipeline).attach(tree, events)
     if recorder is not None:
@@ -264,6 +266,8 @@ def main(args: argparse.Namespace) -> int:
         if recorder is not None:
             recorder.close()
             print(f"recording: {recorder.path} (python -m app replay {recorder.path})", file=sys.stderr)
+    if args.save_operator:
+        save_learned(learning, cell, Path(args.save_operator))
     done = [e for e in events.of("skill")]
     print(f"run ended after {clock():.1f} s: {_count(len(events.of('heard')), 'utterance')} heard, "
           f"{sum(e.fields['ok'] for e in done)} of {len(done)} skills done", file=sys.stderr)  # fmt: skip
@@ -298,6 +302,22 @@ def drive(loop: TickLoop, finished: Any, tree: Any, robot: Any, speaker: Speaker
             perception.ended.wait(timeout=5.0)  # a model torn down mid-frame at exit aborts the process
         close_speech(source)
     return False
+
+
+def save_learned(learning: OperatorLearning | None, cell: CellConfig, path: Path) -> None:
+    """``--save-operator``: what was learned, on top of the calibration the run started from."""
+    if learning is None:
+        print(f"--save-operator {path}: nothing written: the cell's snap.learn is off", file=sys.stderr)
+        return
+    counts = {arm: len(learning.labels(arm)) for arm in ("right", "left") if learning.labels(arm)}
+    if not counts:
+        print(f"--save-operator {path}: nothing written: no pick by pointing was confirmed", file=sys.stderr)
+        return
+    start = cell.calibration
+    learned = learning.calibration(start.name if start is not None else "operator", start)
+    learned.save(path, made_by="learned from the picks of python -m app run --save-operator")
+    arms = ", ".join(f"{arm} arm from {n} pick{'s' if n > 1 else ''}" for arm, n in counts.items())
+    print(f"operator: {path} ({arms}; python -m app run --calibration {path})", file=sys.stderr)
 
 
 SPEECH_SHUTDOWN_S = 30.0  # the longest a decode under way may take to finish at exit

@@ -38,7 +38,7 @@ from modalities.speech import UtteranceQueue
 from skills.clock import ManualClock
 from skills.events import EventLog
 from skills.robot import RobotFailure, RobotState, SkillStatus
-from skills.snap.factory import create_servers
+from skills.snap.factory import create_servers, operator_learning
 from skills.snap.goal import SnapResult
 from skills.snap.inputs import SnapInputs
 from skills.speaker import ConsoleVoice, Speaker
@@ -269,7 +269,9 @@ def replay(
     robot_mismatches: list[tuple[str, str]] = []
     robot = ReplayedRobot(lambda was, now: robot_mismatches.append((was, now)))
     speaker = Speaker(ConsoleVoice(clock), events)
-    ports = CellPorts(cell, clock, events, utterances, inputs, create_servers(cell, inputs, clock), robot, speaker)
+    learning = operator_learning(cell)
+    servers = create_servers(cell, inputs, clock, learning)
+    ports = CellPorts(cell, clock, events, utterances, inputs, servers, robot, speaker, learning)
     tree = build_decision_layer(cell, ports)
     replayed: list[TickRecord] = []
     SessionObserver(cell, clock, inputs, sinks=[replayed.append, *(sinks or [])]).attach(tree, events)

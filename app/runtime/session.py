@@ -25,7 +25,7 @@ from app.sim.robot import Faults
 from modalities.workplane import Workplane
 from skills.clock import ManualClock
 from skills.events import EventLog
-from skills.snap.factory import create_servers
+from skills.snap.factory import create_servers, operator_learning
 from skills.speaker import ConsoleVoice, Speaker, Voice
 from trees.ports import CellPorts
 
@@ -90,11 +90,12 @@ def simulated_session(
         rng=np.random.default_rng(seed), workplane=workplane,
     )  # fmt: skip
     speaker = Speaker(voice or ConsoleVoice(clock), events)
-    servers = create_servers(cell, sim.inputs, clock)
+    learning = operator_learning(cell)
+    servers = create_servers(cell, sim.inputs, clock, learning)
     if recorder is not None:
         recorder.clock = clock
     robot = recorder.robot(sim.robot) if recorder is not None else sim.robot
-    ports = CellPorts(cell, clock, events, sim.utterances, sim.inputs, servers, robot, speaker)
+    ports = CellPorts(cell, clock, events, sim.utterances, sim.inputs, servers, robot, speaker, learning)
     tree = build_decision_layer(cell, ports)
     observer = SessionObserver(cell, clock, sim.inputs, sim.perception).attach(tree, events)
     if recorder is not None:

@@ -9,10 +9,11 @@ from modalities.pointing_calibration import OperatorCalibration
 from skills.clock import Clock
 from skills.snap.gesture import GestureToArea, GestureToObject
 from skills.snap.inputs import SnapInputs
+from skills.snap.learning import OperatorLearning
 from skills.snap.params import SnapParams
 from skills.snap.server import SnapServer
 from skills.snap.speech import SpeechToArea, SpeechToObject
-from skills.snap.strategy import SnapContext, SnapStrategy
+from skills.snap.strategy import SnapContext, SnapStrategy, prior_pointing
 
 STRATEGIES: dict[str, type[SnapStrategy]] = {
     s.name: s for s in (GestureToObject, GestureToArea, SpeechToObject, SpeechToArea)
@@ -35,10 +36,20 @@ class SnapCell(Catalogue, Protocol):
     def operator(self) -> OperatorBody: ...
 
 
-def create_servers(cell: SnapCell, inputs: SnapInputs, clock: Clock) -> dict[str, SnapServer]:
-    """One server per strategy named in the cell's ``snap.servers``, all on ``inputs``."""
+def operator_learning(cell: SnapCell) -> OperatorLearning | None:
+    """What the cell learns of its operator's pointing, from the cell's prior spread (None:
+    ``snap.learn`` is off). Hand the same one to :func:`create_servers` and the cell's ports."""
+    if not cell.snap.learn:
+        return None
+    return OperatorLearning(lambda arm: prior_pointing(cell.snap, cell.calibration, cell.operator.handedness, arm))
+
+
+def create_servers(cell: SnapCell, inputs: SnapInputs, clock: Clock,
+                   learning: OperatorLearning | None = None) -> dict[str, SnapServer]:  # fmt: skip
+    """One server per strategy named in the cell's ``snap.servers``, all on ``inputs``, the
+    gesture ones reading ``learning`` (:func:`operator_learning`)."""
     context = SnapContext(inputs, cell.snap, cell.classes, cell.groups, cell.areas, cell.robot.base_from_workplane,
                           cell.board.size[0] * cell.board.size[1], cell.calibration,
-                          cell.operator.handedness)  # fmt: skip
+                          cell.operator.handedness, learning)  # fmt: skip
     names = dict.fromkeys(n for names in cell.snap.servers.values() for n in names)
     return {n: SnapServer(n, STRATEGIES[n](context), clock, cell.snap.timeout_s) for n in names}

@@ -69,8 +69,8 @@ class GestureStrategy(SnapStrategy):
         keep watching (the feedback says why)."""
         ctx, p = self.context, self.context.params
         n = len(stable.samples)
-        beliefs, nothing = posterior(candidates, stable.mean, ctx.pointing(stable.arm).sd_m(n),
-                                     board_area_m2=ctx.board_area_m2)  # fmt: skip
+        beliefs, nothing = posterior(candidates, ctx.corrected(stable.arm, stable.mean),
+                                     ctx.pointing(stable.arm).sd_m(n), board_area_m2=ctx.board_area_m2)  # fmt: skip
         why = f"{stable.arm} arm, {n} samples: {describe(beliefs, nothing)}"
         best = beliefs[0]
         if best.p >= p.threshold:
@@ -179,7 +179,7 @@ class GestureToObject(GestureStrategy):
             )
         return SnapResult(det.instance_id, TargetType.OBJECT, det.class_id, det.p_base, ctx.to_workplane(det.p_base),
                           False, best.p, self.name, stable.samples, posterior=beliefs, unsure=unsure,
-                          reason=f"gesture, {why}")  # fmt: skip
+                          reason=f"gesture, {why}", arm=stable.arm, gestured=stable.mean)  # fmt: skip
 
 
 class GestureToArea(GestureStrategy):

@@ -59,6 +59,9 @@ class SnapResult:
         unsure: no candidate is clear: ``posterior``'s first ones are close and the cell must
             ask which is meant. Never a target to move to.
         reason: why it was decided: what was said, which arm, how many samples.
+        arm: the arm whose gesture selected it (None: speech alone).
+        gestured: that gesture's mean (workplane x, y, as calibrated, before anything the
+            cell has learned): with the target, a label to learn from once it is confirmed.
     """
 
     target_id: str
@@ -74,6 +77,8 @@ class SnapResult:
     posterior: tuple[Belief, ...] = ()
     unsure: bool = False
     reason: str = ""
+    arm: str | None = None
+    gestured: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)

@@ -49,6 +49,7 @@ class SnapParams:
     min_samples: int = 5
     pointing: PointingModel = field(default_factory=PointingModel)
     other_arm_pointing: PointingModel = field(default_factory=PointingModel)
+    learn: bool = True
 
     @staticmethod
     def from_section(s: Section) -> SnapParams:
@@ -86,6 +87,7 @@ class SnapParams:
             s.integer("min_samples", min(5, samples), min=1, max=samples),
             pointing,
             other_arm,
+            s.boolean("learn", True),
         )
         s.done()
         return params

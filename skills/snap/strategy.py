@@ -15,6 +15,7 @@ from modalities.pointing_calibration import OperatorCalibration, PointingModel
 from modalities.refinery import ARMS
 from skills.snap.goal import SnapFailure, SnapFeedback, SnapGoal, SnapResult
 from skills.snap.inputs import SnapInputs
+from skills.snap.learning import OperatorLearning
 from skills.snap.params import SnapParams
 
 Vec3 = tuple[float, float, float]
@@ -31,6 +32,8 @@ class SnapContext:
         calibration: the operator's, for their spread per arm (the correction itself is
             applied where gestures enter, :class:`~app.runtime.perception.PerceptionPipeline`).
         dominant_arm: the operator's (``operator.handedness``): which uncalibrated spread.
+        learning: what the cell learns of the operator's pointing (None: ``snap.learn`` is
+            off): it shifts gesture means (:meth:`corrected`) and sets the spread.
     """
 
     inputs: SnapInputs
@@ -42,18 +45,21 @@ class SnapContext:
     board_area_m2: float = 0.48
     calibration: OperatorCalibration | None = None
     dominant_arm: str = "right"
+    learning: OperatorLearning | None = None
     workplane_from_base: RigidTransform = field(init=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "workplane_from_base", self.base_from_workplane.inverse())
 
     def pointing(self, arm: str) -> PointingModel:
-        """The operator's spread with ``arm``: calibrated, else the cell's ``uncalibrated``
-        for their dominant or their other arm."""
-        calibrated = self.calibration.pointing(arm) if self.calibration is not None else None
-        if calibrated is not None:
-            return calibrated
-        return self.params.pointing if arm == self.dominant_arm else self.params.other_arm_pointing
+        """The operator's spread with ``arm``: as learned, else :func:`prior_pointing`."""
+        if self.learning is not None:
+            return self.learning.pointing(arm)
+        return prior_pointing(self.params, self.calibration, self.dominant_arm, arm)
+
+    def corrected(self, arm: str, mean: tuple[float, float]) -> tuple[float, float]:
+        """A gesture mean of ``arm`` with the learned offset added (as it is, learning off)."""
+        return mean if self.learning is None else self.learning.corrected(arm, mean)
 
     def classes_of(self, group: str) -> frozenset[str]:
         """Class ids a goal's group means: the class itself, or a group's classes."""
@@ -71,6 +77,16 @@ class SnapContext:
     def to_base(self, p_workplane: Vec3) -> Vec3:
         x, y, z = self.base_from_workplane.apply(p_workplane).tolist()
         return x, y, z
+
+
+def prior_pointing(params: SnapParams, calibration: OperatorCalibration | None, dominant_arm: str,
+                   arm: str) -> PointingModel:  # fmt: skip
+    """The operator's spread with ``arm`` before the cell has learned anything: calibrated,
+    else the cell's ``uncalibrated`` for their dominant or their other arm."""
+    calibrated = calibration.pointing(arm) if calibration is not None else None
+    if calibrated is not None:
+        return calibrated
+    return params.pointing if arm == dominant_arm else params.other_arm_pointing
 
 
 class SnapStrategy(ABC):
