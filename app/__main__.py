@@ -9,6 +9,7 @@ would not always give 130: a Ctrl-C that landed inside code run from a string (t
 interpreter as ended by an unhandled Ctrl-C, and it then kills itself with SIGINT (exit
 -2) whatever the command returned."""
 
+import contextlib
 import os
 import signal
 import sys
@@ -22,7 +23,8 @@ except KeyboardInterrupt:
     code = 130
 signal.signal(signal.SIGINT, signal.SIG_IGN)
 if code == 130:
-    sys.stdout.flush()
-    sys.stderr.flush()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):  # a closed pipe or stream: nothing more reaches it
+            stream.flush()
     os._exit(130)
 sys.exit(code)
