@@ -90,6 +90,8 @@ detection:                      # the detection filter (the reference's, bounds 
   y_range: [-0.40, 0.40]
   max_age: 5.0                  # seconds a detection is kept, unless 3 detector runs in a row miss it
   merge_radius: 0.03            # same-class detections closer than this are one object
+  presence: 0.5                 # an instance is an object once seen in two detector runs and in this share of
+                                # the runs since it appeared (within 2 s): a ghost seen once is not
 
 dialogue:                       # how the decision layer talks
   prompt: list_objects          # list_objects ("I see: ...") | point ("Point at the object.")

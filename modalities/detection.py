@@ -11,6 +11,7 @@ bolt twice).
 
 from __future__ import annotations
 
+import bisect
 import math
 import threading
 from collections import Counter, deque
@@ -21,6 +22,7 @@ from modalities.schema import Section
 
 Vec3 = tuple[float, float, float]
 MAX_SIGHTINGS = 600  # per instance: a 30 fps detector's 20 s
+MIN_SIGHTINGS = 2  # detector runs that must see an instance before it is one (a ghost is seen once)
 
 
 @dataclass(frozen=True)
@@ -56,6 +58,7 @@ class DetectionFilterParams:
     merge_radius_m: float = 0.03
     class_window_s: float = 2.0  # the sightings an instance's class is judged on
     class_agreement: float = 0.8  # the share of them that must give the detection's class
+    presence: float = 0.5  # the share of the detector runs since it appeared (in that window) that saw it
 
     @staticmethod
     def from_section(s: Section, known_classes: Iterable[str]) -> DetectionFilterParams:
@@ -81,6 +84,7 @@ class DetectionFilterParams:
             s.number("merge_radius", 0.03, min=0.0),
             s.number("class_window", 2.0, min=0.0, exclusive_min=True, max=60.0),
             s.number("class_agreement", 0.8, min=0.5, exclusive_min=True, max=1.0),
+            s.number("presence", 0.5, min=0.0, exclusive_min=True, max=1.0),
         )
         s.done()
         return params
@@ -94,16 +98,23 @@ class DetectionFilter:
         self.params = params or DetectionFilterParams()
         self._sightings: dict[str, deque[tuple[float, str]]] = {}  # instance id -> (stamp, class)
         self._counts: dict[str, Counter[str]] = {}  # instance id -> class -> sightings in the window
+        self._runs: deque[float] = deque(maxlen=MAX_SIGHTINGS)  # the detector runs' stamps in the window
         self._lock = threading.Lock()
 
-    def observe(self, detections: Sequence[Detection]) -> None:
-        """One detector update: each instance's class is counted; sightings older than
-        ``class_window_s`` (before the newest stamp) are forgotten."""
-        if not detections:
+    def observe(self, detections: Sequence[Detection], stamp: float | None = None) -> None:
+        """One detector run on the frame of ``stamp`` (None: its detections' newest; a run
+        that saw nothing then counts for nothing): each instance's class is counted;
+        sightings and runs older than ``class_window_s`` are forgotten."""
+        if stamp is None and not detections:
             return
-        newest = max(d.stamp for d in detections)
-        horizon = newest - self.params.class_window_s
+        newest = max((d.stamp for d in detections), default=stamp)
+        assert newest is not None
+        run = newest if stamp is None else max(stamp, newest)
+        horizon = run - self.params.class_window_s
         with self._lock:
+            self._runs.append(run)
+            while self._runs and self._runs[0] < horizon:
+                self._runs.popleft()
             for d in detections:
                 seen = self._sightings.setdefault(d.instance_id, deque())
                 counts = self._counts.setdefault(d.instance_id, Counter())
@@ -127,6 +138,17 @@ class DetectionFilter:
                 return 1.0
             return self._counts[d.instance_id][d.class_id] / len(seen)
 
+    def presence(self, d: Detection) -> tuple[int, int] | None:
+        """(the detector runs that saw ``d``'s instance, the runs since it first did), both
+        within ``class_window_s``; None when the filter has not observed it, or has observed
+        fewer than ``MIN_SIGHTINGS`` runs in all (a cell just started: what it sees is there)."""
+        with self._lock:
+            seen = self._sightings.get(d.instance_id)
+            if not seen or len(self._runs) < MIN_SIGHTINGS:
+                return None
+            since = len(self._runs) - bisect.bisect_left(self._runs, seen[0][0])
+            return len(seen), max(since, len(seen))
+
     def __call__(self, detections: Sequence[Detection], now: float) -> list[Detection]:
         """The detections worth snapping to at time ``now``, merged; in input order."""
         return _merge([d for d in detections if self.dropped_because(d, now) is None], self.params.merge_radius_m)
@@ -136,6 +158,9 @@ class DetectionFilter:
         p = self.params
         if self.agreement(d) < p.class_agreement:
             return "changes class from frame to frame"
+        presence = self.presence(d)
+        if presence is not None and (presence[0] < MIN_SIGHTINGS or presence[0] < presence[1] * p.presence):
+            return f"was seen in {presence[0]} of the last {presence[1]} detector runs: not yet an object"
         x, y, _ = d.p_base
         if p.accepted_classes is not None and d.class_id not in p.accepted_classes:
             return "is not of detection.accepted_classes"

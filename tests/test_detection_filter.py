@@ -71,3 +71,24 @@ def test_class_votes_come_from_the_cell_file_and_are_checked(tmp_path):
     path.write_text("class_window: 3.0\nclass_agreement: 0.9\n")
     p = DetectionFilterParams.from_section(load_yaml(path), ["pipe"])
     assert (p.class_window_s, p.class_agreement) == (3.0, 0.9)
+
+
+def test_an_instance_seen_in_one_detector_run_is_not_yet_an_object():
+    """Found by the soak (seed 8117, session 1899): a ghost seen in one frame, at a small bolt,
+    classed as an allen key, was handed over as the tool asked for."""
+    f = DetectionFilter(DetectionFilterParams(max_age_s=5.0))
+    bolt = [det("big_bolt", "bb1", 0.5, 0.0, stamp=0.0)]
+    f.observe(bolt, 0.0)
+    assert f(bolt, 0.0) == bolt  # a cell just started: what its first run sees is there
+    for i in range(1, 10):
+        ghost = [det("allen_key", "ghost", 0.6, 0.1, stamp=i * 0.1)] if i == 9 else []
+        f.observe([det("big_bolt", "bb1", 0.5, 0.0, stamp=i * 0.1), *ghost], i * 0.1)
+    seen = [det("big_bolt", "bb1", 0.5, 0.0, stamp=0.9), det("allen_key", "ghost", 0.6, 0.1, stamp=0.9)]
+    assert [d.instance_id for d in f(seen, 0.9)] == ["bb1"]
+    assert f.dropped_because(seen[1], 0.9) == "was seen in 1 of the last 1 detector runs: not yet an object"
+    f.observe(seen, 1.0)  # seen again: an object now
+    assert [d.instance_id for d in f(seen, 1.0)] == ["bb1", "ghost"]
+    for i in range(11, 20):  # the same id now and then (one ghost id at random spots): never an object
+        f.observe([det("big_bolt", "bb1", 0.5, 0.0, stamp=i * 0.1)], i * 0.1)
+    f.observe(seen, 2.0)
+    assert "of the last" in (f.dropped_because(seen[1], 2.0) or "") and f.dropped_because(seen[0], 2.0) is None

@@ -230,6 +230,7 @@ def test_filtered_detections_follow_time_and_updates(rig):
     first = rig.inputs.detections(now)
     assert first == rig.inputs.detections(now) and len(first) == len(BOLTS)
     assert rig.inputs.detections(now + rig.cell.detection.max_age_s + 1) == []  # stale later: not cached
+    rig.detect(BOLTS)  # seen in a second detector run: objects (one seen once is not yet one: a ghost)
     rig.detect([("bb1", "big_bolt", (0.20, 0.40))])  # bb1 moved: a new list is seen at once
     moved = {d.instance_id: d.p_base for d in rig.inputs.detections(now)}
     assert moved.keys() == {"bb1", "bb2", "sb1", "sd1"}  # the others were seen within max_age

@@ -93,7 +93,7 @@ class SnapInputs:
         ``MISSES_TO_FORGET`` of them, all missed it: an object the arm hides for a moment is
         still there, one taken away is gone) or the filter's ``max_age_s`` has passed (late
         frames do not empty the table); their classes are counted."""
-        self.detection_filter.observe(detections)
+        self.detection_filter.observe(detections, stamp)
         given = stamp
         with self._lock:
             if stamp is None:
