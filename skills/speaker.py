@@ -198,36 +198,24 @@ class Speaker:
         """A line asking the operator to act: cut short by the next line said while it is spoken."""
         self._line(text, "prompt")
 
+    def ask(self, text: str) -> None:
+        """A question: said next, never dropped; the lines still waiting are dropped."""
+        self._line(text, "question")
+
     def _line(self, text: str, kind: str) -> None:
+        """``text`` said: logged, and queued after dropping what it makes old news (a question:
+        every line waiting; any line: a prompt, waiting or being spoken)."""
         event = self.events.record("said", text=text)
         self.last = text
-        self._cut_prompt()
-        self.queue.append((event.t, text, kind))
-        self.poll()
-
-    def _cut_prompt(self) -> None:
-        """A new line is said: a prompt before it is over. Still waiting, it is dropped
-        (``unsaid``); being spoken, it is silenced (``cut``), so the new line comes next."""
-        now = self.events.clock()
-        for said_at, waiting, kind in list(self.queue):
-            if kind == "prompt":
-                self.queue.remove((said_at, waiting, kind))
-                self.events.record("unsaid", text=waiting, waited_s=round(now - said_at, 3))
+        for said_at, waiting, waiting_kind in list(self.queue):
+            if waiting_kind == "prompt" or (kind == "question" and waiting_kind != "question"):
+                self.queue.remove((said_at, waiting, waiting_kind))
+                self.events.record("unsaid", text=waiting, waited_s=round(event.t - said_at, 3))
         if self._prompting is not None and self.voice.speaking():
             self.voice.interrupt()
             self.events.record("cut", text=self._prompting)
         self._prompting = None
-
-    def ask(self, text: str) -> None:
-        """A question: said next, never dropped; the lines still waiting are dropped."""
-        event = self.events.record("said", text=text)
-        self.last = text
-        for said_at, waiting, kind in list(self.queue):
-            if kind != "question":
-                self.queue.remove((said_at, waiting, kind))
-                self.events.record("unsaid", text=waiting, waited_s=round(event.t - said_at, 3))
-        self._cut_prompt()
-        self.queue.append((event.t, text, "question"))
+        self.queue.append((event.t, text, kind))
         self.poll()
 
     def poll(self) -> None:

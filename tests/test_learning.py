@@ -149,3 +149,16 @@ def test_the_learning_bench_shows_fewer_questions_with_learning(capsys):
                          for learn in (False, True)}  # fmt: skip
     assert rows["exact", "right", True]["asked_from_6th"] < rows["exact", "right", False]["asked_from_6th"]
     assert all(r["wrong"] == 0 and r["picks"] == 12 for r in rows.values())
+
+
+def test_save_operator_writes_nothing_when_nothing_was_learned(cell, tmp_path, capsys):
+    """The two paths where --save-operator has nothing to write: learning off, or no pick
+    by pointing confirmed; each says so and leaves no file."""
+    from app.cli.run import save_learned
+    from skills.snap.factory import operator_learning
+
+    out = tmp_path / "op.yaml"
+    save_learned(None, cell, out)
+    assert "snap.learn is off" in capsys.readouterr().err and not out.exists()
+    save_learned(operator_learning(cell), cell, out)
+    assert "no pick by pointing was confirmed" in capsys.readouterr().err and not out.exists()
