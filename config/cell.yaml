@@ -153,8 +153,8 @@ vocabulary:
     near: [near, nearer, closer, near one, front]
     far: [far, farther, further, far one, back]
   # words the parser skips; any other word not in the cell's phrases makes it refuse the utterance
-  fillers: [please, the, it, me, a, an, that, this, one, to, in, on, into, onto, at, for, up, down, over, there,
-            now, just, robot, can you, could you, would you, will you, go ahead and, i want you to]
+  fillers: [please, the, it, me, a, an, that, this, one, of, is, that's, to, in, on, into, onto, at, for, up, down,
+            over, there, now, just, robot, can you, could you, would you, will you, go ahead and, i want you to]
 
 feedback:                       # what the cell says; {placeholders} are filled in
   stopped: "Stop received. Task aborted."

@@ -179,6 +179,9 @@ class Speaker:
     after asking the operator to act is its answer to what they did (pointed, named it, said
     something else), and a long prompt (the list of what is seen takes ten seconds) would
     hold it back.
+
+    ``expects_answer`` is True from a question or prompt until the next plain line: what the
+    operator says meanwhile is decoded as an answer (``Recogniser.recognise(answering=...)``).
     """
 
     def __init__(self, voice: Voice, events: EventLog, stale_after_s: float = STALE_AFTER_S) -> None:
@@ -190,6 +193,7 @@ class Speaker:
         self.queue: deque[tuple[float, str, str]] = deque()  # (when it was said, the line, its kind)
         self.last: str | None = None
         self._prompting: str | None = None  # the prompt the voice is saying, if it says one
+        self.expects_answer = False  # the last line asked the operator something (read by the recogniser)
 
     def say(self, text: str) -> None:
         self._line(text, "line")
@@ -207,6 +211,7 @@ class Speaker:
         every line waiting; any line: a prompt, waiting or being spoken)."""
         event = self.events.record("said", text=text)
         self.last = text
+        self.expects_answer = kind != "line"
         for said_at, waiting, waiting_kind in list(self.queue):
             if waiting_kind == "prompt" or (kind == "question" and waiting_kind != "question"):
                 self.queue.remove((said_at, waiting, waiting_kind))
@@ -237,4 +242,5 @@ class Speaker:
         """Silence at once: drop what is queued and interrupt the line being spoken."""
         self.queue.clear()
         self._prompting = None
+        self.expects_answer = False
         self.voice.interrupt()

@@ -113,7 +113,9 @@ def test_listen_command_prints_one_json_line_per_file(tmp_path):
     assert result.returncode == 0, result.stderr
     rows = [json.loads(line) for line in result.stdout.splitlines()]
     assert [r["command"] for r in rows] == ["pick", None]
-    assert rows[0]["group"] == "big_bolt" and set(rows[0]) == {"file", "text", "command", "group", "area"}
+    assert rows[0]["group"] == "big_bolt"
+    assert set(rows[0]) == {"file", "text", "command", "group", "area", "stop_spotted"}
+    assert [r["stop_spotted"] for r in rows] == [False, False]
 
 
 def test_a_truncated_or_empty_wav_is_read_to_the_cut_or_refused(tmp_path):

@@ -259,3 +259,17 @@ def test_a_prompt_still_spoken_is_cut_short_by_the_next_line_a_question_or_a_lin
     speaker.say("I will give after the pick.")  # said while the question is spoken: it waits
     assert len(events.of("cut")) == 1 and started[-1][1] == "The left or the right big bolt?"
     assert [text for _, text, _ in speaker.queue] == ["I will give after the pick."]
+
+
+def test_the_speaker_says_when_an_answer_is_expected_from_a_question_or_prompt_to_the_next_line():
+    clock = ManualClock()
+    speaker = Speaker(ConsoleVoice(clock), EventLog(clock))
+    assert not speaker.expects_answer
+    speaker.ask("The left or the right big bolt?")
+    assert speaker.expects_answer
+    speaker.say("Picking the big bolt.")
+    assert not speaker.expects_answer
+    speaker.prompt("I see: pipe and cover. Which item should be picked?")
+    assert speaker.expects_answer
+    speaker.stop()
+    assert not speaker.expects_answer

@@ -16,7 +16,7 @@ from app.bench.asr_bench import Voice, condition, speech_end_s, synthesise, with
 from app.runtime import speech_sources
 from modalities.asr import SAMPLE_RATE, Transcript
 from modalities.asr.audio import write_wav
-from modalities.asr.stop import StopSpotter, with_spotted_stop
+from modalities.asr.stop import BLOCK, StopParams, StopSpotter, with_spotted_stop
 from modalities.asr.vad import CHUNK, Segmenter, SileroVad, utterances
 from modalities.speech import UtteranceParser
 
@@ -91,10 +91,50 @@ def test_the_stop_detector_spots_a_stop_at_the_end_of_a_sentence_soon_after_the_
     assert [s.word for s in spotted][-1:] == ["stop"]
     end = 0.3 + speech_end_s(clean)  # with_noise pads 0.3 s before the speech
     assert -0.2 <= spotted[-1].at_s - end <= 0.3
+    assert spotted[-1].at_s < spotted[-1].confirmed_s <= end + 0.3  # handed on once quiet follows the word
 
 
-def test_the_stop_detector_leaves_halt_to_the_recogniser(stops):
-    assert "halt" not in stops.words and set(stops.words) == {"stop", "cancel", "abort"}
+def test_a_stop_word_that_more_speech_follows_is_left_to_the_recogniser(cell, stops, tmp_path):
+    """Only a stop word that ends what was said is handed on at once: "stop the robot" is
+    spotted (a spotter that waits for no quiet hands it on), then the words after it
+    withhold it; the recogniser's transcript, with "stop" in it, stops the cell."""
+    audio = with_noise(synthesise("stop the robot", "en-us", None, tmp_path), np.random.default_rng(7), 20.0)
+    eager = StopSpotter(cell, StopParams(speech_after_s=10.0))
+    assert [s.word for s in eager.spot(audio)] == ["stop"]
+    assert stops.spot(audio) == []
+    assert UtteranceParser(cell).parse("stop the robot").command == "stop"
+
+
+def test_an_utterance_is_spotted_the_same_whatever_was_said_before_it(stops, tmp_path):
+    """The search, the cepstral mean and the VAD start afresh after each utterance's quiet."""
+    rng = np.random.default_rng(8)
+    stop = with_noise(synthesise("no no stop", "en-us", None, tmp_path), rng, 20.0)
+    before = [
+        with_noise(synthesise(text, voice, None, tmp_path), rng, snr)
+        for text, voice, snr in [("put it in the left area", "en-gb-x-rp", 10.0), ("the shop", "en-us", None)]
+    ]
+    alone = stops.spot(stop)
+    assert alone
+    for speech in before:  # the quiet after it ends on a block's edge: the stop's blocks are the same
+        stream = np.concatenate([speech, np.zeros(SAMPLE_RATE + (-len(speech) - SAMPLE_RATE) % BLOCK, np.int16)])
+        stops.reset()
+        stops.feed(stream)
+        after = stops.feed(np.concatenate([stop, np.zeros(SAMPLE_RATE // 2, np.int16)]))
+        offset = len(stream) / SAMPLE_RATE
+        assert [(s.word, round(s.at_s - offset, 3)) for s in after] == [(s.word, round(s.at_s, 3)) for s in alone]
+    stops.reset()
+
+
+def test_a_thing_said_to_a_question_is_heard_as_an_answer_not_a_command(cell, whisper, tmp_path):
+    parser = UtteranceParser(cell)
+    for said, thing in [("the pipe", "pipe"), ("the big bolt", "big_bolt"), ("the screwdriver", "screwdriver")]:
+        audio = with_noise(synthesise(said, HELD_OUT, None, tmp_path), np.random.default_rng(9), 20.0)
+        u = parser.parse(whisper.recognise(audio, answering=True).text)
+        assert (u.command, u.object_class) == (None, thing), u
+
+
+def test_the_stop_detector_leaves_halt_and_abort_to_the_recogniser(stops):
+    assert set(stops.words) == {"stop", "cancel"}  # "halt" and "abort" are heard by the recogniser only
 
 
 def test_a_spotted_stop_is_the_command_unless_something_else_was_understood(cell, stops, tmp_path):
@@ -112,7 +152,7 @@ class _Recogniser:
     def __init__(self, text: str) -> None:
         self.text, self.asked = text, 0
 
-    def recognise(self, audio):
+    def recognise(self, audio, answering=False):
         self.asked += 1
         return Transcript(self.text, 0.9)
 
@@ -132,6 +172,28 @@ def test_the_microphone_path_hands_a_stop_on_before_the_recogniser_has_started(s
     assert heard == [("stop", None)] and recogniser.asked == 0  # spotted; the utterance not even recognised yet
     mic.recognise_next()
     assert recogniser.asked == 1 and heard == [("stop", None)]  # its transcript says the same stop: not twice
+
+
+def test_the_microphone_decodes_an_utterance_as_an_answer_when_the_cell_had_asked_by_its_end(stops, tmp_path):
+    asked: list[bool] = []
+
+    class Answering(_Recogniser):
+        def recognise(self, audio, answering=False):
+            asked.append(answering)
+            return super().recognise(audio, answering)
+
+    waiting = [False]
+    mic = speech_sources.MicSource(lambda text, confidence: None, Answering("the pipe"), stops=stops,
+                                   sounddevice=_NO_DEVICE, answering=lambda: waiting[0])  # fmt: skip
+    speech = with_noise(synthesise("the pipe", "en-us", None, tmp_path), np.random.default_rng(10), 20.0)
+    stream = np.concatenate([speech, np.zeros(SAMPLE_RATE, np.int16)])
+    for answering in (False, True):
+        waiting[0] = answering
+        for i in range(0, len(stream), CHUNK):
+            mic.take(stream[i : i + CHUNK])
+        waiting[0] = not answering  # what is asked after the utterance ended does not matter
+        mic.recognise_next()
+    assert asked == [False, True]
 
 
 def test_a_false_stop_does_not_eat_the_command_heard_with_it(stops, tmp_path):
@@ -173,7 +235,7 @@ class _Numbering:
     def __init__(self) -> None:
         self.release, self.count = threading.Event(), 0
 
-    def recognise(self, audio):
+    def recognise(self, audio, answering=False):
         self.release.wait(30)
         self.count += 1
         return Transcript(f"utterance {self.count}", 0.9)
@@ -227,7 +289,6 @@ def test_a_stop_word_without_a_pronunciation_is_refused_naming_it(cell):
     from types import MappingProxyType
 
     from modalities.asr import RecogniserError
-    from modalities.asr.stop import StopParams
 
     commands = dict(cell.vocabulary.commands, stop=("stop", "stoppz"))
     odd = dataclasses.replace(

@@ -30,6 +30,11 @@ def parse(cell):
         ("excuse me", "repeat", None, None, None, None),
         ("pick the big bolt no wait stop", "stop", None, None, None, None),  # stop always wins, alone
         ("STOP", "stop", None, None, None, None),
+        # phrasings operators use beyond the cell's own (issue 23: refused even as typed text)
+        ("grab one of the bolts", "pick", None, "bolt", None, None),
+        ("can you take one of the bolts", "pick", None, "bolt", None, None),
+        ("that's wrong", None, None, None, None, "no"),
+        ("no that is incorrect", None, None, None, None, "no"),
     ],
 )
 def test_parses_the_vocabulary(parse, text, command, object_class, group, area, answer):

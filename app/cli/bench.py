@@ -191,9 +191,15 @@ def asr(args: argparse.Namespace) -> int:
     print(f"  stop detector: recall {pct(st['recall'])} % (held out {pct(st['recall_held_out'])} %, clean to 20 dB "
           f"{pct(st['recall_20_db_or_better'])} %; goal >= {goal['stop_recall_20_db'] * 100:.1f}), latency median "
           f"{st['latency_s_median']} s, p95 {st['latency_s_p95']} s (goal <= {goal['stop_latency_s']}), "
-          f"false stops {st['false_stops']} ({st['false_stops_per_hour']} per hour of other speech), "
+          f"false stops {st['false_stops']} ({st['false_stops_per_hour']} per hour of other speech; held-out voices "
+          f"{st['false_stops_per_hour_held_out']}, commands {st['false_stops_per_hour_commands']}, sentences with "
+          f"top/shop/laptop {st['false_stops_per_hour_traps']}; goal < 1), "
           f"real-time factor {st['real_time_factor']}")  # fmt: skip
     print("    by word: " + ", ".join(f"{w} {pct(r)} %" for w, r in st["recall_by_word"].items()))
+    print(
+        "    by word, held-out voices: "
+        + ", ".join(f"{w} {pct(r)} %" for w, r in st["recall_by_word_held_out"].items())
+    )
     for m in st["missed"][:8]:
         print(f"    missed {m['said']!r} ({m['voice']}, {m['condition']})")
     for f in st["false_stop_examples"][:8]:

@@ -28,7 +28,7 @@ def main(args: argparse.Namespace) -> int:
         spotted = stops.spot(samples)
         u = with_spotted_stop(parser.parse(heard.text), spotted)
         row = {"file": path, "text": heard.text, "command": u.command or u.answer, "group": u.object_class or u.group,
-               "area": u.area}  # fmt: skip
+               "area": u.area, "stop_spotted": bool(spotted)}  # fmt: skip
         if args.json:
             print(json.dumps(row), flush=True)
         else:

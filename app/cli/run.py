@@ -33,7 +33,7 @@ from app.runtime.observation import SessionObserver
 from app.runtime.perception import CameraThread, PerceptionFrame, PerceptionPipeline, base_from_camera
 from app.runtime.recording import SessionRecorder, default_path
 from app.runtime.scene_watch import SceneWatch
-from app.runtime.speech_sources import Hear, MicSource, TextSource, WavSource
+from app.runtime.speech_sources import Answering, Hear, MicSource, TextSource, WavSource
 from app.runtime.tick import TickClock, TickLoop
 from app.sim.cell import Point, Say, SimulatedCell, SimulatedOperator
 from app.sim.operator import pointing_for
@@ -227,9 +227,9 @@ def main(args: argparse.Namespace) -> int:
         if recorder is not None:
             keep = recorder
             perception.on_image = lambda t, rgb: keep.image(t, rgb[..., ::-1], cell.camera.frame)
-    if args.speech != "sim":
-        source = speech_source(args, cell, gate.hear, on_line)
     speaker = Speaker(voice, events)
+    if args.speech != "sim":
+        source = speech_source(args, cell, gate.hear, on_line, lambda: speaker.expects_answer)
     tree_robot = recorder.robot(robot) if recorder is not None else robot
     learning = operator_learning(cell)
     servers = create_servers(cell, inputs, tick_clock, learning)
@@ -355,7 +355,7 @@ class ScriptSource:
         threading.Thread(target=watch, name="script", daemon=True).start()
 
 
-def speech_source(args: argparse.Namespace, cell: CellConfig, hear: Hear, on_line: Any) -> Any:
+def speech_source(args: argparse.Namespace, cell: CellConfig, hear: Hear, on_line: Any, answering: Answering) -> Any:
     kind, _, rest = args.speech.partition(":")
     if kind == "text":
         return TextSource(hear, on_line=on_line)
@@ -366,10 +366,10 @@ def speech_source(args: argparse.Namespace, cell: CellConfig, hear: Hear, on_lin
     if kind == "wav" and rest:
         files = [Path(p) for p in rest.split(",")]
         return WavSource(hear, recogniser(cell, engine, cell.speech.model), files, gap_s=args.gap,
-                         stops=StopSpotter(cell))  # fmt: skip
+                         stops=StopSpotter(cell), answering=answering)  # fmt: skip
     if kind == "mic":
         return MicSource(hear, recogniser(cell, engine, cell.speech.model), device=rest or None,
-                         stops=StopSpotter(cell))  # fmt: skip
+                         stops=StopSpotter(cell), answering=answering)  # fmt: skip
     raise InputError(f"--speech {args.speech!r}: expected text, wav:FILE[,FILE...], mic[:DEVICE] or sim")
 
 

@@ -28,6 +28,11 @@ from modalities.asr.stop import SpottedStop, StopSpotter
 from modalities.asr.vad import CHUNK, Segmenter, SileroVad, VadParams
 
 Hear = Callable[[str, float | None], object]
+Answering = Callable[[], bool]  # whether the cell waits for an answer now (its last line asked something)
+
+
+def _never() -> bool:
+    return False
 
 
 class TextSource:
@@ -69,11 +74,13 @@ class WavSource:
     detector spots a stop word gives that word first."""
 
     def __init__(self, hear: Hear, recogniser: Recogniser, files: list[Path], gap_s: float = 0.0,
-                 stops: StopSpotter | None = None) -> None:  # fmt: skip
+                 stops: StopSpotter | None = None, answering: Answering = _never) -> None:  # fmt: skip
         """Every file is read here: one that is missing or not a WAV file is an AudioError
-        before the run starts, not a dying thread during it."""
+        before the run starts, not a dying thread during it. ``answering`` is asked before
+        each file is recognised."""
         self.audio = [read_wav(f) for f in files]
         self.hear, self.recogniser, self.files, self.gap_s, self.stops = hear, recogniser, files, gap_s, stops
+        self.answering = answering
         self.ended = threading.Event()
         self.stopping = threading.Event()
         self._started = False
@@ -97,7 +104,7 @@ class WavSource:
                     self.hear(spotted[0].word, None)
                 if self.stopping.is_set():
                     return
-                heard = self.recogniser.recognise(audio)
+                heard = self.recogniser.recognise(audio, self.answering())
                 if heard.text and not said_again(heard.text, spotted):
                     self.hear(heard.text, heard.confidence)
                 if self.stopping.wait(self.gap_s):
@@ -123,9 +130,10 @@ class MicSource:
 
     def __init__(self, hear: Hear, recogniser: Recogniser, device: str | int | None = None,
                  stops: StopSpotter | None = None, vad: VadParams | None = None,
-                 sounddevice: Any = None) -> None:  # fmt: skip
+                 sounddevice: Any = None, answering: Answering = _never) -> None:  # fmt: skip
         """``sounddevice``: the audio module (default: the sounddevice package; tests give a
-        stand-in and feed :meth:`take` themselves)."""
+        stand-in and feed :meth:`take` themselves). ``answering`` is asked as each
+        utterance ends (what the cell had asked by then is what it answers)."""
         if sounddevice is None:
             try:
                 import sounddevice as default
@@ -139,11 +147,12 @@ class MicSource:
         except Exception as e:  # PortAudio's own errors
             raise AudioError(f"no usable microphone{f' {device!r}' if device is not None else ''}: {e}") from e
         self.sd, self.hear, self.recogniser, self.device, self.stops = sounddevice, hear, recogniser, device, stops
+        self.answering = answering
         self.segmenter = Segmenter(SileroVad(), vad)
         self.ended = threading.Event()  # never set: the microphone does not end
         self.stopping = threading.Event()
         self._threads: list[threading.Thread] = []
-        self._segments: list[tuple[np.ndarray, list[SpottedStop]]] = []
+        self._segments: list[tuple[np.ndarray, list[SpottedStop], bool]] = []
         self._ready = threading.Condition()
         self._spotted: list[SpottedStop] = []  # stops spotted in the utterance being cut
 
@@ -173,7 +182,7 @@ class MicSource:
                 self.hear(spotted[0].word, None)
         for utterance in self.segmenter.feed(block):
             with self._ready:
-                self._segments.append((utterance, self._spotted))
+                self._segments.append((utterance, self._spotted, self.answering()))
                 self._spotted = []
                 if len(self._segments) > self.BEHIND:
                     print(
@@ -201,8 +210,8 @@ class MicSource:
                 if self.stopping.is_set():
                     return
                 self._ready.wait(0.5)
-            audio, spotted = self._segments.pop(0)
-        heard = self.recogniser.recognise(audio)
+            audio, spotted, answering = self._segments.pop(0)
+        heard = self.recogniser.recognise(audio, answering)
         if heard.text and not said_again(heard.text, spotted):
             self.hear(heard.text, heard.confidence)
 

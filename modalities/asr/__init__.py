@@ -44,6 +44,8 @@ class Transcript:
 
 
 class Recogniser(Protocol):
-    def recognise(self, audio: NDArray[np.int16]) -> Transcript:
-        """One utterance of 16 kHz mono 16-bit audio."""
+    def recognise(self, audio: NDArray[np.int16], answering: bool = False) -> Transcript:
+        """One utterance of 16 kHz mono 16-bit audio; ``answering``: the cell has just asked
+        the operator something (a question, or to name what they mean), so an answer (yes,
+        no, a direction, a thing said alone) is what to expect."""
         ...

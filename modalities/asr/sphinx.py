@@ -92,7 +92,9 @@ class SphinxRecogniser:
             return "", 0.0
         return " ".join(w for w in hyp.hypstr.split() if w != SILENCE), float(hyp.prob)
 
-    def recognise(self, audio: NDArray[np.int16]) -> Transcript:
+    def recognise(self, audio: NDArray[np.int16], answering: bool = False) -> Transcript:
+        """``answering`` changes nothing: the one grammar takes an answer (a thing alone, yes,
+        no) as it takes a command, and a command verb is only heard where said."""
         p = self.params
         speech = speech_segment(audio, p.floor_db, p.range_db, p.margin_s)
         if speech is None:
