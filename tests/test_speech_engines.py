@@ -297,3 +297,9 @@ def test_a_stop_word_without_a_pronunciation_is_refused_naming_it(cell):
     with pytest.raises(RecogniserError, match="stoppz"):
         StopSpotter(odd, StopParams({"stop": 1e-25, "stoppz": 1e-25}))
     assert StopSpotter(odd).words == ("stop",)  # a word without a threshold is the recogniser's, not refused
+
+
+@pytest.mark.parametrize("field", ["confirm_quiet_s", "speech_after_s", "reset_quiet_s", "before_s", "speech"])
+def test_stop_params_refuse_a_nonsense_value_naming_it(field):
+    with pytest.raises(ValueError, match=f"StopParams.{field} .* got -1"):
+        StopParams(**{field: -1})
