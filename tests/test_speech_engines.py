@@ -133,8 +133,8 @@ def test_a_thing_said_to_a_question_is_heard_as_an_answer_not_a_command(cell, wh
         assert (u.command, u.object_class) == (None, thing), u
 
 
-def test_the_stop_detector_leaves_halt_and_abort_to_the_recogniser(stops):
-    assert set(stops.words) == {"stop", "cancel"}  # "halt" and "abort" are heard by the recogniser only
+def test_the_stop_detector_leaves_halt_to_the_recogniser(stops):
+    assert set(stops.words) == {"stop", "cancel", "abort"}  # "halt" is heard by the recogniser only
 
 
 def test_a_spotted_stop_is_the_command_unless_something_else_was_understood(cell, stops, tmp_path):

@@ -50,13 +50,14 @@ BLOCK = CHUNK  # samples per step (32 ms): the latency added by the blocking, on
 #   cancel  1e-15 0.90/0   1e-20 0.90/0   1e-25 0.93/1    1e-30 0.97/2    1e-35 0.97/4
 #   abort   1e-15 0.47/2   1e-20 0.53/4   1e-25 0.60/6    1e-30 0.73/14   1e-35 0.87/25
 #   halt    1e-15 0.90/13  1e-20 1.00/23  1e-25 1.00/41
-# "halt" and "abort" are left to the recogniser. Handed on only where they end what was said
-# (the tuning voices again, 1656 clips in 7 conditions, 46 min of speech without a stop word,
-# 12 min of it sentences with "top", "shop", "stuff", "board", "salt"...): with "abort", 44 %
-# of the utterances ending in it were spotted, for 20 more false stops an hour of ordinary
-# speech (100 against 80) and 60 more in those sentences; "halt" at 1e-20 was spotted in 75 %,
-# for 290 more an hour of ordinary speech.
-THRESHOLDS = MappingProxyType({"stop": 1e-25, "cancel": 1e-30})
+# "halt" is left to the recogniser. Handed on only where they end what was said (the tuning
+# voices again, 1656 clips in 7 conditions, 46 min of speech without a stop word, 12 min of it
+# sentences with "top", "shop", "stuff", "board", "salt"...): "abort" is spotted in 44 % of
+# the utterances ending in it, for 20 more false stops an hour of ordinary speech (100 against
+# 80 with stop and cancel alone) and 60 more in those sentences; kept, since Whisper alone
+# heard it in 14 of 18 held-out clips and a missed stop is worse than a false one. "halt" at
+# 1e-20 was spotted in 75 %, for 290 more false stops an hour of ordinary speech.
+THRESHOLDS = MappingProxyType({"stop": 1e-25, "cancel": 1e-30, "abort": 1e-25})
 
 # The cepstral mean every utterance starts from (pocketsphinx's, 13 coefficients): the one it
 # reaches on the three command recordings of config/samples/voice. Its own start (40,3,-1,0...)
