@@ -30,6 +30,13 @@ RUN = [
 ]
 
 
+def _as_from_a_terminal() -> None:
+    """Ctrl-C reaches the child as it would from a terminal: a shell without job control
+    starts a background job (``make test &``) with SIGINT ignored, and a child inherits that
+    (then Python does not raise KeyboardInterrupt, and the run ends by itself, exit 0)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_typed_commands_and_pointing_drive_the_same_tree():
     script = "pick @bb2\nsleep 5\nplace @left_area\n"
     result = subprocess.run(RUN, input=script, cwd=ROOT, capture_output=True, text=True, timeout=120)
@@ -42,7 +49,7 @@ def test_typed_commands_and_pointing_drive_the_same_tree():
 
 def test_ctrl_c_stops_the_robot_first():
     process = subprocess.Popen(RUN, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               cwd=ROOT, text=True)  # fmt: skip
+                               cwd=ROOT, text=True, preexec_fn=_as_from_a_terminal)  # fmt: skip
     assert process.stdin is not None and process.stdout is not None
     process.stdin.write("pick @bb1\n")
     process.stdin.flush()
@@ -64,7 +71,7 @@ def test_ctrl_c_stops_the_robot_first():
 
 def test_ctrl_c_in_any_command_is_one_line_and_exit_130():
     process = subprocess.Popen([sys.executable, "-m", "app", "demo", "--speed", "realtime"], stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, cwd=ROOT, text=True)  # fmt: skip
+                               stderr=subprocess.PIPE, cwd=ROOT, text=True, preexec_fn=_as_from_a_terminal)  # fmt: skip
     assert process.stdout is not None
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and ". the session (" not in process.stdout.readline():
@@ -184,7 +191,8 @@ def test_ctrl_c_at_random_moments_of_a_run_with_whisper_always_exits_130():
 
     rng = random.Random(22)
     for attempt in range(12):
-        process = subprocess.Popen(SAMPLE_RUN, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        process = subprocess.Popen(SAMPLE_RUN, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                   preexec_fn=_as_from_a_terminal)  # fmt: skip
         time.sleep(rng.uniform(1.0, 7.0))  # from the imports (not the interpreter's own start) to the pick
         process.send_signal(signal.SIGINT)
         out, err = process.communicate(timeout=120)
