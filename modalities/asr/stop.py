@@ -102,7 +102,7 @@ class SpottedStop:
 
     word: str
     at_s: float
-    confirmed_s: float = 0.0
+    confirmed_s: float
 
 
 @dataclass
@@ -134,7 +134,6 @@ class StopSpotter:
             raise RecogniserError(f"{cell.source}: no pronunciation for the stop word(s) {', '.join(missing)} "
                                   f"in {dictionary}")  # fmt: skip
         self.decoder: Any = None
-        self._started = False  # an utterance started in the decoder
         self.vad: SileroVad | None = None
         self._samples = 0
         self._pending = np.zeros(0, np.int16)
@@ -154,7 +153,7 @@ class StopSpotter:
         finally:
             os.unlink(kws)
         self.vad = vad or SileroVad()
-        self._restart()
+        self.decoder.start_utt()
 
     def reset(self) -> None:
         """A fresh stream: nothing pending, and the search, cepstral mean and VAD as new."""
@@ -170,11 +169,9 @@ class StopSpotter:
     def _restart(self) -> None:
         """The search and the cepstral mean as new (``START_CMN``, its running sums emptied)."""
         if self.decoder is not None:
-            if self._started:
-                self.decoder.end_utt()
+            self.decoder.end_utt()
             self.decoder.reinit_feat()
             self.decoder.start_utt()
-            self._started = True
 
     def feed(self, audio: NDArray[np.int16]) -> list[SpottedStop]:
         """The stop words handed on in ``audio`` (the next samples of the stream): each one
