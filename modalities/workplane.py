@@ -27,7 +27,8 @@ CORNER_NAMES = ("lower_left", "upper_left", "upper_right", "lower_right")
 
 
 class WorkplaneError(ValueError):
-    """Corners that do not make a usable workplane (not planar, not rectangular, mirrored)."""
+    """Corners that do not make a usable workplane (behind the camera, not planar, not
+    rectangular, mirrored)."""
 
 
 @dataclass(frozen=True)
@@ -74,13 +75,19 @@ class Workplane:
         upper-right, lower-right). The camera is at the origin of ``corners_camera``'s frame.
 
         Raises:
-            WorkplaneError: the corners are not finite, not roughly planar or rectangular, or
-                are in mirrored order.
+            WorkplaneError: the corners are not finite, not in front of the camera, not roughly
+                planar or rectangular, or in mirrored order (the board seen from below).
         """
         tol = tolerance or ShapeTolerance()
         c = np.asarray(corners_camera, dtype=np.float64)
         if c.shape != (4, 3) or not np.all(np.isfinite(c)):
             raise WorkplaneError(f"need 4 finite corners [x, y, z] in metres, got {c.tolist()}")
+        if np.any(c[:, 2] <= 0.0):
+            behind = CORNER_NAMES[int(np.argmin(c[:, 2]))]
+            raise WorkplaneError(
+                f"the {behind} corner is not in front of the camera: z = {c[:, 2].min():.3f} m "
+                "(an optical frame looks along +z, so every corner needs z > 0)"
+            )
         try:
             fit = Plane.from_points(c)
         except ValueError as exc:

@@ -163,17 +163,20 @@ def test_a_scenario_object_anywhere_is_on_the_board_or_refused(x, y):
 # -- the workplane file --------------------------------------------------------------------------
 rectangles = st.tuples(
     st.floats(0.2, 1.5), st.floats(0.2, 1.5),  # size
-    st.floats(-0.5, 0.5), st.floats(-0.5, 0.5), st.floats(0.5, 3.0),  # where, in front of the camera
-    st.floats(-0.6, 0.6), st.floats(-0.6, 0.6), st.floats(-math.pi, math.pi),  # tilt and turn
+    st.floats(-0.3, 0.3), st.floats(-0.3, 0.3), st.floats(0.8, 3.0),  # its centre's direction and distance
+    st.floats(-0.4, 0.4), st.floats(-0.4, 0.4), st.floats(-math.pi, math.pi),  # tilt and turn
 )  # fmt: skip
 
 
-def corners(size_x: float, size_y: float, x: float, y: float, z: float, rx: float, ry: float, rz: float) -> Any:
+def corners(size_x: float, size_y: float, dx: float, dy: float, z: float, rx: float, ry: float, rz: float) -> Any:
+    """A board centred at ``(dx * z, dy * z, z)``, tilted at most 0.57 rad off facing the camera: the
+    camera sees its face (the centre is at most 23 degrees off the optical axis) and every corner
+    stays at z > 0.23 m (half the diagonal is at most 1.07 m)."""
     from modalities.geometry.transform import RigidTransform
 
-    pose = RigidTransform.from_rpy([x, y, z], [math.pi + rx, ry, rz])  # facing the camera
+    pose = RigidTransform.from_rpy([dx * z, dy * z, z], [math.pi + rx, ry, rz])  # facing the camera
     local = np.array([[0, 0, 0], [0, size_y, 0], [size_x, size_y, 0], [size_x, 0, 0]], dtype=float)
-    return pose.apply(local)
+    return pose.apply(local - [size_x / 2, size_y / 2, 0])
 
 
 @FUZZ

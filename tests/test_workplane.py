@@ -65,6 +65,15 @@ def test_mirrored_corner_order_is_refused(true_workplane):
         Workplane.from_corners(c[[3, 2, 1, 0]])
 
 
+def test_a_board_reaching_behind_the_camera_is_refused(true_workplane):
+    c = true_workplane.corners_camera.copy()
+    nearest = int(np.argmin(c[:, 2]))
+    c[:, 2] -= c[nearest, 2] + 0.05  # the board moved towards the camera until one corner is 5 cm behind it
+    name = ("lower_left", "upper_left", "upper_right", "lower_right")[nearest]
+    with pytest.raises(WorkplaneError, match=rf"{name} corner is not in front of the camera: z = -0\.050 m"):
+        Workplane.from_corners(c)
+
+
 def test_non_planar_corners_are_refused(true_workplane):
     c = true_workplane.corners_camera.copy()
     c[2] += true_workplane.normal_camera * 0.08
