@@ -3,6 +3,7 @@ on every block of audio, the microphone path, and `listen --engine`. Synthetic s
 espeak-ng and, where installed, flite (a voice nothing was tuned on)."""
 
 import json
+import math
 import shutil
 import subprocess
 import sys
@@ -95,18 +96,39 @@ def test_the_stop_detector_spots_a_stop_at_the_end_of_a_sentence_soon_after_the_
 
 
 def test_a_stop_word_that_more_speech_follows_is_left_to_the_recogniser(cell, stops, tmp_path):
-    """Only a stop word that ends what was said is handed on at once: "stop the robot" is
-    spotted (a spotter that waits for no quiet hands it on), then the words after it
-    withhold it; the recogniser's transcript, with "stop" in it, stops the cell."""
-    audio = with_noise(synthesise("stop the robot", "en-us", None, tmp_path), np.random.default_rng(7), 20.0)
-    eager = StopSpotter(cell, StopParams(speech_after_s=10.0))
-    assert [s.word for s in eager.spot(audio)] == ["stop"]
-    assert stops.spot(audio) == []
+    """Only a stop word that ends what was said is handed on at once: "stop" alone is, "stop
+    the robot" is not (its pause comes after "robot"); the recogniser's transcript, with "stop"
+    in it, stops the cell."""
+    rng = np.random.default_rng(7)
+    alone, followed = (
+        with_noise(synthesise(text, "en-us", None, tmp_path), rng, 20.0) for text in ("stop", "stop the robot")
+    )
+    assert [s.word for s in stops.spot(alone)] == ["stop"]
+    assert stops.spot(followed) == []
     assert UtteranceParser(cell).parse("stop the robot").command == "stop"
 
 
+def test_each_pause_is_judged_on_the_last_second_of_its_utterance_only(stops, tmp_path):
+    """The window ends with the quiet that confirmed the pause and starts ``before_s`` before
+    the utterance's first speech: zeros before that."""
+    speech = synthesise("the pipe", "en-us", None, tmp_path)
+    stream = np.concatenate([np.zeros(SAMPLE_RATE, np.int16), speech, np.zeros(SAMPLE_RATE // 2, np.int16)])
+    stream[stream == 0] = 3  # a quiet room: no sample of the stream is zero
+    pauses = stops.finder.pauses(stream)
+    assert len(pauses) == 1
+    p = pauses[0]
+    assert len(p.window) == SAMPLE_RATE and p.speech_end_s < p.confirmed_s <= p.speech_end_s + 0.2
+    end = round(p.confirmed_s * SAMPLE_RATE)
+    heard = stream[end - SAMPLE_RATE : end]
+    first = int(np.flatnonzero(p.window)[0])  # where the utterance starts in the window
+    assert first > 0 and (p.window[:first] == 0).all() and np.array_equal(p.window[first:], heard[first:])
+    onset = SAMPLE_RATE + int(np.flatnonzero(np.abs(speech) > 500)[0])  # the first loud sample, in the stream
+    start = end - SAMPLE_RATE + first
+    assert onset - 0.2 * SAMPLE_RATE - 2 * BLOCK <= start <= onset  # before_s of the room kept, no more
+
+
 def test_an_utterance_is_spotted_the_same_whatever_was_said_before_it(stops, tmp_path):
-    """The search, the cepstral mean and the VAD start afresh after each utterance's quiet."""
+    """Each pause is judged on its own utterance, zeros before it."""
     rng = np.random.default_rng(8)
     stop = with_noise(synthesise("no no stop", "en-us", None, tmp_path), rng, 20.0)
     before = [
@@ -284,22 +306,62 @@ def test_a_model_folder_that_is_not_a_whisper_model_is_one_line_and_exit_2(tmp_p
     assert len(result.stderr.strip().splitlines()) == 1 and str(tmp_path / "mine") in result.stderr
 
 
-def test_a_stop_word_without_a_pronunciation_is_refused_naming_it(cell):
+def test_a_stop_word_the_network_does_not_know_is_refused_naming_it(cell):
     import dataclasses
     from types import MappingProxyType
 
     from modalities.asr import RecogniserError
 
-    commands = dict(cell.vocabulary.commands, stop=("stop", "stoppz"))
+    commands = dict(cell.vocabulary.commands, stop=("stop", "freeze"))
     odd = dataclasses.replace(
         cell, vocabulary=dataclasses.replace(cell.vocabulary, commands=MappingProxyType(commands))
     )
-    with pytest.raises(RecogniserError, match="stoppz"):
-        StopSpotter(odd, StopParams({"stop": 1e-25, "stoppz": 1e-25}))
+    with pytest.raises(RecogniserError, match="does not know freeze"):
+        StopSpotter(odd, StopParams({"stop": 0.1, "freeze": 0.1}))
     assert StopSpotter(odd).words == ("stop",)  # a word without a threshold is the recogniser's, not refused
 
 
-@pytest.mark.parametrize("field", ["confirm_quiet_s", "speech_after_s", "reset_quiet_s", "before_s", "speech"])
+def test_weights_that_are_not_the_pinned_ones_are_refused_naming_the_file(tmp_path):
+    from modalities.asr import RecogniserError
+    from modalities.asr.stop_words import WEIGHTS, StopWordNet
+
+    changed = tmp_path / "stop_words.npz"
+    changed.write_bytes(WEIGHTS.read_bytes()[:-1] + b"x")
+    with pytest.raises(RecogniserError, match=f"{changed}: sha256 .*, expected"):
+        StopWordNet(changed)
+    with pytest.raises(RecogniserError, match="weights are missing"):
+        StopWordNet(tmp_path / "none.npz")
+
+
+@pytest.mark.parametrize("field", ["confirm_quiet_s", "reset_quiet_s", "before_s", "speech"])
 def test_stop_params_refuse_a_nonsense_value_naming_it(field):
     with pytest.raises(ValueError, match=f"StopParams.{field} .* got -1"):
         StopParams(**{field: -1})
+
+
+@pytest.mark.parametrize("p", [0.0, 1.0, -0.5, math.nan])
+def test_stop_params_refuse_a_threshold_that_is_not_a_probability(p):
+    with pytest.raises(ValueError, match=r"StopParams.thresholds\['stop'\] must be in \(0, 1\)"):
+        StopParams({"stop": p})
+
+
+def test_the_stop_network_never_trains_on_a_voice_the_bench_holds_out():
+    from app.bench.asr_bench import HELD_OUT
+    from app.training.stop_words import is_validation, voices
+
+    def parts(name: str) -> set[str]:
+        accent, _, variant = name.partition("+")
+        return {accent, f"+{variant}"} if variant else {accent}
+
+    held = {(v.engine, part) for v in HELD_OUT for part in parts(v.name)}
+    trained = voices()
+    assert trained and not any((v.engine, part) in held for v in trained for part in parts(v.name))
+    assert not {"festival", "piper"} & {v.engine for v in trained}
+    assert 0 < sum(map(is_validation, trained)) < len(trained)  # some voices choose the thresholds only
+
+
+def test_the_network_learns_the_word_a_sentence_ends_in():
+    from app.training.stop_words import label
+
+    assert [label(t) for t in ("no no stop", "cancel", "wait abort", "stop the robot", "the shop", "abort it")] == [
+        1, 2, 3, 0, 0, 0]  # fmt: skip

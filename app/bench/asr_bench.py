@@ -11,10 +11,11 @@ out-of-grammar sentences (chit-chat, some with command words in them) and non-sp
 sounds. Each clip is labelled with the intent the generator meant (never with what the
 parser makes of its text); an engine is right when its transcript parses to that intent.
 
-Voices are split: ``TUNING`` voices are those the stop detector's thresholds and the
-fillers were chosen on; ``HELD_OUT`` voices were never looked at while tuning and are
-reported apart, as what a new operator gets. Answers (yes, no, a thing said alone) are
-decoded as the cell decodes them, after a question (``answering``).
+Voices are split: ``TUNING`` voices are those the fillers were chosen on (and among the
+stop-word network's training voices, :mod:`app.training.stop_words`); ``HELD_OUT`` voices
+were never trained or tuned on and are reported apart, as what a new operator gets. Answers
+(yes, no, a thing said alone) are decoded as the cell decodes them, after a question
+(``answering``).
 """
 
 from __future__ import annotations

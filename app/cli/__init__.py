@@ -500,6 +500,19 @@ def build_parser() -> argparse.ArgumentParser:
     listen.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file (its phrases and speech settings)")
     listen.set_defaults(run=_run("app.cli.listen"))
 
+    train_stop = sub.add_parser(
+        "train-stop",
+        help="train the stop detector's network on synthetic voices (the recipe in app/training/stop_words.py)",
+    )
+    train_stop.add_argument(
+        "--out",
+        default=str(ROOT / "modalities" / "asr" / "stop_words.npz"),
+        help="where the weights go (then pin their sha256 in modalities/asr/stop_words.py)",
+    )
+    train_stop.add_argument("--jobs", type=int, default=2, help="voices synthesised at once")
+    train_stop.add_argument("--json", action="store_true", help="the figures as JSON")
+    train_stop.set_defaults(run=_run("app.cli.train_stop"))
+
     record = sub.add_parser("record", help="save RGB-D frames into a folder (played back by --camera folder:DIR)")
     record.add_argument("--camera", required=True, help="realsense[:SERIAL] or folder:DIR")
     record.add_argument("--out", type=output_folder, required=True, help="the new recording's folder")

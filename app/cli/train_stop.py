@@ -1,0 +1,39 @@
+"""`python -m app train-stop [--out F] [--jobs N] [--json]`: train the stop-word network
+(:mod:`app.training.stop_words` has the recipe) and say how it does on its validation voices."""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+from pathlib import Path
+
+from app.cli import print_json
+from app.cli.errors import InputError
+
+
+def main(args: argparse.Namespace) -> int:
+    if importlib.util.find_spec("sklearn") is None:
+        raise InputError("train-stop needs scikit-learn: ./bootstrap.sh --bench installs it")
+    out = Path(args.out)
+    if not out.parent.is_dir():
+        raise InputError(f"--out {out}: no folder {out.parent}")
+    if args.jobs < 1:
+        raise InputError(f"--jobs {args.jobs}: expected 1 or more")
+    from app.training import stop_words
+
+    def progress(line: str) -> None:
+        if not args.json:
+            print(line, file=sys.stderr, flush=True)
+
+    progress(f"synthesising the training voices' sentences, cutting and labelling their pauses ({args.jobs} jobs) ...")
+    result = stop_words.run(out, args.jobs, progress)
+    if args.json:
+        print_json(result)
+        return 0
+    print(f"{result['weights']}: sha256 {result['sha256']} ({result['epochs']} epochs on "
+          f"{result['training windows']} windows)")  # fmt: skip
+    print(f"on the validation voices ({result['validation windows']} windows), handed on at each threshold:")
+    for row in result["validation"]:
+        print("  " + ", ".join(f"{k} {v}" for k, v in row.items()))
+    return 0
