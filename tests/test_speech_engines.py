@@ -365,3 +365,15 @@ def test_the_network_learns_the_word_a_sentence_ends_in():
 
     assert [label(t) for t in ("no no stop", "cancel", "wait abort", "stop the robot", "the shop", "abort it")] == [
         1, 2, 3, 0, 0, 0]  # fmt: skip
+
+
+@pytest.mark.parametrize(("option", "named"), [
+    (["--jobs", "0"], "--jobs 0: expected 1 or more"),
+    (["--out", "/nonexistent/w.npz"], "--out /nonexistent/w.npz: no folder /nonexistent"),
+])  # fmt: skip
+def test_train_stop_refuses_a_bad_option_in_one_line_before_it_trains(tmp_path, option, named):
+    out = tmp_path / "w.npz"
+    result = subprocess.run([sys.executable, "-m", "app", "train-stop", "--out", str(out), *option], cwd=ROOT,
+                            capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert result.returncode == 2 and result.stderr.strip() == f"error: {named}"
+    assert not out.exists()

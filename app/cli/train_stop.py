@@ -13,13 +13,13 @@ from app.cli.errors import InputError
 
 
 def main(args: argparse.Namespace) -> int:
-    if importlib.util.find_spec("sklearn") is None:
-        raise InputError("train-stop needs scikit-learn: ./bootstrap.sh --bench installs it")
     out = Path(args.out)
     if not out.parent.is_dir():
         raise InputError(f"--out {out}: no folder {out.parent}")
     if args.jobs < 1:
         raise InputError(f"--jobs {args.jobs}: expected 1 or more")
+    if importlib.util.find_spec("sklearn") is None:
+        raise InputError("train-stop needs scikit-learn: ./bootstrap.sh --bench installs it")
     from app.training import stop_words
 
     def progress(line: str) -> None:
