@@ -11,6 +11,7 @@ from collections.abc import Callable
 from py_trees.common import Status
 
 from modalities.cell import classes_of
+from modalities.speech import Utterance
 from skills.snap.goal import SnapResult, TargetType
 from trees.base import CellBehaviour
 from trees.ports import CellPorts
@@ -142,7 +143,33 @@ class RepeatLast(CellBehaviour):
         return self.done(text)
 
 
-class WaitForAnswer(CellBehaviour):
+class AwaitingAnswer(CellBehaviour):
+    """A behaviour that waits for an answer to what was just asked: :meth:`answer_heard` is an
+    utterance heard after :meth:`initialise` (the one that was already there, in the same
+    tick, answered something else), :meth:`timed_out` says when ``dialogue.confirm_timeout``
+    has passed since.
+
+    Blackboard: reads ``/inputs/utterance``.
+    """
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name)
+        self._until = 0.0
+        self._heard_before: Utterance | None = None
+
+    def initialise(self) -> None:
+        self._until = self.p.clock() + self.p.cell.dialogue.confirm_timeout_s
+        self._heard_before = self.bb.get("/inputs/utterance")
+
+    def answer_heard(self) -> Utterance | None:
+        u: Utterance | None = self.bb.get("/inputs/utterance")
+        return None if u is self._heard_before else u
+
+    def timed_out(self) -> bool:
+        return self.p.clock() >= self._until
+
+
+class WaitForAnswer(AwaitingAnswer):
     """SUCCESS on "yes"; FAILURE on "no" or when no answer comes within the timeout; RUNNING
     meanwhile. Only what is heard after the question answers it (the "yes" that answered
     the question before, in the same tick, does not).
@@ -159,22 +186,14 @@ class WaitForAnswer(CellBehaviour):
     def __init__(self, name: str, asked: str = "the selection") -> None:
         self.asked = asked
         super().__init__(name)
-        self._until = 0.0
-        self._heard_before: object = None
-
-    def initialise(self) -> None:
-        self._until = self.p.clock() + self.p.cell.dialogue.confirm_timeout_s
-        self._heard_before = self.bb.get("/inputs/utterance")  # answered something else: not this
 
     def update(self) -> Status:
-        u = self.bb.get("/inputs/utterance")
-        if u is self._heard_before:
-            u = None
+        u = self.answer_heard()
         if u is not None and u.answer == "yes":
             return self.done("confirmed")
         if u is not None and u.answer == "no":
             return self.fail(self.p.cell.phrase("failed", reason=f"{self.asked} was not confirmed"))
-        if self.p.clock() >= self._until:
+        if self.timed_out():
             return self.fail(self.p.cell.phrase("failed", reason="no answer"))
         self.feedback_message = "waiting for yes or no"
         return Status.RUNNING

@@ -18,7 +18,7 @@ from skills.snap.goal import SnapResult, TargetType
 from skills.snap.posterior import Belief
 from skills.snap.question import Question, answer, ask_which, declines
 from trees.base import CellBehaviour
-from trees.dialogue import spoken_class
+from trees.dialogue import AwaitingAnswer, spoken_class
 
 MAX_QUESTIONS = 2
 
@@ -135,7 +135,7 @@ class SaidWhich(CellBehaviour):
         return self.done(f"{chosen}: said {direction!r}")
 
 
-class ListenForChoice(CellBehaviour):
+class ListenForChoice(AwaitingAnswer):
     """Waits for a spoken answer to ``/task/question``: SUCCESS when it chooses one of the
     options (``/task/<into>`` becomes that candidate, sure); FAILURE, saying so, on "no"
     (none of them is meant: ``/task/declined``, and nothing is asked again) or when no answer
@@ -150,18 +150,10 @@ class ListenForChoice(CellBehaviour):
         self.reads = ("/inputs/utterance", "/inputs/detections", "/task/question", f"/task/{into}")
         self.writes: tuple[str, ...] = ("/task/failure", "/task/declined", f"/task/{into}")
         super().__init__(f"Listen which {into}")
-        self._until = 0.0
-        self._heard_before: Utterance | None = None
-
-    def initialise(self) -> None:
-        self._until = self.p.clock() + self.p.cell.dialogue.confirm_timeout_s
-        self._heard_before = self.bb.get("/inputs/utterance")  # heard before the question: no answer
 
     def update(self) -> Status:
         question: Question = self.bb.get("/task/question")
-        u: Utterance | None = self.bb.get("/inputs/utterance")
-        if u is self._heard_before:
-            u = None
+        u = self.answer_heard()  # heard before the question: no answer
         chosen = answer(question, u) if u is not None else None
         if chosen is not None and u is not None:
             previous: SnapResult = self.bb.get(f"/task/{self.into}")
@@ -173,7 +165,7 @@ class ListenForChoice(CellBehaviour):
             self.bb.set("/task/declined", True)
             self.p.events.record("answer", text=u.text, chosen=None)
             return self.fail(self.p.cell.phrase("declined"))
-        if self.p.clock() >= self._until:
+        if self.timed_out():
             result = self.bb.get(f"/task/{self.into}")
             return self.fail(self.p.cell.phrase("unsure_target", object=_noun(self, result)))
         self.feedback_message = "waiting for " + " or ".join(question.said)
