@@ -154,3 +154,16 @@ def test_writes_ros_camera_info_that_reads_back_and_refuses_what_it_cannot_hold(
                                  (0.01, 0, 0, 0, 0))  # fmt: skip
     with pytest.raises(ValueError, match="no inverse_brown_conrady distortion"):
         realsense.to_camera_info()
+
+
+def test_distortion_that_folds_the_image_is_refused_naming_the_coefficients():
+    from modalities.geometry.intrinsics import CameraIntrinsics, DistortionModel
+
+    webcam = (-0.3, 0.1, 0.001, -0.001, 0.0)  # a typical barrel lens: one to one over the image
+    # k1 = -5: 1 + 3 k1 r^2 = 0 at r = 1/sqrt(15) = 0.258, inside the corners (0.667); the check steps 0.0007
+    for model in (DistortionModel.BROWN_CONRADY, DistortionModel.INVERSE_BROWN_CONRADY):
+        CameraIntrinsics(640, 480, 600.0, 600.0, 320.0, 240.0, model, webcam)
+        with pytest.raises(
+            ValueError, match=r"coeffs \[-5.0, 0.0, 0.0, 0.0, 0.0\] fold the image: .* stops growing at 0\.25[89]"
+        ):
+            CameraIntrinsics(640, 480, 600.0, 600.0, 320.0, 240.0, model, (-5.0, 0.0, 0.0, 0.0, 0.0))

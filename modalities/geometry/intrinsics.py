@@ -16,6 +16,7 @@ Distortion models (coefficients ``k1, k2, p1, p2, k3``):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
@@ -91,6 +92,36 @@ class CameraIntrinsics:
         object.__setattr__(self, "coeffs", coeffs)
         distorted = self.model is not DistortionModel.NONE and any(c != 0.0 for c in coeffs)
         object.__setattr__(self, "distorted", distorted)
+        if distorted:
+            self._check_radial_one_to_one()
+
+    def _check_radial_one_to_one(self) -> None:
+        """The radial distortion must map the image one to one: the polynomial's radius
+        ``r (1 + k1 r^2 + k2 r^4 + k3 r^6)`` has to grow until it covers the image's corners
+        (normalised radius; for the inverse model over the image itself, whose pixels are the
+        distorted ones). Beyond the image it may turn, as fitted lens models do.
+
+        Raises:
+            ValueError: the coefficients fold the image (two radii give the same pixel).
+        """
+        k1, k2, _, _, k3 = self.coeffs
+        corner = max(math.hypot((u - self.ppx) / self.fx, (v - self.ppy) / self.fy)
+                     for u in (0, self.width) for v in (0, self.height))  # fmt: skip
+        r = np.linspace(0.0, corner * 4.0, 4001)
+        r2 = r * r
+        mapped = r * (1 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2)
+        slope = 1 + 3 * k1 * r2 + 5 * k2 * r2 * r2 + 7 * k3 * r2 * r2 * r2
+        if self.model is DistortionModel.INVERSE_BROWN_CONRADY:
+            needed = r <= corner  # the image's own radii
+        else:  # the undistorted radii up to the one that reaches the corners
+            reached = np.flatnonzero(mapped >= corner)
+            needed = r <= (r[reached[0]] if len(reached) else r[-1])
+        folds = np.flatnonzero(needed & (slope <= 0))
+        if len(folds):
+            raise ValueError(
+                f"coeffs {list(self.coeffs)} fold the image: the {self.model.value} radius stops growing at "
+                f"{r[folds[0]]:.3f} (normalised), inside the image (its corners are at {corner:.3f})"
+            )
 
     @property
     def camera_matrix(self) -> FloatArray:
