@@ -13,7 +13,6 @@ The weights ship with the code (``stop_words.npz`` beside this module), pinned b
 
 from __future__ import annotations
 
-import hashlib
 from functools import cache
 from pathlib import Path
 
@@ -21,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from modalities.asr import SAMPLE_RATE, RecogniserError
+from modalities.pose.models import sha256
 
 CLASSES = ("other", "stop", "cancel", "abort")  # what the network tells apart; "other": no stop word ends it
 WINDOW = SAMPLE_RATE  # samples judged: the last second, the quiet after the word included
@@ -28,6 +28,7 @@ WEIGHTS = Path(__file__).with_name("stop_words.npz")
 WEIGHTS_SHA256 = "653eded4c4b7ef9cf9c542ed57d1b2607da52a462012eb1ebc52b1720e9d6ae5"
 
 _MELS, _FFT, _FRAME, _HOP = 40, 512, 400, 160  # bands; samples per FFT, per frame (25 ms), per hop (10 ms)
+_HANN = np.hanning(_FRAME)
 _FLOOR = -12.0  # log-energy floor below the window's loudest band value (natural log, ~52 dB)
 
 
@@ -56,17 +57,13 @@ def features(window: NDArray[np.int16], warp: float = 1.0) -> NDArray[np.float32
     shorter one): 40 bands x 49 frames of 20 ms, flattened band by band."""
     x = np.asarray(window, np.float64).reshape(-1)[-WINDOW:] / 32768.0
     x = np.concatenate([np.zeros(WINDOW - len(x)), x])
-    frames = np.lib.stride_tricks.sliding_window_view(x, _FRAME)[::_HOP] * np.hanning(_FRAME)
+    frames = np.lib.stride_tricks.sliding_window_view(x, _FRAME)[::_HOP] * _HANN
     power = np.abs(np.fft.rfft(frames, _FFT)) ** 2
     m = np.log(_mel_filters(warp) @ power.T + 1e-8)  # (bands, 10 ms frames)
     m = m[:, : m.shape[1] // 2 * 2].reshape(_MELS, -1, 2).mean(axis=2)  # 20 ms frames
     m = np.maximum(m - m.max(), _FLOOR)
     m -= m.mean(axis=1, keepdims=True)
     return m.astype(np.float32).ravel()
-
-
-def sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 class StopWordNet:
