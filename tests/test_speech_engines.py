@@ -18,7 +18,7 @@ from app.runtime import speech_sources
 from modalities.asr import SAMPLE_RATE, Transcript
 from modalities.asr.audio import write_wav
 from modalities.asr.stop import BLOCK, StopParams, StopSpotter, with_spotted_stop
-from modalities.asr.vad import CHUNK, Segmenter, SileroVad, utterances
+from modalities.asr.vad import CHUNK, Segmenter, SileroVad, VadParams, utterances
 from modalities.speech import UtteranceParser
 
 from .conftest import ROOT
@@ -61,7 +61,7 @@ def test_the_segmenter_cuts_a_stream_fed_in_odd_sized_pieces(vad, tmp_path):
     audio = np.concatenate([np.zeros(SAMPLE_RATE, np.int16), speech, np.zeros(SAMPLE_RATE, np.int16)])
     cut = Segmenter(vad)
     vad.reset()
-    found = [u for i in range(0, len(audio), 777) for u in cut.feed(audio[i : i + 777])]
+    found = [c.audio for i in range(0, len(audio), 777) for c in cut.feed(audio[i : i + 777]) if c.final]
     assert len(found) == 1 and len(found[0]) % CHUNK == 0
 
 
@@ -377,3 +377,102 @@ def test_train_stop_refuses_a_bad_option_in_one_line_before_it_trains(tmp_path, 
                             capture_output=True, text=True, timeout=120)  # fmt: skip
     assert result.returncode == 2 and result.stderr.strip() == f"error: {named}"
     assert not out.exists()
+
+
+class _LoudIsSpeech:
+    """A VAD stand-in: a chunk is speech when it is loud, so that a test says exactly where
+    speech is."""
+
+    def probability(self, chunk):
+        return 1.0 if np.abs(np.asarray(chunk, np.int32)).max() > 1000 else 0.0
+
+    def reset(self):
+        pass
+
+
+def _chunks(seconds: float) -> int:
+    return round(seconds * SAMPLE_RATE / CHUNK)
+
+
+def _stream(*parts: tuple[str, float]) -> np.ndarray:
+    """Loud noise for ("speech", seconds), zeros for ("quiet", seconds), each in whole chunks."""
+    rng = np.random.default_rng(12)
+    chunks = [rng.integers(-8000, 8000, _chunks(s) * CHUNK) if kind == "speech" else np.zeros(_chunks(s) * CHUNK)
+              for kind, s in parts]  # fmt: skip
+    return np.concatenate(chunks).astype(np.int16)
+
+
+def _cuts(segmenter: Segmenter, stream: np.ndarray) -> list[tuple[int, object]]:
+    """Each cut with the chunks fed when it came."""
+    return [(i // CHUNK + 1, c) for i in range(0, len(stream), CHUNK) for c in segmenter.feed(stream[i : i + CHUNK])]
+
+
+def test_the_segmenter_drafts_an_utterance_once_after_s_of_quiet_follows_with_its_final_samples():
+    params = VadParams()
+    cuts = _cuts(Segmenter(_LoudIsSpeech(), params), _stream(("quiet", 1.0), ("speech", 1.0), ("quiet", 1.0)))
+    assert [c.final for _, c in cuts] == [False, True]
+    (drafted, draft), (ended, final) = cuts
+    speech_end = _chunks(1.0) * 2  # chunks fed when the speech ended
+    assert drafted == speech_end + _chunks(params.after_s)  # as soon as after_s of quiet is heard
+    assert ended == speech_end + math.ceil(params.quiet_s * SAMPLE_RATE / CHUNK)  # the end: quiet_s of it
+    assert np.array_equal(draft.audio, final.audio)  # the very samples the final cut holds
+    assert len(final.audio) == (_chunks(params.before_s) + _chunks(1.0) + _chunks(params.after_s)) * CHUNK
+
+
+def test_speech_that_resumes_after_a_draft_makes_a_new_draft_and_a_longer_final_cut():
+    params = VadParams()
+    gap = (params.after_s + params.quiet_s) / 2  # long enough for a draft, too short to end the utterance
+    cuts = [c for _, c in _cuts(Segmenter(_LoudIsSpeech(), params), _stream(
+        ("quiet", 1.0), ("speech", 0.5), ("quiet", gap), ("speech", 0.5), ("quiet", 1.0)))]  # fmt: skip
+    assert [c.final for c in cuts] == [False, False, True]
+    first, second, final = cuts
+    assert len(first.audio) < len(final.audio) and np.array_equal(first.audio, final.audio[: len(first.audio)])
+    assert np.array_equal(second.audio, final.audio)
+
+
+class _Counting:
+    """A recogniser that says how many samples it was given, and signals each call."""
+
+    def __init__(self) -> None:
+        self.called, self.calls = threading.Event(), 0
+
+    def recognise(self, audio, answering=False):
+        self.calls += 1
+        self.called.set()
+        return Transcript(f"{len(audio)} samples", 0.9)
+
+
+def _mic_decoding_drafts(recogniser, stream: np.ndarray, drafts: bool = True) -> list[str]:
+    """Feeds ``stream`` block by block; the recogniser runs on its thread and, once it was
+    given a draft, the rest of the stream follows (as a live microphone goes on while the
+    recogniser works). Returns what was heard."""
+    heard: list[str] = []
+    mic = speech_sources.MicSource(lambda text, confidence: heard.append(text), recogniser, sounddevice=_NO_DEVICE,
+                                   drafts=drafts)  # fmt: skip
+    mic.segmenter = Segmenter(_LoudIsSpeech(), VadParams())
+    worker = threading.Thread(target=mic.recognise_next, daemon=True)
+    worker.start()
+    for i in range(0, len(stream), CHUNK):
+        mic.take(stream[i : i + CHUNK])
+        if mic._segments and not mic._segments[-1][0].final:
+            assert recogniser.called.wait(30)  # the draft is being decoded while the quiet goes on
+    worker.join(30)
+    assert not worker.is_alive()
+    return heard
+
+
+def test_the_microphone_hands_on_the_drafts_transcript_when_no_speech_followed_it():
+    stream = _stream(("quiet", 1.0), ("speech", 1.0), ("quiet", 1.0))
+    drafted, waited = _Counting(), _Counting()
+    assert _mic_decoding_drafts(drafted, stream) == _mic_decoding_drafts(waited, stream, drafts=False)
+    assert drafted.calls == 1 and waited.calls == 1  # decoded once, on the draft
+
+
+def test_the_microphone_decodes_the_final_cut_anew_when_speech_resumed_after_the_draft():
+    gap = (VadParams().after_s + VadParams().quiet_s) / 2
+    stream = _stream(("quiet", 1.0), ("speech", 0.5), ("quiet", gap), ("speech", 0.5), ("quiet", 1.0))
+    recogniser = _Counting()
+    p = VadParams()
+    whole = (_chunks(p.before_s) + 2 * _chunks(0.5) + _chunks(gap) + _chunks(p.after_s)) * CHUNK
+    assert _mic_decoding_drafts(recogniser, stream) == [f"{whole} samples"]
+    assert recogniser.calls == 2  # the draft, then the whole utterance

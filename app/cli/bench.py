@@ -172,8 +172,15 @@ def asr(args: argparse.Namespace) -> int:
     print(
         f"  {'median s per clip':34s}" + "".join(f"{result['engines'][n]['median_s_per_clip']:>12.3f}" for n in names)
     )
-    latency = "".join(f"{result['engines'][n]['end_of_speech_to_intent_s']:>12.3f}" for n in names)
-    print(f"  {'end of speech -> intent, s':34s}{latency}   <= {goal['end_of_speech_to_intent_s']}")
+
+    def timed(n: str, mode: str, key: str) -> str:
+        x = result["engines"][n]["microphone_path"][mode][key]
+        return f"{'-' if x is None else f'{x:.3f}':>12s}"
+
+    print(f"  {'end of speech -> intent (live), s':34s}" + "".join(timed(n, "drafts", "median_s") for n in names)
+          + f"   <= {goal['end_of_speech_to_intent_s']}")  # fmt: skip
+    print(f"  {'  95th percentile':34s}" + "".join(timed(n, "drafts", "p95_s") for n in names))
+    print(f"  {'  waiting for the final cut':34s}" + "".join(timed(n, "waiting", "median_s") for n in names))
     print(f"  {'real-time factor':34s}" + "".join(f"{result['engines'][n]['real_time_factor']:>12.3f}" for n in names))
     for n in names:
         false = result["engines"][n]["false_commands"]

@@ -22,10 +22,10 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from modalities.asr import AudioError, Recogniser
+from modalities.asr import AudioError, Recogniser, Transcript
 from modalities.asr.audio import read_wav
 from modalities.asr.stop import SpottedStop, StopSpotter
-from modalities.asr.vad import CHUNK, Segmenter, SileroVad, VadParams
+from modalities.asr.vad import CHUNK, Cut, Segmenter, SileroVad, VadParams
 
 Hear = Callable[[str, float | None], object]
 Answering = Callable[[], bool]  # whether the cell waits for an answer now (its last line asked something)
@@ -122,6 +122,13 @@ class MicSource:
     overtakes the commands queued before it, and of a burst of commands only the latest waits
     for the running task, see :class:`~trees.commands.CommandQueue`).
 
+    The recogniser starts on an utterance while its end is still being confirmed: on the
+    VAD's draft (:class:`~modalities.asr.vad.Cut`, cut once ``after_s`` of quiet follows the
+    speech), when nothing else waits. When the final cut holds the same samples (no speech
+    resumed) and the cell still asks the same, the draft's transcript is the utterance's:
+    the same samples decoded the same way, only sooner; otherwise the final cut is decoded
+    anew. ``drafts=False`` waits for the final cut.
+
     Raises:
         AudioError: sounddevice or PortAudio missing, or no input device.
     """
@@ -130,7 +137,7 @@ class MicSource:
 
     def __init__(self, hear: Hear, recogniser: Recogniser, device: str | int | None = None,
                  stops: StopSpotter | None = None, vad: VadParams | None = None,
-                 sounddevice: Any = None, answering: Answering = _never) -> None:  # fmt: skip
+                 sounddevice: Any = None, answering: Answering = _never, drafts: bool = True) -> None:  # fmt: skip
         """``sounddevice``: the audio module (default: the sounddevice package; tests give a
         stand-in and feed :meth:`take` themselves). ``answering`` is asked as each
         utterance ends (what the cell had asked by then is what it answers)."""
@@ -147,14 +154,16 @@ class MicSource:
         except Exception as e:  # PortAudio's own errors
             raise AudioError(f"no usable microphone{f' {device!r}' if device is not None else ''}: {e}") from e
         self.sd, self.hear, self.recogniser, self.device, self.stops = sounddevice, hear, recogniser, device, stops
-        self.answering = answering
+        self.answering, self.drafts = answering, drafts
         self.segmenter = Segmenter(SileroVad(), vad)
         self.ended = threading.Event()  # never set: the microphone does not end
         self.stopping = threading.Event()
         self._threads: list[threading.Thread] = []
-        self._segments: list[tuple[np.ndarray, list[SpottedStop], bool]] = []
+        self._segments: list[tuple[Cut, list[SpottedStop], bool]] = []
         self._ready = threading.Condition()
         self._spotted: list[SpottedStop] = []  # stops spotted in the utterance being cut
+        self._draft: tuple[Cut, bool, Transcript] | None = None  # the latest draft decoded, as it was asked
+        self.decodes = 0  # utterances the recogniser was run on (drafts included)
 
     def start(self) -> None:
         self._threads = [threading.Thread(target=self._recognise, name="mic-recognise", daemon=True),
@@ -180,10 +189,13 @@ class MicSource:
             if spotted:
                 self._spotted += spotted
                 self.hear(spotted[0].word, None)
-        for utterance in self.segmenter.feed(block):
+        for cut in self.segmenter.feed(block):
+            if not cut.final and not self.drafts:
+                continue
             with self._ready:
-                self._segments.append((utterance, self._spotted, self.answering()))
-                self._spotted = []
+                self._segments.append((cut, self._spotted if cut.final else [], self.answering()))
+                if cut.final:
+                    self._spotted = []
                 if len(self._segments) > self.BEHIND:
                     print(
                         f"mic: the recogniser is {len(self._segments)} utterances behind", file=sys.stderr, flush=True
@@ -202,18 +214,33 @@ class MicSource:
             self.recognise_next()
 
     def recognise_next(self) -> None:
-        """Waits for the next utterance cut, recognises it and hands the transcript on (unless
-        it says again a stop the detector handed on already); returns without one once the
-        source is closing."""
-        with self._ready:
-            while not self._segments:
-                if self.stopping.is_set():
-                    return
-                self._ready.wait(0.5)
-            audio, spotted, answering = self._segments.pop(0)
-        heard = self.recogniser.recognise(audio, answering)
+        """Waits for the next utterance's final cut, recognises it and hands the transcript on
+        (unless it says again a stop the detector handed on already); returns without one once
+        the source is closing. A draft on the way is decoded if nothing waits behind it, and
+        its transcript taken when the final cut holds the same samples, asked the same."""
+        while True:
+            with self._ready:
+                while not self._segments:
+                    if self.stopping.is_set():
+                        return
+                    self._ready.wait(0.5)
+                cut, spotted, answering = self._segments.pop(0)
+                behind = bool(self._segments)
+            if cut.final:
+                break
+            if not behind:  # a draft is worth decoding only while nothing else waits
+                self._draft = (cut, answering, self._recognised(cut, answering))
+        draft, self._draft = self._draft, None
+        if draft is not None and draft[1] == answering and np.array_equal(draft[0].audio, cut.audio):
+            heard = draft[2]
+        else:
+            heard = self._recognised(cut, answering)
         if heard.text and not said_again(heard.text, spotted):
             self.hear(heard.text, heard.confidence)
+
+    def _recognised(self, cut: Cut, answering: bool) -> Transcript:
+        self.decodes += 1
+        return self.recogniser.recognise(cut.audio, answering)
 
 
 def said_again(text: str, spotted: list[SpottedStop]) -> bool:

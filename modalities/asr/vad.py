@@ -72,9 +72,26 @@ class VadParams:
     max_s: float = 10.0
 
 
+@dataclass(frozen=True)
+class Cut:
+    """An utterance cut from a stream, with ``before_s`` of audio before its first speech and
+    ``after_s`` after its last.
+
+    Attributes:
+        audio: its samples.
+        final: True once ``quiet_s`` of quiet ended it. False for a draft, cut as soon as
+            ``after_s`` of quiet follows its speech: the very samples the final cut will
+            hold unless speech resumes first (then a final cut with more follows), so that a
+            recogniser can start on it while the quiet is still being heard.
+    """
+
+    audio: NDArray[np.int16]
+    final: bool
+
+
 class Segmenter:
     """Cuts a stream of 16 kHz audio into utterances: :meth:`feed` takes any number of
-    samples and yields each utterance that ended in them."""
+    samples and yields the cuts made in them (drafts, and each utterance that ended)."""
 
     def __init__(self, vad: SileroVad, params: VadParams | None = None) -> None:
         self.vad, self.p = vad, params or VadParams()
@@ -83,7 +100,7 @@ class Segmenter:
         self._current: list[NDArray[np.int16]] = []
         self._speech = self._quiet = 0
 
-    def feed(self, audio: NDArray[np.int16]) -> Iterator[NDArray[np.int16]]:
+    def feed(self, audio: NDArray[np.int16]) -> Iterator[Cut]:
         self._pending = np.concatenate([self._pending, np.asarray(audio, np.int16).reshape(-1)])
         while len(self._pending) >= CHUNK:
             chunk, self._pending = self._pending[:CHUNK], self._pending[CHUNK:]
@@ -97,7 +114,7 @@ class Segmenter:
         self.vad.reset()
         return out
 
-    def _step(self, chunk: NDArray[np.int16]) -> NDArray[np.int16] | None:
+    def _step(self, chunk: NDArray[np.int16]) -> Cut | None:
         p = self.vad.probability(chunk)
         per_s = SAMPLE_RATE / CHUNK
         if not self._current:
@@ -115,7 +132,12 @@ class Segmenter:
         else:
             self._quiet += 1
         if self._quiet >= self.p.quiet_s * per_s or len(self._current) >= self.p.max_s * per_s:
-            return self._close()
+            done = self._close()
+            return Cut(done, final=True) if done is not None else None
+        keep_quiet = round(self.p.after_s * per_s)
+        if self._quiet == max(keep_quiet, 1) and self._speech >= self.p.min_speech_s * per_s:
+            kept = self._current[: len(self._current) - (self._quiet - keep_quiet)]  # what _close() would keep
+            return Cut(np.concatenate(kept), final=False)
         return None
 
     def _close(self) -> NDArray[np.int16] | None:
@@ -134,6 +156,6 @@ def utterances(vad: SileroVad, audio: NDArray[np.int16], params: VadParams | Non
     vad.reset()
     cut = Segmenter(vad, params)
     padded = np.concatenate([np.asarray(audio, np.int16), np.zeros(CHUNK * 16, np.int16)])  # the end's quiet
-    found = list(cut.feed(padded))
+    found = [c.audio for c in cut.feed(padded) if c.final]
     last = cut.flush()
     return [*found, *([last] if last is not None else [])]

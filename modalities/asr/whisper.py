@@ -4,14 +4,22 @@ cell's vocabulary.
 
 Per recording: the VAD cuts out the utterances (none: no transcript, so that noise and
 typing never reach Whisper, which otherwise repeats its prompt on them); each is decoded
-with an initial prompt made of the cell's own phrases ("Pick up the big bolt. Put it in the
-left area. ..."), which makes Whisper spell them as the cell does. When the cell has just
-asked something (``answering``) the prompt is the answers instead ("Yes. No. The left one.
-The big bolt. ..."): a command prompt made Whisper write "the pipe", said to "which
-item?", as "pick the pipe", a new command (issue 23). Free text comes out: the
-parser (:class:`~modalities.speech.UtteranceParser`) maps it onto the cell's phrases or
-refuses it. The confidence is the geometric mean of the tokens' probabilities times the
+(CTranslate2's encoder and beam search, called directly) with an initial prompt made of
+the cell's own phrases ("Pick up the big bolt. Put it in the left area. ..."), which makes
+Whisper spell them as the cell does. When the cell has just asked something
+(``answering``) the prompt is the answers instead ("Yes. No. The left one. The big bolt.
+..."): a command prompt made Whisper write "the pipe", said to "which item?", as "pick the
+pipe", a new command (issue 23). Free text comes out: the parser
+(:class:`~modalities.speech.UtteranceParser`) maps it onto the cell's phrases or refuses
+it. The confidence is the geometric mean of the tokens' probabilities times the
 probability that there was speech at all.
+
+The encoder sees the utterance padded to ``context_s`` (10 s), not to Whisper's 30 s window:
+the encoder's cost grows with its input, and on the cell's short utterances 10 s decodes
+3x faster (0.33 s median instead of 1.0-1.1 s on 2 cores) with as many intents right (255 of
+300 tuning clips instead of 248; at 5 s it loses 10 of them, and 3 s makes it repeat
+itself: "pick the big bolt pick the big bolt ..."). faster-whisper's ``transcribe`` always
+pads to 30 s.
 """
 
 from __future__ import annotations
@@ -25,12 +33,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from modalities.asr import RecogniserError, Transcript
+from modalities.asr import SAMPLE_RATE, RecogniserError, Transcript
 from modalities.asr.models import whisper_folder
 from modalities.asr.vad import SileroVad, VadParams, utterances
 from modalities.cell import CellVocabulary
 
 _WORD = re.compile(r"[a-z0-9']+")
+WINDOW_S = 30.0  # Whisper's window (seconds): what it was trained on, and its encoder's limit
+MAX_TOKENS = 448  # Whisper's decoder length, prompt included
 
 
 @dataclass(frozen=True)
@@ -40,11 +50,20 @@ class WhisperParams:
         held-out voices, for 6 % more time).
     threads: CPU threads for CTranslate2.
     compute_type: ``int8`` (fast on CPUs), ``float32``...
+    context_s: the audio the encoder sees: the utterance zero-padded to this long, or the
+        whole utterance when it is longer (seconds, at most Whisper's 30).
     """
 
     beam: int = 5
     threads: int = 2
     compute_type: str = "int8"
+    context_s: float = 10.0
+
+    def __post_init__(self) -> None:
+        if not 0 < self.context_s <= WINDOW_S:
+            raise ValueError(f"WhisperParams.context_s must be in (0, {WINDOW_S}] seconds, got {self.context_s}")
+        if self.beam < 1 or self.threads < 1:
+            raise ValueError(f"WhisperParams.beam and threads must be at least 1, got {self.beam} and {self.threads}")
 
 
 def vocabulary_prompt(cell: CellVocabulary) -> str:
@@ -91,6 +110,8 @@ class WhisperRecogniser:
                  vad: VadParams | None = None) -> None:  # fmt: skip
         try:
             from faster_whisper import WhisperModel
+            from faster_whisper.tokenizer import Tokenizer
+            from faster_whisper.transcribe import get_suppressed_tokens
         except ImportError as e:
             raise RecogniserError(f"the whisper engine needs faster-whisper (pip install faster-whisper): {e}") from e
         self.params = p = params or WhisperParams()
@@ -102,20 +123,37 @@ class WhisperRecogniser:
             raise RecogniserError(f"{folder}: not a CTranslate2 Whisper model ({e})") from e
         self.vad, self.vad_params = SileroVad(), vad
         self.prompts = {False: vocabulary_prompt(cell), True: answer_prompt(cell)}
+        self.tokenizer = t = Tokenizer(self.model.hf_tokenizer, False, task="transcribe", language="en")
+        self._suppress = list(get_suppressed_tokens(t, [-1]))
+        self._starts = {answering: self._start(text) for answering, text in self.prompts.items()}
+        self._frames = round(p.context_s * SAMPLE_RATE / self.model.feature_extractor.hop_length)
+
+    def _start(self, prompt: str) -> list[int]:
+        """The decoder's first tokens: the prompt as earlier text (its last half-window of
+        tokens at most, as Whisper was trained), then English, transcribe, no timestamps."""
+        t = self.tokenizer
+        earlier = t.encode(" " + prompt.strip())[-(MAX_TOKENS // 2 - 1) :]
+        return [t.sot_prev, *earlier, *t.sot_sequence, t.no_timestamps]
 
     def decode(self, speech: NDArray[np.int16], answering: bool = False) -> tuple[str, float]:
         """Whisper's words for one utterance (lowercase, no punctuation) and their confidence."""
-        segments, _ = self.model.transcribe(
-            np.asarray(speech, np.float32) / 32768.0, language="en", beam_size=self.params.beam,
-            temperature=[0.0], initial_prompt=self.prompts[answering], condition_on_previous_text=False,
-            without_timestamps=True, vad_filter=False,
-        )  # fmt: skip
-        words: list[str] = []
-        confidence = 1.0
-        for segment in segments:
-            words += _WORD.findall(segment.text.lower())
-            confidence = min(confidence, math.exp(segment.avg_logprob) * (1.0 - segment.no_speech_prob))
-        return " ".join(words), (confidence if words else 0.0)
+        import ctranslate2
+
+        features = self.model.feature_extractor(np.asarray(speech, np.float32) / 32768.0)
+        frames = min(self.model.feature_extractor.nb_max_frames, max(self._frames, features.shape[-1]))
+        padded = np.zeros((1, features.shape[0], frames), np.float32)  # as faster-whisper pads its 30 s
+        padded[0, :, : min(frames, features.shape[-1])] = features[:, :frames]
+        encoded = self.model.model.encode(ctranslate2.StorageView.from_array(padded))
+        result = self.model.model.generate(
+            encoded, [self._starts[answering]], beam_size=self.params.beam, max_length=MAX_TOKENS,
+            return_scores=True, return_no_speech_prob=True, suppress_blank=True, suppress_tokens=self._suppress,
+        )[0]  # fmt: skip
+        tokens = result.sequences_ids[0]
+        words = _WORD.findall(self.tokenizer.decode(tokens).lower())
+        if not words:
+            return "", 0.0
+        mean_logprob = result.scores[0] * len(tokens) / (len(tokens) + 1)  # the score is the sum over the length
+        return " ".join(words), math.exp(mean_logprob) * (1.0 - result.no_speech_prob)
 
     def recognise(self, audio: NDArray[np.int16], answering: bool = False) -> Transcript:
         parts = [self.decode(u, answering) for u in utterances(self.vad, audio, self.vad_params)]
