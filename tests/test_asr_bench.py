@@ -58,6 +58,9 @@ def test_the_bench_runs_end_to_end_and_refuses_an_unknown_engine():
     e = out["engines"]["sphinx"]
     assert e["intents_right_held_out"] is not None and e["intents_right_tuning"] is not None
     assert set(e["by_condition"]) >= {"clean", "20 dB", "10 dB"} and out["stop_detector"]["recall"] is not None
+    live = e["microphone_path"]  # the live path, timed on commands played into a recorded microphone
+    assert {m: live[m]["clips"] for m in ("drafts", "waiting")} == {"drafts": 4, "waiting": 4}
+    assert live["drafts"]["unheard"] < 4 and e["end_of_speech_to_intent_s"] == live["drafts"]["median_s"]
     bad = subprocess.run([sys.executable, "-m", "app", "bench", "asr", "--engines", "vosk"], cwd=ROOT,
                          capture_output=True, text=True)  # fmt: skip
     assert bad.returncode == 2 and "vosk" in bad.stderr and "Traceback" not in bad.stderr

@@ -15,7 +15,7 @@ import pytest
 
 from app.bench.asr_bench import Voice, condition, speech_end_s, synthesise, with_noise
 from app.runtime import speech_sources
-from modalities.asr import SAMPLE_RATE, Transcript
+from modalities.asr import SAMPLE_RATE, AudioError, Transcript
 from modalities.asr.audio import write_wav
 from modalities.asr.stop import BLOCK, StopParams, StopSpotter, with_spotted_stop
 from modalities.asr.vad import CHUNK, Segmenter, SileroVad, VadParams, utterances
@@ -476,3 +476,28 @@ def test_the_microphone_decodes_the_final_cut_anew_when_speech_resumed_after_the
     whole = (_chunks(p.before_s) + 2 * _chunks(0.5) + _chunks(gap) + _chunks(p.after_s)) * CHUNK
     assert _mic_decoding_drafts(recogniser, stream) == [f"{whole} samples"]
     assert recogniser.calls == 2  # the draft, then the whole utterance
+
+
+def test_the_microphone_path_runs_whole_on_a_recorded_microphone(stops, tmp_path):
+    """Its threads, the stop detector and the recogniser, from a stream opened as on a device:
+    the spotted stop first, then the recogniser's transcript (here another command: a false
+    stop must not eat it)."""
+    from app.sim.microphone import RecordedMicrophone
+
+    heard: list[tuple[str, float | None]] = []
+    done = threading.Event()
+
+    def hear(text, confidence):
+        heard.append((text, confidence))
+        if confidence is not None:
+            done.set()
+
+    stop = with_noise(synthesise("stop", "en-us", None, tmp_path), np.random.default_rng(6), 20.0)
+    source = speech_sources.MicSource(hear, _Recogniser("pick the big bolt"), stops=stops,
+                                      sounddevice=RecordedMicrophone(stop))  # fmt: skip
+    source.start()
+    assert done.wait(60)
+    assert source.close(30)
+    assert heard == [("stop", None), ("pick the big bolt", 0.9)]
+    with pytest.raises(AudioError, match="'hw:1'"):
+        speech_sources.MicSource(hear, _Recogniser(""), device="hw:1", sounddevice=RecordedMicrophone(stop))

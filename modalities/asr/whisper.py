@@ -12,7 +12,9 @@ Whisper spell them as the cell does. When the cell has just asked something
 pipe", a new command (issue 23). Free text comes out: the parser
 (:class:`~modalities.speech.UtteranceParser`) maps it onto the cell's phrases or refuses
 it. The confidence is the geometric mean of the tokens' probabilities times the
-probability that there was speech at all.
+probability that there was speech at all. When the beam's first hypothesis is not the
+cell's language, a nearly as likely one that is a stop or a motion may be taken
+(:mod:`modalities.asr.nbest`), a motion then unsure.
 
 The encoder sees the utterance padded to ``context_s`` (10 s), not to Whisper's 30 s window:
 the encoder's cost grows with its input, and on the cell's short utterances 10 s decodes
@@ -35,8 +37,10 @@ from numpy.typing import NDArray
 
 from modalities.asr import SAMPLE_RATE, RecogniserError, Transcript
 from modalities.asr.models import whisper_folder
+from modalities.asr.nbest import Hypothesis, choose
 from modalities.asr.vad import SileroVad, VadParams, utterances
 from modalities.cell import CellVocabulary
+from modalities.speech import UtteranceParser
 
 _WORD = re.compile(r"[a-z0-9']+")
 WINDOW_S = 30.0  # Whisper's window (seconds): what it was trained on, and its encoder's limit
@@ -52,14 +56,20 @@ class WhisperParams:
     compute_type: ``int8`` (fast on CPUs), ``float32``...
     context_s: the audio the encoder sees: the utterance zero-padded to this long, or the
         whole utterance when it is longer (seconds, at most Whisper's 30).
+    rescue_margin: a lower hypothesis of the beam within this much mean log-probability per
+        token of the first may be taken when the first is not the cell's language
+        (:func:`modalities.asr.nbest.choose`; 0: only ties).
     """
 
     beam: int = 5
     threads: int = 2
     compute_type: str = "int8"
     context_s: float = 10.0
+    rescue_margin: float = 0.1
 
     def __post_init__(self) -> None:
+        if self.rescue_margin < 0:
+            raise ValueError(f"WhisperParams.rescue_margin must be >= 0, got {self.rescue_margin}")
         if not 0 < self.context_s <= WINDOW_S:
             raise ValueError(f"WhisperParams.context_s must be in (0, {WINDOW_S}] seconds, got {self.context_s}")
         if self.beam < 1 or self.threads < 1:
@@ -123,6 +133,7 @@ class WhisperRecogniser:
             raise RecogniserError(f"{folder}: not a CTranslate2 Whisper model ({e})") from e
         self.vad, self.vad_params = SileroVad(), vad
         self.prompts = {False: vocabulary_prompt(cell), True: answer_prompt(cell)}
+        self.parser = UtteranceParser(cell)
         self.tokenizer = t = Tokenizer(self.model.hf_tokenizer, False, task="transcribe", language="en")
         self._suppress = list(get_suppressed_tokens(t, [-1]))
         self._starts = {answering: self._start(text) for answering, text in self.prompts.items()}
@@ -145,15 +156,20 @@ class WhisperRecogniser:
         padded[0, :, : min(frames, features.shape[-1])] = features[:, :frames]
         encoded = self.model.model.encode(ctranslate2.StorageView.from_array(padded))
         result = self.model.model.generate(
-            encoded, [self._starts[answering]], beam_size=self.params.beam, max_length=MAX_TOKENS,
-            return_scores=True, return_no_speech_prob=True, suppress_blank=True, suppress_tokens=self._suppress,
+            encoded, [self._starts[answering]], beam_size=self.params.beam, num_hypotheses=self.params.beam,
+            max_length=MAX_TOKENS, return_scores=True, return_no_speech_prob=True, suppress_blank=True,
+            suppress_tokens=self._suppress,
         )[0]  # fmt: skip
-        tokens = result.sequences_ids[0]
-        words = _WORD.findall(self.tokenizer.decode(tokens).lower())
-        if not words:
+        hypotheses = []
+        for tokens, score in zip(result.sequences_ids, result.scores, strict=True):
+            logprob = score * len(tokens)  # the score is the log-probability over the length
+            text = " ".join(_WORD.findall(self.tokenizer.decode(tokens).lower()))
+            hypotheses.append(Hypothesis(text, logprob, logprob / (len(tokens) + 1)))
+        chosen = choose(hypotheses, self.parser, self.params.rescue_margin, answering)
+        h = chosen.hypothesis
+        if not h.text:
             return "", 0.0
-        mean_logprob = result.scores[0] * len(tokens) / (len(tokens) + 1)  # the score is the sum over the length
-        return " ".join(words), math.exp(mean_logprob) * (1.0 - result.no_speech_prob)
+        return h.text, chosen.confidence(math.exp(h.mean_logprob) * (1.0 - result.no_speech_prob))
 
     def recognise(self, audio: NDArray[np.int16], answering: bool = False) -> Transcript:
         parts = [self.decode(u, answering) for u in utterances(self.vad, audio, self.vad_params)]
