@@ -167,3 +167,22 @@ def test_distortion_that_folds_the_image_is_refused_naming_the_coefficients():
             ValueError, match=r"coeffs \[-5.0, 0.0, 0.0, 0.0, 0.0\] fold the image: .* stops growing at 0\.25[89]"
         ):
             CameraIntrinsics(640, 480, 600.0, 600.0, 320.0, 240.0, model, (-5.0, 0.0, 0.0, 0.0, 0.0))
+
+
+def test_a_point_beyond_where_the_lens_model_turns_projects_to_nan_without_a_warning():
+    """The webcam's polynomial turns at r = 1/sqrt(0.9) (normalised, undistorted) in
+    Brown-Conrady: a point seen 60 degrees off the axis is beyond it, and one all but 90
+    degrees off made numpy overflow; both are NaN, quietly. A point inside the image projects."""
+    import math
+    import warnings
+
+    webcam = (-0.3, 0.0, 0.0, 0.0, 0.0)
+    k = CameraIntrinsics(640, 480, 600.0, 600.0, 320.0, 240.0, DistortionModel.BROWN_CONRADY, webcam)
+    assert k.reach == pytest.approx(1 / math.sqrt(0.9), abs=1e-2)  # 1 - 3 * 0.3 r^2 = 0
+    inside, beyond, far = [0.2, 0.1, 1.0], [math.tan(math.radians(60)), 0.0, 1.0], [1e150, 1e150, 1e-3]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        uv = k.project(np.array([inside, beyond, far]))
+    assert np.all(np.isfinite(uv[0])) and np.all(np.isnan(uv[1:]))
+    none = CameraIntrinsics(640, 480, 600.0, 600.0, 320.0, 240.0)
+    assert np.all(np.isfinite(none.project(beyond)))  # a pinhole reaches everything in front of it

@@ -70,6 +70,7 @@ class CameraIntrinsics:
     model: DistortionModel = DistortionModel.NONE
     coeffs: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
     distorted: bool = field(init=False, repr=False, compare=False)
+    reach: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         low, high = IMAGE_SIDE_PX
@@ -92,6 +93,7 @@ class CameraIntrinsics:
         object.__setattr__(self, "coeffs", coeffs)
         distorted = self.model is not DistortionModel.NONE and any(c != 0.0 for c in coeffs)
         object.__setattr__(self, "distorted", distorted)
+        object.__setattr__(self, "reach", math.inf)
         if distorted:
             self._check_radial_one_to_one()
 
@@ -100,6 +102,10 @@ class CameraIntrinsics:
         ``r (1 + k1 r^2 + k2 r^4 + k3 r^6)`` has to grow until it covers the image's corners
         (normalised radius; for the inverse model over the image itself, whose pixels are the
         distorted ones). Beyond the image it may turn, as fitted lens models do.
+
+        Sets ``reach``: the undistorted normalised radius up to which the model is one to one
+        (where its radius first stops growing, or 4 times the corners' when it never does
+        that far); :meth:`project` gives NaN beyond it, where the polynomial means nothing.
 
         Raises:
             ValueError: the coefficients fold the image (two radii give the same pixel).
@@ -122,6 +128,10 @@ class CameraIntrinsics:
                 f"coeffs {list(self.coeffs)} fold the image: the {self.model.value} radius stops growing at "
                 f"{r[folds[0]]:.3f} (normalised), inside the image (its corners are at {corner:.3f})"
             )
+        turns = np.flatnonzero(slope <= 0)
+        last = turns[0] if len(turns) else len(r) - 1
+        inverse = self.model is DistortionModel.INVERSE_BROWN_CONRADY  # its polynomial gives the undistorted radius
+        object.__setattr__(self, "reach", float(mapped[last] if inverse else r[last]))
 
     @property
     def camera_matrix(self) -> FloatArray:
@@ -130,14 +140,17 @@ class CameraIntrinsics:
 
     # -- projection -------------------------------------------------------------------------
     def project(self, p_camera: ArrayLike) -> FloatArray:
-        """Pixels (..., 2) of camera-frame points (..., 3); points need z > 0 (NaN otherwise)."""
+        """Pixels (..., 2) of camera-frame points (..., 3); points need z > 0, and with
+        distortion to lie within the model's ``reach`` (NaN otherwise)."""
         p = np.asarray(p_camera, dtype=np.float64)
         with np.errstate(divide="ignore", invalid="ignore"):
             z = np.where(p[..., 2] > 0, p[..., 2], np.nan)
             x = p[..., 0] / z
             y = p[..., 1] / z
         if self.distorted:
-            x, y = self._distort(x, y)
+            with np.errstate(invalid="ignore"):  # NaN compares False: it stays NaN
+                beyond = x * x + y * y > self.reach * self.reach
+            x, y = self._distort(np.where(beyond, np.nan, x), np.where(beyond, np.nan, y))
         return np.stack([x * self.fx + self.ppx, y * self.fy + self.ppy], axis=-1)
 
     def deproject(self, pixels: ArrayLike, depth_m: ArrayLike) -> FloatArray:
