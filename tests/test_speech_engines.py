@@ -61,8 +61,9 @@ def test_the_segmenter_cuts_a_stream_fed_in_odd_sized_pieces(vad, tmp_path):
     audio = np.concatenate([np.zeros(SAMPLE_RATE, np.int16), speech, np.zeros(SAMPLE_RATE, np.int16)])
     cut = Segmenter(vad)
     vad.reset()
-    found = [c.audio for i in range(0, len(audio), 777) for c in cut.feed(audio[i : i + 777]) if c.final]
-    assert len(found) == 1 and len(found[0]) % CHUNK == 0
+    cuts = [c for i in range(0, len(audio), 777) for c in cut.feed(audio[i : i + 777])]
+    assert [c.final for c in cuts] == [True]  # no drafts unless asked for
+    assert len(cuts[0].audio) % CHUNK == 0
 
 
 @pytest.mark.parametrize(("said", "command", "thing", "area"), [
@@ -409,7 +410,9 @@ def _cuts(segmenter: Segmenter, stream: np.ndarray) -> list[tuple[int, object]]:
 
 def test_the_segmenter_drafts_an_utterance_once_after_s_of_quiet_follows_with_its_final_samples():
     params = VadParams()
-    cuts = _cuts(Segmenter(_LoudIsSpeech(), params), _stream(("quiet", 1.0), ("speech", 1.0), ("quiet", 1.0)))
+    cuts = _cuts(
+        Segmenter(_LoudIsSpeech(), params, drafts=True), _stream(("quiet", 1.0), ("speech", 1.0), ("quiet", 1.0))
+    )
     assert [c.final for _, c in cuts] == [False, True]
     (drafted, draft), (ended, final) = cuts
     speech_end = _chunks(1.0) * 2  # chunks fed when the speech ended
@@ -422,7 +425,7 @@ def test_the_segmenter_drafts_an_utterance_once_after_s_of_quiet_follows_with_it
 def test_speech_that_resumes_after_a_draft_makes_a_new_draft_and_a_longer_final_cut():
     params = VadParams()
     gap = (params.after_s + params.quiet_s) / 2  # long enough for a draft, too short to end the utterance
-    cuts = [c for _, c in _cuts(Segmenter(_LoudIsSpeech(), params), _stream(
+    cuts = [c for _, c in _cuts(Segmenter(_LoudIsSpeech(), params, drafts=True), _stream(
         ("quiet", 1.0), ("speech", 0.5), ("quiet", gap), ("speech", 0.5), ("quiet", 1.0)))]  # fmt: skip
     assert [c.final for c in cuts] == [False, False, True]
     first, second, final = cuts
@@ -449,7 +452,7 @@ def _mic_decoding_drafts(recogniser, stream: np.ndarray, drafts: bool = True) ->
     heard: list[str] = []
     mic = speech_sources.MicSource(lambda text, confidence: heard.append(text), recogniser, sounddevice=_NO_DEVICE,
                                    drafts=drafts)  # fmt: skip
-    mic.segmenter = Segmenter(_LoudIsSpeech(), VadParams())
+    mic.segmenter = Segmenter(_LoudIsSpeech(), VadParams(), drafts=drafts)
     worker = threading.Thread(target=mic.recognise_next, daemon=True)
     worker.start()
     for i in range(0, len(stream), CHUNK):
@@ -501,3 +504,13 @@ def test_the_microphone_path_runs_whole_on_a_recorded_microphone(stops, tmp_path
     assert heard == [("stop", None), ("pick the big bolt", 0.9)]
     with pytest.raises(AudioError, match="'hw:1'"):
         speech_sources.MicSource(hear, _Recogniser(""), device="hw:1", sounddevice=RecordedMicrophone(stop))
+
+
+@pytest.mark.parametrize(("field", "value", "named"), [
+    ("context_s", 0.0, "context_s"), ("context_s", 31.0, "context_s"), ("rescue_margin", -0.1, "rescue_margin"),
+    ("beam", 0, "beam"), ("threads", 0, "threads")])  # fmt: skip
+def test_whisper_params_refuse_a_nonsense_value_naming_it(field, value, named):
+    from modalities.asr.whisper import WhisperParams
+
+    with pytest.raises(ValueError, match=named):
+        WhisperParams(**{field: value})

@@ -154,8 +154,8 @@ class MicSource:
         except Exception as e:  # PortAudio's own errors
             raise AudioError(f"no usable microphone{f' {device!r}' if device is not None else ''}: {e}") from e
         self.sd, self.hear, self.recogniser, self.device, self.stops = sounddevice, hear, recogniser, device, stops
-        self.answering, self.drafts = answering, drafts
-        self.segmenter = Segmenter(SileroVad(), vad)
+        self.answering = answering
+        self.segmenter = Segmenter(SileroVad(), vad, drafts=drafts)
         self.ended = threading.Event()  # never set: the microphone does not end
         self.stopping = threading.Event()
         self._threads: list[threading.Thread] = []
@@ -163,7 +163,6 @@ class MicSource:
         self._ready = threading.Condition()
         self._spotted: list[SpottedStop] = []  # stops spotted in the utterance being cut
         self._draft: tuple[Cut, bool, Transcript] | None = None  # the latest draft decoded, as it was asked
-        self.decodes = 0  # utterances the recogniser was run on (drafts included)
 
     def start(self) -> None:
         self._threads = [threading.Thread(target=self._recognise, name="mic-recognise", daemon=True),
@@ -190,8 +189,6 @@ class MicSource:
                 self._spotted += spotted
                 self.hear(spotted[0].word, None)
         for cut in self.segmenter.feed(block):
-            if not cut.final and not self.drafts:
-                continue
             with self._ready:
                 self._segments.append((cut, self._spotted if cut.final else [], self.answering()))
                 if cut.final:
@@ -229,18 +226,14 @@ class MicSource:
             if cut.final:
                 break
             if not behind:  # a draft is worth decoding only while nothing else waits
-                self._draft = (cut, answering, self._recognised(cut, answering))
+                self._draft = (cut, answering, self.recogniser.recognise(cut.audio, answering))
         draft, self._draft = self._draft, None
         if draft is not None and draft[1] == answering and np.array_equal(draft[0].audio, cut.audio):
             heard = draft[2]
         else:
-            heard = self._recognised(cut, answering)
+            heard = self.recogniser.recognise(cut.audio, answering)
         if heard.text and not said_again(heard.text, spotted):
             self.hear(heard.text, heard.confidence)
-
-    def _recognised(self, cut: Cut, answering: bool) -> Transcript:
-        self.decodes += 1
-        return self.recogniser.recognise(cut.audio, answering)
 
 
 def said_again(text: str, spotted: list[SpottedStop]) -> bool:

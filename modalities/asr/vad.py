@@ -91,10 +91,11 @@ class Cut:
 
 class Segmenter:
     """Cuts a stream of 16 kHz audio into utterances: :meth:`feed` takes any number of
-    samples and yields the cuts made in them (drafts, and each utterance that ended)."""
+    samples and yields the cuts made in them: each utterance that ended, and (``drafts``)
+    each draft before it."""
 
-    def __init__(self, vad: SileroVad, params: VadParams | None = None) -> None:
-        self.vad, self.p = vad, params or VadParams()
+    def __init__(self, vad: SileroVad, params: VadParams | None = None, drafts: bool = False) -> None:
+        self.vad, self.p, self.drafts = vad, params or VadParams(), drafts
         self._pending = np.zeros(0, np.int16)
         self._before: deque[NDArray[np.int16]] = deque(maxlen=max(1, round(self.p.before_s * SAMPLE_RATE / CHUNK)))
         self._current: list[NDArray[np.int16]] = []
@@ -134,21 +135,25 @@ class Segmenter:
         if self._quiet >= self.p.quiet_s * per_s or len(self._current) >= self.p.max_s * per_s:
             done = self._close()
             return Cut(done, final=True) if done is not None else None
-        keep_quiet = round(self.p.after_s * per_s)
-        if self._quiet == max(keep_quiet, 1) and self._speech >= self.p.min_speech_s * per_s:
-            kept = self._current[: len(self._current) - (self._quiet - keep_quiet)]  # what _close() would keep
-            return Cut(np.concatenate(kept), final=False)
+        if self.drafts and self._quiet == max(self._keep_quiet, 1) and self._speech >= self.p.min_speech_s * per_s:
+            return Cut(self._kept(), final=False)
         return None
 
+    @property
+    def _keep_quiet(self) -> int:
+        """Chunks of quiet kept after the last speech (``after_s``)."""
+        return round(self.p.after_s * SAMPLE_RATE / CHUNK)
+
+    def _kept(self) -> NDArray[np.int16]:
+        """The utterance so far, with ``after_s`` of its quiet at most."""
+        return np.concatenate(self._current[: len(self._current) - max(self._quiet - self._keep_quiet, 0)])
+
     def _close(self) -> NDArray[np.int16] | None:
-        per_s = SAMPLE_RATE / CHUNK
-        keep_quiet = round(self.p.after_s * per_s)
-        chunks = self._current[: len(self._current) - max(self._quiet - keep_quiet, 0)]
-        speech = self._speech
+        kept, speech = self._kept(), self._speech
         self._current, self._speech, self._quiet = [], 0, 0
-        if speech < self.p.min_speech_s * per_s:
+        if speech < self.p.min_speech_s * SAMPLE_RATE / CHUNK:
             return None
-        return np.concatenate(chunks)
+        return kept
 
 
 def utterances(vad: SileroVad, audio: NDArray[np.int16], params: VadParams | None = None) -> list[NDArray[np.int16]]:
@@ -156,6 +161,6 @@ def utterances(vad: SileroVad, audio: NDArray[np.int16], params: VadParams | Non
     vad.reset()
     cut = Segmenter(vad, params)
     padded = np.concatenate([np.asarray(audio, np.int16), np.zeros(CHUNK * 16, np.int16)])  # the end's quiet
-    found = [c.audio for c in cut.feed(padded) if c.final]
+    found = [c.audio for c in cut.feed(padded)]  # no drafts: every cut is final
     last = cut.flush()
     return [*found, *([last] if last is not None else [])]
