@@ -13,8 +13,9 @@ import types
 import numpy as np
 import pytest
 
-from app.bench.asr_bench import Voice, condition, speech_end_s, synthesise, with_noise
+from app.bench.asr_bench import condition, speech_end_s, with_noise
 from app.runtime import speech_sources
+from app.sim.voices import Voice, synthesise
 from modalities.asr import SAMPLE_RATE, AudioError, Transcript
 from modalities.asr.audio import write_wav
 from modalities.asr.stop import BLOCK, StopParams, StopSpotter, with_spotted_stop
@@ -158,6 +159,14 @@ def test_a_thing_said_to_a_question_is_heard_as_an_answer_not_a_command(cell, wh
 
 def test_the_stop_detector_leaves_halt_to_the_recogniser(stops):
     assert set(stops.words) == {"stop", "cancel", "abort"}  # "halt" is heard by the recogniser only
+
+
+@pytest.mark.parametrize("said", ["stop", "cancel", "abort", "no no abort"])
+def test_each_stop_word_of_the_network_is_handed_on_for_itself_not_for_a_bolt(stops, tmp_path, said):
+    rng = np.random.default_rng(4)
+    spotted = stops.spot(with_noise(synthesise(said, "en-us", None, tmp_path), rng, 20.0))
+    assert [s.word for s in spotted] == [said.split()[-1]]
+    assert stops.spot(with_noise(synthesise("pick up a bolt", "en-us", None, tmp_path), rng, 20.0)) == []
 
 
 def test_a_spotted_stop_is_the_command_unless_something_else_was_understood(cell, stops, tmp_path):
@@ -359,6 +368,10 @@ def test_the_stop_network_never_trains_on_a_voice_the_bench_holds_out():
     assert trained and not any((v.engine, part) in held for v in trained for part in parts(v.name))
     assert not {"festival", "piper"} & {v.engine for v in trained}
     assert 0 < sum(map(is_validation, trained)) < len(trained)  # some voices choose the thresholds only
+    validating = {part for v in trained if is_validation(v) and v.engine == "kokoro" for part in v.name.split("+")}
+    assert validating and not any(
+        validating & set(v.name.split("+")) for v in trained if v.engine == "kokoro" and not is_validation(v)
+    )  # no Kokoro style that validates is blended into a training voice
 
 
 def test_the_network_learns_the_word_a_sentence_ends_in():
@@ -371,6 +384,7 @@ def test_the_network_learns_the_word_a_sentence_ends_in():
 @pytest.mark.parametrize(("option", "named"), [
     (["--jobs", "0"], "--jobs 0: expected 1 or more"),
     (["--out", "/nonexistent/w.npz"], "--out /nonexistent/w.npz: no folder /nonexistent"),
+    (["--windows", "/nonexistent/windows.npz"], "--windows /nonexistent/windows.npz: no folder /nonexistent"),
 ])  # fmt: skip
 def test_train_stop_refuses_a_bad_option_in_one_line_before_it_trains(tmp_path, option, named):
     out = tmp_path / "w.npz"
@@ -378,6 +392,25 @@ def test_train_stop_refuses_a_bad_option_in_one_line_before_it_trains(tmp_path, 
                             capture_output=True, text=True, timeout=120)  # fmt: skip
     assert result.returncode == 2 and result.stderr.strip() == f"error: {named}"
     assert not out.exists()
+
+
+def test_kept_windows_train_again_only_under_the_recipe_that_collected_them(tmp_path, monkeypatch):
+    from app.training import stop_words
+    from app.training.stop_words import Windows
+
+    kept = tmp_path / "windows.npz"
+    w = Windows(np.arange(6, dtype=np.float32).reshape(3, 2), np.array([0, 1, 3]), np.array([False, True, False]))
+    w.save(kept)
+    assert kept.is_file() and not (tmp_path / "windows.npz.npz").exists()  # the name given, nothing added
+    back = Windows.load(kept)
+    assert back.x.tolist() == [[0, 1], [2, 3], [4, 5]] and back.y.tolist() == [0, 1, 3]
+    assert back.validation.tolist() == [False, True, False]
+    monkeypatch.setattr(stop_words, "SENTENCES_PER_VOICE", {**stop_words.SENTENCES_PER_VOICE, "espeak": (1, 1)})
+    with pytest.raises(ValueError, match=r"windows\.npz: collected by another recipe"):
+        Windows.load(kept)
+    (tmp_path / "other.npz").write_text("not numpy")
+    with pytest.raises(ValueError, match=r"other\.npz: not windows kept by train-stop --windows"):
+        Windows.load(tmp_path / "other.npz")
 
 
 class _LoudIsSpeech:

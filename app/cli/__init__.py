@@ -510,6 +510,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="where the weights go (then pin their sha256 in modalities/asr/stop_words.py)",
     )
     train_stop.add_argument("--jobs", type=int, default=2, help="voices synthesised at once")
+    train_stop.add_argument(
+        "--windows",
+        metavar="F",
+        help="keep the labelled windows in F, or train on those F kept (no synthesis; same recipe only)",
+    )
     train_stop.add_argument("--json", action="store_true", help="the figures as JSON")
     train_stop.set_defaults(run=_run("app.cli.train_stop"))
 

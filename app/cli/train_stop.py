@@ -1,4 +1,4 @@
-"""`python -m app train-stop [--out F] [--jobs N] [--json]`: train the stop-word network
+"""`python -m app train-stop [--out F] [--jobs N] [--windows F] [--json]`: train the stop-word network
 (:mod:`app.training.stop_words` has the recipe) and say how it does on its validation voices."""
 
 from __future__ import annotations
@@ -18,6 +18,9 @@ def main(args: argparse.Namespace) -> int:
         raise InputError(f"--out {out}: no folder {out.parent}")
     if args.jobs < 1:
         raise InputError(f"--jobs {args.jobs}: expected 1 or more")
+    kept = Path(args.windows) if args.windows else None
+    if kept is not None and not kept.parent.is_dir():
+        raise InputError(f"--windows {kept}: no folder {kept.parent}")
     if importlib.util.find_spec("sklearn") is None:
         raise InputError("train-stop needs scikit-learn: ./bootstrap.sh --bench installs it")
     from app.training import stop_words
@@ -26,8 +29,13 @@ def main(args: argparse.Namespace) -> int:
         if not args.json:
             print(line, file=sys.stderr, flush=True)
 
-    progress(f"synthesising the training voices' sentences, cutting and labelling their pauses ({args.jobs} jobs) ...")
-    result = stop_words.run(out, args.jobs, progress)
+    if kept is None or not kept.is_file():
+        progress(f"synthesising the training voices' sentences, cutting and labelling their pauses "
+                 f"({args.jobs} jobs) ...")  # fmt: skip
+    try:
+        result = stop_words.run(out, args.jobs, progress, kept)
+    except stop_words.KeptWindowsError as e:
+        raise InputError(f"--windows {e}") from None
     if args.json:
         print_json(result)
         return 0

@@ -158,7 +158,7 @@ def write_camera_info(path: Path, cell: CellConfig) -> None:
 
 def write_voice(folder: Path) -> None:
     """The command WAVs and their index."""
-    from app.bench.asr_bench import synthesise
+    from app.sim.voices import synthesise
     from modalities.asr.audio import write_wav
 
     folder.mkdir(parents=True, exist_ok=True)

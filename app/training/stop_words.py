@@ -2,18 +2,21 @@
 
 The recipe, all of it here and seeded:
 
-- **Voices**: espeak-ng in six accents times 13 voice variants, and four flite voices
-  (:func:`voices`). Never a voice of the bench's ``HELD_OUT`` set (espeak-ng en-029 and
-  en-gb-scotland, the +m3 variant, flite awb, festival, Piper): a test checks it.
-  ``VALIDATION`` voices (espeak-ng en-us-nyc in every variant, flite kal) are kept out of the
-  training and choose the thresholds.
+- **Voices** (:func:`voices`): espeak-ng in six accents times 13 voice variants, four flite
+  voices, and Kokoro-82M (a neural synthesiser, :mod:`app.sim.voices`) with the styles of
+  four Japanese speakers speaking English, alone and blended in pairs (10 voices). Never a
+  voice of the bench's ``HELD_OUT`` set (espeak-ng en-029 and en-gb-scotland, the +m3
+  variant, flite awb, festival, Piper): a test checks it. ``VALIDATION`` voices (espeak-ng
+  en-us-nyc in every variant, flite kal, Kokoro's fifth speaker, jf_tebukuro, never blended)
+  are kept out of the training and choose the thresholds.
 - **Sentences** (:func:`sentences`): a stop word ("stop", "cancel", "abort") at the end, after
   nothing or a lead-in ("no no", "robot please", "wait wait"); and sentences that end in
   anything else: commands of the cell's kind, chit-chat, answers, and words that sound near a
   stop word ("top", "shop", "laptop", "stock", "candle", "council", "the port", "a board",
   "halt", "salt").
 - **Conditions**: each clip in two of the bench's seven (clean, fast, slow, telephone band,
-  reverb, 20 dB and 10 dB white noise), espeak-ng at a random speed.
+  reverb, 20 dB and 10 dB white noise; a Kokoro clip, slow to synthesise, in three), espeak-ng
+  and Kokoro at a random pace (130-210 words a minute).
 - **Windows**: the stop detector's own :class:`~modalities.asr.stop.PauseFinder` cuts each
   clip, so the network learns on exactly what it judges live. The last pause of a clip is
   labelled with the word the sentence ends in; an earlier pause is "other" when the sentence
@@ -25,11 +28,14 @@ The recipe, all of it here and seeded:
 It prints its progress and, on the validation voices, each threshold's recall per word and
 false stops, then writes the weights and their sha256 (pinned in
 :data:`modalities.asr.stop_words.WEIGHTS_SHA256`). It needs ``./bootstrap.sh --bench``
-(flite, scikit-learn) and takes about half an hour on two cores.
+(flite, Kokoro, scikit-learn) and takes about an hour on two cores; ``--windows F`` keeps the
+labelled windows in F, and a later run with the same recipe (:func:`recipe`) trains on them
+in minutes.
 """
 
 from __future__ import annotations
 
+import hashlib
 import tempfile
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
@@ -40,25 +46,34 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from app.bench.asr_bench import CONDITIONS, HELD_OUT, Voice, available, condition, synthesise
-from modalities.asr.stop import PauseFinder, StopParams
-from modalities.asr.stop_words import CLASSES, features, save
+from app.bench.asr_bench import CONDITIONS, HELD_OUT, condition
+from app.sim.voices import Voice, available, synthesise
+from modalities.asr.stop import THRESHOLDS, PauseFinder, StopParams
+from modalities.asr.stop_words import CLASSES, WINDOW, features, save
 from modalities.asr.vad import SileroVad
 
 ACCENTS = ("en-us", "en", "en-gb-x-rp", "en-gb-x-gbclan", "en-gb-x-gbcwmd", "en-us-nyc")
 VARIANTS = ("", "+m1", "+m2", "+m4", "+m5", "+m6", "+m7", "+f1", "+f2", "+f3", "+f4", "+klatt", "+klatt4")
 FLITE = ("slt", "rms", "kal16", "kal")
+KOKORO = ("jf_alpha", "jf_gongitsune", "jf_nezumi", "jm_kumo", "jf_tebukuro")  # the last only validates
 WARPS = (0.9, 0.95, 1.05, 1.1)
 STOP_WORDS = CLASSES[1:]
-SENTENCES_PER_VOICE = (40, 80)  # ending in a stop word, ending in anything else
+# sentences ending in a stop word, and in anything else
+SENTENCES_PER_VOICE = {"espeak": (40, 80), "flite": (40, 80), "kokoro": (30, 60)}
+CONDITIONS_PER_CLIP = {"espeak": 2, "flite": 2, "kokoro": 3}  # Kokoro is slow to synthesise, conditions are cheap
 
 
 def voices() -> list[Voice]:
-    return [Voice("espeak", a + v) for a in ACCENTS for v in VARIANTS] + [Voice("flite", n) for n in FLITE]
+    kokoro = [*KOKORO, *(f"{a}+{b}" for i, a in enumerate(KOKORO[:-1]) for b in KOKORO[i + 1 : -1])]
+    return (
+        [Voice("espeak", a + v) for a in ACCENTS for v in VARIANTS]
+        + [Voice("flite", n) for n in FLITE]
+        + [Voice("kokoro", n) for n in kokoro]
+    )
 
 
 def is_validation(voice: Voice) -> bool:
-    return voice.name.startswith("en-us-nyc") or voice == Voice("flite", "kal")
+    return voice.name.startswith("en-us-nyc") or voice in (Voice("flite", "kal"), Voice("kokoro", KOKORO[-1]))
 
 
 LEAD_INS = ("", "", "", "no", "no no", "hey", "robot", "please", "now", "wait", "okay", "oh", "I said", "you must",
@@ -109,6 +124,10 @@ def label(text: str) -> int:
     return CLASSES.index(last) if last in STOP_WORDS else 0
 
 
+class KeptWindowsError(ValueError):
+    """A ``--windows`` file that cannot be trained on (naming it, and why)."""
+
+
 @dataclass
 class Windows:
     """Feature rows, their classes, and whether each came from a validation voice."""
@@ -117,6 +136,38 @@ class Windows:
     y: NDArray[np.int64]
     validation: NDArray[np.bool_]
 
+    def save(self, path: Path) -> None:
+        """Keep the windows (``train-stop --windows``), with the recipe they were collected by."""
+        with path.open("wb") as f:  # a file, so that numpy adds no suffix to the name given
+            np.savez_compressed(f, x=self.x, y=self.y, validation=self.validation, recipe=np.array(recipe()))
+
+    @classmethod
+    def load(cls, path: Path) -> Windows:
+        """Windows :meth:`save` kept.
+
+        Raises:
+            KeptWindowsError: not such a file, or collected by another recipe than this module's.
+        """
+        try:
+            with np.load(path) as f:
+                kept, x, y, validation = str(f["recipe"]), f["x"], f["y"], f["validation"]
+        except (OSError, ValueError, KeyError) as e:
+            raise KeptWindowsError(f"{path}: not windows kept by train-stop --windows ({e})") from None
+        if kept != recipe():
+            raise KeptWindowsError(f"{path}: collected by another recipe (voices, sentences or conditions changed): "
+                             "delete it or name another file")  # fmt: skip
+        return cls(x, y, validation)
+
+
+def recipe() -> str:
+    """A digest of what the windows are collected from: voices, sentences, conditions, warps,
+    the pause finder's settings and the features' window."""
+    p = StopParams()  # how pauses are found (not the thresholds: they judge the windows, they make none)
+    parts = (voices(), SENTENCES_PER_VOICE, CONDITIONS_PER_CLIP, CONDITIONS, WARPS, LEAD_INS, VERBS, THINGS, AREAS,
+             CHAT, NEAR_STOP_WORDS, NEAR_LEAD_INS, (p.confirm_quiet_s, p.reset_quiet_s, p.before_s, p.speech),
+             CLASSES, WINDOW)  # fmt: skip
+    return hashlib.sha256(repr(parts).encode()).hexdigest()[:16]
+
 
 def _voice_windows(task: tuple[int, Voice]) -> tuple[list[NDArray[np.float32]], list[int]]:
     """One voice's sentences, synthesised, conditioned, cut into pauses and labelled."""
@@ -124,16 +175,16 @@ def _voice_windows(task: tuple[int, Voice]) -> tuple[list[NDArray[np.float32]], 
     rng = np.random.default_rng(seed)
     finder = PauseFinder(StopParams(), SileroVad())
     stops, others = sentences(rng)
-    n_stops, n_others = SENTENCES_PER_VOICE
+    n_stops, n_others = SENTENCES_PER_VOICE[voice.engine]
     chosen = [*rng.choice(stops, n_stops, replace=False), *rng.choice(others, n_others, replace=False)]
     xs: list[NDArray[np.float32]] = []
     ys: list[int] = []
     with tempfile.TemporaryDirectory() as tmp:
         for text in map(str, chosen):
-            speed = int(rng.integers(130, 210)) if voice.engine == "espeak" else None
+            speed = int(rng.integers(130, 210)) if voice.engine in ("espeak", "kokoro") else None
             clean = synthesise(text, voice, speed, Path(tmp))
             holds_stop = any(w in STOP_WORDS for w in text.split())
-            for name in rng.choice(CONDITIONS, 2, replace=False):
+            for name in rng.choice(CONDITIONS, CONDITIONS_PER_CLIP[voice.engine], replace=False):
                 pauses = finder.pauses(condition(clean, str(name), rng))
                 for k, pause in enumerate(pauses):
                     last = k == len(pauses) - 1
@@ -173,24 +224,36 @@ def train(w: Windows) -> Any:
 
 
 def validation_table(probabilities: NDArray[np.float64], y: NDArray[np.int64]) -> list[dict[str, Any]]:
-    """For each threshold: the stop-word windows handed on, per word, and the others handed on."""
+    """For each threshold: the windows ending in each stop word the detector hands on
+    (:data:`~modalities.asr.stop.THRESHOLDS`), handed on, and the others handed on."""
+    words = [w for w in STOP_WORDS if w in THRESHOLDS]
     rows = []
     for threshold in (0.5, 0.2, 0.1, 0.05, 0.02, 0.01):
-        fire = probabilities[:, 1:].max(axis=1) >= threshold
+        fire = probabilities[:, [CLASSES.index(w) for w in words]].max(axis=1) >= threshold
         row: dict[str, Any] = {
             "threshold": threshold,
             "false stops": f"{int(fire[y == 0].sum())}/{int((y == 0).sum())}",
         }
-        for c, word in enumerate(STOP_WORDS, start=1):
+        for word in words:
+            c = CLASSES.index(word)
             row[word] = f"{int(fire[y == c].sum())}/{int((y == c).sum())}"
         rows.append(row)
     return rows
 
 
-def run(out: Path, jobs: int, progress: Callable[[str], None]) -> dict[str, Any]:
+def run(out: Path, jobs: int, progress: Callable[[str], None], kept: Path | None = None) -> dict[str, Any]:
+    """Collect the windows (or read those ``kept`` holds; collected, they are kept there), train,
+    validate, and write the weights to ``out``."""
     held = set(HELD_OUT)
     assert not held & set(voices()), "a held-out voice among the training voices"
-    windows = collect(jobs, progress)
+    if kept is not None and kept.is_file():
+        windows = Windows.load(kept)
+        progress(f"{kept}: {len(windows.y)} windows kept by an earlier run")
+    else:
+        windows = collect(jobs, progress)
+        if kept is not None:
+            windows.save(kept)
+            progress(f"{kept}: the windows kept")
     progress(f"training on {int((~windows.validation).sum())} windows ...")
     net, mean, scale = train(windows)
     x, y = windows.x[windows.validation], windows.y[windows.validation]

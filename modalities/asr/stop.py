@@ -39,6 +39,9 @@ BLOCK = CHUNK  # samples per step (32 ms): the latency added by the blocking, on
 
 # The network's probability a stop word needs to be handed on, chosen on the validation
 # voices of `python -m app train-stop` (never trained on, never the bench's held-out ones).
+# Low, because a missed stop is worse than a false one: "abort" at 0.9 would halve the false
+# stops on held-out commands ("a bolt", "the bolt" sound like it), but hand on a third fewer
+# aborts. "halt" has none: the network does not know it, the recogniser hears it.
 THRESHOLDS = MappingProxyType({"stop": 0.05, "cancel": 0.05, "abort": 0.05})
 
 

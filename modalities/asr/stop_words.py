@@ -25,7 +25,7 @@ from modalities.pose.models import sha256
 CLASSES = ("other", "stop", "cancel", "abort")  # what the network tells apart; "other": no stop word ends it
 WINDOW = SAMPLE_RATE  # samples judged: the last second, the quiet after the word included
 WEIGHTS = Path(__file__).with_name("stop_words.npz")
-WEIGHTS_SHA256 = "653eded4c4b7ef9cf9c542ed57d1b2607da52a462012eb1ebc52b1720e9d6ae5"
+WEIGHTS_SHA256 = "454f9553c5a2d555616fdaabf5d29149d891194f040dc79cf70578c35702895e"
 
 _MELS, _FFT, _FRAME, _HOP = 40, 512, 400, 160  # bands; samples per FFT, per frame (25 ms), per hop (10 ms)
 _HANN = np.hanning(_FRAME)
