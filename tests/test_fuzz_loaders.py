@@ -21,8 +21,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from app.cell import CellConfig
-from app.cli.errors import USER_ERRORS
 from app.cli.images import read_depth, write_depth
+from app.errors import USER_ERRORS
 from app.sim.scenario import load_scenario
 from modalities.asr.audio import read_wav, write_wav
 from modalities.geometry.depth import DepthImage

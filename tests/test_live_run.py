@@ -9,8 +9,8 @@ import time
 
 import pytest
 
-from app.cli.errors import InputError
 from app.cli.run import parse_objects
+from app.errors import InputError
 
 from .conftest import ROOT
 

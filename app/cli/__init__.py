@@ -10,7 +10,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from app.cli.errors import USER_ERRORS
+from app.errors import USER_ERRORS
 from modalities.asr.settings import ENGINES
 
 ROOT = Path(__file__).resolve().parents[2]

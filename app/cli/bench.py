@@ -9,7 +9,7 @@ from collections.abc import Callable
 from app.bench import refinery_bench
 from app.cell import CellConfig
 from app.cli import print_json
-from app.cli.errors import InputError
+from app.errors import InputError
 from modalities.asr.settings import ENGINES
 
 

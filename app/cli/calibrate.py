@@ -7,8 +7,8 @@ from typing import Any
 
 from app.cell import CellConfig
 from app.cli import print_json
-from app.cli.errors import InputError
 from app.cli.images import read_color, read_depth, write_image
+from app.errors import InputError
 from modalities.calibration import corners_from_aruco, corners_from_pixels
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.workplane import Workplane, WorkplaneError

@@ -17,7 +17,7 @@ import numpy as np
 
 from app.cell import CellConfig
 from app.cli import print_json
-from app.cli.errors import InputError
+from app.errors import InputError
 from app.runtime.operator_calibration import CalibrationDialogue, simulated
 from app.sim.operator import pointing_for
 from skills.events import EventLog

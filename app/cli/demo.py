@@ -24,9 +24,9 @@ import py_trees
 
 from app.cell import CellConfig
 from app.cli import load_cell
-from app.cli.errors import InputError
 from app.cli.images import write_image
 from app.cli.narration import print_event
+from app.errors import InputError
 from app.runtime.annotation import Choice, draw_board, draw_outcome
 from app.runtime.decision import snapshot
 from app.runtime.operator_calibration import simulated

@@ -20,7 +20,7 @@ import numpy as np
 
 from app.cell import CellConfig
 from app.cli import print_json
-from app.cli.errors import InputError
+from app.errors import InputError
 from app.evaluation import protocols
 from app.evaluation.layouts import P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM, p3_tiles
 from app.runtime.operator_calibration import plan, simulated

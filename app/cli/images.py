@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from app.cli.errors import InputError
+from app.errors import InputError
 from modalities.geometry.depth import DepthImage
 from modalities.geometry.intrinsics import CameraIntrinsics
 

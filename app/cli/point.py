@@ -8,8 +8,8 @@ from typing import Any
 
 from app.cell import CellConfig
 from app.cli import print_json
-from app.cli.errors import InputError
 from app.cli.images import read_color, read_depth, write_image
+from app.errors import InputError
 from app.runtime.annotation import depth_picture, draw_projection
 from app.runtime.perception import PerceptionFrame, PerceptionPipeline
 from modalities.geometry.depth import DepthImage

@@ -22,8 +22,8 @@ import numpy as np
 
 from app.cell import CellConfig
 from app.cli import load_cell
-from app.cli.errors import InputError
 from app.cli.narration import print_event
+from app.errors import InputError
 from app.runtime.annotation import draw_projection
 from app.runtime.cameras import open_camera
 from app.runtime.decision import build_decision_layer, still_going

@@ -8,7 +8,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from app.cli.errors import InputError
+from app.errors import InputError
 from app.sim import samples
 
 

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from app.cli import print_json
-from app.cli.errors import InputError
+from app.errors import InputError
 
 
 def main(args: argparse.Namespace) -> int:

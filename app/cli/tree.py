@@ -13,7 +13,7 @@ import py_trees
 import pydot
 
 from app.cell import CellConfig
-from app.cli.errors import InputError
+from app.errors import InputError
 from skills.clock import ManualClock
 from trees.root import create_root
 

@@ -21,7 +21,7 @@ import time
 import rosgraph
 import rospy
 
-from app.cli.errors import InputError
+from app.errors import InputError
 
 WAIT_S = 60.0  # how long a node waits for the master and for the nodes it needs (``ros --wait``)
 WATCH_EVERY_S = 1.0

@@ -30,7 +30,7 @@ from pointing_cell_msgs.msg import DetectionArray, PersonPointerArray
 from std_msgs.msg import String
 
 from app.cell import CellConfig
-from app.cli.errors import InputError
+from app.errors import InputError
 from app.ros import master
 from app.ros.convert import WORKPLANE_FRAME, detections, detections_msg, gesture_point, people_msg, point_stamped
 from app.ros.master import init_node

@@ -10,7 +10,7 @@ import actionlib
 from actionlib_msgs.msg import GoalStatus
 from pointing_cell_msgs.msg import GiveAction, GiveGoal, PickAction, PickGoal, PlaceAction, PlaceGoal
 
-from app.cli.errors import InputError
+from app.errors import InputError
 from app.ros.convert import ROBOT_STATE, class_index, failure, held, pose_msg
 from app.ros.liveness import action_server_alive
 from app.ros.robot_server import SERVERS

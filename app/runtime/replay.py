@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from app.cell import CellConfig
-from app.cli.errors import InputError
+from app.errors import InputError
 from app.runtime.decision import build_decision_layer
 from app.runtime.hearing import Hearing
 from app.runtime.observation import SessionObserver, TickRecord

@@ -153,7 +153,7 @@ class ViewerServer:
         try:
             self.httpd = ThreadingHTTPServer((host, port), _handler(state))
         except OSError as e:
-            from app.cli.errors import InputError
+            from app.errors import InputError
 
             raise InputError(f"--viewer {host}:{port}: cannot serve there ({e.strerror})") from e
         self.httpd.daemon_threads = True

@@ -1,7 +1,7 @@
-"""The command line's one error path: the errors that mean "the user's input is wrong".
-
-Each is reported in one line naming the file, key, option or device and what was expected,
-with exit status 2 (``app.cli.main``); never a traceback.
+"""The errors that mean "the user's input is wrong", at the bottom of ``app/``: every layer
+raises them (it imports no other module of ``app``), and the command line's one error path
+(``app.cli.main``) reports each in one line naming the file, key, option or device and what
+was expected, with exit status 2; never a traceback.
 """
 
 from __future__ import annotations
