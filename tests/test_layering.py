@@ -16,15 +16,21 @@ FORBIDDEN = {
 }
 
 
-def imports(path: Path) -> set[str]:
+def modules_imported(path: Path) -> set[str]:
+    """The modules ``path`` imports absolutely, dotted as written."""
     tree = ast.parse(path.read_text(), str(path))
     names = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            names |= {a.name.split(".")[0] for a in node.names}
+            names |= {a.name for a in node.names}
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names.add(node.module.split(".")[0])
+            names.add(node.module)
     return names
+
+
+def imports(path: Path) -> set[str]:
+    """The top-level packages ``path`` imports."""
+    return {m.split(".")[0] for m in modules_imported(path)}
 
 
 @pytest.mark.parametrize("package", sorted(FORBIDDEN))
@@ -53,21 +59,9 @@ def test_ros_code_lives_only_in_app_ros():
         assert not found, f"{path} imports {found}: ROS code belongs in app/ros/"
 
 
-def _app_imports(path: Path) -> set[str]:
-    """The modules of ``app`` that ``path`` imports (dotted, as written)."""
-    tree = ast.parse(path.read_text(), str(path))
-    names = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names |= {a.name for a in node.names if a.name.split(".")[0] == "app"}
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0 and node.module.startswith("app"):
-            names.add(node.module)
-    return names
-
-
 def test_the_error_path_is_at_the_bottom_of_app_and_nothing_below_the_cli_imports_it():
-    assert not _app_imports(ROOT / "app" / "errors.py")
+    assert "app" not in imports(ROOT / "app" / "errors.py")
     for layer in ("runtime", "sim", "ros", "viewer", "evaluation", "training"):
         for path in (ROOT / "app" / layer).rglob("*.py"):
-            up = {m for m in _app_imports(path) if m == "app.cli" or m.startswith("app.cli.")}
+            up = {m for m in modules_imported(path) if m == "app.cli" or m.startswith("app.cli.")}
             assert not up, f"{path} imports {up}: the command line is above {layer}/"

@@ -162,10 +162,13 @@ def test_the_stop_detector_leaves_halt_to_the_recogniser(stops):
 
 
 @pytest.mark.parametrize("said", ["stop", "cancel", "abort", "no no abort"])
-def test_each_stop_word_of_the_network_is_handed_on_for_itself_not_for_a_bolt(stops, tmp_path, said):
-    rng = np.random.default_rng(4)
-    spotted = stops.spot(with_noise(synthesise(said, "en-us", None, tmp_path), rng, 20.0))
+def test_each_stop_word_of_the_network_is_handed_on_for_itself(stops, tmp_path, said):
+    spotted = stops.spot(with_noise(synthesise(said, "en-us", None, tmp_path), np.random.default_rng(4), 20.0))
     assert [s.word for s in spotted] == [said.split()[-1]]
+
+
+def test_a_command_ending_in_bolt_is_no_abort(stops, tmp_path):
+    rng = np.random.default_rng(4)
     assert stops.spot(with_noise(synthesise("pick up a bolt", "en-us", None, tmp_path), rng, 20.0)) == []
 
 
@@ -392,6 +395,21 @@ def test_train_stop_refuses_a_bad_option_in_one_line_before_it_trains(tmp_path, 
                             capture_output=True, text=True, timeout=120)  # fmt: skip
     assert result.returncode == 2 and result.stderr.strip() == f"error: {named}"
     assert not out.exists()
+
+
+def test_train_stop_refuses_kept_windows_it_cannot_train_on_in_one_line_before_it_trains(tmp_path):
+    stale = tmp_path / "stale.npz"
+    with stale.open("wb") as f:
+        np.savez_compressed(f, x=np.zeros((1, 2)), y=np.zeros(1), validation=np.zeros(1, bool), recipe=np.array("0"))
+    garbage = tmp_path / "garbage.npz"
+    garbage.write_text("not numpy")
+    out = tmp_path / "w.npz"
+    for kept, why in [(stale, "collected by another recipe"), (garbage, "not windows kept by train-stop --windows")]:
+        result = subprocess.run([sys.executable, "-m", "app", "train-stop", "--out", str(out), "--windows", str(kept)],
+                                cwd=ROOT, capture_output=True, text=True, timeout=120)  # fmt: skip
+        assert result.returncode == 2 and result.stderr.startswith(f"error: --windows {kept}: {why}"), result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1
+    assert not out.exists() and stale.stat().st_size > 0  # nothing written, the file given kept
 
 
 def test_kept_windows_train_again_only_under_the_recipe_that_collected_them(tmp_path, monkeypatch):

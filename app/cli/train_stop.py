@@ -21,21 +21,21 @@ def main(args: argparse.Namespace) -> int:
     kept = Path(args.windows) if args.windows else None
     if kept is not None and not kept.parent.is_dir():
         raise InputError(f"--windows {kept}: no folder {kept.parent}")
+    from app.training import stop_words
+
+    if kept is not None and kept.is_file():
+        try:
+            stop_words.check_kept(kept)  # before anything is installed or trained
+        except stop_words.KeptWindowsError as e:
+            raise InputError(f"--windows {e}") from None
     if importlib.util.find_spec("sklearn") is None:
         raise InputError("train-stop needs scikit-learn: ./bootstrap.sh --bench installs it")
-    from app.training import stop_words
 
     def progress(line: str) -> None:
         if not args.json:
             print(line, file=sys.stderr, flush=True)
 
-    if kept is None or not kept.is_file():
-        progress(f"synthesising the training voices' sentences, cutting and labelling their pauses "
-                 f"({args.jobs} jobs) ...")  # fmt: skip
-    try:
-        result = stop_words.run(out, args.jobs, progress, kept)
-    except stop_words.KeptWindowsError as e:
-        raise InputError(f"--windows {e}") from None
+    result = stop_words.run(out, args.jobs, progress, kept)
     if args.json:
         print_json(result)
         return 0

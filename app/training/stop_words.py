@@ -39,7 +39,7 @@ import hashlib
 import tempfile
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -146,26 +146,36 @@ class Windows:
         """Windows :meth:`save` kept.
 
         Raises:
-            KeptWindowsError: not such a file, or collected by another recipe than this module's.
+            KeptWindowsError: see :func:`check_kept`.
         """
-        try:
-            with np.load(path) as f:
-                kept, x, y, validation = str(f["recipe"]), f["x"], f["y"], f["validation"]
-        except (OSError, ValueError, KeyError) as e:
-            raise KeptWindowsError(f"{path}: not windows kept by train-stop --windows ({e})") from None
-        if kept != recipe():
-            raise KeptWindowsError(f"{path}: collected by another recipe (voices, sentences or conditions changed): "
-                             "delete it or name another file")  # fmt: skip
-        return cls(x, y, validation)
+        check_kept(path)
+        with np.load(path) as f:
+            return cls(f["x"], f["y"], f["validation"])
+
+
+def check_kept(path: Path) -> None:
+    """Refuse a ``--windows`` file that is not windows :meth:`Windows.save` kept, or that
+    another recipe than this module's collected; reads only the recipe, not the windows.
+
+    Raises:
+        KeptWindowsError: naming the file, and why.
+    """
+    try:
+        with np.load(path) as f:
+            kept = str(f["recipe"])
+    except (OSError, ValueError, KeyError) as e:
+        raise KeptWindowsError(f"{path}: not windows kept by train-stop --windows ({e})") from None
+    if kept != recipe():
+        raise KeptWindowsError(f"{path}: collected by another recipe (voices, sentences or conditions changed): "
+                               "delete it or name another file")  # fmt: skip
 
 
 def recipe() -> str:
     """A digest of what the windows are collected from: voices, sentences, conditions, warps,
     the pause finder's settings and the features' window."""
-    p = StopParams()  # how pauses are found (not the thresholds: they judge the windows, they make none)
+    pauses = replace(StopParams(), thresholds={})  # how pauses are found: thresholds judge windows, make none
     parts = (voices(), SENTENCES_PER_VOICE, CONDITIONS_PER_CLIP, CONDITIONS, WARPS, LEAD_INS, VERBS, THINGS, AREAS,
-             CHAT, NEAR_STOP_WORDS, NEAR_LEAD_INS, (p.confirm_quiet_s, p.reset_quiet_s, p.before_s, p.speech),
-             CLASSES, WINDOW)  # fmt: skip
+             CHAT, NEAR_STOP_WORDS, NEAR_LEAD_INS, pauses, CLASSES, WINDOW)  # fmt: skip
     return hashlib.sha256(repr(parts).encode()).hexdigest()[:16]
 
 
@@ -226,16 +236,16 @@ def train(w: Windows) -> Any:
 def validation_table(probabilities: NDArray[np.float64], y: NDArray[np.int64]) -> list[dict[str, Any]]:
     """For each threshold: the windows ending in each stop word the detector hands on
     (:data:`~modalities.asr.stop.THRESHOLDS`), handed on, and the others handed on."""
-    words = [w for w in STOP_WORDS if w in THRESHOLDS]
+    handed_on = {CLASSES.index(w): w for w in STOP_WORDS if w in THRESHOLDS}
+    best = probabilities[:, list(handed_on)].max(axis=1)
     rows = []
     for threshold in (0.5, 0.2, 0.1, 0.05, 0.02, 0.01):
-        fire = probabilities[:, [CLASSES.index(w) for w in words]].max(axis=1) >= threshold
+        fire = best >= threshold
         row: dict[str, Any] = {
             "threshold": threshold,
             "false stops": f"{int(fire[y == 0].sum())}/{int((y == 0).sum())}",
         }
-        for word in words:
-            c = CLASSES.index(word)
+        for c, word in handed_on.items():
             row[word] = f"{int(fire[y == c].sum())}/{int((y == c).sum())}"
         rows.append(row)
     return rows
@@ -250,6 +260,7 @@ def run(out: Path, jobs: int, progress: Callable[[str], None], kept: Path | None
         windows = Windows.load(kept)
         progress(f"{kept}: {len(windows.y)} windows kept by an earlier run")
     else:
+        progress(f"synthesising the training voices' sentences, cutting and labelling their pauses ({jobs} jobs) ...")
         windows = collect(jobs, progress)
         if kept is not None:
             windows.save(kept)
