@@ -18,18 +18,18 @@ snap             :class:`skills.snap.params.SnapParams`
 speech           :class:`modalities.asr.settings.SpeechConfig`
 dialogue,        :mod:`trees.settings`
 feedback
-objects          :mod:`app.sim.world` (what lies on the board in the simulated cell)
+objects          :class:`WorldObject` (what lies on the board when a simulated cell starts)
 ===============  =====================================================================
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-from app.sim.world import WorldObject, read_object
 from modalities.asr.settings import SpeechConfig
 from modalities.cell import (
     Board,
@@ -62,6 +62,28 @@ from modalities.refinery import RefineryParams
 from modalities.schema import Section, load_yaml
 from skills.snap.params import SnapParams
 from trees.settings import DialogueParams, read_feedback
+
+
+@dataclass(frozen=True)
+class WorldObject:
+    """An object on the board when the simulated cell starts (``objects:`` in the cell file,
+    ``world.objects`` in a scenario): instance id, class, workplane (x, y)."""
+
+    id: str
+    class_id: str
+    at: tuple[float, float]
+
+
+def read_object(s: Section, classes: Mapping[str, ObjectClass], board_size: tuple[float, float]) -> WorldObject:
+    oid = s.text("id")
+    cls = s.text("class")
+    if cls not in classes:
+        raise s.error("class", f"a class id defined under 'classes' ({', '.join(classes)})", cls)
+    x, y = s.numbers("at", 2)
+    if not (0 <= x <= board_size[0] and 0 <= y <= board_size[1]):
+        raise s.error("at", f"a point on the {board_size[0]} x {board_size[1]} m board", [x, y])
+    s.done()
+    return WorldObject(oid, cls, (x, y))
 
 
 @dataclass(frozen=True)

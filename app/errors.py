@@ -9,7 +9,7 @@ from __future__ import annotations
 from modalities.asr import AudioError, RecogniserError
 from modalities.calibration import CalibrationError
 from modalities.cameras import CameraError
-from modalities.pose.models import ModelError
+from modalities.models import ModelError
 from modalities.schema import ConfigError
 from modalities.workplane import WorkplaneError
 

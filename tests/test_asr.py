@@ -8,8 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from app.bench.asr_bench import with_noise
-from app.sim.voices import synthesise
+from app.sim.voices import synthesise, with_noise
 from modalities.asr import SAMPLE_RATE, AudioError
 from modalities.asr.audio import read_wav, speech_segment, write_wav
 from modalities.asr.grammar import jsgf, phrases, words

@@ -5,7 +5,8 @@ import json
 import subprocess
 import sys
 
-from app.bench.asr_bench import HELD_OUT, TUNING, phrases, summarise
+from app.bench.asr_bench import phrases, summarise
+from app.sim.voices import HELD_OUT, TUNING
 
 from .conftest import ROOT
 

@@ -1,5 +1,6 @@
 """The command line, end to end, on files written from the simulated cell."""
 
+import argparse
 import json
 import subprocess
 import sys
@@ -221,6 +222,8 @@ POINT = ("point", "--workplane", "w", "--intrinsics", "k", "--depth", "d", "--ke
     [
         (("bench", "refinery", "--frames", "0"), "--frames"),
         (("bench", "refinery", "--frames", "-5"), "--frames"),
+        (("bench", "pose", "--sessions", "5"), "--sessions"),  # a soak option given to another bench
+        (("bench", "scenarios", "--frames", "5"), "--frames"),
         (("run", "--gap", "-1"), "--gap"),
         (("run", "--seconds", "nan"), "--seconds"),
         (("demo", "--seed", "-3"), "--seed"),
@@ -258,11 +261,25 @@ POINT = ("point", "--workplane", "w", "--intrinsics", "k", "--depth", "d", "--ke
         (("demo", "--out", "/nonexistent-pointing-cell/demo"), "--out"),
     ],
 )
-def test_bad_options_are_one_line_naming_the_option_and_exit_2(args, option):
-    result = app(*args)
-    assert result.returncode == 2, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and option in lines[0] and "Traceback" not in result.stderr, result.stderr
+def test_bad_options_are_one_line_naming_the_option_and_exit_2_and_write_nothing(args, option, tmp_path,
+                                                                                 monkeypatch, capsys):  # fmt: skip
+    """In process (a subprocess adds nothing here), in a folder that holds only the files the
+    cases name: a refused command leaves it as it was (no recording, no output folder)."""
+    from app import cli
+
+    for name in ("README.md", "Makefile", "config", "tests", "app"):
+        (tmp_path / name).symlink_to(ROOT / name)
+    monkeypatch.chdir(tmp_path)
+    before = sorted(tmp_path.iterdir())
+    try:
+        code = cli.main(list(args))
+    except SystemExit as e:  # argparse's refusals
+        code = e.code
+    err = capsys.readouterr().err
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and option in lines[0] and "Traceback" not in err, err
+    assert sorted(tmp_path.iterdir()) == before, "a refused command wrote something"
 
 
 def test_an_internal_error_is_one_line_with_the_saved_traceback_and_exit_70(monkeypatch, capsys, tmp_path):
@@ -294,7 +311,7 @@ def test_an_internal_error_that_cannot_be_saved_still_shows_its_traceback(monkey
 
 
 def test_json_output_is_valid_json_even_for_figures_that_are_not_finite(capsys):
-    from app.cli import print_json
+    from app.cli.options import print_json
 
     print_json({"rate": float("nan"), "runs": [1.5, float("inf")], "name": "x"})
     assert json.loads(capsys.readouterr().out) == {"rate": None, "runs": [1.5, None], "name": "x"}
@@ -338,9 +355,9 @@ def test_the_demo_summary_sets_what_was_meant_beside_what_was_selected(cell, cap
     import numpy as np
 
     from app.cli.demo import meant_at, print_summary
-    from app.runtime.session import simulated_session
     from app.sim.cell import Point, Say, SimulatedOperator
     from app.sim.operator import PointingError
+    from app.sim.session import simulated_session
 
     script = [Say(0.0, "pick"), Point(0.5, "bb2", 2.0, meant="bb1"),  # aimed at the neighbour of what is meant
               Say(2.5, "the left one"),  # ... and "The left or the right big bolt?" answered for it: wrong
@@ -382,6 +399,38 @@ def test_help_names_every_options_default():
         line = " ".join(parser._get_formatter()._expand_help(action).split())
         assert "default" in line, f"{name} {action.option_strings[0]}: {line!r}"
         assert line in shown
+
+
+def test_each_command_is_run_by_the_module_that_declares_its_options():
+    """Every command (and bench, and calibration method) runs a function of the module whose
+    ``add_parser`` declared it: the options sit beside the code that reads them."""
+    from app.cli import COMMANDS, build_parser
+
+    declared = {}
+    for module in COMMANDS:
+        sub = argparse.ArgumentParser().add_subparsers()
+        module.add_parser(sub)
+        for name, parser in sub.choices.items():
+            declared[name] = (module.__name__, parser)
+
+    def leaves(parser, path):
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        if not subs:
+            yield path, parser
+        for action in subs:
+            for name, child in action.choices.items():
+                yield from leaves(child, (*path, name))
+
+    seen = set()
+    for name, (owner, parser) in declared.items():
+        for path, leaf in leaves(parser, (name,)):
+            run = leaf.get_default("run")
+            assert run is not None, f"{' '.join(path)}: no run"
+            expected = "app.cli.calibrate_operator" if path == ("calibrate", "operator") else owner
+            assert run.__module__ == expected, f"{' '.join(path)} runs {run.__module__}.{run.__name__}"
+            seen.add(path[0])
+    top = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    assert seen == set(top.choices)
 
 
 def test_help_shows_paths_in_the_repository_as_typed():

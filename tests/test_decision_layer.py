@@ -17,9 +17,9 @@ import trees.selection
 import trees.snap
 import trees.task
 from app.runtime.decision import DecisionTree, build_decision_layer, snapshot
-from app.runtime.session import simulated_session
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.operator import PointingError
+from app.sim.session import simulated_session
 from trees.base import CellBehaviour
 from trees.root import create_root
 
@@ -177,3 +177,31 @@ def test_the_answer_timeout_tick_by_tick(cell):
     bb.set("/inputs/utterance", Utterance("no", answer="no"))
     wait.tick_once()
     assert wait.status is Status.FAILURE and "not confirmed" in bb.get("/task/failure")
+
+
+# py_trees' own methods that DecisionTree.tick and FirstValidAnswer.tick mirror, as read when
+# they were written (py-trees==2.6.0, pinned in pyproject.toml): sha256 of their source.
+MIRRORED = {
+    "py_trees.trees.BehaviourTree.tick": "11e6daec42c0ab53",
+    "py_trees.composites.Parallel.tick": "90535c02a0d2850b",
+    "py_trees.composites.Parallel.stop": "b2e1f37d16d36bb5",
+}
+
+
+def test_py_trees_is_the_pinned_version_whose_ticks_our_overrides_mirror():
+    import hashlib
+    import importlib.metadata
+    import re
+
+    pinned = re.search(r'"py-trees==([\d.]+)"', (ROOT / "pyproject.toml").read_text())
+    assert pinned is not None, "pyproject.toml must pin py-trees exactly"
+    assert importlib.metadata.version("py_trees") == pinned.group(1)
+    for dotted, digest in MIRRORED.items():
+        owner, method = dotted.rsplit(".", 1)
+        module, cls = owner.rsplit(".", 1)
+        source = inspect.getsource(getattr(getattr(__import__(module, fromlist=[cls]), cls), method))
+        got = hashlib.sha256(source.encode()).hexdigest()[:16]
+        assert got == digest, (
+            f"{dotted} changed shape (sha256 {got}): read it against DecisionTree.tick (app/runtime/decision.py) "
+            "and FirstValidAnswer.tick (trees/snap.py), then update MIRRORED"
+        )

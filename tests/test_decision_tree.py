@@ -6,9 +6,9 @@ import numpy as np
 import py_trees
 import pytest
 
-from app.runtime.session import simulated_session
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.operator import PointingError
+from app.sim.session import simulated_session
 from modalities.refinery import DropReason
 from modalities.workplane import Workplane
 from skills.snap.server import SnapStatus
@@ -41,7 +41,7 @@ def test_stop_during_selection_cancels_everything_within_one_tick(cell):
     s.run_until(0.35)  # selecting: the snap servers are collecting
     assert any(srv.status is SnapStatus.ACTIVE for srv in s.ports.snap_servers.values())
     s.ports.speaker.say("a long line nobody needs to hear any more, still queued behind the first one")
-    s.sim.hear("stop")
+    s.sim.says("stop")
     s.tree.tick()  # one tick
     assert all(srv.status is not SnapStatus.ACTIVE for srv in s.ports.snap_servers.values())
     assert said(s)[-1] == cell.phrase("stopped")
@@ -55,9 +55,9 @@ def test_a_stop_overtakes_a_backlog_and_what_follows_it_is_kept(cell):
     s.run_until(2.5)
     assert s.sim.robot.state.busy
     for i in range(300):  # a burst heard before the stop: chit-chat and commands
-        s.sim.hear("place" if i % 3 == 0 else f"what a lovely day number {i}")
-    s.sim.hear("stop")
-    s.sim.hear("give me the screwdriver")  # said after the stop: a new command
+        s.sim.says("place" if i % 3 == 0 else f"what a lovely day number {i}")
+    s.sim.says("stop")
+    s.sim.says("give me the screwdriver")  # said after the stop: a new command
     s.tree.tick()  # one tick
     assert not s.sim.robot.state.busy and s.sim.robot.history[-1]["ok"] is False
     assert said(s)[-1] == cell.phrase("stopped")
@@ -69,7 +69,7 @@ def test_stop_during_the_pick_stops_the_robot_within_one_tick(cell):
     s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.0)])
     s.run_until(2.5)
     assert s.sim.robot.state.busy
-    s.sim.hear("cancel")  # a synonym
+    s.sim.says("cancel")  # a synonym
     s.tree.tick()
     assert not s.sim.robot.state.busy and s.sim.robot.history[-1]["ok"] is False
     s.run_until(8.0)
@@ -306,7 +306,7 @@ CLOSE_BOLTS = [("bb1", (0.38, 0.30)), ("bb2", (0.42, 0.30))]  # 4 cm apart
 
 
 def close_bolts(cell, **dialogue):
-    from app.sim.world import WorldObject
+    from app.cell import WorldObject
 
     objects = tuple(WorldObject(i, "big_bolt", xy) for i, xy in CLOSE_BOLTS)
     return dataclasses.replace(cell, objects=objects, dialogue=dataclasses.replace(cell.dialogue, **dialogue))

@@ -12,7 +12,7 @@ from modalities.detectors.letterbox import letterbox
 from modalities.detectors.localisation import ObjectLocaliser
 from modalities.detectors.yolo import YoloConfig, YoloDetector, decode
 from modalities.geometry.boxes import nms
-from modalities.pose.models import ModelError
+from modalities.models import ModelError
 from modalities.workplane import Workplane
 
 from .onnx_graphs import constant_model

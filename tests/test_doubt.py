@@ -6,13 +6,13 @@ by an answer."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from app.runtime import session as session_module
+from app.runtime.assembly import in_process_servers
 from app.sim.cell import Say, SimulatedOperator
 from app.sim.operator import PointingError
+from app.sim.session import simulated_session
 from skills.snap.goal import SnapFailure, SnapFeedback, SnapGoal, SnapResult, TargetType
 from skills.snap.posterior import Belief
 from skills.snap.question import COULD_BE_MEANT
@@ -53,22 +53,20 @@ class AnsweringServer:
         return SnapFeedback(f"{self.name} working")
 
 
-def run_with(cell, monkeypatch, object_result, area_result, said):
+def run_with(cell, object_result, area_result, said):
     """A session on ``cell`` whose gesture servers answer with the given results, the speech
     servers with nothing; the operator says ``said`` (``(t, text)``)."""
-    real = session_module.create_servers
 
-    def servers(cell, inputs, clock, learning=None):
-        out = real(cell, inputs, clock, learning)
+    def servers(front):
+        out = dict(in_process_servers(front))
         for name in out:
             result = object_result if name == "gesture_object" else area_result if name == "gesture_area" else None
             out[name] = AnsweringServer(name, result)
         return out
 
-    monkeypatch.setattr(session_module, "create_servers", servers)
     operator = SimulatedOperator(cell, "right", PointingError.exact(), [Say(t, text) for t, text in said],
                                  np.random.default_rng(0), answers=False)  # fmt: skip
-    s = session_module.simulated_session(cell, operator)
+    s = simulated_session(cell, operator, servers=servers)
     s.run_until(max(t for t, _ in said) + 14.0)
     return s
 
@@ -118,8 +116,7 @@ def test_no_posterior_and_no_answer_makes_a_tick_raise_or_moves_on_doubt(
     obj = result_of(TargetType.OBJECT, objects, object_unsure, base)
     area = result_of(TargetType.AREA, areas, area_unsure, base)
     said = [(0.0, command)] + [(2.0 + 1.5 * i, a) for i, a in enumerate(answers)]
-    with pytest.MonkeyPatch.context() as monkeypatch:
-        s = run_with(cell, monkeypatch, obj, area, said)  # raises if a tick does
+    s = run_with(cell, obj, area, said)  # raises if a tick does
     chosen = {e.fields["chosen"] for e in s.events.of("answer")}
     for h in s.sim.robot.history:
         if h["skill"] in ("pick", "give") and h.get("target") is not None:
@@ -135,10 +132,10 @@ def test_no_posterior_and_no_answer_makes_a_tick_raise_or_moves_on_doubt(
         assert all(i == best or posterior[i] >= COULD_BE_MEANT - 5e-4 for i in offered), q  # (rounded to 3)
 
 
-def test_a_no_to_the_question_is_said_once_and_nothing_is_asked_again(cell, monkeypatch):
+def test_a_no_to_the_question_is_said_once_and_nothing_is_asked_again(cell):
     base = cell.robot.base_from_workplane
     obj = result_of(TargetType.OBJECT, [Belief("bb1", 0.9, (0.20, 0.25), "big_bolt")], True, base)
-    s = run_with(cell, monkeypatch, obj, None, [(0.0, "pick"), (2.0, "no")])
+    s = run_with(cell, obj, None, [(0.0, "pick"), (2.0, "no")])
     said = [e.fields["text"] for e in s.events.of("said")]
     assert said.count("The big bolt?") == 1
     assert said.count(cell.phrase("declined")) == 1
@@ -146,8 +143,8 @@ def test_a_no_to_the_question_is_said_once_and_nothing_is_asked_again(cell, monk
     assert not any(cell.phrase("unsure_target", object="big bolt") in t for t in said)
 
 
-def test_a_yes_to_the_one_candidate_picks_it(cell, monkeypatch):
+def test_a_yes_to_the_one_candidate_picks_it(cell):
     base = cell.robot.base_from_workplane
     obj = result_of(TargetType.OBJECT, [Belief("bb1", 0.9, (0.20, 0.25), "big_bolt")], True, base)
-    s = run_with(cell, monkeypatch, obj, None, [(0.0, "pick"), (2.0, "yes")])
+    s = run_with(cell, obj, None, [(0.0, "pick"), (2.0, "yes")])
     assert [(h["skill"], h["target"]) for h in s.sim.robot.history] == [("pick", "bb1")]

@@ -12,9 +12,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from app.runtime.session import simulated_session
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.operator import PointingError
+from app.sim.session import simulated_session
 from modalities.pointing_calibration import ArmCorrection, OperatorCalibration, PointingModel
 from skills.snap.learning import MAX_OFFSET_M, MAX_SPREAD_M, MIN_SPREAD_M, WINDOW, OperatorLearning
 

@@ -20,10 +20,10 @@ from app.runtime.decision import build_decision_layer
 from app.runtime.gate import InputGate
 from app.runtime.observation import SessionObserver
 from app.runtime.recording import SessionRecorder
-from app.runtime.replay import read_recording, replay
 from app.runtime.tick import TickClock, TickLoop
 from app.sim.cell import Point, Say, SimulatedCell, SimulatedOperator
 from app.sim.operator import PointingError
+from app.sim.replay import read_recording, replay
 from skills.clock import ManualClock
 from skills.events import EventLog
 from skills.snap.factory import create_servers, operator_learning

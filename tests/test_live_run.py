@@ -229,7 +229,7 @@ def test_a_ctrl_c_that_a_native_module_turned_into_a_user_error_is_still_ctrl_c(
     import argparse
 
     from app.cli import _command, _CtrlC
-    from modalities.pose.models import ModelError
+    from modalities.models import ModelError
 
     def run(args):
         ctrl_c.pressed = True

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from modalities.pose.models import ModelError
+from modalities.models import ModelError
 from modalities.pose.onnx_pose import OnnxPose, OnnxPoseConfig, peaks_2d
 
 from .onnx_graphs import constant_model

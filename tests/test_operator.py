@@ -74,7 +74,7 @@ def test_inputs_give_strategies_only_the_operators_points():
 def test_the_pipeline_refuses_what_it_cannot_run(cell, true_workplane):
     import numpy as np
 
-    from app.runtime.perception import PerceptionPipeline
+    from skills.perception import PerceptionPipeline
 
     with pytest.raises(ValueError, match="detect_every must be at least 1, got 0"):
         PerceptionPipeline.for_cell(cell, true_workplane, SnapInputs(), detect_every=0)

@@ -132,7 +132,7 @@ def test_calibrate_operator_needs_a_workplane_with_a_camera_and_says_so(tmp_path
 def test_the_correction_is_applied_where_gestures_enter_and_only_to_the_operator(cell):
     """The simulated operator with the paper's left-hand bias, held pointing: the corrected
     points land on the targets (P1's, which the calibration did not see)."""
-    from app.runtime.operator_calibration import simulated
+    from app.sim.operator_calibration import simulated
 
     truth = Workplane.from_corners(cell.camera.camera_from_workplane.apply(cell.board.corners_workplane))
     error = PointingError.paper("left", cell.operator.handedness)

@@ -8,7 +8,8 @@ import sys
 import numpy as np
 import pytest
 
-from modalities.pose.models import BLAZEPOSE_DETECTOR, ModelError, locate
+from modalities.models import ModelError, locate
+from modalities.pose.models import BLAZEPOSE_DETECTOR
 from modalities.pose.roi import Roi
 from modalities.pose.ssd import AnchorSpec, Detections, decode, weighted_nms
 
@@ -143,7 +144,7 @@ def test_models_are_extracted_from_their_wheel_once_and_checked(tmp_path):
     import zipfile
 
     from app.cli.models import fetch
-    from modalities.pose.models import ModelFile
+    from modalities.models import ModelFile
 
     payload = b"tflite bytes"
     good = ModelFile("m.tflite", "pkg==1.0", "pkg/m.tflite", hashlib.sha256(payload).hexdigest(), "Apache-2.0")
@@ -177,11 +178,11 @@ def test_pose_bench_reports_frames_per_second(cell):
 
 
 def test_blazepose_gets_both_people_of_a_picture_with_two_and_keeps_their_ids():
-    from app.bench.pose_bench import people_frame
+    from app.sim.samples import people_photo
     from modalities.pose.blazepose import BlazePose
 
     estimator = BlazePose(threads=1, max_people=3)
-    image = people_frame(2)
+    image = people_photo(2)
     poses = estimator.estimate(image)
     assert len(poses) == 2 and len({p.person_id for p in poses}) == 2
     nose = poses[0].layout.index("nose")

@@ -11,7 +11,7 @@ import pytest
 import yaml
 from mcap.reader import make_reader
 
-from app.runtime.replay import cell_of, read_recording, replay
+from app.sim.replay import cell_of, read_recording, replay
 from app.sim.scenario import load_scenario, recorder_for, run
 
 from .conftest import ROOT

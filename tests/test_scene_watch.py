@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from app.runtime.perception import PerceptionFrame
 from app.runtime.scene_watch import SceneWatch
 from modalities.refinery import PersonFrame
 from skills.events import EventLog
+from skills.perception import PerceptionFrame
 
 IMAGE = np.zeros((4, 4, 3), np.uint8)
 PERSON = PersonFrame(0, {}, {})

@@ -190,8 +190,8 @@ def test_a_line_said_again_after_its_stale_copy_was_dropped_is_not_late(cell):
     dropped stale (unsaid), said again at 23.4 s and spoken at 27.5 s; the monitor took the
     spoken one for the first, 10.4 s late."""
     from app.bench.soak import Monitor
-    from app.runtime.session import simulated_session
     from app.sim.cell import SimulatedOperator
+    from app.sim.session import simulated_session
 
     session = simulated_session(cell, SimulatedOperator(cell, "right", PointingError.exact(), [],
                                                         np.random.default_rng(0)))  # fmt: skip

@@ -13,9 +13,9 @@ import types
 import numpy as np
 import pytest
 
-from app.bench.asr_bench import condition, speech_end_s, with_noise
+from app.bench.asr_bench import speech_end_s
 from app.runtime import speech_sources
-from app.sim.voices import Voice, synthesise
+from app.sim.voices import Voice, condition, synthesise, with_noise
 from modalities.asr import SAMPLE_RATE, AudioError, Transcript
 from modalities.asr.audio import write_wav
 from modalities.asr.stop import BLOCK, StopParams, StopSpotter, with_spotted_stop
@@ -359,7 +359,7 @@ def test_stop_params_refuse_a_threshold_that_is_not_a_probability(p):
 
 
 def test_the_stop_network_never_trains_on_a_voice_the_bench_holds_out():
-    from app.bench.asr_bench import HELD_OUT
+    from app.sim.voices import HELD_OUT
     from app.training.stop_words import is_validation, voices
 
     def parts(name: str) -> set[str]:

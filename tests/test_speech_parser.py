@@ -107,9 +107,9 @@ def test_the_longest_phrase_wins(parse):
 
 
 def test_a_motion_heard_with_a_low_confidence_is_unsure_a_stop_never(cell):
-    from app.runtime.hearing import Hearing
     from modalities.speech import UtteranceQueue
     from skills.events import EventLog
+    from skills.hearing import Hearing
     from skills.snap.inputs import SnapInputs
 
     queue = UtteranceQueue()

@@ -12,7 +12,7 @@ import urllib.request
 
 import pytest
 
-from app.cli import viewer_address
+from app.cli.options import viewer_address
 from app.sim.scenario import load_scenario, run
 from app.viewer.server import STATIC, ViewerServer, ViewerState
 
@@ -138,8 +138,8 @@ def test_a_camera_runs_projection_image_is_served_and_none_without_a_camera(serv
     import numpy as np
 
     from app.cli.run import projected
-    from app.runtime.perception import PerceptionFrame
     from app.viewer.server import Viewer
+    from skills.perception import PerceptionFrame
 
     server, _, _ = served
     assert _get(server, "/api/camera.jpg")[0] == 404  # a scenario has no camera

@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 
 from app.cell import CellConfig
-from app.runtime.session import simulated_session
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.operator import PointingError
+from app.sim.session import simulated_session
 
 ROUND_S = 14.0  # one pick and one place
 OBJECTS = 6

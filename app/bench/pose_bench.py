@@ -13,12 +13,12 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
 
 from app.cell import CellConfig
 from app.sim.camera import SimulatedCamera
+from app.sim.samples import people_photo, person_photo
 from modalities.keypoints import Pose2D
 from modalities.pose.blazepose import BlazePose
 from modalities.refinery import GesturingRefinery
@@ -26,31 +26,6 @@ from modalities.workplane import Workplane
 
 SIZES = ((640, 480), (1280, 720))
 GOAL_FPS = 30.0
-
-
-def frame(width: int, height: int) -> NDArray[np.uint8]:
-    """The photograph, scaled to the canvas height and centred (RGB)."""
-    from skimage.data import astronaut
-
-    photo = astronaut()
-    scaled = cv2.resize(photo, (height, height), interpolation=cv2.INTER_AREA)
-    canvas = np.full((height, width, 3), 90, np.uint8)
-    x0 = (width - height) // 2
-    canvas[:, x0 : x0 + height] = scaled
-    return canvas
-
-
-def people_frame(people: int, width: int = 1280, height: int = 720) -> NDArray[np.uint8]:
-    """``people`` copies of the photograph side by side on one canvas (RGB): several people."""
-    from skimage.data import astronaut
-
-    side = min(height, width // people)
-    scaled = cv2.resize(astronaut(), (side, side), interpolation=cv2.INTER_AREA)
-    canvas = np.full((height, width, 3), 90, np.uint8)
-    x0, y0 = (width - side * people) // 2, (height - side) // 2
-    for i in range(people):
-        canvas[y0 : y0 + side, x0 + i * side : x0 + (i + 1) * side] = scaled
-    return canvas
 
 
 def _best_ms(step: Callable[[], Any], frames: int, repeats: int = 3) -> float:
@@ -108,14 +83,14 @@ def run(cell: CellConfig, frames: int = 60, progress: Callable[[str], None] | No
                 clock[0] += 1 / 30
                 refinery.process(clock[0], [Pose2D(p.layout, p.keypoints * to_depth) for p in poses], depth)
 
-            timed = _time(estimator, frame(w, h), refine, frames)
+            timed = _time(estimator, person_photo(w, h), refine, frames)
             out["runs"].append({"size": [w, h], "threads": threads, **timed})
     out["people_runs"] = []
     estimator = BlazePose(threads=2, max_people=3)
     for people in (1, 2, 3):
         if progress:
             progress(f"{people} {'person' if people == 1 else 'people'} in 1280x720, 2 threads")
-        image = people_frame(people)
+        image = people_photo(people)
         estimator.reset()
         tracked = [len(estimator.estimate(image)) for _ in range(12)][-1]  # after the detector has looked twice
 

@@ -56,15 +56,14 @@ from typing import Any
 import numpy as np
 import py_trees
 
-from app.cell import CellConfig
+from app.cell import CellConfig, WorldObject
 from app.runtime.decision import still_going
-from app.runtime.session import SimulatedSession
 from app.sim.cell import Point, Say
 from app.sim.detector import DetectorErrors
 from app.sim.operator import PointingError
 from app.sim.robot import GRASP_TOLERANCE_M, Faults
 from app.sim.scenario import Bystander, Scenario, session_for
-from app.sim.world import WorldObject
+from app.sim.session import SimulatedSession
 from skills.speaker import ConsoleVoice
 from trees.selection import DEFAULT_SPOT_M
 

@@ -26,17 +26,17 @@ import numpy as np
 
 from app.cell import CellConfig
 from app.runtime.recording import SessionRecorder
-from app.runtime.session import SimulatedSession, simulated_session
 from app.sim.camera import SimulatedCamera
 from app.sim.cell import SimulatedOperator
 from app.sim.operator import PointingError
+from app.sim.session import SimulatedSession, simulated_session
 from app.viewer.server import ViewerServer, ViewerState
 
 MODES = ("plain", "tick records", "viewer + page", "recording")
 
 
 def _session(cell: CellConfig, recorder: SessionRecorder | None = None) -> tuple[SimulatedSession, float]:
-    from app.cli.demo import script_for
+    from app.sim.demo_script import script_for
 
     script, until = script_for(cell)
     operator = SimulatedOperator(cell, "right", PointingError.paper("right", cell.operator.handedness), script,

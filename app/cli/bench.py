@@ -1,31 +1,21 @@
-"""`python -m app bench refinery [--json]`."""
+"""`python -m app bench BENCH [options]`: benchmarks that print figures, each with its own
+options (``python -m app bench BENCH --help``)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 from collections.abc import Callable
+from typing import Any
 
 from app.bench import refinery_bench
 from app.cell import CellConfig
-from app.cli import print_json
+from app.cli.options import DEFAULT_CELL, Subparsers, at_least, non_negative_number, print_json
 from app.errors import InputError
 from modalities.asr.settings import ENGINES
 
 
-def main(args: argparse.Namespace) -> int:
-    if args.what == "scenarios":
-        return scenarios(args)
-    if args.what == "pose":
-        return pose(args)
-    if args.what == "asr":
-        return asr(args)
-    if args.what == "soak":
-        return soak(args)
-    if args.what == "viewer":
-        return viewer(args)
-    if args.what == "learning":
-        return learning(args)
+def refinery(args: argparse.Namespace) -> int:
     cell = CellConfig.load(args.cell)
     if not args.json:
         print(
@@ -56,7 +46,7 @@ def scenarios(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from app.bench.scenario_bench import run_all
-    from app.cli import ROOT
+    from app.cli.options import ROOT
 
     default = [ROOT / "tests" / "scenarios"]
     folders = [Path(f) for f in args.folder] if args.folder else default
@@ -98,7 +88,7 @@ def pose(args: argparse.Namespace) -> int:
     from app.bench import pose_bench
 
     cell = CellConfig.load(args.cell)
-    frames = min(args.frames, 100)
+    frames = args.frames
     result = pose_bench.run(cell, frames=frames, progress=_progress(args.json, "timing "))
     if args.json:
         print_json(result)
@@ -121,6 +111,7 @@ def pose(args: argparse.Namespace) -> int:
 
 def asr(args: argparse.Namespace) -> int:
     from app.bench import asr_bench
+    from app.sim import voices
     from modalities.asr.engines import recogniser
 
     cell = CellConfig.load(args.cell)
@@ -142,7 +133,7 @@ def asr(args: argparse.Namespace) -> int:
     skipped = result["skipped_synthesisers"]
     print(
         f"speech on {result['clips']} clips (voices: tuning and held out; conditions: "
-        f"{', '.join(asr_bench.CONDITIONS)})" + (f"; not installed: {', '.join(skipped)}" if skipped else "")
+        f"{', '.join(voices.CONDITIONS)})" + (f"; not installed: {', '.join(skipped)}" if skipped else "")
     )
     header = "".join(f"{n:>12s}" for n in names)
     print(f"  {'':34s}{header}   goal")
@@ -156,7 +147,7 @@ def asr(args: argparse.Namespace) -> int:
         ]  # fmt: skip
     for label, key, want in rows:
         print(f"  {label:34s}" + "".join(f"{pct(result['engines'][n][key]):>12s}" for n in names) + f"   {want}")
-    for c in asr_bench.CONDITIONS:
+    for c in voices.CONDITIONS:
         want = f">= {goal['intents_right_10_db'] * 100:.0f}" if c == "10 dB" else ""
         print(f"    {c:32s}" + "".join(f"{pct(result['engines'][n]['by_condition'][c]):>12s}" for n in names)
               + f"   {want}")  # fmt: skip
@@ -284,3 +275,42 @@ def viewer(args: argparse.Namespace) -> int:
         f"JPEG images at {image['hz']:g} Hz"
     )
     return 0
+
+
+def add_parser(sub: Subparsers) -> None:
+    """``python -m app bench BENCH``: one sub-command per benchmark, each with its own options
+    (an option of another bench is refused, naming it)."""
+    bench = sub.add_parser("bench", help="benchmarks that print figures")
+    benches = bench.add_subparsers(dest="what", required=True, metavar="BENCH")
+
+    def add(name: str, run: Callable[[argparse.Namespace], int], help: str, cell: bool = True) -> Any:
+        b = benches.add_parser(name, help=help)
+        if cell:
+            b.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file")
+        b.add_argument("--json", action="store_true", help="print JSON")
+        b.set_defaults(run=run)
+        return b
+
+    b = add("refinery", refinery, "the refinery's time per frame and accuracy against the reference's")
+    b.add_argument("--frames", type=at_least(1), default=3000, help="frames timed")
+    b = add("scenarios", scenarios, "every scenario's simulated time against wall time", cell=False)
+    b.add_argument("--folder", action="append",
+                   help="a folder of scenario files (repeat for several; default: tests/scenarios)")  # fmt: skip
+    b = add("pose", pose, "frames per second of pose estimation plus the refinery")
+    b.add_argument("--frames", type=at_least(1), default=100, help="frames timed per run")
+    b = add("asr", asr, "the recognisers and the stop detector on voices they were never tuned on")
+    b.add_argument("--quick", action="store_true", help="two voices, one condition each")
+    b.add_argument("--engines", help="comma-separated recognisers side by side (default: whisper,sphinx)")
+    b.add_argument("--per-voice", type=at_least(1), default=2, help="conditions drawn per phrase and voice")
+    b.add_argument("--seed", type=at_least(0), default=0, help="the seed of the clips' conditions and noise")
+    b = add("soak", soak, "invariants checked on random sessions")
+    b.add_argument("--sessions", type=at_least(1), default=100, help="random sessions")
+    b.add_argument("--seed", type=at_least(0), default=0, help="the seed of the sessions")
+    b.add_argument("--start", type=at_least(0), default=0, help="the first session's number")
+    b.add_argument("--jobs", type=at_least(1), default=1,
+                   help="processes running sessions side by side (the same results)")  # fmt: skip
+    b.add_argument("--long", type=non_negative_number, default=600.0, dest="long_s",
+                   help="simulated seconds of the long session that checks memory (0: none)")  # fmt: skip
+    add("viewer", viewer, "what the viewer and the recorder cost a session")
+    b = add("learning", learning, "questions asked with and without learning the operator's pointing")
+    b.add_argument("--seeds", type=at_least(1), default=4, help="sessions per row")

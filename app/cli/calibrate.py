@@ -6,8 +6,9 @@ import argparse
 from typing import Any
 
 from app.cell import CellConfig
-from app.cli import print_json
+from app.cli.calibrate_operator import add_parser as add_operator_parser
 from app.cli.images import read_color, read_depth, write_image
+from app.cli.options import DEFAULT_CELL, Subparsers, output_file, positive_number, print_json
 from app.errors import InputError
 from modalities.calibration import corners_from_aruco, corners_from_pixels
 from modalities.geometry.intrinsics import CameraIntrinsics
@@ -108,3 +109,56 @@ def _annotate(args: argparse.Namespace, image: Any, intrinsics: CameraIntrinsics
     else:
         drawn = draw_calibration(image, {}, (), workplane, intrinsics, [parse_pixel(p) for p in args.pixels])
     write_image(args.annotate, drawn)
+
+
+def add_parser(sub: Subparsers) -> None:
+    """This command's options (``python -m app calibrate --help``)."""
+    calibrate = sub.add_parser("calibrate", help="calibrate the workplane (ArUco markers or clicked corners)")
+    cal = calibrate.add_subparsers(dest="method", required=True, metavar="METHOD")
+    aruco = cal.add_parser("aruco", help="corners from 4 ArUco markers centred on them")
+    aruco.add_argument("--image", action="append", required=True, help="colour image (repeat to average)")
+    aruco.add_argument(
+        "--depth",
+        action="append",
+        default=[],
+        help="aligned 16-bit depth PNG (one, or one per image)",
+    )
+    aruco.add_argument("--intrinsics", required=True, help="camera_info or RealSense-style YAML")
+    aruco.add_argument("--dictionary", default="DICT_ARUCO_ORIGINAL", help="the markers' ArUco dictionary")
+    aruco.add_argument(
+        "--ids",
+        type=int,
+        nargs=4,
+        default=[100, 101, 102, 103],
+        metavar="ID",
+        help="lower-left, upper-left, upper-right, lower-right (default: 100 101 102 103)",
+    )
+    aruco.add_argument("--marker-size", type=positive_number, default=0.08, help="marker side in metres")
+    aruco.add_argument("--cell", default=str(DEFAULT_CELL),
+                       help="the cell whose board this is: its size is checked (default: %(default)s)")  # fmt: skip
+    _calibration_outputs(aruco)
+    aruco.set_defaults(run=main)
+    corners = cal.add_parser("corners", help="corners from 4 clicked pixels on RGB-D")
+    corners.add_argument("--color", required=True, help="colour image the pixels were clicked on")
+    corners.add_argument("--depth", required=True, help="aligned 16-bit depth PNG")
+    corners.add_argument("--intrinsics", required=True, help="camera_info or RealSense-style YAML")
+    corners.add_argument(
+        "--pixels",
+        nargs=4,
+        required=True,
+        metavar="U,V",
+        help="lower-left, upper-left, upper-right, lower-right",
+    )
+    _calibration_outputs(corners)
+    corners.set_defaults(run=main)
+    add_operator_parser(cal)
+
+
+def _calibration_outputs(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--depth-scale", type=positive_number, default=0.001, help="metres per depth unit (default 0.001)")
+    p.add_argument("--frame", default="st_cam_color_optical_frame", help="camera frame name")
+    p.add_argument("--out", type=output_file(".yaml", ".yml"), help="write the workplane YAML here")
+    p.add_argument("--annotate", type=output_file(".png", ".jpg", ".jpeg"), metavar="OUT.png",
+                   help="write a picture: the markers found and their ids, the corners, the board's outline, the "
+                   "planarity residual")  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print JSON")

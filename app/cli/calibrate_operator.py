@@ -16,10 +16,11 @@ from typing import Any
 import numpy as np
 
 from app.cell import CellConfig
-from app.cli import print_json
+from app.cli.options import DEFAULT_CELL, Subparsers, at_least, output_file, pointing_spec, print_json
 from app.errors import InputError
-from app.runtime.operator_calibration import CalibrationDialogue, simulated
+from app.runtime.operator_calibration import CalibrationDialogue
 from app.sim.operator import pointing_for
+from app.sim.operator_calibration import simulated
 from skills.events import EventLog
 from skills.speaker import Speaker
 
@@ -91,13 +92,12 @@ def _before(dialogue: CalibrationDialogue) -> dict[str, float]:
 
 def _live(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> CalibrationDialogue:
     """The dialogue with a person at a real (or recorded) camera, on the monotonic clock."""
+    from app.runtime.assembly import assemble_front
+    from app.runtime.camera_thread import CameraThread
     from app.runtime.cameras import open_camera
-    from app.runtime.perception import CameraThread, PerceptionPipeline
     from app.runtime.scene_watch import SceneWatch
-    from modalities.detection import DetectionFilter
     from modalities.perception import build_pose
     from modalities.workplane import Workplane
-    from skills.snap.inputs import SnapInputs
 
     if not args.workplane:
         raise InputError("--workplane is needed with --camera (python -m app calibrate aruco ... --out FILE)")
@@ -109,10 +109,11 @@ def _live(cell: CellConfig, hands: list[str], args: argparse.Namespace) -> Calib
         return time.monotonic() - start
 
     events = EventLog(clock)
-    inputs = SnapInputs(DetectionFilter(cell.detection))
-    pipeline = PerceptionPipeline.for_cell(cell, workplane, inputs, intrinsics=camera.intrinsics,
-                                           pose=build_pose(cell.perception.pose))  # fmt: skip
-    thread = CameraThread(camera, pipeline, clock, events)
+    front = assemble_front(cell, clock, events, workplane=workplane, intrinsics=camera.intrinsics,
+                           pose=build_pose(cell.perception.pose))  # fmt: skip
+    assert front.perception is not None
+    inputs = front.inputs
+    thread = CameraThread(camera, front.perception, clock, events)
     thread.watch = SceneWatch.for_cell(cell, events, watch_objects=False).frame  # "nobody seen for 3 s: ..."
     events.listeners.append(lambda e: print(f"  {e.fields['text']}", file=sys.stderr, flush=True)
                             if e.kind == "notice" else None)  # fmt: skip
@@ -142,3 +143,27 @@ def _voice(name: str, clock: Any) -> Any:
     from app.cli.run import make_voice
 
     return make_voice(name, clock)
+
+
+def add_parser(cal: Subparsers) -> None:
+    """``python -m app calibrate operator``'s options (a method of ``calibrate``)."""
+    operator = cal.add_parser("operator", help="an operator's pointing: they point at 9 printed targets, asked aloud")
+    operator.add_argument("--name", required=True, help="the operator's name (the file's default name)")
+    source = operator.add_mutually_exclusive_group(required=True)
+    source.add_argument("--sim", action="store_true", help="the simulated operator (the paper's pointing error)")
+    source.add_argument("--camera", help="realsense[:SERIAL] or folder:DIR (a recorded RGB-D folder)")
+    operator.add_argument("--workplane", help="--camera: the workplane YAML (from calibrate aruco|corners)")
+    operator.add_argument("--hand", choices=["right", "left", "both"], default="both",
+                          help="the arms to calibrate (default: %(default)s)")  # fmt: skip
+    operator.add_argument("--seed", type=at_least(0), default=0, help="--sim: seed of every random generator")
+    operator.add_argument("--pointing", type=pointing_spec, default="paper",
+                          help="--sim: the operator's pointing error: exact, paper or a pointing file")  # fmt: skip
+    operator.add_argument("--voice", choices=["console", "espeak", "pyttsx3"], default="console",
+                          help="how the prompts are said (default: %(default)s)")  # fmt: skip
+    operator.add_argument("--out", type=output_file(".yaml", ".yml"),
+                          help="operator file to write (default: out/operators/NAME.yaml)")  # fmt: skip
+    operator.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file (default: %(default)s)")
+    operator.add_argument("--annotate", type=output_file(".png", ".jpg", ".jpeg"), metavar="OUT.png",
+                          help="write a picture: the targets, each careful gesture before and after")  # fmt: skip
+    operator.add_argument("--json", action="store_true", help="print the result as JSON")
+    operator.set_defaults(run=main)

@@ -23,61 +23,34 @@ import numpy as np
 import py_trees
 
 from app.cell import CellConfig
-from app.cli import load_cell
 from app.cli.images import write_image
 from app.cli.narration import print_event
+from app.cli.options import (
+    DEFAULT_CELL,
+    Subparsers,
+    add_calibration_option,
+    add_viewer_options,
+    at_least,
+    load_cell,
+    output_file,
+    output_folder,
+    pointing_spec,
+)
 from app.errors import InputError
 from app.runtime.annotation import Choice, draw_board, draw_outcome
 from app.runtime.decision import snapshot
-from app.runtime.operator_calibration import simulated
 from app.runtime.recording import SessionRecorder
-from app.runtime.session import SimulatedSession, simulated_session
 from app.sim.camera import SimulatedCamera
 from app.sim.cell import Point, Say, SimulatedOperator
+from app.sim.demo_script import script_for
 from app.sim.operator import pointing_for
+from app.sim.operator_calibration import simulated
+from app.sim.session import SimulatedSession, simulated_session
 from app.viewer.server import serving
 from modalities.calibration import corners_from_aruco
 from modalities.workplane import CORNER_NAMES, Workplane
 from skills.events import Event
 from skills.speaker import ConsoleVoice, EspeakVoice, Voice
-
-
-def script_for(cell: CellConfig) -> tuple[list[Say | Point], float]:
-    """The demo's session on ``cell``'s own objects and areas (the paper's tasks on the default
-    cell): T1, two objects of two classes with several instances sorted into the first two
-    areas by pointing; T2, the first class named and its second instance pointed at 4 cm short
-    (the pointing error's overshoot lands nearer its neighbour: the name decides), put into the
-    first area; T3, a class with one instance asked for by speech alone.
-
-    Raises:
-        InputError: the cell has too few graspable objects or no area for it.
-    """
-    graspable = [o for o in cell.objects if cell.classes[o.class_id].graspable]
-    by_class: dict[str, list[str]] = {}
-    for o in graspable:
-        by_class.setdefault(o.class_id, []).append(o.id)
-    several = [c for c, ids in by_class.items() if len(ids) >= 2]
-    areas = list(cell.areas.values())
-    if len(several) < 2 or not areas:
-        raise InputError(f"--cell {cell.source}: the demo needs two classes with two or more graspable objects "
-                         f"each on the board (objects:) and a place area (areas:)")  # fmt: skip
-    first_area, second_area = areas[0], areas[1 % len(areas)]
-    first, second = by_class[several[0]], by_class[several[1]]
-    s: list[Say | Point] = []
-    t = 0.0
-    for obj, area in ((first[0], first_area.id), (second[-1], second_area.id)):  # T1
-        s += [Say(t, "pick"), Point(t + 0.5, obj, 2.0), Say(t + 7.0, "place"), Point(t + 7.5, area, 2.0)]
-        t += 13.0
-    named = cell.classes[several[0]].names[0]
-    x, y = next(o.at for o in cell.objects if o.id == first[1])
-    s += [Say(t, f"pick up the {named}"), Point(t + 0.5, (x, max(y - 0.04, 0.0)), 2.0, meant=first[1]),
-          Say(t + 7.0, f"put it in the {first_area.names[0]}", meant=first_area.id)]  # fmt: skip
-    t += 12.0
-    single = [c for c, ids in by_class.items() if len(ids) == 1]
-    if single:
-        s += [Say(t, f"give me the {cell.classes[single[0]].names[0]} please", meant=by_class[single[0]][0])]  # T3
-        t += 9.0
-    return s, t
 
 
 def main(args: argparse.Namespace) -> int:
@@ -324,3 +297,28 @@ def picture(session: SimulatedSession, image: Any, workplane: Workplane) -> Any:
         return round((u - max(u0, 0)) * scale), round((v - max(v0, 0)) * scale)
 
     return draw_outcome(big, big_px, areas, moves, choices, right)
+
+
+def add_parser(sub: Subparsers) -> None:
+    """This command's options (``python -m app demo --help``)."""
+    demo = sub.add_parser("demo", help="run the main job on the simulated default cell")
+    demo.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file (default: %(default)s)")
+    demo.add_argument("--seed", type=at_least(0), default=1, help="seed of every random generator")
+    demo.add_argument(
+        "--out", type=output_folder, default="out/demo", help="folder for the pictures (default: %(default)s)"
+    )
+    demo.add_argument("--hand", choices=["right", "left"], default="right", help="the pointing hand")
+    demo.add_argument("--pointing", type=pointing_spec, default="paper",
+                      help="the operator's pointing error: exact, paper (the default) or a pointing file (evaluate fit "
+                      "--save FILE)")  # fmt: skip
+    demo.add_argument(
+        "--speed", choices=["fast", "realtime"], default="fast", help="simulated time: as fast as possible or real time"
+    )
+    demo.add_argument(
+        "--voice", action="store_true", help="speak through espeak-ng (WAV files when there is no sound device)"
+    )
+    demo.add_argument("--snapshots", action="store_true", help="print the whole tree with statuses at each decision")
+    demo.add_argument("--record", type=output_file(".mcap"), metavar="OUT.mcap", help="record the session (MCAP)")
+    add_calibration_option(demo)
+    add_viewer_options(demo)
+    demo.set_defaults(run=main)

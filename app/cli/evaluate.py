@@ -19,12 +19,22 @@ from typing import Any
 import numpy as np
 
 from app.cell import CellConfig
-from app.cli import print_json
+from app.cli.options import (
+    DEFAULT_CELL,
+    Subparsers,
+    at_least,
+    features_list,
+    output_file,
+    output_folder,
+    pointing_spec,
+    print_json,
+)
 from app.errors import InputError
 from app.evaluation import protocols
 from app.evaluation.layouts import P1_TARGETS, P2_SIDES_CM, P3_SIDES_CM, p3_tiles
-from app.runtime.operator_calibration import plan, simulated
+from app.runtime.operator_calibration import plan
 from app.sim.operator import PAPER_FIT, PointingError, pointing_for, save_pointing
+from app.sim.operator_calibration import simulated
 
 
 class ProgressBar:
@@ -229,3 +239,32 @@ def _fit_figures(f: dict[str, Any]) -> str:
         f"P1 mean {f['p1_mean_cm']:.2f} cm; P3 10 cm {f['p3']['10'] * 100:.0f} %, 5 cm {f['p3']['5'] * 100:.0f} %; "
         "P2 " + ", ".join(f"{b} {v * 100:.0f} %" for b, v in f["p2"].items())
     )
+
+
+def add_parser(sub: Subparsers) -> None:
+    """This command's options (``python -m app evaluate --help``)."""
+    evaluate = sub.add_parser("evaluate", help="the paper's protocols P1-P4 on the simulated cell, with a report")
+    evaluate.add_argument("protocol", choices=["p1", "p2", "p3", "p4", "all", "fit"])
+    evaluate.add_argument("--hand", choices=["right", "left", "both"], default="both", help="the pointing hands")
+    evaluate.add_argument("--seed", type=at_least(0), default=0, help="seed of every random generator")
+    evaluate.add_argument(
+        "--out", type=output_folder, default="out/evaluation", help="report folder (default: %(default)s)"
+    )
+    evaluate.add_argument("--runs", type=at_least(1), default=4, help="P4: runs of each task flow per hand")
+    evaluate.add_argument("--candidates", type=at_least(1), default=600, help="fit: candidates of the random search")
+    evaluate.add_argument("--corrections", type=at_least(0), default=2,
+                          help="fit: rounds of correcting the surrogate by the whole pipeline")  # fmt: skip
+    evaluate.add_argument("--features", type=features_list, default=frozenset(),
+                          help="beyond the paper: none (the paper's system, the default), all, or some of "
+                          "calibration,activation,posterior")  # fmt: skip
+    evaluate.add_argument("--compare", action="store_true",
+                          help="run with no feature, each feature alone and all of them, on the same seed, and write "
+                          "comparison.md beside the report (of all)")  # fmt: skip
+    evaluate.add_argument("--pointing", type=pointing_spec, default="paper",
+                          help="the simulated operator's pointing error: paper (the fit to the paper, the default) or "
+                          "a pointing file (evaluate fit --save FILE)")  # fmt: skip
+    evaluate.add_argument("--save", type=output_file(".yaml", ".yml"), metavar="FILE",
+                          help="fit: write the fitted model here (demo, run, scenarios, evaluate take it)")  # fmt: skip
+    evaluate.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file")
+    evaluate.add_argument("--json", action="store_true", help="print the figures as JSON")
+    evaluate.set_defaults(run=main)

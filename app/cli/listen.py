@@ -11,8 +11,10 @@ import json
 import sys
 
 from app.cell import CellConfig
+from app.cli.options import DEFAULT_CELL, Subparsers
 from modalities.asr.audio import read_wav
 from modalities.asr.engines import recogniser
+from modalities.asr.settings import ENGINES
 from modalities.asr.stop import StopSpotter, with_spotted_stop
 from modalities.speech import UtteranceParser
 
@@ -38,3 +40,13 @@ def main(args: argparse.Namespace) -> int:
             print(f"{path}: {said} -> command {row['command']}, group {row['group']}, area {row['area']}{why}{stop}")
     sys.stdout.flush()
     return 0
+
+
+def add_parser(sub: Subparsers) -> None:
+    """This command's options (``python -m app listen --help``)."""
+    listen = sub.add_parser("listen", help="recognise speech in WAV files (the cell's engine, and the stop detector)")
+    listen.add_argument("--wav", nargs="+", required=True, metavar="F", help="WAV files, one utterance each")
+    listen.add_argument("--json", action="store_true", help="one JSON line per file")
+    listen.add_argument("--engine", choices=ENGINES, help="the recogniser (default: the cell's speech.engine)")
+    listen.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file (its phrases and speech settings)")
+    listen.set_defaults(run=main)

@@ -7,17 +7,18 @@ import argparse
 from typing import Any
 
 from app.cell import CellConfig
-from app.cli import print_json
 from app.cli.images import read_color, read_depth, write_image
+from app.cli.options import DEFAULT_CELL, Subparsers, output_file, positive_number, print_json
 from app.errors import InputError
 from app.runtime.annotation import depth_picture, draw_projection
-from app.runtime.perception import PerceptionFrame, PerceptionPipeline
+from app.runtime.assembly import assemble_front
 from modalities.geometry.depth import DepthImage
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.keypoints import read_openpose_json
 from modalities.refinery import ARMS, ArmSample
 from modalities.workplane import Workplane
-from skills.snap.inputs import SnapInputs
+from skills.events import EventLog
+from skills.perception import PerceptionFrame
 
 
 def arm_report(sample: ArmSample) -> dict[str, Any]:
@@ -36,7 +37,9 @@ def main(args: argparse.Namespace) -> int:
     workplane = Workplane.load(args.workplane)
     depth = read_depth(args.depth, args.depth_scale, intrinsics)
     poses = read_openpose_json(args.keypoints, args.layout)
-    frame = PerceptionPipeline.for_cell(cell, workplane, SnapInputs(), intrinsics=intrinsics).poses(0.0, poses, depth)
+    front = assemble_front(cell, lambda: 0.0, EventLog(lambda: 0.0), workplane=workplane, intrinsics=intrinsics)
+    assert front.perception is not None
+    frame = front.perception.poses(0.0, poses, depth)
     frames = frame.people
     report: dict[str, Any] = {
         "people": [{"person_id": f.person_id, "arms": {arm: arm_report(f.arms[arm]) for arm in ARMS},
@@ -75,3 +78,21 @@ def _annotate(args: argparse.Namespace, intrinsics: CameraIntrinsics, workplane:
     points = [p for person in frame.people for p in person.points.values()]
     write_image(args.annotate, draw_projection(image, workplane, intrinsics, frame.people, points,
                                                operator=frame.operator))  # fmt: skip
+
+
+def add_parser(sub: Subparsers) -> None:
+    """This command's options (``python -m app point --help``)."""
+    point = sub.add_parser("point", help="where each arm points in one RGB-D frame")
+    point.add_argument("--workplane", required=True, help="workplane YAML (from calibrate)")
+    point.add_argument("--intrinsics", required=True, help="camera_info or RealSense-style YAML")
+    point.add_argument("--depth", required=True, help="aligned 16-bit depth PNG")
+    point.add_argument("--depth-scale", type=positive_number, default=0.001, help="metres per depth unit")
+    point.add_argument("--keypoints", required=True, help="OpenPose JSON (people[].pose_keypoints_2d)")
+    point.add_argument("--layout", required=True, choices=["openpose18", "body25", "coco17", "blazepose33"],
+                       help="the keypoints' layout (OpenPose's BODY_25 is body25)")  # fmt: skip
+    point.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file for the refinery settings")
+    point.add_argument("--color", help="--annotate: draw on this colour image (default: on the depth image)")
+    point.add_argument("--annotate", type=output_file(".png", ".jpg", ".jpeg"), metavar="OUT.png",
+                       help="write a picture: the skeletons, each arm's ray and hit, why an arm gave none")  # fmt: skip
+    point.add_argument("--json", action="store_true", help="print JSON")
+    point.set_defaults(run=main)

@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from app.cli import print_json
 from app.cli.images import read_color, write_image
+from app.cli.options import Subparsers, at_least, output_file, print_json
 from app.runtime.annotation import ARM_COLOURS, MIN_CONFIDENCE, OPERATOR, Mark, draw_skeleton, legend
 from modalities.keypoints import Pose2D, layout
 from modalities.pose.blazepose import BlazePose
@@ -53,3 +53,19 @@ def main(args: argparse.Namespace) -> int:
         if args.annotate:
             print(f"annotated: {args.annotate}")
     return 0
+
+
+def add_parser(sub: Subparsers) -> None:
+    """This command's options (``python -m app pose --help``)."""
+    pose = sub.add_parser("pose", help="the people in one image (BlazePose, offline)")
+    pose.add_argument("--image", required=True, help="colour image (PNG, JPEG...)")
+    pose.add_argument("--json", action="store_true", help="print JSON (COCO keypoint names)")
+    pose.add_argument(
+        "--annotate",
+        type=output_file(".png", ".jpg", ".jpeg"),
+        metavar="OUT.png",
+        help="write the image with the skeleton drawn",
+    )
+    pose.add_argument("--models", help="model folder (default: $POINTING_CELL_MODELS or ~/.cache/pointing-cell/models)")
+    pose.add_argument("--threads", type=at_least(1), default=2, help="LiteRT threads per model")
+    pose.set_defaults(run=main)

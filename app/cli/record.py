@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from app.cli.options import Subparsers, at_least, output_folder
 from app.runtime.cameras import open_camera
 from modalities.cameras.folder import FolderRecorder
 
@@ -29,3 +30,15 @@ def main(args: argparse.Namespace) -> int:
         camera.close()
     print(f"{args.out}: {recorder.count} frames ({camera.intrinsics.width}x{camera.intrinsics.height})")
     return 0
+
+
+def add_parser(sub: Subparsers) -> None:
+    """This command's options (``python -m app record --help``)."""
+    record = sub.add_parser("record", help="save RGB-D frames into a folder (played back by --camera folder:DIR)")
+    record.add_argument("--camera", required=True, help="realsense[:SERIAL] or folder:DIR")
+    record.add_argument("--out", type=output_folder, required=True, help="the new recording's folder")
+    record.add_argument("--frames", type=at_least(1), help="stop after this many frames (default: Ctrl-C)")
+    record.add_argument("--width", type=at_least(1), default=1280, help="realsense: image width")
+    record.add_argument("--height", type=at_least(1), default=720, help="realsense: image height")
+    record.add_argument("--fps", type=at_least(1), default=30, help="realsense: frames per second")
+    record.set_defaults(run=main)

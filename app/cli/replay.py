@@ -1,6 +1,6 @@
 """`python -m app replay FILE.mcap [--cell C] [--json] [--viewer PORT]` and
 `python -m app record-info FILE.mcap`: a session recording, replayed or summarised
-(:mod:`app.runtime.replay`). Replay exits 0 when every decision is reproduced, 1 when one
+(:mod:`app.sim.replay`). Replay exits 0 when every decision is reproduced, 1 when one
 differs, 2 for a file that is not a recording."""
 
 from __future__ import annotations
@@ -9,13 +9,14 @@ import argparse
 import sys
 from typing import Any
 
-from app.runtime.replay import cell_of, read_recording, replay
+from app.cli.options import Subparsers, add_viewer_options
+from app.sim.replay import cell_of, read_recording, replay
 
 SHOWN = 20  # differences printed (all of them with --json)
 
 
 def main(args: argparse.Namespace) -> int:
-    from app.cli import print_json
+    from app.cli.options import print_json
 
     recording = read_recording(args.file)
     cell = cell_of(recording, args.cell)
@@ -49,7 +50,7 @@ def viewer_for(args: argparse.Namespace, cell: Any) -> Any:
 
 
 def info(args: argparse.Namespace) -> int:
-    from app.cli import print_json
+    from app.cli.options import print_json
 
     recording = read_recording(args.file)
     summary: dict[str, Any] = {
@@ -75,3 +76,18 @@ def info(args: argparse.Namespace) -> int:
         print(f"  {topic:22s} {c['messages']:7d}  {c['schema']}")
     print(f"  said: {len(summary['said'])} lines", file=sys.stdout)
     return 0
+
+
+def add_parser(sub: Subparsers) -> None:
+    """This command's options (``python -m app replay --help``)."""
+    replay = sub.add_parser("replay", help="re-run the decision layer on a recording; report what differs (exit 0/1/2)")
+    replay.add_argument("file", help="a session recording (.mcap, from --record)")
+    replay.add_argument("--cell", help="replay on this cell file instead of the recorded one")
+    replay.add_argument("--json", action="store_true", help='print {"ticks": N, "differences": [...]}')
+    add_viewer_options(replay)
+    replay.set_defaults(run=main)
+
+    record_info = sub.add_parser("record-info", help="summarise a session recording")
+    record_info.add_argument("file", help="a session recording (.mcap)")
+    record_info.add_argument("--json", action="store_true", help="print JSON")
+    record_info.set_defaults(run=info)

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from app.cli.options import Subparsers
 from app.ros.messages import RosMissingError, generate, install_path, write_launch_package
 
 
@@ -20,3 +21,11 @@ def main(args: argparse.Namespace) -> int:
     print(f"ros-msgs: pointing_cell_msgs in {out}; path in {pth}; launch files in {package} "
           f"(ROS_PACKAGE_PATH={out})", file=sys.stderr)  # fmt: skip
     return 0
+
+
+def add_parser(sub: Subparsers) -> None:
+    """This command's options (``python -m app ros-msgs --help``)."""
+    ros_msgs = sub.add_parser("ros-msgs", help="generate the ROS messages and actions (genmsg/genpy, no catkin)")
+    ros_msgs.add_argument("--out", default=".venv/ros", help="where the Python package goes (default: %(default)s)")
+    ros_msgs.add_argument("--if-installed", action="store_true", help="skip quietly (exit 0) where ROS is missing")
+    ros_msgs.set_defaults(run=main)

@@ -21,16 +21,25 @@ from typing import Any
 import numpy as np
 
 from app.cell import CellConfig
-from app.cli import load_cell
 from app.cli.narration import print_event
+from app.cli.options import (
+    DEFAULT_CELL,
+    Subparsers,
+    add_calibration_option,
+    add_viewer_options,
+    at_least,
+    load_cell,
+    new_file,
+    non_negative_number,
+    pointing_spec,
+    positive_number,
+)
 from app.errors import InputError
 from app.runtime.annotation import draw_projection
+from app.runtime.assembly import assemble, assemble_front
+from app.runtime.camera_thread import CameraThread
 from app.runtime.cameras import open_camera
-from app.runtime.decision import build_decision_layer, still_going
-from app.runtime.gate import InputGate
-from app.runtime.hearing import Hearing
-from app.runtime.observation import SessionObserver
-from app.runtime.perception import CameraThread, PerceptionFrame, PerceptionPipeline, base_from_camera
+from app.runtime.decision import still_going
 from app.runtime.recording import SessionRecorder, default_path
 from app.runtime.scene_watch import SceneWatch
 from app.runtime.speech_sources import Answering, Hear, MicSource, TextSource, WavSource
@@ -40,18 +49,15 @@ from app.sim.operator import pointing_for
 from app.sim.robot import SimulatedRobot
 from app.sim.world import SimObject, World
 from app.viewer.server import Viewer, serving
-from modalities.detection import DetectionFilter
+from modalities.asr.settings import ENGINES
 from modalities.detectors.localisation import ObjectLocaliser
 from modalities.detectors.yolo import YoloConfig
 from modalities.perception import ArucoObjectsConfig
-from modalities.speech import UtteranceQueue
 from modalities.workplane import Workplane
 from skills.events import LIVE_EVENTS, EventLog
-from skills.snap.factory import create_servers, operator_learning
-from skills.snap.inputs import SnapInputs
+from skills.perception import PerceptionFrame, base_from_camera
 from skills.snap.learning import OperatorLearning
 from skills.speaker import ConsoleVoice, EspeakVoice, Pyttsx3Voice, Speaker, Voice
-from trees.ports import CellPorts
 
 POINT_S = 2.5  # how long the interactive simulated operator points
 
@@ -138,7 +144,18 @@ def make_voice(name: str, clock: Any, sound: Path = Path("/dev/snd"), wav_dir: P
 def main(args: argparse.Namespace) -> int:
     if args.speech == "sim" and args.camera != "sim":
         raise InputError("--speech sim needs --camera sim (the simulated operator speaks and points)")
+    if args.loop and not args.camera.startswith("folder:"):
+        raise InputError(f"--loop: plays a recorded folder over and over (--camera folder:DIR), not {args.camera}")
+    if args.camera == "sim" and args.objects:
+        raise InputError(f"--objects {args.objects}: for a real camera; the simulated one (--camera sim) "
+                         "detects the cell's own objects")  # fmt: skip
+    if args.camera != "sim" and not args.workplane:
+        raise InputError("--workplane is needed with a real camera (python -m app calibrate ... --out FILE)")
+    record = None if args.record == "none" else Path(args.record) if args.record else default_path()
+    if record is not None and record.suffix.lower() != ".mcap":
+        raise InputError(f"--record {args.record}: expected an .mcap file, or none")
     cell = load_cell(args)
+    workplane = Workplane.load(args.workplane) if args.workplane else None  # checked, and used
     start = time.monotonic()
 
     def clock() -> float:
@@ -147,40 +164,23 @@ def main(args: argparse.Namespace) -> int:
     tick_clock = TickClock(clock)  # what the tree, its robot calls and the recording read: one time a tick
     events = EventLog(tick_clock, keep=LIVE_EVENTS)
     events.listeners.append(print_event)
-    recorder = None
-    if args.record != "none":
-        path = Path(args.record) if args.record else default_path()
-        if path.suffix.lower() != ".mcap":
-            raise InputError(f"--record {args.record}: expected an .mcap file, or none")
-        session = {"kind": "run", "name": f"run {args.camera} {args.speech}", "cell": cell.source}
-        recorder = SessionRecorder(path, session, {"cell.yaml": Path(cell.source)}, images_hz=args.record_images,
-                                   clock=tick_clock)  # fmt: skip
-    voice = make_voice(args.voice, clock)
     step = None
     perception: CameraThread | None = None
     on_line = None
     operator: InteractiveOperator | None = None
-    if args.loop and not args.camera.startswith("folder:"):
-        raise InputError(f"--loop: plays a recorded folder over and over (--camera folder:DIR), not {args.camera}")
     if args.camera == "sim":
-        if args.objects:
-            raise InputError(f"--objects {args.objects}: for a real camera; the simulated one (--camera sim) "
-                             "detects the cell's own objects")  # fmt: skip
-        calibrated = Workplane.load(args.workplane) if args.workplane else None  # checked, and used
         error = pointing_for(args.pointing, args.hand, cell.operator.handedness)
         script: list[Say | Point] = []
         if args.speech == "sim":  # the demo's session, said and pointed by the simulated operator
-            from app.cli.demo import script_for
+            from app.sim.demo_script import script_for
 
             script, script_end = script_for(cell)
             source = ScriptSource(clock, script_end)
         operator = InteractiveOperator(cell, args.hand, error, script, np.random.default_rng(args.seed))
+        # typed lines come from another thread: they wait at the gate for the tick (so do the frames)
         sim = SimulatedCell(cell, tick_clock, events, operator, rng=np.random.default_rng(args.seed),
-                            workplane=calibrated)  # fmt: skip
-        inputs, utterances, robot, step = sim.inputs, sim.utterances, sim.robot, sim.step
-        hearing, pipeline = sim.hearing, sim.perception
-        gate = InputGate(inputs, hearing, clock)  # typed lines wait for the tick (the frames come between ticks)
-
+                            workplane=workplane, gated=True)  # fmt: skip
+        front, robot, step = sim.front, sim.robot, sim.step
         known = {*(o.id for o in cell.objects), *cell.areas}
 
         def on_line(text: str) -> str:
@@ -196,17 +196,19 @@ def main(args: argparse.Namespace) -> int:
                           file=sys.stderr, flush=True)  # fmt: skip
             return " ".join(w for w in words if not w.startswith("@"))
     else:
-        if not args.workplane:
-            raise InputError("--workplane is needed with a real camera (python -m app calibrate ... --out FILE)")
-        workplane = Workplane.load(args.workplane)
-        camera = open_camera(args.camera, paced=True, loop=args.loop)
+        assert workplane is not None
         from modalities.perception import build_detector, build_pose
 
         p = cell.perception
         detector = build_detector(parse_objects(args.objects, cell) if args.objects else p.objects)
-        inputs, utterances = SnapInputs(DetectionFilter(cell.detection)), UtteranceQueue()
-        hearing = Hearing(cell, clock, events, utterances, inputs)
-        gate = InputGate(inputs, hearing, clock)  # the camera's and the recogniser's threads write through it
+        camera = open_camera(args.camera, paced=True, loop=args.loop)
+        # the camera's and the recogniser's threads write through the gate
+        front = assemble_front(
+            cell, tick_clock, events, gated=True, workplane=workplane, intrinsics=camera.intrinsics,
+            pose=build_pose(p.pose), detector=detector, detect_every=p.detect_every,
+            localiser=ObjectLocaliser(camera.intrinsics, base_from_camera(cell, workplane)),
+        )  # fmt: skip
+        assert front.perception is not None
         world = World((), cell.areas)
         robot = SimulatedRobot(world, tick_clock, cell.robot.base_from_workplane)
         workplane_from_base = cell.robot.base_from_workplane.inverse()
@@ -217,27 +219,22 @@ def main(args: argparse.Namespace) -> int:
                     x, y, _ = workplane_from_base.apply(d.p_base).tolist()
                     world.objects[d.instance_id] = SimObject(d.instance_id, d.class_id, (x, y))
 
-        pipeline = PerceptionPipeline.for_cell(
-            cell, workplane, gate, intrinsics=camera.intrinsics, pose=build_pose(p.pose), detector=detector,
-            localiser=ObjectLocaliser(camera.intrinsics, base_from_camera(cell, workplane)),
-            detect_every=p.detect_every,
-        )  # fmt: skip
-        perception = CameraThread(camera, pipeline, clock, events, on_frame=follow)
+        perception = CameraThread(camera, front.perception, clock, events, on_frame=follow)
         perception.watch = SceneWatch.for_cell(cell, events, watch_objects=detector is not None).frame
-        if recorder is not None:
+    if args.speech != "sim":  # checked (a file that is no WAV is refused) before anything is written
+        source = speech_source(args, cell, front.hear, on_line, lambda: speaker.expects_answer)
+    recorder = None
+    if record is not None:  # every check passed: from here on the run is recorded
+        session = {"kind": "run", "name": f"run {args.camera} {args.speech}", "cell": cell.source}
+        recorder = SessionRecorder(record, session, {"cell.yaml": Path(cell.source)}, images_hz=args.record_images,
+                                   clock=tick_clock)  # fmt: skip
+        if perception is not None:
             keep = recorder
             perception.on_image = lambda t, rgb: keep.image(t, rgb[..., ::-1], cell.camera.frame)
-    speaker = Speaker(voice, events)
-    if args.speech != "sim":
-        source = speech_source(args, cell, gate.hear, on_line, lambda: speaker.expects_answer)
-    tree_robot = recorder.robot(robot) if recorder is not None else robot
-    learning = operator_learning(cell)
-    servers = create_servers(cell, inputs, tick_clock, learning)
-    ports = CellPorts(cell, tick_clock, events, utterances, inputs, servers, tree_robot, speaker, learning)
-    tree = build_decision_layer(cell, ports)
-    observer = SessionObserver(cell, tick_clock, inputs, pipeline).attach(tree, events)
-    if recorder is not None:
-        recorder.attach(observer, inputs, hearing)
+    assembled = assemble(front, robot=robot, voice=make_voice(args.voice, clock), recorder=recorder)
+    speaker, learning, ports, tree = assembled.speaker, assembled.learning, assembled.ports, assembled.tree
+    observer, gate = assembled.observer, front.gate
+    assert gate is not None
     loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll, step, admit=gate.admit, clock=tick_clock)
     idle_since: list[float | None] = [None]
 
@@ -260,7 +257,7 @@ def main(args: argparse.Namespace) -> int:
           "Ctrl-C stops the robot and ends the run", file=sys.stderr, flush=True)  # fmt: skip
     with serving(args.viewer, cell, f"run {args.camera} {args.speech}") as shown:
         observer.sinks.extend(shown.sinks)
-        if perception is not None and shown.shows:
+        if perception is not None and workplane is not None and shown.shows:
             perception.on_frame = projected(perception.on_frame, perception, workplane, camera.intrinsics, shown)
         interrupted = drive(loop, finished, tree, robot, speaker, events, perception, source)
         if recorder is not None:
@@ -375,3 +372,54 @@ def speech_source(args: argparse.Namespace, cell: CellConfig, hear: Hear, on_lin
 
 def _count(n: int, noun: str) -> str:
     return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
+def add_parser(sub: Subparsers) -> None:
+    """This command's options (``python -m app run --help``)."""
+    run = sub.add_parser("run", help="the live pipeline: camera, speech, robot, with the same tree")
+    run.add_argument("--camera", default="sim", help="realsense[:SERIAL], folder:DIR or sim (default: %(default)s)")
+    run.add_argument("--loop", action="store_true",
+                     help="folder:DIR: play the recording over and over (a short one)")  # fmt: skip
+    run.add_argument(
+        "--speech", default="text", help="text, wav:FILE[,FILE...], mic[:DEVICE] or sim (default: %(default)s)"
+    )
+    run.add_argument(
+        "--robot",
+        choices=["sim"],
+        default="sim",
+        help="the robot: sim (a ROS cell drives its robot through python -m app ros decision)",
+    )
+    run.add_argument("--voice", choices=["console", "espeak", "pyttsx3"], default="console",
+                     help="how the cell speaks: printed, espeak-ng or pyttsx3 (WAV files without sound)")  # fmt: skip
+    run.add_argument("--workplane", help="workplane YAML (needed with a real camera)")
+    run.add_argument("--objects", help="real camera, instead of the cell's perception.objects: none, "
+                     "aruco:DICT:ID=CLASS,... or yolo:MODEL:LAYOUT:LABEL=CLASS,...")  # fmt: skip
+    run.add_argument("--hand", choices=["right", "left"], default="right", help="sim: the pointing hand")
+    run.add_argument("--pointing", type=pointing_spec, default="paper",
+                     help="sim: the pointing error: exact, paper or a pointing file")  # fmt: skip
+    run.add_argument("--seed", type=at_least(0), default=0, help="sim: seed of every random generator")
+    run.add_argument("--seconds", type=positive_number, help="end the run after this long")
+    run.add_argument("--linger", type=non_negative_number, default=1.0,
+                     help="idle seconds before ending, once the speech has ended and no task is left (nothing "
+                          "heard and not taken, no question, no motion)")  # fmt: skip
+    run.add_argument("--gap", type=non_negative_number, default=4.0, help="wav: seconds between files")
+    run.add_argument("--save-operator", metavar="FILE.yaml", type=new_file(".yaml", ".yml"),
+                     help="at the end, what the cell learned of the operator's pointing (snap.learn) as an "
+                          "operator file for --calibration (a new file: none is written over)")  # fmt: skip
+    run.add_argument("--engine", choices=ENGINES, help="wav, mic: the recogniser (default: the cell's speech.engine)")
+    run.add_argument(
+        "--record",
+        metavar="OUT.mcap|none",
+        help="the session's recording (default: out/sessions/DATE-TIME.mcap; none: no recording)",
+    )
+    run.add_argument(
+        "--record-images",
+        type=non_negative_number,
+        default=2.0,
+        metavar="HZ",
+        help="camera images kept in the recording per second (default %(default)s; 0: none)",
+    )
+    add_calibration_option(run)
+    add_viewer_options(run, linger=False)
+    run.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file")
+    run.set_defaults(run=main)

@@ -7,14 +7,15 @@ from __future__ import annotations
 import argparse
 import sys
 
-from app.runtime.session import SimulatedSession
+from app.cli.options import Subparsers, add_viewer_options, output_file
 from app.sim.scenario import load_scenario, recorder_for, run
+from app.sim.session import SimulatedSession
 from app.viewer.server import serving
 from modalities.schema import ConfigError
 
 
 def main(args: argparse.Namespace) -> int:
-    from app.cli import print_json
+    from app.cli.options import print_json
 
     try:
         scenario = load_scenario(args.file)
@@ -46,3 +47,17 @@ def main(args: argparse.Namespace) -> int:
             print(f"  [{'ok' if e['ok'] else 'FAIL'}] {what}: {e['detail']}")
         print("passed" if result["passed"] else "FAILED")
     return 0 if result["passed"] else 1
+
+
+def add_parser(sub: Subparsers) -> None:
+    """This command's options (``python -m app scenario --help``)."""
+    scenario = sub.add_parser("scenario", help="run a scenario file on the simulated cell (exit 0/1/2)")
+    scenario.add_argument("file", help="scenario YAML (the format: tests/scenarios/README.md)")
+    scenario.add_argument("--json", action="store_true", help="print the JSON report")
+    scenario.add_argument("--snapshots", action="store_true", help="print the tree whenever a decision changes")
+    scenario.add_argument("--record", type=output_file(".mcap"), metavar="OUT.mcap",
+                          help="record the session (MCAP, opens in Foxglove; replay it: app replay)")  # fmt: skip
+    scenario.add_argument("--speed", choices=["fast", "realtime"], default="fast",
+                          help="simulated time: as fast as possible or real time (default: %(default)s)")  # fmt: skip
+    add_viewer_options(scenario)
+    scenario.set_defaults(run=main)

@@ -8,7 +8,7 @@ import importlib.util
 import sys
 from pathlib import Path
 
-from app.cli import print_json
+from app.cli.options import ROOT, Subparsers, print_json
 from app.errors import InputError
 
 
@@ -45,3 +45,24 @@ def main(args: argparse.Namespace) -> int:
     for row in result["validation"]:
         print("  " + ", ".join(f"{k} {v}" for k, v in row.items()))
     return 0
+
+
+def add_parser(sub: Subparsers) -> None:
+    """This command's options (``python -m app train-stop --help``)."""
+    train_stop = sub.add_parser(
+        "train-stop",
+        help="train the stop detector's network on synthetic voices (the recipe in app/training/stop_words.py)",
+    )
+    train_stop.add_argument(
+        "--out",
+        default=str(ROOT / "modalities" / "asr" / "stop_words.npz"),
+        help="where the weights go (then pin their sha256 in modalities/asr/stop_words.py)",
+    )
+    train_stop.add_argument("--jobs", type=int, default=2, help="voices synthesised at once")
+    train_stop.add_argument(
+        "--windows",
+        metavar="F",
+        help="keep the labelled windows in F, or train on those F kept (no synthesis; same recipe only)",
+    )
+    train_stop.add_argument("--json", action="store_true", help="the figures as JSON")
+    train_stop.set_defaults(run=main)

@@ -13,6 +13,7 @@ import py_trees
 import pydot
 
 from app.cell import CellConfig
+from app.cli.options import DEFAULT_CELL, Subparsers, output_file
 from app.errors import InputError
 from skills.clock import ManualClock
 from trees.root import create_root
@@ -182,3 +183,15 @@ def _has_sibling_below(depths: list[int], i: int, level: int) -> bool:
 def _write(path: str, text: str) -> None:
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     Path(path).write_text(text, encoding="utf-8")
+
+
+def add_parser(sub: Subparsers) -> None:
+    """This command's options (``python -m app tree --help``)."""
+    tree = sub.add_parser("tree", help="render the decision layer offline")
+    tree.add_argument("--format", choices=["ascii", "unicode", "dot", "svg", "png"], default="unicode",
+                      help="text on the terminal, graphviz dot, or a picture")  # fmt: skip
+    tree.add_argument("--out", type=output_file(), help="write to this file (svg/png default: tree.FORMAT)")
+    tree.add_argument("--split", action="store_true",
+                      help="svg, png: OUT shows the tree down to its flows; each flow beside it")  # fmt: skip
+    tree.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file")
+    tree.set_defaults(run=main)

@@ -10,14 +10,14 @@ from collections.abc import Callable
 import numpy as np
 
 from app.cell import CellConfig
-from app.runtime.perception import PerceptionPipeline
+from app.runtime.assembly import assemble_front
 from app.sim.camera import SimulatedCamera
 from app.sim.operator import PointingError, skeleton
-from modalities.detection import DetectionFilter
 from modalities.keypoints import layout
 from modalities.refinery import GesturePoint
 from modalities.workplane import Workplane
-from skills.snap.inputs import SnapInputs
+from skills.events import EventLog
+from skills.perception import PerceptionPipeline
 
 FPS = 30.0
 KEYPOINT_NOISE_PX = 1.0
@@ -30,12 +30,17 @@ class Pointer:
         self.cell = cell
         self.camera = SimulatedCamera(m.intrinsics, m.camera_from_workplane, m.depth_scale_m)
         self.depth = self.camera.table_image()
-        self.inputs = SnapInputs(DetectionFilter(cell.detection))
-        self.pipeline = PerceptionPipeline.for_cell(cell, workplane, self.inputs)
+        self.t = 0.0
+        self.front = assemble_front(cell, lambda: self.t, EventLog(lambda: self.t), workplane=workplane)
+        self.inputs = self.front.inputs
         self.rng = rng
         self.layout = layout("openpose18")
-        self.t = 0.0
         self._joints = {f"{arm}_{j}" for arm in ("right", "left") for j in ("shoulder", "elbow", "wrist")}
+
+    @property
+    def perception(self) -> PerceptionPipeline:
+        assert self.front.perception is not None
+        return self.front.perception
 
     def gesture(
         self,
@@ -59,7 +64,7 @@ class Pointer:
                 self.depth, used, self.layout, noise_px=KEYPOINT_NOISE_PX, noise_m=DEPTH_NOISE_M, rng=self.rng
             )
             try:
-                frame = self.pipeline.poses(self.t, [pose], self.depth)
+                frame = self.perception.poses(self.t, [pose], self.depth)
             finally:
                 self.camera.restore(self.depth, saved)
             for f in frame.people:

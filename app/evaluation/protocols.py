@@ -28,15 +28,14 @@ from app.sim.operator import PointingError
 from app.sim.robot import Faults
 from app.sim.scenario import load_scenario, run
 from modalities.calibration import corners_from_aruco, corners_from_pixels
-from modalities.cell import PlaceArea
 from modalities.detection import Detection
 from modalities.pointing_calibration import OperatorCalibration
 from modalities.refinery import GesturePoint
 from modalities.workplane import Workplane
+from skills.snap.factory import snap_context
 from skills.snap.gesture import GestureToArea, GestureToObject
 from skills.snap.goal import SnapGoal, SnapResult, TargetType
 from skills.snap.inputs import SnapInputs
-from skills.snap.strategy import SnapContext
 from trees.doubt import MAX_QUESTIONS
 
 Progress = Callable[[str], None]
@@ -170,11 +169,6 @@ def _mean(rows: list[dict[str, Any]], key: str, stat: str) -> float:
     return round(float(np.mean([r[key][stat] for r in rows])), 3)
 
 
-def _context(cell: CellConfig, inputs: SnapInputs, areas: dict[str, PlaceArea]) -> SnapContext:
-    return SnapContext(inputs, cell.snap, cell.classes, cell.groups, areas, cell.robot.base_from_workplane,
-                       cell.board.size[0] * cell.board.size[1], cell.calibration, cell.operator.handedness)  # fmt: skip
-
-
 def _select(pointer: Pointer, strategy: GestureToObject | GestureToArea, hand: str,
             target: tuple[float, float], error: PointingError, goal: SnapGoal, meant: str,
             before: Callable[[float], None] | None = None) -> tuple[Selection, SnapResult | None]:  # fmt: skip
@@ -219,7 +213,7 @@ def p2(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
     for side_cm in P2_SIDES_CM:
         bolts = p2_bolts(side_cm / 100)
         inputs = pointer.inputs
-        strategy = GestureToObject(_context(cell, inputs, {}))
+        strategy = GestureToObject(snap_context(cell, inputs, areas={}))
         dets = [(bid, tuple(to_base.apply([x, y, 0.0]).tolist())) for bid, (x, y) in bolts.items()]
 
         def detect(now: float, dets: list[Any] = dets, inputs: SnapInputs = inputs) -> None:
@@ -250,7 +244,7 @@ def p3(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
     for side_cm in P3_SIDES_CM:
         tiles = p3_tiles(side_cm / 100)
         areas = {a.id: a for a in tiles}
-        strategy = GestureToArea(_context(cell, pointer.inputs, areas))
+        strategy = GestureToArea(snap_context(cell, pointer.inputs, areas=areas))
         ok = fallbacks = total = 0
         cells: list[dict[str, Any]] = []
         offsets = []

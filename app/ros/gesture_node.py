@@ -38,15 +38,15 @@ from app.ros.convert import (
     transform_stamped,
 )
 from app.ros.master import init_node
-from app.ros.nodes import PEOPLE
+from app.ros.topics import PEOPLE
 from app.runtime.annotation import draw_projection
-from app.runtime.perception import PerceptionPipeline
+from app.runtime.assembly import assemble_front
 from app.runtime.scene_watch import SceneWatch
 from modalities.geometry.depth import DepthImage
 from modalities.keypoints import Pose2D
 from modalities.workplane import Workplane
 from skills.events import EventLog
-from skills.snap.inputs import SnapInputs
+from skills.perception import PerceptionPipeline
 
 COLOR = "/st_cam/color/image_raw"
 DEPTH = "/st_cam/aligned_depth_to_color/image_raw"
@@ -82,9 +82,9 @@ class GesturingNode:
         self.people = rospy.Publisher(PEOPLE, PersonPointerArray, queue_size=10)
         self.projection = rospy.Publisher("/gesture_projection", Image, queue_size=2)
         self.tf = tf2_ros.StaticTransformBroadcaster()
-        events = EventLog(rospy.get_time)  # what the camera stopped showing, said once on the node's log
-        events.listeners.append(lambda e: rospy.logwarn(e.fields["text"]) if e.kind == "notice" else None)
-        self.watch = SceneWatch.for_cell(cell, events, watch_objects=False)
+        self.events = EventLog(rospy.get_time)  # what the camera stopped showing, said once on the node's log
+        self.events.listeners.append(lambda e: rospy.logwarn(e.fields["text"]) if e.kind == "notice" else None)
+        self.watch = SceneWatch.for_cell(cell, self.events, watch_objects=False)
         self.estimator = None
         if not use_pose_topic:
             from modalities.perception import build_pose
@@ -102,8 +102,9 @@ class GesturingNode:
         if self.pipeline is not None:
             return
         self.intrinsics = intrinsics(msg)
-        self.pipeline = PerceptionPipeline.for_cell(self.cell, self.workplane, SnapInputs(),
-                                                    intrinsics=self.intrinsics)  # fmt: skip
+        front = assemble_front(self.cell, rospy.get_time, self.events, workplane=self.workplane,
+                               intrinsics=self.intrinsics)  # fmt: skip
+        self.pipeline = front.perception
         frame = msg.header.frame_id or self.workplane.camera_frame
         self.tf.sendTransform(transform_stamped(self.workplane.camera_from_workplane, frame, WORKPLANE_FRAME,
                                                 rospy.Time.now()))  # fmt: skip

@@ -37,22 +37,14 @@ from app.ros.master import init_node
 from app.ros.robot_client import ActionRobot
 from app.ros.robot_server import RobotActionServers
 from app.ros.snap_actions import ActionSnapServer, SnapActionServers
-from app.runtime.decision import build_decision_layer, snapshot
-from app.runtime.gate import InputGate
-from app.runtime.hearing import Hearing
-from app.runtime.observation import SessionObserver
+from app.ros.topics import PEOPLE, POINTERS, QUESTIONS, READY
+from app.runtime.assembly import assemble, assemble_front, in_process_servers
+from app.runtime.decision import snapshot
 from app.runtime.tick import TickClock, TickLoop
 from app.viewer.server import serving
-from modalities.detection import DetectionFilter
-from modalities.speech import UtteranceQueue
 from skills.events import LIVE_EVENTS, Event, EventLog
-from skills.snap.factory import create_servers
-from skills.snap.inputs import InputWriter, SnapInputs
-from skills.speaker import SECONDS_PER_CHARACTER, Speaker
-from trees.ports import CellPorts
-
-POINTERS = {"left": "/gesture_pointer/left_pointer", "right": "/gesture_pointer/right_pointer"}
-PEOPLE = "/gesture_pointer/people"  # every tracked person's points, the operator marked
+from skills.snap.inputs import InputWriter
+from skills.speaker import SECONDS_PER_CHARACTER
 
 
 def _log(e: Event) -> None:
@@ -81,12 +73,10 @@ def subscribe_inputs(cell: CellConfig, inputs: InputWriter, clock: Callable[[], 
 def snap(cell: CellConfig) -> None:
     init_node("snap")
     clock = rospy.get_time
-    inputs = SnapInputs(DetectionFilter(cell.detection))
-    events = EventLog(clock, keep=LIVE_EVENTS)
-    hearing = Hearing(cell, clock, events, UtteranceQueue(), inputs)
-    subs = subscribe_inputs(cell, inputs, clock)
-    subs.append(rospy.Subscriber("speech_transcript", String, lambda m: hearing.hear(m.data), queue_size=10))
-    SnapActionServers(create_servers(cell, inputs, clock), list(cell.classes))
+    front = assemble_front(cell, clock, EventLog(clock, keep=LIVE_EVENTS))
+    subs = subscribe_inputs(cell, front.inputs, clock)
+    subs.append(rospy.Subscriber("speech_transcript", String, lambda m: front.hear(m.data), queue_size=10))
+    SnapActionServers(in_process_servers(front), list(cell.classes))
     ready = say_ready("snap")
     rospy.loginfo("snap servers up")
     rospy.spin()
@@ -135,11 +125,9 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
     clock = TickClock(rospy.get_time)  # one time a tick for the tree; the callbacks stamp with the time now
     events = EventLog(clock, keep=LIVE_EVENTS)
     events.listeners.append(_log)
-    inputs, utterances = SnapInputs(DetectionFilter(cell.detection)), UtteranceQueue()
-    hearing = Hearing(cell, clock, events, utterances, inputs)
-    gate = InputGate(inputs, hearing, clock)  # the callbacks' inputs wait for the next tick
-    subs = subscribe_inputs(cell, gate, clock)
-    subs.append(rospy.Subscriber("speech_transcript", String, lambda m: gate.hear(m.data), queue_size=10))
+    front = assemble_front(cell, clock, events, gated=True)  # the callbacks' inputs wait for the next tick
+    subs = subscribe_inputs(cell, front.writer, clock)
+    subs.append(rospy.Subscriber("speech_transcript", String, lambda m: front.hear(m.data), queue_size=10))
     workplane_from_base = cell.robot.base_from_workplane.inverse()
     names = dict.fromkeys(n for ns in cell.snap.servers.values() for n in ns)
     servers = {n: ActionSnapServer(n, list(cell.classes), workplane_from_base) for n in names}
@@ -161,8 +149,8 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
         from skills.speaker import EspeakVoice, Pyttsx3Voice
 
         spoken = BothVoices(spoken, EspeakVoice() if voice == "espeak" else Pyttsx3Voice())
-    speaker = Speaker(spoken, events)
-    tree = build_decision_layer(cell, CellPorts(cell, clock, events, utterances, inputs, servers, robot, speaker))
+    assembled = assemble(front, robot=robot, voice=spoken, servers=servers)
+    tree, speaker = assembled.tree, assembled.speaker
     tree_pub = rospy.Publisher("~tree", String, queue_size=2, latch=True)
     shown = [""]
 
@@ -174,20 +162,18 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
             tree_pub.publish(String(data=json.dumps(shot.as_dict())))
 
     tree.add_post_tick_handler(publish_tree)
-    observer = SessionObserver(cell, clock, inputs).attach(tree, events)
     with serving(viewer, cell, f"ROS decision node {rospy.get_name()}") as viewing:
-        observer.sinks.extend(viewing.sinks)
+        assembled.observer.sinks.extend(viewing.sinks)
         ready = say_ready("decision")  # kept: the latched line lives as long as its publisher
         rospy.loginfo("decision layer up")
-        loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll, admit=gate.admit, clock=clock)
+        assert front.gate is not None
+        loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll, admit=front.gate.admit, clock=clock)
         rospy.on_shutdown(loop.stopping.set)
         loop.run()
         robot.stop()
         ready.unregister()
 
 
-READY = "/cell/ready"  # latched by each node that listens to the cell (snap, decision) once it is up
-QUESTIONS = "/cell/question"  # the decision node's questions, JSON: text, kind, options (answer -> id)
 SETTLE_S = 1.0  # after the last connection: the board's detections reach every node's filter
 
 
@@ -255,17 +241,16 @@ def sim_cell(cell: CellConfig, scenario: str | None, wait_s: float = 60.0) -> No
         operator, bystanders = people_for(loaded)
     else:
         operator = SimulatedOperator(cell, "right", PointingError.exact(), [], np.random.default_rng(0))
-    sim = SimulatedCell(cell, clock, EventLog(clock, keep=LIVE_EVENTS), operator, bystanders=bystanders)
-    RobotActionServers(sim.robot, cell.robot.base_from_workplane.inverse())
     transcripts = rospy.Publisher("speech_transcript", String, queue_size=10)
+
+    def said(text: str) -> None:  # the operator's words go out on the topic, as a recogniser's transcripts
+        transcripts.publish(String(data=text))
+
+    sim = SimulatedCell(cell, clock, EventLog(clock, keep=LIVE_EVENTS), operator, bystanders=bystanders, says=said)
+    RobotActionServers(sim.robot, cell.robot.base_from_workplane.inverse())
     pointers = {arm: rospy.Publisher(topic, PointStamped, queue_size=50) for arm, topic in POINTERS.items()}
     people = rospy.Publisher(PEOPLE, PersonPointerArray, queue_size=10)
     detections_pub = rospy.Publisher("/detections", DetectionArray, queue_size=5)
-
-    def said(text: str, confidence: float | None = None) -> None:
-        transcripts.publish(String(data=text))
-
-    sim.hearing.hear = said  # type: ignore[method-assign,assignment]  # the operator's words go out on the topic
 
     def asked(msg: String) -> None:  # the operator hears the cell's question (and answers it)
         try:

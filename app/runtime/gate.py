@@ -7,10 +7,10 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from app.runtime.hearing import Hearing
 from modalities.detection import Detection
 from modalities.refinery import GesturePoint
 from skills.clock import Clock
+from skills.hearing import Hearing
 from skills.snap.inputs import SnapInputs
 
 

@@ -106,7 +106,7 @@ class TickRecord:
 class SessionObserver:
     """Builds a :class:`TickRecord` after every tick and gives it to each of ``sinks``; every
     event goes to ``event_sinks`` as it is recorded. Attach with :meth:`attach`. ``perception``
-    (a :class:`~app.runtime.perception.PerceptionPipeline`) gives the health counters."""
+    (a :class:`~skills.perception.PerceptionPipeline`) gives the health counters."""
 
     cell: CellConfig
     clock: Clock

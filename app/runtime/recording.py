@@ -42,12 +42,12 @@ from typing import Any, BinaryIO
 from mcap.writer import Writer
 
 from app.runtime.foxglove import SCHEMAS, image_message, log_message, scene_update
-from app.runtime.hearing import Hearing
 from app.runtime.observation import SessionObserver, TickRecord, jsonable
 from modalities.detection import Detection
 from modalities.refinery import GesturePoint
 from skills.clock import Clock
 from skills.events import Event
+from skills.hearing import Hearing
 from skills.robot import RobotFailure, RobotPort, RobotState, SkillStatus
 from skills.snap.goal import SnapResult
 from skills.snap.inputs import SnapInputs
@@ -94,7 +94,7 @@ def schema_of(name: str) -> dict[str, Any]:
 
 class SessionRecorder:
     """Writes one session to ``path`` (an ``.mcap`` file), from the taps it is given:
-    :meth:`heard` (a :class:`~app.runtime.hearing.Hearing` tap), :meth:`input` (a
+    :meth:`heard` (a :class:`~skills.hearing.Hearing` tap), :meth:`input` (a
     :class:`~skills.snap.inputs.SnapInputs` tap), :meth:`robot` (wraps the robot port),
     :meth:`tick` (a :class:`~app.runtime.observation.SessionObserver` sink), :meth:`event`
     and :meth:`image`. Thread-safe; :meth:`close` finishes the file.

@@ -9,8 +9,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from app.cell import CellConfig
-from app.runtime.perception import PerceptionFrame
 from skills.events import EventLog
+from skills.perception import PerceptionFrame
 
 AFTER_S = 3.0  # seconds of absence before it is said
 BOARD_EVERY_S = 1.0  # how often the image is searched for the board's markers
@@ -37,7 +37,7 @@ class _Absence:
 
 @dataclass
 class SceneWatch:
-    """Watches the frames of a live run (:class:`~app.runtime.perception.CameraThread` hands
+    """Watches the frames of a live run (:class:`~app.runtime.camera_thread.CameraThread` hands
     it each one with its colour image).
 
     Args:

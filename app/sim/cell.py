@@ -13,26 +13,26 @@ the board and give only dropped samples.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from app.cell import CellConfig
-from app.runtime.hearing import Hearing
-from app.runtime.perception import PerceptionPipeline
+from app.runtime.assembly import assemble_front
 from app.sim.camera import SimulatedCamera
 from app.sim.detector import DetectorErrors, SimulatedDetector
 from app.sim.operator import FloatArray, PointingError, skeleton
 from app.sim.robot import Faults, SimulatedRobot
 from app.sim.world import World
-from modalities.detection import DetectionFilter
 from modalities.keypoints import Pose2D, layout
 from modalities.speech import UtteranceQueue
 from modalities.workplane import Workplane
 from skills.clock import Clock
 from skills.events import Event, EventLog
+from skills.hearing import Hearing
+from skills.perception import PerceptionPipeline
 from skills.snap.inputs import SnapInputs
 
 KEYPOINT_NOISE_PX = 1.0
@@ -162,8 +162,14 @@ class SimulatedCell:
         faults: Faults | None = None,
         rng: np.random.Generator | None = None,
         workplane: Workplane | None = None,
+        gated: bool = False,
+        says: Callable[[str], None] | None = None,
     ) -> None:
-        """``workplane``: a calibrated one (default: the board's true corners)."""
+        """``workplane``: a calibrated one (default: the board's true corners). The cell's
+        inputs are assembled by the composition root (:func:`~app.runtime.assembly.assemble_front`),
+        behind a gate when ``gated`` (a live run whose typed lines come from another thread).
+        ``says``: where the operator's words go (default: the cell's hearing; a ROS cell
+        publishes them as a recogniser's transcripts)."""
         self.cell, self.clock, self.events, self.operator = cell, clock, events, operator
         self.people = (operator, *bystanders)  # person track i is people[i] (as a tracking pose estimator gives)
         self.rng = rng if rng is not None else np.random.default_rng(0)
@@ -176,10 +182,8 @@ class SimulatedCell:
             source="simulation",
             camera_frame=mount.frame,
         )
-        self.inputs = SnapInputs(DetectionFilter(cell.detection))
-        self.perception = PerceptionPipeline.for_cell(cell, self.workplane, self.inputs)
-        self.utterances = UtteranceQueue()
-        self.hearing = Hearing(cell, clock, events, self.utterances, self.inputs)
+        self.front = assemble_front(cell, clock, events, gated=gated, workplane=self.workplane)
+        self.says = says if says is not None else self.front.hear
         self.detector = SimulatedDetector(
             self.world, cell.robot.base_from_workplane, cell.board.size, list(cell.classes), detector_errors, self.rng
         )
@@ -204,7 +208,7 @@ class SimulatedCell:
         """One camera frame at the clock's time."""
         now = self.clock()
         for text in self.operator.due_utterances(now):
-            self.hear(text)
+            self.says(text)
         self.perception.detections(self.detector.detect(now), now)
         targets = [person.pointing_at(now) for person in self.people]
         if all(t is None for t in targets) and self._resting:
@@ -236,6 +240,19 @@ class SimulatedCell:
                                             noise_m=DEPTH_NOISE_M, rng=self.rng, person_id=person_id)  # fmt: skip
         return pose, used, patches
 
-    def hear(self, text: str) -> None:
-        """The operator said ``text``: as a speech recogniser would pass it on."""
-        self.hearing.hear(text)
+    @property
+    def inputs(self) -> SnapInputs:
+        return self.front.inputs
+
+    @property
+    def utterances(self) -> UtteranceQueue:
+        return self.front.utterances
+
+    @property
+    def hearing(self) -> Hearing:
+        return self.front.hearing
+
+    @property
+    def perception(self) -> PerceptionPipeline:
+        assert self.front.perception is not None  # the simulated camera always has its workplane
+        return self.front.perception

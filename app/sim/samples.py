@@ -142,12 +142,35 @@ def silhouettes(grey: NDArray[np.uint8], depth_m: NDArray[np.floating], table_m:
     return np.asarray(np.clip(image, 0, 255), dtype=np.uint8)
 
 
+def person_photo(width: int, height: int) -> NDArray[np.uint8]:
+    """The photograph, scaled to the canvas height and centred (RGB)."""
+    from skimage.data import astronaut
+
+    photo = astronaut()
+    scaled = cv2.resize(photo, (height, height), interpolation=cv2.INTER_AREA)
+    canvas = np.full((height, width, 3), 90, np.uint8)
+    x0 = (width - height) // 2
+    canvas[:, x0 : x0 + height] = scaled
+    return canvas
+
+
+def people_photo(people: int, width: int = 1280, height: int = 720) -> NDArray[np.uint8]:
+    """``people`` copies of the photograph side by side on one canvas (RGB): several people."""
+    from skimage.data import astronaut
+
+    side = min(height, width // people)
+    scaled = cv2.resize(astronaut(), (side, side), interpolation=cv2.INTER_AREA)
+    canvas = np.full((height, width, 3), 90, np.uint8)
+    x0, y0 = (width - side * people) // 2, (height - side) // 2
+    for i in range(people):
+        canvas[y0 : y0 + side, x0 + i * side : x0 + (i + 1) * side] = scaled
+    return canvas
+
+
 def write_person(path: Path) -> None:
     """A photograph of a person for ``pose`` (the simulator draws no one a pose estimator
     finds): scikit-image's ``astronaut`` on a 1280x720 canvas, as ``bench pose`` times it."""
-    from app.bench.pose_bench import frame
-
-    rgb = frame(1280, 720)
+    rgb = person_photo(1280, 720)
     if not cv2.imwrite(str(path), np.ascontiguousarray(rgb[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, PHOTO_QUALITY]):
         raise OSError(f"{path}: could not write the image")
 

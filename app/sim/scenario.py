@@ -21,15 +21,14 @@ from typing import Any
 import numpy as np
 import py_trees
 
-from app.cell import CellConfig
+from app.cell import CellConfig, WorldObject, read_object
 from app.runtime.decision import snapshot
 from app.runtime.recording import SessionRecorder
-from app.runtime.session import SimulatedSession, simulated_session
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.detector import DetectorErrors
 from app.sim.operator import PointingError, pointing_for
 from app.sim.robot import Faults
-from app.sim.world import WorldObject, read_object
+from app.sim.session import SimulatedSession, simulated_session
 from modalities.cell import PlaceArea, check_area, check_areas_apart, check_operator_near_board, check_spoken_names
 from modalities.pointing_calibration import read_calibration
 from modalities.schema import Section, load_yaml

@@ -5,30 +5,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
-from modalities.cell import ObjectClass, PlaceArea
-from modalities.schema import Section
-
-
-@dataclass(frozen=True)
-class WorldObject:
-    """An object on the board when the simulated cell starts (``objects:`` in the cell file,
-    ``world.objects`` in a scenario): instance id, class, workplane (x, y)."""
-
-    id: str
-    class_id: str
-    at: tuple[float, float]
-
-
-def read_object(s: Section, classes: Mapping[str, ObjectClass], board_size: tuple[float, float]) -> WorldObject:
-    oid = s.text("id")
-    cls = s.text("class")
-    if cls not in classes:
-        raise s.error("class", f"a class id defined under 'classes' ({', '.join(classes)})", cls)
-    x, y = s.numbers("at", 2)
-    if not (0 <= x <= board_size[0] and 0 <= y <= board_size[1]):
-        raise s.error("at", f"a point on the {board_size[0]} x {board_size[1]} m board", [x, y])
-    s.done()
-    return WorldObject(oid, cls, (x, y))
+from app.cell import WorldObject
+from modalities.cell import PlaceArea
 
 
 @dataclass

@@ -46,8 +46,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from app.bench.asr_bench import CONDITIONS, HELD_OUT, condition
-from app.sim.voices import Voice, available, synthesise
+from app.sim.voices import CONDITIONS, HELD_OUT, Voice, available, condition, synthesise
 from modalities.asr.stop import THRESHOLDS, PauseFinder, StopParams
 from modalities.asr.stop_words import CLASSES, WINDOW, features, save
 from modalities.asr.vad import SileroVad

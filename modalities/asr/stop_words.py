@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from modalities.asr import SAMPLE_RATE, RecogniserError
-from modalities.pose.models import sha256
+from modalities.models import sha256
 
 CLASSES = ("other", "stop", "cancel", "abort")  # what the network tells apart; "other": no stop word ends it
 WINDOW = SAMPLE_RATE  # samples judged: the last second, the quiet after the word included

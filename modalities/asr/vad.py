@@ -3,7 +3,7 @@ probability per 32 ms chunk, streamed with the model's state, and the cutting of
 utterances (with the audio before the detected start kept).
 
 Raises :class:`~modalities.asr.AudioError` nowhere; a missing model file is a
-:class:`~modalities.pose.models.ModelError` (``make models`` fetches it).
+:class:`~modalities.models.ModelError` (``make models`` fetches it).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from modalities.asr import SAMPLE_RATE
 from modalities.asr.models import SILERO_VAD
-from modalities.pose.models import locate
+from modalities.models import locate
 
 CHUNK = 512  # samples per VAD step at 16 kHz (32 ms)
 _CONTEXT = 64  # samples of the previous chunk the model sees with each one

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from modalities.pose.models import ModelError
+from modalities.models import ModelError
 
 
 def open_session(path: str | Path, threads: int = 2) -> Any:

@@ -24,7 +24,7 @@ from modalities.detectors import ImageDetection
 from modalities.detectors.letterbox import letterbox
 from modalities.detectors.onnx_session import open_session, static_input_size
 from modalities.geometry.boxes import nms
-from modalities.pose.models import ModelError
+from modalities.models import ModelError
 
 FloatArray = NDArray[np.float64]
 LAYOUTS = ("yolov5", "yolov8")

@@ -33,7 +33,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from modalities.keypoints import Pose2D, layout
-from modalities.pose.models import BLAZEPOSE_DETECTOR, BLAZEPOSE_LANDMARKS, ModelError, locate
+from modalities.models import ModelError, locate
+from modalities.pose.models import BLAZEPOSE_DETECTOR, BLAZEPOSE_LANDMARKS
 from modalities.pose.roi import Roi
 from modalities.pose.ssd import AnchorSpec, Detections, decode, weighted_nms
 

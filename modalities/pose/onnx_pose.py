@@ -26,7 +26,7 @@ from modalities.detectors.letterbox import letterbox
 from modalities.detectors.onnx_session import open_session, static_input_size
 from modalities.geometry.boxes import nms
 from modalities.keypoints import Pose2D, layout
-from modalities.pose.models import ModelError
+from modalities.models import ModelError
 
 FloatArray = NDArray[np.float64]
 HEADS = ("heatmap", "simcc", "yolo_pose", "openpose")

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Protocol
 
-from modalities.cell import Board, Catalogue, OperatorBody, RobotMount
+from modalities.cell import Board, Catalogue, OperatorBody, PlaceArea, RobotMount
 from modalities.pointing_calibration import OperatorCalibration
 from skills.clock import Clock
 from skills.snap.gesture import GestureToArea, GestureToObject
@@ -44,12 +45,19 @@ def operator_learning(cell: SnapCell) -> OperatorLearning | None:
     return OperatorLearning(lambda arm: prior_pointing(cell.snap, cell.calibration, cell.operator.handedness, arm))
 
 
+def snap_context(cell: SnapCell, inputs: SnapInputs, learning: OperatorLearning | None = None,
+                 areas: Mapping[str, PlaceArea] | None = None) -> SnapContext:  # fmt: skip
+    """What every strategy of ``cell`` reads, on ``inputs``: the cell's place areas, or
+    ``areas`` (a protocol's own layout)."""
+    return SnapContext(inputs, cell.snap, cell.classes, cell.groups, cell.areas if areas is None else areas,
+                       cell.robot.base_from_workplane, cell.board.size[0] * cell.board.size[1], cell.calibration,
+                       cell.operator.handedness, learning)  # fmt: skip
+
+
 def create_servers(cell: SnapCell, inputs: SnapInputs, clock: Clock,
                    learning: OperatorLearning | None = None) -> dict[str, SnapServer]:  # fmt: skip
     """One server per strategy named in the cell's ``snap.servers``, all on ``inputs``, the
     gesture ones reading ``learning`` (:func:`operator_learning`)."""
-    context = SnapContext(inputs, cell.snap, cell.classes, cell.groups, cell.areas, cell.robot.base_from_workplane,
-                          cell.board.size[0] * cell.board.size[1], cell.calibration,
-                          cell.operator.handedness, learning)  # fmt: skip
+    context = snap_context(cell, inputs, learning)
     names = dict.fromkeys(n for names in cell.snap.servers.values() for n in names)
     return {n: SnapServer(n, STRATEGIES[n](context), clock, cell.snap.timeout_s) for n in names}

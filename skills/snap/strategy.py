@@ -30,7 +30,7 @@ class SnapContext:
         base_from_workplane: the workplane in the robot base frame.
         board_area_m2: the board's area (a posterior's "pointing at nothing").
         calibration: the operator's, for their spread per arm (the correction itself is
-            applied where gestures enter, :class:`~app.runtime.perception.PerceptionPipeline`).
+            applied where gestures enter, :class:`~skills.perception.PerceptionPipeline`).
         dominant_arm: the operator's (``operator.handedness``): which uncalibrated spread.
         learning: what the cell learns of the operator's pointing (None: ``snap.learn`` is
             off): it shifts gesture means (:meth:`corrected`) and sets the spread.

@@ -29,20 +29,14 @@ from typing import Any
 
 from app.cell import CellConfig
 from app.errors import InputError
-from app.runtime.decision import build_decision_layer
-from app.runtime.hearing import Hearing
-from app.runtime.observation import SessionObserver, TickRecord
+from app.runtime.assembly import assemble, assemble_front
+from app.runtime.observation import TickRecord
 from app.runtime.recording import FORMAT, detection_from, gesture_from
-from modalities.detection import DetectionFilter
-from modalities.speech import UtteranceQueue
 from skills.clock import ManualClock
 from skills.events import EventLog
 from skills.robot import RobotFailure, RobotState, SkillStatus
-from skills.snap.factory import create_servers, operator_learning
 from skills.snap.goal import SnapResult
-from skills.snap.inputs import SnapInputs
-from skills.speaker import ConsoleVoice, Speaker
-from trees.ports import CellPorts
+from skills.speaker import ConsoleVoice
 
 Vec3 = tuple[float, float, float]
 
@@ -262,19 +256,15 @@ def replay(
     result = ReplayResult()
     clock = ManualClock()
     events = EventLog(clock)
-    inputs = SnapInputs(DetectionFilter(cell.detection))
-    utterances = UtteranceQueue()
-    hearing = Hearing(cell, clock, events, utterances, inputs)
+    front = assemble_front(cell, clock, events)
+    inputs, hearing = front.inputs, front.hearing
     tick_now = {"tick": 0}
     robot_mismatches: list[tuple[str, str]] = []
     robot = ReplayedRobot(lambda was, now: robot_mismatches.append((was, now)))
-    speaker = Speaker(ConsoleVoice(clock), events)
-    learning = operator_learning(cell)
-    servers = create_servers(cell, inputs, clock, learning)
-    ports = CellPorts(cell, clock, events, utterances, inputs, servers, robot, speaker, learning)
-    tree = build_decision_layer(cell, ports)
+    assembled = assemble(front, robot=robot, voice=ConsoleVoice(clock))
+    tree, speaker = assembled.tree, assembled.speaker
     replayed: list[TickRecord] = []
-    SessionObserver(cell, clock, inputs, sinks=[replayed.append, *(sinks or [])]).attach(tree, events)
+    assembled.observer.sinks.extend([replayed.append, *(sinks or [])])
     recorded: dict[str, str] = {}
     structure = next(recording.of("/tree/structure"), None)
     if structure is not None:

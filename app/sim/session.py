@@ -9,14 +9,14 @@ the same seed gives the same run. Watch the ticks with ``session.tree``'s post-t
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import py_trees
 
 from app.cell import CellConfig
-from app.runtime.decision import build_decision_layer
+from app.runtime.assembly import CellFront, assemble
 from app.runtime.observation import SessionObserver
 from app.runtime.recording import SessionRecorder
 from app.sim.cell import SimulatedCell, SimulatedOperator
@@ -25,9 +25,8 @@ from app.sim.robot import Faults
 from modalities.workplane import Workplane
 from skills.clock import ManualClock
 from skills.events import EventLog
-from skills.snap.factory import create_servers, operator_learning
-from skills.speaker import ConsoleVoice, Speaker, Voice
-from trees.ports import CellPorts
+from skills.speaker import ConsoleVoice, Voice
+from trees.ports import CellPorts, SnapServerPort
 
 FPS = 30.0
 
@@ -79,25 +78,19 @@ def simulated_session(
     workplane: Workplane | None = None,
     keep_events: int | None = None,
     recorder: SessionRecorder | None = None,
+    servers: Callable[[CellFront], Mapping[str, SnapServerPort]] | None = None,
 ) -> SimulatedSession:
     """The whole simulated cell with the decision layer set up on it (its event log keeps
     ``keep_events`` events, None: all), recorded by ``recorder`` when given. Its ``observer``
-    gives each tick, seen from outside, to its sinks (a viewer)."""
+    gives each tick, seen from outside, to its sinks (a viewer). ``servers`` makes the snap
+    servers on the cell's inputs (default: the cell's own, in process)."""
     clock = ManualClock()
     events = EventLog(clock, keep=keep_events)
     sim = SimulatedCell(
         cell, clock, events, operator, bystanders=bystanders, detector_errors=detector_errors, faults=faults,
         rng=np.random.default_rng(seed), workplane=workplane,
     )  # fmt: skip
-    speaker = Speaker(voice or ConsoleVoice(clock), events)
-    learning = operator_learning(cell)
-    servers = create_servers(cell, sim.inputs, clock, learning)
-    if recorder is not None:
-        recorder.clock = clock
-    robot = recorder.robot(sim.robot) if recorder is not None else sim.robot
-    ports = CellPorts(cell, clock, events, sim.utterances, sim.inputs, servers, robot, speaker, learning)
-    tree = build_decision_layer(cell, ports)
-    observer = SessionObserver(cell, clock, sim.inputs, sim.perception).attach(tree, events)
-    if recorder is not None:
-        recorder.attach(observer, sim.inputs, sim.hearing)
-    return SimulatedSession(cell, clock, events, sim, ports, tree, observer)
+    chosen = None if servers is None else servers(sim.front)
+    assembled = assemble(sim.front, robot=sim.robot, voice=voice or ConsoleVoice(clock), servers=chosen,
+                         recorder=recorder)  # fmt: skip
+    return SimulatedSession(cell, clock, events, sim, assembled.ports, assembled.tree, assembled.observer)

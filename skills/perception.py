@@ -5,19 +5,17 @@ The live run, the simulated cell, the ROS gesturing node and the evaluation all 
 through :class:`PerceptionPipeline`. A source that already has the 2-D poses (the simulated
 camera, OpenDR's pose topic) enters at :meth:`PerceptionPipeline.poses`; a source that has
 the detections already (the simulated detector) hands them to
-:meth:`PerceptionPipeline.detections`. :class:`CameraThread` runs the pipeline over a camera
-on a thread of its own, so per-frame work never blocks the tick loop.
+:meth:`PerceptionPipeline.detections`. It does no I/O and keeps no thread: the live run's
+:class:`~app.runtime.camera_thread.CameraThread` runs it over a camera on a thread of its own.
 """
 
 from __future__ import annotations
 
-import threading
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
 
-from app.cell import CellConfig
-from modalities.cameras import Camera
+from modalities.cell import CameraMount, OperatorBody, RobotMount
 from modalities.detection import Detection
 from modalities.detectors import ObjectDetector
 from modalities.detectors.localisation import ObjectLocaliser
@@ -27,13 +25,27 @@ from modalities.keypoints import Pose2D
 from modalities.operator import OperatorPolicy
 from modalities.pointing_calibration import OperatorCalibration
 from modalities.pose import PoseEstimator
-from modalities.refinery import DropReason, GesturingRefinery, PersonFrame
+from modalities.refinery import DropReason, GesturingRefinery, PersonFrame, RefineryParams
 from modalities.workplane import Workplane
-from skills.clock import Clock
-from skills.events import EventLog
 from skills.snap.inputs import InputWriter
 
 CALIBRATED_MARGIN_M = 0.10  # with a calibration, hits this far off the board may be corrected onto it
+
+
+class PerceptionCell(Protocol):
+    """What perception reads of a cell: the camera's and the robot's mounts, the gesture
+    settings, the operator (their policy) and their pointing calibration (or None)."""
+
+    @property
+    def camera(self) -> CameraMount: ...
+    @property
+    def robot(self) -> RobotMount: ...
+    @property
+    def gesture(self) -> RefineryParams: ...
+    @property
+    def operator(self) -> OperatorBody: ...
+    @property
+    def calibration(self) -> OperatorCalibration | None: ...
 
 
 @dataclass(frozen=True)
@@ -77,7 +89,7 @@ class PerceptionPipeline:
         self.frames = 0
 
     @staticmethod
-    def for_cell(cell: CellConfig, workplane: Workplane, inputs: InputWriter, *,
+    def for_cell(cell: PerceptionCell, workplane: Workplane, inputs: InputWriter, *,
                  intrinsics: CameraIntrinsics | None = None, **stages: Any) -> PerceptionPipeline:  # fmt: skip
         """The pipeline of ``cell`` on a calibrated ``workplane``: its refinery (for the
         camera's ``intrinsics``; default: the cell's camera), operator policy and operator
@@ -129,54 +141,7 @@ class PerceptionPipeline:
         self.inputs.set_detections(found, stamp)
 
 
-@dataclass
-class CameraThread:
-    """Runs ``pipeline`` over ``camera`` on its own thread until the camera ends or
-    ``stopping`` is set; a camera or model failing mid-run is logged as an error event.
-
-    ``on_frame`` sees each :class:`PerceptionFrame` (the live run's simulated robot follows
-    the detections); ``on_image`` each colour image with its stamp (a recording); ``watch``
-    each frame with its colour image (:class:`~app.runtime.scene_watch.SceneWatch`).
-    """
-
-    camera: Camera
-    pipeline: PerceptionPipeline
-    clock: Clock
-    events: EventLog
-    on_frame: Callable[[PerceptionFrame], None] | None = None
-    on_image: Callable[[float, Any], None] | None = None
-    watch: Callable[[PerceptionFrame, Any], None] | None = None
-    stopping: threading.Event = field(default_factory=threading.Event)
-    ended: threading.Event = field(default_factory=threading.Event)
-    image: Any = None  # the latest colour image (RGB)
-
-    def start(self) -> threading.Thread:
-        thread = threading.Thread(target=self._run, name="perception", daemon=True)
-        thread.start()
-        return thread
-
-    def _run(self) -> None:
-        try:
-            while not self.stopping.is_set():
-                frame = self.camera.read()
-                if frame is None:
-                    break
-                stamp = self.clock()
-                self.image = frame.color_rgb
-                if self.on_image is not None:
-                    self.on_image(stamp, frame.color_rgb)
-                result = self.pipeline.frame(stamp, frame.color_rgb, frame.depth)
-                if self.on_frame is not None:
-                    self.on_frame(result)
-                if self.watch is not None:
-                    self.watch(result, frame.color_rgb)
-        except Exception as e:  # a camera or model failing mid-run: said, and the run ends
-            self.events.record("error", what=f"perception stopped: {e}")
-        finally:
-            self.ended.set()
-
-
-def base_from_camera(cell: CellConfig, workplane: Workplane | None) -> Any:
+def base_from_camera(cell: PerceptionCell, workplane: Workplane | None) -> Any:
     """The camera in the base frame, through the calibrated workplane when there is one."""
     if workplane is not None:
         return workplane.base_from_camera(cell.robot.base_from_workplane)

@@ -3,12 +3,21 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Protocol
 
-from app.cell import CellConfig
+from modalities.asr.settings import SpeechConfig
+from modalities.cell import CellVocabulary
 from modalities.speech import Utterance, UtteranceParser, UtteranceQueue
 from skills.clock import Clock
 from skills.events import EventLog
 from skills.snap.inputs import SnapInputs
+
+
+class HearingCell(CellVocabulary, Protocol):
+    """What hearing reads of a cell: its vocabulary and names, and the speech settings."""
+
+    @property
+    def speech(self) -> SpeechConfig: ...
 
 
 class Hearing:
@@ -16,7 +25,7 @@ class Hearing:
     recogniser confidence below the cell's ``speech.min_confidence`` is unsure), queued for
     the tree and given to the speech strategies."""
 
-    def __init__(self, cell: CellConfig, clock: Clock, events: EventLog, utterances: UtteranceQueue,
+    def __init__(self, cell: HearingCell, clock: Clock, events: EventLog, utterances: UtteranceQueue,
                  inputs: SnapInputs) -> None:  # fmt: skip
         self.parser = UtteranceParser(cell)
         self.min_confidence = cell.speech.min_confidence

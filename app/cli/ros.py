@@ -1,0 +1,32 @@
+"""`python -m app ros NODE`: one of the cell's ROS nodes (:mod:`app.ros.nodes`; rospy is
+imported only when a node runs)."""
+
+from __future__ import annotations
+
+import argparse
+
+from app.cli.options import DEFAULT_CELL, Subparsers, add_viewer_options, positive_number
+
+
+def add_parser(sub: Subparsers) -> None:
+    """This command's options (``python -m app ros --help``)."""
+    ros = sub.add_parser("ros", help="run one of the cell's ROS nodes (needs a roscore)")
+    ros.add_argument("node", choices=["sim_cell", "robot", "snap", "decision", "gesture", "speech"])
+    ros.add_argument("--scenario", help="sim_cell: the operator follows this scenario's script")
+    ros.add_argument("--workplane", help="gesture: the workplane YAML (from calibrate)")
+    ros.add_argument("--poses", action="store_true", help="gesture: 2-D poses from OpenDR's /opendr/poses topic")
+    ros.add_argument("--camera", help="gesture: read realsense[:SERIAL] or folder:DIR and publish its topics")
+    ros.add_argument("--wav", nargs="+", help="speech: recognise these files instead of the microphone")
+    ros.add_argument("--voice", choices=["topic", "espeak", "pyttsx3"], default="topic",
+                     help="decision: feedback_text only, or spoken locally too")  # fmt: skip
+    add_viewer_options(ros, linger=False)
+    ros.add_argument("--wait", type=positive_number, default=60.0,
+                     help="seconds to wait for the ROS master and the nodes this one needs (default 60)")  # fmt: skip
+    ros.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file")
+    ros.set_defaults(run=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    from app.ros import nodes
+
+    return nodes.main(args)
