@@ -1,7 +1,7 @@
 # The two commands of the README: `make demo` and `make test`. Both bootstrap first.
 PY := .venv/bin/python
 
-.PHONY: bootstrap models demo test lint typecheck unit bench clean
+.PHONY: bootstrap models demo test check lint typecheck unit fast bench clean
 
 bootstrap:
 	@./bootstrap.sh
@@ -25,6 +25,14 @@ unit:
 	$(PY) -m pytest -q
 
 test: lint typecheck unit
+
+# The fast tier (under 2 minutes on 2 cores): lint, types, and every test not marked slow
+# (whole sessions, processes, ROS, a browser run only in `make test`).
+check: lint typecheck fast
+
+fast:
+	@./bootstrap.sh --test
+	$(PY) -m pytest -q -m "not slow"
 
 bench: bootstrap
 	$(PY) -m app bench refinery

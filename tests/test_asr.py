@@ -102,6 +102,7 @@ def test_silence_and_noise_give_no_command(cell, recogniser):
         assert parser.parse(heard.text).command is None, heard
 
 
+@pytest.mark.slow
 def test_listen_command_prints_one_json_line_per_file(tmp_path):
     write_wav(tmp_path / "silence.wav", np.zeros(8000, np.int16))
     audio = synthesise("pick the big bolt", "en-us", 150, tmp_path)

@@ -5,6 +5,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from app.bench.asr_bench import phrases, summarise
 from app.sim.voices import HELD_OUT, TUNING
 
@@ -51,6 +53,7 @@ def test_the_summary_counts_right_wrong_and_motions_from_chatter():
     assert stop["false_stops_per_hour"] == round(1 / 10.0 * 3600, 1)  # one in the 10 s of the other five clips
 
 
+@pytest.mark.slow
 def test_the_bench_runs_end_to_end_and_refuses_an_unknown_engine():
     result = subprocess.run([sys.executable, "-m", "app", "bench", "asr", "--quick", "--engines", "sphinx", "--json"],
                             cwd=ROOT, capture_output=True, text=True, timeout=600)  # fmt: skip

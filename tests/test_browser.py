@@ -1,5 +1,5 @@
 """The viewer in a real browser: Debian's chromium driven by playwright (nothing downloaded),
-on a scenario served live with ``--viewer``. Screenshots go to ``out/browser/``. Skipped, with
+on a scenario served live with ``--viewer``. Screenshots go to a temporary folder (named in the output). Skipped, with
 the reason, only where chromium or playwright cannot be had (the bootstrap installs both)."""
 
 import shutil
@@ -14,8 +14,10 @@ from .conftest import ROOT
 
 sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (make test installs it)")
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed (make test installs it)")
-SHOTS = ROOT / "out" / "browser"
+pytestmark = [
+    pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed (make test installs it)"),
+    pytest.mark.slow,
+]
 STOP_DURING_PICK = """name: stop during the pick, watched
 seed: 5
 operator: {hand: right, pointing: exact}
@@ -29,6 +31,14 @@ expect:
 """  # the pick late enough for the browser to be on the page before it
 STOP_GUARD = "Cell/Priorities/Stop guard"
 RACE = "Race for object"
+
+
+@pytest.fixture(scope="module")
+def shots(tmp_path_factory):
+    """Where the screenshots go (a temporary folder: its path is in the test's output)."""
+    folder = tmp_path_factory.mktemp("screenshots")
+    print(f"screenshots: {folder}")
+    return folder
 
 
 def _free_port():
@@ -46,7 +56,6 @@ def page(tmp_path_factory):
     cmd = [sys.executable, "-m", "app", "scenario", str(scenario), "--speed", "realtime",
            "--viewer", f"127.0.0.1:{port}", "--linger", "60"]  # fmt: skip
     child = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    SHOTS.mkdir(parents=True, exist_ok=True)
     with sync_api.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
         tab = browser.new_page(viewport={"width": 1600, "height": 1000})
@@ -69,7 +78,7 @@ def _status(tab, path_end):
     return tab.eval_on_selector(f'[data-path$="{path_end}"]', "e => e.dataset.status")
 
 
-def test_the_race_and_the_stop_guard_change_colour_as_the_scenario_runs(page):
+def test_the_race_and_the_stop_guard_change_colour_as_the_scenario_runs(page, shots):
     t = float(page.inner_text("#clock").split()[2])
     assert t < 7.5, f"the browser reached the page at t = {t} s, after the pick began"
     race, colours = set(), set()
@@ -78,7 +87,7 @@ def test_the_race_and_the_stop_guard_change_colour_as_the_scenario_runs(page):
         race.add(_status(page, RACE))
         colours.add(page.eval_on_selector(f'[data-path$="{RACE}"] .st', "e => getComputedStyle(e).backgroundColor"))
         time.sleep(0.05)
-    page.screenshot(path=str(SHOTS / "viewer-live-end.png"))
+    page.screenshot(path=str(shots / "viewer-live-end.png"))
     assert "RUNNING" in race and len(race) >= 2, race  # seen live: asked, then answered (or cancelled)
     assert len(colours) >= 2, colours
     # the stop guard succeeds for the one tick the stop is heard: step through the timeline to it
@@ -94,10 +103,10 @@ def test_the_race_and_the_stop_guard_change_colour_as_the_scenario_runs(page):
     colour = page.eval_on_selector(f'[data-path="{STOP_GUARD}"] .st', "e => getComputedStyle(e).backgroundColor")
     assert colour == "rgb(200, 230, 201)"  # the legend's green for success
     assert "Stop received. Task aborted." in page.inner_text("#events")
-    page.screenshot(path=str(SHOTS / "viewer-stop-heard.png"))
+    page.screenshot(path=str(shots / "viewer-stop-heard.png"))
 
 
-def test_the_map_shows_the_selected_target_and_the_step_buttons_move_one_tick(page):
+def test_the_map_shows_the_selected_target_and_the_step_buttons_move_one_tick(page, shots):
     page.click("#play") if page.inner_text("#play") == "pause" else None
     ticks = int(page.get_attribute("#scrub", "max")) + 1
     selected_at = None
@@ -113,7 +122,7 @@ def test_the_map_shows_the_selected_target_and_the_step_buttons_move_one_tick(pa
     assert int(page.evaluate("document.body.dataset.tick")) == tick + 1
     page.click("#back")
     assert int(page.evaluate("document.body.dataset.tick")) == tick
-    page.screenshot(path=str(SHOTS / "viewer-selected.png"))
+    page.screenshot(path=str(shots / "viewer-selected.png"))
 
 
 def test_a_composite_folds_and_unfolds_its_subtree(page):

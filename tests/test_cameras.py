@@ -91,19 +91,21 @@ def test_realsense_intrinsics_convert_and_a_missing_device_is_a_clear_error():
 
 
 def test_paced_playback_keeps_the_recorded_timing(tmp_path):
-    import time
-
     recorder = FolderRecorder(tmp_path / "rec", INTRINSICS, 0.001)
     for i, f in enumerate(_frames(3)):
         recorder.write(RgbdFrame(5.0 + 0.15 * i, f.color_rgb, f.depth))
     recorder.close()
-    camera = FolderCamera(tmp_path / "rec", paced=True)
-    start = time.monotonic()
+    now, waits = [100.0], []
+
+    def sleep(s):  # a manual clock: waiting moves it on
+        waits.append(s)
+        now[0] += s
+
+    camera = FolderCamera(tmp_path / "rec", paced=True, clock=lambda: now[0], sleep=sleep)
     stamps = [camera.read().stamp for _ in range(3)]
-    elapsed = time.monotonic() - start
-    assert stamps == pytest.approx([5.0, 5.15, 5.3]) and 0.29 <= elapsed < 1.0
-    fast = FolderCamera(tmp_path / "rec")
-    start = time.monotonic()
-    for _ in range(3):
-        fast.read()
-    assert time.monotonic() - start < 0.25
+    assert stamps == pytest.approx([5.0, 5.15, 5.3])
+    assert waits == pytest.approx([0.15, 0.15])  # each frame 0.15 s after the one before, as recorded
+    waits.clear()
+    fast = FolderCamera(tmp_path / "rec", clock=lambda: now[0], sleep=sleep)
+    assert [fast.read().stamp for _ in range(3)] == pytest.approx([5.0, 5.15, 5.3])
+    assert waits == []  # unpaced: as fast as they are read

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from app.cli.images import write_depth, write_image
+from app.runtime.images import write_depth, write_image
 from app.sim.operator import skeleton
 from modalities.keypoints import layout, openpose_json
 
@@ -191,6 +191,7 @@ def test_bad_input_is_one_clear_line_and_exit_2(files, args, message):
     assert "Traceback" not in result.stderr
 
 
+@pytest.mark.slow
 def test_bench_refinery_prints_its_figures():
     result = app("bench", "refinery", "--frames", "50", "--json")
     assert result.returncode == 0, result.stderr
@@ -322,6 +323,7 @@ def test_outputs_go_into_folders_that_do_not_exist_yet(tmp_path):
     assert app("tree", "--out", str(out)).returncode == 0 and "Cell" in out.read_text()
 
 
+@pytest.mark.slow
 def test_the_demo_runs_on_a_cell_with_other_ids(tmp_path):
     """The demo's script comes from the cell's own objects and areas."""
     from .conftest import CELL_PATH
@@ -333,6 +335,7 @@ def test_the_demo_runs_on_a_cell_with_other_ids(tmp_path):
     assert "first_bolt: east_area" in result.stdout and (tmp_path / "demo" / "board.png").is_file()
 
 
+@pytest.mark.slow
 def test_the_demo_says_what_a_cell_lacks_for_it(tmp_path):
     from .conftest import CELL_PATH
 
@@ -445,3 +448,13 @@ def test_version_is_the_projects():
     result = app("--version")
     number = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
     assert result.returncode == 0 and result.stdout.startswith(f"pointing-cell {number}")
+
+
+def test_a_python_without_the_projects_packages_is_told_which_to_use_in_one_line():
+    """``python3 -m app`` outside the venv: no ModuleNotFoundError traceback (``-S``: a Python
+    that sees none of the venv's packages)."""
+    result = subprocess.run([sys.executable, "-S", "-m", "app", "--help"], cwd=ROOT, capture_output=True, text=True,
+                            timeout=60)  # fmt: skip
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2 and len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
+    assert ".venv/bin/python -m app" in lines[0] and "source .venv/bin/activate" in lines[0]

@@ -6,6 +6,7 @@ by an answer."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -100,6 +101,7 @@ def beliefs_from(pool, draw_p):
 PROBABILITY = st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, 0.00999, 0.01, 0.05, 0.5, 0.99, 1.0]))
 
 
+@pytest.mark.slow
 @settings(max_examples=60)
 @given(
     objects=beliefs_from(OBJECTS, PROBABILITY),

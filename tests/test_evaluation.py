@@ -9,6 +9,8 @@ from app.evaluation.fit import combine, fit, loss, surrogate
 from app.evaluation.report import verdicts, wilson, write
 from app.sim.operator import PointingError
 
+pytestmark = pytest.mark.slow  # whole sessions and processes: make test, not make check
+
 
 @pytest.fixture(scope="module")
 def planes(cell):

@@ -21,8 +21,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from app.cell import CellConfig
-from app.cli.images import read_depth, write_depth
 from app.errors import USER_ERRORS
+from app.runtime.images import read_depth, write_depth
 from app.sim.scenario import load_scenario
 from modalities.asr.audio import read_wav, write_wav
 from modalities.geometry.depth import DepthImage
@@ -113,14 +113,19 @@ def mutation_test(base: dict[str, Any], load: Callable[[Path], Any], data: st.Da
 
 # -- the cell file -------------------------------------------------------------------------------
 CELL_DOC = parse_yaml(CELL_PATH.read_text())  # YAML 1.2 booleans: "yes" is a word
+# the sections a cell file may leave out (config/README.md); without any other the default cell
+# is refused (``groups`` too: its classes name groups)
+DEFAULTED_SECTIONS = {"gesture", "snap", "detection", "dialogue", "objects", "perception", "speech"}
 
 
+@pytest.mark.slow
 @FUZZ
 @given(st.data())
 def test_a_mutated_cell_file_is_accepted_or_refused_in_one_line(data):
     mutation_test(CELL_DOC, CellConfig.load, data, "cell.yaml")
 
 
+@pytest.mark.slow
 @FUZZ
 @given(key=st.sampled_from([k for k in CELL_DOC if k != "name"]), extra=st.text(min_size=1, max_size=10))
 def test_a_cell_file_with_an_unknown_or_missing_key_is_refused(key, extra):
@@ -128,7 +133,8 @@ def test_a_cell_file_with_an_unknown_or_missing_key_is_refused(key, extra):
         unknown = write_yaml(Path(folder), {**CELL_DOC, f"x_{extra}": 1})
         assert outcome(CellConfig.load, unknown) == "refused"
         missing = write_yaml(Path(folder), {k: v for k, v in CELL_DOC.items() if k != key}, "m.yaml")
-        assert outcome(CellConfig.load, missing) in ("refused", "ok")  # some sections have defaults
+        expected = "ok" if key in DEFAULTED_SECTIONS else "refused"
+        assert outcome(CellConfig.load, missing) == expected, key
 
 
 def test_the_cell_file_round_trips(tmp_path):

@@ -20,6 +20,8 @@ from skills.snap.learning import MAX_OFFSET_M, MAX_SPREAD_M, MIN_SPREAD_M, WINDO
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.slow  # whole sessions and processes: make test, not make check
+
 PRIOR = PointingModel(0.04, 0.01)
 board = st.tuples(st.floats(0.0, 0.8), st.floats(0.0, 0.6))
 

@@ -14,6 +14,8 @@ from app.errors import InputError
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.slow  # whole sessions and processes: make test, not make check
+
 RUN = [
     sys.executable,
     "-m",
@@ -27,6 +29,8 @@ RUN = [
     "exact",
     "--linger",
     "0",
+    "--record",
+    "none",
 ]
 
 
@@ -69,9 +73,10 @@ def test_ctrl_c_stops_the_robot_first():
     assert "0 of 1 skills done" in err
 
 
-def test_ctrl_c_in_any_command_is_one_line_and_exit_130():
-    process = subprocess.Popen([sys.executable, "-m", "app", "demo", "--speed", "realtime"], stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, cwd=ROOT, text=True, preexec_fn=_as_from_a_terminal)  # fmt: skip
+def test_ctrl_c_in_any_command_is_one_line_and_exit_130(tmp_path):
+    demo = [sys.executable, "-m", "app", "demo", "--speed", "realtime", "--out", str(tmp_path)]
+    process = subprocess.Popen(demo, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT, text=True,
+                               preexec_fn=_as_from_a_terminal)  # fmt: skip
     assert process.stdout is not None
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and ". the session (" not in process.stdout.readline():
@@ -134,7 +139,7 @@ def test_a_recorded_cell_with_tagged_objects_runs_through_the_real_perception_pa
     Workplane.from_corners(m.camera_from_workplane.apply(cell.board.corners_workplane)).save(tmp_path / "wp.yaml")
     result = subprocess.run(
         [sys.executable, "-m", "app", "run", "--camera", f"folder:{tmp_path / 'rec'}", "--workplane",
-         str(tmp_path / "wp.yaml"), "--speech", "text", "--linger", "0"],
+         str(tmp_path / "wp.yaml"), "--speech", "text", "--linger", "0", "--record", "none"],
         input="sleep 1\ngive me the screwdriver\n", cwd=ROOT, capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
@@ -143,8 +148,9 @@ def test_a_recorded_cell_with_tagged_objects_runs_through_the_real_perception_pa
 
 
 def test_the_simulated_operator_can_speak_too():
-    result = subprocess.run([sys.executable, "-m", "app", "run", "--camera", "sim", "--speech", "sim",
-                             "--seconds", "5"], cwd=ROOT, capture_output=True, text=True, timeout=60)  # fmt: skip
+    run = [sys.executable, "-m", "app", "run", "--camera", "sim", "--speech", "sim", "--seconds", "5",
+           "--record", "none"]  # fmt: skip
+    result = subprocess.run(run, cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     assert 'heard   "pick"' in result.stdout and "selects bb1 (big_bolt) by gesture_object" in result.stdout
     wrong = subprocess.run([sys.executable, "-m", "app", "run", "--camera", "realsense", "--speech", "sim"],
@@ -217,6 +223,31 @@ def test_a_ctrl_c_inside_code_run_from_a_string_still_exits_130(tmp_path):
         encoding="utf-8",
     )
     result = subprocess.run([sys.executable, "-m", "interrupted_in_exec"], cwd=tmp_path, capture_output=True,
+                            text=True, timeout=60, env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    assert result.returncode == 130, result
+    assert result.stderr.strip().splitlines() == ["interrupted (Ctrl-C)"]
+
+
+def test_a_ctrl_c_that_a_native_module_turned_into_another_error_while_importing_is_still_ctrl_c(tmp_path):
+    """Found by the random Ctrl-C test on a loaded machine (exit 1, a traceback ending in
+    ``TypeError: expected a message argument`` from ``_ssl``'s start): a Ctrl-C while the
+    command line is still imported, turned into another error by a native module. Here the
+    Ctrl-C comes while a command's module is imported, and becomes a TypeError."""
+    (tmp_path / "interrupted_in_import.py").write_text(
+        "import importlib.abc, os, runpy, signal, sys\n"
+        "class Boom(importlib.abc.MetaPathFinder):\n"
+        "    def find_spec(self, name, path, target=None):\n"
+        "        if name == 'app.cli.bench':\n"
+        "            try:\n"
+        "                os.kill(os.getpid(), signal.SIGINT)\n"
+        "            except KeyboardInterrupt:\n"
+        "                raise TypeError('expected a message argument') from None\n"
+        "        return None\n"
+        "sys.meta_path.insert(0, Boom())\n"
+        "runpy.run_module('app', run_name='__main__')\n",
+        encoding="utf-8",
+    )
+    result = subprocess.run([sys.executable, "-m", "interrupted_in_import"], cwd=tmp_path, capture_output=True,
                             text=True, timeout=60, env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
     assert result.returncode == 130, result
     assert result.stderr.strip().splitlines() == ["interrupted (Ctrl-C)"]

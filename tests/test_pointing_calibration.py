@@ -108,6 +108,7 @@ def test_the_dialogue_asks_each_spot_with_each_arm_careful_then_quick():
     assert "as you would at work" in prompt(asks[2])
 
 
+@pytest.mark.slow
 def test_calibrate_operator_with_the_simulated_operator_writes_a_file_that_takes_out_most_of_the_bias(tmp_path):
     out = tmp_path / "sim_ann.yaml"
     command = [sys.executable, "-m", "app", "calibrate", "operator", "--name", "Sim Ann", "--sim", "--out", str(out),
@@ -129,6 +130,7 @@ def test_calibrate_operator_needs_a_workplane_with_a_camera_and_says_so(tmp_path
     assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_the_correction_is_applied_where_gestures_enter_and_only_to_the_operator(cell):
     """The simulated operator with the paper's left-hand bias, held pointing: the corrected
     points land on the targets (P1's, which the calibration did not see)."""

@@ -1,17 +1,21 @@
-"""Every example of the README's "Try every command on the sample data" runs as written, from
-a folder laid out as the repository, with the venv's python first on the PATH, and says what
-the README says it says."""
+"""Every example of "Try every command on the sample data" in the command reference
+(app/cli/README.md) runs as written, from a folder laid out as the repository, with the venv's
+python first on the PATH, and says what the reference says it says."""
 
 import os
 import re
 import subprocess
 import sys
 
+import pytest
+
 from .conftest import ROOT
+
+pytestmark = pytest.mark.slow  # whole sessions and processes: make test, not make check
 
 HEADING = "### Try every command on the sample data"
 
-# What the README's "What to expect" promises, per example (by its command words)
+# What the reference's "What to expect" promises, per example (by its command words)
 EXPECT = {
     "calibrate aruco": ["80.1 x 60.0 cm", "planarity residual 0.1 mm"],
     "point": ["person 0 right arm: board (0.248, 0.318) m", "operator: person 0", "person 1 right arm: board"],
@@ -24,9 +28,9 @@ PICTURES = ["aruco.png", "corners.png", "point.png", "pose.png", "tree.png", "de
 
 
 def examples() -> list[str]:
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    text = (ROOT / "app" / "cli" / "README.md").read_text(encoding="utf-8")
     block = re.search(re.escape(HEADING) + r".*?```sh\n(.*?)```", text, re.S)
-    assert block, f"README.md: no sh block under {HEADING!r}"
+    assert block, f"app/cli/README.md: no sh block under {HEADING!r}"
     return [line for line in block.group(1).replace("\\\n", " ").splitlines() if line.strip()]
 
 

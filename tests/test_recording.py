@@ -16,6 +16,8 @@ from app.sim.scenario import load_scenario, recorder_for, run
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.slow  # whole sessions and processes: make test, not make check
+
 SCENARIO = ROOT / "tests" / "scenarios" / "t1_sort_right.yaml"
 FOXGLOVE = {"/events": "foxglove.Log", "/workplane/scene": "foxglove.SceneUpdate"}
 

@@ -191,6 +191,7 @@ def garbage_frames(draw):
     return Pose2D(layout("openpose18"), np.array(kp)), DepthImage(data, 0.001)
 
 
+@pytest.mark.slow
 @given(garbage_frames())
 @settings(max_examples=150, suppress_health_check=[HealthCheck.too_slow])
 def test_garbage_never_raises(case):

@@ -15,7 +15,7 @@ import pytest
 
 from .conftest import ROOT
 
-pytestmark = pytest.mark.ros
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 rospy = pytest.importorskip("rospy", reason="Debian's ROS packages are not installed (make test installs them)")
 pytest.importorskip("pointing_cell_msgs", reason="the cell's messages are not generated (python -m app ros-msgs)")
@@ -244,11 +244,22 @@ def test_stop_cancels_the_running_pick_action(ros_cell):
 
     nodes, said = ros_cell
     assert _heard(said, "Stop received. Task aborted.", 60), said
-    time.sleep(4.0)  # the pick would have ended by now
-    assert not any("Picked the big bolt." in s for s in said), said
-    with urllib.request.urlopen(f"{nodes['decision'].viewer}/api/ticks?since=-1", timeout=10) as r:
-        ticks = json.load(r)["ticks"]  # the decision node's viewer saw it too
-    assert "Stop received. Task aborted." in [line for t in ticks for line in t["said"]]
+
+    def ticks():  # the decision node's viewer sees every tick: what was said, the robot's state
+        with urllib.request.urlopen(f"{nodes['decision'].viewer}/api/ticks?since=-1", timeout=10) as r:
+            return json.load(r)["ticks"]
+
+    def robot_came_to_rest():  # an event, not a sleep: a tick after the stop where the robot is idle
+        seen = ticks()
+        stop = next((k for k, t in enumerate(seen) if "Stop received. Task aborted." in t["said"]), None)
+        states = [t["blackboard"]["/inputs/robot"] for t in seen if "/inputs/robot" in t["blackboard"]]  # changes
+        return stop is not None and bool(states) and states[-1]["busy"] is False and states[-1]["holding"] is None
+
+    deadline = time.monotonic() + 60
+    while not robot_came_to_rest():
+        assert time.monotonic() < deadline, "the robot never came to rest after the stop"
+        time.sleep(0.2)
+    assert not any("Picked the big bolt." in s for s in said), said  # and, at rest with nothing, it never will
 
 
 @pytest.mark.parametrize("ros_cell", [PICK_WITHOUT_POINTING], indirect=True)

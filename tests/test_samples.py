@@ -13,6 +13,8 @@ from app.sim import samples
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.slow  # whole sessions and processes: make test, not make check
+
 S = ROOT / "config" / "samples"
 
 

@@ -18,6 +18,7 @@ PROTOCOLS = ROOT / "app" / "evaluation" / "protocols"
 SCENARIOS = sorted([*(ROOT / "tests" / "scenarios").glob("*.yaml"), *PROTOCOLS.glob("*.yaml")])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", SCENARIOS, ids=[f"{p.parent.name}/{p.stem}" for p in SCENARIOS])
 def test_scenario_passes(path):
     result = run(load_scenario(path))
@@ -32,6 +33,7 @@ def test_the_paper_scenarios_are_all_there():
         assert {f"{flow}_right", f"{flow}_left"} <= names & protocols
 
 
+@pytest.mark.slow
 def test_report_holds_the_contract_keys_and_is_deterministic():
     scenario = load_scenario(ROOT / "tests/scenarios/t1_sort_right.yaml")
     a, b = run(scenario), run(scenario)
@@ -119,7 +121,7 @@ def test_exit_1_when_an_expectation_does_not_hold(tmp_path):
         ),  # overlapping areas
     ],
 )
-def test_invalid_files_exit_2_naming_the_file_and_key(tmp_path, edit, key):
+def test_invalid_files_exit_2_naming_the_file_and_key(tmp_path, edit, key, capsys):
     doc = yaml.safe_load((ROOT / "tests/scenarios/no_detections.yaml").read_text())
     edit(doc)
     path = tmp_path / "bad.yaml"
@@ -127,8 +129,11 @@ def test_invalid_files_exit_2_naming_the_file_and_key(tmp_path, edit, key):
     with pytest.raises(ConfigError) as err:
         load_scenario(path)
     assert err.value.key == key and str(path) in str(err.value)
-    result = app("scenario", str(path))
-    assert result.returncode == 2 and str(path) in result.stderr and key in result.stderr
+    from app import cli  # the command in process: what a subprocess would add is tested once, below
+
+    assert cli.main(["scenario", str(path)]) == 2
+    stderr = capsys.readouterr().err
+    assert str(path) in stderr and key in stderr
 
 
 @pytest.mark.parametrize(

@@ -18,6 +18,8 @@ from app.sim.robot import Faults
 from app.sim.scenario import Scenario
 from modalities.speech import UtteranceQueue
 
+pytestmark = pytest.mark.slow  # whole sessions and processes: make test, not make check
+
 
 def scripted(cell, script, meanings, until=40.0):
     scenario = Scenario("test", "test", 0, cell, "right", PointingError.exact(), script, until, [],

@@ -67,6 +67,7 @@ def test_the_segmenter_cuts_a_stream_fed_in_odd_sized_pieces(vad, tmp_path):
     assert len(cuts[0].audio) % CHUNK == 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("said", "command", "thing", "area"), [
     ("pick up the small bolt", "pick", "small_bolt", None), ("give me the screwdriver", "give", "screwdriver", None),
     ("put it in the left area", "place", None, "left_area"), ("stop", "stop", None, None)])  # fmt: skip
@@ -149,6 +150,7 @@ def test_an_utterance_is_spotted_the_same_whatever_was_said_before_it(stops, tmp
     stops.reset()
 
 
+@pytest.mark.slow
 def test_a_thing_said_to_a_question_is_heard_as_an_answer_not_a_command(cell, whisper, tmp_path):
     parser = UtteranceParser(cell)
     for said, thing in [("the pipe", "pipe"), ("the big bolt", "big_bolt"), ("the screwdriver", "screwdriver")]:
@@ -243,6 +245,7 @@ def test_a_false_stop_does_not_eat_the_command_heard_with_it(stops, tmp_path):
     assert heard == ["stop", "pick the big bolt"]
 
 
+@pytest.mark.slow
 def test_listen_picks_the_engine_and_a_stop_word_anywhere_gives_stop(tmp_path):
     files = {"pick": "pick up the big bolt", "stop": "no no stop", "chatter": "could you take a break"}
     for name, text in files.items():
@@ -397,6 +400,7 @@ def test_train_stop_refuses_a_bad_option_in_one_line_before_it_trains(tmp_path, 
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_train_stop_refuses_kept_windows_it_cannot_train_on_in_one_line_before_it_trains(tmp_path):
     stale = tmp_path / "stale.npz"
     with stale.open("wb") as f:

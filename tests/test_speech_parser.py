@@ -138,6 +138,7 @@ _WORDS = ["pick", "up", "the", "big", "bolt", "put", "it", "in", "left", "area",
           "screwdriver", "hand", "phone", "over", "there", "stopwatch", "i", "think"]  # fmt: skip
 
 
+@pytest.mark.slow
 @settings(max_examples=400, deadline=None)
 @example(["pick", "and", "give"])
 @example(["could", "you", "take", "a", "break"])

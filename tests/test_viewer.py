@@ -40,6 +40,7 @@ def _get(server, path, method="GET"):
     return response.status, response.getheader("Content-Type"), response.read()
 
 
+@pytest.mark.slow
 def test_the_page_and_its_files_come_from_the_server_itself(served):
     server = served[0]
     status, kind, page = _get(server, "/")
@@ -106,6 +107,7 @@ def test_a_port_in_use_is_one_line_and_exit_2():
     assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1 and "--viewer" in done.stderr
 
 
+@pytest.mark.slow
 def test_scenario_with_viewer_keeps_serving_while_it_lingers():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

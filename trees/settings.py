@@ -108,7 +108,7 @@ def _confirm(s: Section) -> str:
     value = s.raw("confirm", "when_unsure")
     if isinstance(value, bool):  # the older form: true asked after every selection
         return "always" if value else "never"
-    return s.text("confirm", choices=CONFIRM)
+    return s.text("confirm", "when_unsure", choices=CONFIRM)
 
 
 def read_feedback(s: Section) -> dict[str, str]:

@@ -1,5 +1,5 @@
 """The reference's per-frame path (``gesture_pointer``), rebuilt faithfully for the benchmark,
-faults included, from what its public code does (the README's "The gesturing refinery"
+faults included, from what its public code does ("The gesturing refinery" in modalities/README.md
 lists them):
 
 - the missing-keypoint check compares a message to -1 and is always true: (-1, -1)

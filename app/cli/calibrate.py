@@ -7,9 +7,9 @@ from typing import Any
 
 from app.cell import CellConfig
 from app.cli.calibrate_operator import add_parser as add_operator_parser
-from app.cli.images import read_color, read_depth, write_image
 from app.cli.options import DEFAULT_CELL, Subparsers, output_file, positive_number, print_json
 from app.errors import InputError
+from app.runtime.images import read_color, read_depth, write_image
 from modalities.calibration import corners_from_aruco, corners_from_pixels
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.workplane import Workplane, WorkplaneError

@@ -46,8 +46,8 @@ def main(args: argparse.Namespace) -> int:
     calibration.save(out)
     before = _before(dialogue)
     if args.annotate:
-        from app.cli.images import write_image
         from app.runtime.annotation import draw_operator_calibration
+        from app.runtime.images import write_image
 
         gestures = {arm: (g.spots, g.means) for arm, g in dialogue.collected.items()}
         fixes = {arm: c.correct for arm, c in calibration.arms.items()}

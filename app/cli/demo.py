@@ -23,7 +23,6 @@ import numpy as np
 import py_trees
 
 from app.cell import CellConfig
-from app.cli.images import write_image
 from app.cli.narration import print_event
 from app.cli.options import (
     DEFAULT_CELL,
@@ -39,6 +38,7 @@ from app.cli.options import (
 from app.errors import InputError
 from app.runtime.annotation import Choice, draw_board, draw_outcome
 from app.runtime.decision import snapshot
+from app.runtime.images import write_image
 from app.runtime.recording import SessionRecorder
 from app.sim.camera import SimulatedCamera
 from app.sim.cell import Point, Say, SimulatedOperator

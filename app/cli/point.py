@@ -7,18 +7,14 @@ import argparse
 from typing import Any
 
 from app.cell import CellConfig
-from app.cli.images import read_color, read_depth, write_image
 from app.cli.options import DEFAULT_CELL, Subparsers, output_file, positive_number, print_json
 from app.errors import InputError
-from app.runtime.annotation import depth_picture, draw_projection
-from app.runtime.assembly import assemble_front
-from modalities.geometry.depth import DepthImage
+from app.runtime.annotation import depth_picture, draw_pointing
+from app.runtime.images import read_color, read_depth, write_image
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.keypoints import read_openpose_json
 from modalities.refinery import ARMS, ArmSample
 from modalities.workplane import Workplane
-from skills.events import EventLog
-from skills.perception import PerceptionFrame
 
 
 def arm_report(sample: ArmSample) -> dict[str, Any]:
@@ -37,9 +33,8 @@ def main(args: argparse.Namespace) -> int:
     workplane = Workplane.load(args.workplane)
     depth = read_depth(args.depth, args.depth_scale, intrinsics)
     poses = read_openpose_json(args.keypoints, args.layout)
-    front = assemble_front(cell, lambda: 0.0, EventLog(lambda: 0.0), workplane=workplane, intrinsics=intrinsics)
-    assert front.perception is not None
-    frame = front.perception.poses(0.0, poses, depth)
+    image = read_color(args.color, intrinsics) if args.color else depth_picture(depth)  # drawn on with --annotate
+    frame, picture = draw_pointing(image, cell, workplane, intrinsics, depth, poses)
     frames = frame.people
     report: dict[str, Any] = {
         "people": [{"person_id": f.person_id, "arms": {arm: arm_report(f.arms[arm]) for arm in ARMS},
@@ -48,7 +43,7 @@ def main(args: argparse.Namespace) -> int:
         "operator": frame.operator,
     }  # fmt: skip
     if args.annotate:
-        _annotate(args, intrinsics, workplane, depth, frame)
+        write_image(args.annotate, picture)
     if args.json:
         print_json(report)
         return 0
@@ -69,15 +64,6 @@ def main(args: argparse.Namespace) -> int:
     if args.annotate:
         print(f"picture: {args.annotate}")
     return 0
-
-
-def _annotate(args: argparse.Namespace, intrinsics: CameraIntrinsics, workplane: Workplane, depth: DepthImage,
-              frame: PerceptionFrame) -> None:  # fmt: skip
-    """The frame's picture: on ``--color`` when given, else on the depth image in grey."""
-    image = read_color(args.color, intrinsics) if args.color else depth_picture(depth)
-    points = [p for person in frame.people for p in person.points.values()]
-    write_image(args.annotate, draw_projection(image, workplane, intrinsics, frame.people, points,
-                                               operator=frame.operator))  # fmt: skip
 
 
 def add_parser(sub: Subparsers) -> None:

@@ -8,9 +8,9 @@ from typing import Any
 
 import numpy as np
 
-from app.cli.images import read_color, write_image
 from app.cli.options import Subparsers, at_least, output_file, print_json
 from app.runtime.annotation import ARM_COLOURS, MIN_CONFIDENCE, OPERATOR, Mark, draw_skeleton, legend
+from app.runtime.images import read_color, write_image
 from modalities.keypoints import Pose2D, layout
 from modalities.pose.blazepose import BlazePose
 

@@ -1,6 +1,6 @@
 """`python -m app scenario FILE [--json] [--snapshots] [--record OUT.mcap] [--viewer [HOST:]PORT
 [--linger S]] [--speed fast|realtime]`: a scripted session on simulated time (the file format
-is in the README; loading and running in :mod:`app.sim.scenario`), recorded, watched."""
+is in tests/scenarios/README.md; loading and running in :mod:`app.sim.scenario`), recorded, watched."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The paper's figures (Sassali & Pieters), from its four protocols (the README's "Evaluation")."""
+"""The paper's figures (Sassali & Pieters), from its four protocols (app/evaluation/README.md)."""
 
 P1_MEAN_CM = {"right": (3.0, 3.3), "left": (6.4, 6.7)}  # camera frame, over the two definitions
 P1_STD_CM = 0.5

@@ -25,11 +25,15 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from app.cell import CellConfig
+from app.runtime.assembly import assemble_front
 from modalities.geometry.depth import DepthImage
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.keypoints import Pose2D
 from modalities.refinery import GesturePoint, PersonFrame
 from modalities.workplane import CORNER_NAMES, Workplane
+from skills.events import EventLog
+from skills.perception import PerceptionFrame
 
 Image = NDArray[np.uint8]
 Colour = tuple[int, int, int]
@@ -389,3 +393,15 @@ def _pose_pixel(pose: Pose2D | None, name: str) -> tuple[int, int] | None:
     if c < MIN_CONFIDENCE or not (np.isfinite(u) and np.isfinite(v)) or u < 0:
         return None
     return round(float(u)), round(float(v))
+
+
+def draw_pointing(image: Image, cell: CellConfig, workplane: Workplane, intrinsics: CameraIntrinsics,
+                  depth: DepthImage, poses: Sequence[Pose2D]) -> tuple[PerceptionFrame, Image]:  # fmt: skip
+    """One frame's 2-D ``poses`` and ``depth`` through ``cell``'s perception (on a calibrated
+    ``workplane``, for a camera with ``intrinsics``), and ``image`` with what it saw drawn
+    (:func:`draw_projection`): ``point --annotate``'s picture. The perception frame and the picture."""
+    front = assemble_front(cell, lambda: 0.0, EventLog(lambda: 0.0), workplane=workplane, intrinsics=intrinsics)
+    assert front.perception is not None
+    frame = front.perception.poses(0.0, poses, depth)
+    points = [p for person in frame.people for p in person.points.values()]
+    return frame, draw_projection(image, workplane, intrinsics, frame.people, points, operator=frame.operator)

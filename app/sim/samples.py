@@ -5,7 +5,7 @@ own simulator (the default cell's camera, board, operator and bystander) and esp
 regenerates them into a scratch folder and names every file that is no longer what the code
 makes. Everything is seeded, so the bytes are the same on every run of the same code.
 
-What is made (the README's "Try every command" section uses each file):
+What is made ("Try every command on the sample data" in ``app/cli/README.md`` uses each file):
 
 - ``camera_info.yaml``: the camera's intrinsics in ROS ``camera_info`` layout;
 - ``session/``: a recorded RGB-D folder (what ``record`` writes and ``--camera folder:DIR``
@@ -17,7 +17,9 @@ What is made (the README's "Try every command" section uses each file):
   frames;
 - ``pointing/``: one RGB-D frame with two people (the operator, right arm at the big bolt;
   a bystander, right arm at the small bolt), their OpenPose BODY_25 keypoints
-  (``keypoints.json``) and the colour image with their silhouettes;
+  (``keypoints.json``), the colour image with their silhouettes, and ``annotated.png``: what
+  ``point --annotate`` draws on it (each arm's ray shoulder -> wrist -> board; the landing page's
+  picture);
 - ``person.jpg``: a photograph of a person (scikit-image's ``astronaut``, a NASA picture in
   the public domain) on a 1280x720 canvas, for ``pose``;
 - ``voice/``: command WAVs (16 kHz, espeak-ng en-us) and ``voice/index.tsv`` (file, what it
@@ -131,6 +133,23 @@ def write_pointing(folder: Path, cell: CellConfig, rng: np.random.Generator) -> 
     _write_png(folder / "color.png", silhouettes(grey, depth_m, table))
 
 
+def write_pointing_picture(folder: Path, cell: CellConfig) -> None:
+    """``pointing/annotated.png``: the pointing frame read back from its files and drawn as
+    ``point --annotate`` draws it (the same function)."""
+    from app.runtime.annotation import draw_pointing
+    from app.runtime.images import read_color, read_depth, write_image
+    from modalities.geometry.intrinsics import CameraIntrinsics
+    from modalities.keypoints import read_openpose_json
+    from modalities.workplane import Workplane
+
+    intrinsics = CameraIntrinsics.from_file(folder / "camera_info.yaml")
+    depth = read_depth(folder / "pointing" / "depth.png", cell.camera.depth_scale_m, intrinsics)
+    poses = read_openpose_json(folder / "pointing" / "keypoints.json", "body25")
+    image = read_color(folder / "pointing" / "color.png", intrinsics)
+    _, picture = draw_pointing(image, cell, Workplane.load(folder / "workplane.yaml"), intrinsics, depth, poses)
+    write_image(folder / "pointing" / "annotated.png", picture)
+
+
 def silhouettes(grey: NDArray[np.uint8], depth_m: NDArray[np.floating], table_m: NDArray[np.floating]) -> NDArray[
         np.uint8]:  # fmt: skip
     """The colour image with the people painted in: a shirt's blue, darker the nearer the
@@ -198,8 +217,8 @@ def write_readme(path: Path) -> None:
     """What the folder holds (this module's description of it)."""
     doc = (__doc__ or "").split("What is made", 1)[-1].split(":", 1)[-1].strip()
     path.write_text("# Sample data\n\nMade by `python -m app samples` (app/sim/samples.py); `python -m app samples "
-                    "--check` says whether it is current. The README's \"Try every command on the sample data\" "
-                    f"runs each command on it.\n\n{doc}\n", encoding="utf-8")  # fmt: skip
+                    "--check` says whether it is current. \"Try every command on the sample data\" in "
+                    f"app/cli/README.md runs each command on it.\n\n{doc}\n", encoding="utf-8")  # fmt: skip
 
 
 def expected_files() -> set[str]:
@@ -207,6 +226,7 @@ def expected_files() -> set[str]:
     frames = {f"session/{kind}/{i:06d}.png" for kind in ("color", "depth") for i in range(FRAMES)}
     return {"README.md", "camera_info.yaml", "workplane.yaml", "person.jpg", "session/camera.yaml",
             "session/frames.csv", *frames, "pointing/color.png", "pointing/depth.png", "pointing/keypoints.json",
+            "pointing/annotated.png",
             "voice/index.tsv", *(f"voice/{name}" for name in PHRASES)}  # fmt: skip
 
 
@@ -224,6 +244,7 @@ def generate(folder: Path, cell: CellConfig | None = None, progress: Callable[[s
     write_workplane(folder, cell)
     progress("pointing/ (two people)")
     write_pointing(folder / "pointing", cell, rng)
+    write_pointing_picture(folder, cell)
     progress("person.jpg (a photograph for pose)")
     write_person(folder / "person.jpg")
     progress(f"voice/ ({len(PHRASES)} WAVs, espeak-ng)")

@@ -12,6 +12,8 @@ Layout::
 from __future__ import annotations
 
 import csv
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import cv2
@@ -32,11 +34,14 @@ class FolderCamera:
             a frame's images are missing or do not match the intrinsics (when read).
     """
 
-    def __init__(self, folder: str | Path, loop: bool = False, paced: bool = False) -> None:
-        """``paced``: ``read`` waits until each frame's time has come (its stamp after the
-        first's), as the camera gave them; otherwise frames come as fast as they are read."""
+    def __init__(self, folder: str | Path, loop: bool = False, paced: bool = False,
+                 clock: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] = time.sleep) -> None:  # fmt: skip
+        """``paced``: ``read`` waits (``sleep``, seconds) until each frame's time has come on
+        ``clock`` (its stamp after the first's), as the camera gave them; otherwise frames
+        come as fast as they are read."""
         self.folder = Path(folder)
-        self.paced = paced
+        self.paced, self.clock, self.sleep = paced, clock, sleep
         self._started: float | None = None
         if not (self.folder / "camera.yaml").is_file():
             raise CameraError(f"{self.folder}: not a recorded folder (no camera.yaml)")
@@ -76,13 +81,11 @@ class FolderCamera:
         index, stamp = self.stamps[self._next]
         self._next += 1
         if self.paced:
-            import time
-
             if self._started is None or self._next == 1:
-                self._started = time.monotonic() - (stamp - self.stamps[0][1])
-            wait = self._started + (stamp - self.stamps[0][1]) - time.monotonic()
+                self._started = self.clock() - (stamp - self.stamps[0][1])
+            wait = self._started + (stamp - self.stamps[0][1]) - self.clock()
             if wait > 0:
-                time.sleep(wait)
+                self.sleep(wait)
         color_path = self.folder / "color" / f"{index:06d}.png"
         depth_path = self.folder / "depth" / f"{index:06d}.png"
         color = cv2.imread(str(color_path), cv2.IMREAD_COLOR)
