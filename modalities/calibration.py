@@ -16,6 +16,7 @@ import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from modalities.cell import Board
 from modalities.geometry.depth import DepthImage, robust_depth
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.workplane import CORNER_NAMES
@@ -183,3 +184,11 @@ def _check_size(depth: DepthImage, intrinsics: CameraIntrinsics) -> None:
             f"depth image is {depth.shape[1]}x{depth.shape[0]}, "
             f"the intrinsics are {intrinsics.width}x{intrinsics.height}"
         )
+
+
+def corners_of_board(board: Board, images: Sequence[NDArray[np.uint8]], intrinsics: CameraIntrinsics, *,
+                     depths: Sequence[DepthImage] = ()) -> ArucoCorners:  # fmt: skip
+    """:func:`corners_from_aruco` with ``board``'s own markers (``board.markers`` in the cell
+    file: their dictionary, ids and size), read in one place."""
+    return corners_from_aruco(images, intrinsics, depths=depths, dictionary=board.marker_dictionary,
+                              ids=board.marker_ids, marker_size_m=board.marker_size_m)  # fmt: skip

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from modalities.detection import DetectionFilterParams
-from modalities.geometry.intrinsics import CameraIntrinsics
+from modalities.geometry.intrinsics import CAMERA_FRAME, CameraIntrinsics
 from modalities.geometry.transform import RigidTransform, look_at
 from modalities.operator import OperatorPolicyParams
 from modalities.schema import ConfigError, Section
@@ -221,7 +221,7 @@ def _transform(s: Section) -> RigidTransform:
 
 
 def read_camera(s: Section) -> CameraMount:
-    frame = s.text("frame", "camera_color_optical_frame")
+    frame = s.text("frame", CAMERA_FRAME)
     intrinsics = CameraIntrinsics.from_section(s.section("intrinsics"))
     # metres per depth unit: 16-bit depth images hold 1e-5 (10 um) to 0.01 (1 cm) per unit
     depth_scale = s.number("depth_scale", 0.001, min=1e-5, max=0.01)

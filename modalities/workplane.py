@@ -17,6 +17,7 @@ import numpy as np
 import yaml
 from numpy.typing import ArrayLike, NDArray
 
+from modalities.geometry.intrinsics import CAMERA_FRAME
 from modalities.geometry.plane import Plane
 from modalities.geometry.polygon import points_in_polygon
 from modalities.geometry.transform import RigidTransform
@@ -61,14 +62,14 @@ class Workplane:
     rms_residual_m: float
     max_residual_m: float
     source: str = "unknown"
-    camera_frame: str = "camera_color_optical_frame"
+    camera_frame: str = CAMERA_FRAME
 
     @staticmethod
     def from_corners(
         corners_camera: ArrayLike,
         *,
         source: str = "unknown",
-        camera_frame: str = "camera_color_optical_frame",
+        camera_frame: str = CAMERA_FRAME,
         tolerance: ShapeTolerance | None = None,
     ) -> Workplane:
         """Build the workplane from four camera-frame corners (lower-left, upper-left,
@@ -194,7 +195,7 @@ class Workplane:
             wp = Workplane.from_corners(
                 np.array(corners, dtype=np.float64),
                 source=s.text("source", "file"),
-                camera_frame=s.text("camera_frame", "camera_color_optical_frame"),
+                camera_frame=s.text("camera_frame", CAMERA_FRAME),
                 tolerance=tolerance,
             )
         except (ValueError, TypeError) as exc:

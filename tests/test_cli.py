@@ -458,3 +458,28 @@ def test_a_python_without_the_projects_packages_is_told_which_to_use_in_one_line
     lines = result.stderr.strip().splitlines()
     assert result.returncode == 2 and len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
     assert ".venv/bin/python -m app" in lines[0] and "source .venv/bin/activate" in lines[0]
+
+
+def test_calibrate_takes_the_cells_markers_and_camera_frame_unless_told_otherwise(tmp_path, capsys):
+    """Command-line defaults come from the cell file where the cell has the setting."""
+    from app import cli
+
+    samples = ROOT / "config" / "samples"
+    text = (ROOT / "config" / "cell.yaml").read_text()
+    assert "frame: st_cam_color_optical_frame" in text and "ids: [100, 101, 102, 103]" in text
+    other = tmp_path / "other.yaml"
+    other.write_text(text.replace("frame: st_cam_color_optical_frame", "frame: my_camera"))
+    wrong_ids = tmp_path / "wrong_ids.yaml"
+    wrong_ids.write_text(text.replace("ids: [100, 101, 102, 103]", "ids: [40, 41, 42, 43]"))
+    aruco = ["calibrate", "aruco", "--image", str(samples / "session/color/000000.png"), "--depth",
+             str(samples / "session/depth/000000.png"), "--intrinsics", str(samples / "camera_info.yaml")]  # fmt: skip
+    assert cli.main([*aruco, "--cell", str(other), "--out", str(tmp_path / "w.yaml")]) == 0
+    assert yaml.safe_load((tmp_path / "w.yaml").read_text())["workplane"]["camera_frame"] == "my_camera"
+    assert cli.main([*aruco, "--cell", str(other), "--frame", "given", "--out", str(tmp_path / "g.yaml")]) == 0
+    assert (
+        yaml.safe_load((tmp_path / "g.yaml").read_text())["workplane"]["camera_frame"] == "given"
+    )  # what is given wins
+    capsys.readouterr()
+    assert cli.main([*aruco, "--cell", str(wrong_ids)]) == 2  # the cell's ids are looked for, and are not there
+    assert "40" in capsys.readouterr().err
+    assert cli.main([*aruco, "--cell", str(wrong_ids), "--ids", "100", "101", "102", "103"]) == 0

@@ -10,6 +10,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
+import trees.base
 import trees.dialogue
 import trees.inputs
 import trees.robot_skills
@@ -205,3 +206,99 @@ def test_py_trees_is_the_pinned_version_whose_ticks_our_overrides_mirror():
             f"{dotted} changed shape (sha256 {got}): read it against DecisionTree.tick (app/runtime/decision.py) "
             "and FirstValidAnswer.tick (trees/snap.py), then update MIRRORED"
         )
+
+
+def test_the_key_tables_list_every_key_a_behaviour_of_the_tree_registers(cell):
+    """The tables in trees/base.py (``/inputs/*``, ``/task/*``) and trees/snap.py (``/snap/*``)
+    are checked against what the whole tree's behaviours register with py_trees: a key
+    added to a behaviour and not to its table fails here."""
+    import re
+
+    from skills.clock import ManualClock
+
+    root = create_root(cell, ManualClock())
+    registered = set()
+    for node in root.iterate():
+        for client in [v for v in vars(node).values() if isinstance(v, py_trees.blackboard.Client)]:
+            registered |= set(client.read) | set(client.write) | set(client.exclusive)
+    tables = set()
+    for module, prefix in ((trees.base, ""), (trees.snap, "/snap/")):  # snap's table names keys under /snap/
+        for line in (module.__doc__ or "").splitlines():
+            m = re.match(r"^(/?\w+/?\w*)\s{2,}", line)
+            if m and m.group(1) not in ("key",) and not set(m.group(1)) <= {"="}:
+                tables.add(prefix + m.group(1))
+    assert len(registered) > 25
+    missing = sorted(k for k in registered if k not in tables)
+    assert not missing, f"registered by behaviours, not in the key tables: {missing}"
+    stale = sorted(k for k in tables if k not in registered)
+    assert not stale, f"in the key tables, registered by no behaviour: {stale}"
+
+
+def test_blackboard_keys_are_named_once_as_constants():
+    """No key is spelled out anywhere but ``trees/keys.py``: a string (or an f-string) that
+    is a blackboard key in the decision layer or its builder is a constant of that module."""
+    import ast
+    import re
+
+    key = re.compile(r"/(inputs|task|snap)/\w*")
+    for path in [*(ROOT / "trees").glob("*.py"), ROOT / "app" / "runtime" / "decision.py"]:
+        if path.name == "keys.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            text = None
+            if isinstance(node, ast.Constant) and isinstance(node.value, str):
+                text = node.value
+            elif isinstance(node, ast.JoinedStr) and node.values and isinstance(node.values[0], ast.Constant):
+                text = str(node.values[0].value)
+            if text is not None and key.fullmatch(text.split("{")[0]) and " " not in text:
+                raise AssertionError(f"{path.relative_to(ROOT)}:{node.lineno}: {text!r}: use trees.keys")
+
+
+def test_the_stop_guard_pre_empts_a_running_flow_tick_by_tick(cell):
+    """A three-node tree, as py_trees tests its own: the stop guard first among the
+    priorities, a flow that runs; the utterance written straight to the blackboard."""
+    from app.runtime.assembly import assemble_front
+    from app.sim.robot import SimulatedRobot
+    from app.sim.world import World
+    from modalities.speech import UtteranceParser
+    from skills.clock import ManualClock
+    from skills.events import EventLog
+    from skills.speaker import ConsoleVoice, Speaker
+    from trees.keys import INPUTS_UTTERANCE, TASK_COMMAND
+    from trees.ports import CellPorts
+    from trees.root import stop_guard
+
+    py_trees.blackboard.Blackboard.clear()
+    clock = ManualClock()
+    events = EventLog(clock)
+    front = assemble_front(cell, clock, events)
+    robot = SimulatedRobot(World(cell.objects, cell.areas), clock, cell.robot.base_from_workplane)
+    ports = CellPorts(
+        cell, clock, events, front.utterances, front.inputs, {}, robot, Speaker(ConsoleVoice(clock), events)
+    )
+    guard, flow = stop_guard(), py_trees.behaviours.Running("flow")
+    root = py_trees.composites.Selector("priorities", memory=False, children=[guard, flow])
+    for node in root.iterate():
+        node.setup(ports=ports)
+    stop_heard, stop = guard.children
+    writer = py_trees.blackboard.Client(name="test")
+    for key in (INPUTS_UTTERANCE, TASK_COMMAND):
+        writer.register_key(key=key, access=py_trees.common.Access.WRITE)
+    parse = UtteranceParser(cell)
+
+    writer.set(INPUTS_UTTERANCE, None)
+    writer.set(TASK_COMMAND, "pick")
+    root.tick_once()
+    assert (root.status, guard.status, stop_heard.status, stop.status, flow.status) == (
+        Status.RUNNING, Status.FAILURE, Status.FAILURE, Status.INVALID, Status.RUNNING)  # fmt: skip
+
+    writer.set(INPUTS_UTTERANCE, parse.heard("stop", None, 0.0))
+    root.tick_once()
+    assert (root.status, guard.status, stop_heard.status, stop.status, flow.status) == (
+        Status.SUCCESS, Status.SUCCESS, Status.SUCCESS, Status.SUCCESS, Status.INVALID)  # fmt: skip
+    assert writer.get(TASK_COMMAND) is None  # the task dropped
+    assert [e.fields.get("stop") for e in events.of("decision")] == [True]
+
+    writer.set(INPUTS_UTTERANCE, parse.heard("the weather is nice", None, 0.0))
+    root.tick_once()
+    assert (guard.status, stop_heard.status, flow.status) == (Status.FAILURE, Status.FAILURE, Status.RUNNING)

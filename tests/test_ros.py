@@ -571,3 +571,17 @@ def test_a_node_whose_thread_never_returns_still_ends_after_shutdown_and_says_wh
     assert done.returncode == 0 and time.monotonic() - start < 20
     assert "test node: still running 0.5 s after shutdown; ending now" in done.stderr
     assert "waits_for_ever" in done.stderr  # the stack of the thread that did not return
+
+
+def test_detections_go_out_in_the_cells_base_frame_by_its_name(roscore):
+    """The frame's name comes from the cell (``robot.base_frame``), not a constant."""
+    import rospy
+
+    from app.ros import convert
+    from modalities.detection import Detection
+
+    found = [Detection("big_bolt", "bb1", (0.5, -0.1, 0.02), 0.9, 3.0)]
+    msg = convert.detections_msg(found, rospy.Time(0), "my_robot_base")
+    assert msg.header.frame_id == "my_robot_base"
+    (back,) = convert.detections(msg, 3.0)
+    assert (back.class_id, back.instance_id, back.p_base) == ("big_bolt", "bb1", pytest.approx((0.5, -0.1, 0.02)))

@@ -1,7 +1,8 @@
 """What every behaviour of the decision layer shares: the cell's ports (from ``setup``), its
 blackboard client, and the blackboard's keys.
 
-Blackboard keys (``/snap/*`` are in :mod:`trees.snap`):
+Blackboard keys (named once, as constants, in :mod:`trees.keys`; ``/snap/*`` are described in
+:mod:`trees.snap`):
 
 ====================  =====================================================================
 key                   meaning
@@ -17,6 +18,9 @@ key                   meaning
 /task/command         the command being carried out (pick, place, give, repeat) or None
 /task/group           a class or group named with the command, or None
 /task/area            an area named with the command, or None
+/task/doubt           why the command was heard unsure (to confirm before moving), or None
+/task/then            the second command of a compound one (an Utterance), or None
+/task/direction       a side said with the command ("the left one"), or None
 /task/object          the selected object (:class:`~skills.snap.goal.SnapResult`)
 /task/place           the selected place area (:class:`~skills.snap.goal.SnapResult`)
 /task/spot            where the held object goes down (robot base frame), and the area id
@@ -38,11 +42,8 @@ import py_trees
 from py_trees.common import Access, Status
 
 from trees.errors import TreeSetupError
+from trees.keys import INPUT_KEYS, INPUTS_DETECTIONS, INPUTS_GESTURES, TASK_FAILURE, TASK_KEYS, TASK_NEXT
 from trees.ports import CellPorts
-
-TASK_KEYS = ("command", "group", "area", "doubt", "then", "object", "place", "spot", "carried", "give_held", "failure",
-             "question", "direction", "declined", "selecting")  # fmt: skip
-INPUT_KEYS = ("utterance", "detections", "obstacles", "unseen_because", "robot", "gestures", "operator")
 
 
 class CellBehaviour(py_trees.behaviour.Behaviour):
@@ -87,7 +88,7 @@ class CellBehaviour(py_trees.behaviour.Behaviour):
 
     def fail(self, sentence: str) -> Status:
         """FAILURE, with ``sentence`` to be said (``/task/failure``)."""
-        self.bb.set("/task/failure", sentence)
+        self.bb.set(TASK_FAILURE, sentence)
         self.feedback_message = sentence
         return Status.FAILURE
 
@@ -95,8 +96,8 @@ class CellBehaviour(py_trees.behaviour.Behaviour):
 def init_blackboard() -> py_trees.blackboard.Client:
     """Every ``/inputs/`` and ``/task/`` key of the decision layer, set to its empty value."""
     client = py_trees.blackboard.Client(name="init")
-    empty: dict[str, Any] = {"/inputs/detections": [], "/inputs/gestures": {}}
-    for key in (*(f"/inputs/{k}" for k in INPUT_KEYS), "/task/next", *(f"/task/{k}" for k in TASK_KEYS)):
+    empty: dict[str, Any] = {INPUTS_DETECTIONS: [], INPUTS_GESTURES: {}}
+    for key in (*INPUT_KEYS, TASK_NEXT, *TASK_KEYS):
         client.register_key(key=key, access=Access.WRITE)
         client.set(key, empty.get(key))
     return client

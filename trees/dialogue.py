@@ -14,6 +14,20 @@ from modalities.cell import classes_of
 from modalities.speech import Utterance
 from skills.snap.goal import SnapResult, TargetType
 from trees.base import CellBehaviour
+from trees.keys import (
+    INPUTS_DETECTIONS,
+    INPUTS_GESTURES,
+    INPUTS_ROBOT,
+    INPUTS_UTTERANCE,
+    TASK_AREA,
+    TASK_CARRIED,
+    TASK_COMMAND,
+    TASK_DOUBT,
+    TASK_FAILURE,
+    TASK_GROUP,
+    TASK_OBJECT,
+    TASK_PLACE,
+)
 from trees.ports import CellPorts
 
 
@@ -28,8 +42,8 @@ class Say(CellBehaviour):
         fields: reads the blackboard (a function of this behaviour) for the placeholders.
     """
 
-    reads = ("/task/object", "/task/place", "/task/group", "/task/carried", "/task/failure", "/inputs/detections",
-             "/inputs/robot")  # fmt: skip
+    reads = (TASK_OBJECT, TASK_PLACE, TASK_GROUP, TASK_CARRIED, TASK_FAILURE, INPUTS_DETECTIONS,
+             INPUTS_ROBOT)  # fmt: skip
 
     def __init__(self, phrase: str, fields: Callable[[CellBehaviour], dict[str, str]] | None = None) -> None:
         self.phrase = phrase
@@ -53,7 +67,7 @@ class Prompt(CellBehaviour):
     Blackboard: reads ``/task/group``, ``/task/area``, ``/inputs/detections``.
     """
 
-    reads = ("/task/group", "/task/area", "/inputs/detections")
+    reads = (TASK_GROUP, TASK_AREA, INPUTS_DETECTIONS)
 
     def __init__(self, target: TargetType) -> None:
         self.target = target
@@ -61,14 +75,14 @@ class Prompt(CellBehaviour):
 
     def update(self) -> Status:
         cell = self.p.cell
-        group = self.bb.get("/task/group")
+        group = self.bb.get(TASK_GROUP)
         if self.target is TargetType.AREA:
-            if self.bb.get("/task/area") is not None:
+            if self.bb.get(TASK_AREA) is not None:
                 return self.done("area named: no prompt")
             text = cell.phrase("point_at_area")
         elif group is not None:
             wanted = classes_of(cell.classes, group)
-            if sum(d.class_id in wanted for d in self.bb.get("/inputs/detections")) == 1:
+            if sum(d.class_id in wanted for d in self.bb.get(INPUTS_DETECTIONS)) == 1:
                 return self.done("one such object: speech decides")
             text = cell.phrase("point_at_object")
         elif cell.dialogue.prompt == "list_objects":
@@ -88,7 +102,7 @@ class RemindToPoint(CellBehaviour):
     Blackboard: reads ``/inputs/gestures``.
     """
 
-    reads = ("/inputs/gestures",)
+    reads = (INPUTS_GESTURES,)
     MAX_REMINDERS = 2
 
     def __init__(self, target: TargetType) -> None:
@@ -103,7 +117,7 @@ class RemindToPoint(CellBehaviour):
     def update(self) -> Status:
         after = self.p.cell.dialogue.remind_after_s
         now = self.p.clock()
-        if self.bb.get("/inputs/gestures"):
+        if self.bb.get(INPUTS_GESTURES):
             self._since = now
             self.feedback_message = "the operator points"
         elif after <= 0 or self._reminded >= self.MAX_REMINDERS:
@@ -124,10 +138,10 @@ class SayFailure(CellBehaviour):
     Blackboard: reads ``/task/failure``.
     """
 
-    reads = ("/task/failure",)
+    reads = (TASK_FAILURE,)
 
     def update(self) -> Status:
-        sentence = self.bb.get("/task/failure") or self.p.cell.phrase("failed", reason="unknown")
+        sentence = self.bb.get(TASK_FAILURE) or self.p.cell.phrase("failed", reason="unknown")
         self.p.speaker.say(sentence)
         self.p.events.record("error", message=sentence)
         return self.done(sentence)
@@ -159,10 +173,10 @@ class AwaitingAnswer(CellBehaviour):
 
     def initialise(self) -> None:
         self._until = self.p.clock() + self.p.cell.dialogue.confirm_timeout_s
-        self._heard_before = self.bb.get("/inputs/utterance")
+        self._heard_before = self.bb.get(INPUTS_UTTERANCE)
 
     def answer_heard(self) -> Utterance | None:
-        u: Utterance | None = self.bb.get("/inputs/utterance")
+        u: Utterance | None = self.bb.get(INPUTS_UTTERANCE)
         return None if u is self._heard_before else u
 
     def timed_out(self) -> bool:
@@ -180,8 +194,8 @@ class WaitForAnswer(AwaitingAnswer):
         asked: what was asked, for the failure said ("the selection", "the command").
     """
 
-    reads = ("/inputs/utterance",)
-    writes = ("/task/failure",)
+    reads = (INPUTS_UTTERANCE,)
+    writes = (TASK_FAILURE,)
 
     def __init__(self, name: str, asked: str = "the selection") -> None:
         self.asked = asked
@@ -205,10 +219,10 @@ class HeardSure(CellBehaviour):
     Blackboard: reads ``/task/doubt``.
     """
 
-    reads = ("/task/doubt",)
+    reads = (TASK_DOUBT,)
 
     def update(self) -> Status:
-        doubt = self.bb.get("/task/doubt")
+        doubt = self.bb.get(TASK_DOUBT)
         return self.done("heard for sure") if doubt is None else self.no(f"unsure: {doubt}")
 
 
@@ -219,7 +233,7 @@ class AskBack(CellBehaviour):
     Blackboard: reads ``/task/command``, ``/task/group``, ``/task/area``.
     """
 
-    reads = ("/task/command", "/task/group", "/task/area")
+    reads = (TASK_COMMAND, TASK_GROUP, TASK_AREA)
 
     def update(self) -> Status:
         text = self.p.cell.phrase("confirm_command", command=command_sentence(self))
@@ -233,17 +247,17 @@ class RefuseUnsure(CellBehaviour):
     Blackboard: reads ``/task/doubt``; writes ``/task/failure``.
     """
 
-    reads = ("/task/doubt",)
-    writes = ("/task/failure",)
+    reads = (TASK_DOUBT,)
+    writes = (TASK_FAILURE,)
 
     def update(self) -> Status:
-        doubt = self.bb.get("/task/doubt") or "unsure"
+        doubt = self.bb.get(TASK_DOUBT) or "unsure"
         return self.fail(self.p.cell.phrase("unsure_refused", text=doubt))
 
 
 def command_sentence(b: CellBehaviour) -> str:
     """The task as a sentence: "Pick the big bolt", "Place it in the left area", "Give a tool"."""
-    command, group, area = b.bb.get("/task/command"), b.bb.get("/task/group"), b.bb.get("/task/area")
+    command, group, area = b.bb.get(TASK_COMMAND), b.bb.get(TASK_GROUP), b.bb.get(TASK_AREA)
     words = [command or "do that"]
     if group in b.p.cell.classes:
         words.append(f"the {spoken_class(b.p, group)}")
@@ -262,36 +276,36 @@ def spoken_class(p: CellPorts, class_id: str | None) -> str:
 
 
 def object_name(b: CellBehaviour) -> dict[str, str]:
-    obj: SnapResult | None = b.bb.get("/task/object")
+    obj: SnapResult | None = b.bb.get(TASK_OBJECT)
     return {"object": spoken_class(b.p, obj.class_id if obj else None)}
 
 
 def held_class(b: CellBehaviour) -> str | None:
     """The class of the object in the gripper, as the robot reports it."""
-    state = b.bb.get("/inputs/robot")
+    state = b.bb.get(INPUTS_ROBOT)
     return state.holding_class if state is not None and state.holding is not None else None
 
 
 def held_name(b: CellBehaviour) -> dict[str, str]:
-    class_id = held_class(b) or b.bb.get("/task/carried")
+    class_id = held_class(b) or b.bb.get(TASK_CARRIED)
     return {"object": spoken_class(b.p, class_id) if class_id else "object"}
 
 
 def given_name(b: CellBehaviour) -> dict[str, str]:
     """What was handed over: the carried object's class, else the selected object's."""
-    carried = b.bb.get("/task/carried")
+    carried = b.bb.get(TASK_CARRIED)
     return {"object": spoken_class(b.p, carried)} if carried else object_name(b)
 
 
 def area_name(b: CellBehaviour) -> dict[str, str]:
-    place: SnapResult | None = b.bb.get("/task/place")
+    place: SnapResult | None = b.bb.get(TASK_PLACE)
     area = b.p.cell.areas.get(place.target_id) if place else None
     name = area.names[0] if area else (place.target_id.replace("_", " ") if place else "area")
     return {"area": name, **held_name(b)}
 
 
 def seen_objects(b: CellBehaviour) -> dict[str, str]:
-    classes = sorted({d.class_id for d in b.bb.get("/inputs/detections")})
+    classes = sorted({d.class_id for d in b.bb.get(INPUTS_DETECTIONS)})
     names = [spoken_class(b.p, c) for c in classes]
     text = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1] if names else "nothing"
     return {"objects": text}

@@ -19,6 +19,19 @@ from skills.snap.posterior import Belief
 from skills.snap.question import Question, answer, ask_which, declines
 from trees.base import CellBehaviour
 from trees.dialogue import AwaitingAnswer, spoken_class
+from trees.keys import (
+    INPUTS_DETECTIONS,
+    INPUTS_UTTERANCE,
+    SNAP_AMONG,
+    SNAP_AREA,
+    SNAP_GROUP,
+    SNAP_TARGET,
+    TASK_DECLINED,
+    TASK_DIRECTION,
+    TASK_FAILURE,
+    TASK_QUESTION,
+    TASK_SELECTED,
+)
 
 MAX_QUESTIONS = 2
 
@@ -31,11 +44,11 @@ class IsSure(CellBehaviour):
 
     def __init__(self, into: str) -> None:
         self.into = into
-        self.reads = (f"/task/{into}",)
+        self.reads = (TASK_SELECTED[into],)
         super().__init__(f"Sure of the {into}?")
 
     def update(self) -> Status:
-        result: SnapResult | None = self.bb.get(f"/task/{self.into}")
+        result: SnapResult | None = self.bb.get(TASK_SELECTED[self.into])
         if result is not None and not result.unsure:
             return self.done(f"{result.target_id} ({result.confidence:.2f})")
         return self.no("unsure: " + _pair(result))
@@ -47,15 +60,15 @@ class RefuseDoubt(CellBehaviour):
     Blackboard: reads ``/task/object`` or ``/task/place``; writes ``/task/failure``.
     """
 
-    writes = ("/task/failure",)
+    writes = (TASK_FAILURE,)
 
     def __init__(self, into: str) -> None:
         self.into = into
-        self.reads = (f"/task/{into}",)
+        self.reads = (TASK_SELECTED[into],)
         super().__init__(f"Refuse an unsure {into}")
 
     def update(self) -> Status:
-        return self.fail(self.p.cell.phrase("unsure_target", object=_noun(self, self.bb.get(f"/task/{self.into}"))))
+        return self.fail(self.p.cell.phrase("unsure_target", object=_noun(self, self.bb.get(TASK_SELECTED[self.into]))))
 
 
 class AskWhich(CellBehaviour):
@@ -71,27 +84,27 @@ class AskWhich(CellBehaviour):
     ``/snap/among``.
     """
 
-    writes = ("/task/question", "/task/failure", "/snap/target", "/snap/group", "/snap/area", "/snap/among")
+    writes = (TASK_QUESTION, TASK_FAILURE, SNAP_TARGET, SNAP_GROUP, SNAP_AREA, SNAP_AMONG)
 
     def __init__(self, into: str) -> None:
         self.into = into
-        self.reads = (f"/task/{into}", "/task/declined")
+        self.reads = (TASK_SELECTED[into], TASK_DECLINED)
         super().__init__(f"Ask which {into}")
 
     def update(self) -> Status:
         cell = self.p.cell
-        result: SnapResult | None = self.bb.get(f"/task/{self.into}")
-        if self.bb.get("/task/declined"):
+        result: SnapResult | None = self.bb.get(TASK_SELECTED[self.into])
+        if self.bb.get(TASK_DECLINED):
             return self.fail(cell.phrase("declined"))
         if result is None or not result.posterior:
             return self.fail(cell.phrase("unsure_target", object=_noun(self, result)))
         question = ask_which(result.posterior, cell.operator.position, _centre(self),
                              lambda c: _kind_noun(self, result, c))  # fmt: skip
-        self.bb.set("/task/question", question)
-        self.bb.set("/snap/target", result.target)
-        self.bb.set("/snap/group", None)
-        self.bb.set("/snap/area", None)
-        self.bb.set("/snap/among", question.ids)
+        self.bb.set(TASK_QUESTION, question)
+        self.bb.set(SNAP_TARGET, result.target)
+        self.bb.set(SNAP_GROUP, None)
+        self.bb.set(SNAP_AREA, None)
+        self.bb.set(SNAP_AMONG, question.ids)
         if question.kind == "class":
             text = cell.phrase("which_class", first=question.said[0], second=question.said[1])
         elif question.kind == "confirm":
@@ -115,13 +128,13 @@ class SaidWhich(CellBehaviour):
 
     def __init__(self, into: str) -> None:
         self.into = into
-        self.reads = ("/task/direction", "/inputs/detections", f"/task/{into}")
-        self.writes: tuple[str, ...] = (f"/task/{into}",)
+        self.reads = (TASK_DIRECTION, INPUTS_DETECTIONS, TASK_SELECTED[into])
+        self.writes: tuple[str, ...] = (TASK_SELECTED[into],)
         super().__init__(f"Said which {into}?")
 
     def update(self) -> Status:
-        direction = self.bb.get("/task/direction")
-        result: SnapResult | None = self.bb.get(f"/task/{self.into}")
+        direction = self.bb.get(TASK_DIRECTION)
+        result: SnapResult | None = self.bb.get(TASK_SELECTED[self.into])
         if direction is None:
             return self.no("the command said no direction")
         if result is None or not result.posterior:
@@ -130,7 +143,9 @@ class SaidWhich(CellBehaviour):
         chosen = answer(question, Utterance(direction, direction=direction))
         if chosen is None:
             return self.no(f"{direction!r} tells neither apart ({' or '.join(question.said)})")
-        self.bb.set(f"/task/{self.into}", chosen_result(self, result, chosen, f"said {direction!r} with the command"))
+        self.bb.set(
+            TASK_SELECTED[self.into], chosen_result(self, result, chosen, f"said {direction!r} with the command")
+        )
         self.p.events.record("answer", text=direction, chosen=chosen)
         return self.done(f"{chosen}: said {direction!r}")
 
@@ -147,26 +162,26 @@ class ListenForChoice(AwaitingAnswer):
 
     def __init__(self, into: str) -> None:
         self.into = into
-        self.reads = ("/inputs/utterance", "/inputs/detections", "/task/question", f"/task/{into}")
-        self.writes: tuple[str, ...] = ("/task/failure", "/task/declined", f"/task/{into}")
+        self.reads = (INPUTS_UTTERANCE, INPUTS_DETECTIONS, TASK_QUESTION, TASK_SELECTED[into])
+        self.writes: tuple[str, ...] = (TASK_FAILURE, TASK_DECLINED, TASK_SELECTED[into])
         super().__init__(f"Listen which {into}")
 
     def update(self) -> Status:
-        question: Question = self.bb.get("/task/question")
+        question: Question = self.bb.get(TASK_QUESTION)
         u = self.answer_heard()  # heard before the question: no answer
         chosen = answer(question, u) if u is not None else None
         if chosen is not None and u is not None:
-            previous: SnapResult = self.bb.get(f"/task/{self.into}")
+            previous: SnapResult = self.bb.get(TASK_SELECTED[self.into])
             why = f"answered {u.text!r} to which of {', '.join(question.ids)}"
-            self.bb.set(f"/task/{self.into}", chosen_result(self, previous, chosen, why))
+            self.bb.set(TASK_SELECTED[self.into], chosen_result(self, previous, chosen, why))
             self.p.events.record("answer", text=u.text, chosen=chosen)
             return self.done(f"{chosen}: {u.text!r}")
         if u is not None and declines(u):
-            self.bb.set("/task/declined", True)
+            self.bb.set(TASK_DECLINED, True)
             self.p.events.record("answer", text=u.text, chosen=None)
             return self.fail(self.p.cell.phrase("declined"))
         if self.timed_out():
-            result = self.bb.get(f"/task/{self.into}")
+            result = self.bb.get(TASK_SELECTED[self.into])
             return self.fail(self.p.cell.phrase("unsure_target", object=_noun(self, result)))
         self.feedback_message = "waiting for " + " or ".join(question.said)
         return Status.RUNNING
@@ -178,7 +193,7 @@ def chosen_result(b: CellBehaviour, previous: SnapResult, chosen: str, why: str)
     belief = next(c for c in previous.posterior if c.id == chosen)
     sure = (Belief(chosen, 1.0, belief.xy, belief.class_id),)
     if previous.target is TargetType.OBJECT:
-        det = next((d for d in b.bb.get("/inputs/detections") if d.instance_id == chosen), None)
+        det = next((d for d in b.bb.get(INPUTS_DETECTIONS) if d.instance_id == chosen), None)
         if det is not None:
             x, y, z = (float(v) for v in b.p.cell.robot.base_from_workplane.inverse().apply(det.p_base))
             return SnapResult(chosen, TargetType.OBJECT, det.class_id, det.p_base, (x, y, z), False, 1.0, "question",

@@ -10,6 +10,17 @@ from py_trees.common import Status
 
 from modalities.cell import classes_of
 from trees.base import CellBehaviour
+from trees.keys import (
+    INPUTS_DETECTIONS,
+    INPUTS_GESTURES,
+    INPUTS_OBSTACLES,
+    INPUTS_OPERATOR,
+    INPUTS_ROBOT,
+    INPUTS_UNSEEN_BECAUSE,
+    INPUTS_UTTERANCE,
+    TASK_FAILURE,
+    TASK_GROUP,
+)
 
 
 class GatherInputs(CellBehaviour):
@@ -23,24 +34,24 @@ class GatherInputs(CellBehaviour):
     ``/inputs/robot``, ``/inputs/gestures``, ``/inputs/operator``.
     """
 
-    writes = ("/inputs/utterance", "/inputs/detections", "/inputs/obstacles", "/inputs/unseen_because",
-              "/inputs/robot", "/inputs/gestures", "/inputs/operator")  # fmt: skip
+    writes = (INPUTS_UTTERANCE, INPUTS_DETECTIONS, INPUTS_OBSTACLES, INPUTS_UNSEEN_BECAUSE,
+              INPUTS_ROBOT, INPUTS_GESTURES, INPUTS_OPERATOR)  # fmt: skip
 
     def update(self) -> Status:
         p = self.p
         heard = p.utterances.pop()
-        self.bb.set("/inputs/utterance", None if heard is None else heard[1])
+        self.bb.set(INPUTS_UTTERANCE, None if heard is None else heard[1])
         now = p.clock()
         detections = p.inputs.detections(now)
-        self.bb.set("/inputs/detections", detections)
-        self.bb.set("/inputs/obstacles", p.inputs.obstacles(now))
-        self.bb.set("/inputs/unseen_because", None if detections else p.inputs.why_none(now))
+        self.bb.set(INPUTS_DETECTIONS, detections)
+        self.bb.set(INPUTS_OBSTACLES, p.inputs.obstacles(now))
+        self.bb.set(INPUTS_UNSEEN_BECAUSE, None if detections else p.inputs.why_none(now))
         stale = p.cell.gesture.stale_after_s
         fresh = {(g.person_id, g.arm): g for g in p.inputs.latest_gestures(since=now - stale)}
-        self.bb.set("/inputs/gestures", fresh)
-        self.bb.set("/inputs/operator", p.inputs.operator)
+        self.bb.set(INPUTS_GESTURES, fresh)
+        self.bb.set(INPUTS_OPERATOR, p.inputs.operator)
         p.robot.poll()
-        self.bb.set("/inputs/robot", p.robot.state)
+        self.bb.set(INPUTS_ROBOT, p.robot.state)
         return self.done(f"heard: {heard[1].text!r}" if heard else "nothing heard")
 
 
@@ -50,10 +61,10 @@ class IsHolding(CellBehaviour):
     Blackboard: reads ``/inputs/robot``.
     """
 
-    reads = ("/inputs/robot",)
+    reads = (INPUTS_ROBOT,)
 
     def update(self) -> Status:
-        state = self.bb.get("/inputs/robot")
+        state = self.bb.get(INPUTS_ROBOT)
         if state is not None and state.holding is not None:
             return self.done(f"holding {state.holding}")
         return self.no("holding nothing")
@@ -68,18 +79,18 @@ class ObjectsSeen(CellBehaviour):
     writes ``/task/failure``.
     """
 
-    reads = ("/inputs/detections", "/inputs/unseen_because", "/task/group")
-    writes = ("/task/failure",)
+    reads = (INPUTS_DETECTIONS, INPUTS_UNSEEN_BECAUSE, TASK_GROUP)
+    writes = (TASK_FAILURE,)
 
     def update(self) -> Status:
-        detections = self.bb.get("/inputs/detections")
-        group = self.bb.get("/task/group")
+        detections = self.bb.get(INPUTS_DETECTIONS)
+        group = self.bb.get(TASK_GROUP)
         if group is not None:
             wanted = classes_of(self.p.cell.classes, group)
             detections = [d for d in detections if d.class_id in wanted]
         if detections:
             return self.done(f"{len(detections)} seen")
-        because = self.bb.get("/inputs/unseen_because")
+        because = self.bb.get(INPUTS_UNSEEN_BECAUSE)
         if because is not None and group is None:
             self.p.events.record("notice", text=f"no object kept: {because}")
             return self.fail(self.p.cell.phrase("no_object_seen_because", reason=because))

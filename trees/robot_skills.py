@@ -8,6 +8,7 @@ from py_trees.common import Status
 from skills.robot import SkillStatus
 from skills.snap.goal import SnapResult
 from trees.base import CellBehaviour
+from trees.keys import INPUTS_ROBOT, TASK_FAILURE, TASK_OBJECT, TASK_SPOT
 
 
 class RobotSkill(CellBehaviour):
@@ -25,8 +26,8 @@ class RobotSkill(CellBehaviour):
     ``/task/failure``.
     """
 
-    reads = ("/task/object", "/task/spot", "/inputs/robot")
-    writes = ("/task/failure",)
+    reads = (TASK_OBJECT, TASK_SPOT, INPUTS_ROBOT)
+    writes = (TASK_FAILURE,)
 
     def __init__(self, skill: str, name: str | None = None) -> None:
         self.skill = skill
@@ -35,15 +36,15 @@ class RobotSkill(CellBehaviour):
 
     def initialise(self) -> None:
         robot = self.p.robot
-        obj: SnapResult | None = self.bb.get("/task/object")
+        obj: SnapResult | None = self.bb.get(TASK_OBJECT)
         if self.skill == "pick":
             assert obj is not None, "pick without a selected object"
             robot.pick(obj)
         elif self.skill == "place":
-            p_base, area_id = self.bb.get("/task/spot")
+            p_base, area_id = self.bb.get(TASK_SPOT)
             robot.place(p_base, area_id)
         else:
-            state = self.bb.get("/inputs/robot")
+            state = self.bb.get(INPUTS_ROBOT)
             self._held_before = state is not None and state.holding is not None
             robot.give(None if self._held_before else obj)
 
@@ -62,7 +63,7 @@ class RobotSkill(CellBehaviour):
         return Status.RUNNING
 
     def _learn(self) -> None:
-        obj: SnapResult | None = self.bb.get("/task/object")
+        obj: SnapResult | None = self.bb.get(TASK_OBJECT)
         learning = self.p.learning
         if learning is None or obj is None or obj.arm is None or obj.gestured is None or self.skill == "place":
             return

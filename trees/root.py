@@ -45,6 +45,7 @@ from trees.dialogue import (
 )
 from trees.doubt import MAX_QUESTIONS, AskWhich, IsSure, ListenForChoice, RefuseDoubt, SaidWhich
 from trees.inputs import GatherInputs, IsHolding, ObjectsSeen
+from trees.keys import TASK_GIVE_HELD
 from trees.ports import TreeCell
 from trees.robot_skills import RobotSkill
 from trees.selection import (
@@ -251,7 +252,7 @@ def give(cell: TreeCell, clock: Clock | None) -> Behaviour:
     once, when the give starts: a failure in one does not fall through to the other."""
 
     def when(give_held: bool) -> Behaviour:
-        check = ComparisonExpression(variable="/task/give_held", value=give_held, operator=operator.eq)
+        check = ComparisonExpression(variable=TASK_GIVE_HELD, value=give_held, operator=operator.eq)
         return py_trees.behaviours.CheckBlackboardVariableValue("Held?" if give_held else "Not held?", check=check)
 
     held = Sequence(

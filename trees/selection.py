@@ -10,13 +10,40 @@ from skills.placement import free_spot
 from skills.snap.goal import SnapResult, TargetType
 from trees.base import CellBehaviour
 from trees.dialogue import held_class, spoken_class
+from trees.keys import (
+    INPUTS_OBSTACLES,
+    INPUTS_ROBOT,
+    SNAP_AMONG,
+    SNAP_AREA,
+    SNAP_FAILURE,
+    SNAP_GROUP,
+    SNAP_OUTSIDE_AREAS,
+    SNAP_RESULT,
+    SNAP_SERVER,
+    SNAP_TARGET,
+    TASK_AREA,
+    TASK_CARRIED,
+    TASK_COMMAND,
+    TASK_FAILURE,
+    TASK_GIVE_HELD,
+    TASK_GROUP,
+    TASK_NEXT,
+    TASK_OBJECT,
+    TASK_PLACE,
+    TASK_SELECTED,
+    TASK_SELECTING,
+    TASK_SPOT,
+)
 
 DEFAULT_SPOT_M = 0.20  # the side of the square around dialogue.default_place where put-downs go
 
 
 class PrepareSelection(CellBehaviour):
     """Writes the snap request (target type, the task's group and area) to ``/snap/*``.
-    Always SUCCESS.
+    Always SUCCESS. The one copy from ``/task/`` to ``/snap/``, and why there is one: the
+    snap composite reads only this selection's request, which the selection itself narrows
+    (a class named to a question, ``/snap/group``; the candidates asked about,
+    ``/snap/among``) without changing what the task was asked for.
 
     Blackboard: reads ``/task/group``, ``/task/area``; writes ``/snap/target``,
     ``/snap/group``, ``/snap/area``, ``/snap/among`` (None: every candidate),
@@ -27,8 +54,8 @@ class PrepareSelection(CellBehaviour):
             a place).
     """
 
-    reads = ("/task/group", "/task/area")
-    writes = ("/snap/target", "/snap/group", "/snap/area", "/snap/among", "/snap/outside_areas")
+    reads = (TASK_GROUP, TASK_AREA)
+    writes = (SNAP_TARGET, SNAP_GROUP, SNAP_AREA, SNAP_AMONG, SNAP_OUTSIDE_AREAS)
 
     def __init__(self, target: TargetType, outside_areas: bool = False) -> None:
         self.target = target
@@ -36,13 +63,13 @@ class PrepareSelection(CellBehaviour):
         super().__init__(f"Ask for {target.value}" + (" outside the areas" if outside_areas else ""))
 
     def update(self) -> Status:
-        group = self.bb.get("/task/group") if self.target is TargetType.OBJECT else None
-        area = self.bb.get("/task/area") if self.target is TargetType.AREA else None
-        self.bb.set("/snap/target", self.target)
-        self.bb.set("/snap/group", group)
-        self.bb.set("/snap/area", area)
-        self.bb.set("/snap/among", None)
-        self.bb.set("/snap/outside_areas", self.outside_areas)
+        group = self.bb.get(TASK_GROUP) if self.target is TargetType.OBJECT else None
+        area = self.bb.get(TASK_AREA) if self.target is TargetType.AREA else None
+        self.bb.set(SNAP_TARGET, self.target)
+        self.bb.set(SNAP_GROUP, group)
+        self.bb.set(SNAP_AREA, area)
+        self.bb.set(SNAP_AMONG, None)
+        self.bb.set(SNAP_OUTSIDE_AREAS, self.outside_areas)
         return self.done(f"{self.target.value}" + (f" of {group}" if group else "") + (f" in {area}" if area else ""))
 
 
@@ -60,8 +87,8 @@ class NoNewerCommand(CellBehaviour):
     ``/task/selecting``.
     """
 
-    reads = ("/task/next", "/task/command")
-    writes = ("/task/failure", "/task/selecting")
+    reads = (TASK_NEXT, TASK_COMMAND)
+    writes = (TASK_FAILURE, TASK_SELECTING)
 
     def __init__(self, target: TargetType) -> None:
         self.target = target
@@ -69,44 +96,46 @@ class NoNewerCommand(CellBehaviour):
         self._announced: object = None
 
     def initialise(self) -> None:
-        self._announced = self.bb.get("/task/next")
-        self.bb.set("/task/selecting", self.target.value)
+        self._announced = self.bb.get(TASK_NEXT)
+        self.bb.set(TASK_SELECTING, self.target.value)
 
     def update(self) -> Status:
-        waiting = self.bb.get("/task/next")
+        waiting = self.bb.get(TASK_NEXT)
         if waiting is None or waiting is self._announced:
             self.feedback_message = "no other command waits" if waiting is None else "the waiting one comes after"
             return Status.RUNNING
-        current = self.bb.get("/task/command") or "task"
+        current = self.bb.get(TASK_COMMAND) or "task"
         return self.fail(self.p.cell.phrase("replaced", command=waiting.command, current=current))
 
     def terminate(self, new_status: Status) -> None:
-        self.bb.set("/task/selecting", None)
+        self.bb.set(TASK_SELECTING, None)
 
 
 class TakeSelection(CellBehaviour):
     """Moves the snap answer to ``/task/object`` or ``/task/place`` (an unsure one too: it
     holds the candidates a question asks about); FAILURE (with the reasons) when the
-    selection failed.
+    selection failed. The one copy from ``/snap/`` to ``/task/``, and why there is one:
+    ``/snap/*`` is one selection's, reset when the next begins (a place's selection follows
+    a pick's), while the task keeps what each selection chose until it ends.
 
     Blackboard: reads ``/snap/result``, ``/snap/server``, ``/snap/failure``; writes
     ``/task/object`` or ``/task/place``, ``/task/failure``.
     """
 
-    reads = ("/snap/result", "/snap/server", "/snap/failure")
-    writes = ("/task/object", "/task/place", "/task/failure")
+    reads = (SNAP_RESULT, SNAP_SERVER, SNAP_FAILURE)
+    writes = (TASK_OBJECT, TASK_PLACE, TASK_FAILURE)
 
     def __init__(self, into: str) -> None:
         self.into = into
         super().__init__(f"Take {into}")
 
     def update(self) -> Status:
-        result: SnapResult | None = self.bb.get("/snap/result")
+        result: SnapResult | None = self.bb.get(SNAP_RESULT)
         if result is None:
-            reason = self.bb.get("/snap/failure") or "no selection"
+            reason = self.bb.get(SNAP_FAILURE) or "no selection"
             return self.fail(self.p.cell.phrase("failed", reason=reason))
-        self.bb.set(f"/task/{self.into}", result)
-        server = self.bb.get("/snap/server")
+        self.bb.set(TASK_SELECTED[self.into], result)
+        server = self.bb.get(SNAP_SERVER)
         self.p.events.record(
             "snap", target=result.target_id, target_type=result.target.value, cls=result.class_id,
             server=server, confidence=round(result.confidence, 3), fallback=result.fallback, unsure=result.unsure,
@@ -124,11 +153,11 @@ class CheckGraspable(CellBehaviour):
     Blackboard: reads ``/task/object``; writes ``/task/failure``.
     """
 
-    reads = ("/task/object",)
-    writes = ("/task/failure",)
+    reads = (TASK_OBJECT,)
+    writes = (TASK_FAILURE,)
 
     def update(self) -> Status:
-        obj: SnapResult | None = self.bb.get("/task/object")
+        obj: SnapResult | None = self.bb.get(TASK_OBJECT)
         if obj is None:
             return self.fail(self.p.cell.phrase("failed", reason="nothing was selected"))
         c = self.p.cell.classes.get(obj.class_id or "")
@@ -144,12 +173,12 @@ class NoteCarried(CellBehaviour):
     Blackboard: reads ``/inputs/robot``; writes ``/task/carried``.
     """
 
-    reads = ("/inputs/robot",)
-    writes = ("/task/carried",)
+    reads = (INPUTS_ROBOT,)
+    writes = (TASK_CARRIED,)
 
     def update(self) -> Status:
         carried = held_class(self)
-        self.bb.set("/task/carried", carried)
+        self.bb.set(TASK_CARRIED, carried)
         return self.done(f"carrying {carried}")
 
 
@@ -163,8 +192,8 @@ class ChooseSpot(CellBehaviour):
     Blackboard: reads ``/task/place``, ``/inputs/obstacles``; writes ``/task/spot``.
     """
 
-    reads = ("/task/place", "/inputs/obstacles")
-    writes = ("/task/spot",)
+    reads = (TASK_PLACE, INPUTS_OBSTACLES)
+    writes = (TASK_SPOT,)
 
     def __init__(self, *, default: bool = False) -> None:
         self.default = default
@@ -174,21 +203,21 @@ class ChooseSpot(CellBehaviour):
         cell = self.p.cell
         to_base = cell.robot.base_from_workplane
         to_wp = to_base.inverse()
-        occupied = [tuple(to_wp.apply(d.p_base)[:2].tolist()) for d in self.bb.get("/inputs/obstacles")]
+        occupied = [tuple(to_wp.apply(d.p_base)[:2].tolist()) for d in self.bb.get(INPUTS_OBSTACLES)]
         if self.default:  # a free spot near the configured one: put-downs never pile up
             area_id = None
             x, y = free_spot(PlaceArea("default_place", ("default place",), cell.dialogue.default_place,
                                        (DEFAULT_SPOT_M, DEFAULT_SPOT_M)), occupied)  # fmt: skip
         else:
-            place: SnapResult = self.bb.get("/task/place")
+            place: SnapResult = self.bb.get(TASK_PLACE)
             area_id = place.target_id
             area = cell.areas.get(area_id)
             if area is None:
-                self.bb.set("/task/spot", (place.p_base, area_id))
+                self.bb.set(TASK_SPOT, (place.p_base, area_id))
                 return self.done(f"{area_id}: its centre")
             x, y = free_spot(area, occupied)
         bx, by, bz = (float(v) for v in to_base.apply([x, y, 0.0]))
-        self.bb.set("/task/spot", ((bx, by, bz), area_id))
+        self.bb.set(TASK_SPOT, ((bx, by, bz), area_id))
         return self.done(f"({x:.2f}, {y:.2f}) on the board" + (f" in {area_id}" if area_id else ""))
 
 
@@ -201,14 +230,14 @@ class DecideWhatToGive(CellBehaviour):
     Blackboard: reads ``/inputs/robot``, ``/task/group``; writes ``/task/give_held``.
     """
 
-    reads = ("/inputs/robot", "/task/group")
-    writes = ("/task/give_held",)
+    reads = (INPUTS_ROBOT, TASK_GROUP)
+    writes = (TASK_GIVE_HELD,)
 
     def update(self) -> Status:
         held = held_class(self)
-        named = self.bb.get("/task/group")
+        named = self.bb.get(TASK_GROUP)
         matches = held is not None and (named is None or held in classes_of(self.p.cell.classes, named))
-        self.bb.set("/task/give_held", matches)
+        self.bb.set(TASK_GIVE_HELD, matches)
         if held is None:
             return self.done("one to choose")
         return self.done(f"the held {held}" if matches else f"a {named}, not the held {held}")

@@ -2,19 +2,19 @@
 
 Blackboard keys (all under ``/snap/``):
 
-==========  =====  ==================================================================
-key         who    meaning
-==========  =====  ==================================================================
-target      read   the :class:`~skills.snap.goal.TargetType` asked for (set by the flow)
-group       r/w    a class or group id restricting objects; the composite writes it when
-                   speech names a class with several instances (the paper's T2 flow)
-area        read   an area id named with the command, or None
-among       read   only these ids (a question's follow-up by gesture), or None
-outside_areas read no object lying in a place area (a pick first, for a place), or None
-result      write  the winning :class:`~skills.snap.goal.SnapResult` (None until then)
-server      write  the name of the server that gave it
-failure     write  why every server failed (a sentence the cell can say), or None
-==========  =====  ==================================================================
+=============  =====  ===============================================================
+key            who    meaning
+=============  =====  ===============================================================
+target         read   the :class:`~skills.snap.goal.TargetType` asked for (set by the flow)
+group          r/w    a class or group id restricting objects; the composite writes it
+                      when speech names a class with several instances (the paper's T2)
+area           read   an area id named with the command, or None
+among          read   only these ids (a question's follow-up by gesture), or None
+outside_areas  read   no object lying in a place area (a pick first, for a place), or None
+result         write  the winning :class:`~skills.snap.goal.SnapResult` (None until then)
+server         write  the name of the server that gave it
+failure        write  why every server failed (a sentence the cell can say), or None
+=============  =====  ===============================================================
 
 py_trees' own ``Parallel`` with ``SuccessOnOne`` returns FAILURE as soon as any child fails:
 with a speech server that gives up ("I see no big bolt") or times out while the gesture server
@@ -35,18 +35,28 @@ from skills.clock import Clock
 from skills.snap.goal import SnapFailure, SnapGoal, SnapResult, TargetType
 from skills.snap.server import SnapServerPort, SnapStatus
 from trees.errors import TreeSetupError
+from trees.keys import (
+    SNAP_AMONG,
+    SNAP_AREA,
+    SNAP_FAILURE,
+    SNAP_GROUP,
+    SNAP_OUTSIDE_AREAS,
+    SNAP_RESULT,
+    SNAP_SERVER,
+    SNAP_TARGET,
+)
 
-KEYS = ("target", "group", "area", "result", "server", "failure", "among", "outside_areas")
+KEYS = (SNAP_TARGET, SNAP_GROUP, SNAP_AREA, SNAP_RESULT, SNAP_SERVER, SNAP_FAILURE, SNAP_AMONG, SNAP_OUTSIDE_AREAS)
 
 
 def snap_blackboard(name: str) -> py_trees.blackboard.Client:
     """A client with write access to every ``/snap/`` key, all initialised."""
     client = py_trees.blackboard.Client(name=name)
     for key in KEYS:
-        client.register_key(key=f"/snap/{key}", access=Access.WRITE)
-    client.set("/snap/target", TargetType.OBJECT)
+        client.register_key(key=key, access=Access.WRITE)
+    client.set(SNAP_TARGET, TargetType.OBJECT)
     for key in KEYS[1:]:
-        client.set(f"/snap/{key}", None)
+        client.set(key, None)
     return client
 
 
@@ -76,8 +86,8 @@ class RequestSnap(py_trees.behaviour.Behaviour):
         self.failure: SnapFailure | None = None
         self._group: str | None = None
         self.blackboard = self.attach_blackboard_client(name=self.name)
-        for key in ("target", "group", "area", "among", "outside_areas"):
-            self.blackboard.register_key(key=f"/snap/{key}", access=Access.READ)
+        for key in (SNAP_TARGET, SNAP_GROUP, SNAP_AREA, SNAP_AMONG, SNAP_OUTSIDE_AREAS):
+            self.blackboard.register_key(key=key, access=Access.READ)
 
     def setup(self, **kwargs: Any) -> None:
         servers: Mapping[str, SnapServerPort] | None = kwargs.get("snap_servers")
@@ -93,15 +103,15 @@ class RequestSnap(py_trees.behaviour.Behaviour):
 
     def _send(self) -> None:
         assert self.server is not None, f"{self.name}: setup() was not called"
-        self._group = self.blackboard.get("/snap/group")
+        self._group = self.blackboard.get(SNAP_GROUP)
         bb = self.blackboard
-        goal = SnapGoal(bb.get("/snap/target"), self._group, bb.get("/snap/area"), among=bb.get("/snap/among"),
-                        outside_areas=bool(bb.get("/snap/outside_areas")))  # fmt: skip
+        goal = SnapGoal(bb.get(SNAP_TARGET), self._group, bb.get(SNAP_AREA), among=bb.get(SNAP_AMONG),
+                        outside_areas=bool(bb.get(SNAP_OUTSIDE_AREAS)))  # fmt: skip
         self.server.send(goal)
 
     def update(self) -> Status:
         assert self.server is not None
-        if self.follow_group and self.blackboard.get("/snap/group") != self._group:
+        if self.follow_group and self.blackboard.get(SNAP_GROUP) != self._group:
             self._send()
         status = self.server.poll()
         if status is SnapStatus.SUCCEEDED:
@@ -157,17 +167,17 @@ class FirstValidAnswer(py_trees.composites.Parallel):
         self.window_s = window_s
         self.clock = clock
         self.blackboard = self.attach_blackboard_client(name=name)
-        for key in ("group", "result", "server", "failure"):
-            self.blackboard.register_key(key=f"/snap/{key}", access=Access.WRITE)
+        for key in (SNAP_GROUP, SNAP_RESULT, SNAP_SERVER, SNAP_FAILURE):
+            self.blackboard.register_key(key=key, access=Access.WRITE)
         self._answers: list[RequestSnap] = []
         self._first_at: float | None = None
 
     def initialise(self) -> None:
         self._answers = []
         self._first_at = None
-        self.blackboard.set("/snap/result", None)
-        self.blackboard.set("/snap/server", None)
-        self.blackboard.set("/snap/failure", None)
+        self.blackboard.set(SNAP_RESULT, None)
+        self.blackboard.set(SNAP_SERVER, None)
+        self.blackboard.set(SNAP_FAILURE, None)
 
     def tick(self) -> Any:
         if self.status is not Status.RUNNING:
@@ -182,21 +192,21 @@ class FirstValidAnswer(py_trees.composites.Parallel):
             if child.status is Status.SUCCESS:
                 assert isinstance(child, RequestSnap) and child.result is not None
                 if child.result.is_group:
-                    self.blackboard.set("/snap/group", child.result.class_id)
+                    self.blackboard.set(SNAP_GROUP, child.result.class_id)
                 else:
                     self._answers.append(child)
         winner = self._winner()
         if winner is not None:
             assert winner.result is not None
-            self.blackboard.set("/snap/result", winner.result)
-            self.blackboard.set("/snap/server", winner.server_name)
+            self.blackboard.set(SNAP_RESULT, winner.result)
+            self.blackboard.set(SNAP_SERVER, winner.server_name)
             self.feedback_message = f"{winner.server_name}: {winner.feedback_message}"
             self.current_child = winner
             self.stop(Status.SUCCESS)
         elif all(c.status in (Status.SUCCESS, Status.FAILURE) for c in self.children):
             reasons = [c.failure.reason for c in self.children if isinstance(c, RequestSnap) and c.failure]
-            self.blackboard.set("/snap/failure", "; ".join(dict.fromkeys(reasons)) or "no answer")  # each reason once
-            self.feedback_message = self.blackboard.get("/snap/failure")
+            self.blackboard.set(SNAP_FAILURE, "; ".join(dict.fromkeys(reasons)) or "no answer")  # each reason once
+            self.feedback_message = self.blackboard.get(SNAP_FAILURE)
             self.stop(Status.FAILURE)
         else:
             running = [c for c in self.children if c.status is Status.RUNNING]

@@ -5,8 +5,20 @@ from __future__ import annotations
 
 from py_trees.common import Status
 
-from trees.base import TASK_KEYS, CellBehaviour
+from trees.base import CellBehaviour
 from trees.commands import Action, CommandQueue
+from trees.keys import (
+    INPUTS_UTTERANCE,
+    TASK_AREA,
+    TASK_COMMAND,
+    TASK_DIRECTION,
+    TASK_DOUBT,
+    TASK_GROUP,
+    TASK_KEYS,
+    TASK_NEXT,
+    TASK_SELECTING,
+    TASK_THEN,
+)
 
 
 class AcceptCommand(CellBehaviour):
@@ -23,16 +35,16 @@ class AcceptCommand(CellBehaviour):
     ``/task/next``.
     """
 
-    reads = ("/inputs/utterance", "/task/selecting")
-    writes = (*(f"/task/{k}" for k in TASK_KEYS), "/task/next")
+    reads = (INPUTS_UTTERANCE, TASK_SELECTING)
+    writes = (*TASK_KEYS, TASK_NEXT)
 
     def update(self) -> Status:
-        busy_with = self.bb.get("/task/command")
-        waiting = self.bb.get("/task/next")
-        step = CommandQueue.step(self.bb.get("/inputs/utterance"), busy_with, waiting)
-        self.bb.set("/task/next", step.pending)
+        busy_with = self.bb.get(TASK_COMMAND)
+        waiting = self.bb.get(TASK_NEXT)
+        step = CommandQueue.step(self.bb.get(INPUTS_UTTERANCE), busy_with, waiting)
+        self.bb.set(TASK_NEXT, step.pending)
         u = step.utterance
-        if step.action is Action.QUEUED and self.bb.get("/task/selecting") is not None:
+        if step.action is Action.QUEUED and self.bb.get(TASK_SELECTING) is not None:
             assert u is not None and u.command is not None
             # the task still waits for its target: the new command ends it, which the
             # selection's NoNewerCommand says this tick ("I will place instead of the pick.")
@@ -51,13 +63,13 @@ class AcceptCommand(CellBehaviour):
         if step.action is Action.START:
             assert u is not None
             for key in TASK_KEYS:
-                self.bb.set(f"/task/{key}", None)
-            self.bb.set("/task/command", u.command)
-            self.bb.set("/task/group", u.object_class or u.group)
-            self.bb.set("/task/area", u.area)
-            self.bb.set("/task/doubt", u.doubt)
-            self.bb.set("/task/then", u.then)
-            self.bb.set("/task/direction", u.direction)  # "pick the left one": answers a question before it is asked
+                self.bb.set(key, None)
+            self.bb.set(TASK_COMMAND, u.command)
+            self.bb.set(TASK_GROUP, u.object_class or u.group)
+            self.bb.set(TASK_AREA, u.area)
+            self.bb.set(TASK_DOUBT, u.doubt)
+            self.bb.set(TASK_THEN, u.then)
+            self.bb.set(TASK_DIRECTION, u.direction)  # "pick the left one": answers a question before it is asked
             self.p.events.record("decision", command=u.command, group=u.object_class or u.group, area=u.area,
                                  doubt=u.doubt, then=None if u.then is None else u.then.command)  # fmt: skip
             return self.done(f"task: {u.command}")
@@ -76,10 +88,10 @@ class StopRequested(CellBehaviour):
     Blackboard: reads ``/inputs/utterance``.
     """
 
-    reads = ("/inputs/utterance",)
+    reads = (INPUTS_UTTERANCE,)
 
     def update(self) -> Status:
-        u = self.bb.get("/inputs/utterance")
+        u = self.bb.get(INPUTS_UTTERANCE)
         if u is not None and u.command == "stop":
             return self.done(f"stop heard: {u.text!r}")
         return self.no("no stop")
@@ -91,14 +103,14 @@ class CommandIs(CellBehaviour):
     Blackboard: reads ``/task/command``.
     """
 
-    reads = ("/task/command",)
+    reads = (TASK_COMMAND,)
 
     def __init__(self, command: str) -> None:
         self.command = command
         super().__init__(f"{command.capitalize()}?")
 
     def update(self) -> Status:
-        current = self.bb.get("/task/command")
+        current = self.bb.get(TASK_COMMAND)
         if current == self.command:
             return self.done(f"task is {self.command}")
         return self.no(f"task is {current or 'none'}")
@@ -112,20 +124,20 @@ class EndTask(CellBehaviour):
     Blackboard: reads ``/task/command``, ``/task/then``; writes ``/task/*``, ``/task/next``.
     """
 
-    writes = (*(f"/task/{k}" for k in TASK_KEYS), "/task/next")
-    reads = ("/task/command", "/task/then")
+    writes = (*TASK_KEYS, TASK_NEXT)
+    reads = (TASK_COMMAND, TASK_THEN)
 
     def __init__(self, name: str = "End task", *, ok: bool = True) -> None:
         self.ok = ok
         super().__init__(name)
 
     def update(self) -> Status:
-        command, then = self.bb.get("/task/command"), self.bb.get("/task/then")
+        command, then = self.bb.get(TASK_COMMAND), self.bb.get(TASK_THEN)
         self.p.events.record("decision", done=command, ok=self.ok)
         for key in TASK_KEYS:
-            self.bb.set(f"/task/{key}", None)
-        if self.ok and then is not None and self.bb.get("/task/next") is None:
-            self.bb.set("/task/next", then)
+            self.bb.set(key, None)
+        if self.ok and then is not None and self.bb.get(TASK_NEXT) is None:
+            self.bb.set(TASK_NEXT, then)
             return self.done(f"{command} done, {then.command} next")
         return self.done(f"{command} {'done' if self.ok else 'failed'}")
 
@@ -139,7 +151,7 @@ class StopEverything(CellBehaviour):
     Blackboard: writes ``/task/*`` and ``/task/next``.
     """
 
-    writes = (*(f"/task/{k}" for k in TASK_KEYS), "/task/next")
+    writes = (*TASK_KEYS, TASK_NEXT)
 
     def update(self) -> Status:
         p = self.p
@@ -147,8 +159,8 @@ class StopEverything(CellBehaviour):
         for server in p.snap_servers.values():
             server.cancel()
         p.speaker.stop()
-        for key in (*TASK_KEYS, "next"):
-            self.bb.set(f"/task/{key}", None)
+        for key in (*TASK_KEYS, TASK_NEXT):
+            self.bb.set(key, None)
         p.events.record("decision", stop=True)
         p.speaker.say(p.cell.phrase("stopped"))
         return self.done("robot stopped, selections cancelled")

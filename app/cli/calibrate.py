@@ -42,6 +42,13 @@ def _check_board_size(workplane: Workplane, cell: CellConfig, monocular: bool, m
 
 
 def main(args: argparse.Namespace) -> int:
+    cell = CellConfig.load(args.cell)
+    board = cell.board  # what the cell has is the default of what the command line does not say
+    args.frame = args.frame or cell.camera.frame
+    if args.method == "aruco":
+        args.dictionary = args.dictionary or board.marker_dictionary
+        args.ids = args.ids or list(board.marker_ids)
+        args.marker_size = args.marker_size or board.marker_size_m
     intrinsics = CameraIntrinsics.from_file(args.intrinsics)
     extra: dict[str, Any] = {}
     if args.method == "aruco":
@@ -75,7 +82,7 @@ def main(args: argparse.Namespace) -> int:
                              "the markers' side: is that the printed one, in metres?") from exc  # fmt: skip
         raise
     if args.method == "aruco":
-        _check_board_size(workplane, CellConfig.load(args.cell), monocular, args.marker_size)
+        _check_board_size(workplane, cell, monocular, args.marker_size)
     if args.out:
         workplane.save(args.out)
     if args.annotate:
@@ -124,18 +131,17 @@ def add_parser(sub: Subparsers) -> None:
         help="aligned 16-bit depth PNG (one, or one per image)",
     )
     aruco.add_argument("--intrinsics", required=True, help="camera_info or RealSense-style YAML")
-    aruco.add_argument("--dictionary", default="DICT_ARUCO_ORIGINAL", help="the markers' ArUco dictionary")
     aruco.add_argument(
-        "--ids",
-        type=int,
-        nargs=4,
-        default=[100, 101, 102, 103],
-        metavar="ID",
-        help="lower-left, upper-left, upper-right, lower-right (default: 100 101 102 103)",
+        "--dictionary", help="the markers' ArUco dictionary (default: the cell's board.markers.dictionary)"
     )
-    aruco.add_argument("--marker-size", type=positive_number, default=0.08, help="marker side in metres")
+    aruco.add_argument("--ids", type=int, nargs=4, metavar="ID",
+                       help="lower-left, upper-left, upper-right, lower-right "
+                       "(default: the cell's board.markers.ids)")  # fmt: skip
+    aruco.add_argument("--marker-size", type=positive_number,
+                       help="marker side in metres (default: the cell's board.markers.size)")  # fmt: skip
     aruco.add_argument("--cell", default=str(DEFAULT_CELL),
-                       help="the cell whose board this is: its size is checked (default: %(default)s)")  # fmt: skip
+                       help="the cell whose board this is: its size is checked, its markers and camera frame are "
+                       "the defaults (default: %(default)s)")  # fmt: skip
     _calibration_outputs(aruco)
     aruco.set_defaults(run=main)
     corners = cal.add_parser("corners", help="corners from 4 clicked pixels on RGB-D")
@@ -149,6 +155,9 @@ def add_parser(sub: Subparsers) -> None:
         metavar="U,V",
         help="lower-left, upper-left, upper-right, lower-right",
     )
+    corners.add_argument("--cell", default=str(DEFAULT_CELL),
+                         help="the cell whose camera this is: its frame is the default "
+                         "(default: %(default)s)")  # fmt: skip
     _calibration_outputs(corners)
     corners.set_defaults(run=main)
     add_operator_parser(cal)
@@ -156,7 +165,7 @@ def add_parser(sub: Subparsers) -> None:
 
 def _calibration_outputs(p: argparse.ArgumentParser) -> None:
     p.add_argument("--depth-scale", type=positive_number, default=0.001, help="metres per depth unit (default 0.001)")
-    p.add_argument("--frame", default="st_cam_color_optical_frame", help="camera frame name")
+    p.add_argument("--frame", help="camera frame name (default: the cell's camera.frame)")
     p.add_argument("--out", type=output_file(".yaml", ".yml"), help="write the workplane YAML here")
     p.add_argument("--annotate", type=output_file(".png", ".jpg", ".jpeg"), metavar="OUT.png",
                    help="write a picture: the markers found and their ids, the corners, the board's outline, the "

@@ -47,7 +47,7 @@ from app.sim.operator import pointing_for
 from app.sim.operator_calibration import simulated
 from app.sim.session import SimulatedSession, simulated_session
 from app.viewer.server import serving
-from modalities.calibration import corners_from_aruco
+from modalities.calibration import corners_of_board
 from modalities.workplane import CORNER_NAMES, Workplane
 from skills.events import Event
 from skills.speaker import ConsoleVoice, EspeakVoice, Voice
@@ -119,8 +119,7 @@ def calibrate(cell: CellConfig, rng: np.random.Generator) -> tuple[Workplane, An
     camera = SimulatedCamera(mount.intrinsics, mount.camera_from_workplane, mount.depth_scale_m)
     images = [camera.render_board(cell.board, blur_px=0.8, noise=3.0, rng=rng) for _ in range(3)]
     depth = camera.render_depth(noise_m=0.002, rng=rng)
-    found = corners_from_aruco(images, mount.intrinsics, depths=[depth], dictionary=cell.board.marker_dictionary,
-                               ids=cell.board.marker_ids, marker_size_m=cell.board.marker_size_m)  # fmt: skip
+    found = corners_of_board(cell.board, images, mount.intrinsics, depths=[depth])
     workplane = Workplane.from_corners(found.corners_camera, source="aruco_depth", camera_frame=mount.frame)
     errors = np.linalg.norm(
         found.corners_camera - mount.camera_from_workplane.apply(cell.board.corners_workplane), axis=1

@@ -274,11 +274,19 @@ def main(args: argparse.Namespace) -> int:
 def drive(loop: TickLoop, finished: Any, tree: Any, robot: Any, speaker: Speaker, events: EventLog,
           perception: CameraThread | None, source: Any) -> bool:  # fmt: skip
     """Runs the tick loop until ``finished``; Ctrl-C stops the robot first (True: interrupted),
-    a bug stops it and is raised; perception is stopped in any case."""
+    a bug stops it and is raised; perception is stopped in any case.
+
+    A scripted source (typed lines, WAV files) starts once the camera's first frame has been
+    through perception (its models loaded, the detector run once), however long that takes
+    on a busy machine: "give me the screwdriver" is not said to a cell that has seen nothing
+    yet. A microphone listens from the start (what is said meanwhile waits for the tick)."""
     if perception is not None:
         perception.start()
-    source.start()
     try:
+        if perception is not None and not isinstance(source, MicSource):
+            while not (perception.first.wait(0.1) or perception.ended.is_set()):
+                pass
+        source.start()
         loop.run(until=finished)
     except KeyboardInterrupt:
         robot.stop()  # the robot first

@@ -27,7 +27,7 @@ from app.sim.detector import DetectorErrors
 from app.sim.operator import PointingError
 from app.sim.robot import Faults
 from app.sim.scenario import load_scenario, run
-from modalities.calibration import corners_from_aruco, corners_from_pixels
+from modalities.calibration import corners_from_pixels, corners_of_board
 from modalities.detection import Detection
 from modalities.pointing_calibration import OperatorCalibration
 from modalities.refinery import GesturePoint
@@ -101,8 +101,7 @@ def workplanes(cell: CellConfig, rng: np.random.Generator) -> dict[str, Workplan
     camera = SimulatedCamera(m.intrinsics, m.camera_from_workplane, m.depth_scale_m)
     images = [camera.render_board(cell.board, blur_px=0.8, noise=3.0, rng=rng) for _ in range(3)]
     depth = camera.render_depth(noise_m=0.002, rng=rng)
-    aruco = corners_from_aruco(images, m.intrinsics, depths=[depth], ids=cell.board.marker_ids,
-                               marker_size_m=cell.board.marker_size_m).corners_camera  # fmt: skip
+    aruco = corners_of_board(cell.board, images, m.intrinsics, depths=[depth]).corners_camera
     truth_px = m.intrinsics.project(m.camera_from_workplane.apply(cell.board.corners_workplane))
     clicked_px = np.rint(truth_px + rng.uniform(-1.0, 1.0, truth_px.shape))  # a careful click
     clicked = corners_from_pixels(clicked_px, depth, m.intrinsics)

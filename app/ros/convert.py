@@ -1,7 +1,7 @@
 """The one place for ROS message conversions: domain types <-> messages.
 
 Class ids become the reference's ``int16`` ids by their index in the cell's classes (-1: any).
-Poses are in the robot base frame (``panda_link0``) with identity orientation unless given.
+Poses are in the robot base frame (the cell's ``robot.base_frame``) with identity orientation unless given.
 """
 
 from __future__ import annotations
@@ -27,7 +27,6 @@ from skills.robot import RobotFailure, RobotState, Vec3
 from skills.snap.goal import SnapGoal, SnapResult, TargetType
 from skills.snap.posterior import Belief
 
-BASE_FRAME = "panda_link0"
 WORKPLANE_FRAME = "workplane"
 # OpenDR Lightweight OpenPose keypoint names, in the reference's order (openpose18)
 OPENDR_NAMES = ("nose", "neck", "r_sho", "r_elb", "r_wri", "l_sho", "l_elb", "l_wri", "r_hip", "r_knee", "r_ank",
@@ -116,9 +115,10 @@ def failure(text: str) -> RobotFailure:
     return RobotFailure.ABORTED
 
 
-def detections_msg(found: Sequence[Detection], stamp: Any) -> DetectionArray:
+def detections_msg(found: Sequence[Detection], stamp: Any, base_frame: str) -> DetectionArray:
+    """The detections in the robot's base frame, named ``base_frame`` (the cell's ``robot.base_frame``)."""
     out = DetectionArray(detections=[DetectionMsg(d.class_id, d.instance_id, Point(*d.p_base), d.score) for d in found])
-    out.header.frame_id, out.header.stamp = BASE_FRAME, stamp
+    out.header.frame_id, out.header.stamp = base_frame, stamp
     return out
 
 

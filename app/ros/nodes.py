@@ -266,7 +266,7 @@ def sim_cell(cell: CellConfig, scenario: str | None, wait_s: float = 60.0) -> No
     def show_the_board() -> None:
         """The board as the detector sees it at t = 0, before anybody speaks or points."""
         sim.perception.detections(sim.detector.detect(clock()))
-        detections_pub.publish(detections_msg(sim.inputs.detections(clock()), rospy.Time.now()))
+        detections_pub.publish(detections_msg(sim.inputs.detections(clock()), rospy.Time.now(), cell.robot.base_frame))
 
     _wait_for_listeners([transcripts, detections_pub, *pointers.values()], wait_s, show_the_board)
     start = time.monotonic()  # the script's time starts now: its first words reach every node
@@ -285,7 +285,7 @@ def sim_cell(cell: CellConfig, scenario: str | None, wait_s: float = 60.0) -> No
                 pointers[point.arm].publish(point_stamped(point.p_workplane, WORKPLANE_FRAME, now))
         if fresh:
             people.publish(people_msg(fresh, sim.inputs.operator, now))
-        detections_pub.publish(detections_msg(sim.inputs.detections(clock()), rospy.Time.now()))
+        detections_pub.publish(detections_msg(sim.inputs.detections(clock()), rospy.Time.now(), cell.robot.base_frame))
         rate.sleep()
 
 

@@ -32,6 +32,7 @@ class CameraThread:
     on_image: Callable[[float, Any], None] | None = None
     watch: Callable[[PerceptionFrame, Any], None] | None = None
     stopping: threading.Event = field(default_factory=threading.Event)
+    first: threading.Event = field(default_factory=threading.Event)  # the first frame has been through perception
     ended: threading.Event = field(default_factory=threading.Event)
     image: Any = None  # the latest colour image (RGB)
 
@@ -51,6 +52,7 @@ class CameraThread:
                 if self.on_image is not None:
                     self.on_image(stamp, frame.color_rgb)
                 result = self.pipeline.frame(stamp, frame.color_rgb, frame.depth)
+                self.first.set()
                 if self.on_frame is not None:
                     self.on_frame(result)
                 if self.watch is not None:

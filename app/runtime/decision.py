@@ -19,6 +19,7 @@ from py_trees.behaviour import Behaviour
 
 from app.cell import CellConfig
 from trees.base import init_blackboard
+from trees.keys import TASK_COMMAND, TASK_NEXT
 from trees.ports import CellPorts
 from trees.root import create_root
 from trees.snap import snap_blackboard
@@ -29,7 +30,7 @@ def still_going(ports: CellPorts) -> list[str]:
     moving, a task under way (a question asked included), a queued command, utterances
     heard and not yet taken. A session that ends while any holds cuts the operator off."""
     storage = py_trees.blackboard.Blackboard.storage
-    task, queued, heard = storage.get("/task/command"), storage.get("/task/next"), len(ports.utterances)
+    task, queued, heard = storage.get(TASK_COMMAND), storage.get(TASK_NEXT), len(ports.utterances)
     going = ["the robot moves"] if ports.robot.state.busy else []
     going += [f"task {task!r}"] if task is not None else []
     going += [f"{queued.command!r} waits"] if queued is not None else []

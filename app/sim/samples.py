@@ -96,7 +96,7 @@ def write_session(folder: Path, cell: CellConfig) -> None:
 def write_workplane(folder: Path, cell: CellConfig) -> None:
     """What ``calibrate aruco`` makes of the session's first frames (with their depth), read
     back as ``--camera folder:DIR`` reads them."""
-    from modalities.calibration import corners_from_aruco
+    from modalities.calibration import corners_of_board
     from modalities.cameras.folder import FolderCamera
     from modalities.workplane import Workplane
 
@@ -104,9 +104,7 @@ def write_workplane(folder: Path, cell: CellConfig) -> None:
     frames = [camera.read() for _ in range(CALIBRATION_FRAMES)]
     images = [np.ascontiguousarray(f.color_rgb[..., ::-1]) for f in frames if f is not None]
     depths = [f.depth for f in frames if f is not None]
-    m = cell.board
-    found = corners_from_aruco(images, camera.intrinsics, depths=depths, dictionary=m.marker_dictionary,
-                               ids=m.marker_ids, marker_size_m=m.marker_size_m)  # fmt: skip
+    found = corners_of_board(cell.board, images, camera.intrinsics, depths=depths)
     Workplane.from_corners(found.corners_camera, source="aruco_depth", camera_frame=cell.camera.frame).save(
         folder / "workplane.yaml"
     )

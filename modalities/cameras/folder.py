@@ -22,7 +22,7 @@ import yaml
 
 from modalities.cameras import CameraError, RgbdFrame
 from modalities.geometry.depth import DepthImage
-from modalities.geometry.intrinsics import CameraIntrinsics
+from modalities.geometry.intrinsics import CAMERA_FRAME, CameraIntrinsics
 from modalities.schema import ConfigError, load_yaml
 
 
@@ -49,7 +49,7 @@ class FolderCamera:
             top = load_yaml(self.folder / "camera.yaml")
             self.intrinsics = CameraIntrinsics.from_section(top.section("intrinsics"))
             self.depth_scale_m = top.number("depth_scale_m", 0.001, min=0.0, exclusive_min=True)
-            self.frame_id = top.text("frame_id", "camera_color_optical_frame")
+            self.frame_id = top.text("frame_id", CAMERA_FRAME)
             top.done()
         except ConfigError as e:
             raise CameraError(str(e)) from e
@@ -113,7 +113,7 @@ class FolderRecorder:
     slowest)."""
 
     def __init__(self, folder: str | Path, intrinsics: CameraIntrinsics, depth_scale_m: float,
-                 frame_id: str = "camera_color_optical_frame", grey: bool = False,
+                 frame_id: str = CAMERA_FRAME, grey: bool = False,
                  png_compression: int = 1) -> None:  # fmt: skip
         if not 0 <= png_compression <= 9:
             raise ValueError(f"png_compression must be 0-9, got {png_compression}")

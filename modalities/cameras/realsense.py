@@ -9,7 +9,7 @@ import numpy as np
 
 from modalities.cameras import CameraError, RgbdFrame
 from modalities.geometry.depth import DepthImage
-from modalities.geometry.intrinsics import CameraIntrinsics, DistortionModel
+from modalities.geometry.intrinsics import CAMERA_FRAME, CameraIntrinsics, DistortionModel
 
 # pyrealsense2's distortion names -> ours
 _MODELS = {
@@ -54,7 +54,7 @@ class RealSenseCamera:
     """
 
     def __init__(self, width: int = 1280, height: int = 720, fps: int = 30, serial: str | None = None,
-                 frame_id: str = "camera_color_optical_frame", timeout_ms: int = 1000) -> None:  # fmt: skip
+                 frame_id: str = CAMERA_FRAME, timeout_ms: int = 1000) -> None:  # fmt: skip
         rs = _import()
         devices = [d.get_info(rs.camera_info.serial_number) for d in rs.context().query_devices()]
         if not devices:

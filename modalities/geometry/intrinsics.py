@@ -27,6 +27,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from modalities.schema import ConfigError, Section, load_yaml
 
+CAMERA_FRAME = "camera_color_optical_frame"  # a colour camera's optical frame when nothing names it (RealSense's)
+
 FloatArray = NDArray[np.float64]
 _ITERATIONS = 10  # librealsense's empirically chosen count
 IMAGE_SIDE_PX = (16, 16384)  # what a camera gives; 100000 x 100000 is a typo (and 74 GiB of depth)
