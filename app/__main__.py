@@ -33,20 +33,16 @@ signal.signal(signal.SIGINT, _interrupted)
 try:
     try:
         from app.cli import main
-    except ModuleNotFoundError as exc:
-        if pressed:
+    except Exception as exc:
+        if pressed:  # whatever the import became, it was the Ctrl-C
             raise KeyboardInterrupt from None
-        if (exc.name or "").split(".")[0] in OURS:
-            raise  # a module of this project missing is a bug, not the user's Python
+        if not isinstance(exc, ModuleNotFoundError) or (exc.name or "").split(".")[0] in OURS:
+            raise  # a bug (a module of this project missing is one too), not the user's Python
         venv = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), ".venv", "bin", "python")
         print(f"python -m app: {sys.executable} does not have the project's packages (no module named "
               f"{exc.name!r}); run {venv} -m app, or `source .venv/bin/activate` first "
               "(make demo or ./bootstrap.sh makes the venv)", file=sys.stderr)  # fmt: skip
         sys.exit(2)
-    except Exception:
-        if pressed:
-            raise KeyboardInterrupt from None
-        raise
     signal.signal(signal.SIGINT, signal.default_int_handler)  # main() puts its own in (app.cli._CtrlC)
     code = main()
 except KeyboardInterrupt:

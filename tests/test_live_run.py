@@ -207,6 +207,15 @@ def test_ctrl_c_at_random_moments_of_a_run_with_whisper_always_exits_130():
             assert "decides stop" in out, (attempt, out[-800:])
 
 
+def _exits_130_in_one_line(folder, module):
+    """``python -m module`` (a script in ``folder`` that runs ``python -m app`` its way) ends as
+    a Ctrl-C does: exit 130, one line."""
+    result = subprocess.run([sys.executable, "-m", module], cwd=folder, capture_output=True, text=True, timeout=60,
+                            env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    assert result.returncode == 130, result
+    assert result.stderr.strip().splitlines() == ["interrupted (Ctrl-C)"]
+
+
 def test_a_ctrl_c_inside_code_run_from_a_string_still_exits_130(tmp_path):
     """Found by the random Ctrl-C test on a busy machine (exit -2 after "interrupted"): a
     Ctrl-C that lands in an ``exec`` of a string (dataclasses builds its methods so, during
@@ -222,10 +231,7 @@ def test_a_ctrl_c_inside_code_run_from_a_string_still_exits_130(tmp_path):
         "runpy.run_module('app', run_name='__main__')\n",
         encoding="utf-8",
     )
-    result = subprocess.run([sys.executable, "-m", "interrupted_in_exec"], cwd=tmp_path, capture_output=True,
-                            text=True, timeout=60, env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
-    assert result.returncode == 130, result
-    assert result.stderr.strip().splitlines() == ["interrupted (Ctrl-C)"]
+    _exits_130_in_one_line(tmp_path, "interrupted_in_exec")
 
 
 def test_a_ctrl_c_that_a_native_module_turned_into_another_error_while_importing_is_still_ctrl_c(tmp_path):
@@ -247,10 +253,7 @@ def test_a_ctrl_c_that_a_native_module_turned_into_another_error_while_importing
         "runpy.run_module('app', run_name='__main__')\n",
         encoding="utf-8",
     )
-    result = subprocess.run([sys.executable, "-m", "interrupted_in_import"], cwd=tmp_path, capture_output=True,
-                            text=True, timeout=60, env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
-    assert result.returncode == 130, result
-    assert result.stderr.strip().splitlines() == ["interrupted (Ctrl-C)"]
+    _exits_130_in_one_line(tmp_path, "interrupted_in_import")
 
 
 def test_a_ctrl_c_that_a_native_module_turned_into_a_user_error_is_still_ctrl_c(capsys):
