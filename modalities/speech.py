@@ -271,37 +271,57 @@ def _words(text: str) -> tuple[str, ...]:
     return tuple(_WORD.findall(text.lower()))
 
 
-class UtteranceQueue:
-    """Utterances waiting for the decision layer, each consumed once (thread-safe: a speech
-    recogniser or a ROS callback pushes, the tree's data gathering pops)."""
+class HeardUtterances:
+    """What the cell heard, stored once (thread-safe: a speech recogniser or a ROS callback
+    pushes): the decision layer consumes each utterance once (:meth:`pop`), and the speech
+    strategies read what was said since their goal began (:meth:`since`).
 
-    def __init__(self) -> None:
+    An utterance not yet consumed is kept however old it is; a consumed one for
+    ``history_s`` after the newest was heard.
+    """
+
+    def __init__(self, history_s: float = 10.0) -> None:
         import threading
         from collections import deque
 
+        self.history_s = history_s
         self._lock = threading.Lock()
-        self._queue: deque[tuple[float, Utterance]] = deque()
+        self._heard: deque[tuple[float, Utterance]] = deque()
+        self._waiting = 0  # the newest this many of _heard are not yet consumed
 
     def push(self, stamp: float, utterance: Utterance) -> None:
         with self._lock:
-            self._queue.append((stamp, utterance))
+            self._heard.append((stamp, utterance))
+            self._waiting += 1
+            while len(self._heard) > self._waiting and stamp - self._heard[0][0] > self.history_s:
+                self._heard.popleft()
 
     def pop(self) -> tuple[float, Utterance] | None:
-        """The next utterance; a "stop" waiting anywhere in the queue overtakes everything
-        heard before it (those are dropped: the stop supersedes them), so a stop never waits
-        behind a backlog. What was heard after the stop stays queued."""
+        """The next utterance for the decision layer; a "stop" waiting anywhere overtakes
+        everything heard before it (those are consumed unread: the stop supersedes them), so
+        a stop never waits behind a backlog. What was heard after the stop stays waiting."""
         with self._lock:
-            for i, (_, u) in enumerate(self._queue):
-                if u.command == "stop":
-                    for _ in range(i):
-                        self._queue.popleft()
-                    return self._queue.popleft()
-            return self._queue.popleft() if self._queue else None
+            first = len(self._heard) - self._waiting
+            for i in range(first, len(self._heard)):
+                if self._heard[i][1].command == "stop":
+                    self._waiting = len(self._heard) - i - 1
+                    return self._heard[i]
+            if not self._waiting:
+                return None
+            self._waiting -= 1
+            return self._heard[first]
+
+    def since(self, stamp: float) -> list[tuple[float, Utterance]]:
+        """Everything heard after ``stamp`` and still kept, consumed or not, oldest first."""
+        with self._lock:
+            return [(t, u) for t, u in self._heard if t > stamp]
 
     def clear(self) -> None:
+        """Consume everything waiting (it stays readable by :meth:`since`)."""
         with self._lock:
-            self._queue.clear()
+            self._waiting = 0
 
     def __len__(self) -> int:
+        """How many wait for the decision layer."""
         with self._lock:
-            return len(self._queue)
+            return self._waiting

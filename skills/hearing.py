@@ -7,7 +7,7 @@ from typing import Protocol
 
 from modalities.asr.settings import SpeechConfig
 from modalities.cell import CellVocabulary
-from modalities.speech import Utterance, UtteranceParser, UtteranceQueue
+from modalities.speech import Utterance, UtteranceParser
 from skills.clock import Clock
 from skills.events import EventLog
 from skills.snap.inputs import SnapInputs
@@ -22,14 +22,14 @@ class HearingCell(CellVocabulary, Protocol):
 
 class Hearing:
     """What a recogniser passes on: the transcript is logged, parsed (a motion heard with a
-    recogniser confidence below the cell's ``speech.min_confidence`` is unsure), queued for
-    the tree and given to the speech strategies."""
+    recogniser confidence below the cell's ``speech.min_confidence`` is unsure) and stored
+    once, in ``inputs.utterances``: the tree consumes it from there, the speech strategies
+    read it there."""
 
-    def __init__(self, cell: HearingCell, clock: Clock, events: EventLog, utterances: UtteranceQueue,
-                 inputs: SnapInputs) -> None:  # fmt: skip
+    def __init__(self, cell: HearingCell, clock: Clock, events: EventLog, inputs: SnapInputs) -> None:
         self.parser = UtteranceParser(cell)
         self.min_confidence = cell.speech.min_confidence
-        self.clock, self.events, self.utterances, self.inputs = clock, events, utterances, inputs
+        self.clock, self.events, self.inputs = clock, events, inputs
         self.taps: list[Callable[[str, float | None, float], None]] = []  # see each transcript (a recording)
 
     def hear(self, text: str, confidence: float | None = None, at: float | None = None) -> Utterance:
@@ -43,6 +43,5 @@ class Hearing:
         fields = {"confidence": None if confidence is None else round(confidence, 3), "doubt": utterance.doubt,
                   "refused": utterance.refused}  # fmt: skip
         self.events.record("heard", text=text, **{k: v for k, v in fields.items() if v is not None})
-        self.utterances.push(now, utterance)
-        self.inputs.add_utterance(now, utterance)
+        self.inputs.utterances.push(now, utterance)
         return utterance

@@ -19,7 +19,7 @@ from skills.speaker import ConsoleVoice
 from .conftest import ROOT
 
 # what only the composition root puts together
-ASSEMBLED = {"SnapInputs", "Hearing", "InputGate", "CellPorts", "UtteranceQueue", "PerceptionPipeline"}
+ASSEMBLED = {"SnapInputs", "Hearing", "InputGate", "CellPorts", "HeardUtterances", "PerceptionPipeline"}
 BUILDERS = {"create_servers", "build_decision_layer", "PerceptionPipeline.for_cell"}
 
 
@@ -72,9 +72,9 @@ def test_a_gated_front_lets_its_inputs_in_only_when_the_tick_loop_admits_them(ce
     assert front.gate is not None and front.writer is front.gate
     front.hear("pick")
     front.writer.set_operator(3)
-    assert len(front.utterances) == 0 and front.inputs.operator is None
+    assert len(front.inputs.utterances) == 0 and front.inputs.operator is None
     assert front.gate.admit() == 2
-    assert len(front.utterances) == 1 and front.inputs.operator == 3
+    assert len(front.inputs.utterances) == 1 and front.inputs.operator == 3
 
 
 def _robot(cell, clock):

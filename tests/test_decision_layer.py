@@ -273,9 +273,7 @@ def test_the_stop_guard_pre_empts_a_running_flow_tick_by_tick(cell):
     events = EventLog(clock)
     front = assemble_front(cell, clock, events)
     robot = SimulatedRobot(World(cell.objects, cell.areas), clock, cell.robot.base_from_workplane)
-    ports = CellPorts(
-        cell, clock, events, front.utterances, front.inputs, {}, robot, Speaker(ConsoleVoice(clock), events)
-    )
+    ports = CellPorts(cell, clock, events, front.inputs, {}, robot, Speaker(ConsoleVoice(clock), events))
     guard, flow = stop_guard(), py_trees.behaviours.Running("flow")
     root = py_trees.composites.Selector("priorities", memory=False, children=[guard, flow])
     for node in root.iterate():

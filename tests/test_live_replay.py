@@ -71,7 +71,7 @@ def live_session(path, gated):
     speaker = Speaker(ConsoleVoice(clock), events)
     learning = operator_learning(cell)
     servers = create_servers(cell, sim.inputs, tick_clock, learning)
-    ports = CellPorts(cell, tick_clock, events, sim.utterances, sim.inputs, servers, recorder.robot(robot), speaker,
+    ports = CellPorts(cell, tick_clock, events, sim.inputs, servers, recorder.robot(robot), speaker,
                       learning)  # fmt: skip
     tree = build_decision_layer(cell, ports)
     recorder.attach(SessionObserver(cell, tick_clock, sim.inputs).attach(tree, events), sim.inputs, sim.hearing)

@@ -178,7 +178,7 @@ def test_speech_object_one_several_none(rig):
     server = rig.servers["speech_object"]
     server.send(OBJECT)
     assert server.poll().value == "active"  # nothing said yet
-    rig.inputs.add_utterance(rig.clock.advance(0.5), parser.parse("the screwdriver please"))
+    rig.inputs.utterances.push(rig.clock.advance(0.5), parser.parse("the screwdriver please"))
     assert server.poll().value == "succeeded"
     assert (server.result.target_id, server.result.confidence) == ("sd1", 1.0)
 
@@ -188,7 +188,7 @@ def test_speech_object_one_several_none(rig):
     assert (r.is_group, r.target_id, r.class_id) == (True, "big_bolt", "big_bolt")
 
     server.send(OBJECT)
-    rig.inputs.add_utterance(rig.clock.advance(0.5), parser.parse("allen key"))
+    rig.inputs.utterances.push(rig.clock.advance(0.5), parser.parse("allen key"))
     assert server.poll().value == "aborted"
     assert server.failure.reason == "I see no allen key"
 
@@ -198,7 +198,7 @@ def test_speech_area(rig):
     server = rig.servers["speech_area"]
     server.send(AREA)
     assert server.poll().value == "active"
-    rig.inputs.add_utterance(rig.clock.advance(0.2), parser.parse("put it on the left side"))
+    rig.inputs.utterances.push(rig.clock.advance(0.2), parser.parse("put it on the left side"))
     assert server.poll().value == "succeeded" and server.result.target_id == "left_area"
     server.send(SnapGoal(TargetType.AREA, area="right_area"))
     assert server.poll().value == "succeeded" and server.result.target_id == "right_area"

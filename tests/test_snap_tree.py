@@ -170,7 +170,7 @@ def t2_setup(cell):
 def test_group_flow_speech_narrows_the_gesture_server(cell):
     """T2: "pick the big bolt" -> several big bolts -> the gesture decides among them only."""
     rig, bb, root = t2_setup(cell)
-    rig.inputs.add_utterance(rig.clock.now, UtteranceParser(cell).parse("pick the big bolt"))
+    rig.inputs.utterances.push(rig.clock.now, UtteranceParser(cell).parse("pick the big bolt"))
     bb.set("/snap/group", "big_bolt")  # the flow passes the command's class
     rig.clock.advance(0.01)
     root.tick_once()
@@ -196,7 +196,7 @@ def test_group_flow_when_the_group_is_said_after_the_prompt(cell):
         rig.clock.advance(1 / FPS)
         rig._detect(0.0)
         if i == 3:
-            rig.inputs.add_utterance(rig.clock.now, parser.parse("the big bolts"))
+            rig.inputs.utterances.push(rig.clock.now, parser.parse("the big bolts"))
         rig.point("right", (0.37, 0.30))  # the small bolt is nearest; bb1 is 7 cm, bb2 8 cm away
         root.tick_once()
         if root.status is not Status.RUNNING:

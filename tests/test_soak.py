@@ -16,7 +16,7 @@ from app.sim.detector import DetectorErrors
 from app.sim.operator import PointingError
 from app.sim.robot import Faults
 from app.sim.scenario import Scenario
-from modalities.speech import UtteranceQueue
+from modalities.speech import HeardUtterances
 
 pytestmark = pytest.mark.slow  # whole sessions and processes: make test, not make check
 
@@ -63,9 +63,12 @@ def test_a_correct_pick_and_stop_break_no_invariant(cell):
 def test_the_monitor_catches_a_stop_queued_behind_a_backlog(cell, monkeypatch):
     def first_in_first_out(self):  # the queue before stops overtook (the defect the soak found)
         with self._lock:
-            return self._queue.popleft() if self._queue else None
+            if not self._waiting:
+                return None
+            self._waiting -= 1
+            return self._heard[len(self._heard) - self._waiting - 1]
 
-    monkeypatch.setattr(UtteranceQueue, "pop", first_in_first_out)
+    monkeypatch.setattr(HeardUtterances, "pop", first_in_first_out)
     chatter = [Say(2.5, f"lovely day number {i}") for i in range(40)]
     meanings = {s.text: Meaning("chatter") for s in chatter} | {"pick it": Meaning("pick"), "stop": Meaning("stop")}
     m = run_session(scripted(cell, [Say(0.0, "pick it"), Point(0.3, "bb1", 2.0), *chatter, Say(2.5, "stop")],

@@ -107,13 +107,13 @@ def test_the_longest_phrase_wins(parse):
 
 
 def test_a_motion_heard_with_a_low_confidence_is_unsure_a_stop_never(cell):
-    from modalities.speech import UtteranceQueue
     from skills.events import EventLog
     from skills.hearing import Hearing
     from skills.snap.inputs import SnapInputs
 
-    queue = UtteranceQueue()
-    hearing = Hearing(cell, lambda: 0.0, EventLog(lambda: 0.0), queue, SnapInputs())
+    inputs = SnapInputs()
+    queue = inputs.utterances
+    hearing = Hearing(cell, lambda: 0.0, EventLog(lambda: 0.0), inputs)
     low = cell.speech.min_confidence - 0.1
     assert hearing.hear("pick the big bolt", low).doubt == f"heard 'pick the big bolt' with confidence {low:.2f}"
     assert hearing.hear("pick the big bolt", cell.speech.min_confidence).doubt is None

@@ -39,7 +39,7 @@ class GatherInputs(CellBehaviour):
 
     def update(self) -> Status:
         p = self.p
-        heard = p.utterances.pop()
+        heard = p.inputs.utterances.pop()
         self.bb.set(INPUTS_UTTERANCE, None if heard is None else heard[1])
         now = p.clock()
         detections = p.inputs.detections(now)

@@ -8,7 +8,6 @@ from typing import Any, Protocol
 
 from modalities.cell import Board, Catalogue, OperatorBody, RobotMount
 from modalities.refinery import RefineryParams
-from modalities.speech import UtteranceQueue
 from skills.clock import Clock
 from skills.events import EventLog
 from skills.robot import RobotPort
@@ -48,12 +47,12 @@ class CellPorts:
     the cell's (``cell``): one source for each fact. ``learning``: what the cell learns of
     the operator's pointing (the snap servers' own, :func:`skills.snap.factory.operator_learning`),
     told of each selection the operator let the robot finish; None: nothing is learned.
+    What was heard is ``inputs.utterances``, the one store the speech strategies read too.
     """
 
     cell: TreeCell
     clock: Clock
     events: EventLog
-    utterances: UtteranceQueue
     inputs: SnapInputs
     snap_servers: Mapping[str, SnapServerPort]
     robot: RobotPort

@@ -143,10 +143,10 @@ class EndTask(CellBehaviour):
 
 
 class StopEverything(CellBehaviour):
-    """The stop guard's action: robot stop, every snap goal cancelled, the speech queue
-    cleared, the task (and a command waiting) dropped, then "Stop received. Task aborted."
+    """The stop guard's action: robot stop, every snap goal cancelled, the speaker silenced,
+    the task (and a command waiting) dropped, then "Stop received. Task aborted."
     What was heard after the stop stays queued (what came before it the stop overtook, see
-    :meth:`~modalities.speech.UtteranceQueue.pop`). Always SUCCESS.
+    :meth:`~modalities.speech.HeardUtterances.pop`). Always SUCCESS.
 
     Blackboard: writes ``/task/*`` and ``/task/next``.
     """

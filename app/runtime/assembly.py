@@ -34,7 +34,6 @@ from app.runtime.observation import SessionObserver
 from app.runtime.recording import SessionRecorder
 from modalities.detection import DetectionFilter
 from modalities.geometry.intrinsics import CameraIntrinsics
-from modalities.speech import UtteranceQueue
 from modalities.workplane import Workplane
 from skills.clock import Clock
 from skills.events import EventLog
@@ -55,8 +54,7 @@ class CellFront:
 
     Attributes:
         inputs: what the snap servers read (gesture points, the operator, detections,
-            recent utterances).
-        utterances: the commands waiting for the tree.
+            what was heard: ``inputs.utterances``, consumed by the tree).
         hearing: where a transcript goes (parsed, logged, queued).
         gate: in front of the inputs and hearing when they are written from other threads
             (None: written between ticks, as the simulated cell does).
@@ -67,7 +65,6 @@ class CellFront:
     clock: Clock
     events: EventLog
     inputs: SnapInputs
-    utterances: UtteranceQueue
     hearing: Hearing
     gate: InputGate | None
     perception: PerceptionPipeline | None
@@ -92,14 +89,14 @@ def assemble_front(cell: CellConfig, clock: Clock, events: EventLog, *, gated: b
     live cell's threads write them); with the perception pipeline when a calibrated
     ``workplane`` is given, for a camera with ``intrinsics`` (default: the cell's camera) and
     the ``stages`` (``pose``, ``detector``, ``localiser``, ``detect_every``) as given."""
-    inputs, utterances = SnapInputs(DetectionFilter(cell.detection)), UtteranceQueue()
-    hearing = Hearing(cell, clock, events, utterances, inputs)
+    inputs = SnapInputs(DetectionFilter(cell.detection))
+    hearing = Hearing(cell, clock, events, inputs)
     gate = InputGate(inputs, hearing, clock) if gated else None
     writer: InputWriter = gate if gate is not None else inputs
     perception = None
     if workplane is not None:
         perception = PerceptionPipeline.for_cell(cell, workplane, writer, intrinsics=intrinsics, **stages)
-    return CellFront(cell, clock, events, inputs, utterances, hearing, gate, perception)
+    return CellFront(cell, clock, events, inputs, hearing, gate, perception)
 
 
 def in_process_servers(front: CellFront, learning: OperatorLearning | None = None) -> dict[str, SnapServer]:
@@ -149,7 +146,7 @@ def assemble(front: CellFront, *, robot: RobotPort, voice: Voice,
     if recorder is not None:
         recorder.clock = clock
         tree_robot = recorder.robot(robot)
-    ports = CellPorts(cell, clock, events, front.utterances, front.inputs, servers, tree_robot, speaker, learning)
+    ports = CellPorts(cell, clock, events, front.inputs, servers, tree_robot, speaker, learning)
     tree = build_decision_layer(cell, ports)
     observer = SessionObserver(cell, clock, front.inputs, front.perception).attach(tree, events)
     if recorder is not None:

@@ -30,7 +30,7 @@ def still_going(ports: CellPorts) -> list[str]:
     moving, a task under way (a question asked included), a queued command, utterances
     heard and not yet taken. A session that ends while any holds cuts the operator off."""
     storage = py_trees.blackboard.Blackboard.storage
-    task, queued, heard = storage.get(TASK_COMMAND), storage.get(TASK_NEXT), len(ports.utterances)
+    task, queued, heard = storage.get(TASK_COMMAND), storage.get(TASK_NEXT), len(ports.inputs.utterances)
     going = ["the robot moves"] if ports.robot.state.busy else []
     going += [f"task {task!r}"] if task is not None else []
     going += [f"{queued.command!r} waits"] if queued is not None else []

@@ -27,7 +27,7 @@ from app.sim.operator import FloatArray, PointingError, skeleton
 from app.sim.robot import Faults, SimulatedRobot
 from app.sim.world import World
 from modalities.keypoints import Pose2D, layout
-from modalities.speech import UtteranceQueue
+from modalities.speech import HeardUtterances
 from modalities.workplane import Workplane
 from skills.clock import Clock
 from skills.events import Event, EventLog
@@ -245,8 +245,8 @@ class SimulatedCell:
         return self.front.inputs
 
     @property
-    def utterances(self) -> UtteranceQueue:
-        return self.front.utterances
+    def utterances(self) -> HeardUtterances:
+        return self.front.inputs.utterances
 
     @property
     def hearing(self) -> Hearing:

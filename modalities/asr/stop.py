@@ -15,7 +15,7 @@ speech begin (zeros before that), so that the same utterance gives the same stop
 was said before it.
 
 A stop handed on is the transcript it is ("cancel"), which the parser reads as ``stop`` and
-the queue lets overtake everything (:class:`~modalities.speech.UtteranceQueue`): it acts
+the queue lets overtake everything (:class:`~modalities.speech.HeardUtterances`): it acts
 through the same stop guard as a stop heard by the recogniser.
 """
 

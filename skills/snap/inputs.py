@@ -24,7 +24,7 @@ from typing import Any, Protocol
 
 from modalities.detection import Detection, DetectionFilter
 from modalities.refinery import GesturePoint
-from modalities.speech import Utterance
+from modalities.speech import HeardUtterances
 
 MISSES_TO_FORGET = 3  # detector runs in a row that do not see an object ...
 CONTRADICTED_AFTER_S = 1.0  # ... over at least this long (the reference's max_age): it is gone
@@ -42,7 +42,8 @@ class InputWriter(Protocol):
 
 class SnapInputs:
     """Recent gesture points (per person and arm), the operator, the recent detections (each
-    instance's newest), and recent utterances.
+    instance's newest), and what was heard (``utterances``: the one store of it, which the
+    decision layer consumes and the speech strategies read).
 
     Args:
         detection_filter: applied when strategies read the detections (freshness needs ``now``).
@@ -60,7 +61,7 @@ class SnapInputs:
         self._last_run = -math.inf  # the newest detector run's frame stamp
         self._version = 0  # bumped by set_detections; with `now`, keys the filtered cache
         self._filtered: tuple[float, int, list[Detection]] | None = None
-        self._utterances: deque[tuple[float, Utterance]] = deque()
+        self.utterances = HeardUtterances(history_s)
         self.taps: list[Callable[[str, Any], None]] = []  # see every write: ("gesture", point) ...
 
     def _tap(self, kind: str, value: Any) -> None:
@@ -116,12 +117,6 @@ class SnapInputs:
             self._version += 1
         self._tap("detections", (list(detections), given))
 
-    def add_utterance(self, stamp: float, utterance: Utterance) -> None:
-        with self._lock:
-            self._utterances.append((stamp, utterance))
-            while self._utterances and stamp - self._utterances[0][0] > self.history_s:
-                self._utterances.popleft()
-
     def gestures_since(self, stamp: float, arms: Iterable[str]) -> list[GesturePoint]:
         """The operator's gesture points of ``arms`` newer than ``stamp``, oldest first."""
         wanted = set(arms)
@@ -176,7 +171,3 @@ class SnapInputs:
         with self._lock:
             raw = list(self._detections.values())
         return self.detection_filter.why_none(raw, now)
-
-    def utterances_since(self, stamp: float) -> list[tuple[float, Utterance]]:
-        with self._lock:
-            return [(t, u) for t, u in self._utterances if t > stamp]

@@ -19,7 +19,7 @@ class SpeechStrategy(SnapStrategy):
 
     def heard(self) -> list[Utterance]:
         """What was said since the goal started, oldest first."""
-        return [u for _, u in self.context.inputs.utterances_since(self._since)]
+        return [u for _, u in self.context.inputs.utterances.since(self._since)]
 
 
 class SpeechToObject(SpeechStrategy):
