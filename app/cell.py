@@ -30,8 +30,21 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-from modalities.asr.settings import SpeechConfig
+from modalities.asr.settings import SPEECH, SpeechConfig
 from modalities.cell import (
+    AREA,
+    BOARD,
+    CAMERA,
+    CAMERA_POSE,
+    CLASS,
+    GROUP,
+    MARKERS,
+    OPERATOR,
+    ROBOT,
+    TRANSFORM,
+    VOCABULARY,
+    VOCABULARY_COMMANDS,
+    VOCABULARY_DIRECTIONS,
     Board,
     CameraMount,
     ObjectClass,
@@ -55,13 +68,14 @@ from modalities.cell import (
     read_vocabulary,
     unique,
 )
-from modalities.detection import DetectionFilterParams
-from modalities.perception import PerceptionConfig
+from modalities.detection import DETECTION, DetectionFilterParams
+from modalities.perception import ARUCO_OBJECTS, BLAZEPOSE, ONNX_POSE, PERCEPTION, YOLO_OBJECTS, PerceptionConfig
 from modalities.pointing_calibration import OperatorCalibration, read_calibration
-from modalities.refinery import RefineryParams
+from modalities.refinery import GESTURE, RefineryParams
 from modalities.schema import Section, load_yaml
-from skills.snap.params import SnapParams
-from trees.settings import DialogueParams, read_feedback
+from modalities.settings import REQUIRED, Items, Keys, Nested, Numbers, Text
+from skills.snap.params import SERVERS, SNAP, UNCALIBRATED, SnapParams
+from trees.settings import DIALOGUE, FEEDBACK, DialogueParams, read_feedback
 
 
 @dataclass(frozen=True)
@@ -74,15 +88,24 @@ class WorldObject:
     at: tuple[float, float]
 
 
+OBJECT = Keys(
+    "objects[]", "What lies on the board when the simulated cell starts (a scenario's `world.objects` replaces "
+    "it).",
+    Text("id", REQUIRED, "the instance id (`bb1`)"),
+    Text("class", REQUIRED, "a class id of `classes`"),
+    Numbers("at", REQUIRED, "workplane [x, y], on the board", "m", n=2),
+)  # fmt: skip
+
+
 def read_object(s: Section, classes: Mapping[str, ObjectClass], board_size: tuple[float, float]) -> WorldObject:
-    oid = s.text("id")
-    cls = s.text("class")
+    s.known(*OBJECT.names())
+    oid = OBJECT.read(s, "id")
+    cls = OBJECT.read(s, "class")
     if cls not in classes:
         raise s.error("class", f"a class id defined under 'classes' ({', '.join(classes)})", cls)
-    x, y = s.numbers("at", 2)
+    x, y = OBJECT.read(s, "at")
     if not (0 <= x <= board_size[0] and 0 <= y <= board_size[1]):
         raise s.error("at", f"a point on the {board_size[0]} x {board_size[1]} m board", [x, y])
-    s.done()
     return WorldObject(oid, cls, (x, y))
 
 
@@ -127,37 +150,61 @@ class CellConfig:
         return self.feedback[key].format(**fields)
 
 
-CELL_KEYS = ("name", "board", "camera", "robot", "operator", "gesture", "groups", "classes", "areas", "snap",
-             "detection", "dialogue", "objects", "vocabulary", "feedback", "perception", "speech")  # fmt: skip
+CELL = Keys(
+    "", "The sections of a cell file.",
+    Text("name", "cell", "free text"),
+    Nested("board", REQUIRED, "the printed board"),
+    Nested("camera", REQUIRED, "the RGB-D camera"),
+    Nested("robot", REQUIRED, "the robot's base"),
+    Nested("operator", REQUIRED, "where the operator stands, the operator policy, the simulated body"),
+    Nested("gesture", {}, "the gesturing refinery"),
+    Items("groups", (), "groups a class may belong to", shown="none"),
+    Items("classes", REQUIRED, "the object classes"),
+    Items("areas", REQUIRED, "the place areas"),
+    Nested("snap", {}, "snap-to-target"),
+    Nested("detection", {}, "the detection filter"),
+    Nested("dialogue", {}, "how the decision layer talks"),
+    Items("objects", (), "what lies on the board of the simulated cell", shown="none"),
+    Nested("vocabulary", REQUIRED, "commands, yes, no, fillers, directions"),
+    Nested("feedback", REQUIRED, "what the cell says"),
+    Nested("perception", {}, "a live cell's pose estimator and object detector"),
+    Nested("speech", {}, "the speech recogniser"),
+)  # fmt: skip
+CELL_KEYS = CELL.names()
+# the key reference's sections, in the order config/README.md lists them (``python -m app keys``)
+REFERENCE = (CELL, BOARD, MARKERS, CAMERA, CAMERA_POSE, ROBOT, TRANSFORM, OPERATOR, GESTURE, SNAP, SERVERS,
+             UNCALIBRATED, DETECTION, DIALOGUE, FEEDBACK, GROUP, CLASS, AREA, OBJECT, VOCABULARY, VOCABULARY_COMMANDS,
+             VOCABULARY_DIRECTIONS, PERCEPTION, BLAZEPOSE, ONNX_POSE, ARUCO_OBJECTS, YOLO_OBJECTS, SPEECH)  # fmt: skip
 
 
 def _assemble(top: Section) -> CellConfig:
     top.known(*CELL_KEYS)  # a typo of a top-level key is named first, not what its absence causes
-    name = top.text("name", "cell")
-    board = read_board(top.section("board"))
-    camera = read_camera(top.section("camera"))
-    check_camera_sees_board(top.section("camera"), camera, board)
-    robot = read_robot(top.section("robot"))
-    operator_section = top.section("operator")
+    name = CELL.read(top, "name")
+    board = read_board(CELL.read(top, "board"))
+    camera = read_camera(CELL.read(top, "camera"))
+    check_camera_sees_board(CELL.read(top, "camera"), camera, board)
+    robot = read_robot(CELL.read(top, "robot"))
+    operator_section = CELL.read(top, "operator")
     calibration = read_calibration(operator_section)
     operator = read_operator(operator_section)
     check_operator_near_board(operator_section, operator, board)
-    gesture = RefineryParams.from_section(top.section("gesture", {}))
-    groups = unique(top, "groups", [read_group(s) for s in top.sections("groups", [])])
-    classes = unique(top, "classes", [read_class(s, groups) for s in top.sections("classes")])
-    areas = unique(top, "areas", [read_area(s, board) for s in top.sections("areas")])
+    gesture = RefineryParams.from_section(CELL.read(top, "gesture"))
+    groups = unique(top, "groups", [read_group(s) for s in CELL.read(top, "groups")])
+    classes = unique(top, "classes", [read_class(s, groups) for s in CELL.read(top, "classes")])
+    areas = unique(top, "areas", [read_area(s, board) for s in CELL.read(top, "areas")])
     check_areas_apart(top, "areas", list(areas.values()))
-    snap = SnapParams.from_section(top.section("snap", {}))
-    detection = DetectionFilterParams.from_section(top.section("detection", {}), classes)
-    check_bounds_meet_board(top.section("detection", {}), detection, robot, board)
-    dialogue = DialogueParams.from_section(top.section("dialogue", {}), board.size)
-    objects = tuple(read_object(s, classes, board.size) for s in top.sections("objects", []))
+    snap = SnapParams.from_section(CELL.read(top, "snap"))
+    detection = DetectionFilterParams.from_section(CELL.read(top, "detection"), classes)
+    check_bounds_meet_board(CELL.read(top, "detection"), detection, robot, board)
+    dialogue = DialogueParams.from_section(CELL.read(top, "dialogue"), board.size)
+    objects = tuple(read_object(s, classes, board.size) for s in CELL.read(top, "objects"))
     unique(top, "objects", list(objects))
-    vocabulary = read_vocabulary(top.section("vocabulary"))
+    vocabulary = read_vocabulary(CELL.read(top, "vocabulary"))
     check_spoken_names(top, classes, groups, areas, vocabulary)
-    feedback = read_feedback(top.section("feedback"))
-    perception = PerceptionConfig.from_section(top.section("perception", {}), classes, Path(top.source).parent)
-    speech = SpeechConfig.from_section(top.section("speech", {}), Path(top.source).parent)
+    feedback = read_feedback(CELL.read(top, "feedback"))
+    folder = Path(top.source).parent
+    perception = PerceptionConfig.from_section(CELL.read(top, "perception"), classes, folder)
+    speech = SpeechConfig.from_section(CELL.read(top, "speech"), folder)
     top.done()
     return CellConfig(
         top.source, name, board, camera, robot, operator, gesture, snap, detection, dialogue,

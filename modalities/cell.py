@@ -24,8 +24,9 @@ from numpy.typing import NDArray
 from modalities.detection import DetectionFilterParams
 from modalities.geometry.intrinsics import CAMERA_FRAME, CameraIntrinsics
 from modalities.geometry.transform import RigidTransform, look_at
-from modalities.operator import OperatorPolicyParams
+from modalities.operator import POLICY_KEYS, OperatorPolicyParams
 from modalities.schema import ConfigError, Section
+from modalities.settings import REQUIRED, Choice, Flag, Ints, Keys, Nested, Number, Numbers, Text, Texts
 
 FloatArray = NDArray[np.float64]
 
@@ -160,6 +161,102 @@ def classes_of(classes: Mapping[str, ObjectClass], group: str) -> frozenset[str]
     return frozenset(c.id for c in classes.values() if group in c.groups)
 
 
+# -- the sections' keys ---------------------------------------------------------------------
+BOARD = Keys(
+    "board", "The printed board the objects lie on, and its corner markers.",
+    Numbers("size", REQUIRED, "along its lower and left edges, each at least 0.05", "m", n=2, min=0.05),
+    Nested("markers", {}, "the ArUco markers centred on its corners (see `board.markers`)"),
+)  # fmt: skip
+MARKERS = Keys(
+    "board.markers", "The ArUco markers centred on the board's corners.",
+    Text("dictionary", "DICT_ARUCO_ORIGINAL", "an OpenCV ArUco dictionary"),
+    Ints("ids", (100, 101, 102, 103), "four different ids: lower-left, upper-left, upper-right, lower-right", n=4),
+    Number("size", 0.08, "a marker's side (at most half the board's shorter side)", "m", min=0.0,
+           exclusive_min=True),
+)  # fmt: skip
+CAMERA = Keys(
+    "camera", "The RGB-D camera.",
+    Text("frame", CAMERA_FRAME, "the colour optical frame's name"),
+    Nested("intrinsics", REQUIRED, "a flat RealSense-style mapping (`width`, `height`, `fx`, `fy`, `ppx`, `ppy`, "
+           "`model`: `none`, `brown_conrady` / `plumb_bob`, `inverse_brown_conrady` or `modified_brown_conrady`, "
+           "`coeffs`) or ROS `camera_info` YAML"),
+    Number("depth_scale", 0.001, "metres per unit of the aligned 16-bit depth image", "m", min=1e-5, max=0.01),
+    Nested("pose", REQUIRED, "where the simulated camera stands (see `camera.pose`; a real cell is calibrated "
+           "instead, `python -m app calibrate`)"),
+)  # fmt: skip
+CAMERA_POSE = Keys(
+    "camera.pose", "The camera in the workplane frame.",
+    Numbers("position", REQUIRED, "where it is (within 10 m of the board's corner)", "m", n=3),
+    Numbers("look_at", REQUIRED, "the point it looks at", "m", n=3),
+)  # fmt: skip
+ROBOT = Keys(
+    "robot", "The robot and where its base is.",
+    Text("base_frame", "panda_link0", "the robot base frame's name"),
+    Nested("workplane_in_base", REQUIRED, "the workplane frame seen from the robot base (see "
+           "`robot.workplane_in_base`)"),
+)  # fmt: skip
+TRANSFORM = Keys(
+    "robot.workplane_in_base", "A rigid transform: a translation and exactly one of `rpy` or `quaternion_xyzw`.",
+    Numbers("translation", REQUIRED, "[x, y, z]", "m", n=3),
+    Numbers("rpy", None, "roll, pitch, yaw, radians", n=3, shown="(or `quaternion_xyzw`)"),
+    Numbers("quaternion_xyzw", None, "a unit quaternion", n=4, shown="(or `rpy`)"),
+)  # fmt: skip
+OPERATOR = Keys(
+    "operator", "Where the operator stands, who counts as the operator, and the simulated operator's body.",
+    Numbers("position", REQUIRED, "where the operator stands (workplane frame; off the board, within 2 m of it)",
+            "m", n=2),
+    *POLICY_KEYS,
+    Number("shoulder_height", REQUIRED, "the simulated operator's shoulders above the board", "m", min=0.1, max=2.0),
+    Number("shoulder_width", 0.38, "... their shoulder width", "m", min=0.1, max=1.0),
+    Number("upper_arm", 0.30, "... their upper arm", "m", min=0.1, max=1.0),
+    Number("forearm", 0.28, "... their forearm", "m", min=0.1, max=1.0),
+    Choice("handedness", "right", "their dominant arm (the uncalibrated spread's, see `snap.uncalibrated`)",
+           choices=("right", "left")),
+    Text("calibration", None, "an operator file of `python -m app calibrate operator` (relative to the cell "
+         "file): gesture points corrected per arm, the posterior's spread measured", shown="none"),
+)  # fmt: skip
+GROUP = Keys(
+    "groups[]", "A group a class may belong to (\"bolts\").",
+    Text("id", REQUIRED, "snake_case"),
+    Texts("names", REQUIRED, "the spoken names (the first is how the cell says it)"),
+)  # fmt: skip
+CLASS = Keys(
+    "classes[]", "An object class.",
+    Text("id", REQUIRED, "snake_case"),
+    Texts("names", REQUIRED, "the spoken names (the first is how the cell says it)"),
+    Texts("groups", (), "ids of `groups` it belongs to", shown="none"),
+    Flag("graspable", True, "`false` (a bolt hole, a target): never sent to the robot, \"I cannot pick the bolt "
+         "hole.\""),
+    Number("grasp_width", 0.02, "the gripper's width, with each pick and give goal", "m", min=0.0, max=0.08),
+    Number("grasp_force", 20.0, "the gripper's force, with each pick and give goal", "N", min=0.0, max=140.0),
+)  # fmt: skip
+AREA = Keys(
+    "areas[]", "An axis-aligned place area, wholly on the board, overlapping no other.",
+    Text("id", REQUIRED, "snake_case"),
+    Texts("names", REQUIRED, "the spoken names"),
+    Numbers("center", REQUIRED, "workplane [x, y]", "m", n=2),
+    Numbers("size", REQUIRED, "[width, depth], each at least 0.02", "m", n=2),
+)  # fmt: skip
+VOCABULARY = Keys(
+    "vocabulary", "What the cell understands besides the names of classes, groups and areas.",
+    Nested("commands", REQUIRED, "the phrases of each command (see `vocabulary.commands`)"),
+    Texts("yes", REQUIRED, "phrases that answer a question yes"),
+    Texts("no", REQUIRED, "... no"),
+    Texts("fillers", (), "words the parser skips (any other word that is no phrase makes it refuse the utterance)",
+          shown="none"),
+    Nested("directions", {}, "what answers \"The left or the right big bolt?\" (see `vocabulary.directions`)"),
+)  # fmt: skip
+VOCABULARY_DIRECTIONS = Keys(
+    "vocabulary.directions", "What answers \"The left or the right big bolt?\" (the operator's left and right; a "
+    "direction that is also an area's name stays that area in a command).",
+    *(Texts(d, phrases, f"phrases meaning {d}") for d, phrases in DIRECTIONS.items()),
+)  # fmt: skip
+VOCABULARY_COMMANDS = Keys(
+    "vocabulary.commands", "The phrases of each command (one phrase never means two things).",
+    *(Texts(c, REQUIRED, f"phrases meaning {c}") for c in COMMANDS),
+)  # fmt: skip
+
+
 # -- readers of the sections --------------------------------------------------------------
 MAX_BOARD_M = 5.0  # a table-top workplane; 1e6 m is a typo
 
@@ -181,52 +278,53 @@ def read_aruco_dictionary(s: Section, key: str, default: str) -> tuple[str, int]
 
 
 def read_board(s: Section) -> Board:
-    size = s.numbers("size", 2, min=0.05)
+    s.known(*BOARD.names())
+    size = BOARD.read(s, "size")
     if max(size) > MAX_BOARD_M:
         raise s.error("size", f"a board at most {MAX_BOARD_M} m a side", list(size))
-    m = s.section("markers", {})
-    dictionary, count = read_aruco_dictionary(m, "dictionary", "DICT_ARUCO_ORIGINAL")
-    ids = m.raw("ids", [100, 101, 102, 103])
+    m = BOARD.read(s, "markers")
+    m.known(*MARKERS.names())
+    dictionary, count = read_aruco_dictionary(m, "dictionary", MARKERS.default("dictionary"))
+    ids = m.raw("ids", list(MARKERS.default("ids")))
     if not (isinstance(ids, list) and len(ids) == 4 and all(isinstance(i, int) and i >= 0 for i in ids)):
         raise m.error("ids", "4 marker ids (lower-left, upper-left, upper-right, lower-right)", ids)
     if len(set(ids)) != 4:
         raise m.error("ids", "4 different marker ids", ids)
     if max(ids) >= count:
         raise m.error("ids", f"marker ids of {dictionary} (0 to {count - 1})", ids)
-    board = Board(
+    return Board(
         (size[0], size[1]),
         dictionary,
         (ids[0], ids[1], ids[2], ids[3]),
-        m.number("size", 0.08, min=0.0, exclusive_min=True, max=min(size) / 2),  # centred on the corners
+        MARKERS.read(m, "size", max=min(size) / 2),  # centred on the corners
     )
-    m.done()
-    s.done()
-    return board
 
 
 def _transform(s: Section) -> RigidTransform:
-    translation = s.numbers("translation", 3)
+    s.known(*TRANSFORM.names())
+    translation = TRANSFORM.read(s, "translation")
     has_q, has_rpy = "quaternion_xyzw" in s, "rpy" in s
     if has_q == has_rpy:
         raise s.error("rpy", "exactly one of rpy (radians) or quaternion_xyzw")
     try:
         if has_q:
-            t = RigidTransform.from_quaternion(translation, s.numbers("quaternion_xyzw", 4))
+            t = RigidTransform.from_quaternion(translation, TRANSFORM.read(s, "quaternion_xyzw", REQUIRED))
         else:
-            t = RigidTransform.from_rpy(translation, s.numbers("rpy", 3))
+            t = RigidTransform.from_rpy(translation, TRANSFORM.read(s, "rpy", REQUIRED))
     except ValueError as exc:
         raise ConfigError(s.source, s.path, f"a valid transform ({exc})", at=s.where()) from exc
-    s.done()
     return t
 
 
 def read_camera(s: Section) -> CameraMount:
-    frame = s.text("frame", CAMERA_FRAME)
-    intrinsics = CameraIntrinsics.from_section(s.section("intrinsics"))
+    s.known(*CAMERA.names())
+    frame = CAMERA.read(s, "frame")
+    intrinsics = CameraIntrinsics.from_section(CAMERA.read(s, "intrinsics"))
     # metres per depth unit: 16-bit depth images hold 1e-5 (10 um) to 0.01 (1 cm) per unit
-    depth_scale = s.number("depth_scale", 0.001, min=1e-5, max=0.01)
-    pose = s.section("pose")
-    position, target = pose.numbers("position", 3), pose.numbers("look_at", 3)
+    depth_scale = CAMERA.read(s, "depth_scale")
+    pose = CAMERA.read(s, "pose")
+    pose.known(*CAMERA_POSE.names())
+    position, target = CAMERA_POSE.read(pose, "position"), CAMERA_POSE.read(pose, "look_at")
     for key, xyz in (("position", position), ("look_at", target)):
         if max(abs(v) for v in xyz) > MAX_CAMERA_DISTANCE_M:  # a camera watching a table from another room
             raise pose.error(key, f"a point within {MAX_CAMERA_DISTANCE_M} m of the board's corner", list(xyz))
@@ -234,8 +332,6 @@ def read_camera(s: Section) -> CameraMount:
         workplane_from_camera = look_at(position, target)
     except ValueError as exc:
         raise ConfigError(pose.source, pose.path, f"a camera pose ({exc})", at=pose.where()) from exc
-    pose.done()
-    s.done()
     return CameraMount(frame, intrinsics, depth_scale, workplane_from_camera)
 
 
@@ -267,24 +363,18 @@ def check_bounds_meet_board(s: Section, detection: DetectionFilterParams, robot:
 
 
 def read_robot(s: Section) -> RobotMount:
-    mount = RobotMount(s.text("base_frame", "panda_link0"), _transform(s.section("workplane_in_base")))
-    s.done()
-    return mount
+    s.known(*ROBOT.names())
+    return RobotMount(ROBOT.read(s, "base_frame"), _transform(ROBOT.read(s, "workplane_in_base")))
 
 
 def read_operator(s: Section) -> OperatorBody:
-    position = read_xy(s, "position")
-    body = OperatorBody(
-        position,
-        s.number("shoulder_height", min=0.1, max=2.0),
-        s.number("shoulder_width", 0.38, min=0.1, max=1.0),
-        s.number("upper_arm", 0.30, min=0.1, max=1.0),
-        s.number("forearm", 0.28, min=0.1, max=1.0),
-        s.text("handedness", "right", choices=("right", "left")),
-        OperatorPolicyParams.read(s, position),
+    """The body and the policy (the ``calibration`` key is the caller's: ``read_calibration``)."""
+    s.known(*OPERATOR.names())
+    x, y = OPERATOR.read(s, "position")
+    height, width, upper_arm, forearm, handedness = (
+        OPERATOR.read(s, k) for k in ("shoulder_height", "shoulder_width", "upper_arm", "forearm", "handedness")
     )
-    s.done()
-    return body
+    return OperatorBody((x, y), height, width, upper_arm, forearm, handedness, OperatorPolicyParams.read(s, (x, y)))
 
 
 MAX_CAMERA_DISTANCE_M = 10.0
@@ -315,34 +405,26 @@ def _names(s: Section) -> tuple[str, ...]:
 
 
 def read_group(s: Section) -> ObjectGroup:
-    g = ObjectGroup(_ident(s), _names(s))
-    s.done()
-    return g
+    s.known(*GROUP.names())
+    return ObjectGroup(_ident(s), _names(s))
 
 
 def read_class(s: Section, groups: dict[str, ObjectGroup]) -> ObjectClass:
+    s.known(*CLASS.names())
     cid = _ident(s)
-    member_of = tuple(s.texts("groups", []))
+    member_of = tuple(CLASS.read(s, "groups"))
     for g in member_of:
         if g not in groups:
             raise s.error("groups", f"ids of groups defined under 'groups' ({', '.join(groups)})", g)
-    c = ObjectClass(
-        cid,
-        _names(s),
-        member_of,
-        s.boolean("graspable", True),
-        s.number("grasp_width", 0.02, min=0.0, max=0.08),
-        s.number("grasp_force", 20.0, min=0.0, max=140.0),
-    )
-    s.done()
-    return c
+    return ObjectClass(cid, _names(s), member_of,
+                       *(CLASS.read(s, k) for k in ("graspable", "grasp_width", "grasp_force")))  # fmt: skip
 
 
 def read_area(s: Section, board: Board) -> PlaceArea:
     """An area ``{id, names, center, size}``, all of it on the board."""
+    s.known(*AREA.names())
     a = PlaceArea(_ident(s), _names(s), read_xy(s, "center"), read_xy(s, "size"))
     check_area(s, a, board)
-    s.done()
     return a
 
 
@@ -388,9 +470,10 @@ def _phrases(s: Section, key: str) -> tuple[str, ...]:
 
 
 def read_vocabulary(s: Section) -> Vocabulary:
-    c = s.section("commands")
+    s.known(*VOCABULARY.names())
+    c = VOCABULARY.read(s, "commands")
+    c.known(*VOCABULARY_COMMANDS.names())
     commands = {cmd: _phrases(c, cmd) for cmd in COMMANDS}
-    c.done()
     v = Vocabulary(
         MappingProxyType(commands),
         _phrases(s, "yes"),
@@ -398,20 +481,13 @@ def read_vocabulary(s: Section) -> Vocabulary:
         tuple(" ".join(p.lower().split()) for p in s.texts("fillers", [])),
         MappingProxyType(_directions(s)),
     )
-    s.done()
     return v
 
 
 def _directions(s: Section) -> dict[str, tuple[str, ...]]:
-    d = s.section("directions", {})
-    out = {}
-    for name, _ in d.items():
-        if name not in DIRECTIONS:
-            raise d.error(name, f"a direction among {', '.join(DIRECTIONS)}", name)
-    for name, default in DIRECTIONS.items():
-        out[name] = _phrases(d, name) if name in d else default
-    d.done()
-    return out
+    d = VOCABULARY.read(s, "directions")
+    d.known(*VOCABULARY_DIRECTIONS.names())
+    return {name: _phrases(d, name) if name in d else VOCABULARY_DIRECTIONS.default(name) for name in DIRECTIONS}
 
 
 def check_spoken_names(

@@ -19,6 +19,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from modalities.schema import Section
+from modalities.settings import Keys, Number, Numbers, Texts
 
 Vec3 = tuple[float, float, float]
 MAX_SIGHTINGS = 600  # per instance: a 30 fps detector's 20 s
@@ -47,47 +48,60 @@ class Detection:
     merged: tuple[str, ...] = ()
 
 
+DETECTION = Keys(
+    "detection", "The detection filter: which detections count as objects the robot may be sent to.",
+    Texts("accepted_classes", "all", "`all`, or the class ids that may be targets", shown="`all`"),
+    Numbers("x_range", (0.30, 0.75), "the robot's workspace along the base frame's x, [min, max]", "m", n=2),
+    Numbers("y_range", (-0.35, 0.35), "... along its y", "m", n=2),
+    Number("max_age", 1.0, "seconds since a detection was last seen before it is dropped", "s", min=0.0, max=60.0,
+           exclusive_min=True),
+    Number("merge_radius", 0.03, "same-class detections closer than this are one object", "m", min=0.0),
+    Number("class_window", 2.0, "the sightings an instance's class is judged on", "s", min=0.0, max=60.0,
+           exclusive_min=True),
+    Number("class_agreement", 0.8, "the share of them that must give the detection's class", min=0.5, max=1.0,
+           exclusive_min=True),
+    Number("presence", 0.5, "the share of detector runs since it appeared (in that window) that saw it",
+           min=0.0, max=1.0, exclusive_min=True),
+)  # fmt: skip
+
+
 @dataclass(frozen=True)
 class DetectionFilterParams:
     """``detection:`` in the cell configuration (reference defaults in brackets)."""
 
     accepted_classes: frozenset[str] | None = None  # None: every class of the cell
-    x_range_m: tuple[float, float] = (0.30, 0.75)  # base frame
-    y_range_m: tuple[float, float] = (-0.35, 0.35)
-    max_age_s: float = 1.0
-    merge_radius_m: float = 0.03
-    class_window_s: float = 2.0  # the sightings an instance's class is judged on
-    class_agreement: float = 0.8  # the share of them that must give the detection's class
-    presence: float = 0.5  # the share of the detector runs since it appeared (in that window) that saw it
+    x_range_m: tuple[float, float] = DETECTION.default("x_range")  # base frame
+    y_range_m: tuple[float, float] = DETECTION.default("y_range")
+    max_age_s: float = DETECTION.default("max_age")
+    merge_radius_m: float = DETECTION.default("merge_radius")
+    class_window_s: float = DETECTION.default("class_window")
+    class_agreement: float = DETECTION.default("class_agreement")
+    presence: float = DETECTION.default("presence")
 
     @staticmethod
     def from_section(s: Section, known_classes: Iterable[str]) -> DetectionFilterParams:
+        s.known(*DETECTION.names())
         known = set(known_classes)
         accepted = s.raw("accepted_classes", "all")
         if accepted == "all":
             classes = None
         else:
-            names = s.texts("accepted_classes")
+            names = DETECTION.read(s, "accepted_classes")
             for name in names:
                 if name not in known:
                     raise s.error("accepted_classes", f"'all' or class ids ({', '.join(sorted(known))})", name)
             classes = frozenset(names)
-        x, y = s.numbers("x_range", 2, [0.30, 0.75]), s.numbers("y_range", 2, [-0.35, 0.35])
+        x, y = DETECTION.read(s, "x_range"), DETECTION.read(s, "y_range")
         for key, r in (("x_range", x), ("y_range", y)):
             if r[0] >= r[1]:
                 raise s.error(key, "[min, max] with min < max", list(r))
-        params = DetectionFilterParams(
+        return DetectionFilterParams(
             classes,
             (x[0], x[1]),
             (y[0], y[1]),
-            s.number("max_age", 1.0, min=0.0, max=60.0, exclusive_min=True),
-            s.number("merge_radius", 0.03, min=0.0),
-            s.number("class_window", 2.0, min=0.0, exclusive_min=True, max=60.0),
-            s.number("class_agreement", 0.8, min=0.5, exclusive_min=True, max=1.0),
-            s.number("presence", 0.5, min=0.0, exclusive_min=True, max=1.0),
-        )
-        s.done()
-        return params
+            *(DETECTION.read(s, k) for k in ("max_age", "merge_radius", "class_window", "class_agreement",
+                                             "presence")),
+        )  # fmt: skip
 
 
 class DetectionFilter:

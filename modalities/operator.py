@@ -21,9 +21,18 @@ from dataclasses import dataclass
 
 from modalities.refinery import PersonFrame
 from modalities.schema import Section
+from modalities.settings import Choice, Keys, Number
 
 POLICIES = ("nearest",)
 REMOVED = {"last_pointing": "a bystander in the zone who pointed last would take the selection over"}
+POLICY_KEYS = (  # in the cell file's `operator:` section, beside the simulated operator's body
+    Number("zone_radius", 0.5, "only someone standing this close to `position` can be the operator", "m",
+           min=0.0, max=3.0, exclusive_min=True),
+    Choice("policy", "nearest", "of the people in the zone, the one standing nearest `position` "
+           "(`last_pointing` is refused: a bystander could take the selection over)", choices=POLICIES),
+    Number("hold", 1.0, "an operator not seen stays chosen this long", "s", min=0.0, max=60.0),
+)  # fmt: skip
+_POLICY = Keys.unregistered(*POLICY_KEYS)  # read here; listed in the reference under `operator`
 
 
 @dataclass(frozen=True)
@@ -36,9 +45,9 @@ class OperatorPolicyParams:
     """
 
     position: tuple[float, float]
-    zone_radius_m: float = 0.5
-    policy: str = "nearest"
-    hold_s: float = 1.0
+    zone_radius_m: float = _POLICY.default("zone_radius")
+    policy: str = _POLICY.default("policy")
+    hold_s: float = _POLICY.default("hold")
 
     def __post_init__(self) -> None:
         if self.policy not in POLICIES:
@@ -51,15 +60,11 @@ class OperatorPolicyParams:
     def read(s: Section, position: tuple[float, float]) -> OperatorPolicyParams:
         """The policy's keys of the cell file's ``operator:`` section (which also holds the
         simulated operator's body)."""
-        policy = s.raw("policy", "nearest")
+        policy = s.raw("policy", _POLICY.default("policy"))
         if policy in REMOVED:
             raise s.error("policy", f"nearest ({policy} is gone: {REMOVED[policy]})", policy)
-        return OperatorPolicyParams(
-            position,
-            s.number("zone_radius", 0.5, min=0.0, max=3.0, exclusive_min=True),
-            s.text("policy", "nearest", choices=POLICIES),
-            s.number("hold", 1.0, min=0.0, max=60.0),
-        )
+        zone, chosen, hold = (_POLICY.read(s, k) for k in ("zone_radius", "policy", "hold"))
+        return OperatorPolicyParams(position, zone, chosen, hold)
 
 
 class OperatorPolicy:

@@ -26,6 +26,55 @@ from modalities.detectors.yolo import LAYOUTS, YoloConfig
 from modalities.pose import PoseEstimator
 from modalities.pose.onnx_pose import HEADS, OnnxPoseConfig
 from modalities.schema import Section
+from modalities.settings import REQUIRED, Choice, Integer, Keys, Nested, Number, Numbers, Text, Texts
+
+ESTIMATORS, DETECTORS = ("blazepose", "onnx"), ("none", "aruco", "yolo")
+PERCEPTION = Keys(
+    "perception", "The pose estimator and object detector of a live cell (the simulated cell ignores it).",
+    Nested("pose", {}, "the pose estimator (see `perception.pose`, by `estimator`)"),
+    Nested("objects", {}, "the object detector (see `perception.objects`, by `detector`)"),
+    Integer("detect_every", 5, "camera frames between two detector runs", min=1),
+)  # fmt: skip
+_ESTIMATOR = Choice("estimator", "blazepose", "which estimator", choices=ESTIMATORS)
+_THREADS = Integer("threads", 2, "onnxruntime's threads", min=1)
+_SCORE = Number("score_threshold", 0.5, "detections less sure than this are dropped", min=0.0, max=1.0)
+_INPUT_SIZE = Numbers("input_size", None, "the model's input [width, height] (default: read from the model)",
+                      "px", n=2, min=1, shown="the model's")  # fmt: skip
+BLAZEPOSE = Keys(
+    "perception.pose (estimator: blazepose)", "BlazePose (MediaPipe's models, run on onnxruntime): it tracks "
+    "up to `max_people` people, each with a track id.",
+    _ESTIMATOR, _THREADS,
+    Number("min_detection", 0.5, "the person detector's score a new person needs", min=0.0, max=1.0),
+    Number("min_presence", 0.5, "the landmark model's presence a tracked person keeps", min=0.0, max=1.0),
+    Integer("max_people", 3, "people tracked at once (the operator policy chooses among them)", min=1, max=10),
+    Integer("redetect_every", 10, "frames between looks for newcomers while fewer are tracked", min=1),
+)  # fmt: skip
+ONNX_POSE = Keys(
+    "perception.pose (estimator: onnx)", "A 2-D pose model of your own, in ONNX.",
+    _ESTIMATOR,
+    Text("model", REQUIRED, "the model file, relative to the cell file"),
+    Choice("head", REQUIRED, "its output", choices=HEADS),
+    _INPUT_SIZE,
+    Number("simcc_split", OnnxPoseConfig.simcc_split, "SimCC's bins per pixel", min=0.0, exclusive_min=True),
+    _SCORE, _THREADS,
+)  # fmt: skip
+_DETECTOR = Choice("detector", "none", "which detector (`none`: no objects are detected)", choices=DETECTORS)
+ARUCO_OBJECTS = Keys(
+    "perception.objects (detector: aruco)", "Objects tagged with ArUco markers.",
+    _DETECTOR,
+    Text("dictionary", "DICT_4X4_50", "an OpenCV ArUco dictionary"),
+    Nested("markers", REQUIRED, "marker id -> class id"),
+)  # fmt: skip
+YOLO_OBJECTS = Keys(
+    "perception.objects (detector: yolo)", "A YOLO object detector of your own, in ONNX.",
+    _DETECTOR,
+    Text("model", REQUIRED, "the model file, relative to the cell file"),
+    Choice("layout", REQUIRED, "its output layout", choices=LAYOUTS),
+    Nested("classes", REQUIRED, "model label -> class id"),
+    Texts("names", (), "the model's labels in output order (when the model does not name them)", shown="none"),
+    _INPUT_SIZE, _SCORE,
+    Number("iou_threshold", YoloConfig.iou_threshold, "non-maximum suppression's overlap", min=0.0, max=1.0),
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -34,56 +83,53 @@ class BlazePoseConfig:
     tracked (the operator policy chooses among them), ``redetect_every``: frames between
     looks for newcomers while fewer are tracked."""
 
-    threads: int = 2
-    min_detection: float = 0.5
-    min_presence: float = 0.5
-    max_people: int = 3
-    redetect_every: int = 10
+    threads: int = BLAZEPOSE.default("threads")
+    min_detection: float = BLAZEPOSE.default("min_detection")
+    min_presence: float = BLAZEPOSE.default("min_presence")
+    max_people: int = BLAZEPOSE.default("max_people")
+    redetect_every: int = BLAZEPOSE.default("redetect_every")
 
 
 @dataclass(frozen=True)
 class ArucoObjectsConfig:
     markers: dict[int, str]
-    dictionary: str = "DICT_4X4_50"
+    dictionary: str = ARUCO_OBJECTS.default("dictionary")
 
 
 @dataclass(frozen=True)
 class PerceptionConfig:
     pose: BlazePoseConfig | OnnxPoseConfig = field(default_factory=BlazePoseConfig)
     objects: ArucoObjectsConfig | YoloConfig | None = None
-    detect_every: int = 5
+    detect_every: int = PERCEPTION.default("detect_every")
 
     @staticmethod
     def from_section(s: Section, classes: Collection[str], folder: Path) -> PerceptionConfig:
-        config = PerceptionConfig(_pose(s.section("pose", {}), folder),
-                                  _objects(s.section("objects", {}), classes, folder),
-                                  s.integer("detect_every", 5, min=1))  # fmt: skip
-        s.done()
-        return config
+        s.known(*PERCEPTION.names())
+        return PerceptionConfig(_pose(PERCEPTION.read(s, "pose"), folder),
+                                _objects(PERCEPTION.read(s, "objects"), classes, folder),
+                                PERCEPTION.read(s, "detect_every"))  # fmt: skip
 
 
 def _size(s: Section) -> tuple[int, int] | None:
     if "input_size" not in s:
         return None
-    w, h = s.numbers("input_size", 2, min=1)
+    w, h = _INPUT_SIZE.read(s)
     return int(w), int(h)
 
 
 def _pose(s: Section, folder: Path) -> BlazePoseConfig | OnnxPoseConfig:
     pose: BlazePoseConfig | OnnxPoseConfig
-    if s.text("estimator", "blazepose", choices=("blazepose", "onnx")) == "blazepose":
-        pose = BlazePoseConfig(
-            s.integer("threads", 2, min=1), s.number("min_detection", 0.5, min=0, max=1),
-            s.number("min_presence", 0.5, min=0, max=1), s.integer("max_people", 3, min=1, max=10),
-            s.integer("redetect_every", 10, min=1),
-        )  # fmt: skip
+    if _ESTIMATOR.read(s) == "blazepose":
+        s.known(*BLAZEPOSE.names())
+        pose = BlazePoseConfig(*(BLAZEPOSE.read(s, k) for k in ("threads", "min_detection", "min_presence",
+                                                                 "max_people", "redetect_every")))  # fmt: skip
     else:
+        s.known(*ONNX_POSE.names())
         pose = OnnxPoseConfig(
-            folder / s.text("model"), s.text("head", choices=HEADS), _size(s),
-            simcc_split=s.number("simcc_split", 2.0, min=0, exclusive_min=True),
-            score_threshold=s.number("score_threshold", 0.5, min=0, max=1), threads=s.integer("threads", 2, min=1),
+            folder / ONNX_POSE.read(s, "model"), ONNX_POSE.read(s, "head"), _size(s),
+            simcc_split=ONNX_POSE.read(s, "simcc_split"), score_threshold=ONNX_POSE.read(s, "score_threshold"),
+            threads=ONNX_POSE.read(s, "threads"),
         )  # fmt: skip
-    s.done()
     return pose
 
 
@@ -98,21 +144,21 @@ def _classes(s: Section, name: str, classes: Collection[str], keys_are_ids: bool
 
 
 def _objects(s: Section, classes: Collection[str], folder: Path) -> ArucoObjectsConfig | YoloConfig | None:
-    kind = s.text("detector", "none", choices=("none", "aruco", "yolo"))
+    kind = _DETECTOR.read(s)
     objects: ArucoObjectsConfig | YoloConfig | None = None
+    s.known(*{"aruco": ARUCO_OBJECTS, "yolo": YOLO_OBJECTS}.get(kind, Keys.unregistered(_DETECTOR)).names())
     if kind == "aruco":
         markers = {int(k): v for k, v in _classes(s, "markers", classes, keys_are_ids=True).items()}
-        dictionary, count = read_aruco_dictionary(s, "dictionary", "DICT_4X4_50")
+        dictionary, count = read_aruco_dictionary(s, "dictionary", ARUCO_OBJECTS.default("dictionary"))
         if markers and max(markers) >= count:
             raise s.error(f"markers.{max(markers)}", f"a marker id of {dictionary} (0 to {count - 1})", max(markers))
         objects = ArucoObjectsConfig(markers, dictionary)
     elif kind == "yolo":
         objects = YoloConfig(
-            folder / s.text("model"), s.text("layout", choices=LAYOUTS), _classes(s, "classes", classes, False),
-            tuple(s.texts("names", [])), _size(s), s.number("score_threshold", 0.5, min=0, max=1),
-            s.number("iou_threshold", 0.45, min=0, max=1),
+            folder / YOLO_OBJECTS.read(s, "model"), YOLO_OBJECTS.read(s, "layout"),
+            _classes(s, "classes", classes, False), tuple(YOLO_OBJECTS.read(s, "names")), _size(s),
+            YOLO_OBJECTS.read(s, "score_threshold"), YOLO_OBJECTS.read(s, "iou_threshold"),
         )  # fmt: skip
-    s.done()
     return objects
 
 

@@ -44,6 +44,7 @@ from modalities.geometry.polygon import dilated, point_in_polygon
 from modalities.geometry.transform import RigidTransform
 from modalities.keypoints import KeypointLayout, Pose2D
 from modalities.schema import Section
+from modalities.settings import Choice, Flag, Integer, Keys, Number, Numbers
 from modalities.workplane import Workplane
 
 FloatArray = NDArray[np.float64]
@@ -84,6 +85,26 @@ STILL_GAP_S = 0.2  # frames further apart than this do not measure a speed
 SAME_WRIST_M = 0.06  # both wrists this close: one of the arms is a ghost
 
 
+GESTURE = Keys(
+    "gesture", "The gesturing refinery: from keypoints and depth to a pointed spot per arm.",
+    Choice("ray", "shoulder_wrist", "the joints of the pointing ray", choices=tuple(r.value for r in RayKind)),
+    Integer("buffer", 5, "hits averaged into a gesture point", min=1, max=1000),
+    Integer("min_samples", 5, "hits before a gesture point is given (at most `buffer`)", min=1,
+            shown="`buffer`"),
+    Number("stale_after", 0.5, "a longer gap without hits clears the buffer", "s", min=0.0, max=10.0,
+           exclusive_min=True),
+    Number("min_confidence", 0.3, "keypoints less sure than this are missing", min=0.0, max=1.0),
+    Integer("depth_window", 5, "side of the square window of the robust depth (odd)", "px", min=1, max=99),
+    Numbers("depth_range", (0.2, 6.0), "valid depths, [min, max] within 20 m", "m", n=2, min=0.0),
+    Number("min_ray_length", 0.08, "origin and through joints closer than this make no ray", "m", min=0.0,
+           max=0.5),
+    Number("track_gate", 120.0, "a pose without a track id joins the nearest track within this", "px", min=0.0,
+           max=10000.0, exclusive_min=True),
+    Flag("activation", True, "only an arm that points gives samples (raised, extended, of plausible bones, its "
+         "wrist still and not on the other arm's); `false`: every ray that meets the board, the paper's"),
+)  # fmt: skip
+
+
 @dataclass(frozen=True)
 class RefineryParams:
     """Settings of the refinery (``gesture:`` in the cell configuration).
@@ -102,17 +123,17 @@ class RefineryParams:
             still; step 5 above); off: every arm whose ray meets the board does (the paper's).
     """
 
-    ray: RayKind = RayKind.SHOULDER_WRIST
-    buffer_size: int = 5
-    min_samples: int = 5
-    stale_after_s: float = 0.5
-    min_confidence: float = 0.3
-    depth_window_px: int = 5
-    depth_min_m: float = 0.2
-    depth_max_m: float = 6.0
-    min_ray_length_m: float = 0.08
-    track_gate_px: float = 120.0
-    activation: bool = True
+    ray: RayKind = RayKind.SHOULDER_WRIST  # GESTURE's `ray` default, as the enum (a test checks they agree)
+    buffer_size: int = GESTURE.default("buffer")
+    min_samples: int = GESTURE.default("min_samples")
+    stale_after_s: float = GESTURE.default("stale_after")
+    min_confidence: float = GESTURE.default("min_confidence")
+    depth_window_px: int = GESTURE.default("depth_window")
+    depth_min_m: float = GESTURE.default("depth_range")[0]
+    depth_max_m: float = GESTURE.default("depth_range")[1]
+    min_ray_length_m: float = GESTURE.default("min_ray_length")
+    track_gate_px: float = GESTURE.default("track_gate")
+    activation: bool = GESTURE.default("activation")
 
     def __post_init__(self) -> None:
         if self.buffer_size < 1:
@@ -126,31 +147,30 @@ class RefineryParams:
 
     @staticmethod
     def from_section(s: Section) -> RefineryParams:
-        ray = s.text("ray", "shoulder_wrist", choices=[r.value for r in RayKind])
-        buffer_size = s.integer("buffer", 5, min=1, max=1000)
-        depth_range = s.numbers("depth_range", 2, default=[0.2, 6.0], min=0.0)
+        s.known(*GESTURE.names())
+        ray = GESTURE.read(s, "ray")
+        buffer_size = GESTURE.read(s, "buffer")
+        depth_range = GESTURE.read(s, "depth_range")
         if depth_range[1] > 20.0:  # what RGB-D cameras measure
             raise s.error("depth_range", "[min, max] within 20 m", list(depth_range))
-        depth_window = s.integer("depth_window", 5, min=1, max=99)
+        depth_window = GESTURE.read(s, "depth_window")
         if depth_window % 2 == 0:
             raise s.error("depth_window", "an odd number of pixels", depth_window)
         if depth_range[0] >= depth_range[1]:
             raise s.error("depth_range", "[min, max] with min < max", list(depth_range))
-        params = RefineryParams(
+        return RefineryParams(
             ray=RayKind(ray),
             buffer_size=buffer_size,
-            min_samples=s.integer("min_samples", buffer_size, min=1, max=buffer_size),
-            stale_after_s=s.number("stale_after", 0.5, min=0.0, max=10.0, exclusive_min=True),
-            min_confidence=s.number("min_confidence", 0.3, min=0.0, max=1.0),
+            min_samples=GESTURE.read(s, "min_samples", buffer_size, max=buffer_size),
+            stale_after_s=GESTURE.read(s, "stale_after"),
+            min_confidence=GESTURE.read(s, "min_confidence"),
             depth_window_px=depth_window,
             depth_min_m=depth_range[0],
             depth_max_m=depth_range[1],
-            min_ray_length_m=s.number("min_ray_length", 0.08, min=0.0, max=0.5),  # shoulder to wrist is < 0.7 m
-            track_gate_px=s.number("track_gate", 120.0, min=0.0, max=10000.0, exclusive_min=True),
-            activation=s.boolean("activation", True),
+            min_ray_length_m=GESTURE.read(s, "min_ray_length"),  # shoulder to wrist is < 0.7 m
+            track_gate_px=GESTURE.read(s, "track_gate"),
+            activation=GESTURE.read(s, "activation"),
         )
-        s.done()
-        return params
 
 
 class GesturePoint(NamedTuple):

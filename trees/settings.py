@@ -7,6 +7,7 @@ import string
 from dataclasses import dataclass
 
 from modalities.schema import Section
+from modalities.settings import REQUIRED, Choice, Keys, Number, Numbers, Text
 
 # Feedback phrase keys and the placeholders each may use.
 FEEDBACK_FIELDS: dict[str, frozenset[str]] = {
@@ -58,6 +59,35 @@ FEEDBACK_DEFAULTS = {
     "replaced": "I will {command} instead of the {current}.",
 }
 CONFIRM = ("always", "when_unsure", "never")
+PROMPTS = ("list_objects", "point")
+
+DIALOGUE = Keys(
+    "dialogue", "How the decision layer talks: prompts, questions, reminders.",
+    Choice("prompt", "list_objects", "`list_objects`: \"I see: A, B and C. Which item should be picked?\"; "
+           "`point`: \"Point at the object.\"", choices=PROMPTS),
+    Choice("confirm", "when_unsure", "`when_unsure`: an unsure motion command or selection is asked back and "
+           "nothing moves before a yes; `always`: that, and \"Confirm?\" after each selection; `never`: nothing "
+           "is asked, the unsure is refused (`true`, `false`: the older `always`, `never`)", choices=CONFIRM),
+    Number("confirm_timeout", 10.0, "no answer by then counts as no", "s", min=0.0, exclusive_min=True),
+    Numbers("default_place", (0.4, 0.5), "where a held object goes when a pick needs the hand free (workplane "
+            "x, y; on the board)", "m", n=2),
+    Number("tick_hz", 10.0, "the tree's rate", "Hz", min=1.0, max=100.0),
+    Number("remind_after", 6.0, "a selection with no pointing this long says its prompt again (twice at most; "
+           "0: never)", "s", min=0.0, max=3600.0),
+)  # fmt: skip
+
+
+def _placeholders(key: str) -> str:
+    allowed = sorted(FEEDBACK_FIELDS[key])
+    return ", ".join(f"`{{{a}}}`" for a in allowed) if allowed else "none"
+
+
+FEEDBACK = Keys(
+    "feedback", "What the cell says; each phrase may use only its own `{placeholders}` (the what column).",
+    *(Text(key, FEEDBACK_DEFAULTS.get(key, REQUIRED), f"placeholders: {_placeholders(key)}",
+           shown=f"\"{FEEDBACK_DEFAULTS[key]}\"" if key in FEEDBACK_DEFAULTS else "")
+      for key in FEEDBACK_FIELDS),
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -78,44 +108,44 @@ class DialogueParams:
         at most; 0: never).
     """
 
-    prompt: str = "list_objects"
-    confirm: str = "when_unsure"
-    confirm_timeout_s: float = 10.0
-    default_place: tuple[float, float] = (0.4, 0.5)
-    tick_hz: float = 10.0
-    remind_after_s: float = 6.0
+    prompt: str = DIALOGUE.default("prompt")
+    confirm: str = DIALOGUE.default("confirm")
+    confirm_timeout_s: float = DIALOGUE.default("confirm_timeout")
+    default_place: tuple[float, float] = DIALOGUE.default("default_place")
+    tick_hz: float = DIALOGUE.default("tick_hz")
+    remind_after_s: float = DIALOGUE.default("remind_after")
 
     @staticmethod
     def from_section(s: Section, board_size: tuple[float, float]) -> DialogueParams:
         """Raises: ConfigError naming the file and the key (``default_place`` must lie on
         the board)."""
-        x, y = s.numbers("default_place", 2, [0.4, 0.5])
+        s.known(*DIALOGUE.names())
+        x, y = DIALOGUE.read(s, "default_place")
         if not (0 <= x <= board_size[0] and 0 <= y <= board_size[1]):
             raise s.error("default_place", f"a point on the {board_size[0]} x {board_size[1]} m board", [x, y])
-        params = DialogueParams(
-            s.text("prompt", "list_objects", choices=("list_objects", "point")),
+        return DialogueParams(
+            DIALOGUE.read(s, "prompt"),
             _confirm(s),
-            s.number("confirm_timeout", 10.0, min=0.0, exclusive_min=True),
+            DIALOGUE.read(s, "confirm_timeout"),
             (x, y),
-            s.number("tick_hz", 10.0, min=1.0, max=100.0),
-            s.number("remind_after", 6.0, min=0.0, max=3600.0),
+            DIALOGUE.read(s, "tick_hz"),
+            DIALOGUE.read(s, "remind_after"),
         )
-        s.done()
-        return params
 
 
 def _confirm(s: Section) -> str:
-    value = s.raw("confirm", "when_unsure")
+    value = s.raw("confirm", DIALOGUE.default("confirm"))
     if isinstance(value, bool):  # the older form: true asked after every selection
         return "always" if value else "never"
-    return s.text("confirm", "when_unsure", choices=CONFIRM)
+    return str(DIALOGUE.read(s, "confirm"))
 
 
 def read_feedback(s: Section) -> dict[str, str]:
     """The phrases of ``feedback:``, each using only its own placeholders."""
+    s.known(*FEEDBACK.names())
     out = {}
     for key, allowed in FEEDBACK_FIELDS.items():
-        text = s.text(key, FEEDBACK_DEFAULTS[key]) if key in FEEDBACK_DEFAULTS else s.text(key)
+        text = FEEDBACK.read(s, key)
         try:
             used = {f for _, f, _, _ in string.Formatter().parse(text) if f is not None}
         except ValueError as exc:
@@ -129,5 +159,4 @@ def read_feedback(s: Section) -> dict[str, str]:
         except (ValueError, IndexError, KeyError) as exc:
             raise s.error(key, f"a phrase whose placeholders take words ({exc})", text) from exc
         out[key] = text
-    s.done()
     return out

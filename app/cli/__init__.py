@@ -15,6 +15,7 @@ from app.cli import (
     calibrate,
     demo,
     evaluate,
+    keys,
     listen,
     models,
     point,
@@ -34,7 +35,7 @@ from app.errors import USER_ERRORS
 
 # in the order --help lists them
 COMMANDS = (demo, calibrate, point, scenario, replay, evaluate, tree, pose, run, listen, train_stop, record, ros,
-            ros_msgs, models, samples, bench)  # fmt: skip
+            ros_msgs, models, samples, keys, bench)  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:
