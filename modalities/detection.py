@@ -1,9 +1,10 @@
 """Detected objects and the reference's detection filter.
 
-A :class:`Detection` is one object instance seen by a detector, in the robot base frame. The
-:class:`DetectionFilter` keeps those worth snapping to: accepted classes, inside the robot's
-workspace bounds, fresh (seen within ``max_age_s``), of the class the detector has given
-that instance steadily (at least ``class_agreement`` of its sightings in the last
+A :class:`Detection` is one object instance seen by a detector, in the workplane frame (where
+gestures, areas and the board are: the robot port converts to the base frame once, at the
+end). The :class:`DetectionFilter` keeps those worth snapping to: accepted classes, inside
+the robot's workspace bounds (given in the base frame), fresh (seen within ``max_age_s``), of
+the class the detector has given that instance steadily (at least ``class_agreement`` of its sightings in the last
 ``class_window_s``: a frame that calls a bolt hole a bolt makes no graspable bolt), and with
 same-class detections closer than ``merge_radius_m`` merged into one (a detector seeing one
 bolt twice).
@@ -18,6 +19,7 @@ from collections import Counter, deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
+from modalities.geometry.transform import RigidTransform
 from modalities.schema import Section
 from modalities.settings import Keys, Number, Numbers, Texts
 
@@ -33,7 +35,7 @@ class Detection:
     Attributes:
         class_id: the cell's class id (``big_bolt``).
         instance_id: the object's id (``bb1``), stable while it is tracked.
-        p_base: (x, y, z) in the robot base frame, metres.
+        p_workplane: (x, y, z) in the workplane frame, metres.
         score: detector confidence in [0, 1].
         stamp: when it was seen, seconds (the injected clock).
         merged: the other instances the filter merged into this one (closer than
@@ -42,7 +44,7 @@ class Detection:
 
     class_id: str
     instance_id: str
-    p_base: Vec3
+    p_workplane: Vec3
     score: float
     stamp: float
     merged: tuple[str, ...] = ()
@@ -108,8 +110,12 @@ class DetectionFilter:
     """The filter; :meth:`observe` feeds it every detector update (the class votes), the call
     filters the latest one (thread-safe: a detector thread observes, the tree calls)."""
 
-    def __init__(self, params: DetectionFilterParams | None = None) -> None:
+    def __init__(self, params: DetectionFilterParams | None = None,
+                 base_from_workplane: RigidTransform | None = None) -> None:  # fmt: skip
+        """``base_from_workplane``: the robot's mount, where the workspace bounds are checked
+        (None: the two frames coincide)."""
         self.params = params or DetectionFilterParams()
+        self.base_from_workplane = base_from_workplane or RigidTransform.identity()
         self._sightings: dict[str, deque[tuple[float, str]]] = {}  # instance id -> (stamp, class)
         self._counts: dict[str, Counter[str]] = {}  # instance id -> class -> sightings in the window
         self._runs: deque[float] = deque(maxlen=MAX_SIGHTINGS)  # the detector runs' stamps in the window
@@ -175,7 +181,7 @@ class DetectionFilter:
         presence = self.presence(d)
         if presence is not None and (presence[0] < MIN_SIGHTINGS or presence[0] < presence[1] * p.presence):
             return f"was seen in {presence[0]} of the last {presence[1]} detector runs: not yet an object"
-        x, y, _ = d.p_base
+        x, y, _ = self.base_from_workplane.apply(d.p_workplane).tolist()
         if p.accepted_classes is not None and d.class_id not in p.accepted_classes:
             return "is not of detection.accepted_classes"
         if not (p.x_range_m[0] <= x <= p.x_range_m[1] and p.y_range_m[0] <= y <= p.y_range_m[1]):
@@ -206,14 +212,14 @@ def _merge(detections: list[Detection], radius: float) -> list[Detection]:
         for members, total in groups:
             n = len(members)
             centre = (total[0] / n, total[1] / n, total[2] / n)
-            if members[0].class_id == d.class_id and math.dist(centre, d.p_base) <= radius:
+            if members[0].class_id == d.class_id and math.dist(centre, d.p_workplane) <= radius:
                 members.append(d)
-                total[0] += d.p_base[0]
-                total[1] += d.p_base[1]
-                total[2] += d.p_base[2]
+                total[0] += d.p_workplane[0]
+                total[1] += d.p_workplane[1]
+                total[2] += d.p_workplane[2]
                 break
         else:
-            groups.append(([d], list(d.p_base)))
+            groups.append(([d], list(d.p_workplane)))
     merged = []
     for members, total in groups:
         if len(members) == 1:

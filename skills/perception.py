@@ -137,12 +137,13 @@ class PerceptionPipeline:
         return person._replace(points=kept) if len(kept) != len(person.points) else person
 
     def detections(self, found: Sequence[Detection], stamp: float | None = None) -> None:
-        """The detector's latest list (localised, base frame) on the frame of ``stamp``."""
+        """The detector's latest list (localised, workplane frame) on the frame of ``stamp``."""
         self.inputs.set_detections(found, stamp)
 
 
-def base_from_camera(cell: PerceptionCell, workplane: Workplane | None) -> Any:
-    """The camera in the base frame, through the calibrated workplane when there is one."""
+def workplane_from_camera(cell: PerceptionCell, workplane: Workplane | None) -> Any:
+    """The camera in the workplane frame: the calibrated workplane's when there is one, else
+    the cell file's camera pose."""
     if workplane is not None:
-        return workplane.base_from_camera(cell.robot.base_from_workplane)
-    return cell.robot.base_from_workplane @ cell.camera.camera_from_workplane.inverse()
+        return workplane.camera_from_workplane.inverse()
+    return cell.camera.camera_from_workplane.inverse()

@@ -7,13 +7,15 @@ from collections.abc import Iterable
 
 from modalities.cell import PlaceArea
 
+IN_THE_WAY_M = 0.05  # an object lying this far outside an area can still be in the way at its edge
+
 
 def free_spot(area: PlaceArea, occupied: Iterable[tuple[float, float]], margin_m: float = 0.03) -> tuple[float, float]:
     """A point of ``area`` (workplane x, y) as far as possible from the ``occupied`` points
-    inside or near it, keeping ``margin_m`` from its edges; the centre when it is empty."""
-    near = [
-        p for p in occupied if abs(p[0] - area.center[0]) <= area.size[0] and abs(p[1] - area.center[1]) <= area.size[1]
-    ]
+    inside it or within ``IN_THE_WAY_M`` of its edges, keeping ``margin_m`` from its edges; the
+    centre when there are none."""
+    reach = (area.size[0] / 2 + IN_THE_WAY_M, area.size[1] / 2 + IN_THE_WAY_M)
+    near = [p for p in occupied if abs(p[0] - area.center[0]) <= reach[0] and abs(p[1] - area.center[1]) <= reach[1]]
     if not near:
         return area.center
     half_x, half_y = max(area.size[0] / 2 - margin_m, 0.0), max(area.size[1] / 2 - margin_m, 0.0)

@@ -50,11 +50,14 @@ class RobotState:
 
 
 class RobotPort(Protocol):
-    def pick(self, target: SnapResult) -> None:
-        """Start picking the selected object (``target.p_base``, robot base frame)."""
+    """A robot, given its targets in the workplane frame: each adapter converts them to its
+    base frame once (through the cell's ``robot.workplane_in_base``), where it moves."""
 
-    def place(self, p_base: Vec3, area_id: str | None = None) -> None:
-        """Start placing the held object at ``p_base`` (in ``area_id`` when it is an area)."""
+    def pick(self, target: SnapResult) -> None:
+        """Start picking the selected object (``target.p_workplane``)."""
+
+    def place(self, p_workplane: Vec3, area_id: str | None = None) -> None:
+        """Start placing the held object at ``p_workplane`` (in ``area_id`` when it is an area)."""
 
     def give(self, target: SnapResult | None = None) -> None:
         """Start handing over ``target`` (fetching it first), or the held object if None."""

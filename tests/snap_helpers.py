@@ -21,7 +21,7 @@ class Rig:
     def __init__(self, cell: CellConfig) -> None:
         self.cell = cell
         self.clock = ManualClock()
-        self.inputs = SnapInputs(DetectionFilter(cell.detection))
+        self.inputs = SnapInputs(DetectionFilter(cell.detection, cell.robot.base_from_workplane))
         self.servers = create_servers(cell, self.inputs, self.clock)
         self.objects: list[tuple[str, str, tuple[float, float]]] = []
         self.live = True
@@ -33,12 +33,8 @@ class Rig:
 
     def _detect(self, age: float) -> None:
         objects = self.objects
-        to_base = self.cell.robot.base_from_workplane
         self.inputs.set_detections(
-            [
-                Detection(cls, oid, tuple(to_base.apply([x, y, 0.0]).tolist()), 0.9, self.clock.now - age)  # type: ignore[arg-type]
-                for oid, cls, (x, y) in objects
-            ]
+            [Detection(cls, oid, (x, y, 0.0), 0.9, self.clock.now - age) for oid, cls, (x, y) in objects]
         )
 
     def point(self, arm: str, xy: tuple[float, float]) -> None:

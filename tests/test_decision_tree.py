@@ -416,12 +416,12 @@ def test_no_object_seen_says_why_when_objects_were_detected(cell, monkeypatch):
 def test_the_other_arm_is_judged_with_its_own_wider_spread(cell):
     from skills.snap.strategy import SnapContext
 
-    context = SnapContext(None, cell.snap, cell.classes, cell.groups, cell.areas, cell.robot.base_from_workplane,
+    context = SnapContext(None, cell.snap, cell.classes, cell.groups, cell.areas,
                           dominant_arm=cell.operator.handedness)  # fmt: skip
     right, left = context.pointing("right").gesture_sd_m, context.pointing("left").gesture_sd_m
     assert cell.operator.handedness == "right"
     assert (right, left) == (cell.snap.pointing.gesture_sd_m, cell.snap.other_arm_pointing.gesture_sd_m)
     assert left > right  # the paper: the other arm's error is about twice the dominant's
-    lefty = SnapContext(None, cell.snap, cell.classes, cell.groups, cell.areas, cell.robot.base_from_workplane,
+    lefty = SnapContext(None, cell.snap, cell.classes, cell.groups, cell.areas,
                         dominant_arm="left")  # fmt: skip
     assert (lefty.pointing("left").gesture_sd_m, lefty.pointing("right").gesture_sd_m) == (right, left)

@@ -42,7 +42,7 @@ def test_same_class_detections_within_3_cm_are_merged():
     )
     assert [(d.instance_id, d.class_id) for d in kept] == [("b", "big_bolt"), ("c", "small_bolt"), ("d", "big_bolt")]
     merged = kept[0]
-    assert merged.p_base == pytest.approx((0.51, 0.0, 0.0))
+    assert merged.p_workplane == pytest.approx((0.51, 0.0, 0.0))
     assert (merged.score, merged.stamp) == (0.95, 10.0)
 
 

@@ -98,7 +98,7 @@ def localiser(cell):
     m = cell.camera
     workplane = Workplane.from_corners(m.camera_from_workplane.apply(cell.board.corners_workplane))
     camera = SimulatedCamera(m.intrinsics, m.camera_from_workplane, m.depth_scale_m)
-    return ObjectLocaliser(m.intrinsics, workplane.base_from_camera(cell.robot.base_from_workplane)), camera
+    return ObjectLocaliser(m.intrinsics, workplane.camera_from_workplane.inverse()), camera
 
 
 def _seen(cell, camera, class_id, xy, key=None):
@@ -106,12 +106,11 @@ def _seen(cell, camera, class_id, xy, key=None):
     return ImageDetection(class_id, 0.9, (u - 10, v - 8, u + 10, v + 8), (float(u), float(v)), key)
 
 
-def test_localisation_puts_detections_where_they_are_for_the_robot(cell, localiser):
+def test_localisation_puts_detections_where_they_lie_on_the_board(cell, localiser):
     loc, camera = localiser
     depth = camera.table_image()
     found = loc.locate([_seen(cell, camera, "big_bolt", (0.3, 0.2))], depth, 0.0)
-    truth = cell.robot.base_from_workplane.apply([0.3, 0.2, 0.0])
-    assert len(found) == 1 and np.linalg.norm(np.array(found[0].p_base) - truth) < 0.005
+    assert len(found) == 1 and np.linalg.norm(np.array(found[0].p_workplane) - [0.3, 0.2, 0.0]) < 0.005
     assert found[0].instance_id == "big_bolt_1" and found[0].stamp == 0.0
 
 
@@ -133,8 +132,8 @@ def test_localisation_keeps_identities_and_drops_what_has_no_depth(cell, localis
                        depth, 0.0)  # fmt: skip
     again = loc.locate([_seen(cell, camera, "big_bolt", (0.51, 0.2)), _seen(cell, camera, "big_bolt", (0.3, 0.2))],
                        depth, 0.1)  # fmt: skip
-    assert {d.instance_id: d.p_base[:2] for d in first}.keys() == {"big_bolt_1", "big_bolt_2"}
-    ids = {round(cell.robot.base_from_workplane.inverse().apply(d.p_base)[0], 2): d.instance_id for d in again}
+    assert {d.instance_id for d in first} == {"big_bolt_1", "big_bolt_2"}
+    ids = {round(d.p_workplane[0], 2): d.instance_id for d in again}
     assert ids == {0.3: "big_bolt_1", 0.51: "big_bolt_2"}
     marker = loc.locate([_seen(cell, camera, "screwdriver", (0.4, 0.3), key=7)], depth, 0.2)
     assert marker[0].instance_id == "screwdriver_7"

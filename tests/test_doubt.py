@@ -72,12 +72,11 @@ def run_with(cell, object_result, area_result, said):
     return s
 
 
-def result_of(target: TargetType, beliefs: list[Belief], unsure: bool, base) -> SnapResult:
+def result_of(target: TargetType, beliefs: list[Belief], unsure: bool) -> SnapResult:
     top = beliefs[0] if beliefs else Belief("bb1", 1.0, (0.2, 0.25), "big_bolt")
     x, y = top.xy
-    p_base = tuple(float(v) for v in base.apply([x, y, 0.0]))
-    return SnapResult(top.id, target, top.class_id if target is TargetType.OBJECT else None, p_base, (x, y, 0.0),
-                      False, top.p, "gesture", posterior=tuple(beliefs), unsure=unsure)  # fmt: skip
+    return SnapResult(top.id, target, top.class_id if target is TargetType.OBJECT else None, (x, y, 0.0), False, top.p,
+                      "gesture", posterior=tuple(beliefs), unsure=unsure)  # fmt: skip
 
 
 OBJECTS = [("bb1", "big_bolt", (0.20, 0.25)), ("bb2", "big_bolt", (0.25, 0.25)), ("sb1", "small_bolt", (0.40, 0.25)),
@@ -114,9 +113,8 @@ PROBABILITY = st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, 0.00999, 0.01
 def test_no_posterior_and_no_answer_makes_a_tick_raise_or_moves_on_doubt(
     cell, objects, areas, object_unsure, area_unsure, command, answers
 ):
-    base = cell.robot.base_from_workplane
-    obj = result_of(TargetType.OBJECT, objects, object_unsure, base)
-    area = result_of(TargetType.AREA, areas, area_unsure, base)
+    obj = result_of(TargetType.OBJECT, objects, object_unsure)
+    area = result_of(TargetType.AREA, areas, area_unsure)
     said = [(0.0, command)] + [(2.0 + 1.5 * i, a) for i, a in enumerate(answers)]
     s = run_with(cell, obj, area, said)  # raises if a tick does
     chosen = {e.fields["chosen"] for e in s.events.of("answer")}
@@ -135,8 +133,7 @@ def test_no_posterior_and_no_answer_makes_a_tick_raise_or_moves_on_doubt(
 
 
 def test_a_no_to_the_question_is_said_once_and_nothing_is_asked_again(cell):
-    base = cell.robot.base_from_workplane
-    obj = result_of(TargetType.OBJECT, [Belief("bb1", 0.9, (0.20, 0.25), "big_bolt")], True, base)
+    obj = result_of(TargetType.OBJECT, [Belief("bb1", 0.9, (0.20, 0.25), "big_bolt")], True)
     s = run_with(cell, obj, None, [(0.0, "pick"), (2.0, "no")])
     said = [e.fields["text"] for e in s.events.of("said")]
     assert said.count("The big bolt?") == 1
@@ -146,7 +143,6 @@ def test_a_no_to_the_question_is_said_once_and_nothing_is_asked_again(cell):
 
 
 def test_a_yes_to_the_one_candidate_picks_it(cell):
-    base = cell.robot.base_from_workplane
-    obj = result_of(TargetType.OBJECT, [Belief("bb1", 0.9, (0.20, 0.25), "big_bolt")], True, base)
+    obj = result_of(TargetType.OBJECT, [Belief("bb1", 0.9, (0.20, 0.25), "big_bolt")], True)
     s = run_with(cell, obj, None, [(0.0, "pick"), (2.0, "yes")])
     assert [(h["skill"], h["target"]) for h in s.sim.robot.history] == [("pick", "bb1")]

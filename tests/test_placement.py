@@ -15,3 +15,11 @@ def test_objects_already_there_are_kept_clear_of():
     assert AREA.contains(spot) and math.dist(spot, (0.5, 0.5)) > 0.09
     spot2 = free_spot(AREA, [(0.5, 0.5), spot])
     assert AREA.contains(spot2) and min(math.dist(spot2, p) for p in [(0.5, 0.5), spot]) > 0.06
+
+
+def test_only_objects_inside_or_just_outside_the_area_move_the_spot():
+    """An object 5 cm outside the edge may be in the way of one put down there; one a whole
+    area's size from the centre (10 cm outside) is not, however its coordinates round."""
+    assert free_spot(AREA, [(0.5, 0.3), (0.5, 0.3 + 1e-12), (0.7, 0.5 - 1e-12)]) == (0.5, 0.5)
+    spot = free_spot(AREA, [(0.5, 0.37)])  # 3 cm below the lower edge
+    assert AREA.contains(spot) and spot[1] > 0.5

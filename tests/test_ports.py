@@ -24,14 +24,14 @@ def rig(cell):
     return clock, world, robot
 
 
-def base(cell, xy):
-    return tuple(cell.robot.base_from_workplane.apply([*xy, 0.0]).tolist())
+def on_board(xy):
+    """A point on the board, workplane frame (where the robot port is given its targets)."""
+    return (xy[0], xy[1], 0.0)
 
 
-def target(cell, oid, p_base, cls="big_bolt"):
-    """A selection of object ``oid`` (as a snap server answers) at ``p_base``."""
-    p_wp = tuple(cell.robot.base_from_workplane.inverse().apply(p_base).tolist())
-    return SnapResult(oid, TargetType.OBJECT, cls, p_base, p_wp, False, 1.0, "test")
+def target(cell, oid, p_workplane, cls="big_bolt"):
+    """A selection of object ``oid`` (as a snap server answers) at ``p_workplane``."""
+    return SnapResult(oid, TargetType.OBJECT, cls, p_workplane, False, 1.0, "test")
 
 
 def run(clock, robot, seconds):
@@ -43,16 +43,16 @@ def run(clock, robot, seconds):
 
 def test_pick_place_give_move_objects_on_the_clock(cell, rig):
     clock, world, robot = rig
-    robot.pick(target(cell, "bb1", base(cell, world.objects["bb1"].xy)))
+    robot.pick(target(cell, "bb1", on_board(world.objects["bb1"].xy)))
     assert robot.state.busy and robot.poll() is SkillStatus.RUNNING
     assert run(clock, robot, 1.9) is SkillStatus.RUNNING  # never blocks: polled until done
     assert run(clock, robot, 0.2) is SkillStatus.SUCCEEDED
     assert robot.state.holding == "bb1" and world.objects["bb1"].state == "held"
     assert robot.state.holding_class == "big_bolt"  # what the robot reports holding
-    robot.place(base(cell, (0.12, 0.45)), "right_area")
+    robot.place(on_board((0.12, 0.45)), "right_area")
     assert run(clock, robot, 1.1) is SkillStatus.SUCCEEDED
     assert world.area_of("bb1") == "right_area" and robot.state.holding is None
-    robot.give(target(cell, "sd1", base(cell, world.objects["sd1"].xy)))  # fetch and hand over
+    robot.give(target(cell, "sd1", on_board(world.objects["sd1"].xy)))  # fetch and hand over
     assert run(clock, robot, 3.6) is SkillStatus.SUCCEEDED
     assert world.objects["sd1"].state == "given" and robot.state.holding is None
     assert [(h["skill"], h["target"], h["ok"]) for h in robot.history] == [
@@ -62,21 +62,22 @@ def test_pick_place_give_move_objects_on_the_clock(cell, rig):
 
 def test_typed_failures(cell, rig):
     clock, world, robot = rig
-    robot.place(base(cell, (0.1, 0.1)))
+    robot.place(on_board((0.1, 0.1)))
     assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.NOT_HOLDING
-    robot.pick(target(cell, "ghost", base(cell, (0.7, 0.55))))  # nothing there
+    robot.pick(target(cell, "ghost", on_board((0.7, 0.55))))  # nothing there
     assert run(clock, robot, 2.1) is SkillStatus.FAILED and robot.failure is RobotFailure.GRASP_FAILED
-    robot.pick(target(cell, "far", (1.2, 0.0, 0.0)))
+    robot.pick(target(cell, "far", tuple(cell.robot.base_from_workplane.inverse().apply([1.2, 0.0, 0.0]))))  # 1.2 m
+    # from the base
     assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.UNREACHABLE
     robot.faults = Faults(grasp_fails={"bb2"})
-    robot.pick(target(cell, "bb2", base(cell, world.objects["bb2"].xy)))
+    robot.pick(target(cell, "bb2", on_board(world.objects["bb2"].xy)))
     assert run(clock, robot, 2.1) is SkillStatus.FAILED and robot.failure is RobotFailure.GRASP_FAILED
     assert world.objects["bb2"].state == "table"
 
 
 def test_stop_aborts_at_once_and_nothing_moves(cell, rig):
     clock, world, robot = rig
-    robot.pick(target(cell, "bb1", base(cell, world.objects["bb1"].xy)))
+    robot.pick(target(cell, "bb1", on_board(world.objects["bb1"].xy)))
     run(clock, robot, 1.0)
     robot.stop()
     assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.ABORTED
@@ -175,7 +176,7 @@ def test_simulated_detector_rates_are_seeded(cell):
     world = World(cell.objects, cell.areas)
 
     def detections(seed, errors):
-        d = SimulatedDetector(world, cell.robot.base_from_workplane, cell.board.size, list(cell.classes), errors,
+        d = SimulatedDetector(world, cell.board.size, list(cell.classes), errors,
                               np.random.default_rng(seed))  # fmt: skip
         return [d.detect(float(t)) for t in range(200)]
 

@@ -89,8 +89,7 @@ def _selected(cell, oid):
     from skills.snap.goal import SnapResult, TargetType
 
     obj = next(o for o in cell.objects if o.id == oid)
-    p_base = tuple(cell.robot.base_from_workplane.apply([*obj.at, 0.0]).tolist())
-    return SnapResult(oid, TargetType.OBJECT, obj.class_id, p_base, (*obj.at, 0.0), False, 1.0, "test")
+    return SnapResult(oid, TargetType.OBJECT, obj.class_id, (*obj.at, 0.0), False, 1.0, "test")
 
 
 def test_pick_then_place_through_the_action_servers(cell, robot_node):
@@ -101,7 +100,7 @@ def test_pick_then_place_through_the_action_servers(cell, robot_node):
 
     goals: list = []
     sub = rospy.Subscriber("/pick_action_server/goal", PickActionGoal, goals.append)
-    robot = ActionRobot(cell.classes)
+    robot = ActionRobot(cell.classes, cell.robot.base_from_workplane)
     robot.connect(wait_s=30)
     hole = dataclasses.replace(_selected(cell, "bb1"), target_id="hole1", class_id="bolt_hole")
     robot.pick(hole)  # a class that is not graspable never leaves the client
@@ -117,7 +116,7 @@ def test_pick_then_place_through_the_action_servers(cell, robot_node):
     assert math.isclose(goal.grasp_force, big_bolt.grasp_force_n, rel_tol=1e-6)
 
     area = cell.areas["right_area"]
-    robot.place(tuple(cell.robot.base_from_workplane.apply([*area.center, 0.0]).tolist()), "right_area")
+    robot.place((*area.center, 0.0), "right_area")
     assert _wait(robot) is SkillStatus.SUCCEEDED and robot.state.holding is None
 
 
@@ -125,7 +124,7 @@ def test_stop_cancels_a_running_action(cell, robot_node):
     from app.ros.robot_client import ActionRobot
     from skills.robot import RobotFailure, SkillStatus
 
-    robot = ActionRobot(cell.classes)
+    robot = ActionRobot(cell.classes, cell.robot.base_from_workplane)
     robot.connect(wait_s=30)
     robot.pick(_selected(cell, "sb1"))
     time.sleep(0.5)
@@ -144,7 +143,7 @@ def test_a_robot_node_dying_mid_pick_fails_the_skill_instead_of_waiting(cell, ro
     node = subprocess.Popen([sys.executable, "-m", "app", "ros", "robot"], cwd=ROOT, env=roscore,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     try:
-        robot = ActionRobot(cell.classes)
+        robot = ActionRobot(cell.classes, cell.robot.base_from_workplane)
         robot.connect(wait_s=30)
         robot.pick(_selected(cell, "bb2"))
         time.sleep(0.5)
@@ -299,11 +298,13 @@ def test_an_unsure_snap_result_stays_unsure_through_the_action_and_a_follow_up_k
 
     classes = list(cell.classes)
     posterior = (Belief("bb1", 0.55, (0.38, 0.3), "big_bolt"), Belief("bb2", 0.44, (0.42, 0.3), "big_bolt"))
-    to_wp = cell.robot.base_from_workplane.inverse()
-    p_base = tuple(cell.robot.base_from_workplane.apply([0.38, 0.3, 0.0]).tolist())
-    result = SnapResult("bb1", TargetType.OBJECT, "big_bolt", p_base, (0.38, 0.3, 0.0), False, 0.55, "gesture_object",
+    mount = cell.robot.base_from_workplane
+    result = SnapResult("bb1", TargetType.OBJECT, "big_bolt", (0.38, 0.3, 0.0), False, 0.55, "gesture_object",
                         posterior=posterior, unsure=True, reason="gesture, right arm, 15 samples")  # fmt: skip
-    back = convert.snap_result(convert.snap_result_msg(result, classes), TargetType.OBJECT, "gesture_object", to_wp)
+    msg = convert.snap_result_msg(result, classes, mount)
+    assert convert.vec3(msg.target_pose.pose) == pytest.approx(tuple(mount.apply([0.38, 0.3, 0.0])))  # base frame
+    back = convert.snap_result(msg, TargetType.OBJECT, "gesture_object", mount.inverse())
+    assert back.p_workplane == pytest.approx((0.38, 0.3, 0.0))
     assert back.unsure and back.reason == result.reason
     assert [(b.id, b.class_id) for b in back.posterior] == [("bb1", "big_bolt"), ("bb2", "big_bolt")]
     assert [round(b.p, 4) for b in back.posterior] == [0.55, 0.44] and back.posterior[1].xy == (0.42, 0.3)
@@ -524,7 +525,7 @@ def test_what_the_robot_holds_comes_from_the_robot_after_its_node_restarts(cell,
     start = [sys.executable, "-m", "app", "ros", "robot"]
     node = subprocess.Popen(start, cwd=ROOT, env=roscore, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        robot = ActionRobot(cell.classes)
+        robot = ActionRobot(cell.classes, cell.robot.base_from_workplane)
         robot.connect(wait_s=30)
         robot.pick(_selected(cell, "sb2"))
         assert _wait(robot) is SkillStatus.SUCCEEDED and robot.state.holding == "sb2"
@@ -573,15 +574,19 @@ def test_a_node_whose_thread_never_returns_still_ends_after_shutdown_and_says_wh
     assert "waits_for_ever" in done.stderr  # the stack of the thread that did not return
 
 
-def test_detections_go_out_in_the_cells_base_frame_by_its_name(roscore):
-    """The frame's name comes from the cell (``robot.base_frame``), not a constant."""
+def test_detections_go_out_in_the_cells_base_frame_by_its_name(roscore, cell):
+    """The frame's name comes from the cell (``robot.base_frame``), not a constant; the cell
+    works in the workplane frame, the wire is in the base frame, converted at the boundary."""
     import rospy
 
     from app.ros import convert
     from modalities.detection import Detection
 
-    found = [Detection("big_bolt", "bb1", (0.5, -0.1, 0.02), 0.9, 3.0)]
-    msg = convert.detections_msg(found, rospy.Time(0), "my_robot_base")
+    mount = cell.robot.base_from_workplane
+    found = [Detection("big_bolt", "bb1", (0.2, 0.3, 0.02), 0.9, 3.0)]
+    msg = convert.detections_msg(found, rospy.Time(0), "my_robot_base", mount)
     assert msg.header.frame_id == "my_robot_base"
-    (back,) = convert.detections(msg, 3.0)
-    assert (back.class_id, back.instance_id, back.p_base) == ("big_bolt", "bb1", pytest.approx((0.5, -0.1, 0.02)))
+    p = msg.detections[0].p_base
+    assert (p.x, p.y, p.z) == pytest.approx(tuple(mount.apply([0.2, 0.3, 0.02])))
+    (back,) = convert.detections(msg, 3.0, mount.inverse())
+    assert (back.class_id, back.instance_id, back.p_workplane) == ("big_bolt", "bb1", pytest.approx((0.2, 0.3, 0.02)))

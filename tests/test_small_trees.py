@@ -59,7 +59,7 @@ def setup(root, ports):
 
 
 def an_object(class_id: str, instance: str) -> SnapResult:
-    return SnapResult(instance, TargetType.OBJECT, class_id, (0.5, 0.0, 0.0), (0.3, 0.3, 0.0), False, 1.0, "speech")
+    return SnapResult(instance, TargetType.OBJECT, class_id, (0.3, 0.3, 0.0), False, 1.0, "speech")
 
 
 def test_the_selection_is_taken_checked_and_kept_for_the_task(rig, cell):

@@ -34,7 +34,7 @@ def test_stable_gesture_snaps_to_the_nearest_object(rig):
     assert (r.target_id, r.class_id, r.strategy, r.is_group) == ("bb1", "big_bolt", "gesture_object", False)
     assert len(r.samples) == rig.cell.snap.samples
     assert math.dist(r.p_workplane[:2], (0.30, 0.30)) < 1e-9
-    assert r.p_base == pytest.approx(tuple(rig.cell.robot.base_from_workplane.apply([0.30, 0.30, 0.0])))
+    assert r.p_workplane == pytest.approx((0.30, 0.30, 0.0))
     assert 0 < r.confidence < 1
 
 
@@ -232,6 +232,6 @@ def test_filtered_detections_follow_time_and_updates(rig):
     assert rig.inputs.detections(now + rig.cell.detection.max_age_s + 1) == []  # stale later: not cached
     rig.detect(BOLTS)  # seen in a second detector run: objects (one seen once is not yet one: a ghost)
     rig.detect([("bb1", "big_bolt", (0.20, 0.40))])  # bb1 moved: a new list is seen at once
-    moved = {d.instance_id: d.p_base for d in rig.inputs.detections(now)}
+    moved = {d.instance_id: d.p_workplane for d in rig.inputs.detections(now)}
     assert moved.keys() == {"bb1", "bb2", "sb1", "sd1"}  # the others were seen within max_age
-    assert moved["bb1"] == pytest.approx(tuple(rig.cell.robot.base_from_workplane.apply([0.2, 0.4, 0.0])))
+    assert moved["bb1"] == pytest.approx((0.2, 0.4, 0.0))

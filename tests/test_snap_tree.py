@@ -45,7 +45,7 @@ class ScriptedServer:
         if self.status is not SnapStatus.SUCCEEDED:
             return None
         return SnapResult(
-            self.answer, TargetType.OBJECT, "big_bolt", (0, 0, 0), (0, 0, 0), self.is_group, self.confidence, self.name
+            self.answer, TargetType.OBJECT, "big_bolt", (0, 0, 0), self.is_group, self.confidence, self.name
         )
 
     @property

@@ -195,13 +195,11 @@ def chosen_result(b: CellBehaviour, previous: SnapResult, chosen: str, why: str)
     if previous.target is TargetType.OBJECT:
         det = next((d for d in b.bb.get(INPUTS_DETECTIONS) if d.instance_id == chosen), None)
         if det is not None:
-            x, y, z = (float(v) for v in b.p.cell.robot.base_from_workplane.inverse().apply(det.p_base))
-            return SnapResult(chosen, TargetType.OBJECT, det.class_id, det.p_base, (x, y, z), False, 1.0, "question",
+            return SnapResult(chosen, TargetType.OBJECT, det.class_id, det.p_workplane, False, 1.0, "question",
                               previous.samples, posterior=sure, reason=why, arm=previous.arm,
                               gestured=previous.gestured)  # fmt: skip
     x, y = belief.xy
-    bx, by, bz = (float(v) for v in b.p.cell.robot.base_from_workplane.apply([x, y, 0.0]))
-    return SnapResult(chosen, previous.target, belief.class_id, (bx, by, bz), (x, y, 0.0), False, 1.0, "question",
+    return SnapResult(chosen, previous.target, belief.class_id, (x, y, 0.0), False, 1.0, "question",
                       previous.samples, posterior=sure, reason=why, arm=previous.arm,
                       gestured=previous.gestured)  # fmt: skip
 

@@ -41,8 +41,8 @@ class RobotSkill(CellBehaviour):
             assert obj is not None, "pick without a selected object"
             robot.pick(obj)
         elif self.skill == "place":
-            p_base, area_id = self.bb.get(TASK_SPOT)
-            robot.place(p_base, area_id)
+            p_workplane, area_id = self.bb.get(TASK_SPOT)
+            robot.place(p_workplane, area_id)
         else:
             state = self.bb.get(INPUTS_ROBOT)
             self._held_before = state is not None and state.holding is not None

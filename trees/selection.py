@@ -187,7 +187,7 @@ class ChooseSpot(CellBehaviour):
     its centre: a pile), or with ``default`` a free spot within ``DEFAULT_SPOT_M`` of the
     cell's ``dialogue.default_place``, away from every object detected (``/inputs/obstacles``:
     one the filter does not offer as a target, its class flickering, is still in the way).
-    Writes ``(p_base, area_id)`` to ``/task/spot``. Always SUCCESS.
+    Writes ``(p_workplane, area_id)`` to ``/task/spot``. Always SUCCESS.
 
     Blackboard: reads ``/task/place``, ``/inputs/obstacles``; writes ``/task/spot``.
     """
@@ -201,9 +201,7 @@ class ChooseSpot(CellBehaviour):
 
     def update(self) -> Status:
         cell = self.p.cell
-        to_base = cell.robot.base_from_workplane
-        to_wp = to_base.inverse()
-        occupied = [tuple(to_wp.apply(d.p_base)[:2].tolist()) for d in self.bb.get(INPUTS_OBSTACLES)]
+        occupied = [d.p_workplane[:2] for d in self.bb.get(INPUTS_OBSTACLES)]
         if self.default:  # a free spot near the configured one: put-downs never pile up
             area_id = None
             x, y = free_spot(PlaceArea("default_place", ("default place",), cell.dialogue.default_place,
@@ -213,11 +211,10 @@ class ChooseSpot(CellBehaviour):
             area_id = place.target_id
             area = cell.areas.get(area_id)
             if area is None:
-                self.bb.set(TASK_SPOT, (place.p_base, area_id))
+                self.bb.set(TASK_SPOT, (place.p_workplane, area_id))
                 return self.done(f"{area_id}: its centre")
             x, y = free_spot(area, occupied)
-        bx, by, bz = (float(v) for v in to_base.apply([x, y, 0.0]))
-        self.bb.set(TASK_SPOT, ((bx, by, bz), area_id))
+        self.bb.set(TASK_SPOT, ((x, y, 0.0), area_id))
         return self.done(f"({x:.2f}, {y:.2f}) on the board" + (f" in {area_id}" if area_id else ""))
 
 

@@ -55,7 +55,7 @@ from modalities.detectors.yolo import YoloConfig
 from modalities.perception import ArucoObjectsConfig
 from modalities.workplane import Workplane
 from skills.events import LIVE_EVENTS, EventLog
-from skills.perception import PerceptionFrame, base_from_camera
+from skills.perception import PerceptionFrame, workplane_from_camera
 from skills.snap.learning import OperatorLearning
 from skills.speaker import ConsoleVoice, EspeakVoice, Pyttsx3Voice, Speaker, Voice
 
@@ -206,18 +206,18 @@ def main(args: argparse.Namespace) -> int:
         front = assemble_front(
             cell, tick_clock, events, gated=True, workplane=workplane, intrinsics=camera.intrinsics,
             pose=build_pose(p.pose), detector=detector, detect_every=p.detect_every,
-            localiser=ObjectLocaliser(camera.intrinsics, base_from_camera(cell, workplane)),
+            localiser=ObjectLocaliser(camera.intrinsics, workplane_from_camera(cell, workplane)),
         )  # fmt: skip
         assert front.perception is not None
         world = World((), cell.areas)
         robot = SimulatedRobot(world, tick_clock, cell.robot.base_from_workplane)
-        workplane_from_base = cell.robot.base_from_workplane.inverse()
 
         def follow(frame: PerceptionFrame) -> None:  # the simulated robot's world follows what is seen
             for d in frame.detections or ():
                 if d.instance_id not in world.objects:
-                    x, y, _ = workplane_from_base.apply(d.p_base).tolist()
-                    world.objects[d.instance_id] = SimObject(d.instance_id, d.class_id, (x, y))
+                    world.objects[d.instance_id] = SimObject(
+                        d.instance_id, d.class_id, (d.p_workplane[0], d.p_workplane[1])
+                    )
 
         perception = CameraThread(camera, front.perception, clock, events, on_frame=follow)
         perception.watch = SceneWatch.for_cell(cell, events, watch_objects=detector is not None).frame

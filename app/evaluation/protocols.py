@@ -206,14 +206,13 @@ def p2(cell: CellConfig, hand: str, error: PointingError, rng: np.random.Generat
     """Four bolts in a square of side l; ``selections`` per bolt and side; success = the
     snapped bolt is the one pointed at."""
     pointer = Pointer(cell, plane, rng)
-    to_base = cell.robot.base_from_workplane
     rates: dict[str, dict[str, float]] = {}
     by_side: dict[str, list[Selection]] = {}
     for side_cm in P2_SIDES_CM:
         bolts = p2_bolts(side_cm / 100)
         inputs = pointer.inputs
         strategy = GestureToObject(snap_context(cell, inputs, areas={}))
-        dets = [(bid, tuple(to_base.apply([x, y, 0.0]).tolist())) for bid, (x, y) in bolts.items()]
+        dets = [(bid, (x, y, 0.0)) for bid, (x, y) in bolts.items()]
 
         def detect(now: float, dets: list[Any] = dets, inputs: SnapInputs = inputs) -> None:
             inputs.set_detections([Detection("big_bolt", bid, p, 0.9, now) for bid, p in dets])

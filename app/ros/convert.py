@@ -60,8 +60,9 @@ def snap_goal(msg: SnapGoalMsg, classes: Sequence[str]) -> SnapGoal:
                     bool(msg.outside_areas))  # fmt: skip
 
 
-def snap_result_msg(result: SnapResult, classes: Sequence[str]) -> SnapResultMsg:
-    target_pose = PoseWithCovariance(pose=pose_msg(result.p_base))
+def snap_result_msg(result: SnapResult, classes: Sequence[str], base_from_workplane: RigidTransform) -> SnapResultMsg:
+    """The answer as the reference's message: its pose in the robot base frame."""
+    target_pose = PoseWithCovariance(pose=pose_msg(to_frame(base_from_workplane, result.p_workplane)))
     return SnapResultMsg(
         target_id=class_index(classes, result.class_id), is_group=result.is_group, target_pose=target_pose,
         target=result.target_id, target_class=result.class_id or "", confidence=result.confidence,
@@ -73,19 +74,18 @@ def snap_result_msg(result: SnapResult, classes: Sequence[str]) -> SnapResultMsg
 
 
 def snap_target(goal: Any, workplane_from_base: RigidTransform) -> SnapResult:
-    """The selected object a ``Pick`` or ``Give`` goal carries (ours: instance id and class)."""
-    p_base = vec3(goal.pose)
-    x, y, z = (float(v) for v in workplane_from_base.apply(p_base))
-    return SnapResult(goal.target, TargetType.OBJECT, goal.target_class or None, p_base, (x, y, z), False, 1.0, "goal")
+    """The selected object a ``Pick`` or ``Give`` goal carries (ours: instance id and class),
+    its pose (base frame on the wire) back in the workplane frame."""
+    p_workplane = to_frame(workplane_from_base, vec3(goal.pose))
+    return SnapResult(goal.target, TargetType.OBJECT, goal.target_class or None, p_workplane, False, 1.0, "goal")
 
 
 def snap_result(msg: SnapResultMsg, target: TargetType, strategy: str, workplane_from_base: Any) -> SnapResult:
-    p_base = vec3(msg.target_pose.pose)
-    x, y, z = (float(v) for v in workplane_from_base.apply(p_base))
+    p_workplane = to_frame(workplane_from_base, vec3(msg.target_pose.pose))
     posterior = tuple(Belief(i, float(p), (float(bx), float(by)), c or None) for i, c, p, bx, by in
                       zip(msg.candidates, msg.candidate_classes, msg.probabilities, msg.candidates_x, msg.candidates_y,
                           strict=True))  # fmt: skip
-    return SnapResult(msg.target, target, msg.target_class or None, p_base, (x, y, z), msg.is_group,
+    return SnapResult(msg.target, target, msg.target_class or None, p_workplane, msg.is_group,
                       float(msg.confidence), strategy, fallback=msg.fallback, posterior=posterior,
                       unsure=bool(msg.unsure), reason=msg.reason)  # fmt: skip
 
@@ -115,17 +115,29 @@ def failure(text: str) -> RobotFailure:
     return RobotFailure.ABORTED
 
 
-def detections_msg(found: Sequence[Detection], stamp: Any, base_frame: str) -> DetectionArray:
-    """The detections in the robot's base frame, named ``base_frame`` (the cell's ``robot.base_frame``)."""
-    out = DetectionArray(detections=[DetectionMsg(d.class_id, d.instance_id, Point(*d.p_base), d.score) for d in found])
+def detections_msg(found: Sequence[Detection], stamp: Any, base_frame: str,
+                   base_from_workplane: RigidTransform) -> DetectionArray:  # fmt: skip
+    """The detections (workplane frame) in the robot's base frame, named ``base_frame`` (the
+    cell's ``robot.base_frame``), as the message says."""
+    out = DetectionArray(detections=[DetectionMsg(d.class_id, d.instance_id,
+                                                  Point(*to_frame(base_from_workplane, d.p_workplane)), d.score)
+                                     for d in found])  # fmt: skip
     out.header.frame_id, out.header.stamp = base_frame, stamp
     return out
 
 
-def detections(msg: DetectionArray, stamp: float) -> list[Detection]:
-    """The detections, stamped on the receiver's clock (``stamp``)."""
-    return [Detection(d.class_id, d.instance_id, (d.p_base.x, d.p_base.y, d.p_base.z), float(d.score), stamp)
-            for d in msg.detections]  # fmt: skip
+def detections(msg: DetectionArray, stamp: float, workplane_from_base: RigidTransform) -> list[Detection]:
+    """The detections (base frame on the wire) in the workplane frame, stamped on the
+    receiver's clock (``stamp``)."""
+    return [Detection(d.class_id, d.instance_id, to_frame(workplane_from_base, (d.p_base.x, d.p_base.y, d.p_base.z)),
+                      float(d.score), stamp) for d in msg.detections]  # fmt: skip
+
+
+def to_frame(target_from_source: RigidTransform, p: Vec3) -> Vec3:
+    """``p`` (source frame) in the target frame: the one conversion between the workplane
+    frame the cell works in and the base frame on the wire."""
+    x, y, z = (float(v) for v in target_from_source.apply(p))
+    return x, y, z
 
 
 def gesture_point(msg: PointStamped, arm: str, stamp: float, base_from_workplane: Any) -> GesturePoint:

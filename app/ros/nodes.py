@@ -59,14 +59,18 @@ def subscribe_inputs(cell: CellConfig, inputs: InputWriter, clock: Callable[[], 
     detection topics, stamped on ``clock``. The pointer topics carry only the operator's
     gestures (the gesturing node chose them)."""
     base_from_workplane = cell.robot.base_from_workplane
+    workplane_from_base = base_from_workplane.inverse()
     inputs.set_operator(OPERATOR)
 
     def pointer(arm: str) -> Callable[[PointStamped], None]:
         return lambda msg: inputs.add_gesture(gesture_point(msg, arm, clock(), base_from_workplane))
 
     subs = [rospy.Subscriber(topic, PointStamped, pointer(arm), queue_size=50) for arm, topic in POINTERS.items()]
-    subs.append(rospy.Subscriber("/detections", DetectionArray,
-                                 lambda m: inputs.set_detections(detections(m, clock())), queue_size=5))  # fmt: skip
+
+    def detected(msg: DetectionArray) -> None:
+        inputs.set_detections(detections(msg, clock(), workplane_from_base))
+
+    subs.append(rospy.Subscriber("/detections", DetectionArray, detected, queue_size=5))
     return subs
 
 
@@ -76,7 +80,7 @@ def snap(cell: CellConfig) -> None:
     front = assemble_front(cell, clock, EventLog(clock, keep=LIVE_EVENTS))
     subs = subscribe_inputs(cell, front.inputs, clock)
     subs.append(rospy.Subscriber("speech_transcript", String, lambda m: front.hear(m.data), queue_size=10))
-    SnapActionServers(in_process_servers(front), list(cell.classes))
+    SnapActionServers(in_process_servers(front), list(cell.classes), cell.robot.base_from_workplane)
     ready = say_ready("snap")
     rospy.loginfo("snap servers up")
     rospy.spin()
@@ -135,7 +139,7 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
         if not server.connect(wait_s):
             raise InputError(f"snap action server {server.name}: not there after {wait_s:.0f} s "
                              "(python -m app ros snap starts them)")  # fmt: skip
-    robot = ActionRobot(cell.classes)
+    robot = ActionRobot(cell.classes, cell.robot.base_from_workplane)
     robot.connect(wait_s)
     questions = rospy.Publisher(QUESTIONS, String, queue_size=10)
 
@@ -266,7 +270,11 @@ def sim_cell(cell: CellConfig, scenario: str | None, wait_s: float = 60.0) -> No
     def show_the_board() -> None:
         """The board as the detector sees it at t = 0, before anybody speaks or points."""
         sim.perception.detections(sim.detector.detect(clock()))
-        detections_pub.publish(detections_msg(sim.inputs.detections(clock()), rospy.Time.now(), cell.robot.base_frame))
+        detections_pub.publish(
+            detections_msg(
+                sim.inputs.detections(clock()), rospy.Time.now(), cell.robot.base_frame, cell.robot.base_from_workplane
+            )
+        )
 
     _wait_for_listeners([transcripts, detections_pub, *pointers.values()], wait_s, show_the_board)
     start = time.monotonic()  # the script's time starts now: its first words reach every node
@@ -285,7 +293,11 @@ def sim_cell(cell: CellConfig, scenario: str | None, wait_s: float = 60.0) -> No
                 pointers[point.arm].publish(point_stamped(point.p_workplane, WORKPLANE_FRAME, now))
         if fresh:
             people.publish(people_msg(fresh, sim.inputs.operator, now))
-        detections_pub.publish(detections_msg(sim.inputs.detections(clock()), rospy.Time.now(), cell.robot.base_frame))
+        detections_pub.publish(
+            detections_msg(
+                sim.inputs.detections(clock()), rospy.Time.now(), cell.robot.base_frame, cell.robot.base_from_workplane
+            )
+        )
         rate.sleep()
 
 

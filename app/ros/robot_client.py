@@ -11,10 +11,11 @@ from actionlib_msgs.msg import GoalStatus
 from pointing_cell_msgs.msg import GiveAction, GiveGoal, PickAction, PickGoal, PlaceAction, PlaceGoal
 
 from app.errors import InputError
-from app.ros.convert import ROBOT_STATE, class_index, failure, held, pose_msg
+from app.ros.convert import ROBOT_STATE, class_index, failure, held, pose_msg, to_frame
 from app.ros.liveness import action_server_alive
 from app.ros.robot_server import SERVERS
 from modalities.cell import ObjectClass
+from modalities.geometry.transform import RigidTransform
 from skills.robot import RobotFailure, RobotState, SkillStatus, Vec3
 from skills.snap.goal import SnapResult
 
@@ -39,8 +40,10 @@ class ActionRobot:
     A server that stops answering mid-skill fails the skill (``NOT_ANSWERING``).
     """
 
-    def __init__(self, classes: Mapping[str, ObjectClass]) -> None:
+    def __init__(self, classes: Mapping[str, ObjectClass], base_from_workplane: RigidTransform) -> None:
+        """``base_from_workplane``: the robot's mount; goals carry their poses in its base frame."""
         self.catalogue = classes
+        self.base_from_workplane = base_from_workplane
         self.classes = list(classes)
         self.clients = {
             "pick": actionlib.SimpleActionClient(SERVERS["pick"], PickAction),
@@ -88,9 +91,9 @@ class ActionRobot:
         c = self.catalogue.get(target.class_id or "")
         if c is None or not c.graspable:
             return None
-        return {"target_id": class_index(self.classes, c.id), "pose": pose_msg(target.p_base),
-                "target": target.target_id, "target_class": c.id, "grasp_width": c.grasp_width_m,
-                "grasp_force": c.grasp_force_n}  # fmt: skip
+        p_base = to_frame(self.base_from_workplane, target.p_workplane)
+        return {"target_id": class_index(self.classes, c.id), "pose": pose_msg(p_base), "target": target.target_id,
+                "target_class": c.id, "grasp_width": c.grasp_width_m, "grasp_force": c.grasp_force_n}  # fmt: skip
 
     def pick(self, target: SnapResult) -> None:
         fields = self._object_fields(target)
@@ -98,7 +101,8 @@ class ActionRobot:
             return self._refuse("pick", RobotFailure.NOT_GRASPABLE)
         self._send("pick", PickGoal(**fields), (target.target_id, target.class_id))
 
-    def place(self, p_base: Vec3, area_id: str | None = None) -> None:
+    def place(self, p_workplane: Vec3, area_id: str | None = None) -> None:
+        p_base = to_frame(self.base_from_workplane, p_workplane)
         self._send("place", PlaceGoal(pose=pose_msg(p_base), area=area_id or ""), self._holding)
 
     def give(self, target: SnapResult | None = None) -> None:

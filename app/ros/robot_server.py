@@ -25,7 +25,7 @@ from pointing_cell_msgs.msg import (
 )
 from std_msgs.msg import String
 
-from app.ros.convert import ROBOT_STATE, robot_state_msg, snap_target, vec3
+from app.ros.convert import ROBOT_STATE, robot_state_msg, snap_target, to_frame, vec3
 from modalities.geometry.transform import RigidTransform
 from skills.robot import RobotPort, SkillStatus
 
@@ -54,7 +54,7 @@ class RobotActionServers:
         if skill == "pick":
             self.robot.pick(snap_target(goal, self.workplane_from_base))
         elif skill == "place":
-            self.robot.place(vec3(goal.pose), goal.area or None)
+            self.robot.place(to_frame(self.workplane_from_base, vec3(goal.pose)), goal.area or None)
         else:
             fetch = goal.target and goal.target != self.robot.state.holding
             self.robot.give(snap_target(goal, self.workplane_from_base) if fetch else None)

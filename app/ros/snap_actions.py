@@ -29,8 +29,11 @@ ACTION_NAMES = {"gesture_object": "snap_gest_obj", "gesture_area": "snap_gest_lo
 class SnapActionServers:
     """One actionlib server per in-process snap server, each goal polled at ``rate_hz``."""
 
-    def __init__(self, servers: dict[str, SnapServer], classes: Sequence[str], rate_hz: float = 30.0) -> None:
+    def __init__(self, servers: dict[str, SnapServer], classes: Sequence[str], base_from_workplane: Any,
+                 rate_hz: float = 30.0) -> None:  # fmt: skip
+        """``base_from_workplane``: the robot's mount (the result's pose is in its base frame)."""
         self.servers, self.classes, self.rate_hz = servers, list(classes), rate_hz
+        self.base_from_workplane = base_from_workplane
         self.actions = {}
         for name, server in servers.items():
             action = actionlib.SimpleActionServer(ACTION_NAMES.get(name, f"snap_{name}"), SnapAction,
@@ -54,7 +57,7 @@ class SnapActionServers:
                     rate.sleep()
                     continue
                 if status is SnapStatus.SUCCEEDED and server.result is not None:
-                    action.set_succeeded(snap_result_msg(server.result, self.classes))
+                    action.set_succeeded(snap_result_msg(server.result, self.classes, self.base_from_workplane))
                 else:
                     reason = server.failure.reason if server.failure else "cancelled"
                     action.set_aborted(SnapResultMsg(target_id=-1), text=reason)

@@ -89,7 +89,7 @@ def assemble_front(cell: CellConfig, clock: Clock, events: EventLog, *, gated: b
     live cell's threads write them); with the perception pipeline when a calibrated
     ``workplane`` is given, for a camera with ``intrinsics`` (default: the cell's camera) and
     the ``stages`` (``pose``, ``detector``, ``localiser``, ``detect_every``) as given."""
-    inputs = SnapInputs(DetectionFilter(cell.detection))
+    inputs = SnapInputs(DetectionFilter(cell.detection, cell.robot.base_from_workplane))
     hearing = Hearing(cell, clock, events, inputs)
     gate = InputGate(inputs, hearing, clock) if gated else None
     writer: InputWriter = gate if gate is not None else inputs

@@ -120,9 +120,6 @@ class SessionObserver:
     _blackboard: dict[str, Any] = field(default_factory=dict)
     _lock: threading.Lock = field(default_factory=threading.Lock)
 
-    def __post_init__(self) -> None:
-        self._workplane_from_base = self.cell.robot.base_from_workplane.inverse()  # the mount does not change
-
     def attach(self, tree: py_trees.trees.BehaviourTree, events: EventLog) -> SessionObserver:
         tree.add_post_tick_handler(self.after_tick)
         events.listeners.append(self.on_event)
@@ -184,11 +181,8 @@ class SessionObserver:
         ``areas``, ``detections`` (id, class, x, y, score), ``gestures`` (per person and arm:
         the buffered hits, their mean, the stability radius), ``operator`` (a person id or
         None) and ``selected`` (the task's object or place: id, x, y)."""
-        workplane_from_base = self._workplane_from_base
-        detections = []
-        for d in self.inputs.detections(now):
-            x, y, _ = workplane_from_base.apply(d.p_base).tolist()
-            detections.append({"id": d.instance_id, "class": d.class_id, "x": x, "y": y, "score": d.score})
+        detections = [{"id": d.instance_id, "class": d.class_id, "x": d.p_workplane[0], "y": d.p_workplane[1],
+                       "score": d.score} for d in self.inputs.detections(now)]  # fmt: skip
         gestures = [
             {"person": p.person_id, "arm": p.arm, "mean": list(p.p_workplane[:2]), "radius": self.cell.snap.radius_m,
              "hits": [list(h[:2]) for h in p.hits_workplane]}

@@ -53,7 +53,7 @@ from skills.snap.goal import SnapResult
 from skills.snap.inputs import SnapInputs
 
 Vec3 = tuple[float, float, float]
-FORMAT = "pointing-cell-session/1"
+FORMAT = "pointing-cell-session/2"  # 2: detections and robot targets in the workplane frame
 CHUNK_BYTES = 256 * 1024  # a session killed before it closes its file loses at most its last chunk
 
 _NUM = {"type": "number"}
@@ -247,9 +247,9 @@ class RecordedRobot:
         self.inner.pick(target)
         self._record("pick", target)
 
-    def place(self, p_base: Vec3, area_id: str | None = None) -> None:
-        self.inner.place(p_base, area_id)
-        self._record("place", {"p_base": list(p_base), "area": area_id})
+    def place(self, p_workplane: Vec3, area_id: str | None = None) -> None:
+        self.inner.place(p_workplane, area_id)
+        self._record("place", {"p_workplane": list(p_workplane), "area": area_id})
 
     def give(self, target: SnapResult | None = None) -> None:
         self.inner.give(target)
@@ -282,7 +282,7 @@ def default_path(folder: str | Path = "out/sessions") -> Path:
 
 
 def detection_from(d: dict[str, Any]) -> Detection:
-    return Detection(d["class_id"], d["instance_id"], tuple(d["p_base"]), d["score"], d["stamp"])
+    return Detection(d["class_id"], d["instance_id"], tuple(d["p_workplane"]), d["score"], d["stamp"])
 
 
 def gesture_from(m: dict[str, Any]) -> GesturePoint:

@@ -1,5 +1,6 @@
-"""Simulated object detection from the world state: position noise, misses, ghosts and
-misclassifications at configurable rates (all off by default), seeded."""
+"""Simulated object detection from the world state (workplane frame, as the localiser gives
+it): position noise, misses, ghosts and misclassifications at configurable rates (all off by
+default), seeded."""
 
 from __future__ import annotations
 
@@ -10,7 +11,6 @@ import numpy as np
 
 from app.sim.world import World
 from modalities.detection import Detection
-from modalities.geometry.transform import RigidTransform
 
 
 @dataclass(frozen=True)
@@ -25,14 +25,12 @@ class SimulatedDetector:
     def __init__(
         self,
         world: World,
-        base_from_workplane: RigidTransform,
         board_size: tuple[float, float],
         classes: Sequence[str],
         errors: DetectorErrors | None = None,
         rng: np.random.Generator | None = None,
     ) -> None:
         self.world = world
-        self.base_from_workplane = base_from_workplane
         self.board_size = board_size
         self.classes = list(classes)
         self.errors = errors or DetectorErrors()
@@ -55,9 +53,4 @@ class SimulatedDetector:
         if e.ghost_rate and rng.random() < e.ghost_rate:
             xy = (rng.uniform(0, self.board_size[0]), rng.uniform(0, self.board_size[1]))
             seen.append((str(rng.choice(self.classes)), "ghost", xy, 0.5))
-        if not seen:
-            return []
-        p_base = self.base_from_workplane.apply([(x, y, 0.0) for _, _, (x, y), _ in seen]).tolist()
-        return [
-            Detection(c, i, (p[0], p[1], p[2]), score, now) for (c, i, _, score), p in zip(seen, p_base, strict=True)
-        ]
+        return [Detection(c, i, (x, y, 0.0), score, now) for c, i, (x, y), score in seen]

@@ -216,8 +216,8 @@ class ReplayedRobot:
     def pick(self, target: SnapResult) -> None:
         self._answer("pick", target.target_id)
 
-    def place(self, p_base: Vec3, area_id: str | None = None) -> None:
-        self._answer("place", _target("place", {"p_base": list(p_base), "area": area_id}))
+    def place(self, p_workplane: Vec3, area_id: str | None = None) -> None:
+        self._answer("place", _target("place", {"p_workplane": list(p_workplane), "area": area_id}))
 
     def give(self, target: SnapResult | None = None) -> None:
         self._answer("give", target.target_id if target is not None else "")
@@ -242,7 +242,7 @@ def _target(call: str, target: Any) -> str:
     if call == "place" and isinstance(target, dict):
         if target.get("area"):
             return str(target["area"])
-        return "at " + ",".join(f"{v:.3f}" for v in target["p_base"])
+        return "at " + ",".join(f"{v:.3f}" for v in target["p_workplane"])
     if isinstance(target, dict):
         return str(target.get("target_id", ""))
     return ""

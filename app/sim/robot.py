@@ -46,7 +46,7 @@ class SimulatedRobot:
     ) -> None:
         self.world = world
         self.clock = clock
-        self.workplane_from_base = base_from_workplane.inverse()
+        self.base_from_workplane = base_from_workplane  # targets come in the workplane frame
         self.durations = durations or SkillDurations()
         self.faults = faults or Faults()
         self._status = SkillStatus.IDLE
@@ -61,23 +61,23 @@ class SimulatedRobot:
 
     # -- the port ---------------------------------------------------------------------------
     def pick(self, target: SnapResult) -> None:
-        if self._begin("pick", target.target_id, None, target.class_id, self._xy(target.p_base)):
+        if self._begin("pick", target.target_id, None, target.class_id, _xy(target.p_workplane)):
             return
         if self.world.held is not None:
             return self._fail_now(RobotFailure.ALREADY_HOLDING)
-        self._go(target.p_base, self.durations.pick_s, ("pick", target.target_id, self._xy(target.p_base)))
+        self._go(target.p_workplane, self.durations.pick_s, ("pick", target.target_id, _xy(target.p_workplane)))
 
-    def place(self, p_base: Vec3, area_id: str | None = None) -> None:
-        if self._begin("place", self.world.held, area_id, None, self._xy(p_base)):
+    def place(self, p_workplane: Vec3, area_id: str | None = None) -> None:
+        if self._begin("place", self.world.held, area_id, None, _xy(p_workplane)):
             return
         if self.world.held is None:
             return self._fail_now(RobotFailure.NOT_HOLDING)
-        self._go(p_base, self.durations.place_s, ("place", self.world.held, self._xy(p_base)))
+        self._go(p_workplane, self.durations.place_s, ("place", self.world.held, _xy(p_workplane)))
 
     def give(self, target: SnapResult | None = None) -> None:
         held = self.world.held
         target_id = target.target_id if target is not None else None
-        sent_xy = self._xy(target.p_base) if target is not None else None
+        sent_xy = _xy(target.p_workplane) if target is not None else None
         if self._begin("give", target_id or held, None, target.class_id if target is not None else None, sent_xy):
             return
         if target is None or target_id == held:
@@ -87,8 +87,8 @@ class SimulatedRobot:
         elif held is not None:
             self._fail_now(RobotFailure.ALREADY_HOLDING)
         else:
-            p_base = target.p_base
-            self._go(p_base, self.durations.pick_s + self.durations.give_s, ("give", target_id, self._xy(p_base)))
+            p_workplane = target.p_workplane
+            self._go(p_workplane, self.durations.pick_s + self.durations.give_s, ("give", target_id, _xy(p_workplane)))
 
     def stop(self) -> None:
         if self._status is SkillStatus.RUNNING:
@@ -127,16 +127,14 @@ class SimulatedRobot:
         return False
 
     def _go(
-        self, p_base: Vec3 | None, duration: float, finish: tuple[str, str | None, tuple[float, float] | None]
+        self, p_workplane: Vec3 | None, duration: float, finish: tuple[str, str | None, tuple[float, float] | None]
     ) -> None:
-        if p_base is not None and math.hypot(p_base[0], p_base[1]) > self.faults.reach_m:
-            return self._fail_now(RobotFailure.UNREACHABLE)
+        if p_workplane is not None:
+            x, y, _ = self.base_from_workplane.apply(p_workplane).tolist()  # the one conversion: where the arm reaches
+            if math.hypot(x, y) > self.faults.reach_m:
+                return self._fail_now(RobotFailure.UNREACHABLE)
         self._done_at = self.clock() + duration
         self._finish = finish
-
-    def _xy(self, p_base: Vec3) -> tuple[float, float]:
-        x, y, _ = self.workplane_from_base.apply(p_base).tolist()
-        return x, y
 
     def _complete(self, skill: str, target: str | None, xy: tuple[float, float] | None) -> None:
         w = self.world
@@ -171,3 +169,7 @@ class SimulatedRobot:
 
 def _dist(a: tuple[float, float], b: tuple[float, float]) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+def _xy(p_workplane: Vec3) -> tuple[float, float]:
+    return p_workplane[0], p_workplane[1]

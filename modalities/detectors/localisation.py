@@ -1,5 +1,5 @@
-"""Image detections -> objects in the robot base frame: robust depth in the middle of the
-box, deprojection through the camera intrinsics, the camera's pose in the base frame, and
+"""Image detections -> objects in the workplane frame: robust depth in the middle of the box,
+deprojection through the camera intrinsics, the camera's pose on the calibrated workplane, and
 identities kept from frame to frame."""
 
 from __future__ import annotations
@@ -21,17 +21,17 @@ from modalities.geometry.transform import RigidTransform
 class _Track:
     class_id: str
     instance_id: str
-    p_base: tuple[float, float, float]
+    p_workplane: tuple[float, float, float]
     stamp: float
 
 
 class ObjectLocaliser:
-    """Places image detections in the base frame.
+    """Places image detections in the workplane frame.
 
     Args:
         intrinsics: the colour camera's (the depth image is aligned to it).
-        base_from_camera: the camera's pose in the robot base frame
-            (:meth:`Workplane.base_from_camera`).
+        workplane_from_camera: the camera's pose in the workplane frame (the calibrated
+            workplane's ``camera_from_workplane.inverse()``).
         inner: the central fraction of the box (each side) whose valid depths are medianed.
         track_radius_m: a detection this close to one seen before keeps its instance id (the
             same class's first, then another's); detections with a key (a marker id) are named
@@ -42,12 +42,12 @@ class ObjectLocaliser:
     ``dropped`` counts the detections left out (``no_depth``).
     """
 
-    def __init__(self, intrinsics: CameraIntrinsics, base_from_camera: RigidTransform, inner: float = 0.5,
+    def __init__(self, intrinsics: CameraIntrinsics, workplane_from_camera: RigidTransform, inner: float = 0.5,
                  track_radius_m: float = 0.04, forget_after_s: float = 2.0, min_depth_m: float = 0.1,
                  max_depth_m: float = 10.0) -> None:  # fmt: skip
         if not 0.0 < inner <= 1.0:
             raise ValueError(f"inner must be in (0, 1], got {inner}")
-        self.intrinsics, self.base_from_camera = intrinsics, base_from_camera
+        self.intrinsics, self.workplane_from_camera = intrinsics, workplane_from_camera
         self.inner, self.track_radius_m, self.forget_after_s = inner, track_radius_m, forget_after_s
         self.depth_range = (min_depth_m, max_depth_m)
         self.dropped: Counter[str] = Counter()
@@ -68,7 +68,7 @@ class ObjectLocaliser:
         return float(np.median(valid)) if valid.size else math.nan
 
     def locate(self, found: list[ImageDetection], depth: DepthImage, stamp: float) -> list[Detection]:
-        """The detections with depth, in the base frame, with instance ids."""
+        """The detections with depth, in the workplane frame, with instance ids."""
         self._tracks = [t for t in self._tracks if stamp - t.stamp <= self.forget_after_s]
         located: list[tuple[ImageDetection, Vec3]] = []
         for d in sorted(found, key=lambda d: -d.score):
@@ -77,13 +77,13 @@ class ObjectLocaliser:
                 self.dropped["no_depth"] += 1
                 continue
             p_camera = self.intrinsics.deproject(np.array([d.center_px]), np.array([z]))[0]
-            x, y, zb = (float(v) for v in self.base_from_camera.apply(p_camera))
-            located.append((d, (x, y, zb)))
+            x, y, z_workplane = (float(v) for v in self.workplane_from_camera.apply(p_camera))
+            located.append((d, (x, y, z_workplane)))
         ids = self._identify(located)
         out = []
-        for (d, p_base), instance in zip(located, ids, strict=True):
-            self._remember(d.class_id, instance, p_base, stamp)
-            out.append(Detection(d.class_id, instance, p_base, d.score, stamp))
+        for (d, p_workplane), instance in zip(located, ids, strict=True):
+            self._remember(d.class_id, instance, p_workplane, stamp)
+            out.append(Detection(d.class_id, instance, p_workplane, d.score, stamp))
         return out
 
     def _identify(self, located: list[tuple[ImageDetection, Vec3]]) -> list[str]:
@@ -95,12 +95,12 @@ class ObjectLocaliser:
         ids: list[str | None] = [f"{d.class_id}_{d.key}" if d.key is not None else None for d, _ in located]
         taken = {i for i in ids if i is not None}
         for same_class in (True, False):
-            for k, (d, p_base) in enumerate(located):
+            for k, (d, p_workplane) in enumerate(located):
                 if ids[k] is not None:
                     continue
-                near = [(math.dist(t.p_base, p_base), t.instance_id) for t in self._tracks
+                near = [(math.dist(t.p_workplane, p_workplane), t.instance_id) for t in self._tracks
                         if t.instance_id not in taken and (t.class_id == d.class_id) == same_class
-                        and math.dist(t.p_base, p_base) <= self.track_radius_m]  # fmt: skip
+                        and math.dist(t.p_workplane, p_workplane) <= self.track_radius_m]  # fmt: skip
                 if near:
                     ids[k] = min(near)[1]
                     taken.add(min(near)[1])
@@ -110,9 +110,9 @@ class ObjectLocaliser:
                 ids[k] = f"{d.class_id}_{self._next[d.class_id]}"
         return [i for i in ids if i is not None]
 
-    def _remember(self, class_id: str, instance: str, p_base: tuple[float, float, float], stamp: float) -> None:
+    def _remember(self, class_id: str, instance: str, p_workplane: tuple[float, float, float], stamp: float) -> None:
         """A track keeps the class it was first seen with (one frame's other class does not
         take it over)."""
         before = next((t for t in self._tracks if t.instance_id == instance), None)
         self._tracks = [t for t in self._tracks if t.instance_id != instance]
-        self._tracks.append(_Track(before.class_id if before else class_id, instance, p_base, stamp))
+        self._tracks.append(_Track(before.class_id if before else class_id, instance, p_workplane, stamp))

@@ -50,7 +50,7 @@ def snap_context(cell: SnapCell, inputs: SnapInputs, learning: OperatorLearning 
     """What every strategy of ``cell`` reads, on ``inputs``: the cell's place areas, or
     ``areas`` (a protocol's own layout)."""
     return SnapContext(inputs, cell.snap, cell.classes, cell.groups, cell.areas if areas is None else areas,
-                       cell.robot.base_from_workplane, cell.board.size[0] * cell.board.size[1], cell.calibration,
+                       cell.board.size[0] * cell.board.size[1], cell.calibration,
                        cell.operator.handedness, learning)  # fmt: skip
 
 

@@ -109,7 +109,7 @@ class GestureToObject(GestureStrategy):
             candidates = [d for d in candidates if d.class_id in wanted]
         if self.goal.outside_areas:  # a pick first, for a place: what lies in an area is not it
             areas = list(ctx.areas.values())
-            candidates = [d for d in candidates if not any(a.contains(ctx.to_workplane(d.p_base)[:2]) for a in areas)]
+            candidates = [d for d in candidates if not any(a.contains(d.p_workplane[:2]) for a in areas)]
         self._seen.update({d.instance_id: d for d in candidates})  # every step: the posterior's memory
         stable = self.stable(now)
         if stable is None:
@@ -119,7 +119,7 @@ class GestureToObject(GestureStrategy):
             return SnapFailure(f"I see no {ctx.spoken(group) if group else 'objects'}{where}")
         if ctx.params.rule == "posterior":
             return self._by_posterior(now, stable, candidates)
-        ranked = sorted((math.dist(ctx.to_workplane(d.p_base)[:2], stable.mean), i) for i, d in enumerate(candidates))
+        ranked = sorted((math.dist(d.p_workplane[:2], stable.mean), i) for i, d in enumerate(candidates))
         d1, nearest = ranked[0]
         max_d = ctx.params.max_object_distance_m
         if d1 > max_d:
@@ -132,8 +132,7 @@ class GestureToObject(GestureStrategy):
             det.instance_id,
             TargetType.OBJECT,
             det.class_id,
-            det.p_base,
-            ctx.to_workplane(det.p_base),
+            det.p_workplane,
             False,
             max(0.0, min(1.0, confidence)),
             self.name,
@@ -150,7 +149,6 @@ class GestureToObject(GestureStrategy):
         """Every candidate seen since the goal began stays an alternative (an object whose
         detection drops out for a while must not make its neighbour look sure), but only one
         seen now is selected; a follow-up waits until both objects asked about are seen."""
-        ctx = self.context
         present = {d.instance_id: d for d in detections}
         seen = {i: d for i, d in self._seen.items() if now - d.stamp <= REMEMBER_S}
         ids = self.among(list(seen))
@@ -163,7 +161,7 @@ class GestureToObject(GestureStrategy):
             return None
         candidates = []
         for i in ids:
-            x, y, _ = ctx.to_workplane(seen[i].p_base)
+            x, y, _ = seen[i].p_workplane
             candidates.append(Candidate(i, (x, y), seen[i].score, class_id=seen[i].class_id))
         decided = self.decide(stable, candidates, "object")
         if decided is None:
@@ -177,9 +175,9 @@ class GestureToObject(GestureStrategy):
             return SnapFailure(
                 f"the objects there are too close together to tell apart ({', '.join((det.instance_id, *det.merged))})"
             )
-        return SnapResult(det.instance_id, TargetType.OBJECT, det.class_id, det.p_base, ctx.to_workplane(det.p_base),
-                          False, best.p, self.name, stable.samples, posterior=beliefs, unsure=unsure,
-                          reason=f"gesture, {why}", arm=stable.arm, gestured=stable.mean)  # fmt: skip
+        return SnapResult(det.instance_id, TargetType.OBJECT, det.class_id, det.p_workplane, False, best.p, self.name,
+                          stable.samples, posterior=beliefs, unsure=unsure, reason=f"gesture, {why}", arm=stable.arm,
+                          gestured=stable.mean)  # fmt: skip
 
 
 class GestureToArea(GestureStrategy):
@@ -215,7 +213,6 @@ class GestureToArea(GestureStrategy):
             area.id,
             TargetType.AREA,
             None,
-            ctx.to_base(p_workplane),
             p_workplane,
             False,
             confidence,
@@ -237,6 +234,6 @@ class GestureToArea(GestureStrategy):
         best, beliefs, unsure, why = decided
         area = ctx.areas[best.id]
         p_workplane = (area.center[0], area.center[1], 0.0)
-        return SnapResult(area.id, TargetType.AREA, None, ctx.to_base(p_workplane), p_workplane, False, best.p,
+        return SnapResult(area.id, TargetType.AREA, None, p_workplane, False, best.p,
                           self.name, stable.samples, fallback=not area.contains(stable.mean), posterior=beliefs,
                           unsure=unsure, reason=f"gesture, {why}")  # fmt: skip

@@ -47,7 +47,8 @@ class SnapResult:
         target_id: the object instance or area id; the class id when ``is_group``.
         target: object or area.
         class_id: the object's class (None for areas).
-        p_base, p_workplane: the target's position in the robot base and workplane frames.
+        p_workplane: the target's position in the workplane frame (the robot port converts
+            it to its base frame).
         is_group: speech named a class with several instances: the caller narrows the
             gesture server to ``class_id`` (the paper's T2 flow).
         confidence: in [0, 1], comparable across strategies (speech naming one object: 1).
@@ -67,7 +68,6 @@ class SnapResult:
     target_id: str
     target: TargetType
     class_id: str | None
-    p_base: Vec3
     p_workplane: Vec3
     is_group: bool
     confidence: float

@@ -46,23 +46,10 @@ class SpeechToObject(SpeechStrategy):
             return SnapFailure(f"I see no {ctx.spoken(group)}")
         if len(found) == 1:
             d = found[0]
-            return SnapResult(
-                d.instance_id,
-                TargetType.OBJECT,
-                d.class_id,
-                d.p_base,
-                ctx.to_workplane(d.p_base),
-                False,
-                1.0,
-                self.name,
-            )
+            return SnapResult(d.instance_id, TargetType.OBJECT, d.class_id, d.p_workplane, False, 1.0, self.name)
         n = len(found)
-        centre = tuple(sum(d.p_base[i] for d in found) / n for i in range(3))
-        p_base = (centre[0], centre[1], centre[2])
-        confidence = 1.0 / n
-        return SnapResult(
-            group, TargetType.OBJECT, group, p_base, ctx.to_workplane(p_base), True, confidence, self.name
-        )
+        x, y, z = (sum(d.p_workplane[i] for d in found) / n for i in range(3))
+        return SnapResult(group, TargetType.OBJECT, group, (x, y, z), True, 1.0 / n, self.name)
 
 
 class SpeechToArea(SpeechStrategy):
@@ -83,4 +70,4 @@ class SpeechToArea(SpeechStrategy):
         if area is None:
             return SnapFailure(f"there is no {area_id.replace('_', ' ')} here")
         p_workplane = (area.center[0], area.center[1], 0.0)
-        return SnapResult(area.id, TargetType.AREA, None, ctx.to_base(p_workplane), p_workplane, False, 1.0, self.name)
+        return SnapResult(area.id, TargetType.AREA, None, p_workplane, False, 1.0, self.name)

@@ -7,10 +7,9 @@ import math
 from abc import ABC, abstractmethod
 from collections import deque
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from modalities.cell import ObjectClass, ObjectGroup, PlaceArea, classes_of
-from modalities.geometry.transform import RigidTransform
 from modalities.pointing_calibration import OperatorCalibration, PointingModel
 from modalities.refinery import ARMS
 from skills.snap.goal import SnapFailure, SnapFeedback, SnapGoal, SnapResult
@@ -23,11 +22,11 @@ Vec3 = tuple[float, float, float]
 
 @dataclass(frozen=True)
 class SnapContext:
-    """What every strategy of a cell reads: its inputs, settings, catalogue and frames.
+    """What every strategy of a cell reads: its inputs, settings and catalogue. Everything a
+    strategy reads and answers is in the workplane frame (gestures, detections, areas).
 
     Attributes:
         areas: the place areas (the cell's, or a scenario's world).
-        base_from_workplane: the workplane in the robot base frame.
         board_area_m2: the board's area (a posterior's "pointing at nothing").
         calibration: the operator's, for their spread per arm (the correction itself is
             applied where gestures enter, :class:`~skills.perception.PerceptionPipeline`).
@@ -41,15 +40,10 @@ class SnapContext:
     classes: Mapping[str, ObjectClass]
     groups: Mapping[str, ObjectGroup]
     areas: Mapping[str, PlaceArea]
-    base_from_workplane: RigidTransform
     board_area_m2: float = 0.48
     calibration: OperatorCalibration | None = None
     dominant_arm: str = "right"
     learning: OperatorLearning | None = None
-    workplane_from_base: RigidTransform = field(init=False)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "workplane_from_base", self.base_from_workplane.inverse())
 
     def pointing(self, arm: str) -> PointingModel:
         """The operator's spread with ``arm``: as learned, else :func:`prior_pointing`."""
@@ -69,14 +63,6 @@ class SnapContext:
         """How the cell says a class or group ("big bolt")."""
         named = self.classes.get(group) or self.groups.get(group)
         return named.names[0] if named is not None else group.replace("_", " ")
-
-    def to_workplane(self, p_base: Vec3) -> Vec3:
-        x, y, z = self.workplane_from_base.apply(p_base).tolist()
-        return x, y, z
-
-    def to_base(self, p_workplane: Vec3) -> Vec3:
-        x, y, z = self.base_from_workplane.apply(p_workplane).tolist()
-        return x, y, z
 
 
 def prior_pointing(params: SnapParams, calibration: OperatorCalibration | None, dominant_arm: str,
