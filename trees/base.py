@@ -23,7 +23,7 @@ key                   meaning
 /task/direction       a side said with the command ("the left one"), or None
 /task/object          the selected object (:class:`~skills.snap.goal.SnapResult`)
 /task/place           the selected place area (:class:`~skills.snap.goal.SnapResult`)
-/task/spot            where the held object goes down (robot base frame), and the area id
+/task/spot            where the held object goes down (workplane frame), and the area id
 /task/carried         the class id of the object being carried (for what is said)
 /task/give_held       whether a give hands over what is held (decided once per give)
 /task/failure         the sentence to say when the task fails, or None
