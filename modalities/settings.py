@@ -219,28 +219,29 @@ class Keys:
     """The declared keys of one section (``snap``, ``board.markers``), registered by path.
 
     Args:
-        path: where the section sits in the file, dotted (a variant in brackets:
-            ``perception.pose (blazepose)``).
+        path: where the section sits in the file, dotted (a list's items: ``classes[]``; a
+            variant in brackets: ``perception.pose (estimator: blazepose)``).
         doc: what the section is for, one line.
         keys: its keys, in the order the reference lists them.
+        register: listed in :data:`REGISTRY` (what the reference must show).
     """
 
-    def __init__(self, path: str, doc: str, *keys: Key) -> None:
+    def __init__(self, path: str, doc: str, *keys: Key, register: bool = True) -> None:
         names = [k.name for k in keys]
         if len(set(names)) != len(names):
             raise ValueError(f"{path}: a key declared twice in {names}")
-        if path in REGISTRY:
+        if register and path in REGISTRY:
             raise ValueError(f"{path}: declared twice")
         self.path, self.doc = path, doc
         self.keys = {k.name: k for k in keys}
-        REGISTRY[path] = self
+        if register:
+            REGISTRY[path] = self
 
     @classmethod
     def unregistered(cls, *keys: Key) -> Keys:
-        """Keys of a section's variant that the reference leaves out (``detector: none``)."""
-        table = cls.__new__(cls)
-        table.path, table.doc, table.keys = "", "", {k.name: k for k in keys}
-        return table
+        """Keys read together that the reference lists elsewhere (the operator policy's, under
+        ``operator``) or not at all (``detector: none``)."""
+        return cls("", "", *keys, register=False)
 
     def __getitem__(self, name: str) -> Key:
         return self.keys[name]

@@ -6,13 +6,20 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
-from datetime import UTC
 from pathlib import Path
 from typing import Any
 
 from app.bench import refinery_bench
 from app.cell import CellConfig
-from app.cli.options import DEFAULT_CELL, Subparsers, at_least, non_negative_number, print_json
+from app.cli.options import (
+    DEFAULT_CELL,
+    Subparsers,
+    add_markdown_option,
+    at_least,
+    non_negative_number,
+    print_json,
+    written,
+)
 from app.errors import InputError
 from modalities.asr.settings import ENGINES
 
@@ -45,7 +52,6 @@ def refinery(args: argparse.Namespace) -> int:
 
 
 def scenarios(args: argparse.Namespace) -> int:
-    from pathlib import Path
 
     from app.bench.scenario_bench import run_all
     from app.cli.options import ROOT
@@ -75,68 +81,6 @@ def scenarios(args: argparse.Namespace) -> int:
         f"(slowest {result['slowest_speedup']:.0f}x)"
     )
     return 0
-
-
-def written(run: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
-    """``run``, and with ``--markdown FILE`` what it printed written into FILE as a block: the
-    command, when and on what machine, then the output as it was."""
-
-    def bench_and_write(args: argparse.Namespace) -> int:
-        if args.markdown is None:
-            return run(args)
-        import contextlib
-        import io
-        import os
-        import shlex
-        from datetime import datetime
-
-        from app.runtime.generated import write_block
-
-        load = os.getloadavg()[0]
-        printed = io.StringIO()
-        with contextlib.redirect_stdout(Tee(sys.stdout, printed)):
-            status = run(args)
-        words = sys.argv[1:] if sys.argv[1:3] == ["bench", args.what] else ["bench", args.what]
-        shown = "python -m app " + " ".join(shlex.quote(w) for w in _without_markdown(words))
-        when = datetime.now(UTC).strftime("%Y-%m-%d")
-        body = (
-            f"`{shown}` on {when}, {os.cpu_count()} cores, load average {load:.1f} when it started"
-            f"{'' if status == 0 else f', exit status {status}'}:\n\n```text\n{printed.getvalue()}```\n"
-        )
-        write_block(args.markdown, f"bench {args.what}", body, command=f"python -m app bench {args.what} --markdown")
-        print(f"{args.markdown}: block 'bench {args.what}' written", file=sys.stderr)
-        return status
-
-    return bench_and_write
-
-
-def _without_markdown(words: list[str]) -> list[str]:
-    """A command line without its ``--markdown FILE`` (what reruns the bench)."""
-    out, skip = [], False
-    for w in words:
-        if skip or w.startswith("--markdown="):
-            skip = False
-            continue
-        skip = w == "--markdown"
-        if not skip:
-            out.append(w)
-    return out
-
-
-class Tee:
-    """A text stream writing to two others (the terminal and a buffer)."""
-
-    def __init__(self, *streams: Any) -> None:
-        self.streams = streams
-
-    def write(self, text: str) -> int:
-        for s in self.streams:
-            s.write(text)
-        return len(text)
-
-    def flush(self) -> None:
-        for s in self.streams:
-            s.flush()
 
 
 def _progress(quiet: bool, verb: str = "") -> Callable[[str], None]:
@@ -353,10 +297,8 @@ def add_parser(sub: Subparsers) -> None:
         if cell:
             b.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file")
         b.add_argument("--json", action="store_true", help="print JSON")
-        b.add_argument("--markdown", type=Path, metavar="FILE",
-                       help=f"also write what it prints into FILE, as the block 'bench {name}' (replaced when there, "
-                       "added at the end when not): figures in a document come from the command")  # fmt: skip
-        b.set_defaults(run=written(run))
+        add_markdown_option(b, f"bench {name}")
+        b.set_defaults(run=written(run, lambda args: f"bench {args.what}", ["bench", name]))
         return b
 
     b = add("refinery", refinery, "the refinery's time per frame and accuracy against the reference's")

@@ -22,12 +22,14 @@ from app.cell import CellConfig
 from app.cli.options import (
     DEFAULT_CELL,
     Subparsers,
+    add_markdown_option,
     at_least,
     features_list,
     output_file,
     output_folder,
     pointing_spec,
     print_json,
+    written,
 )
 from app.errors import InputError
 from app.evaluation import protocols
@@ -102,6 +104,8 @@ def main(args: argparse.Namespace) -> int:
 
         for line in terminal_tables(compared[-1][1]):
             print(line)
+        if args.compare:
+            print("\n" + files[1].read_text(encoding="utf-8").split("\n\n", 2)[2].rstrip())
         print(f"\nreport: {files[0]}")
         for f in files[1:]:
             print(f"{'table' if f.suffix == '.md' else 'plot'}:   {f}")
@@ -267,4 +271,10 @@ def add_parser(sub: Subparsers) -> None:
                           help="fit: write the fitted model here (demo, run, scenarios, evaluate take it)")  # fmt: skip
     evaluate.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file")
     evaluate.add_argument("--json", action="store_true", help="print the figures as JSON")
-    evaluate.set_defaults(run=main)
+    add_markdown_option(evaluate, "evaluate PROTOCOL")
+    evaluate.set_defaults(run=written(main, _block, ["evaluate"]))
+
+
+def _block(args: argparse.Namespace) -> str:
+    """The document block ``--markdown`` writes: one per protocol, and one for a comparison."""
+    return f"evaluate {args.protocol}" + (" --compare" if args.compare else "")

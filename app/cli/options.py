@@ -284,3 +284,79 @@ def _finite(data: Any) -> Any:
     if isinstance(data, list | tuple):
         return [_finite(v) for v in data]
     return data
+
+
+# -- figures written into documents (--markdown FILE) --------------------------------------
+def add_markdown_option(parser: argparse.ArgumentParser, block: str) -> None:
+    """``--markdown FILE`` on ``parser``: what the command prints is also written into FILE
+    as the block ``block`` (see :func:`written`)."""
+    parser.add_argument("--markdown", type=Path, metavar="FILE",
+                        help=f"also write what it prints into FILE, as the block '{block}' (replaced when there, "
+                        "added at the end when not): figures in a document come from the command")  # fmt: skip
+
+
+def written(run: Callable[[argparse.Namespace], int], block: Callable[[argparse.Namespace], str],
+            words: list[str]) -> Callable[[argparse.Namespace], int]:  # fmt: skip
+    """``run``, and with ``--markdown FILE`` what it printed written into FILE as the block
+    ``block(args)``: the command that reruns it (the command line when it starts with
+    ``words``, else ``words``), when and on what machine, then the output as it was."""
+    import functools
+
+    @functools.wraps(run)  # still the command's own function (its module, its name)
+    def run_and_write(args: argparse.Namespace) -> int:
+        if args.markdown is None:
+            return run(args)
+        import contextlib
+        import io
+        import os
+        import shlex
+        from datetime import UTC, datetime
+
+        from app.runtime.generated import write_block
+
+        load = os.getloadavg()[0]
+        printed = io.StringIO()
+        with contextlib.redirect_stdout(_Tee(sys.stdout, printed)):
+            status = run(args)
+        given = sys.argv[1:] if sys.argv[1 : 1 + len(words)] == words else words
+        shown = "python -m app " + " ".join(shlex.quote(w) for w in _without_markdown(given))
+        when = datetime.now(UTC).strftime("%Y-%m-%d")
+        body = (
+            f"`{shown}` on {when}, {os.cpu_count()} cores, load average {load:.1f} when it started"
+            f"{'' if status == 0 else f', exit status {status}'}:\n\n```text\n{printed.getvalue()}```\n"
+        )
+        name = block(args)
+        write_block(args.markdown, name, body, command=f"python -m app {name} --markdown")
+        print(f"{args.markdown}: block '{name}' written", file=sys.stderr)
+        return status
+
+    return run_and_write
+
+
+def _without_markdown(words: list[str]) -> list[str]:
+    """A command line without its ``--markdown FILE`` (what reruns the command)."""
+    out, skip = [], False
+    for w in words:
+        if skip or w.startswith("--markdown="):
+            skip = False
+            continue
+        skip = w == "--markdown"
+        if not skip:
+            out.append(w)
+    return out
+
+
+class _Tee:
+    """A text stream writing to two others (the terminal and a buffer)."""
+
+    def __init__(self, *streams: Any) -> None:
+        self.streams = streams
+
+    def write(self, text: str) -> int:
+        for s in self.streams:
+            s.write(text)
+        return len(text)
+
+    def flush(self) -> None:
+        for s in self.streams:
+            s.flush()
