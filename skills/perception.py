@@ -71,7 +71,7 @@ class PerceptionPipeline:
         policy: chooses the operator among the tracked people.
         inputs: where gesture points (every person's, the operator named) and detections go.
         pose: the 2-D pose estimator for :meth:`frame` (None: poses come from the source).
-        detector, localiser: objects in the image, placed in the base frame.
+        detector, localiser: objects in the image, placed in the workplane frame.
         detect_every: run the detector on every n-th frame (it is the slow part).
         calibration: the operator's pointing calibration: their gesture points are corrected
             (per arm) before anything else sees them: the frame, the snap inputs, a recording.
@@ -87,6 +87,7 @@ class PerceptionPipeline:
         self.pose, self.detector, self.localiser, self.detect_every = pose, detector, localiser, detect_every
         self.calibration = calibration
         self.frames = 0
+        self._colour_frames = 0  # what the detector's schedule counts (every n-th of them)
 
     @staticmethod
     def for_cell(cell: PerceptionCell, workplane: Workplane, inputs: InputWriter, *,
@@ -105,12 +106,25 @@ class PerceptionPipeline:
         """One camera frame: pose estimation, then :meth:`poses`; the detector on every n-th."""
         if self.pose is None:
             raise ValueError("this pipeline has no pose estimator: give it poses")
-        found = None
-        if self.detector is not None and self.localiser is not None and self.frames % self.detect_every == 0:
-            found = self.localiser.locate(self.detector.detect(color_rgb), depth, stamp)
-            self.detections(found, stamp)
+        found = self.detect(stamp, color_rgb, depth)
         result = self.poses(stamp, self.pose.estimate(color_rgb), depth)
         return PerceptionFrame(result.stamp, result.people, result.operator, None if found is None else tuple(found))
+
+    def detect(self, stamp: float, color_rgb: Any, depth: DepthImage) -> list[Detection] | None:
+        """The detector on every ``detect_every``-th colour frame given here (the first
+        included): what it found, localised (workplane frame) and handed to the inputs (an
+        empty list: it saw nothing); None on the frames between, and without a detector.
+        :meth:`frame` calls it; a source whose poses come from elsewhere calls it with its
+        colour frames."""
+        if self.detector is None or self.localiser is None:
+            return None
+        due = self._colour_frames % self.detect_every == 0
+        self._colour_frames += 1
+        if not due:
+            return None
+        found = self.localiser.locate(self.detector.detect(color_rgb), depth, stamp)
+        self.detections(found, stamp)
+        return found
 
     def poses(self, stamp: float, poses: Sequence[Pose2D], depth: DepthImage) -> PerceptionFrame:
         """One frame of 2-D poses with its aligned depth: refined, the operator chosen, every

@@ -511,3 +511,16 @@ def test_a_bench_writes_what_it_printed_into_a_document_block(tmp_path, capsys):
         and again.endswith("\nafter the block, kept\n")
     )
     assert f"```text\n{capsys.readouterr().out}```\n" in again
+
+
+def test_ros_remappings_are_taken_by_ros_nodes_only(capsys):
+    from app import cli
+
+    args = cli.parse(["ros", "snap", "/detections:=/cam1/detections", "--wait", "5", "__name:=snap2"])
+    assert (args.node, args.wait, args.remaps) == ("snap", 5.0, ["/detections:=/cam1/detections", "__name:=snap2"])
+    for argv, said in ((["demo", "a:=b"], "a:=b: a ROS remapping; only 'ros NODE' takes one"),
+                       (["ros", "snap", "--bogus"], "unrecognized arguments: --bogus")):  # fmt: skip
+        with pytest.raises(SystemExit) as exited:
+            cli.parse(argv)
+        err = capsys.readouterr().err
+        assert exited.value.code == 2 and said in err and len(err.strip().splitlines()) == 1, err

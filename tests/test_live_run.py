@@ -227,7 +227,7 @@ def test_a_ctrl_c_inside_code_run_from_a_string_still_exits_130(tmp_path):
         "class Args:\n"
         "    def run(self, args):\n"
         "        exec('raise KeyboardInterrupt')\n"
-        "app.cli.build_parser = lambda: type('P', (), {'parse_args': lambda self, argv: Args()})()\n"
+        "app.cli.parse = lambda argv: Args()\n"
         "runpy.run_module('app', run_name='__main__')\n",
         encoding="utf-8",
     )

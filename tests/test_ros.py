@@ -590,3 +590,62 @@ def test_detections_go_out_in_the_cells_base_frame_by_its_name(roscore, cell):
     assert (p.x, p.y, p.z) == pytest.approx(tuple(mount.apply([0.2, 0.3, 0.02])))
     (back,) = convert.detections(msg, 3.0, mount.inverse())
     assert (back.class_id, back.instance_id, back.p_workplane) == ("big_bolt", "bb1", pytest.approx((0.2, 0.3, 0.02)))
+
+
+def test_a_node_takes_ros_remappings_on_its_command_line(roscore):
+    """`python -m app ros NODE name:=value`: rospy's remappings and private names, as on any
+    rospy node's command line (the node is renamed, its topic moved)."""
+    import rosgraph
+
+    node = _start(roscore, "snap", "/detections:=/cam1/detections", "__name:=snap_cam1")
+    master = rosgraph.Master("/test_remaps", master_uri=roscore["ROS_MASTER_URI"])
+
+    def subscribers(topic):
+        return next((nodes for name, nodes in master.getSystemState()[1] if name == topic), [])
+
+    try:
+        deadline = time.monotonic() + 60
+        while "/snap_cam1" not in subscribers("/cam1/detections"):
+            assert time.monotonic() < deadline and node.poll() is None, node.stderr.read() if node.poll() else ""
+            time.sleep(0.3)
+        assert "/snap_cam1" not in subscribers("/detections")
+    finally:
+        _end(node)
+
+
+def test_the_real_cell_launch_sees_objects_through_the_camera_and_picks_the_one_named(roscore):
+    """cell.launch as a real cell runs it (the gesturing node reading the sample session folder
+    as its camera, the snap servers, the decision layer, the simulated robot), with the
+    transcript on `speech_transcript`: the camera node's detector publishes `/detections`, and
+    "pick the big bolt" picks the big bolt of the sample frames."""
+    from pointing_cell_msgs.msg import DetectionArray, PickActionGoal
+    from std_msgs.msg import String
+
+    said: list[str] = []
+    seen: list[set[str]] = []
+    goals: list = []
+    subs = [rospy.Subscriber("feedback_text", String, lambda m: said.append(m.data)),
+            rospy.Subscriber("/detections", DetectionArray, lambda m: seen.append({d.class_id for d in m.detections})),
+            rospy.Subscriber("/pick_action_server/goal", PickActionGoal, goals.append)]  # fmt: skip
+    env = {**roscore, "ROS_PACKAGE_PATH": str(ROOT / ".venv" / "ros")}
+    samples = ROOT / "config" / "samples"
+    launch = subprocess.Popen(["roslaunch", "pointing_cell", "cell.launch", f"workplane:={samples / 'workplane.yaml'}",
+                               f"camera:=folder:{samples / 'session'}", "loop:=true", "speech:=false"],
+                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while not any("big_bolt" in s for s in seen):
+            assert time.monotonic() < deadline and launch.poll() is None, "no big bolt on /detections"
+            time.sleep(0.2)
+        heard = rospy.Publisher("speech_transcript", String, queue_size=2)
+        while heard.get_num_connections() < 2:  # the decision node and the snap servers
+            assert time.monotonic() < deadline and launch.poll() is None, "nobody listens on speech_transcript"
+            time.sleep(0.2)
+        heard.publish(String(data="pick the big bolt"))
+        assert _heard(said, "Picked the big bolt.", 60), said
+        assert [g.goal.target_class for g in goals] == ["big_bolt"]  # one pick, of what was named
+    finally:
+        for sub in subs:
+            sub.unregister()
+        launch.send_signal(signal.SIGINT)
+        launch.wait(timeout=60)

@@ -63,8 +63,28 @@ class _CtrlC:
         raise KeyboardInterrupt
 
 
+def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """The command line as the commands take it. ``ros NODE`` also takes ROS remappings
+    (``name:=value``, ``__name:=...``, ``_param:=...``): they stay in ``sys.argv`` for rospy,
+    which reads them there, and are listed in ``args.remaps``; any other command refuses one.
+
+    Raises:
+        SystemExit: 2, with one line, on a bad command line.
+    """
+    parser = build_parser()
+    args, unknown = parser.parse_known_args(argv)
+    remaps = [a for a in unknown if ":=" in a and not a.startswith("-")]
+    others = [a for a in unknown if a not in remaps]
+    if others:
+        parser.error(f"unrecognized arguments: {' '.join(others)}")
+    if remaps and args.command != "ros":
+        parser.error(f"{remaps[0]}: a ROS remapping; only 'ros NODE' takes one")
+    args.remaps = remaps
+    return args
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    args = parse(argv)
     import signal
     import threading
 

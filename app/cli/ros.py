@@ -16,6 +16,7 @@ def add_parser(sub: Subparsers) -> None:
     ros.add_argument("--workplane", help="gesture: the workplane YAML (from calibrate)")
     ros.add_argument("--poses", action="store_true", help="gesture: 2-D poses from OpenDR's /opendr/poses topic")
     ros.add_argument("--camera", help="gesture: read realsense[:SERIAL] or folder:DIR and publish its topics")
+    ros.add_argument("--loop", action="store_true", help="gesture: play a recorded folder over and over")
     ros.add_argument("--wav", nargs="+", help="speech: recognise these files instead of the microphone")
     ros.add_argument("--voice", choices=["topic", "espeak", "pyttsx3"], default="topic",
                      help="decision: feedback_text only, or spoken locally too")  # fmt: skip

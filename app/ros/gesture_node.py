@@ -5,12 +5,16 @@ Inputs: the RealSense topics of the reference (colour, aligned depth and its cam
 node's own BlazePose. With ``--camera realsense|folder:DIR`` the node reads the camera itself
 (Debian has no RealSense ROS driver) and publishes those topics for the others.
 
-Frames go through the one perception pipeline (refinery, operator policy). Outputs: the
-operator's gesture points on the reference's ``/gesture_pointer/{left,right}_pointer``
-(PointStamped, workplane frame), every tracked person's on ``/gesture_pointer/people``
-(``PersonPointerArray``, the operator marked), RViz sphere markers
-``/gesture_pointer/{left,right}_marker``, the projection image ``/gesture_projection`` (rgb8),
-and the workplane frame as a static tf2 transform from the camera frame.
+Frames go through the one perception pipeline whole: pose, refinery, operator policy, and on
+every ``perception.detect_every``-th colour frame the cell's object detector
+(``perception.objects``) and the localiser, from the same frames. Outputs: the operator's
+gesture points on the reference's ``/gesture_pointer/{left,right}_pointer`` (PointStamped,
+workplane frame), every tracked person's on ``/gesture_pointer/people`` (``PersonPointerArray``,
+the operator marked), each detector run's objects on ``/detections`` (``DetectionArray``, the
+robot's base frame, named by ``robot.base_frame``; an empty list when it saw nothing), RViz
+sphere markers ``/gesture_pointer/{left,right}_marker``, the projection image
+``/gesture_projection`` (rgb8), and the workplane frame as a static tf2 transform from the
+camera frame.
 """
 
 from __future__ import annotations
@@ -22,13 +26,14 @@ import numpy as np
 import rospy
 import tf2_ros
 from geometry_msgs.msg import PointStamped
-from pointing_cell_msgs.msg import OpenDRPose2D, PersonPointerArray
+from pointing_cell_msgs.msg import DetectionArray, OpenDRPose2D, PersonPointerArray
 from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import Marker
 
 from app.cell import CellConfig
 from app.ros.convert import (
     WORKPLANE_FRAME,
+    detections_msg,
     image_array,
     image_msg,
     intrinsics,
@@ -42,11 +47,13 @@ from app.ros.topics import PEOPLE
 from app.runtime.annotation import draw_projection
 from app.runtime.assembly import assemble_front
 from app.runtime.scene_watch import SceneWatch
+from modalities.detection import Detection
+from modalities.detectors.localisation import ObjectLocaliser
 from modalities.geometry.depth import DepthImage
 from modalities.keypoints import Pose2D
 from modalities.workplane import Workplane
 from skills.events import EventLog
-from skills.perception import PerceptionPipeline
+from skills.perception import PerceptionFrame, PerceptionPipeline
 
 COLOR = "/st_cam/color/image_raw"
 DEPTH = "/st_cam/aligned_depth_to_color/image_raw"
@@ -81,29 +88,31 @@ class GesturingNode:
                         for arm in ("left", "right")}  # fmt: skip
         self.people = rospy.Publisher(PEOPLE, PersonPointerArray, queue_size=10)
         self.projection = rospy.Publisher("/gesture_projection", Image, queue_size=2)
+        self.detections = rospy.Publisher("/detections", DetectionArray, queue_size=5)
         self.tf = tf2_ros.StaticTransformBroadcaster()
         self.events = EventLog(rospy.get_time)  # what the camera stopped showing, said once on the node's log
         self.events.listeners.append(lambda e: rospy.logwarn(e.fields["text"]) if e.kind == "notice" else None)
         self.watch = SceneWatch.for_cell(cell, self.events, watch_objects=False)
-        self.estimator = None
-        if not use_pose_topic:
-            from modalities.perception import build_pose
+        from modalities.perception import build_detector, build_pose
 
-            self.estimator = build_pose(cell.perception.pose)
+        self.estimator = None if use_pose_topic else build_pose(cell.perception.pose)
+        self.detector = build_detector(cell.perception.objects)
         rospy.Subscriber(INFO, CameraInfo, self.on_info, queue_size=1)
         rospy.Subscriber(DEPTH, Image, self.on_depth, queue_size=1)
         if use_pose_topic:
             rospy.Subscriber(POSES, OpenDRPose2D, self.on_pose, queue_size=10)
             self.timer = rospy.Timer(rospy.Duration(POSE_BATCH_S / 2), self.flush_poses)
-        else:
+        if not use_pose_topic or self.detector is not None:  # the colour frames: poses, objects or both
             rospy.Subscriber(COLOR, Image, self.on_color, queue_size=1, buff_size=2**24)
 
     def on_info(self, msg: CameraInfo) -> None:
         if self.pipeline is not None:
             return
         self.intrinsics = intrinsics(msg)
+        localiser = ObjectLocaliser(self.intrinsics, self.workplane.camera_from_workplane.inverse())
         front = assemble_front(self.cell, rospy.get_time, self.events, workplane=self.workplane,
-                               intrinsics=self.intrinsics)  # fmt: skip
+                               intrinsics=self.intrinsics, pose=self.estimator, detector=self.detector,
+                               localiser=localiser, detect_every=self.cell.perception.detect_every)  # fmt: skip
         self.pipeline = front.perception
         frame = msg.header.frame_id or self.workplane.camera_frame
         self.tf.sendTransform(transform_stamped(self.workplane.camera_from_workplane, frame, WORKPLANE_FRAME,
@@ -137,16 +146,34 @@ class GesturingNode:
         self.process(stamp, poses, None)
 
     def on_color(self, msg: Image) -> None:
-        assert self.estimator is not None
-        rgb = image_array(msg)
-        self.process(msg.header.stamp, self.estimator.estimate(rgb), rgb)
-
-    def process(self, stamp: Any, poses: list[Pose2D], rgb: np.ndarray | None) -> None:
+        """A colour frame: the whole pipeline with the node's own estimator (the detector on
+        its schedule), or, poses coming from OpenDR, the detector alone."""
         with self.lock:
             depth, pipeline = self.depth, self.pipeline
         if depth is None or pipeline is None:
             return
-        frame = pipeline.poses(stamp.to_sec(), poses, depth)
+        rgb, stamp = image_array(msg), msg.header.stamp
+        if self.estimator is None:
+            self.publish_detections(pipeline.detect(stamp.to_sec(), rgb, depth), stamp)
+            return
+        frame = pipeline.frame(stamp.to_sec(), rgb, depth)
+        self.publish_detections(None if frame.detections is None else list(frame.detections), stamp)
+        self.publish(frame, stamp, rgb)
+
+    def publish_detections(self, found: list[Detection] | None, stamp: Any) -> None:
+        if found is not None:  # a detector run (an empty list: it saw nothing, which the snap inputs count)
+            robot = self.cell.robot
+            self.detections.publish(detections_msg(found, stamp, robot.base_frame, robot.base_from_workplane))
+
+    def process(self, stamp: Any, poses: list[Pose2D], rgb: np.ndarray | None) -> None:
+        """OpenDR's poses of one frame."""
+        with self.lock:
+            depth, pipeline = self.depth, self.pipeline
+        if depth is None or pipeline is None:
+            return
+        self.publish(pipeline.poses(stamp.to_sec(), poses, depth), stamp, rgb)
+
+    def publish(self, frame: PerceptionFrame, stamp: Any, rgb: np.ndarray | None) -> None:
         self.watch.frame(frame, rgb)
         operator = frame.operator_frame
         for arm, point in (operator.points if operator is not None else {}).items():  # the reference's topics
@@ -162,18 +189,19 @@ class GesturingNode:
             self.projection.publish(image_msg(np.ascontiguousarray(drawn[:, :, ::-1]), "rgb8", "", stamp))
 
 
-def publish_camera(spec: str) -> None:
+def publish_camera(spec: str, loop: bool = False) -> None:
     """Read the camera ``spec`` names and publish its frames on the reference's topics (a
-    thread of its own; the recording's end, or a camera error, ends it)."""
+    thread of its own; the recording's end, or a camera error, ends it; ``loop``: a recorded
+    folder plays over and over)."""
     from app.ros.convert import camera_info
     from app.runtime.cameras import open_camera
 
-    camera = open_camera(spec, paced=True)
+    camera = open_camera(spec, paced=True, loop=loop)
     color = rospy.Publisher(COLOR, Image, queue_size=2)
     depth = rospy.Publisher(DEPTH, Image, queue_size=2)
     info = rospy.Publisher(INFO, CameraInfo, queue_size=2, latch=True)
 
-    def loop() -> None:
+    def play() -> None:
         while not rospy.is_shutdown():
             frame = camera.read()
             if frame is None:
@@ -184,14 +212,14 @@ def publish_camera(spec: str) -> None:
             depth.publish(image_msg(np.asarray(frame.depth.data, dtype=np.uint16), "16UC1", camera.frame_id, now))
             color.publish(image_msg(frame.color_rgb, "rgb8", camera.frame_id, now))
 
-    threading.Thread(target=loop, name="camera", daemon=True).start()
+    threading.Thread(target=play, name="camera", daemon=True).start()
 
 
 def run(cell: CellConfig, workplane_path: str, use_pose_topic: bool, camera: str | None = None,
-        depth_scale_m: float = 0.001) -> None:  # fmt: skip
+        depth_scale_m: float = 0.001, loop: bool = False) -> None:  # fmt: skip
     init_node("gesture_pointer")
     GesturingNode(cell, Workplane.load(workplane_path), use_pose_topic, depth_scale_m)
     if camera:
-        publish_camera(camera)
+        publish_camera(camera, loop)
     rospy.loginfo("gesturing node up")
     rospy.spin()

@@ -63,12 +63,13 @@ LAUNCH = Path(__file__).resolve().parent / "launch"
 CELL = Path(__file__).resolve().parent.parent.parent / "config" / "cell.yaml"
 NODE_SCRIPT = """#!{python}
 # A node of the pointing cell for roslaunch: `cell_node NODE [options]` is `python -m app ros NODE`.
-# roslaunch's remappings (name:=value) stay in sys.argv for rospy and are kept from argparse.
+# roslaunch's remappings (name:=value, __name:=..., __log:=...) stay in sys.argv for rospy; the
+# command line takes them (see app.cli.parse).
 import sys
 
 from app.cli import main
 
-sys.exit(main(["ros", *[a for a in sys.argv[1:] if ":=" not in a]]))
+sys.exit(main(["ros", *sys.argv[1:]]))
 """
 
 

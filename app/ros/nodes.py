@@ -321,7 +321,10 @@ def main(args: argparse.Namespace) -> int:
 
         if not args.workplane:
             raise InputError("--workplane: the gesture node needs one (python -m app calibrate ... --out W.yaml)")
-        gesture_node.run(cell, args.workplane, args.poses, args.camera)
+        camera = args.camera or None  # `--camera=` (a launch file's empty argument): the topics come from elsewhere
+        if args.loop and not (camera or "").startswith("folder:"):
+            raise InputError(f"--loop: plays a recorded folder over and over (--camera folder:DIR), not {camera}")
+        gesture_node.run(cell, args.workplane, args.poses, camera, loop=args.loop)
     elif args.node == "speech":
         from app.ros import speech_node
 

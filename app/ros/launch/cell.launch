@@ -7,11 +7,18 @@
   <arg name="cell" default="$(find pointing_cell)/cell.yaml"/>
   <arg name="poses" default="false" doc="take 2-D poses from /opendr/poses instead of BlazePose"/>
   <arg name="robot" default="sim" doc="sim, or external for a controller of your own"/>
+  <arg name="camera" default="" doc="realsense[:SERIAL] or folder:DIR: the gesturing node reads the camera itself
+       and publishes its topics (empty: the RealSense topics come from elsewhere)"/>
+  <arg name="loop" default="false" doc="with camera:=folder:DIR, play the recording over and over"/>
+  <arg name="speech" default="true" doc="false: no speech node (transcripts come on speech_transcript from elsewhere)"/>
+  <arg name="wav" default="" doc="WAV files (space-separated) the speech node recognises instead of the microphone"/>
   <node pkg="pointing_cell" type="cell_node" name="gesture_pointer" output="screen"
-        args="gesture --cell $(arg cell) --workplane $(arg workplane)" unless="$(arg poses)"/>
-  <node pkg="pointing_cell" type="cell_node" name="gesture_pointer" output="screen"
-        args="gesture --cell $(arg cell) --workplane $(arg workplane) --poses" if="$(arg poses)"/>
-  <node pkg="pointing_cell" type="cell_node" name="speech" output="screen" args="speech --cell $(arg cell)"/>
+        args="$(eval 'gesture --cell ' + cell + ' --workplane ' + workplane + ' --camera=' + camera
+              + (' --loop' if loop else '') + (' --poses' if poses else ''))"/>
+  <node pkg="pointing_cell" type="cell_node" name="speech" output="screen" args="speech --cell $(arg cell)"
+        if="$(eval speech and wav == '')"/>
+  <node pkg="pointing_cell" type="cell_node" name="speech" output="screen"
+        args="speech --cell $(arg cell) --wav $(arg wav)" if="$(eval speech and wav != '')"/>
   <node pkg="pointing_cell" type="cell_node" name="snap" output="screen" args="snap --cell $(arg cell)"/>
   <node pkg="pointing_cell" type="cell_node" name="decision" output="screen" args="decision --cell $(arg cell)"/>
   <node pkg="pointing_cell" type="cell_node" name="sim_robot" output="screen" args="robot --cell $(arg cell)"
