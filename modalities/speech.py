@@ -17,7 +17,10 @@ What is refused (``refused`` says why; nothing in it means anything then):
 "Pick the bolt and put it in the left area" is two commands, the second in ``then``.
 
 When a stop word ("stop" or a synonym) is anywhere in the transcript the command is
-``stop``, whatever else was said: a false stop is safe, a missed one is not.
+``stop``, whatever else was said: a false stop is safe, a missed one is not. Otherwise a
+transcript of more than ``MAX_WORDS`` words or ``MAX_CHARACTERS`` characters is refused
+whole, before any matching: what it costs is bounded whatever comes in (a recogniser's
+runaway, a 1 MB message on the ROS topic, "pick the screwdriver" a thousand times over).
 """
 
 from __future__ import annotations
@@ -35,6 +38,8 @@ NEAR_MISS = 0.25  # at most this phonetic distance (edits per sound of the longe
 MIN_SOUNDS = 4  # a shorter unknown word is not snapped to anything
 MAX_SNAPPED = 3  # words in the one run of unknown words that may be snapped
 MAX_COMPOUND = 40  # a longer transcript is not split into two commands (and each "and" would cost a parse)
+MAX_WORDS = 40  # a command is a sentence: a longer transcript is no command (a stop in it still stops)
+MAX_CHARACTERS = 400  # ... nor one longer than this, however few its words (a 1 MB "word")
 SNAPPED = ("object_class", "group", "area", "filler")  # what a near miss may be (fillers: of two words or more)
 
 
@@ -119,6 +124,10 @@ class UtteranceParser:
         words = _words(text)
         if self._has_stop(words):
             return Utterance(text, "stop")  # anywhere, whatever else was said
+        if len(words) > MAX_WORDS or len(text) > MAX_CHARACTERS:
+            size = f"{len(words)} words" if len(words) > MAX_WORDS else f"{len(text)} characters"
+            return Utterance(text, refused=f"too long for a command ({size}; at most {MAX_WORDS} words, "
+                                           f"{MAX_CHARACTERS} characters)")  # fmt: skip
         for conjunction in CONJUNCTIONS if len(words) <= MAX_COMPOUND else ():
             n = len(conjunction)
             for i in range(1, len(words) - n):
@@ -269,6 +278,12 @@ def _plural(words: tuple[str, ...]) -> tuple[str, ...]:
 
 def _words(text: str) -> tuple[str, ...]:
     return tuple(_WORD.findall(text.lower()))
+
+
+def has_words(text: str) -> bool:
+    """Whether ``text`` holds a letter or a digit, of any script: something was said (an
+    empty transcript, one of punctuation, symbols or control characters, is none)."""
+    return any(c.isalnum() for c in text)
 
 
 class HeardUtterances:

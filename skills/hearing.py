@@ -7,7 +7,7 @@ from typing import Protocol
 
 from modalities.asr.settings import SpeechConfig
 from modalities.cell import CellVocabulary
-from modalities.speech import Utterance, UtteranceParser
+from modalities.speech import Utterance, UtteranceParser, has_words
 from skills.clock import Clock
 from skills.events import EventLog
 from skills.snap.inputs import SnapInputs
@@ -40,6 +40,9 @@ class Hearing:
         for tap in self.taps:
             tap(text, confidence, now)
         utterance = self.parser.heard(text, confidence, self.min_confidence)
+        if not has_words(text):  # silence, noise, control characters: nothing was said to the cell
+            self.events.record("heard", text=text, ignored="no words")
+            return utterance
         fields = {"confidence": None if confidence is None else round(confidence, 3), "doubt": utterance.doubt,
                   "refused": utterance.refused}  # fmt: skip
         self.events.record("heard", text=text, **{k: v for k, v in fields.items() if v is not None})

@@ -208,7 +208,9 @@ class Speaker:
 
     def _line(self, text: str, kind: str) -> None:
         """``text`` said: logged, and queued after dropping what it makes old news (a question:
-        every line waiting; any line: a prompt, waiting or being spoken)."""
+        every line waiting; any line: a prompt, waiting or being spoken). What reaches the
+        voice is printable: a control character (in an echoed transcript) is a space."""
+        text = printable(text)
         event = self.events.record("said", text=text)
         self.last = text
         self.expects_answer = kind != "line"
@@ -244,3 +246,10 @@ class Speaker:
         self._prompting = None
         self.expects_answer = False
         self.voice.interrupt()
+
+
+def printable(text: str) -> str:
+    """``text`` on one line of printable characters (others become spaces, runs of spaces one)."""
+    if text.isprintable():
+        return text
+    return " ".join("".join(c if c.isprintable() else " " for c in text).split())

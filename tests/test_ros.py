@@ -613,7 +613,7 @@ def test_a_node_takes_ros_remappings_on_its_command_line(roscore):
         _end(node)
 
 
-def test_the_real_cell_launch_sees_objects_through_the_camera_and_picks_the_one_named(roscore):
+def test_the_real_cell_launch_sees_objects_through_the_camera_and_picks_the_one_named(roscore, cell):
     """cell.launch as a real cell runs it (the gesturing node reading the sample session folder
     as its camera, the snap servers, the decision layer, the simulated robot), with the
     transcript on `speech_transcript`: the camera node's detector publishes `/detections`, and
@@ -637,6 +637,25 @@ def test_the_real_cell_launch_sees_objects_through_the_camera_and_picks_the_one_
         while not any("big_bolt" in s for s in seen):
             assert time.monotonic() < deadline and launch.poll() is None, "no big bolt on /detections"
             time.sleep(0.2)
+        import tf2_ros
+        import yaml
+
+        from modalities.workplane import Workplane
+
+        frames = tf2_ros.Buffer()
+        listener = tf2_ros.TransformListener(frames)  # noqa: F841 (it fills the buffer)
+        base = frames.lookup_transform(cell.robot.base_frame, "workplane", rospy.Time(0), rospy.Duration(30))
+        t = base.transform.translation
+        assert (t.x, t.y, t.z) == pytest.approx(tuple(cell.robot.base_from_workplane.translation))
+        camera = Workplane.load(samples / "workplane.yaml").camera_from_workplane.inverse()
+        seen_from = frames.lookup_transform(
+            "workplane",
+            yaml.safe_load((samples / "session" / "camera.yaml").read_text())["frame_id"],
+            rospy.Time(0),
+            rospy.Duration(30),
+        )
+        t = seen_from.transform.translation
+        assert (t.x, t.y, t.z) == pytest.approx(tuple(camera.translation))  # the calibration's camera
         heard = rospy.Publisher("speech_transcript", String, queue_size=2)
         while heard.get_num_connections() < 2:  # the decision node and the snap servers
             assert time.monotonic() < deadline and launch.poll() is None, "nobody listens on speech_transcript"
@@ -649,3 +668,38 @@ def test_the_real_cell_launch_sees_objects_through_the_camera_and_picks_the_one_
             sub.unregister()
         launch.send_signal(signal.SIGINT)
         launch.wait(timeout=60)
+
+
+def test_a_snap_client_whose_result_lags_its_state_waits_for_it(cell, roscore, monkeypatch):
+    """actionlib may say SUCCEEDED before the result has arrived (a master restart showed it:
+    the decision node crashed on None); the snap client then polls again, as the robot
+    client does."""
+    from actionlib_msgs.msg import GoalStatus
+
+    from app.ros import convert, snap_actions
+    from skills.snap.goal import SnapGoal, SnapResult, TargetType
+    from skills.snap.server import SnapStatus
+
+    class Lagging:
+        def __init__(self):
+            self.result = None
+
+        def send_goal(self, goal, feedback_cb=None):
+            pass
+
+        def get_state(self):
+            return GoalStatus.SUCCEEDED
+
+        def get_result(self):
+            return self.result
+
+    mount = cell.robot.base_from_workplane
+    server = snap_actions.ActionSnapServer("speech_object", list(cell.classes), mount.inverse())
+    server.client = Lagging()
+    monkeypatch.setattr(snap_actions, "action_server_alive", lambda client: True)
+    server.send(SnapGoal(TargetType.OBJECT))
+    assert server.poll() is SnapStatus.ACTIVE and server.result is None  # not yet: no crash, no guess
+    answer = SnapResult("bb1", TargetType.OBJECT, "big_bolt", (0.2, 0.3, 0.0), False, 1.0, "speech_object")
+    server.client.result = convert.snap_result_msg(answer, list(cell.classes), mount)
+    assert server.poll() is SnapStatus.SUCCEEDED
+    assert server.result.target_id == "bb1" and server.result.p_workplane == pytest.approx((0.2, 0.3, 0.0))

@@ -174,3 +174,43 @@ def test_no_sure_motion_from_words_the_cell_does_not_know(cell, words):
 def test_a_direction_answers_which_one_and_an_area_named_left_stays_an_area(cell, text, direction, area):
     u = UtteranceParser(cell).parse(text)
     assert (u.direction, u.area, u.refused) == (direction, area, None) and u.understood
+
+
+def test_a_transcript_too_long_for_a_command_is_refused_whole_and_a_stop_in_it_still_stops(parse, monkeypatch):
+    """Bounded whatever comes in: "pick the screwdriver" a hundred thousand times over is no
+    pick, a 1 MB word never reaches the near-miss matching, and a stop anywhere still stops."""
+    import modalities.speech as speech
+
+    def no_matching(*args):
+        raise AssertionError("a near miss was computed for a transcript refused by its size")
+
+    monkeypatch.setattr(speech, "_distance", no_matching)
+    monkeypatch.setattr(speech, "_sounds", no_matching)
+    repeated = parse("pick the screwdriver " * 100_000)
+    assert repeated.command is None and repeated.refused.startswith("too long for a command (300000 words")
+    word = parse("x" * 1_000_000)
+    assert word.command is None and word.refused.startswith("too long for a command (1000000 characters")
+    assert parse("blah " * 50_000 + "stop " + "blah " * 50_000).command == "stop"
+    assert parse(" ".join(["please"] * speech.MAX_WORDS)).refused is None  # at the bound: parsed
+
+
+def test_an_empty_or_wordless_transcript_is_ignored_and_what_is_spoken_is_printable(cell):
+    from skills.clock import ManualClock
+    from skills.events import EventLog
+    from skills.hearing import Hearing
+    from skills.snap.inputs import SnapInputs
+    from skills.speaker import ConsoleVoice, Speaker
+
+    clock = ManualClock()
+    events = EventLog(clock)
+    inputs = SnapInputs()
+    hearing = Hearing(cell, clock, events, inputs)
+    for text in ("", "   ", "\x00\x01\x1b\x07", "...?!", "🙂🙂"):
+        hearing.hear(text)
+    assert len(inputs.utterances) == 0  # nothing was said to the cell: nothing to answer
+    assert [e.fields.get("ignored") for e in events.of("heard")] == ["no words"] * 5
+    hearing.hear("機械はどこ")  # words the cell does not know: answered ("Sorry, I did not understand")
+    assert len(inputs.utterances) == 1
+    speaker = Speaker(ConsoleVoice(clock), events)
+    speaker.say("Sorry, I did not understand: \x00pick\x1b[2J the\nbolt.")
+    assert events.of("said")[-1].fields["text"] == "Sorry, I did not understand: pick [2J the bolt."

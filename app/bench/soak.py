@@ -27,7 +27,8 @@ place_outside             a place outside the area it is for, or a put-down away
                           the cell's default spot
 place_not_free            a place onto an object that lies there
 said_wrong_object         "Picked the X." said while the gripper holds no X
-unanswered                a transcript with words in it gets no spoken answer
+unanswered                a transcript with words in it (a letter or digit, of any script)
+                          gets no spoken answer
 speech_late               a line spoken more than ``LATE_SPEECH_S`` after it was said
 not_idle                  a minute after everybody's last action, the robot still moves,
                           a task runs or an utterance waits (a session ends as soon as the
@@ -305,7 +306,7 @@ class Monitor:
             text = event.fields["text"]
             meaning = self.soak.meanings.get(text, Meaning("chatter"))
             self._recent_heard.append(text[:30])
-            if meaning.intent != "empty" and text.strip():
+            if meaning.intent != "empty" and any(c.isalnum() for c in text):  # words, of any script
                 self._unanswered.append((event.t, text))
             if meaning.intent == "stop":
                 self._stops.append(event.t)

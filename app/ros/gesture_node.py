@@ -13,8 +13,10 @@ workplane frame), every tracked person's on ``/gesture_pointer/people`` (``Perso
 the operator marked), each detector run's objects on ``/detections`` (``DetectionArray``, the
 robot's base frame, named by ``robot.base_frame``; an empty list when it saw nothing), RViz
 sphere markers ``/gesture_pointer/{left,right}_marker``, the projection image
-``/gesture_projection`` (rgb8), and the workplane frame as a static tf2 transform from the
-camera frame.
+``/gesture_projection`` (rgb8), and on ``/tf_static`` the base -> workplane transform (the
+cell file's ``robot.workplane_in_base``, the base named ``robot.base_frame``) and the
+workplane -> camera one (the calibrated workplane): one tree, so that RViz places pointers,
+detections and goals in one picture.
 """
 
 from __future__ import annotations
@@ -114,9 +116,13 @@ class GesturingNode:
                                intrinsics=self.intrinsics, pose=self.estimator, detector=self.detector,
                                localiser=localiser, detect_every=self.cell.perception.detect_every)  # fmt: skip
         self.pipeline = front.perception
-        frame = msg.header.frame_id or self.workplane.camera_frame
-        self.tf.sendTransform(transform_stamped(self.workplane.camera_from_workplane, frame, WORKPLANE_FRAME,
-                                                rospy.Time.now()))  # fmt: skip
+        camera, robot, now = msg.header.frame_id or self.workplane.camera_frame, self.cell.robot, rospy.Time.now()
+        self.tf.sendTransform(
+            [  # one tree: base -> workplane (the cell file's mount) -> camera (the calibration)
+                transform_stamped(robot.base_from_workplane, robot.base_frame, WORKPLANE_FRAME, now),
+                transform_stamped(self.workplane.camera_from_workplane.inverse(), WORKPLANE_FRAME, camera, now),
+            ]
+        )
 
     def on_depth(self, msg: Image) -> None:
         with self.lock:

@@ -99,6 +99,8 @@ class ActionSnapServer:
         state = self.client.get_state()
         if state == GoalStatus.SUCCEEDED:
             msg = self.client.get_result()
+            if msg is None:  # actionlib sets the state before the result arrives: it comes with the next poll
+                return self.status
             self._result = snap_result(msg, self._goal.target, self.name, self.workplane_from_base)
             self.status = SnapStatus.SUCCEEDED
         elif state in (GoalStatus.ABORTED, GoalStatus.REJECTED, GoalStatus.LOST):
