@@ -39,10 +39,10 @@ class Hearing:
         now = self.clock() if at is None else at
         for tap in self.taps:
             tap(text, confidence, now)
-        utterance = self.parser.heard(text, confidence, self.min_confidence)
         if not has_words(text):  # silence, noise, control characters: nothing was said to the cell
             self.events.record("heard", text=text, ignored="no words")
-            return utterance
+            return Utterance(text)
+        utterance = self.parser.heard(text, confidence, self.min_confidence)
         fields = {"confidence": None if confidence is None else round(confidence, 3), "doubt": utterance.doubt,
                   "refused": utterance.refused}  # fmt: skip
         self.events.record("heard", text=text, **{k: v for k, v in fields.items() if v is not None})

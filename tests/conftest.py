@@ -35,3 +35,30 @@ def camera(cell: CellConfig) -> SimulatedCamera:
 def true_workplane(cell: CellConfig) -> Workplane:
     """The workplane built from the exact board corners."""
     return Workplane.from_corners(cell.camera.camera_from_workplane.apply(cell.board.corners_workplane))
+
+
+def small_tree_ports(cell: CellConfig, *keys: str):
+    """The cell's ports for a small tree tested tick by tick (a manual clock, a simulated
+    robot, a console voice, no snap servers; the blackboard cleared) and a blackboard client
+    that writes ``keys``, each set to None."""
+    import py_trees
+
+    from app.runtime.assembly import assemble_front
+    from app.sim.robot import SimulatedRobot
+    from app.sim.world import World
+    from skills.clock import ManualClock
+    from skills.events import EventLog
+    from skills.speaker import ConsoleVoice, Speaker
+    from trees.ports import CellPorts
+
+    py_trees.blackboard.Blackboard.clear()
+    clock = ManualClock()
+    events = EventLog(clock)
+    front = assemble_front(cell, clock, events)
+    robot = SimulatedRobot(World(cell.objects, cell.areas), clock, cell.robot.base_from_workplane)
+    ports = CellPorts(cell, clock, events, front.inputs, {}, robot, Speaker(ConsoleVoice(clock), events))
+    writer = py_trees.blackboard.Client(name="test")
+    for key in keys:
+        writer.register_key(key=key, access=py_trees.common.Access.WRITE)
+        writer.set(key, None)
+    return ports, writer

@@ -24,7 +24,7 @@ from app.sim.session import simulated_session
 from trees.base import CellBehaviour
 from trees.root import create_root
 
-from .conftest import ROOT
+from .conftest import ROOT, small_tree_ports
 
 
 def session(cell, script):
@@ -257,31 +257,17 @@ def test_blackboard_keys_are_named_once_as_constants():
 def test_the_stop_guard_pre_empts_a_running_flow_tick_by_tick(cell):
     """A three-node tree, as py_trees tests its own: the stop guard first among the
     priorities, a flow that runs; the utterance written straight to the blackboard."""
-    from app.runtime.assembly import assemble_front
-    from app.sim.robot import SimulatedRobot
-    from app.sim.world import World
     from modalities.speech import UtteranceParser
-    from skills.clock import ManualClock
-    from skills.events import EventLog
-    from skills.speaker import ConsoleVoice, Speaker
     from trees.keys import INPUTS_UTTERANCE, TASK_COMMAND
-    from trees.ports import CellPorts
     from trees.root import stop_guard
 
-    py_trees.blackboard.Blackboard.clear()
-    clock = ManualClock()
-    events = EventLog(clock)
-    front = assemble_front(cell, clock, events)
-    robot = SimulatedRobot(World(cell.objects, cell.areas), clock, cell.robot.base_from_workplane)
-    ports = CellPorts(cell, clock, events, front.inputs, {}, robot, Speaker(ConsoleVoice(clock), events))
+    ports, writer = small_tree_ports(cell, INPUTS_UTTERANCE, TASK_COMMAND)
+    events = ports.events
     guard, flow = stop_guard(), py_trees.behaviours.Running("flow")
     root = py_trees.composites.Selector("priorities", memory=False, children=[guard, flow])
     for node in root.iterate():
         node.setup(ports=ports)
     stop_heard, stop = guard.children
-    writer = py_trees.blackboard.Client(name="test")
-    for key in (INPUTS_UTTERANCE, TASK_COMMAND):
-        writer.register_key(key=key, access=py_trees.common.Access.WRITE)
     parse = UtteranceParser(cell)
 
     writer.set(INPUTS_UTTERANCE, None)

@@ -16,7 +16,7 @@ from app.cell import REFERENCE, CellConfig
 from app.cli.keys import BLOCK, README
 from app.runtime.generated import read_block
 from modalities.schema import ConfigError, parse_yaml
-from modalities.settings import REGISTRY, REQUIRED, Items, Keys, Nested, reference
+from modalities.settings import REGISTRY, REQUIRED, Items, Key, Keys, Nested, reference
 from tests.conftest import ROOT
 
 CELL_FILE = ROOT / "config" / "cell.yaml"
@@ -63,22 +63,22 @@ def as_yaml(value: Any) -> Any:
     return list(value) if isinstance(value, tuple) else value
 
 
-@pytest.mark.parametrize("keys", [k for k in REFERENCE if has_section(k)], ids=lambda k: k.path or "top")
-def test_a_declared_default_is_what_leaving_the_key_out_gives(keys):
-    checked = 0
-    for key in keys:
-        if key.default is REQUIRED or key.default is None or isinstance(key, Items):
-            continue
-        if isinstance(key, Nested) and key.default != {}:
-            continue
-        if key.name in (VARIANTS.get(keys.path) or ("", {}))[1]:
-            continue  # what chooses the variant
-        left_out, given = copy.deepcopy(DEFAULT_CELL), copy.deepcopy(DEFAULT_CELL)
-        section_of(left_out, keys.path).pop(key.name, None)
-        section_of(given, keys.path)[key.name] = as_yaml(key.default)
-        assert repr(load(left_out)) == repr(load(given)), f"{keys.path}.{key.name}: declared default {key.default!r}"
-        checked += 1
-    assert checked or all(k.default is REQUIRED or k.default is None or isinstance(k, Items | Nested) for k in keys)
+def defaulted(keys: Keys) -> list[Key]:
+    """The keys of ``keys`` whose declared default the loader can be asked about: a value
+    (not required, not "none"), not a list of items, not a mapping with defaults of its own
+    (its keys are checked in its own section), not what chooses a variant."""
+    chooser = (VARIANTS.get(keys.path) or ("", {}))[1]
+    return [k for k in keys if k.default is not REQUIRED and k.default is not None and not isinstance(k, Items)
+            and not (isinstance(k, Nested) and k.default != {}) and k.name not in chooser]  # fmt: skip
+
+
+@pytest.mark.parametrize(("keys", "key"), [(k, key) for k in REFERENCE if has_section(k) for key in defaulted(k)],
+                         ids=lambda x: x.path or "top" if isinstance(x, Keys) else x.name)  # fmt: skip
+def test_a_declared_default_is_what_leaving_the_key_out_gives(keys, key):
+    left_out, given = copy.deepcopy(DEFAULT_CELL), copy.deepcopy(DEFAULT_CELL)
+    section_of(left_out, keys.path).pop(key.name, None)
+    section_of(given, keys.path)[key.name] = as_yaml(key.default)
+    assert repr(load(left_out)) == repr(load(given)), f"{keys.path}.{key.name}: declared default {key.default!r}"
 
 
 @pytest.mark.parametrize("keys", [k for k in REFERENCE if has_section(k)], ids=lambda k: k.path or "top")

@@ -24,32 +24,15 @@ from trees.keys import (
 )
 from trees.selection import CheckGraspable, NoNewerCommand, PrepareSelection, TakeSelection
 
+from .conftest import small_tree_ports
+
 
 @pytest.fixture
 def rig(cell):
     """The cell's ports (a simulated robot, a console voice) and a blackboard writer."""
-    from app.runtime.assembly import assemble_front
-    from app.sim.robot import SimulatedRobot
-    from app.sim.world import World
-    from skills.clock import ManualClock
-    from skills.events import EventLog
-    from skills.speaker import ConsoleVoice, Speaker
-    from trees.ports import CellPorts
-
-    py_trees.blackboard.Blackboard.clear()
-    clock = ManualClock()
-    events = EventLog(clock)
-    front = assemble_front(cell, clock, events)
-    robot = SimulatedRobot(World(cell.objects, cell.areas), clock, cell.robot.base_from_workplane)
-    ports = CellPorts(cell, clock, events, front.inputs, {}, robot, Speaker(ConsoleVoice(clock), events))
-    writer = py_trees.blackboard.Client(name="test")
-    for key in (SNAP_RESULT, SNAP_SERVER, SNAP_FAILURE, TASK_GROUP, TASK_AREA, TASK_NEXT, TASK_COMMAND, TASK_OBJECT,
-                TASK_FAILURE, TASK_SELECTING, SNAP_TARGET, SNAP_GROUP):  # fmt: skip
-        writer.register_key(key=key, access=py_trees.common.Access.WRITE)
-    for key in (TASK_GROUP, TASK_AREA, TASK_NEXT, TASK_COMMAND, TASK_OBJECT, TASK_FAILURE, SNAP_RESULT, SNAP_FAILURE,
-                SNAP_SERVER):  # fmt: skip
-        writer.set(key, None)
-    return ports, writer
+    keys = (SNAP_RESULT, SNAP_SERVER, SNAP_FAILURE, TASK_GROUP, TASK_AREA, TASK_NEXT, TASK_COMMAND, TASK_OBJECT,
+            TASK_FAILURE, TASK_SELECTING, SNAP_TARGET, SNAP_GROUP)  # fmt: skip
+    return small_tree_ports(cell, *keys)
 
 
 def setup(root, ports):
