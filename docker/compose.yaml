@@ -1,57 +1,75 @@
 # A cell in containers, one image (docker/Dockerfile, built from bootstrap.sh), on one ROS master.
 #
 #   docker compose -f docker/compose.yaml build
-#   docker compose -f docker/compose.yaml --profile sim up        # a whole simulated cell: no hardware
+#   SCENARIO=/cell/tests/scenarios/give_by_speech.yaml docker compose -f docker/compose.yaml --profile sim up
 #   WORKPLANE=/path/to/workplane.yaml docker compose -f docker/compose.yaml --profile hardware up
 #
 # Always: roscore, the snap servers and the decision layer. Profile `sim`: the simulated cell
-# (operator, camera, detector, and the robot's Pick/Place/Give action servers; SCENARIO=FILE,
-# a path inside the image such as /cell/tests/scenarios/give_by_speech.yaml, gives its
-# script). Profile `hardware`: perception (the gesturing node reading the RealSense; WORKPLANE
-# must name your calibrated workplane file) and speech (the sound device); your MoveIt-driven
-# Panda controller serves pick_action_server, place_action_server and give_action_server on
-# the same master (or add `robot`, the simulated one, with --profile robot).
+# (operator, camera, detector, and the robot's Pick/Place/Give action servers), following
+# SCENARIO (a path inside the image), which every node takes as its world; without it the sim
+# profile's nodes say what they wait for and end. Profile `hardware`: perception (the gesturing
+# node reading CAMERA, the RealSense by default; WORKPLANE must name your calibrated workplane
+# file) and speech (the sound device); your MoveIt-driven Panda controller serves
+# pick_action_server, place_action_server and give_action_server on the same master (or add
+# `robot`, the simulated one, with --profile robot).
+#
+# From the environment: ROS_MASTER_URI (default http://localhost:11311; the roscore service
+# listens on ROS_PORT, 11311), ROS_IP / ROS_HOSTNAME (the address other hosts reach these
+# nodes at), ROS_NAMESPACE (the cell's namespace), REMAPS (name:=value ..., given to every
+# cell node, e.g. "st_cam/color/image_raw:=/camera/color/image_raw").
 #
 # The nodes start in any order: each waits for the master and the nodes it needs (bounded,
-# said in the logs), and one whose master restarted exits 75 and is restarted here, registered.
-# Host networking keeps ROS's peer-to-peer connections simple; the master is on port 11311.
+# said in the logs). On a master restart every node ends cleanly, 75 (start me again), and
+# compose restarts it (restart: on-failure, the one rule: restart on any non-zero exit); the
+# simulated cell ends with 0 instead: a scenario is played once, never replayed.
+# Host networking keeps ROS's peer-to-peer connections simple.
 x-cell: &cell
   image: pointing-cell
   network_mode: host
-  environment:
-    ROS_MASTER_URI: http://localhost:11311
+  environment: &env
+    ROS_MASTER_URI: ${ROS_MASTER_URI:-http://localhost:11311}
+    ROS_IP:                               # no value: the host's, or unset when it has none
+    ROS_HOSTNAME:
+    ROS_NAMESPACE:
     ROS_PACKAGE_PATH: /cell/.venv/ros
     PYTHONUNBUFFERED: "1"
-  restart: unless-stopped
+    SCENARIO: ${SCENARIO:-}
+    REMAPS: ${REMAPS:-}
+  restart: on-failure
+
+x-sim: &sim
+  <<: *cell
+  profiles: [sim]
 
 services:
   roscore:
     <<: *cell
     build: {context: .., dockerfile: docker/Dockerfile}
-    command: ["roscore"]
+    command: ["sh", "-c", "exec roscore -p $${ROS_PORT:-11311}"]
+    environment:
+      <<: *env
+      ROS_PORT: ${ROS_PORT:-11311}
 
   snap:
     <<: *cell
-    command: [".venv/bin/python", "-m", "app", "ros", "snap"]
+    command: ["sh", "-c", "exec .venv/bin/python -m app ros snap $${SCENARIO:+--scenario \"$$SCENARIO\"} $$REMAPS"]
 
   decision:
     <<: *cell
-    command: [".venv/bin/python", "-m", "app", "ros", "decision"]
+    command: ["sh", "-c", "exec .venv/bin/python -m app ros decision $${SCENARIO:+--scenario \"$$SCENARIO\"} $$REMAPS"]
 
   sim_cell:
-    <<: *cell
-    profiles: [sim]
-    command: ["sh", "-c", "exec .venv/bin/python -m app ros sim_cell $${SCENARIO:+--scenario \"$$SCENARIO\"}"]
-    environment:
-      ROS_MASTER_URI: http://localhost:11311
-      ROS_PACKAGE_PATH: /cell/.venv/ros
-      PYTHONUNBUFFERED: "1"
-      SCENARIO: ${SCENARIO:-}
+    <<: *sim
+    command: ["sh", "-c", "if [ -z \"$$SCENARIO\" ]; then echo 'sim_cell: waiting for nothing: set SCENARIO to a scenario file inside the image (e.g. /cell/tests/scenarios/give_by_speech.yaml)' >&2; exit 0; fi; exec .venv/bin/python -m app ros sim_cell --scenario \"$$SCENARIO\" $$REMAPS"]
 
   perception:
     <<: *cell
     profiles: [hardware]
     privileged: true                      # the RealSense on USB 3
+    environment:
+      <<: *env
+      CAMERA: ${CAMERA:-realsense}         # or folder:DIR (a recording inside the image), with GESTURE_OPTIONS=--loop
+      GESTURE_OPTIONS: ${GESTURE_OPTIONS:-}
     volumes:
       - /dev/bus/usb:/dev/bus/usb
       - type: bind                        # WORKPLANE must be a file that exists: never a folder made for it
@@ -59,16 +77,18 @@ services:
         target: /cell/workplane.yaml
         read_only: true
         bind: {create_host_path: false}
-    command: [".venv/bin/python", "-m", "app", "ros", "gesture", "--workplane", "/cell/workplane.yaml",
-              "--camera", "realsense"]
+    command: ["sh", "-c", "exec .venv/bin/python -m app ros gesture --workplane /cell/workplane.yaml --camera \"$$CAMERA\" $$GESTURE_OPTIONS $$REMAPS"]
 
   speech:
     <<: *cell
     profiles: [hardware]
     devices: ["/dev/snd:/dev/snd"]
-    command: [".venv/bin/python", "-m", "app", "ros", "speech"]
+    environment:
+      <<: *env
+      WAV: ${WAV:-}                         # WAV files inside the image instead of the microphone
+    command: ["sh", "-c", "exec .venv/bin/python -m app ros speech $${WAV:+--wav $$WAV} $$REMAPS"]
 
   robot:
     <<: *cell
     profiles: [robot]
-    command: [".venv/bin/python", "-m", "app", "ros", "robot"]
+    command: ["sh", "-c", "exec .venv/bin/python -m app ros robot $$REMAPS"]

@@ -61,7 +61,7 @@ class OperatorPolicyParams:
         """The policy's keys of the cell file's ``operator:`` section (which also holds the
         simulated operator's body)."""
         policy = s.raw("policy", _POLICY.default("policy"))
-        if policy in REMOVED:
+        if isinstance(policy, str) and policy in REMOVED:  # (not a string: the Choice key says what is expected)
             raise s.error("policy", f"nearest ({policy} is gone: {REMOVED[policy]})", policy)
         zone, chosen, hold = (_POLICY.read(s, k) for k in ("zone_radius", "policy", "hold"))
         return OperatorPolicyParams(position, zone, chosen, hold)

@@ -31,6 +31,7 @@ class Hearing:
         self.min_confidence = cell.speech.min_confidence
         self.clock, self.events, self.inputs = clock, events, inputs
         self.taps: list[Callable[[str, float | None, float], None]] = []  # see each transcript (a recording)
+        self.understood: list[Callable[[Utterance, float], None]] = []  # see each utterance stored, and when
 
     def hear(self, text: str, confidence: float | None = None, at: float | None = None) -> Utterance:
         """``text`` heard at ``at`` (None: now); ``confidence`` in [0, 1] from a recogniser
@@ -47,4 +48,6 @@ class Hearing:
                   "refused": utterance.refused}  # fmt: skip
         self.events.record("heard", text=text, **{k: v for k, v in fields.items() if v is not None})
         self.inputs.utterances.push(now, utterance)
+        for listener in self.understood:
+            listener(utterance, now)
         return utterance

@@ -36,6 +36,7 @@ class RobotFailure(Enum):
     NOT_GRASPABLE = "that cannot be grasped"
     BUSY = "the robot is busy"
     NOT_ANSWERING = "the robot is not answering"
+    REFUSED = "the robot refused the goal"  # one it could not read: a frame it cannot place, a class it does not know
 
 
 @dataclass(frozen=True)

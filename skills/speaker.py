@@ -178,7 +178,10 @@ class Speaker:
     dropped, or cut short while it is spoken, by the next line said: what the cell says
     after asking the operator to act is its answer to what they did (pointed, named it, said
     something else), and a long prompt (the list of what is seen takes ten seconds) would
-    hold it back.
+    hold it back. An announcement (:meth:`announce`: "Picking the big bolt.", said as the motion
+    starts) is said at once: the lines waiting before it are dropped and a plain line or prompt
+    being spoken is cut short, so that a line describing a motion is heard before or while it
+    happens, never after it (a question, waiting or spoken, is left alone).
 
     ``expects_answer`` is True from a question or prompt until the next plain line: what the
     operator says meanwhile is decoded as an answer (``Recogniser.recognise(answering=...)``).
@@ -193,6 +196,8 @@ class Speaker:
         self.queue: deque[tuple[float, str, str]] = deque()  # (when it was said, the line, its kind)
         self.last: str | None = None
         self._prompting: str | None = None  # the prompt the voice is saying, if it says one
+        self._speaking: str | None = None  # the line the voice was last given, and its kind
+        self._speaking_kind = "line"
         self.expects_answer = False  # the last line asked the operator something (read by the recogniser)
 
     def say(self, text: str) -> None:
@@ -206,6 +211,10 @@ class Speaker:
         """A question: said next, never dropped; the lines still waiting are dropped."""
         self._line(text, "question")
 
+    def announce(self, text: str) -> None:
+        """A line describing the motion that starts now: said at once (see the class)."""
+        self._line(text, "announce")
+
     def _line(self, text: str, kind: str) -> None:
         """``text`` said: logged, and queued after dropping what it makes old news (a question:
         every line waiting; any line: a prompt, waiting or being spoken). What reaches the
@@ -215,12 +224,13 @@ class Speaker:
         self.last = text
         self.expects_answer = kind != "line"
         for said_at, waiting, waiting_kind in list(self.queue):
-            if waiting_kind == "prompt" or (kind == "question" and waiting_kind != "question"):
+            if waiting_kind == "prompt" or (kind in ("question", "announce") and waiting_kind != "question"):
                 self.queue.remove((said_at, waiting, waiting_kind))
                 self.events.record("unsaid", text=waiting, waited_s=round(event.t - said_at, 3))
-        if self._prompting is not None and self.voice.speaking():
+        cut = self._prompting if kind != "announce" else self._speaking if self._speaking_kind != "question" else None
+        if cut is not None and self.voice.speaking():
             self.voice.interrupt()
-            self.events.record("cut", text=self._prompting)
+            self.events.record("cut", text=cut)
         self._prompting = None
         self.queue.append((event.t, text, kind))
         self.poll()
@@ -234,6 +244,7 @@ class Speaker:
             self.events.record("unsaid", text=text, waited_s=round(now - said_at, 3))
         _, text, kind = self.queue.popleft()
         self._prompting = text if kind == "prompt" else None
+        self._speaking, self._speaking_kind = text, kind
         self.voice.start(text)
 
     @property

@@ -12,6 +12,7 @@ from app.sim.camera import SimulatedCamera
 from modalities.workplane import Workplane
 
 ROOT = Path(__file__).resolve().parent.parent
+pytest_plugins = ("tests.ros_support",)  # the ROS tests' roscore fixture
 CELL_PATH = ROOT / "config" / "cell.yaml"
 
 # Property tests judge behaviour, not the machine's speed: on a loaded 2-core CI machine one

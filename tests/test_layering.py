@@ -53,7 +53,10 @@ def test_ros_code_lives_only_in_app_ros():
         "pointing_cell_msgs",
     }
     for path in ROOT.rglob("*.py"):
-        if ".venv" in path.parts or path.is_relative_to(ROOT / "app" / "ros") or path.name == "test_ros.py":
+        ros_tests = path.parent == ROOT / "tests" and (
+            path.name.startswith("test_ros") or path.name == "ros_support.py"
+        )
+        if ".venv" in path.parts or path.is_relative_to(ROOT / "app" / "ros") or ros_tests:
             continue
         found = imports(path) & (MIDDLEWARE | messages)
         assert not found, f"{path} imports {found}: ROS code belongs in app/ros/"

@@ -262,6 +262,36 @@ def test_a_prompt_still_spoken_is_cut_short_by_the_next_line_a_question_or_a_lin
     assert [text for _, text, _ in speaker.queue] == ["I will give after the pick."]
 
 
+def test_an_announced_motion_is_said_at_once_never_after_it_and_a_question_is_left_alone():
+    """On ROS, "Picking the screwdriver." came out after the pick had ended, behind the lines
+    queued before it: an announcement cuts a plain line being spoken, drops those waiting."""
+    clock = ManualClock()
+    events = EventLog(clock)
+    started = []
+
+    class Recording(ConsoleVoice):
+        def start(self, text):
+            started.append((clock(), text))
+            super().start(text)
+
+    speaker = Speaker(Recording(clock), events)
+    speaker.say("Snapped to object big bolt.")  # 1.8 s of speaking
+    speaker.say("x" * 40)  # waits behind it
+    clock.advance(0.3)
+    speaker.poll()
+    speaker.announce("Picking the big bolt.")  # the pick starts now
+    assert started == [(0.0, "Snapped to object big bolt."), (0.3, "Picking the big bolt.")]
+    assert [e.fields["text"] for e in events.of("cut")] == ["Snapped to object big bolt."]
+    assert [e.fields["text"] for e in events.of("unsaid")] == ["x" * 40]
+    speaker.ask("The left or the right big bolt?")  # a question waits for the announcement ...
+    while started[-1][1] != "The left or the right big bolt?":
+        clock.advance(0.1)
+        speaker.poll()
+    speaker.announce("Handing over the big bolt.")  # ... and one being spoken is never cut
+    assert len(events.of("cut")) == 1 and started[-1][1] == "The left or the right big bolt?"
+    assert [text for _, text, _ in speaker.queue] == ["Handing over the big bolt."]
+
+
 def test_the_speaker_says_when_an_answer_is_expected_from_a_question_or_prompt_to_the_next_line():
     clock = ManualClock()
     speaker = Speaker(ConsoleVoice(clock), EventLog(clock))

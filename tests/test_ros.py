@@ -5,45 +5,19 @@ import dataclasses
 import math
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
-import warnings
 
 import pytest
 
 from .conftest import ROOT
+from .ros_support import _end, _frames, _free_port, _heard, _scenario, _start
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 rospy = pytest.importorskip("rospy", reason="Debian's ROS packages are not installed (make test installs them)")
 pytest.importorskip("pointing_cell_msgs", reason="the cell's messages are not generated (python -m app ros-msgs)")
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("localhost", 0))
-        return int(s.getsockname()[1])
-
-
-@pytest.fixture(scope="module")
-def roscore():
-    port = _free_port()
-    env = {**os.environ, "ROS_MASTER_URI": f"http://localhost:{port}", "ROS_HOME": str(ROOT / ".venv" / "ros-home")}
-    core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.environ.update({"ROS_MASTER_URI": env["ROS_MASTER_URI"], "ROS_HOME": env["ROS_HOME"]})
-    import rosgraph
-
-    deadline = time.monotonic() + 30
-    while not rosgraph.is_master_online():
-        assert time.monotonic() < deadline, "roscore did not come up"
-        time.sleep(0.2)
-    rospy.init_node("cell_tests", anonymous=True, disable_signals=True)
-    yield env
-    rospy.signal_shutdown("tests done")
-    core.terminate()
-    core.wait(timeout=30)
 
 
 @pytest.fixture()
@@ -52,26 +26,6 @@ def robot_node(roscore):
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
     yield node
     _end(node)
-
-
-def _end(node, timeout=30.0):
-    """Ends a node with SIGTERM, as roslaunch does. One still running after ``timeout`` (its
-    own watchdog ends it 10 s after shutdown) fails the test with every thread's stack (the
-    nodes print them on SIGUSR1); one that its watchdog had to end is a warning, with them."""
-    if node.poll() is None:
-        node.terminate()
-    try:
-        node.wait(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        node.send_signal(signal.SIGUSR1)
-        time.sleep(2.0)
-        node.kill()
-        _, err = node.communicate(timeout=30)
-        pytest.fail(f"{node.args[3:]} still ran {timeout:.0f} s after SIGTERM; its threads:\n{str(err)[-20000:]}")
-    err = node.stderr.read() if node.stderr is not None else ""
-    if "after shutdown; ending now" in str(err):
-        warnings.warn(f"{node.args[3:]} hung in its shutdown and was ended by its watchdog:\n{str(err)[-8000:]}",
-                      stacklevel=2)  # fmt: skip
 
 
 def _wait(robot, timeout=20.0):
@@ -100,7 +54,7 @@ def test_pick_then_place_through_the_action_servers(cell, robot_node):
 
     goals: list = []
     sub = rospy.Subscriber("/pick_action_server/goal", PickActionGoal, goals.append)
-    robot = ActionRobot(cell.classes, cell.robot.base_from_workplane)
+    robot = ActionRobot(cell.classes, _frames(cell))
     robot.connect(wait_s=30)
     hole = dataclasses.replace(_selected(cell, "bb1"), target_id="hole1", class_id="bolt_hole")
     robot.pick(hole)  # a class that is not graspable never leaves the client
@@ -124,7 +78,7 @@ def test_stop_cancels_a_running_action(cell, robot_node):
     from app.ros.robot_client import ActionRobot
     from skills.robot import RobotFailure, SkillStatus
 
-    robot = ActionRobot(cell.classes, cell.robot.base_from_workplane)
+    robot = ActionRobot(cell.classes, _frames(cell))
     robot.connect(wait_s=30)
     robot.pick(_selected(cell, "sb1"))
     time.sleep(0.5)
@@ -143,7 +97,7 @@ def test_a_robot_node_dying_mid_pick_fails_the_skill_instead_of_waiting(cell, ro
     node = subprocess.Popen([sys.executable, "-m", "app", "ros", "robot"], cwd=ROOT, env=roscore,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     try:
-        robot = ActionRobot(cell.classes, cell.robot.base_from_workplane)
+        robot = ActionRobot(cell.classes, _frames(cell))
         robot.connect(wait_s=30)
         robot.pick(_selected(cell, "bb2"))
         time.sleep(0.5)
@@ -160,12 +114,6 @@ def test_a_robot_node_dying_mid_pick_fails_the_skill_instead_of_waiting(cell, ro
             node.kill()
 
 
-PICK_THEN_PLACE = """
-- {at: 0.0, say: pick}
-- {at: 0.5, point: bb1, for: 2.0}
-- {at: 7.0, say: place}
-- {at: 7.5, point: right_area, for: 2.0}
-"""  # the first words at t = 0: sim_cell waits for the decision node to listen
 STOP_DURING_PICK = """
 - {at: 2.0, say: pick}
 - {at: 2.5, point: bb1, for: 2.0}
@@ -174,26 +122,6 @@ STOP_DURING_PICK = """
 PICK_WITHOUT_POINTING = """
 - {at: 2.0, say: pick}
 """
-
-
-def _scenario(path, script):
-    path.write_text("name: ros\nseed: 1\noperator: {hand: right, pointing: exact}\nuntil: 30\nexpect: []\nscript:"
-                    + script)  # fmt: skip
-    return path
-
-
-def _start(env, *args):
-    return subprocess.Popen([sys.executable, "-m", "app", "ros", *args], cwd=ROOT, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
-
-
-def _heard(said, wanted, timeout):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if any(wanted in line for line in said):
-            return True
-        time.sleep(0.1)
-    return False
 
 
 @pytest.fixture()
@@ -218,18 +146,21 @@ def ros_cell(roscore, tmp_path, request):
         _end(node)
 
 
-def test_a_whole_pick_then_place_through_topics_and_actions_from_the_launch_file(roscore, tmp_path):
+def test_a_whole_session_runs_from_the_launch_file_on_its_scenarios_world(roscore):
+    """T2 has a world of its own (eight bolts, a big and a small area the default cell does
+    not have): the launch file gives the scenario to every node, so "place it in the small
+    area" is understood by the decision node and the snap servers."""
     from std_msgs.msg import String
 
     said: list[str] = []
     sub = rospy.Subscriber("feedback_text", String, lambda m: said.append(m.data))
     env = {**roscore, "ROS_PACKAGE_PATH": str(ROOT / ".venv" / "ros")}
-    launch = subprocess.Popen(["roslaunch", "pointing_cell", "sim_cell.launch",
-                               f"scenario:={_scenario(tmp_path / 's.yaml', PICK_THEN_PLACE)}"],
+    t2 = ROOT / "tests" / "scenarios" / "t2_group_right.yaml"
+    launch = subprocess.Popen(["roslaunch", "pointing_cell", "sim_cell.launch", f"scenario:={t2}"],
                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
     try:
-        assert _heard(said, "Placed the big bolt in the right area.", 90), (said, launch.poll())
-        assert any("Picked the big bolt." in s for s in said)
+        assert _heard(said, "Placed the small bolt in the small area.", 120), (said, launch.poll())
+        assert any("Placed the big bolt in the big area." in s for s in said), said
     finally:
         sub.unregister()
         launch.send_signal(signal.SIGINT)
@@ -301,9 +232,10 @@ def test_an_unsure_snap_result_stays_unsure_through_the_action_and_a_follow_up_k
     mount = cell.robot.base_from_workplane
     result = SnapResult("bb1", TargetType.OBJECT, "big_bolt", (0.38, 0.3, 0.0), False, 0.55, "gesture_object",
                         posterior=posterior, unsure=True, reason="gesture, right arm, 15 samples")  # fmt: skip
-    msg = convert.snap_result_msg(result, classes, mount)
-    assert convert.vec3(msg.target_pose.pose) == pytest.approx(tuple(mount.apply([0.38, 0.3, 0.0])))  # base frame
-    back = convert.snap_result(msg, TargetType.OBJECT, "gesture_object", mount.inverse())
+    msg = convert.snap_result_msg(result, classes, cell.robot.base_frame, mount, rospy.Time(0))
+    assert msg.target_pose.header.frame_id == cell.robot.base_frame
+    assert convert.vec3(msg.target_pose.pose.pose) == pytest.approx(tuple(mount.apply([0.38, 0.3, 0.0])))  # base frame
+    back = convert.snap_result(msg, TargetType.OBJECT, "gesture_object", classes, _frames(cell).workplane_from)
     assert back.p_workplane == pytest.approx((0.38, 0.3, 0.0))
     assert back.unsure and back.reason == result.reason
     assert [(b.id, b.class_id) for b in back.posterior] == [("bb1", "big_bolt"), ("bb2", "big_bolt")]
@@ -525,7 +457,7 @@ def test_what_the_robot_holds_comes_from_the_robot_after_its_node_restarts(cell,
     start = [sys.executable, "-m", "app", "ros", "robot"]
     node = subprocess.Popen(start, cwd=ROOT, env=roscore, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        robot = ActionRobot(cell.classes, cell.robot.base_from_workplane)
+        robot = ActionRobot(cell.classes, _frames(cell))
         robot.connect(wait_s=30)
         robot.pick(_selected(cell, "sb2"))
         assert _wait(robot) is SkillStatus.SUCCEEDED and robot.state.holding == "sb2"
@@ -585,10 +517,12 @@ def test_detections_go_out_in_the_cells_base_frame_by_its_name(roscore, cell):
     mount = cell.robot.base_from_workplane
     found = [Detection("big_bolt", "bb1", (0.2, 0.3, 0.02), 0.9, 3.0)]
     msg = convert.detections_msg(found, rospy.Time(0), "my_robot_base", mount)
-    assert msg.header.frame_id == "my_robot_base"
-    p = msg.detections[0].p_base
+    assert msg.header.frame_id == msg.detections[0].header.frame_id == "my_robot_base"
+    p = msg.detections[0].position
     assert (p.x, p.y, p.z) == pytest.approx(tuple(mount.apply([0.2, 0.3, 0.02])))
-    (back,) = convert.detections(msg, 3.0, mount.inverse())
+    from app.ros.frames import CellFrames
+
+    (back,) = convert.detections(msg, 3.0, CellFrames("my_robot_base", mount).workplane_from)
     assert (back.class_id, back.instance_id, back.p_workplane) == ("big_bolt", "bb1", pytest.approx((0.2, 0.3, 0.02)))
 
 
@@ -638,7 +572,6 @@ def test_the_real_cell_launch_sees_objects_through_the_camera_and_picks_the_one_
             assert time.monotonic() < deadline and launch.poll() is None, "no big bolt on /detections"
             time.sleep(0.2)
         import tf2_ros
-        import yaml
 
         from modalities.workplane import Workplane
 
@@ -650,14 +583,14 @@ def test_the_real_cell_launch_sees_objects_through_the_camera_and_picks_the_one_
         camera = Workplane.load(samples / "workplane.yaml").camera_from_workplane.inverse()
         seen_from = frames.lookup_transform(
             "workplane",
-            yaml.safe_load((samples / "session" / "camera.yaml").read_text())["frame_id"],
+            cell.camera.frame,  # one name (the recording's camera.yaml says the same)
             rospy.Time(0),
             rospy.Duration(30),
         )
         t = seen_from.transform.translation
         assert (t.x, t.y, t.z) == pytest.approx(tuple(camera.translation))  # the calibration's camera
         heard = rospy.Publisher("speech_transcript", String, queue_size=2)
-        while heard.get_num_connections() < 2:  # the decision node and the snap servers
+        while heard.get_num_connections() < 1:  # the decision node (it passes what it parsed on to the snap servers)
             assert time.monotonic() < deadline and launch.poll() is None, "nobody listens on speech_transcript"
             time.sleep(0.2)
         heard.publish(String(data="pick the big bolt"))
@@ -694,12 +627,13 @@ def test_a_snap_client_whose_result_lags_its_state_waits_for_it(cell, roscore, m
             return self.result
 
     mount = cell.robot.base_from_workplane
-    server = snap_actions.ActionSnapServer("speech_object", list(cell.classes), mount.inverse())
+    server = snap_actions.ActionSnapServer("speech_object", list(cell.classes), _frames(cell))
     server.client = Lagging()
     monkeypatch.setattr(snap_actions, "action_server_alive", lambda client: True)
     server.send(SnapGoal(TargetType.OBJECT))
     assert server.poll() is SnapStatus.ACTIVE and server.result is None  # not yet: no crash, no guess
     answer = SnapResult("bb1", TargetType.OBJECT, "big_bolt", (0.2, 0.3, 0.0), False, 1.0, "speech_object")
-    server.client.result = convert.snap_result_msg(answer, list(cell.classes), mount)
+    server.client.result = convert.snap_result_msg(answer, list(cell.classes), cell.robot.base_frame, mount,
+                                                   rospy.Time(0))  # fmt: skip
     assert server.poll() is SnapStatus.SUCCEEDED
     assert server.result.target_id == "bb1" and server.result.p_workplane == pytest.approx((0.2, 0.3, 0.0))

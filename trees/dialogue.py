@@ -45,14 +45,18 @@ class Say(CellBehaviour):
     reads = (TASK_OBJECT, TASK_PLACE, TASK_GROUP, TASK_CARRIED, TASK_FAILURE, INPUTS_DETECTIONS,
              INPUTS_ROBOT)  # fmt: skip
 
-    def __init__(self, phrase: str, fields: Callable[[CellBehaviour], dict[str, str]] | None = None) -> None:
+    def __init__(self, phrase: str, fields: Callable[[CellBehaviour], dict[str, str]] | None = None,
+                 announce: bool = False) -> None:  # fmt: skip
+        """``announce``: the phrase describes the motion that starts next ("Picking the big
+        bolt."): said at once, never after the motion (``Speaker.announce``)."""
         self.phrase = phrase
         self.fields = fields
-        super().__init__(f'Say "{phrase}"')
+        self.announce = announce
+        super().__init__(f'Announce "{phrase}"' if announce else f'Say "{phrase}"')
 
     def update(self) -> Status:
         text = self.p.cell.phrase(self.phrase, **(self.fields(self) if self.fields else {}))
-        self.p.speaker.say(text)
+        (self.p.speaker.announce if self.announce else self.p.speaker.say)(text)
         return self.done(text)
 
 

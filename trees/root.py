@@ -208,7 +208,7 @@ def pick(cell: TreeCell, clock: Clock | None, name: str = "Pick object", for_pla
         children=[
             hands_free(),
             choose_object(cell, clock, for_place),
-            Say("picking", object_name),
+            Say("picking", object_name, announce=True),
             RobotSkill("pick"),
             Say("picked", held_name),  # what the robot reports holding, not what was meant
         ],
@@ -239,7 +239,7 @@ def place(cell: TreeCell, clock: Clock | None) -> Behaviour:
             selection(cell, clock, TargetType.AREA, "place"),
             Say("snapped_area", area_name),
             ChooseSpot(),
-            Say("placing", area_name),
+            Say("placing", area_name, announce=True),
             RobotSkill("place"),
             Say("placed", area_name),
         ],
@@ -258,7 +258,7 @@ def give(cell: TreeCell, clock: Clock | None) -> Behaviour:
     held = Sequence(
         "Give held",
         memory=True,
-        children=[when(True), NoteCarried("Note carried"), Say("giving", held_name), RobotSkill("give")],
+        children=[when(True), NoteCarried("Note carried"), Say("giving", held_name, announce=True), RobotSkill("give")],
     )
     chosen = Sequence(
         "Give chosen",
@@ -267,7 +267,7 @@ def give(cell: TreeCell, clock: Clock | None) -> Behaviour:
             when(False),
             hands_free(),
             choose_object(cell, clock),
-            Say("giving", object_name),
+            Say("giving", object_name, announce=True),
             RobotSkill("give"),
         ],
     )

@@ -286,6 +286,36 @@ def viewer(args: argparse.Namespace) -> int:
     return 0
 
 
+def ros_restarts(args: argparse.Namespace) -> int:
+    from app.ros import bench as ros_bench
+
+    result = ros_bench.restarts(args.runs, progress=_progress(args.json))
+    if args.json:
+        print_json(result)
+        return 0
+    print(f"{len(result['runs'])} master restarts, each mid-scenario: every node's exit code")
+    for r in result["runs"]:
+        codes = ", ".join(f"{name} {code}" for name, code in r["codes"].items())
+        print(f"  run {r['run']:2d}: {codes}; all ended {r['ended_s']:.1f} s after the restart"
+              + (f"; tracebacks: {', '.join(r['tracebacks'])}" if r["tracebacks"] else ""))  # fmt: skip
+    print("no traceback" if result["clean"] else "TRACEBACKS found")
+    return 0 if result["clean"] else 1
+
+
+def ros_stop(args: argparse.Namespace) -> int:
+    from app.ros import bench as ros_bench
+
+    result = ros_bench.stop_latency(args.runs, progress=_progress(args.json))
+    if args.json:
+        print_json(result)
+        return 0
+    print(f"{result['stops']} stops said during a pick, {result['cancelled']} cancel requests seen:")
+    if result["median_ms"] is not None:
+        print(f"  from the stop transcript to the robot's cancel: median {result['median_ms']:.0f} ms, "
+              f"max {result['max_ms']:.0f} ms")  # fmt: skip
+    return 0 if result["cancelled"] == result["stops"] == args.runs else 1
+
+
 def add_parser(sub: Subparsers) -> None:
     """``python -m app bench BENCH``: one sub-command per benchmark, each with its own options
     (an option of another bench is refused, naming it)."""
@@ -322,5 +352,9 @@ def add_parser(sub: Subparsers) -> None:
     b.add_argument("--long", type=non_negative_number, default=600.0, dest="long_s",
                    help="simulated seconds of the long session that checks memory (0: none)")  # fmt: skip
     add("viewer", viewer, "what the viewer and the recorder cost a session")
+    b = add("ros-restarts", ros_restarts, "master restarts on a real roscore: every node's exit code", cell=False)
+    b.add_argument("--runs", type=at_least(1), default=10, help="restarts")
+    b = add("ros-stop", ros_stop, "stop latency over ROS: the stop transcript to the robot's cancel", cell=False)
+    b.add_argument("--runs", type=at_least(1), default=20, help="stops, each during a pick")
     b = add("learning", learning, "questions asked with and without learning the operator's pointing")
     b.add_argument("--seeds", type=at_least(1), default=4, help="sessions per row")

@@ -12,7 +12,8 @@ def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app ros --help``)."""
     ros = sub.add_parser("ros", help="run one of the cell's ROS nodes (needs a roscore)")
     ros.add_argument("node", choices=["sim_cell", "robot", "snap", "decision", "gesture", "speech"])
-    ros.add_argument("--scenario", help="sim_cell: the operator follows this scenario's script")
+    ros.add_argument("--scenario", help="the session's scenario: sim_cell's operator follows its script, and "
+                     "every node works on its world (its cell file, objects and areas; instead of --cell)")  # fmt: skip
     ros.add_argument("--workplane", help="gesture: the workplane YAML (from calibrate)")
     ros.add_argument("--poses", action="store_true", help="gesture: 2-D poses from OpenDR's /opendr/poses topic")
     ros.add_argument("--camera", help="gesture: read realsense[:SERIAL] or folder:DIR and publish its topics")

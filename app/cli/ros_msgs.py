@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from app.cli.options import Subparsers
-from app.ros.messages import RosMissingError, generate, install_path, write_launch_package
+from app.ros.messages import RosMissingError, generate, install_path, write_launch_package, write_setup
 
 
 def main(args: argparse.Namespace) -> int:
@@ -18,8 +18,9 @@ def main(args: argparse.Namespace) -> int:
         return 0 if args.if_installed else 2
     pth = install_path(out)
     package = write_launch_package(out, sys.executable)
-    print(f"ros-msgs: pointing_cell_msgs in {out}; path in {pth}; launch files in {package} "
-          f"(ROS_PACKAGE_PATH={out})", file=sys.stderr)  # fmt: skip
+    setup = write_setup(out)
+    print(f"ros-msgs: pointing_cell_msgs in {out}; path in {pth}; launch files in {package}; "
+          f"the tools' environment: . {setup}", file=sys.stderr)  # fmt: skip
     return 0
 
 

@@ -1,33 +1,59 @@
 """The one place for ROS message conversions: domain types <-> messages.
 
-Class ids become the reference's ``int16`` ids by their index in the cell's classes (-1: any).
-Poses are in the robot base frame (the cell's ``robot.base_frame``) with identity orientation unless given.
+Class ids become the reference's ``int16`` ids by their index in the cell's classes (-1: any),
+and travel as names beside them: a receiver goes by the name, and refuses a message whose index
+names another class in its own cell file (two nodes on different cell files never disagree
+silently). Every pose on the wire is stamped with its frame: ours go out in the robot base frame
+(the cell's ``robot.base_frame``) with identity orientation; what comes in is brought into the
+workplane frame by ``workplane_from(frame)`` (:class:`app.ros.frames.CellFrames`), which refuses a
+frame nobody can place.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import json
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import Point, PointStamped, Pose, PoseWithCovariance, Quaternion, TransformStamped
+from geometry_msgs.msg import (
+    Point,
+    PointStamped,
+    Pose,
+    PoseStamped,
+    PoseWithCovarianceStamped,
+    Quaternion,
+    Transform,
+    TransformStamped,
+)
 from pointing_cell_msgs.msg import Detection as DetectionMsg
-from pointing_cell_msgs.msg import DetectionArray, OpenDRPose2D, PersonPointer, PersonPointerArray
+from pointing_cell_msgs.msg import (
+    DetectionArray,
+    OpenDRPose2D,
+    PersonPointer,
+    PersonPointerArray,
+    Question,
+    Transcript,
+    TreeSnapshot,
+)
+from pointing_cell_msgs.msg import RobotState as RobotStateMsg
 from pointing_cell_msgs.msg import SnapGoal as SnapGoalMsg
 from pointing_cell_msgs.msg import SnapResult as SnapResultMsg
+from pointing_cell_msgs.msg import Utterance as UtteranceMsg
 from sensor_msgs.msg import CameraInfo, Image
-from std_msgs.msg import String
 
 from modalities.detection import Detection
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.geometry.transform import RigidTransform
 from modalities.keypoints import Pose2D, layout
 from modalities.refinery import GesturePoint
+from modalities.speech import Utterance
 from skills.robot import RobotFailure, RobotState, Vec3
 from skills.snap.goal import SnapGoal, SnapResult, TargetType
 from skills.snap.posterior import Belief
 
 WORKPLANE_FRAME = "workplane"
+WorkplaneFrom = Callable[[str], RigidTransform]  # a frame's name -> workplane_from_frame (raises LookupError)
 # OpenDR Lightweight OpenPose keypoint names, in the reference's order (openpose18)
 OPENDR_NAMES = ("nose", "neck", "r_sho", "r_elb", "r_wri", "l_sho", "l_elb", "l_wri", "r_hip", "r_knee", "r_ank",
                 "l_hip", "l_knee", "l_ank", "r_eye", "l_eye", "r_ear", "l_ear")  # fmt: skip
@@ -37,8 +63,41 @@ def pose_msg(p: Vec3) -> Pose:
     return Pose(position=Point(*p), orientation=Quaternion(0.0, 0.0, 0.0, 1.0))
 
 
+def pose_stamped(p: Vec3, frame: str, stamp: Any) -> PoseStamped:
+    out = PoseStamped(pose=pose_msg(p))
+    out.header.frame_id, out.header.stamp = frame, stamp
+    return out
+
+
 def vec3(pose: Pose) -> Vec3:
     return (float(pose.position.x), float(pose.position.y), float(pose.position.z))
+
+
+def in_workplane(p: Vec3, frame: str, workplane_from: WorkplaneFrom) -> Vec3:
+    """``p``, stamped ``frame``, in the workplane frame.
+
+    Raises:
+        LookupError: nobody can place ``frame`` (the message says why).
+    """
+    return to_frame(workplane_from(frame), p)
+
+
+def class_name(classes: Sequence[str], index: int, name: str) -> str | None:
+    """The class a message names (``name``, its ``index`` beside it), or None for none.
+
+    Raises:
+        ValueError: the index names another class in this cell file (or the name is not one of
+            its classes): the two nodes' cell files disagree.
+    """
+    if not name:
+        return classes[index] if 0 <= index < len(classes) else None
+    if name not in classes:
+        raise ValueError(f"class {name!r} is not in this node's cell file (its classes: {', '.join(classes)})")
+    if index >= 0 and (index >= len(classes) or classes[index] != name):
+        ours = classes[index] if index < len(classes) else "none"
+        raise ValueError(f"class {name!r} came with id {index}, which is {ours!r} in this node's cell file: "
+                         "the nodes' cell files disagree")  # fmt: skip
+    return name
 
 
 def class_index(classes: Sequence[str], class_id: str | None) -> int:
@@ -53,16 +112,25 @@ def snap_goal_msg(goal: SnapGoal, classes: Sequence[str]) -> SnapGoalMsg:
 
 
 def snap_goal(msg: SnapGoalMsg, classes: Sequence[str]) -> SnapGoal:
-    """Our fields first; a reference client sends only ``group_id``."""
-    group = msg.group or (classes[msg.group_id] if 0 <= msg.group_id < len(classes) else None)
+    """Our fields first; a reference client sends only ``group_id``.
+
+    Raises:
+        ValueError: the group's name and id disagree (:func:`class_name`; a group that is not
+            a class goes by its name).
+    """
+    group = msg.group if msg.group and msg.group not in classes else class_name(classes, msg.group_id, msg.group)
     target = TargetType(msg.target_type) if msg.target_type else TargetType.OBJECT
     return SnapGoal(target, group, msg.area or None, msg.timeout_s or None, tuple(msg.among) or None,
                     bool(msg.outside_areas))  # fmt: skip
 
 
-def snap_result_msg(result: SnapResult, classes: Sequence[str], base_from_workplane: RigidTransform) -> SnapResultMsg:
-    """The answer as the reference's message: its pose in the robot base frame."""
-    target_pose = PoseWithCovariance(pose=pose_msg(to_frame(base_from_workplane, result.p_workplane)))
+def snap_result_msg(result: SnapResult, classes: Sequence[str], base_frame: str, base_from_workplane: RigidTransform,
+                    stamp: Any) -> SnapResultMsg:  # fmt: skip
+    """The answer as the reference's message: its pose stamped in the robot base frame
+    (``base_frame``); the candidates' positions stay in the workplane frame."""
+    target_pose = PoseWithCovarianceStamped()
+    target_pose.header.frame_id, target_pose.header.stamp = base_frame, stamp
+    target_pose.pose.pose = pose_msg(to_frame(base_from_workplane, result.p_workplane))
     return SnapResultMsg(
         target_id=class_index(classes, result.class_id), is_group=result.is_group, target_pose=target_pose,
         target=result.target_id, target_class=result.class_id or "", confidence=result.confidence,
@@ -73,15 +141,30 @@ def snap_result_msg(result: SnapResult, classes: Sequence[str], base_from_workpl
     )  # fmt: skip
 
 
-def snap_target(goal: Any, workplane_from_base: RigidTransform) -> SnapResult:
+def snap_target(goal: Any, classes: Sequence[str], workplane_from: WorkplaneFrom) -> SnapResult:
     """The selected object a ``Pick`` or ``Give`` goal carries (ours: instance id and class),
-    its pose (base frame on the wire) back in the workplane frame."""
-    p_workplane = to_frame(workplane_from_base, vec3(goal.pose))
-    return SnapResult(goal.target, TargetType.OBJECT, goal.target_class or None, p_workplane, False, 1.0, "goal")
+    its stamped pose in the workplane frame.
+
+    Raises:
+        LookupError: the pose's frame cannot be placed; ValueError: the class's name and id
+            disagree.
+    """
+    p_workplane = in_workplane(vec3(goal.pose.pose), goal.pose.header.frame_id, workplane_from)
+    cls = class_name(classes, goal.target_id, goal.target_class)
+    return SnapResult(goal.target, TargetType.OBJECT, cls, p_workplane, False, 1.0, "goal")
 
 
-def snap_result(msg: SnapResultMsg, target: TargetType, strategy: str, workplane_from_base: Any) -> SnapResult:
-    p_workplane = to_frame(workplane_from_base, vec3(msg.target_pose.pose))
+def snap_result(msg: SnapResultMsg, target: TargetType, strategy: str, classes: Sequence[str],
+                workplane_from: WorkplaneFrom) -> SnapResult:  # fmt: skip
+    """A snap server's answer, its stamped pose in the workplane frame.
+
+    Raises:
+        LookupError: the pose's frame cannot be placed; ValueError: the class's name and id
+            disagree.
+    """
+    p_workplane = in_workplane(vec3(msg.target_pose.pose.pose), msg.target_pose.header.frame_id, workplane_from)
+    if msg.target_class:
+        class_name(classes, msg.target_id, msg.target_class)
     posterior = tuple(Belief(i, float(p), (float(bx), float(by)), c or None) for i, c, p, bx, by in
                       zip(msg.candidates, msg.candidate_classes, msg.probabilities, msg.candidates_x, msg.candidates_y,
                           strict=True))  # fmt: skip
@@ -118,19 +201,29 @@ def failure(text: str) -> RobotFailure:
 def detections_msg(found: Sequence[Detection], stamp: Any, base_frame: str,
                    base_from_workplane: RigidTransform) -> DetectionArray:  # fmt: skip
     """The detections (workplane frame) in the robot's base frame, named ``base_frame`` (the
-    cell's ``robot.base_frame``), as the message says."""
-    out = DetectionArray(detections=[DetectionMsg(d.class_id, d.instance_id,
-                                                  Point(*to_frame(base_from_workplane, d.p_workplane)), d.score)
+    cell's ``robot.base_frame``): the array and each detection stamped with it."""
+    out = DetectionArray(detections=[DetectionMsg(position=Point(*to_frame(base_from_workplane, d.p_workplane)),
+                                                  class_id=d.class_id, instance_id=d.instance_id, score=d.score)
                                      for d in found])  # fmt: skip
     out.header.frame_id, out.header.stamp = base_frame, stamp
+    for d in out.detections:
+        d.header = out.header
     return out
 
 
-def detections(msg: DetectionArray, stamp: float, workplane_from_base: RigidTransform) -> list[Detection]:
-    """The detections (base frame on the wire) in the workplane frame, stamped on the
-    receiver's clock (``stamp``)."""
-    return [Detection(d.class_id, d.instance_id, to_frame(workplane_from_base, (d.p_base.x, d.p_base.y, d.p_base.z)),
-                      float(d.score), stamp) for d in msg.detections]  # fmt: skip
+def detections(msg: DetectionArray, stamp: float, workplane_from: WorkplaneFrom) -> list[Detection]:
+    """The detections in the workplane frame, each from its own header's frame (the array's
+    where a detection's is empty), stamped on the receiver's clock (``stamp``).
+
+    Raises:
+        LookupError: a frame nobody can place (the whole message is refused).
+    """
+    out = []
+    for d in msg.detections:
+        p = (d.position.x, d.position.y, d.position.z)
+        p_workplane = in_workplane(p, d.header.frame_id or msg.header.frame_id, workplane_from)
+        out.append(Detection(d.class_id, d.instance_id, p_workplane, float(d.score), stamp))
+    return out
 
 
 def to_frame(target_from_source: RigidTransform, p: Vec3) -> Vec3:
@@ -140,10 +233,15 @@ def to_frame(target_from_source: RigidTransform, p: Vec3) -> Vec3:
     return x, y, z
 
 
-def gesture_point(msg: PointStamped, arm: str, stamp: float, base_from_workplane: Any) -> GesturePoint:
-    """A pointer message (workplane frame) as the snap strategies' gesture point, stamped on
-    the receiver's clock."""
-    p = (float(msg.point.x), float(msg.point.y), float(msg.point.z))
+def gesture_point(msg: PointStamped, arm: str, stamp: float, workplane_from: WorkplaneFrom,
+                  base_from_workplane: RigidTransform) -> GesturePoint:  # fmt: skip
+    """A pointer message (in its header's frame; empty: the workplane, the reference's
+    convention) as the snap strategies' gesture point, stamped on the receiver's clock.
+
+    Raises:
+        LookupError: the point's frame cannot be placed.
+    """
+    p = in_workplane((float(msg.point.x), float(msg.point.y), float(msg.point.z)), msg.header.frame_id, workplane_from)
     p_base = tuple(float(v) for v in base_from_workplane.apply(p))
     nan = (float("nan"),) * 3
     return GesturePoint(0, arm, stamp, p, nan, (p_base[0], p_base[1], p_base[2]), (p,))
@@ -217,6 +315,12 @@ def camera_info(k: CameraIntrinsics, frame: str, stamp: Any) -> CameraInfo:
     return out
 
 
+def rigid_transform(msg: Transform) -> RigidTransform:
+    """A ``geometry_msgs/Transform`` (tf's parent_from_child) as ours."""
+    t, q = msg.translation, msg.rotation
+    return RigidTransform.from_quaternion((t.x, t.y, t.z), (q.x, q.y, q.z, q.w))
+
+
 def transform_stamped(parent_from_child: RigidTransform, parent: str, child: str, stamp: Any) -> TransformStamped:
     """The pose of frame ``child`` in frame ``parent`` (tf2's parent -> child transform)."""
     out = TransformStamped()
@@ -242,27 +346,69 @@ def opendr_pose_msg(pose: Pose2D, stamp: Any, frame: str) -> OpenDRPose2D:
     return out
 
 
-ROBOT_STATE = "robot_state"  # latched: what the robot holds, as the robot knows it
+def robot_state_msg(state: RobotState, stamp: Any) -> RobotStateMsg:
+    """What the gripper holds (instance id and class, "" for nothing)."""
+    out = RobotStateMsg(holding=state.holding or "", holding_class=state.holding_class or "")
+    out.header.stamp = stamp
+    return out
 
 
-def robot_state_msg(state: RobotState) -> String:
-    """What the gripper holds (instance id and class, or nulls), as JSON."""
-    import json
-
-    return String(data=json.dumps({"holding": state.holding, "holding_class": state.holding_class}))
+def held(msg: RobotStateMsg) -> tuple[str, str | None] | None:
+    """``(instance id, class)`` of what a ``robot_state`` message says is held, or None."""
+    return (msg.holding, msg.holding_class or None) if msg.holding else None
 
 
-def held(msg: String) -> tuple[str, str | None] | None:
-    """``(instance id, class)`` of what a ``robot_state`` message says is held, or None
-    (nothing held, or a message that is not the robot's state)."""
-    import json
+def question_msg(fields: dict[str, Any], stamp: Any) -> Question:
+    """A ``question`` event's fields (text, by, options: answer -> id) as the message."""
+    options = dict(fields["options"])
+    out = Question(text=str(fields["text"]), kind=str(fields["by"]), answers=[str(a) for a in options],
+                   ids=[str(i) for i in options.values()])  # fmt: skip
+    out.header.stamp = stamp
+    return out
 
-    try:
-        data = json.loads(msg.data)
-    except ValueError:
-        return None
-    holding = data.get("holding") if isinstance(data, dict) else None
-    if not isinstance(holding, str):
-        return None
-    cls = data.get("holding_class")
-    return holding, cls if isinstance(cls, str) else None
+
+def question(msg: Question) -> tuple[str, dict[str, str]]:
+    """``(kind, {answer: id})`` of a question.
+
+    Raises:
+        ValueError: its answers and ids do not pair up.
+    """
+    if len(msg.answers) != len(msg.ids):
+        raise ValueError(f"{len(msg.answers)} answers for {len(msg.ids)} ids")
+    return msg.kind, dict(zip(msg.answers, msg.ids, strict=True))
+
+
+def tree_snapshot_msg(shot: Any, stamp: Any) -> TreeSnapshot:
+    """A :class:`~app.runtime.decision.TreeSnapshot` as the message: the root's status and the
+    deepest running behaviour as fields, the node table as JSON."""
+    nodes = list(shot.nodes)  # py_trees' order: each node after its children, the root last
+    root = next((n for n in nodes if n["parent"] is None), None)
+    running = [n["name"] for n in nodes if n["status"] == "RUNNING"]  # the first: a deepest one
+    out = TreeSnapshot(tick=int(shot.tick), status=str(root["status"]) if root else "INVALID",
+                       running=running[0] if running else "", text=shot.text, nodes_json=json.dumps(nodes))  # fmt: skip
+    out.header.stamp = stamp
+    return out
+
+
+def transcript_msg(text: str, confidence: float | None, stop_word: bool, stamp: Any) -> Transcript:
+    out = Transcript(text=text, confidence=-1.0 if confidence is None else float(confidence), stop_word=stop_word)
+    out.header.stamp = stamp
+    return out
+
+
+def transcript(msg: Transcript) -> tuple[str, float | None]:
+    """``(text, confidence)`` of a transcript (None: none given)."""
+    return msg.text, None if msg.confidence < 0 else float(msg.confidence)
+
+
+def utterance_msg(u: Utterance, stamp: Any) -> UtteranceMsg:
+    """What was named in an utterance (a compound's second command stays with the decision node)."""
+    out = UtteranceMsg(text=u.text, command=u.command or "", object_class=u.object_class or "", group=u.group or "",
+                       area=u.area or "", direction=u.direction or "", answer=u.answer or "")  # fmt: skip
+    out.header.stamp = stamp
+    return out
+
+
+def utterance(msg: UtteranceMsg) -> Utterance:
+    return Utterance(msg.text, msg.command or None, msg.object_class or None, msg.group or None, msg.area or None,
+                     msg.answer or None, direction=msg.direction or None)  # fmt: skip

@@ -1,22 +1,27 @@
 """The gesturing node (``python -m app ros gesture --workplane W.yaml [--poses]``).
 
 Inputs: the RealSense topics of the reference (colour, aligned depth and its camera_info); with
-``--poses`` the 2-D poses come from OpenDR's pose topic (``/opendr/poses``) instead of the
+``--poses`` the 2-D poses come from OpenDR's pose topic (``opendr/poses``) instead of the
 node's own BlazePose. With ``--camera realsense|folder:DIR`` the node reads the camera itself
 (Debian has no RealSense ROS driver) and publishes those topics for the others.
 
 Frames go through the one perception pipeline whole: pose, refinery, operator policy, and on
 every ``perception.detect_every``-th colour frame the cell's object detector
-(``perception.objects``) and the localiser, from the same frames. Outputs: the operator's
-gesture points on the reference's ``/gesture_pointer/{left,right}_pointer`` (PointStamped,
-workplane frame), every tracked person's on ``/gesture_pointer/people`` (``PersonPointerArray``,
-the operator marked), each detector run's objects on ``/detections`` (``DetectionArray``, the
-robot's base frame, named by ``robot.base_frame``; an empty list when it saw nothing), RViz
-sphere markers ``/gesture_pointer/{left,right}_marker``, the projection image
-``/gesture_projection`` (rgb8), and on ``/tf_static`` the base -> workplane transform (the
-cell file's ``robot.workplane_in_base``, the base named ``robot.base_frame``) and the
-workplane -> camera one (the calibrated workplane): one tree, so that RViz places pointers,
-detections and goals in one picture.
+(``perception.objects``) and the localiser, from the same frames. Outputs (names relative:
+:mod:`app.ros.topics`): the operator's gesture points on the reference's
+``gesture_pointer/{left,right}_pointer`` (PointStamped, workplane frame), every tracked person's
+on ``gesture_pointer/people`` (``PersonPointerArray``, the operator marked), each detector run's
+objects on ``detections`` (``DetectionArray``, the robot's base frame, named by
+``robot.base_frame``; an empty list when it saw nothing), RViz sphere markers
+``gesture_pointer/{left,right}_marker``, the projection image ``gesture_projection`` (rgb8, in
+the camera frame), and on ``/tf_static`` the base -> workplane transform (the cell file's
+``robot.workplane_in_base``, the base named ``robot.base_frame``) and the workplane -> camera
+one (the calibrated workplane, the camera named by the cell file's ``camera.frame``): one tree,
+so that RViz places pointers, detections and goals in one picture.
+
+The camera frame has one name, the cell file's ``camera.frame``: a workplane calibrated in
+another frame is refused at start, and a camera whose images name another frame is said once
+in the log (its images are published under the cell's name when this node reads the camera).
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import Marker
 
 from app.cell import CellConfig
+from app.errors import InputError
 from app.ros.convert import (
     WORKPLANE_FRAME,
     detections_msg,
@@ -44,8 +50,8 @@ from app.ros.convert import (
     point_stamped,
     transform_stamped,
 )
-from app.ros.master import init_node
-from app.ros.topics import PEOPLE
+from app.ros.master import init_node, quiet_on_shutdown
+from app.ros.topics import COLOR, DEPTH, DETECTIONS, INFO, MARKERS, PEOPLE, POINTERS, POSES, PROJECTION
 from app.runtime.annotation import draw_projection
 from app.runtime.assembly import assemble_front
 from app.runtime.scene_watch import SceneWatch
@@ -57,10 +63,6 @@ from modalities.workplane import Workplane
 from skills.events import EventLog
 from skills.perception import PerceptionFrame, PerceptionPipeline
 
-COLOR = "/st_cam/color/image_raw"
-DEPTH = "/st_cam/aligned_depth_to_color/image_raw"
-INFO = "/st_cam/aligned_depth_to_color/camera_info"
-POSES = "/opendr/poses"
 POSE_BATCH_S = 0.05  # OpenDR's messages of one frame arrive within this
 
 
@@ -84,13 +86,11 @@ class GesturingNode:
         self.lock = threading.Lock()
         self.batch_lock = threading.Lock()
         self._batch: Any = ()  # (stamp, poses, first arrival) of the frame being gathered
-        self.pointers = {arm: rospy.Publisher(f"/gesture_pointer/{arm}_pointer", PointStamped, queue_size=10)
-                         for arm in ("left", "right")}  # fmt: skip
-        self.markers = {arm: rospy.Publisher(f"/gesture_pointer/{arm}_marker", Marker, queue_size=10)
-                        for arm in ("left", "right")}  # fmt: skip
+        self.pointers = {arm: rospy.Publisher(topic, PointStamped, queue_size=10) for arm, topic in POINTERS.items()}
+        self.markers = {arm: rospy.Publisher(topic, Marker, queue_size=10) for arm, topic in MARKERS.items()}
         self.people = rospy.Publisher(PEOPLE, PersonPointerArray, queue_size=10)
-        self.projection = rospy.Publisher("/gesture_projection", Image, queue_size=2)
-        self.detections = rospy.Publisher("/detections", DetectionArray, queue_size=5)
+        self.projection = rospy.Publisher(PROJECTION, Image, queue_size=2)
+        self.detections = rospy.Publisher(DETECTIONS, DetectionArray, queue_size=5)
         self.tf = tf2_ros.StaticTransformBroadcaster()
         self.events = EventLog(rospy.get_time)  # what the camera stopped showing, said once on the node's log
         self.events.listeners.append(lambda e: rospy.logwarn(e.fields["text"]) if e.kind == "notice" else None)
@@ -116,7 +116,10 @@ class GesturingNode:
                                intrinsics=self.intrinsics, pose=self.estimator, detector=self.detector,
                                localiser=localiser, detect_every=self.cell.perception.detect_every)  # fmt: skip
         self.pipeline = front.perception
-        camera, robot, now = msg.header.frame_id or self.workplane.camera_frame, self.cell.robot, rospy.Time.now()
+        camera, robot, now = self.cell.camera.frame, self.cell.robot, rospy.Time.now()
+        if msg.header.frame_id and msg.header.frame_id != camera:
+            rospy.logwarn(f"{INFO}: the camera names its frame {msg.header.frame_id!r}, the cell file's camera.frame "
+                          f"is {camera!r}: tf places the camera under the cell's name")  # fmt: skip
         self.tf.sendTransform(
             [  # one tree: base -> workplane (the cell file's mount) -> camera (the calibration)
                 transform_stamped(robot.base_from_workplane, robot.base_frame, WORKPLANE_FRAME, now),
@@ -192,13 +195,14 @@ class GesturingNode:
         if rgb is not None and self.projection.get_num_connections():
             drawn = draw_projection(np.ascontiguousarray(rgb[:, :, ::-1]), self.workplane, self.intrinsics,
                                     list(frame.people), everyone, operator=frame.operator)  # fmt: skip
-            self.projection.publish(image_msg(np.ascontiguousarray(drawn[:, :, ::-1]), "rgb8", "", stamp))
+            self.projection.publish(image_msg(np.ascontiguousarray(drawn[:, :, ::-1]), "rgb8", self.cell.camera.frame,
+                                              stamp))  # fmt: skip
 
 
-def publish_camera(spec: str, loop: bool = False) -> None:
-    """Read the camera ``spec`` names and publish its frames on the reference's topics (a
-    thread of its own; the recording's end, or a camera error, ends it; ``loop``: a recorded
-    folder plays over and over)."""
+def publish_camera(spec: str, frame: str, loop: bool = False) -> None:
+    """Read the camera ``spec`` names and publish its frames on the reference's topics, named
+    ``frame`` (the cell's camera frame; a thread of its own; the recording's end, or a camera
+    error, ends it; ``loop``: a recorded folder plays over and over)."""
     from app.ros.convert import camera_info
     from app.runtime.cameras import open_camera
 
@@ -208,24 +212,33 @@ def publish_camera(spec: str, loop: bool = False) -> None:
     info = rospy.Publisher(INFO, CameraInfo, queue_size=2, latch=True)
 
     def play() -> None:
+        with quiet_on_shutdown():
+            frames()
+
+    def frames() -> None:
         while not rospy.is_shutdown():
-            frame = camera.read()
-            if frame is None:
+            got = camera.read()
+            if got is None:
                 rospy.loginfo("the camera has no more frames")
                 return
             now = rospy.Time.now()
-            info.publish(camera_info(camera.intrinsics, camera.frame_id, now))
-            depth.publish(image_msg(np.asarray(frame.depth.data, dtype=np.uint16), "16UC1", camera.frame_id, now))
-            color.publish(image_msg(frame.color_rgb, "rgb8", camera.frame_id, now))
+            info.publish(camera_info(camera.intrinsics, frame, now))
+            depth.publish(image_msg(np.asarray(got.depth.data, dtype=np.uint16), "16UC1", frame, now))
+            color.publish(image_msg(got.color_rgb, "rgb8", frame, now))
 
     threading.Thread(target=play, name="camera", daemon=True).start()
 
 
 def run(cell: CellConfig, workplane_path: str, use_pose_topic: bool, camera: str | None = None,
         depth_scale_m: float = 0.001, loop: bool = False) -> None:  # fmt: skip
+    workplane = Workplane.load(workplane_path)
+    if workplane.camera_frame != cell.camera.frame:
+        raise InputError(f"{workplane_path}: camera_frame: calibrated in {workplane.camera_frame!r}, but the cell "
+                         f"file's camera.frame is {cell.camera.frame!r} (one camera, one name: calibrate again, or "
+                         "set camera.frame)")  # fmt: skip
     init_node("gesture_pointer")
-    GesturingNode(cell, Workplane.load(workplane_path), use_pose_topic, depth_scale_m)
+    GesturingNode(cell, workplane, use_pose_topic, depth_scale_m)
     if camera:
-        publish_camera(camera, loop)
+        publish_camera(camera, cell.camera.frame, loop)
     rospy.loginfo("gesturing node up")
     rospy.spin()

@@ -17,6 +17,8 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import rosgraph
 import rospy
@@ -28,6 +30,42 @@ WATCH_EVERY_S = 1.0
 RESTART_EXIT = 75  # sysexits' EX_TEMPFAIL: start me again
 SHUTDOWN_GRACE_S = 10.0  # a node told to end has ended by then, whatever its threads wait for
 restarted = threading.Event()  # set when this node's master restarted
+refused: list[int] = []  # the exit code of a node that ended on bad input after it had started (2)
+
+
+def ending() -> bool:
+    """Whether rospy is shutting down (``rospy.is_shutdown()`` turns true only after the
+    shutdown hooks ran, while the node's threads still publish)."""
+    return bool(rospy.core.is_shutdown_requested())
+
+
+@contextmanager
+def quiet_on_shutdown() -> Iterator[None]:
+    """A publish to a topic rospy closed as it shuts down (a race no node can avoid) ends what
+    runs here quietly; the same error while rospy runs is raised."""
+    try:
+        yield
+    except rospy.ROSException:
+        if not ending():
+            raise
+
+
+def _shutdown_races_are_quiet(args: threading.ExceptHookArgs) -> None:
+    """A thread's uncaught error, printed as Python does, except a publish to a topic rospy
+    closed while it shuts down: actionlib's own threads (its status timer, its goal loop) race
+    the shutdown too, and that is part of ending, not a crash."""
+    if isinstance(args.exc_value, rospy.ROSException) and ending():
+        return
+    sys.__excepthook__(args.exc_type, args.exc_value, args.exc_traceback)  # type: ignore[arg-type]
+
+
+def end_on_error(reason: str, code: int = 2) -> None:
+    """A node that started and then found its input wrong (an :class:`InputError`) ends: rospy
+    shuts down, so that its threads let the process exit, with ``code`` even where its
+    watchdog has to end it."""
+    refused.append(code)
+    if rospy.core.is_initialized():
+        rospy.signal_shutdown(reason)
 
 
 class MasterUnavailableError(InputError):
@@ -62,6 +100,7 @@ def init_node(name: str, wait_s: float | None = None, **kwargs: object) -> None:
         time.sleep(0.5)
         run_id = _run_id()
     rospy.init_node(name, **kwargs)
+    threading.excepthook = _shutdown_races_are_quiet
     faulthandler.register(signal.SIGUSR1, all_threads=True)  # what a hung node is doing, on stderr
     rospy.on_shutdown(lambda: _end_within(name, SHUTDOWN_GRACE_S))
     threading.Thread(target=_watch, args=(name, run_id), name="master-watch", daemon=True).start()
@@ -79,7 +118,7 @@ def _end_within(name: str, grace_s: float) -> None:
               flush=True)  # fmt: skip
         faulthandler.dump_traceback(file=sys.stderr, all_threads=True)
         sys.stderr.flush()
-        os._exit(RESTART_EXIT if restarted.is_set() else 0)
+        os._exit(refused[0] if refused else RESTART_EXIT if restarted.is_set() else 0)
 
     threading.Thread(target=watchdog, name="shutdown-watchdog", daemon=True).start()
 
@@ -90,7 +129,7 @@ def _watch(name: str, run_id: str) -> None:
         time.sleep(WATCH_EVERY_S)
         now = _run_id()
         if now is not None and now != run_id:
-            rospy.logwarn(f"{name}: the ROS master restarted; ending so that this node starts again, registered")
+            rospy.logwarn(f"{name}: the ROS master restarted; ending (rospy never registers again by itself)")
             restarted.set()
             rospy.signal_shutdown("the ROS master restarted")  # main returns RESTART_EXIT (or _end_within ends it)
             return

@@ -1,8 +1,16 @@
-"""Generating the Python modules of ``pointing_cell_msgs`` without catkin, with Debian's
-genmsg/genpy: ``genaction.py`` turns each ``.action`` into its ``.msg`` files, ``genmsg_py.py``
-turns the ``.msg`` files into a Python package. ``python -m app ros-msgs`` (run by the
-bootstrap where ROS is installed) writes it into ``.venv/ros`` and puts that folder and
-Debian's dist-packages on the venv's path."""
+"""Generating ``pointing_cell_msgs`` without catkin, with Debian's genmsg/genpy:
+``genaction.py`` turns each ``.action`` into its ``.msg`` files, ``genmsg_py.py`` turns the
+``.msg`` files into a Python package. ``python -m app ros-msgs`` (run by the bootstrap where ROS
+is installed) writes into ``.venv/ros``:
+
+- ``share/pointing_cell_msgs``: the ROS package (``package.xml``, ``msg/`` with the actions'
+  messages kept, ``action/``), found by ``rosmsg``, ``rostopic`` and ``rosbag`` through
+  ``ROS_PACKAGE_PATH``;
+- ``python/pointing_cell_msgs``: its Python modules, on the venv's path (a ``.pth`` file) and,
+  for Debian's own tools, on ``PYTHONPATH``;
+- ``pointing_cell``: the launch package (launch files, the default cell, ``cell_node``);
+- ``setup.sh``: the environment the README documents (``. .venv/ros/setup.sh``).
+"""
 
 from __future__ import annotations
 
@@ -32,7 +40,8 @@ def _run(args: list[str]) -> None:
 
 
 def generate(out: Path) -> Path:
-    """The package's Python modules under ``out/pointing_cell_msgs``; ``out`` is returned.
+    """The package under ``out/share/pointing_cell_msgs`` and its Python modules under
+    ``out/python/pointing_cell_msgs``; ``out`` is returned.
 
     Raises:
         RosMissingError: genmsg, genpy or a message package the definitions use is not installed.
@@ -41,22 +50,38 @@ def generate(out: Path) -> Path:
     if missing:
         raise RosMissingError(f"ROS message generation needs {', '.join(missing)} (Debian: python3-genpy, "
                          "libactionlib-msgs-dev, ros-std-msgs, ros-geometry-msgs, ros-actionlib-msgs)")  # fmt: skip
-    work = out / "_definitions"
-    shutil.rmtree(work, ignore_errors=True)
-    (work / "msg").mkdir(parents=True)
+    share = out / "share" / "pointing_cell_msgs"
+    shutil.rmtree(share, ignore_errors=True)
+    (share / "msg").mkdir(parents=True)
+    shutil.copy(PACKAGE / "package.xml", share / "package.xml")
+    shutil.copytree(PACKAGE / "action", share / "action")
     for msg in (PACKAGE / "msg").glob("*.msg"):
-        shutil.copy(msg, work / "msg" / msg.name)
+        shutil.copy(msg, share / "msg" / msg.name)
     for action in sorted((PACKAGE / "action").glob("*.action")):
-        _run([str(GENACTION), "-o", str(work / "msg"), str(action)])
-    target = out / "pointing_cell_msgs"
+        _run([str(GENACTION), "-o", str(share / "msg"), str(action)])
+    target = out / "python" / "pointing_cell_msgs"
     shutil.rmtree(target, ignore_errors=True)
-    includes = [f"-Ipointing_cell_msgs:{work / 'msg'}", *(f"-I{d}:{SHARE / d / 'msg'}" for d in DEPENDENCIES)]
-    msgs = sorted(str(p) for p in (work / "msg").glob("*.msg"))
+    shutil.rmtree(out / "pointing_cell_msgs", ignore_errors=True)  # where an earlier layout put the modules
+    includes = [f"-Ipointing_cell_msgs:{share / 'msg'}", *(f"-I{d}:{SHARE / d / 'msg'}" for d in DEPENDENCIES)]
+    msgs = sorted(str(p) for p in (share / "msg").glob("*.msg"))
     _run([str(GENMSG), "-p", "pointing_cell_msgs", *includes, "-o", str(target / "msg"), *msgs])
     _run([str(GENMSG), "--initpy", "-p", "pointing_cell_msgs", "-o", str(target / "msg")])
     (target / "__init__.py").write_text("")
-    shutil.rmtree(work)
     return out
+
+
+SETUP = """# The pointing cell's ROS environment: `. .venv/ros/setup.sh` (any shell), then Debian's
+# rosmsg, rostopic, rosbag and roslaunch know the cell's messages, actions and launch files.
+export ROS_PACKAGE_PATH="{out}${{ROS_PACKAGE_PATH:+:$ROS_PACKAGE_PATH}}"
+export PYTHONPATH="{out}/python${{PYTHONPATH:+:$PYTHONPATH}}"
+"""
+
+
+def write_setup(out: Path) -> Path:
+    """``out/setup.sh``: ``ROS_PACKAGE_PATH`` and ``PYTHONPATH`` for Debian's ROS tools."""
+    setup = out / "setup.sh"
+    setup.write_text(SETUP.format(out=out))
+    return setup
 
 
 LAUNCH = Path(__file__).resolve().parent / "launch"
@@ -94,8 +119,8 @@ def write_launch_package(out: Path, python: str) -> Path:
 
 
 def install_path(out: Path) -> Path:
-    """A ``.pth`` file in the running interpreter's site-packages that puts ``out`` and Debian's
+    """A ``.pth`` file in the running interpreter's site-packages that puts ``out/python`` and Debian's
     dist-packages (rospy, actionlib, the message packages) after the venv's own packages."""
     pth = Path(sysconfig.get_paths()["purelib"]) / "pointing_cell_ros.pth"
-    pth.write_text(f"{out}\n{DIST_PACKAGES}\n")
+    pth.write_text(f"{out / 'python'}\n{DIST_PACKAGES}\n")
     return pth

@@ -11,11 +11,12 @@ from actionlib_msgs.msg import GoalStatus
 from pointing_cell_msgs.msg import GiveAction, GiveGoal, PickAction, PickGoal, PlaceAction, PlaceGoal
 
 from app.errors import InputError
-from app.ros.convert import ROBOT_STATE, class_index, failure, held, pose_msg, to_frame
+from app.ros.convert import class_index, failure, held, pose_stamped, to_frame
+from app.ros.frames import CellFrames
 from app.ros.liveness import action_server_alive
 from app.ros.robot_server import SERVERS
+from app.ros.topics import ROBOT_STATE
 from modalities.cell import ObjectClass
-from modalities.geometry.transform import RigidTransform
 from skills.robot import RobotFailure, RobotState, SkillStatus, Vec3
 from skills.snap.goal import SnapResult
 
@@ -40,10 +41,10 @@ class ActionRobot:
     A server that stops answering mid-skill fails the skill (``NOT_ANSWERING``).
     """
 
-    def __init__(self, classes: Mapping[str, ObjectClass], base_from_workplane: RigidTransform) -> None:
-        """``base_from_workplane``: the robot's mount; goals carry their poses in its base frame."""
+    def __init__(self, classes: Mapping[str, ObjectClass], frames: CellFrames) -> None:
+        """``frames``: the robot's mount; goals carry their poses stamped in its base frame."""
         self.catalogue = classes
-        self.base_from_workplane = base_from_workplane
+        self.frames = frames
         self.classes = list(classes)
         self.clients = {
             "pick": actionlib.SimpleActionClient(SERVERS["pick"], PickAction),
@@ -56,9 +57,9 @@ class ActionRobot:
         self._status = SkillStatus.IDLE
         self._failure: RobotFailure | None = None
         import rospy
-        from std_msgs.msg import String
+        from pointing_cell_msgs.msg import RobotState as RobotStateMsg
 
-        self._state_sub = rospy.Subscriber(ROBOT_STATE, String, self._robot_says, queue_size=2)
+        self._state_sub = rospy.Subscriber(ROBOT_STATE, RobotStateMsg, self._robot_says, queue_size=2)
 
     def _robot_says(self, msg: Any) -> None:
         """The robot's word on what it holds wins over what the client tracked."""
@@ -91,9 +92,16 @@ class ActionRobot:
         c = self.catalogue.get(target.class_id or "")
         if c is None or not c.graspable:
             return None
-        p_base = to_frame(self.base_from_workplane, target.p_workplane)
-        return {"target_id": class_index(self.classes, c.id), "pose": pose_msg(p_base), "target": target.target_id,
+        return {"target_id": class_index(self.classes, c.id), "pose": self._pose(target.p_workplane),
+                "target": target.target_id,
                 "target_class": c.id, "grasp_width": c.grasp_width_m, "grasp_force": c.grasp_force_n}  # fmt: skip
+
+    def _pose(self, p_workplane: Vec3 | None) -> Any:
+        """A goal's pose, stamped in the base frame (None: the origin, a pose the goal ignores)."""
+        import rospy
+
+        p_base = (0.0, 0.0, 0.0) if p_workplane is None else to_frame(self.frames.base_from_workplane, p_workplane)
+        return pose_stamped(p_base, self.frames.base_frame, rospy.Time.now())
 
     def pick(self, target: SnapResult) -> None:
         fields = self._object_fields(target)
@@ -102,13 +110,12 @@ class ActionRobot:
         self._send("pick", PickGoal(**fields), (target.target_id, target.class_id))
 
     def place(self, p_workplane: Vec3, area_id: str | None = None) -> None:
-        p_base = to_frame(self.base_from_workplane, p_workplane)
-        self._send("place", PlaceGoal(pose=pose_msg(p_base), area=area_id or ""), self._holding)
+        self._send("place", PlaceGoal(pose=self._pose(p_workplane), area=area_id or ""), self._holding)
 
     def give(self, target: SnapResult | None = None) -> None:
         if target is None or (self._holding is not None and target.target_id == self._holding[0]):
             held_class = self._holding[1] if self._holding else None
-            goal = GiveGoal(target_id=class_index(self.classes, held_class), pose=pose_msg((0.0, 0.0, 0.0)),
+            goal = GiveGoal(target_id=class_index(self.classes, held_class), pose=self._pose(None),
                             target="", target_class=held_class or "")  # fmt: skip
             return self._send("give", goal, self._holding)
         fields = self._object_fields(target)

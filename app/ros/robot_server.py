@@ -4,7 +4,12 @@
 Each goal starts the skill on the robot port and polls it at 20 Hz, sending feedback
 (``is_grasping``, ``feedback_msg``); a preempt stops the robot at once (the result then says
 ``aborted``). What the gripper holds is published, latched, on ``robot_state`` after every
-skill: a client restarted, or a robot node restarted, reads it from there."""
+skill: a client restarted, or a robot node restarted, reads it from there.
+
+A goal's pose is read in the frame its header names (:class:`~app.ros.frames.CellFrames`: the
+cell's own frames, tf for others); a goal whose frame cannot be placed, or whose class name and
+id disagree with this node's cell file, is rejected with the reason, and the robot never moves
+on it."""
 
 from __future__ import annotations
 
@@ -23,25 +28,29 @@ from pointing_cell_msgs.msg import (
     PlaceFeedback,
     PlaceResult,
 )
-from std_msgs.msg import String
+from pointing_cell_msgs.msg import RobotState as RobotStateMsg
 
-from app.ros.convert import ROBOT_STATE, robot_state_msg, snap_target, to_frame, vec3
-from modalities.geometry.transform import RigidTransform
-from skills.robot import RobotPort, SkillStatus
+from app.ros.convert import in_workplane, robot_state_msg, snap_target, vec3
+from app.ros.frames import CellFrames
+from app.ros.master import ending, quiet_on_shutdown
+from app.ros.topics import ROBOT_STATE
+from skills.robot import RobotFailure, RobotPort, SkillStatus
 
 SERVERS = {"pick": "pick_action_server", "place": "place_action_server", "give": "give_action_server"}
 
 
 class RobotActionServers:
-    def __init__(self, robot: RobotPort, workplane_from_base: RigidTransform, rate_hz: float = 20.0) -> None:
-        self.robot, self.workplane_from_base, self.rate_hz = robot, workplane_from_base, rate_hz
+    def __init__(self, robot: RobotPort, classes: list[str], frames: CellFrames, rate_hz: float = 20.0) -> None:
+        """``classes``: the cell file's (a goal's class id is checked against its name);
+        ``frames``: where goals' poses are placed."""
+        self.robot, self.classes, self.frames, self.rate_hz = robot, classes, frames, rate_hz
         specs: dict[str, tuple[Any, Any, Any]] = {
             "pick": (PickAction, PickFeedback, PickResult),
             "place": (PlaceAction, PlaceFeedback, PlaceResult),
             "give": (GiveAction, GiveFeedback, GiveResult),
         }
-        self.state_pub = rospy.Publisher(ROBOT_STATE, String, queue_size=2, latch=True)
-        self.state_pub.publish(robot_state_msg(robot.state))  # what is held, from the start
+        self.state_pub = rospy.Publisher(ROBOT_STATE, RobotStateMsg, queue_size=2, latch=True)
+        self.state_pub.publish(robot_state_msg(robot.state, rospy.Time.now()))  # what is held, from the start
         self.servers = {}
         for skill, (action, feedback, result) in specs.items():
             server = actionlib.SimpleActionServer(
@@ -51,20 +60,36 @@ class RobotActionServers:
             server.start()
 
     def _start(self, skill: str, goal: Any) -> None:
+        """The skill started on the robot port.
+
+        Raises:
+            LookupError: the goal's frame cannot be placed; ValueError: its class disagrees.
+        """
+        workplane_from = self.frames.workplane_from
         if skill == "pick":
-            self.robot.pick(snap_target(goal, self.workplane_from_base))
+            self.robot.pick(snap_target(goal, self.classes, workplane_from))
         elif skill == "place":
-            self.robot.place(to_frame(self.workplane_from_base, vec3(goal.pose)), goal.area or None)
+            self.robot.place(in_workplane(vec3(goal.pose.pose), goal.pose.header.frame_id, workplane_from),
+                             goal.area or None)  # fmt: skip
         else:
             fetch = goal.target and goal.target != self.robot.state.holding
-            self.robot.give(snap_target(goal, self.workplane_from_base) if fetch else None)
+            self.robot.give(snap_target(goal, self.classes, workplane_from) if fetch else None)
 
     def _executor(self, skill: str, feedback_type: Any, result_type: Any) -> Any:
         def execute(goal: Any) -> None:
+            with quiet_on_shutdown():
+                run(goal)
+
+        def run(goal: Any) -> None:
             server = self.servers[skill]
-            self._start(skill, goal)
+            try:
+                self._start(skill, goal)
+            except (LookupError, ValueError) as e:
+                rospy.logerr(f"{SERVERS[skill]}: goal refused: {e}")
+                server.set_aborted(result_type(success=False, failure=RobotFailure.REFUSED.name), text=str(e))
+                return
             rate = rospy.Rate(self.rate_hz)
-            while not rospy.is_shutdown():
+            while not ending():
                 if server.is_preempt_requested():
                     self.robot.stop()
                     server.set_preempted(result_type(success=False, failure="aborted"))
@@ -76,7 +101,7 @@ class RobotActionServers:
                     rate.sleep()
                     continue
                 ok = status is SkillStatus.SUCCEEDED
-                self.state_pub.publish(robot_state_msg(self.robot.state))  # before the result: never stale
+                self.state_pub.publish(robot_state_msg(self.robot.state, rospy.Time.now()))  # before the result
                 failure = "" if ok else (self.robot.failure.name if self.robot.failure else "ABORTED")
                 (server.set_succeeded if ok else server.set_aborted)(result_type(success=ok, failure=failure))
                 return

@@ -18,7 +18,9 @@ from pointing_cell_msgs.msg import SnapFeedback as SnapFeedbackMsg
 from pointing_cell_msgs.msg import SnapResult as SnapResultMsg
 
 from app.ros.convert import snap_goal, snap_goal_msg, snap_result, snap_result_msg
+from app.ros.frames import CellFrames
 from app.ros.liveness import action_server_alive
+from app.ros.master import ending, quiet_on_shutdown
 from skills.snap.goal import SnapFailure, SnapFeedback, SnapGoal, SnapResult
 from skills.snap.server import SnapServer, SnapStatus
 
@@ -29,11 +31,11 @@ ACTION_NAMES = {"gesture_object": "snap_gest_obj", "gesture_area": "snap_gest_lo
 class SnapActionServers:
     """One actionlib server per in-process snap server, each goal polled at ``rate_hz``."""
 
-    def __init__(self, servers: dict[str, SnapServer], classes: Sequence[str], base_from_workplane: Any,
+    def __init__(self, servers: dict[str, SnapServer], classes: Sequence[str], frames: CellFrames,
                  rate_hz: float = 30.0) -> None:  # fmt: skip
-        """``base_from_workplane``: the robot's mount (the result's pose is in its base frame)."""
+        """``frames``: the robot's mount (the result's pose is stamped in its base frame)."""
         self.servers, self.classes, self.rate_hz = servers, list(classes), rate_hz
-        self.base_from_workplane = base_from_workplane
+        self.frames = frames
         self.actions = {}
         for name, server in servers.items():
             action = actionlib.SimpleActionServer(ACTION_NAMES.get(name, f"snap_{name}"), SnapAction,
@@ -43,10 +45,20 @@ class SnapActionServers:
 
     def _executor(self, server: SnapServer) -> Any:
         def execute(goal_msg: Any) -> None:
+            with quiet_on_shutdown():
+                run(goal_msg)
+
+        def run(goal_msg: Any) -> None:
             action = self.actions[server.name]
-            server.send(snap_goal(goal_msg, self.classes))
+            try:
+                goal = snap_goal(goal_msg, self.classes)
+            except ValueError as e:
+                rospy.logerr(f"snap {server.name}: goal refused: {e}")
+                action.set_aborted(SnapResultMsg(target_id=-1), text=f"refused: {e}")
+                return
+            server.send(goal)
             rate = rospy.Rate(self.rate_hz)
-            while not rospy.is_shutdown():
+            while not ending():
                 if action.is_preempt_requested():
                     server.cancel()
                     action.set_preempted()
@@ -57,7 +69,9 @@ class SnapActionServers:
                     rate.sleep()
                     continue
                 if status is SnapStatus.SUCCEEDED and server.result is not None:
-                    action.set_succeeded(snap_result_msg(server.result, self.classes, self.base_from_workplane))
+                    frames = self.frames
+                    action.set_succeeded(snap_result_msg(server.result, self.classes, frames.base_frame,
+                                                         frames.base_from_workplane, rospy.Time.now()))  # fmt: skip
                 else:
                     reason = server.failure.reason if server.failure else "cancelled"
                     action.set_aborted(SnapResultMsg(target_id=-1), text=reason)
@@ -70,8 +84,8 @@ class ActionSnapServer:
     """:class:`~skills.snap.server.SnapServerPort` over a ``Snap`` action server. A server that
     goes away mid-goal makes the goal abort ("the snap server is gone")."""
 
-    def __init__(self, name: str, classes: Sequence[str], workplane_from_base: Any) -> None:
-        self.name, self.classes, self.workplane_from_base = name, list(classes), workplane_from_base
+    def __init__(self, name: str, classes: Sequence[str], frames: CellFrames) -> None:
+        self.name, self.classes, self.frames = name, list(classes), frames
         self.client = actionlib.SimpleActionClient(ACTION_NAMES.get(name, f"snap_{name}"), SnapAction)
         self.status = SnapStatus.IDLE
         self._goal: SnapGoal | None = None
@@ -101,7 +115,13 @@ class ActionSnapServer:
             msg = self.client.get_result()
             if msg is None:  # actionlib sets the state before the result arrives: it comes with the next poll
                 return self.status
-            self._result = snap_result(msg, self._goal.target, self.name, self.workplane_from_base)
+            try:
+                self._result = snap_result(msg, self._goal.target, self.name, self.classes, self.frames.workplane_from)
+            except (LookupError, ValueError) as e:  # never a motion on an answer this node cannot read
+                rospy.logerr(f"{self.name}: answer refused: {e}")
+                self._failure = SnapFailure(f"the answer of {self.name} was refused: {e}")
+                self.status = SnapStatus.ABORTED
+                return self.status
             self.status = SnapStatus.SUCCEEDED
         elif state in (GoalStatus.ABORTED, GoalStatus.REJECTED, GoalStatus.LOST):
             self._failure = SnapFailure(self.client.get_goal_status_text() or f"{self.name} gave up")

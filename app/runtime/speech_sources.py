@@ -74,13 +74,14 @@ class WavSource:
     detector spots a stop word gives that word first."""
 
     def __init__(self, hear: Hear, recogniser: Recogniser, files: list[Path], gap_s: float = 0.0,
-                 stops: StopSpotter | None = None, answering: Answering = _never) -> None:  # fmt: skip
+                 stops: StopSpotter | None = None, answering: Answering = _never,
+                 on_stop: Hear | None = None) -> None:  # fmt: skip
         """Every file is read here: one that is missing or not a WAV file is an AudioError
         before the run starts, not a dying thread during it. ``answering`` is asked before
-        each file is recognised."""
+        each file is recognised; ``on_stop`` hears the stop detector's words (default: ``hear``)."""
         self.audio = [read_wav(f) for f in files]
         self.hear, self.recogniser, self.files, self.gap_s, self.stops = hear, recogniser, files, gap_s, stops
-        self.answering = answering
+        self.answering, self.on_stop = answering, on_stop or hear
         self.ended = threading.Event()
         self.stopping = threading.Event()
         self._started = False
@@ -101,7 +102,7 @@ class WavSource:
                     return
                 spotted = self.stops.spot(audio) if self.stops is not None else []
                 if spotted:
-                    self.hear(spotted[0].word, None)
+                    self.on_stop(spotted[0].word, None)
                 if self.stopping.is_set():
                     return
                 heard = self.recogniser.recognise(audio, self.answering())
@@ -137,10 +138,12 @@ class MicSource:
 
     def __init__(self, hear: Hear, recogniser: Recogniser, device: str | int | None = None,
                  stops: StopSpotter | None = None, vad: VadParams | None = None,
-                 sounddevice: Any = None, answering: Answering = _never, drafts: bool = True) -> None:  # fmt: skip
+                 sounddevice: Any = None, answering: Answering = _never, drafts: bool = True,
+                 on_stop: Hear | None = None) -> None:  # fmt: skip
         """``sounddevice``: the audio module (default: the sounddevice package; tests give a
         stand-in and feed :meth:`take` themselves). ``answering`` is asked as each
-        utterance ends (what the cell had asked by then is what it answers)."""
+        utterance ends (what the cell had asked by then is what it answers); ``on_stop``
+        hears the stop detector's words (default: ``hear``)."""
         if sounddevice is None:
             try:
                 import sounddevice as default
@@ -154,7 +157,7 @@ class MicSource:
         except Exception as e:  # PortAudio's own errors
             raise AudioError(f"no usable microphone{f' {device!r}' if device is not None else ''}: {e}") from e
         self.sd, self.hear, self.recogniser, self.device, self.stops = sounddevice, hear, recogniser, device, stops
-        self.answering = answering
+        self.answering, self.on_stop = answering, on_stop or hear
         self.segmenter = Segmenter(SileroVad(), vad, drafts=drafts)
         self.ended = threading.Event()  # never set: the microphone does not end
         self.stopping = threading.Event()
@@ -187,7 +190,7 @@ class MicSource:
             spotted = self.stops.feed(block)
             if spotted:
                 self._spotted += spotted
-                self.hear(spotted[0].word, None)
+                self.on_stop(spotted[0].word, None)
         for cut in self.segmenter.feed(block):
             with self._ready:
                 self._segments.append((cut, self._spotted if cut.final else [], self.answering()))

@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from modalities.schema import ConfigError, Section, load_yaml
 
-CAMERA_FRAME = "camera_color_optical_frame"  # a colour camera's optical frame when nothing names it (RealSense's)
+CAMERA_FRAME = "st_cam_color_optical_frame"  # the colour optical frame when nothing names it (the reference's st_cam)
 
 FloatArray = NDArray[np.float64]
 _ITERATIONS = 10  # librealsense's empirically chosen count

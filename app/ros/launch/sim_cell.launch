@@ -1,10 +1,15 @@
 <launch>
   <!-- A whole cell in ROS with no hardware: the simulated cell (operator, camera, detector and
-       the robot's Pick/Place/Give action servers), the snap servers and the decision layer. -->
-  <arg name="scenario" default="" doc="a scenario file whose script the simulated operator follows"/>
-  <arg name="cell" default="$(find pointing_cell)/cell.yaml"/>
+       the robot's Pick/Place/Give action servers), the snap servers and the decision layer, all
+       on the scenario's world. A missing scenario:= is roslaunch's one-line error at launch.
+       snap and decision are respawned (after a master restart they exit 75 and start again,
+       registered); sim_cell is not: it plays its scenario once, and ends after a master restart
+       rather than replay it. ROS_NAMESPACE=cell1 roslaunch ... puts it in a namespace. -->
+  <arg name="scenario" doc="a scenario file whose script the simulated operator follows (required)"/>
   <node pkg="pointing_cell" type="cell_node" name="sim_cell" output="screen"
-        args="sim_cell --cell $(arg cell) --scenario $(arg scenario)"/>
-  <node pkg="pointing_cell" type="cell_node" name="snap" output="screen" args="snap --cell $(arg cell)"/>
-  <node pkg="pointing_cell" type="cell_node" name="decision" output="screen" args="decision --cell $(arg cell)"/>
+        args="sim_cell --scenario $(arg scenario)"/>
+  <node pkg="pointing_cell" type="cell_node" name="snap" output="screen" respawn="true" respawn_delay="1"
+        args="snap --scenario $(arg scenario)"/>
+  <node pkg="pointing_cell" type="cell_node" name="decision" output="screen" respawn="true" respawn_delay="1"
+        args="decision --scenario $(arg scenario)"/>
 </launch>

@@ -1,0 +1,357 @@
+"""The cell as an integrator wires it, on a real roscore: Debian's own tools on every custom
+type, frames honoured (transformed through tf or refused), class names beside their ids, typed
+transcripts asked back on low confidence, two namespaced cells on one master, a master
+restart, a scenario's world on every node."""
+
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+
+from .conftest import ROOT
+from .ros_support import _end, _free_port, _heard, _scenario, _start
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+rospy = pytest.importorskip("rospy", reason="Debian's ROS packages are not installed (make test installs them)")
+pytest.importorskip("pointing_cell_msgs", reason="the cell's messages are not generated (python -m app ros-msgs)")
+
+SETUP = ROOT / ".venv" / "ros" / "setup.sh"
+SOURCE = ROOT / "app" / "ros" / "pointing_cell_msgs"
+ACTION_MESSAGES = ("Action", "ActionGoal", "ActionResult", "ActionFeedback", "Goal", "Result", "Feedback")
+PICK_THEN_PLACE = """
+- {at: 0.0, say: pick}
+- {at: 0.5, point: bb1, for: 2.0}
+- {at: 7.0, say: place}
+- {at: 7.5, point: right_area, for: 2.0}
+"""
+PICK_THE_SCREWDRIVER = """
+- {at: 0.0, say: pick the screwdriver}
+"""
+NOTHING_SAID = """
+- {at: 29.0, say: stop}
+"""
+
+
+def _tool(env, command, timeout=60):
+    """``command`` in bash with the README's environment only (``. .venv/ros/setup.sh``):
+    no ``PYTHONPATH`` or ``ROS_PACKAGE_PATH`` of the test's own."""
+    clean = {k: v for k, v in env.items() if k not in ("PYTHONPATH", "ROS_PACKAGE_PATH")}
+    return subprocess.run(["bash", "-c", f". {SETUP} && {command}"], env=clean, capture_output=True, text=True,
+                          timeout=timeout, cwd=ROOT)  # fmt: skip
+
+
+def test_debians_rosmsg_rostopic_and_rosbag_know_every_custom_type_with_the_readmes_environment(roscore, tmp_path):
+    names = sorted(p.stem for p in (SOURCE / "msg").glob("*.msg"))
+    names += [a.stem + suffix for a in sorted((SOURCE / "action").glob("*.action")) for suffix in ACTION_MESSAGES]
+    shown = _tool(roscore, " && ".join(f"rosmsg show pointing_cell_msgs/{n} > /dev/null" for n in names))
+    assert shown.returncode == 0, shown.stderr
+    detection = _tool(roscore, "rosmsg show pointing_cell_msgs/Detection")
+    assert "std_msgs/Header header" in detection.stdout and "geometry_msgs/Point position" in detection.stdout
+    goal = _tool(roscore, "rosmsg show pointing_cell_msgs/PickGoal").stdout
+    assert "geometry_msgs/PoseStamped pose" in goal and "string target_class" in goal
+
+    node = _start(roscore, "sim_cell", "--scenario", str(_scenario(tmp_path / "s.yaml", NOTHING_SAID)))
+    try:  # while it waits for a decision node, sim_cell shows the board: detections, its robot's state
+        assert node.poll() is None, node.stderr.read()
+        echoed = _tool(roscore, "rostopic echo -n1 /detections", timeout=90)
+        assert echoed.returncode == 0 and "class_id:" in echoed.stdout and "frame_id:" in echoed.stdout, echoed.stderr
+        info = _tool(roscore, "rostopic info /robot_state && rostopic info /pick_action_server/goal")
+        assert "pointing_cell_msgs/RobotState" in info.stdout and "pointing_cell_msgs/PickActionGoal" in info.stdout
+        bag = tmp_path / "cell.bag"
+        recorded = _tool(roscore, f"rosbag record -O {bag} --duration=3 /detections /robot_state && rosbag info {bag}",
+                         timeout=90)  # fmt: skip
+        assert recorded.returncode == 0, recorded.stderr
+        assert "pointing_cell_msgs/DetectionArray" in recorded.stdout
+        assert "pointing_cell_msgs/RobotState" in recorded.stdout
+    finally:
+        _end(node)
+
+
+def test_inputs_in_other_frames_go_through_tf_and_a_frame_nobody_knows_is_refused(roscore, cell):
+    import tf2_ros
+    from geometry_msgs.msg import Point, PointStamped
+
+    from app.ros import convert
+    from app.ros.frames import CellFrames, UnknownFrameError
+    from modalities.geometry.transform import RigidTransform
+
+    frames = CellFrames.of(cell.robot)  # the cell's frames, and a tf listener for the others
+    table = RigidTransform.from_rpy((0.10, -0.05, 0.0), (0.0, 0.0, 0.0))  # workplane_from_table
+    broadcaster = tf2_ros.StaticTransformBroadcaster()
+    broadcaster.sendTransform(convert.transform_stamped(table, "workplane", "side_table", rospy.Time.now()))
+
+    def stamped(frame, p):
+        return convert.point_stamped(p, frame, rospy.Time.now())
+
+    mount = cell.robot.base_from_workplane
+    p_base = tuple(float(v) for v in mount.apply([0.3, 0.2, 0.0]))
+    from_base = convert.gesture_point(stamped(cell.robot.base_frame, p_base), "right", 1.0, frames.workplane_from,
+                                      mount)  # fmt: skip
+    assert from_base.p_workplane == pytest.approx((0.3, 0.2, 0.0))  # the cell's mount, not taken as workplane
+    deadline = time.monotonic() + 30
+    while True:
+        try:
+            frames.workplane_from("side_table")
+            break
+        except UnknownFrameError:
+            assert time.monotonic() < deadline, "tf never delivered the side table's transform"
+            time.sleep(0.2)
+    on_table = convert.gesture_point(stamped("side_table", (0.0, 0.0, 0.0)), "right", 1.0, frames.workplane_from,
+                                     mount)  # fmt: skip
+    assert on_table.p_workplane == pytest.approx((0.10, -0.05, 0.0))
+    with pytest.raises(UnknownFrameError, match="'nowhere'"):
+        convert.gesture_point(stamped("nowhere", (0.3, 0.2, 0.0)), "right", 1.0, frames.workplane_from, mount)
+    unstamped = PointStamped(point=Point(0.3, 0.2, 0.0))  # "": the reference's convention, the workplane
+    assert convert.gesture_point(unstamped, "left", 1.0, frames.workplane_from, mount).p_workplane == pytest.approx(
+        (0.3, 0.2, 0.0)
+    )
+
+
+def test_a_goal_stamped_in_a_frame_nobody_knows_is_refused_and_the_robot_never_moves(roscore, cell):
+    import actionlib
+    from pointing_cell_msgs.msg import PickAction, PickGoal, RobotState
+
+    from app.ros import convert
+
+    node = _start(roscore, "robot")
+    try:
+        client = actionlib.SimpleActionClient("pick_action_server", PickAction)
+        assert client.wait_for_server(rospy.Duration(60))
+        states: list = []
+        sub = rospy.Subscriber("robot_state", RobotState, states.append)
+        big_bolt = cell.classes["big_bolt"]
+        fields = {"target_id": list(cell.classes).index("big_bolt"), "target": "bb1", "target_class": "big_bolt",
+                  "grasp_width": big_bolt.grasp_width_m, "grasp_force": big_bolt.grasp_force_n}  # fmt: skip
+        client.send_goal(PickGoal(pose=convert.pose_stamped((0.3, 0.2, 0.0), "nowhere", rospy.Time.now()), **fields))
+        assert client.wait_for_result(rospy.Duration(30))
+        result = client.get_result()
+        assert not result.success and result.failure == "REFUSED" and "nowhere" in client.get_goal_status_text()
+        wrong_id = dict(fields, target_id=list(cell.classes).index("small_bolt"))  # another cell file's numbering
+        p_base = tuple(float(v) for v in cell.robot.base_from_workplane.apply([0.2, 0.3, 0.0]))
+        client.send_goal(PickGoal(pose=convert.pose_stamped(p_base, cell.robot.base_frame, rospy.Time.now()),
+                                  **wrong_id))  # fmt: skip
+        assert client.wait_for_result(rospy.Duration(30))
+        assert client.get_result().failure == "REFUSED" and "disagree" in client.get_goal_status_text()
+        time.sleep(0.5)
+        sub.unregister()
+        assert states and all(s.holding == "" for s in states)  # nothing was ever picked
+    finally:
+        _end(node)
+
+
+def test_a_class_name_and_its_id_that_disagree_are_refused():
+    from app.ros.convert import class_name
+
+    classes = ["big_bolt", "small_bolt", "screwdriver"]
+    assert class_name(classes, 1, "small_bolt") == "small_bolt"
+    assert class_name(classes, 2, "") == "screwdriver"  # the reference sends the id alone
+    assert class_name(classes, -1, "") is None
+    assert class_name(classes, -1, "big_bolt") == "big_bolt"
+    with pytest.raises(ValueError, match="disagree"):
+        class_name(classes, 0, "small_bolt")
+    with pytest.raises(ValueError, match="not in this node's cell file"):
+        class_name(classes, 0, "hammer")
+
+
+def _subscribe_feedback(topic):
+    from std_msgs.msg import String
+
+    said: list[str] = []
+    return said, rospy.Subscriber(topic, String, lambda m: said.append(m.data))
+
+
+def test_a_transcript_heard_unsure_is_asked_back_and_a_plain_one_from_the_reference_is_not(roscore, tmp_path):
+    from pointing_cell_msgs.msg import Transcript, TreeSnapshot
+    from std_msgs.msg import String
+
+    from app.ros import convert
+
+    said, sub = _subscribe_feedback("feedback_text")
+    trees: list = []
+    tree_sub = rospy.Subscriber("decision/tree", TreeSnapshot, trees.append)
+    nodes = [_start(roscore, "sim_cell", "--scenario", str(_scenario(tmp_path / "s.yaml", NOTHING_SAID))),
+             _start(roscore, "snap"), _start(roscore, "decision")]  # fmt: skip
+    try:
+        typed = rospy.Publisher("speech/transcript", Transcript, queue_size=2)
+        plain = rospy.Publisher("speech_transcript", String, queue_size=2)
+        deadline = time.monotonic() + 90
+        while typed.get_num_connections() < 1 or plain.get_num_connections() < 1 or not trees:
+            assert time.monotonic() < deadline and all(n.poll() is None for n in nodes), "the decision node is not up"
+            time.sleep(0.2)
+        typed.publish(convert.transcript_msg("pick the screwdriver", 0.2, False, rospy.Time.now()))
+        assert _heard(said, "Pick the screwdriver?", 30), said  # confirmed before any motion
+        typed.publish(convert.transcript_msg("no", 0.9, False, rospy.Time.now()))
+        time.sleep(2.0)
+        assert not any("Picking" in s for s in said), said
+        plain.publish(String(data="pick the screwdriver"))  # the reference's recogniser: sure
+        assert _heard(said, "Picked the screwdriver.", 60), said
+        assert said.count("Pick the screwdriver?") == 1
+        last = trees[-1]
+        assert last.tick > 0 and last.status in ("RUNNING", "SUCCESS", "FAILURE") and last.text and last.nodes_json
+    finally:
+        sub.unregister()
+        tree_sub.unregister()
+        for node in nodes:
+            _end(node)
+
+
+def _topics_of(env, prefix):
+    """Every topic a node named ``prefix...`` publishes or subscribes to."""
+    import rosgraph
+
+    publishers, subscribers, _ = rosgraph.Master("/wiring_test", master_uri=env["ROS_MASTER_URI"]).getSystemState()
+    return {topic for topic, nodes in [*publishers, *subscribers] if any(n.startswith(prefix) for n in nodes)}
+
+
+def test_two_namespaced_cells_on_one_master_never_hear_each_other(roscore, tmp_path):
+    said1, sub1 = _subscribe_feedback("/cell1/feedback_text")
+    said2, sub2 = _subscribe_feedback("/cell2/feedback_text")
+    nodes = []
+    for ns, script in (("cell1", PICK_THEN_PLACE), ("cell2", PICK_THE_SCREWDRIVER)):
+        env = {**roscore, "ROS_NAMESPACE": ns}
+        scenario = str(_scenario(tmp_path / f"{ns}.yaml", script))
+        nodes += [_start(env, "sim_cell", "--scenario", scenario), _start(env, "snap", "--scenario", scenario),
+                  _start(env, "decision", "--scenario", scenario)]  # fmt: skip
+    try:
+        assert _heard(said1, "Placed the big bolt in the right area.", 120), said1
+        assert _heard(said2, "Picked the screwdriver.", 60), said2
+        assert not any(s.startswith(("Picking the screwdriver", "Picked the screwdriver")) for s in said1), said1
+        assert not any(s.startswith(("Picking the big bolt", "Picked the big bolt", "Placed")) for s in said2), said2
+        for ns in ("/cell1/", "/cell2/"):  # every name the cell's nodes use is in its namespace, but tf's and the log
+            outside = {t for t in _topics_of(roscore, ns) if not t.startswith(ns)}
+            assert outside <= {"/rosout", "/tf", "/tf_static"}, (ns, outside)
+    finally:
+        sub1.unregister()
+        sub2.unregister()
+        for node in nodes:
+            _end(node)
+
+
+def test_a_master_restart_ends_every_node_cleanly_and_the_scenario_is_not_replayed(tmp_path):
+    import rosgraph
+
+    port = _free_port()
+    env = {**os.environ, "ROS_MASTER_URI": f"http://localhost:{port}", "ROS_HOME": str(ROOT / ".venv" / "ros-home")}
+
+    def master():
+        core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)  # fmt: skip
+        deadline = time.monotonic() + 30
+        while not rosgraph.is_master_online(master_uri=env["ROS_MASTER_URI"]):
+            assert time.monotonic() < deadline, "roscore did not come up"
+            time.sleep(0.2)
+        return core
+
+    core = master()
+    scenario = str(_scenario(tmp_path / "s.yaml", PICK_THEN_PLACE))
+    nodes = {"sim_cell": _start(env, "sim_cell", "--scenario", scenario), "snap": _start(env, "snap"),
+             "decision": _start(env, "decision")}  # fmt: skip
+    try:
+        deadline = time.monotonic() + 90
+        while not _registered(env, "/sim_cell", "/decision", "/snap"):
+            assert time.monotonic() < deadline, "the nodes never registered"
+            time.sleep(0.3)
+        time.sleep(3.0)  # the scenario under way
+        core.send_signal(signal.SIGINT)
+        core.wait(timeout=30)
+        core = master()
+        codes = {name: node.wait(timeout=60) for name, node in nodes.items()}
+        errors = {name: node.stderr.read() for name, node in nodes.items()}
+        assert codes == {"sim_cell": 0, "snap": 75, "decision": 75}, (codes, errors)
+        crashed = {name: e[e.index("Traceback") :][:3000] for name, e in errors.items() if "Traceback" in e}
+        assert not crashed, crashed
+        assert "not replayed" in errors["sim_cell"]
+    finally:
+        for node in nodes.values():
+            if node.poll() is None:
+                node.kill()
+        core.send_signal(signal.SIGINT)
+        core.wait(timeout=30)
+
+
+def _registered(env, *names):
+    import rosgraph
+
+    try:
+        publishers = rosgraph.Master("/wiring_test", master_uri=env["ROS_MASTER_URI"]).getSystemState()[0]
+    except Exception:
+        return False
+    nodes = {n for _, ns in publishers for n in ns}
+    return all(n in nodes for n in names)
+
+
+def test_the_sim_launch_file_without_a_scenario_is_one_line_at_launch(roscore):
+    env = {**roscore, "ROS_PACKAGE_PATH": str(ROOT / ".venv" / "ros")}
+    result = subprocess.run(["roslaunch", "pointing_cell", "sim_cell.launch"], env=env, capture_output=True,
+                            text=True, timeout=60)  # fmt: skip
+    assert result.returncode != 0
+    assert "requires the 'scenario' arg to be set" in result.stdout + result.stderr
+
+
+def test_a_node_on_another_world_than_the_scenario_is_refused_before_it_starts(roscore, tmp_path):
+    """T2's world has areas the default cell does not: a decision node on the default cell
+    would place a bolt where the scenario has no area."""
+    t2 = ROOT / "tests" / "scenarios" / "t2_group_right.yaml"
+    nodes = {"snap": _start(roscore, "snap", "--scenario", str(t2)), "decision": _start(roscore, "decision"),
+             "sim_cell": _start(roscore, "sim_cell", "--scenario", str(t2))}  # fmt: skip
+    try:
+        assert nodes["sim_cell"].wait(timeout=120) == 2
+        err = nodes["sim_cell"].stderr.read()
+        assert "/decision works on another world" in err and "--scenario" in err and "Traceback" not in err
+    finally:
+        for node in nodes.values():
+            _end(node)
+
+
+def _interpolated(value, host):
+    """A compose value as compose gives it: ``${NAME:-default}`` from ``host``, ``$$`` a ``$``."""
+    import re
+
+    if value is None:
+        return None
+    out = re.sub(r"\$\{(\w+):-([^}]*)\}", lambda m: host.get(m.group(1)) or m.group(2), str(value))
+    return out.replace("$$", "$")
+
+
+def test_the_compose_files_hardware_profile_runs_on_a_folder_camera_and_wav_speech_and_picks(roscore):
+    """The services of the default, ``hardware`` and ``robot`` profiles, each command run as
+    compose runs it (its environment interpolated from the host's, ``/cell`` the checkout), on
+    the master ``ROS_MASTER_URI`` names: no device, a recorded camera, recorded speech."""
+    import yaml
+    from pointing_cell_msgs.msg import PickActionGoal
+
+    compose = yaml.safe_load((ROOT / "docker" / "compose.yaml").read_text())
+    samples = ROOT / "config" / "samples"
+    host = {"ROS_MASTER_URI": roscore["ROS_MASTER_URI"], "CAMERA": f"folder:{samples / 'session'}",
+            "GESTURE_OPTIONS": "--loop", "WAV": str(samples / "voice" / "pick_the_big_bolt.wav")}  # fmt: skip
+    wanted = {"snap", "decision", "perception", "speech", "robot"}
+    assert wanted <= set(compose["services"]), sorted(compose["services"])
+    said, sub = _subscribe_feedback("feedback_text")
+    goals: list = []
+    goal_sub = rospy.Subscriber("pick_action_server/goal", PickActionGoal, goals.append)
+    nodes = {}
+    try:
+        for name in sorted(wanted):
+            service = compose["services"][name]
+            assert set(service.get("profiles", [])) <= {"hardware", "robot"}, (name, service.get("profiles"))
+            env = {**roscore}
+            for key, value in service["environment"].items():
+                if (got := _interpolated(value, host)) not in (None, ""):
+                    env[key] = got
+                elif value is None and key in host:
+                    env[key] = host[key]
+            env.pop("ROS_PACKAGE_PATH", None)
+            shell, flag, command = service["command"]
+            command = _interpolated(command, host).replace("/cell/workplane.yaml", str(samples / "workplane.yaml"))
+            nodes[name] = subprocess.Popen([shell, flag, command], cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                                           stderr=subprocess.PIPE, text=True)  # fmt: skip
+        assert _heard(said, "Picked the big bolt.", 180), (said, {n: p.poll() for n, p in nodes.items()})
+        assert [g.goal.target_class for g in goals] == ["big_bolt"]
+    finally:
+        sub.unregister()
+        goal_sub.unregister()
+        for node in nodes.values():
+            _end(node)
