@@ -298,7 +298,7 @@ def ros_restarts(args: argparse.Namespace) -> int:
         codes = ", ".join(f"{name} {code}" for name, code in r["codes"].items())
         print(f"  run {r['run']:2d}: {codes}; all ended {r['ended_s']:.1f} s after the restart"
               + (f"; tracebacks: {', '.join(r['tracebacks'])}" if r["tracebacks"] else ""))  # fmt: skip
-    print("no traceback" if result["clean"] else "TRACEBACKS found")
+    print("no traceback, no crash" if result["clean"] else "TRACEBACKS or crashes found")
     return 0 if result["clean"] else 1
 
 

@@ -94,7 +94,7 @@ def _scenario(folder: Path, script: str) -> str:
 def restarts(runs: int, progress: Callable[[str], None] = lambda _: None) -> dict[str, Any]:
     """``runs`` master restarts, each in the middle of a scenario; per run each node's exit code."""
     samples = ROOT / "config" / "samples"
-    wav = next(iter(sorted((ROOT / "tests" / "data").glob("**/*.wav"))), None)
+    wav = samples / "voice" / "pick_the_big_bolt.wav"
     master = Master()
     master.start()
     out: list[dict[str, Any]] = []
@@ -110,15 +110,21 @@ def restarts(runs: int, progress: Callable[[str], None] = lambda _: None) -> dic
                     "gesture": master.node("gesture", "--workplane", str(samples / "workplane.yaml"),
                                            "--camera", f"folder:{samples / 'session'}", "--loop", namespace="spare"),
                 }  # fmt: skip
-                if wav is not None:
-                    nodes["speech"] = master.node("speech", "--wav", str(wav), namespace="spare")
-                names = ["/sim_cell", "/snap", "/decision", "/spare/sim_robot", "/spare/gesture_pointer"]
-                names += ["/spare/speech"] if wav is not None else []
+                nodes["speech"] = master.node("speech", "--wav", str(wav), namespace="spare")
+                names = [
+                    "/sim_cell",
+                    "/snap",
+                    "/decision",
+                    "/spare/sim_robot",
+                    "/spare/gesture_pointer",
+                    "/spare/speech",
+                ]
                 deadline = time.monotonic() + 120
                 while not master.registered(*names):
                     if time.monotonic() > deadline or any(n.poll() is not None for n in nodes.values()):
-                        raise RuntimeError(f"run {run}: the nodes did not come up: "
-                                           + str({k: n.poll() for k, n in nodes.items()}))  # fmt: skip
+                        ended = {k: (n.poll(), str(n.stderr.read() if n.stderr else "")[-600:])
+                                 for k, n in nodes.items() if n.poll() is not None}  # fmt: skip
+                        raise RuntimeError(f"run {run}: the nodes did not come up: {ended}")
                     time.sleep(0.3)
                 time.sleep(3.0)  # the scenario under way: a pick running
                 restarted = time.monotonic()
@@ -127,7 +133,9 @@ def restarts(runs: int, progress: Callable[[str], None] = lambda _: None) -> dic
                 codes = {name: node.wait(timeout=90) for name, node in nodes.items()}
                 ended_s = time.monotonic() - restarted
                 errors = {name: str(node.stderr.read() if node.stderr else "") for name, node in nodes.items()}
-                crashed = sorted(name for name, e in errors.items() if "Traceback" in e)
+                crashed = sorted(name for name, e in errors.items() if "Traceback" in e or codes[name] < 0)
+                for name in crashed:
+                    progress(f"run {run}: {name} ended with {codes[name]}: {errors[name][-1500:]}")
                 out.append({"run": run, "codes": codes, "ended_s": round(ended_s, 2), "tracebacks": crashed})
                 progress(f"run {run}: {codes}, all ended {ended_s:.1f} s after the restart"
                          + (f"; tracebacks in {crashed}" if crashed else ""))  # fmt: skip

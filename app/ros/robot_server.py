@@ -79,6 +79,11 @@ class RobotActionServers:
         def execute(goal: Any) -> None:
             with quiet_on_shutdown():
                 run(goal)
+            server = self.servers[skill]
+            if server.is_active():  # ended by a shutdown: a terminal state here, or actionlib fails setting one
+                with quiet_on_shutdown():
+                    self.robot.stop()
+                    server.set_aborted(result_type(success=False, failure="aborted"), text="the robot node is ending")
 
         def run(goal: Any) -> None:
             server = self.servers[skill]

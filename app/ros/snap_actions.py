@@ -47,6 +47,11 @@ class SnapActionServers:
         def execute(goal_msg: Any) -> None:
             with quiet_on_shutdown():
                 run(goal_msg)
+            action = self.actions[server.name]
+            if action.is_active():  # ended by a shutdown: a terminal state here, or actionlib fails setting one
+                with quiet_on_shutdown():
+                    server.cancel()
+                    action.set_aborted(SnapResultMsg(target_id=-1), text="the snap node is ending")
 
         def run(goal_msg: Any) -> None:
             action = self.actions[server.name]

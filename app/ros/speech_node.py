@@ -18,6 +18,8 @@ from app.ros.topics import TRANSCRIPTS
 from modalities.asr.engines import recogniser
 from modalities.asr.stop import StopSpotter
 
+CLOSE_S = 8.0  # how long the node waits, as it ends, for the decode under way
+
 
 def run(cell: CellConfig, wavs: list[str] | None, gap_s: float = 4.0) -> None:
     from pathlib import Path
@@ -40,8 +42,11 @@ def run(cell: CellConfig, wavs: list[str] | None, gap_s: float = 4.0) -> None:
     source = (WavSource(hear, engine, [Path(w) for w in wavs], gap_s, stops=stops, on_stop=on_stop) if wavs
               else MicSource(hear, engine, stops=stops, on_stop=on_stop))  # fmt: skip
     wait_for_listener(publisher, master.WAIT_S)  # recorded speech said to nobody would be lost
+    if rospy.is_shutdown():
+        return
     source.start()
     rospy.spin()
+    source.close(CLOSE_S)  # a recogniser's native thread still decoding when the process exits aborts it
 
 
 def wait_for_listener(publisher: rospy.Publisher, wait_s: float) -> None:
@@ -51,5 +56,5 @@ def wait_for_listener(publisher: rospy.Publisher, wait_s: float) -> None:
         rospy.loginfo(f"waiting up to {wait_s:.0f} s for a listener on {publisher.resolved_name}")
     while not publisher.get_num_connections() and rospy.get_time() < deadline and not rospy.is_shutdown():
         rospy.sleep(0.1)
-    if not publisher.get_num_connections():
+    if not publisher.get_num_connections() and not rospy.is_shutdown():
         rospy.logwarn(f"nobody listens on {publisher.resolved_name} after {wait_s:.0f} s: speaking anyway")
