@@ -4,7 +4,6 @@ waiting for what they say."""
 
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -12,13 +11,9 @@ import warnings
 
 import pytest
 
+from app.ros.bench import free_port as _free_port  # one way to find a port: the bench's
+
 from .conftest import ROOT
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("localhost", 0))
-        return int(s.getsockname()[1])
 
 
 def _end(node, timeout=30.0):

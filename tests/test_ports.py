@@ -102,17 +102,25 @@ def test_speaker_queues_without_blocking_and_stop_silences():
     assert not speaker.busy and not speaker.queue
 
 
+class RecordingVoice(ConsoleVoice):
+    """A console voice that keeps ``(time, line)`` of each line it starts."""
+
+    def __init__(self, clock):
+        super().__init__(clock)
+        self.started = []
+
+    def start(self, text):
+        self.started.append((self.clock(), text))
+        super().start(text)
+
+
 def test_a_backlog_of_speech_drops_stale_lines_and_always_says_the_newest():
     clock = ManualClock()
     events = EventLog(clock)
-    started = []
+    voice = RecordingVoice(clock)
+    started = voice.started
 
-    class Recording(ConsoleVoice):
-        def start(self, text):
-            started.append((round(clock(), 1), text))
-            super().start(text)
-
-    speaker = Speaker(Recording(clock), events, stale_after_s=4.0)
+    speaker = Speaker(voice, events, stale_after_s=4.0)
     speaker.say("x" * 100)  # 6.5 s of speaking
     for i, at in enumerate((0.5, 1.0, 3.0, 4.0, 5.0)):
         clock.advance(at - clock())
@@ -207,14 +215,10 @@ def test_a_live_event_log_keeps_only_the_newest():
 def test_a_question_is_said_next_and_never_dropped_the_lines_before_it_are():
     clock = ManualClock()
     events = EventLog(clock)
-    started = []
+    voice = RecordingVoice(clock)
+    started = voice.started
 
-    class Recording(ConsoleVoice):
-        def start(self, text):
-            started.append(text)
-            super().start(text)
-
-    speaker = Speaker(Recording(clock), events, stale_after_s=1.0)
+    speaker = Speaker(voice, events, stale_after_s=1.0)
     speaker.say("x" * 100)  # 6.5 s of speaking
     speaker.say("Snapped to object big bolt.")
     speaker.ask("The left or the right big bolt?")
@@ -223,7 +227,8 @@ def test_a_question_is_said_next_and_never_dropped_the_lines_before_it_are():
     while speaker.busy:
         clock.advance(0.1)
         speaker.poll()
-    assert started == ["x" * 100, "The left or the right big bolt?", "I will give after the pick."]
+    said = ["x" * 100, "The left or the right big bolt?", "I will give after the pick."]
+    assert [line for _, line in started] == said
     assert len(events.of("unsaid")) == 1  # the question waited 6.5 s, over stale_after_s, and was said
 
 
@@ -233,14 +238,10 @@ def test_a_prompt_still_spoken_is_cut_short_by_the_next_line_a_question_or_a_lin
     Which item should be picked?") that the operator had answered by pointing at once."""
     clock = ManualClock()
     events = EventLog(clock)
-    started = []
+    voice = RecordingVoice(clock)
+    started = voice.started
 
-    class Recording(ConsoleVoice):
-        def start(self, text):
-            started.append((clock(), text))
-            super().start(text)
-
-    speaker = Speaker(Recording(clock), events)
+    speaker = Speaker(voice, events)
     listing = "I see: allen key, big bolt, cover target, elbow target and pipe. Which item should be picked?"
     speaker.prompt(listing)
     clock.advance(0.2)
@@ -267,14 +268,10 @@ def test_an_announced_motion_is_said_at_once_never_after_it_and_a_question_is_le
     queued before it: an announcement cuts a plain line being spoken, drops those waiting."""
     clock = ManualClock()
     events = EventLog(clock)
-    started = []
+    voice = RecordingVoice(clock)
+    started = voice.started
 
-    class Recording(ConsoleVoice):
-        def start(self, text):
-            started.append((clock(), text))
-            super().start(text)
-
-    speaker = Speaker(Recording(clock), events)
+    speaker = Speaker(voice, events)
     speaker.say("Snapped to object big bolt.")  # 1.8 s of speaking
     speaker.say("x" * 40)  # waits behind it
     clock.advance(0.3)

@@ -3,15 +3,13 @@ type, frames honoured (transformed through tf or refused), class names beside th
 transcripts asked back on low confidence, two namespaced cells on one master, a master
 restart, a scenario's world on every node."""
 
-import os
-import signal
 import subprocess
 import time
 
 import pytest
 
 from .conftest import ROOT
-from .ros_support import _end, _free_port, _heard, _scenario, _start
+from .ros_support import _end, _heard, _scenario, _start
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -231,33 +229,21 @@ def test_two_namespaced_cells_on_one_master_never_hear_each_other(roscore, tmp_p
 
 
 def test_a_master_restart_ends_every_node_cleanly_and_the_scenario_is_not_replayed(tmp_path):
-    import rosgraph
+    from app.ros.bench import Master
 
-    port = _free_port()
-    env = {**os.environ, "ROS_MASTER_URI": f"http://localhost:{port}", "ROS_HOME": str(ROOT / ".venv" / "ros-home")}
-
-    def master():
-        core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)  # fmt: skip
-        deadline = time.monotonic() + 30
-        while not rosgraph.is_master_online(master_uri=env["ROS_MASTER_URI"]):
-            assert time.monotonic() < deadline, "roscore did not come up"
-            time.sleep(0.2)
-        return core
-
-    core = master()
+    master = Master()  # a master of its own: this test restarts it
+    master.start()
     scenario = str(_scenario(tmp_path / "s.yaml", PICK_THEN_PLACE))
-    nodes = {"sim_cell": _start(env, "sim_cell", "--scenario", scenario), "snap": _start(env, "snap"),
-             "decision": _start(env, "decision")}  # fmt: skip
+    nodes = {"sim_cell": master.node("sim_cell", "--scenario", scenario), "snap": master.node("snap"),
+             "decision": master.node("decision")}  # fmt: skip
     try:
         deadline = time.monotonic() + 90
-        while not _registered(env, "/sim_cell", "/decision", "/snap"):
+        while not master.registered("/sim_cell", "/decision", "/snap"):
             assert time.monotonic() < deadline, "the nodes never registered"
             time.sleep(0.3)
         time.sleep(3.0)  # the scenario under way
-        core.send_signal(signal.SIGINT)
-        core.wait(timeout=30)
-        core = master()
+        master.stop()
+        master.start()
         codes = {name: node.wait(timeout=60) for name, node in nodes.items()}
         errors = {name: node.stderr.read() for name, node in nodes.items()}
         assert codes == {"sim_cell": 0, "snap": 75, "decision": 75}, (codes, errors)
@@ -268,19 +254,7 @@ def test_a_master_restart_ends_every_node_cleanly_and_the_scenario_is_not_replay
         for node in nodes.values():
             if node.poll() is None:
                 node.kill()
-        core.send_signal(signal.SIGINT)
-        core.wait(timeout=30)
-
-
-def _registered(env, *names):
-    import rosgraph
-
-    try:
-        publishers = rosgraph.Master("/wiring_test", master_uri=env["ROS_MASTER_URI"]).getSystemState()[0]
-    except Exception:
-        return False
-    nodes = {n for _, ns in publishers for n in ns}
-    return all(n in nodes for n in names)
+        master.stop()
 
 
 def test_the_sim_launch_file_without_a_scenario_is_one_line_at_launch(roscore):
@@ -355,3 +329,70 @@ def test_the_compose_files_hardware_profile_runs_on_a_folder_camera_and_wav_spee
         goal_sub.unregister()
         for node in nodes.values():
             _end(node)
+
+
+def test_a_question_whose_answers_and_ids_do_not_pair_is_not_a_question():
+    from pointing_cell_msgs.msg import Question
+
+    from app.ros.convert import question, question_msg
+
+    fields = {"text": "The left or the right big bolt?", "by": "side", "options": {"left": "bb2", "right": "bb1"}}
+    msg = question_msg(fields, 0)
+    assert question(msg) == ("side", {"left": "bb2", "right": "bb1"})
+    with pytest.raises(ValueError, match="2 answers for 1 ids"):
+        question(Question(text="?", kind="side", answers=["left", "right"], ids=["bb2"]))
+
+
+def test_a_snap_answer_this_node_cannot_read_aborts_the_selection_and_nothing_moves(cell, roscore, monkeypatch):
+    """An answer in a frame nobody knows, or numbering its class as another cell file does,
+    is refused: the selection aborts with the reason, no target comes out of it."""
+    from actionlib_msgs.msg import GoalStatus
+
+    from app.ros import convert, snap_actions
+    from skills.snap.goal import SnapGoal, SnapResult, TargetType
+    from skills.snap.server import SnapStatus
+
+    classes = list(cell.classes)
+    answer = SnapResult("bb1", TargetType.OBJECT, "big_bolt", (0.2, 0.3, 0.0), False, 1.0, "speech_object")
+    in_nowhere = convert.snap_result_msg(answer, classes, "nowhere", cell.robot.base_from_workplane, rospy.Time(0))
+    renumbered = convert.snap_result_msg(answer, classes, cell.robot.base_frame, cell.robot.base_from_workplane,
+                                         rospy.Time(0))  # fmt: skip
+    renumbered.target_id = classes.index("small_bolt")
+
+    class Answered:
+        def __init__(self, result):
+            self.result = result
+
+        def send_goal(self, goal, feedback_cb=None):
+            pass
+
+        def get_state(self):
+            return GoalStatus.SUCCEEDED
+
+        def get_result(self):
+            return self.result
+
+    from app.ros.frames import CellFrames
+
+    monkeypatch.setattr(snap_actions, "action_server_alive", lambda client: True)
+    for msg, why in ((in_nowhere, "'nowhere'"), (renumbered, "disagree")):
+        server = snap_actions.ActionSnapServer("speech_object", classes, CellFrames.of(cell.robot, tf=False))
+        server.client = Answered(msg)
+        server.send(SnapGoal(TargetType.OBJECT))
+        assert server.poll() is SnapStatus.ABORTED and server.result is None
+        assert "refused" in server.failure.reason and why in server.failure.reason
+
+
+def test_a_workplane_calibrated_in_another_camera_frame_is_refused_in_one_line(tmp_path):
+    """One camera, one name: a workplane calibrated as another frame would place the camera
+    under a name nothing else uses."""
+    import sys
+
+    text = (ROOT / "config" / "samples" / "workplane.yaml").read_text()
+    other = tmp_path / "workplane.yaml"
+    other.write_text(text.replace("st_cam_color_optical_frame", "my_camera_frame"))
+    result = subprocess.run([sys.executable, "-m", "app", "ros", "gesture", "--workplane", str(other)], cwd=ROOT,
+                            capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "camera_frame" in lines[0] and "'my_camera_frame'" in lines[0], result.stderr

@@ -36,7 +36,8 @@ CYCLE_S = 6.0  # a stop cycle: "pick the screwdriver", "stop" STOP_AFTER_S later
 STOP_AFTER_S = 1.5
 
 
-def _free_port() -> int:
+def free_port() -> int:
+    """A TCP port nobody listens on now (for a roscore of one's own)."""
     with socket.socket() as s:
         s.bind(("localhost", 0))
         return int(s.getsockname()[1])
@@ -46,7 +47,7 @@ class Master:
     """A roscore on a free port, started and restarted."""
 
     def __init__(self) -> None:
-        port = _free_port()
+        port = free_port()
         home = ROOT / ".venv" / "ros-home"
         self.env = {**os.environ, "ROS_MASTER_URI": f"http://localhost:{port}", "ROS_HOME": str(home)}
         self.port = port
@@ -70,11 +71,13 @@ class Master:
             self.core = None
 
     def node(self, *args: str, namespace: str = "") -> subprocess.Popen[str]:
+        """``python -m app ros ARGS`` on this master (stderr kept for reading)."""
         env = {**self.env, **({"ROS_NAMESPACE": namespace} if namespace else {})}
         return subprocess.Popen([sys.executable, "-m", "app", "ros", *args], cwd=ROOT, env=env,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
 
     def registered(self, *names: str) -> bool:
+        """Whether every one of ``names`` is registered as a publisher with this master."""
         import rosgraph
 
         try:
