@@ -1,10 +1,14 @@
 # The two commands of the README: `make demo` and `make test`. Both bootstrap first.
 PY := .venv/bin/python
 
-.PHONY: bootstrap models demo test check lint typecheck unit fast bench clean
+.PHONY: bootstrap bootstrap-test models demo test check lint typecheck unit fast bench clean
 
+# What a cell runs on (the demo, the nodes); bootstrap-test adds what the tests and linters need.
 bootstrap:
 	@./bootstrap.sh
+
+bootstrap-test:
+	@./bootstrap.sh --test
 
 # The model files (the bootstrap fetches them too).
 models: bootstrap
@@ -13,15 +17,14 @@ models: bootstrap
 demo: bootstrap
 	$(PY) -m app demo
 
-lint: bootstrap
+lint: bootstrap-test
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
 
-typecheck: bootstrap
+typecheck: bootstrap-test
 	$(PY) -m mypy
 
-unit:
-	@./bootstrap.sh --test
+unit: bootstrap-test
 	$(PY) -m pytest -q
 
 test: lint typecheck unit
@@ -30,8 +33,7 @@ test: lint typecheck unit
 # (whole sessions, processes, ROS, a browser run only in `make test`).
 check: lint typecheck fast
 
-fast:
-	@./bootstrap.sh --test
+fast: bootstrap-test
 	$(PY) -m pytest -q -m "not slow"
 
 bench: bootstrap

@@ -1,16 +1,40 @@
-# A cell image on Debian 12. It installs exactly what the bootstrap installs (bootstrap.sh is
-# the one list of system and Python packages, and it fetches the model files), then runs the
-# demo by default.
-#   docker build -f docker/Dockerfile -t pointing-cell .
-#   docker run --rm pointing-cell            # make demo
-#   docker run --rm pointing-cell make test
-FROM debian:bookworm
+# A cell's images on Debian 12, both installed by bootstrap.sh (the one list of system and
+# Python packages; it fetches the model files too):
+#   runtime  what the nodes and `make demo` run on (`./bootstrap.sh`): the default image
+#   test     runtime plus what `make test` needs (`./bootstrap.sh --test`: the dev extra,
+#            chromium), so the suite runs offline
+#
+#   docker build -f docker/Dockerfile -t pointing-cell .                       # runtime
+#   docker build -f docker/Dockerfile --target test -t pointing-cell-test .    # test
+#   docker run --rm pointing-cell                     # make demo
+#   docker run --rm --network none pointing-cell-test make test
+FROM debian:bookworm AS runtime
 # Python's output unbuffered: `docker compose logs` shows each line when it is printed.
 ENV PYTHONUNBUFFERED=1 DEBIAN_FRONTEND=noninteractive
-RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends make ca-certificates \
+# Debian's python3-tf2-ros depends on libtf2-ros-dev, which pulls boost's and ROS's C++ headers,
+# static libraries and a compiler's run-time (about 310 MB) that no node uses. dpkg keeps those
+# packages installed, as apt requires, but writes none of these paths, nor documentation,
+# manual pages or translations (the copyright files stay). Nothing here compiles: every Python
+# package comes as a wheel.
+RUN printf '%s\n' \
+      'path-exclude=/usr/share/doc/*' 'path-include=/usr/share/doc/*/copyright' \
+      'path-exclude=/usr/share/man/*' 'path-exclude=/usr/share/info/*' \
+      'path-exclude=/usr/share/locale/*' 'path-include=/usr/share/locale/locale.alias' \
+      'path-exclude=/usr/include/*' 'path-exclude=/usr/lib/x86_64-linux-gnu/*.a' \
+      'path-exclude=/usr/lib/gcc/*' \
+      > /etc/dpkg/dpkg.cfg.d/cell-runtime \
+    && apt-get update -qq && apt-get install -y -qq --no-install-recommends make ca-certificates \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /cell
 COPY . .
-# apt's lists and pip's cache are not part of the image (the model files in ~/.cache/pointing-cell are)
-RUN ./bootstrap.sh && rm -rf /var/lib/apt/lists/* /root/.cache/pip
+# apt's lists, its .deb files and pip's cache are not part of the image (the model files in
+# ~/.cache/pointing-cell are).
+RUN ./bootstrap.sh && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /root/.cache/pip
 CMD ["make", "demo"]
+
+FROM runtime AS test
+RUN ./bootstrap.sh --test && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /root/.cache/pip
+CMD ["make", "test"]
+
+# The default image (the last stage) is the run-time one; the test stage is built only when named.
+FROM runtime
