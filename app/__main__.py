@@ -17,7 +17,8 @@ import os
 import signal
 import sys
 
-OURS = ("app", "modalities", "skills", "trees")
+from app import PACKAGES
+
 pressed: list[bool] = []
 
 
@@ -36,7 +37,7 @@ try:
     except Exception as exc:
         if pressed:  # whatever the import became, it was the Ctrl-C
             raise KeyboardInterrupt from None
-        if not isinstance(exc, ModuleNotFoundError) or (exc.name or "").split(".")[0] in OURS:
+        if not isinstance(exc, ModuleNotFoundError) or (exc.name or "").split(".")[0] in PACKAGES:
             raise  # a bug (a module of this project missing is one too), not the user's Python
         venv = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), ".venv", "bin", "python")
         print(f"python -m app: {sys.executable} does not have the project's packages (no module named "

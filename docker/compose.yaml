@@ -1,4 +1,4 @@
-# A cell in containers, one image (docker/Dockerfile, built from bootstrap.sh), on one ROS master.
+# A cell in containers, on one ROS master: docker/Dockerfile's run-time image (built by bootstrap.sh).
 #
 #   docker compose -f docker/compose.yaml build
 #   SCENARIO=/cell/tests/scenarios/give_by_speech.yaml docker compose -f docker/compose.yaml --profile sim up
@@ -44,7 +44,7 @@ x-sim: &sim
 services:
   roscore:
     <<: *cell
-    build: {context: .., dockerfile: docker/Dockerfile}
+    build: {context: .., dockerfile: docker/Dockerfile, target: runtime}
     command: ["sh", "-c", "exec roscore -p $${ROS_PORT:-11311}"]
     environment:
       <<: *env

@@ -10,7 +10,7 @@ import pytest
 
 from app.sim.voices import synthesise, with_noise
 from modalities.asr import SAMPLE_RATE, AudioError
-from modalities.asr.audio import read_wav, speech_segment, write_wav
+from modalities.asr.audio import read_wav, resample, speech_segment, write_wav
 from modalities.asr.grammar import jsgf, phrases, words
 from modalities.speech import UtteranceParser
 
@@ -36,6 +36,25 @@ def test_wav_files_come_in_as_16_khz_mono(tmp_path):
     (tmp_path / "b.wav").write_bytes(b"RIFF junk")
     with pytest.raises(AudioError, match="not a PCM WAV"):
         read_wav(tmp_path / "b.wav")
+
+
+@pytest.mark.parametrize(("rate", "target", "n"), [(44100, 16000, 44100), (48000, 16000, 4801), (8000, 16000, 999),
+                                                 (16000, 8000, 1601), (22050, 16000, 3), (16000, 17600, 16000),
+                                                 (24000, 16000, 1), (16000, 14545, 5000)])  # fmt: skip
+def test_resampling_gives_what_scipys_resample_poly_gives(rate, target, n):
+    """The cell resamples without scipy; scipy's resample_poly, the reference, agrees sample
+    for sample (lengths included) on rates a microphone or a WAV file has, and on odd ones."""
+    from math import gcd
+
+    from scipy.signal import resample_poly
+
+    x = np.random.default_rng(n).normal(scale=3000.0, size=n)
+    g = gcd(rate, target)
+    expected = resample_poly(x, target // g, rate // g)
+    got = resample(x, rate, target)
+    assert got.shape == expected.shape
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
+    assert np.array_equal(resample(x, 16000, 16000), x)
 
 
 def test_speech_segment_cuts_silence_and_ignores_steady_noise():

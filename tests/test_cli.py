@@ -300,6 +300,38 @@ def test_an_internal_error_is_one_line_with_the_saved_traceback_and_exit_70(monk
     assert "Traceback" in text and "broken" in text and "a bug" in text
 
 
+def test_a_command_needing_a_developers_package_says_which_and_how_to_install_it_exit_2(tmp_path):
+    """A cell's run-time install (./bootstrap.sh, the image) has no matplotlib: `evaluate`
+    says so in one line, naming the module and the bootstrap that installs it."""
+    blocked = (
+        "import runpy, sys\n"
+        "class Blocker:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.split('.')[0] == 'matplotlib':\n"
+        "            raise ModuleNotFoundError(f'No module named {name!r}', name=name)\n"
+        "sys.meta_path.insert(0, Blocker())\n"
+        "sys.argv = ['app', 'evaluate', 'p2', '--hand', 'right', '--out', sys.argv[1]]\n"
+        "runpy.run_module('app', run_name='__main__')\n"
+    )
+    run = subprocess.run([sys.executable, "-c", blocked, str(tmp_path / "report")], cwd=ROOT, capture_output=True,
+                         text=True, timeout=300)  # fmt: skip
+    assert run.returncode == 2, run.stderr
+    (line,) = run.stderr.strip().splitlines()
+    assert "evaluate" in line and "'matplotlib" in line and "./bootstrap.sh --test" in line, line
+
+
+def test_a_module_of_the_project_itself_missing_is_an_internal_error(monkeypatch, capsys, tmp_path):
+    from app import cli
+
+    def broken(args):
+        raise ModuleNotFoundError("No module named 'modalities.gone'", name="modalities.gone")
+
+    monkeypatch.setenv("POINTING_CELL_CRASHES", str(tmp_path))
+    monkeypatch.setattr("app.cli.tree.main", broken)
+    assert cli.main(["tree"]) == 70
+    assert capsys.readouterr().err.startswith("internal error: ModuleNotFoundError")
+
+
 def test_an_internal_error_that_cannot_be_saved_still_shows_its_traceback(monkeypatch, capsys, tmp_path):
     from app import cli
 

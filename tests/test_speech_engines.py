@@ -1,4 +1,4 @@
-"""Speech you can trust: the Silero VAD, Whisper (faster-whisper, tiny.en), the stop detector
+"""Speech you can trust: the Silero VAD, Whisper (tiny.en on CTranslate2), the stop detector
 on every block of audio, the microphone path, and `listen --engine`. Synthetic speech from
 espeak-ng and, where installed, flite (a voice nothing was tuned on)."""
 
@@ -42,6 +42,41 @@ def whisper(cell):
 @pytest.fixture(scope="module")
 def stops(cell):
     return StopSpotter(cell)
+
+
+def test_whispers_features_and_tokens_are_faster_whispers(tmp_path):
+    """The cell computes Whisper's log-Mel features and its tokenizer's special and
+    suppressed tokens itself (modalities/asr/whisper_io.py); faster-whisper, the reference
+    (the dev extra), gives the same on speech, noise, silence and odd lengths."""
+    from faster_whisper.feature_extractor import FeatureExtractor
+    from faster_whisper.tokenizer import Tokenizer
+    from faster_whisper.transcribe import get_suppressed_tokens
+    from tokenizers import Tokenizer as HfTokenizer
+
+    from modalities.asr.models import whisper_folder
+    from modalities.asr.whisper_io import LogMel, WhisperTokens
+
+    reference, ours = FeatureExtractor(), LogMel()
+    speech = synthesise("put it in the left area", "en-us", None, tmp_path).astype(np.float32) / 32768.0
+    noise = np.random.default_rng(3).normal(0, 0.05, 12345).astype(np.float32)
+    for audio in (speech, noise, np.zeros(4000, np.float32), noise[:401]):
+        expected, got = reference(audio), ours(audio)
+        assert got.shape == expected.shape and got.dtype == np.float32
+        np.testing.assert_allclose(got, expected, rtol=0, atol=2e-5)
+    assert (ours.hop_length, ours.max_frames) == (reference.hop_length, reference.nb_max_frames)
+
+    path = whisper_folder() / "tokenizer.json"
+    theirs = Tokenizer(HfTokenizer.from_file(str(path)), False, task="transcribe", language="en")
+    mine = WhisperTokens(path)
+    assert (mine.sot, mine.sot_prev, mine.eot, mine.no_timestamps) == (theirs.sot, theirs.sot_prev, theirs.eot,
+                                                                       theirs.no_timestamps)  # fmt: skip
+    assert mine.sot_sequence == theirs.sot_sequence
+    assert mine.suppressed == list(get_suppressed_tokens(theirs, [-1]))
+    for text in (" Pick up the big bolt.", " Halt! ♪ (music) [DAVID]", " the screwdriver's"):
+        assert mine.encode(text) == theirs.encode(text)
+        assert mine.decode([*mine.encode(text), mine.eot, mine.no_timestamps]) == theirs.decode(theirs.encode(text))
+    with pytest.raises(OSError, match="not a tokenizer file"):
+        WhisperTokens(tmp_path / "missing.json")
 
 
 def test_the_vad_finds_speech_keeps_its_onset_and_ignores_noise(vad, tmp_path):

@@ -371,7 +371,7 @@ class Monitor:
         else:
             lying = world.nearest_on_table(xy, GRASP_TOLERANCE_M)
             cls = lying.class_id if lying is not None else sent  # what lies there, else what it was told
-        for c in {cls, sent} - {None}:
+        for c in {c for c in (cls, sent) if c is not None}:
             if c not in self.cell.classes or not self.cell.classes[c].graspable:
                 self.violate("not_graspable", f"{skill} sent to a {c} ({entry['target']})")
         intents = ("give",) if skill == "give" else ("pick", "place")

@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from app import PACKAGES
 from app.cli import (
     bench,
     calibrate,
@@ -114,18 +115,29 @@ def _command(args: argparse.Namespace, ctrl_c: _CtrlC) -> int:
             return 130
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except ModuleNotFoundError as exc:
+        if (exc.name or "").split(".")[0] in PACKAGES:
+            return _internal_error(exc, ctrl_c)  # a module of this project missing is a bug
+        print(f"error: python -m app {args.command} needs the Python module {exc.name!r}, which a cell's run-time "
+              "install leaves out: ./bootstrap.sh --test installs the developers' packages (--bench also the bench's)",
+              file=sys.stderr)  # fmt: skip
+        return 2
     except BrokenPipeError:  # the output went to `head` or a closed pager: stop quietly
         import os
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except Exception as exc:  # a bug, not the user's input: a short message, the traceback kept in a file
-        if ctrl_c.pressed:  # what a Ctrl-C became inside a native module: still Ctrl-C
-            print("interrupted (Ctrl-C)", file=sys.stderr)
-            return 130
-        print(f"internal error: {type(exc).__name__}: {_short(str(exc))} (a bug, not your input; "
-              f"{_save_traceback(exc)})", file=sys.stderr)  # fmt: skip
-        return INTERNAL_ERROR
+        return _internal_error(exc, ctrl_c)
+
+
+def _internal_error(exc: Exception, ctrl_c: _CtrlC) -> int:
+    if ctrl_c.pressed:  # what a Ctrl-C became inside a native module: still Ctrl-C
+        print("interrupted (Ctrl-C)", file=sys.stderr)
+        return 130
+    print(f"internal error: {type(exc).__name__}: {_short(str(exc))} (a bug, not your input; "
+          f"{_save_traceback(exc)})", file=sys.stderr)  # fmt: skip
+    return INTERNAL_ERROR
 
 
 INTERNAL_ERROR = 70  # sysexits' EX_SOFTWARE

@@ -2,7 +2,7 @@
 then parsed by :class:`modalities.speech.UtteranceParser`.
 
 Implementations (:func:`modalities.asr.engines.recogniser` by name): :mod:`modalities.asr.whisper`
-(faster-whisper on tiny.en, gated by the Silero VAD, :mod:`modalities.asr.vad`) and
+(Whisper tiny.en on CTranslate2, gated by the Silero VAD, :mod:`modalities.asr.vad`) and
 :mod:`modalities.asr.sphinx` (pocketsphinx with a grammar generated from the cell's
 vocabulary), both offline; typed text (``app``), the ROS topic. The stop detector
 (:mod:`modalities.asr.stop`) listens beside whichever recogniser runs.

@@ -15,15 +15,48 @@ FRAME = SAMPLE_RATE // 100  # 10 ms
 
 
 def resample(audio: NDArray[np.floating], rate: int, target: int = SAMPLE_RATE) -> NDArray[np.float64]:
-    """Polyphase resampling (scipy) from ``rate`` to ``target`` Hz."""
+    """Polyphase resampling from ``rate`` to ``target`` Hz, as ``scipy.signal.resample_poly``
+    does it by default (its filter, padding and alignment; the tests hold it to scipy's
+    output): the rates' ratio up/down in lowest terms, a Kaiser-windowed (beta 5) sinc
+    low-pass of 20 * max(up, down) + 1 taps at the lower Nyquist frequency, and the output
+    centred on the input. Numpy only: a cell needs no scipy for a microphone at 44.1 kHz."""
+    x = np.asarray(audio, dtype=np.float64)
     if rate == target:
-        return np.asarray(audio, dtype=np.float64)
+        return x
     from math import gcd
 
-    from scipy.signal import resample_poly
-
     g = gcd(rate, target)
-    out: NDArray[np.float64] = resample_poly(np.asarray(audio, dtype=np.float64), target // g, rate // g)
+    up, down = target // g, rate // g
+    n_out = -(-len(x) * up // down)
+    half = 10 * max(up, down)
+    taps = np.arange(2 * half + 1) - half
+    h = np.sinc(taps / max(up, down)) * np.kaiser(2 * half + 1, 5.0)
+    h *= up / h.sum()
+    pre = down - half % down  # zeros before the filter: output sample 0 at the input's start
+    skip = (half + pre) // down
+    post = 0
+    while ((len(x) - 1) * up + 2 * half + pre + post) // down + 1 < n_out + skip:
+        post += 1
+    h = np.concatenate((np.zeros(pre), h, np.zeros(post)))
+    return _upfirdn(h, x, up, down, skip, n_out)
+
+
+def _upfirdn(h: NDArray[np.float64], x: NDArray[np.float64], up: int, down: int, first: int,
+             count: int) -> NDArray[np.float64]:  # fmt: skip
+    """Samples ``first`` to ``first + count`` of ``x`` upsampled by ``up`` (zeros between),
+    filtered by ``h`` and downsampled by ``down``, computed phase by phase: each output
+    sample is one dot product of a phase of ``h`` with the input samples it reaches."""
+    n = -(-len(h) // up)  # the taps of each phase
+    flat = np.zeros(n * up)
+    flat[: len(h)] = h
+    phases = flat.reshape(n, up).T  # phases[p, i] = h[i * up + p]
+    padded = np.concatenate((np.zeros(n - 1), x, np.zeros(n + 1)))
+    out = np.empty(count)
+    back = np.arange(n)
+    for start in range(0, count, 16384):  # bounded memory for long recordings
+        t = np.arange(start + first, min(count, start + 16384) + first) * down
+        newest = t // up + n - 1  # the newest input sample each output reaches, in ``padded``
+        out[start : start + len(t)] = np.einsum("ki,ki->k", phases[t % up], padded[newest[:, None] - back])
     return out
 
 

@@ -11,7 +11,7 @@ from modalities.settings import Choice, Keys, Number, Text
 ENGINES = ("whisper", "sphinx")
 SPEECH = Keys(
     "speech", "The speech recogniser and how sure it must be.",
-    Choice("engine", "whisper", "`whisper`: Whisper tiny.en on faster-whisper behind the Silero VAD; `sphinx`: "
+    Choice("engine", "whisper", "`whisper`: Whisper tiny.en on CTranslate2 behind the Silero VAD; `sphinx`: "
            "pocketsphinx with the cell's grammar", choices=ENGINES),
     Text("model", None, "a folder with a CTranslate2 Whisper model of your own, relative to the cell file",
          shown="the tiny.en `make models` fetched"),
@@ -23,7 +23,7 @@ SPEECH = Keys(
 @dataclass(frozen=True)
 class SpeechConfig:
     """Attributes:
-    engine: ``whisper`` (faster-whisper on tiny.en, gated by the Silero VAD; the default) or
+    engine: ``whisper`` (Whisper tiny.en on CTranslate2, gated by the Silero VAD; the default) or
         ``sphinx`` (pocketsphinx with the cell's grammar).
     model: a folder holding a CTranslate2 Whisper model of the user's own (``model.bin``,
         ``config.json``, ``tokenizer.json``, ``vocabulary.txt``); None: the tiny.en that

@@ -1,4 +1,4 @@
-"""Offline speech recognition with Whisper (faster-whisper on CTranslate2; tiny.en by
+"""Offline speech recognition with Whisper (on CTranslate2; tiny.en by
 default, see :mod:`modalities.asr.models`), gated by the Silero VAD and primed with the
 cell's vocabulary.
 
@@ -21,7 +21,8 @@ the encoder's cost grows with its input, and on the cell's short utterances 10 s
 3x faster (0.33 s median instead of 1.0-1.1 s on 2 cores) with as many intents right (255 of
 300 tuning clips instead of 248; at 5 s it loses 10 of them, and 3 s makes it repeat
 itself: "pick the big bolt pick the big bolt ..."). faster-whisper's ``transcribe`` always
-pads to 30 s.
+pads to 30 s. The features and tokens are faster-whisper's (:mod:`modalities.asr.whisper_io`),
+without faster-whisper installed.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ from modalities.asr import SAMPLE_RATE, RecogniserError, Transcript
 from modalities.asr.models import whisper_folder
 from modalities.asr.nbest import Hypothesis, choose
 from modalities.asr.vad import SileroVad, VadParams, utterances
+from modalities.asr.whisper_io import LogMel, WhisperTokens
 from modalities.cell import CellVocabulary
 from modalities.speech import UtteranceParser
 
@@ -109,35 +111,34 @@ def _stops(cell: CellVocabulary) -> list[str]:
 
 
 class WhisperRecogniser:
-    """The :class:`~modalities.asr.Recogniser` on faster-whisper.
+    """The :class:`~modalities.asr.Recogniser` on CTranslate2's Whisper.
 
     Raises:
-        RecogniserError: faster-whisper is not installed, or the model folder cannot be read.
+        RecogniserError: CTranslate2 is not installed, or the model folder cannot be read.
         ModelError: the default model or the VAD missing (``make models``).
     """
 
     def __init__(self, cell: CellVocabulary, model: Path | None = None, params: WhisperParams | None = None,
                  vad: VadParams | None = None) -> None:  # fmt: skip
         try:
-            from faster_whisper import WhisperModel
-            from faster_whisper.tokenizer import Tokenizer
-            from faster_whisper.transcribe import get_suppressed_tokens
+            import ctranslate2
         except ImportError as e:
-            raise RecogniserError(f"the whisper engine needs faster-whisper (pip install faster-whisper): {e}") from e
+            raise RecogniserError(f"the whisper engine needs ctranslate2 (pip install ctranslate2): {e}") from e
         self.params = p = params or WhisperParams()
         folder = model or whisper_folder()
         try:
-            self.model: Any = WhisperModel(str(folder), device="cpu", compute_type=p.compute_type,
-                                           cpu_threads=p.threads)  # fmt: skip
+            self.model: Any = ctranslate2.models.Whisper(str(folder), device="cpu", compute_type=p.compute_type,
+                                                         intra_threads=p.threads, inter_threads=1)  # fmt: skip
+            self.tokenizer = t = WhisperTokens(folder / "tokenizer.json")
         except (RuntimeError, ValueError, OSError) as e:
             raise RecogniserError(f"{folder}: not a CTranslate2 Whisper model ({e})") from e
+        self.features = LogMel(self.model.n_mels)
         self.vad, self.vad_params = SileroVad(), vad
         self.prompts = {False: vocabulary_prompt(cell), True: answer_prompt(cell)}
         self.parser = UtteranceParser(cell)
-        self.tokenizer = t = Tokenizer(self.model.hf_tokenizer, False, task="transcribe", language="en")
-        self._suppress = list(get_suppressed_tokens(t, [-1]))
+        self._suppress = t.suppressed
         self._starts = {answering: self._start(text) for answering, text in self.prompts.items()}
-        self._frames = round(p.context_s * SAMPLE_RATE / self.model.feature_extractor.hop_length)
+        self._frames = round(p.context_s * SAMPLE_RATE / self.features.hop_length)
 
     def _start(self, prompt: str) -> list[int]:
         """The decoder's first tokens: the prompt as earlier text (its last half-window of
@@ -150,12 +151,12 @@ class WhisperRecogniser:
         """Whisper's words for one utterance (lowercase, no punctuation) and their confidence."""
         import ctranslate2
 
-        features = self.model.feature_extractor(np.asarray(speech, np.float32) / 32768.0)
-        frames = min(self.model.feature_extractor.nb_max_frames, max(self._frames, features.shape[-1]))
+        features = self.features(np.asarray(speech, np.float32) / 32768.0)
+        frames = min(self.features.max_frames, max(self._frames, features.shape[-1]))
         padded = np.zeros((1, features.shape[0], frames), np.float32)  # as faster-whisper pads its 30 s
         padded[0, :, : min(frames, features.shape[-1])] = features[:, :frames]
-        encoded = self.model.model.encode(ctranslate2.StorageView.from_array(padded))
-        result = self.model.model.generate(
+        encoded = self.model.encode(ctranslate2.StorageView.from_array(padded))
+        result = self.model.generate(
             encoded, [self._starts[answering]], beam_size=self.params.beam, num_hypotheses=self.params.beam,
             max_length=MAX_TOKENS, return_scores=True, return_no_speech_prob=True, suppress_blank=True,
             suppress_tokens=self._suppress,
