@@ -110,19 +110,28 @@ groups:
   - {id: target, names: [target, targets]}
 
 classes:                        # the reference's targets, snake_case ids; first name is spoken
-  - {id: allen_key, names: [allen key, hex key], groups: [tool], grasp_width: 0.008, grasp_force: 20}
-  - {id: screwdriver, names: [screwdriver, screw driver], groups: [tool], grasp_width: 0.02, grasp_force: 20}
-  - {id: big_bolt, names: [big bolt, large bolt], groups: [bolt], grasp_width: 0.022, grasp_force: 30}
-  - {id: pipe, names: [pipe, tube], grasp_width: 0.03, grasp_force: 30}
-  - {id: medium_bolt, names: [medium bolt], groups: [bolt], grasp_width: 0.016, grasp_force: 25}
-  - {id: small_bolt, names: [small bolt, little bolt], groups: [bolt], grasp_width: 0.012, grasp_force: 20}
-  - {id: bolt_hole, names: [bolt hole], groups: [target], graspable: false}
-  - {id: cover, names: [cover, lid], grasp_width: 0.05, grasp_force: 30}
-  - {id: elbow, names: [elbow, elbow joint], grasp_width: 0.04, grasp_force: 30}
-  - {id: elbow_target, names: [elbow target], groups: [target], graspable: false}
-  - {id: cover_target, names: [cover target], groups: [target], graspable: false}
-  - {id: metallic_box, names: [metallic box, metal box, box], grasp_width: 0.07, grasp_force: 40}
-
+  # size: the simulated cell's box [length, width across the fingers, height] (m), mass (kg)
+  - {id: allen_key, names: [allen key, hex key], groups: [tool], grasp_width: 0.008, grasp_force: 20,
+     size: [0.07, 0.01, 0.01], mass: 0.02}
+  - {id: screwdriver, names: [screwdriver, screw driver], groups: [tool], grasp_width: 0.02, grasp_force: 20,
+     size: [0.15, 0.022, 0.022], mass: 0.06}
+  - {id: big_bolt, names: [big bolt, large bolt], groups: [bolt], grasp_width: 0.022, grasp_force: 30,
+     size: [0.06, 0.024, 0.024], mass: 0.08}
+  - {id: pipe, names: [pipe, tube], grasp_width: 0.03, grasp_force: 30, size: [0.10, 0.032, 0.032], mass: 0.1}
+  - {id: medium_bolt, names: [medium bolt], groups: [bolt], grasp_width: 0.016, grasp_force: 25,
+     size: [0.05, 0.018, 0.018], mass: 0.04}
+  - {id: small_bolt, names: [small bolt, little bolt], groups: [bolt], grasp_width: 0.012, grasp_force: 20,
+     size: [0.04, 0.014, 0.014], mass: 0.02}
+  - {id: bolt_hole, names: [bolt hole], groups: [target], graspable: false, size: [0.04, 0.04, 0.004], mass: 0.05}
+  - {id: cover, names: [cover, lid], grasp_width: 0.05, grasp_force: 30, size: [0.08, 0.052, 0.012], mass: 0.1}
+  - {id: elbow, names: [elbow, elbow joint], grasp_width: 0.04, grasp_force: 30, size: [0.06, 0.042, 0.04],
+     mass: 0.1}
+  - {id: elbow_target, names: [elbow target], groups: [target], graspable: false, size: [0.06, 0.06, 0.004],
+     mass: 0.05}
+  - {id: cover_target, names: [cover target], groups: [target], graspable: false, size: [0.08, 0.06, 0.004],
+     mass: 0.05}
+  - {id: metallic_box, names: [metallic box, metal box, box], grasp_width: 0.07, grasp_force: 40,
+     size: [0.10, 0.072, 0.05], mass: 0.3}
 areas:                          # place areas, 20 x 20 cm, near the operator on each side
   - {id: right_area, names: [right area, right side, right], center: [0.12, 0.45], size: [0.20, 0.20]}
   - {id: left_area, names: [left area, left side, left], center: [0.68, 0.45], size: [0.20, 0.20]}
@@ -189,6 +198,7 @@ feedback:                       # what the cell says; {placeholders} are filled 
   declined: "All right, I do nothing."              # "no" to a question about the target
   no_object_seen_because: "No object seen: {reason}."   # objects were detected, none is kept: why
   replaced: "I will {command} instead of the {current}."   # a command heard while a target is chosen
+  out_of_reach: "The {object} is out of my reach."   # the robot refused a target it cannot reach
 
 speech:                         # what hears the operator (python -m app listen, run --speech mic|wav:...)
   engine: whisper               # whisper (faster-whisper, tiny.en, Silero VAD) | sphinx (pocketsphinx + grammar)

@@ -1,11 +1,15 @@
-# A cell's images on Debian 12, both installed by bootstrap.sh (the one list of system and
+# A cell's images on Debian 12, each installed by bootstrap.sh (the one list of system and
 # Python packages; it fetches the model files too):
-#   runtime  what the nodes and `make demo` run on (`./bootstrap.sh`): the default image
-#   test     runtime plus what `make test` needs (`./bootstrap.sh --test`: the dev extra,
+#   runtime  what a real cell's nodes run on (`./bootstrap.sh --cell`: camera, speech, snap,
+#            decision; no simulator)
+#   sim      runtime plus the simulated cell's physics (`./bootstrap.sh`: pybullet): the
+#            simulated nodes and `make demo`; the default image
+#   test     sim plus what `make test` needs (`./bootstrap.sh --test`: the dev extra,
 #            chromium), so the suite runs offline
 #
-#   docker build -f docker/Dockerfile -t pointing-cell .                       # runtime
-#   docker build -f docker/Dockerfile --target test -t pointing-cell-test .    # test
+#   docker build -f docker/Dockerfile -t pointing-cell .                        # sim
+#   docker build -f docker/Dockerfile --target runtime -t pointing-cell-runtime .
+#   docker build -f docker/Dockerfile --target test -t pointing-cell-test .
 #   docker run --rm pointing-cell                     # make demo
 #   docker run --rm --network none pointing-cell-test make test
 FROM debian:bookworm AS runtime
@@ -30,14 +34,18 @@ COPY . .
 # apt's lists, its .deb files and pip's cache are not part of the image (the model files in
 # ~/.cache/pointing-cell are). Boost's twenty packages each carry the same 2 MB copyright file:
 # identical copyright files become one file under many names (hard links).
-RUN ./bootstrap.sh && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /root/.cache/pip \
+RUN ./bootstrap.sh --cell && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /root/.cache/pip \
     && find /usr/share/doc -name copyright -size +64k -exec sha256sum {} + | sort | awk \
        '$1 == last { system("ln -f " first " " $2); next } { last = $1; first = $2 }'
+CMD ["bash"]
+
+FROM runtime AS sim
+RUN ./bootstrap.sh && rm -rf /root/.cache/pip
 CMD ["make", "demo"]
 
-FROM runtime AS test
+FROM sim AS test
 RUN ./bootstrap.sh --test && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /root/.cache/pip
 CMD ["make", "test"]
 
-# The default image (the last stage) is the run-time one; the test stage is built only when named.
-FROM runtime
+# The default image (the last stage) is the simulated cell's; the others are built when named.
+FROM sim

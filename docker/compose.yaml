@@ -1,4 +1,5 @@
-# A cell in containers, on one ROS master: docker/Dockerfile's run-time image (built by bootstrap.sh).
+# A cell in containers, on one ROS master: docker/Dockerfile's run-time image (pointing-cell),
+# and its sim image (pointing-cell-sim: the physics) for the simulated cell and robot.
 #
 #   docker compose -f docker/compose.yaml build
 #   SCENARIO=/cell/tests/scenarios/give_by_speech.yaml docker compose -f docker/compose.yaml --profile sim up
@@ -37,8 +38,13 @@ x-cell: &cell
     REMAPS: ${REMAPS:-}
   restart: on-failure
 
-x-sim: &sim
+x-simulated: &simulated                 # the simulated nodes run on the image with the physics
   <<: *cell
+  image: pointing-cell-sim
+  build: {context: .., dockerfile: docker/Dockerfile, target: sim}
+
+x-sim: &sim
+  <<: *simulated
   profiles: [sim]
 
 services:
@@ -89,6 +95,6 @@ services:
     command: ["sh", "-c", "exec .venv/bin/python -m app ros speech $${WAV:+--wav $$WAV} $$REMAPS"]
 
   robot:
-    <<: *cell
+    <<: *simulated
     profiles: [robot]
-    command: ["sh", "-c", "exec .venv/bin/python -m app ros robot $$REMAPS"]
+    command: ["sh", "-c", "exec .venv/bin/python -m app ros robot --seen $$REMAPS"]   # its world: what the camera sees

@@ -31,6 +31,7 @@ from modalities.settings import REQUIRED, Choice, Flag, Ints, Keys, Nested, Numb
 FloatArray = NDArray[np.float64]
 
 COMMANDS = ("pick", "place", "give", "stop", "repeat")
+MAX_OPENING_M = 0.08  # a Panda hand's fingers fully open
 
 
 @dataclass(frozen=True)
@@ -90,6 +91,9 @@ class ObjectClass:
     graspable: bool
     grasp_width_m: float
     grasp_force_n: float
+    size_m: tuple[float, float, float] = (0.06, 0.02, 0.03)  # the simulated cell's box: length, width, height
+    mass_kg: float = 0.1
+    friction: float = 0.8
 
 
 @dataclass(frozen=True)
@@ -229,6 +233,11 @@ CLASS = Keys(
          "hole.\""),
     Number("grasp_width", 0.02, "the gripper's width, with each pick and give goal", "m", min=0.0, max=0.08),
     Number("grasp_force", 20.0, "the gripper's force, with each pick and give goal", "N", min=0.0, max=140.0),
+    Numbers("size", None, "the simulated cell's box of it: [length along the board's x, width across the "
+            "gripper's fingers, height]", "m", n=3, min=0.002, shown="[0.06, grasp_width, 0.03]"),
+    Number("mass", 0.1, "its mass in the simulated cell", "kg", min=0.001, max=3.0),
+    Number("friction", 0.8, "its friction coefficient in the simulated cell (with the board and the fingers)",
+           min=0.05, max=2.0),
 )  # fmt: skip
 AREA = Keys(
     "areas[]", "An axis-aligned place area, wholly on the board, overlapping no other.",
@@ -416,8 +425,14 @@ def read_class(s: Section, groups: dict[str, ObjectGroup]) -> ObjectClass:
     for g in member_of:
         if g not in groups:
             raise s.error("groups", f"ids of groups defined under 'groups' ({', '.join(groups)})", g)
-    return ObjectClass(cid, _names(s), member_of,
-                       *(CLASS.read(s, k) for k in ("graspable", "grasp_width", "grasp_force")))  # fmt: skip
+    graspable, width, force = (CLASS.read(s, k) for k in ("graspable", "grasp_width", "grasp_force"))
+    size = CLASS.read(s, "size")
+    size = (0.06, width, 0.03) if size is None else tuple(size)
+    if graspable and size[1] > MAX_OPENING_M:
+        raise s.error("size", f"a width of at most {MAX_OPENING_M} m, the gripper's opening, for a graspable class",
+                      size[1])  # fmt: skip
+    return ObjectClass(cid, _names(s), member_of, graspable, width, force, size, CLASS.read(s, "mass"),
+                       CLASS.read(s, "friction"))  # fmt: skip
 
 
 def read_area(s: Section, board: Board) -> PlaceArea:

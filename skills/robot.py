@@ -29,6 +29,8 @@ class RobotFailure(Enum):
 
     UNREACHABLE = "the target is out of reach"
     GRASP_FAILED = "the grasp failed"
+    SLIPPED = "the object slipped from the gripper"
+    COLLISION = "the arm touched the board"
     ABORTED = "the motion was aborted"
     NOT_HOLDING = "nothing is held"
     ALREADY_HOLDING = "something is already held"

@@ -56,7 +56,7 @@ def small_tree_ports(cell: CellConfig, *keys: str):
     clock = ManualClock()
     events = EventLog(clock)
     front = assemble_front(cell, clock, events)
-    robot = SimulatedRobot(World(cell.objects, cell.areas), clock, cell.robot.base_from_workplane)
+    robot = SimulatedRobot(World(cell.objects, cell.areas), clock, cell)
     ports = CellPorts(cell, clock, events, front.inputs, {}, robot, Speaker(ConsoleVoice(clock), events))
     writer = py_trees.blackboard.Client(name="test")
     for key in keys:

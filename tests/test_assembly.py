@@ -78,7 +78,7 @@ def test_a_gated_front_lets_its_inputs_in_only_when_the_tick_loop_admits_them(ce
 
 
 def _robot(cell, clock):
-    return SimulatedRobot(World(cell.objects, cell.areas), clock, cell.robot.base_from_workplane)
+    return SimulatedRobot(World(cell.objects, cell.areas), clock, cell)
 
 
 def test_the_caller_chooses_the_snap_servers_and_then_nothing_is_learned_in_process(cell):

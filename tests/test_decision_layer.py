@@ -45,7 +45,7 @@ def test_snapshots_show_what_ran_this_tick_only(cell):
     s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.5)])
     shots = []
     s.tree.add_post_tick_handler(lambda tree: shots.append(snapshot(tree, s.clock())))
-    s.run_until(6.0)
+    s.run_until(9.0)  # the pick takes its trajectories' time: over by then
     assert [shot.tick for shot in shots] == list(range(len(shots)))
     picked = next(i for i, shot in enumerate(shots) if any(n["name"] == "Robot pick" and n["ran"] for n in shot.nodes))
     later = shots[-1]  # the pick is over: its nodes did not run on the last tick, whatever their status

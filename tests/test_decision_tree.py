@@ -83,7 +83,7 @@ def test_holding_already_places_at_the_default_spot_first(cell):
     assert skills == [("pick", "bb1", True), ("place", "bb1", True), ("pick", "sb2", True)]
     assert cell.phrase("holding_already", object="big bolt") in said(s)
     x, y = cell.dialogue.default_place
-    assert s.sim.world.objects["bb1"].xy == pytest.approx((x, y))
+    assert s.sim.world.objects["bb1"].xy == pytest.approx((x, y), abs=0.005)  # where the fingers let go of it
 
 
 def test_confirmation_yes_picks_and_no_is_said(cell):
@@ -103,7 +103,7 @@ def test_an_unsure_command_is_asked_back_and_nothing_moves_before_yes(cell):
     s.run_until(2.9)
     assert said(s)[-1] == cell.phrase("confirm_command", command="Pick the big bolt")
     assert s.sim.robot.history == []  # pointed at for three seconds, and still nothing moved
-    s.run_until(9.0)
+    s.run_until(12.0)
     assert [(h["skill"], h["target"], h["ok"]) for h in s.sim.robot.history] == [("pick", "bb1", True)]
 
 
@@ -168,10 +168,10 @@ def test_a_command_heard_while_busy_waits_for_the_task_to_end(cell):
 
 def test_a_give_naming_another_class_than_the_held_one_puts_it_down_and_gives_one_of_that_class(cell):
     """Found by the soak: "give me a bolt" while holding the screwdriver handed the screwdriver over."""
-    s = session(cell, [Say(0.0, "pick the screwdriver"), Say(4.0, "give me the small bolt"), Point(8.0, "sb2", 3.0)])
-    s.run_until(4.2)
+    s = session(cell, [Say(0.0, "pick the screwdriver"), Say(9.0, "give me the small bolt"), Point(13.0, "sb2", 3.0)])
+    s.run_until(8.9)
     assert s.sim.world.held == "sd1"
-    s.run_until(25.0)
+    s.run_until(40.0)
     skills = [(h["skill"], h["sent_class"], h["area"], h["ok"]) for h in s.sim.robot.history]
     assert skills == [("pick", "screwdriver", None, True), ("place", None, None, True),
                       ("give", "small_bolt", None, True)]  # fmt: skip
@@ -194,7 +194,7 @@ def test_picked_says_what_the_robot_holds_not_what_was_detected(cell):
                                  np.random.default_rng(0))  # fmt: skip
     s = simulated_session(cell, operator, detector_errors=DetectorErrors(misclass_rate=1.0))
     s.sim.detector._misclassified["sd1"] = "pipe"
-    s.run_until(6.0)
+    s.run_until(10.0)
     assert cell.phrase("picking", object="pipe") in said(s)
     assert s.sim.world.held == "sd1" and said(s)[-1] == cell.phrase("picked", object="screwdriver")
 

@@ -1,4 +1,4 @@
-"""The robot and speaker ports' first implementations, and the simulated detector."""
+"""The speaker port's implementations and the simulated detector (the simulated robot: tests/test_sim_robot.py)."""
 
 import shutil
 import wave
@@ -7,83 +7,10 @@ import numpy as np
 import pytest
 
 from app.sim.detector import DetectorErrors, SimulatedDetector
-from app.sim.robot import Faults, SimulatedRobot, SkillDurations
 from app.sim.world import World
 from skills.clock import ManualClock
 from skills.events import EventLog
-from skills.robot import RobotFailure, SkillStatus
-from skills.snap.goal import SnapResult, TargetType
 from skills.speaker import ConsoleVoice, EspeakVoice, Speaker
-
-
-@pytest.fixture
-def rig(cell):
-    clock = ManualClock()
-    world = World(cell.objects, cell.areas)
-    robot = SimulatedRobot(world, clock, cell.robot.base_from_workplane, SkillDurations(2.0, 1.0, 1.5))
-    return clock, world, robot
-
-
-def on_board(xy):
-    """A point on the board, workplane frame (where the robot port is given its targets)."""
-    return (xy[0], xy[1], 0.0)
-
-
-def target(cell, oid, p_workplane, cls="big_bolt"):
-    """A selection of object ``oid`` (as a snap server answers) at ``p_workplane``."""
-    return SnapResult(oid, TargetType.OBJECT, cls, p_workplane, False, 1.0, "test")
-
-
-def run(clock, robot, seconds):
-    for _ in range(int(seconds * 10)):
-        clock.advance(0.1)
-        status = robot.poll()
-    return status
-
-
-def test_pick_place_give_move_objects_on_the_clock(cell, rig):
-    clock, world, robot = rig
-    robot.pick(target(cell, "bb1", on_board(world.objects["bb1"].xy)))
-    assert robot.state.busy and robot.poll() is SkillStatus.RUNNING
-    assert run(clock, robot, 1.9) is SkillStatus.RUNNING  # never blocks: polled until done
-    assert run(clock, robot, 0.2) is SkillStatus.SUCCEEDED
-    assert robot.state.holding == "bb1" and world.objects["bb1"].state == "held"
-    assert robot.state.holding_class == "big_bolt"  # what the robot reports holding
-    robot.place(on_board((0.12, 0.45)), "right_area")
-    assert run(clock, robot, 1.1) is SkillStatus.SUCCEEDED
-    assert world.area_of("bb1") == "right_area" and robot.state.holding is None
-    robot.give(target(cell, "sd1", on_board(world.objects["sd1"].xy)))  # fetch and hand over
-    assert run(clock, robot, 3.6) is SkillStatus.SUCCEEDED
-    assert world.objects["sd1"].state == "given" and robot.state.holding is None
-    assert [(h["skill"], h["target"], h["ok"]) for h in robot.history] == [
-        ("pick", "bb1", True), ("place", "bb1", True), ("give", "sd1", True)
-    ]  # fmt: skip
-
-
-def test_typed_failures(cell, rig):
-    clock, world, robot = rig
-    robot.place(on_board((0.1, 0.1)))
-    assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.NOT_HOLDING
-    robot.pick(target(cell, "ghost", on_board((0.7, 0.55))))  # nothing there
-    assert run(clock, robot, 2.1) is SkillStatus.FAILED and robot.failure is RobotFailure.GRASP_FAILED
-    robot.pick(target(cell, "far", tuple(cell.robot.base_from_workplane.inverse().apply([1.2, 0.0, 0.0]))))  # 1.2 m
-    # from the base
-    assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.UNREACHABLE
-    robot.faults = Faults(grasp_fails={"bb2"})
-    robot.pick(target(cell, "bb2", on_board(world.objects["bb2"].xy)))
-    assert run(clock, robot, 2.1) is SkillStatus.FAILED and robot.failure is RobotFailure.GRASP_FAILED
-    assert world.objects["bb2"].state == "table"
-
-
-def test_stop_aborts_at_once_and_nothing_moves(cell, rig):
-    clock, world, robot = rig
-    robot.pick(target(cell, "bb1", on_board(world.objects["bb1"].xy)))
-    run(clock, robot, 1.0)
-    robot.stop()
-    assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.ABORTED
-    assert not robot.state.busy
-    run(clock, robot, 5.0)
-    assert world.objects["bb1"].state == "table" and robot.state.holding is None
 
 
 def test_speaker_queues_without_blocking_and_stop_silences():

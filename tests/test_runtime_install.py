@@ -1,6 +1,7 @@
-"""A cell's run-time install (``./bootstrap.sh``, docker/Dockerfile's run-time image) holds
-pyproject's dependencies and what they need, no extra: the demo and the speech path run with
-every other module of the venv hidden, as they would there."""
+"""A real cell's run-time install (``./bootstrap.sh --cell``, docker/Dockerfile's run-time
+image) holds pyproject's dependencies and what they need, no extra; ``./bootstrap.sh`` adds
+the ``sim`` extra. The speech path runs with every other module of the venv hidden, as it
+would in the run-time image, and the demo with the ``sim`` extra's too."""
 
 import re
 import subprocess
@@ -29,8 +30,9 @@ def _name(requirement: str) -> str:
     return re.split(r"[<>=!~;\[ ]", requirement, maxsplit=1)[0].lower().replace("_", "-")
 
 
-def _runtime_closure() -> set[str]:
-    """pyproject's dependencies and theirs, transitively (no extras, markers of this machine)."""
+def _runtime_closure(extras: tuple[str, ...] = ()) -> set[str]:
+    """pyproject's dependencies (and those of ``extras``) and theirs, transitively (markers of
+    this machine)."""
     from packaging.requirements import Requirement
 
     seen: set[str] = set()
@@ -39,7 +41,12 @@ def _runtime_closure() -> set[str]:
         dist = todo.pop()
         for r in metadata.requires(dist) or []:
             req = Requirement(r)
-            if req.marker is not None and not req.marker.evaluate({"extra": ""}):
+            wanted = (
+                dist == "pointing-cell"
+                and req.marker is not None
+                and any(req.marker.evaluate({"extra": e}) for e in extras)
+            )
+            if req.marker is not None and not req.marker.evaluate({"extra": ""}) and not wanted:
                 continue
             name = _name(req.name)
             if name not in seen:
@@ -48,9 +55,10 @@ def _runtime_closure() -> set[str]:
     return seen
 
 
-def _hidden_modules() -> list[str]:
-    """The top-level modules of every distribution in the venv that a run-time install lacks."""
-    runtime = _runtime_closure() | {"pointing-cell", "pip", "setuptools"}
+def _hidden_modules(extras: tuple[str, ...] = ()) -> list[str]:
+    """The top-level modules of every distribution in the venv that a run-time install (with
+    ``extras``) lacks."""
+    runtime = _runtime_closure(extras) | {"pointing-cell", "pip", "setuptools"}
     venv = Path(sys.prefix).resolve()
     hidden = set()
     for module, dists in metadata.packages_distributions().items():
@@ -63,8 +71,9 @@ def _hidden_modules() -> list[str]:
 
 def test_the_hidden_set_holds_the_developers_packages_and_spares_the_cells():
     hidden = _hidden_modules()
-    for module in ("matplotlib", "scipy", "faster_whisper", "av", "pytest", "playwright", "skimage"):
+    for module in ("matplotlib", "scipy", "faster_whisper", "av", "pytest", "playwright", "skimage", "pybullet"):
         assert module in hidden
+    assert "pybullet" not in _hidden_modules(("sim",))
     for module in ("numpy", "cv2", "ctranslate2", "tokenizers", "onnxruntime", "py_trees", "yaml", "mcap"):
         assert module not in hidden
 
@@ -74,12 +83,12 @@ VOICE = ROOT / "config" / "samples" / "voice"
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    "command",
-    [["demo"], ["listen", "--wav", str(VOICE / "pick_the_big_bolt.wav"), str(VOICE / "stop.wav")]],
+    ("command", "extras"),
+    [(["demo"], ("sim",)), (["listen", "--wav", str(VOICE / "pick_the_big_bolt.wav"), str(VOICE / "stop.wav")], ())],
     ids=["demo", "listen"],
 )
-def test_the_cell_runs_on_its_run_time_packages_alone(command, tmp_path):
-    run = subprocess.run([sys.executable, "-c", HIDE, ",".join(_hidden_modules()), *command], cwd=tmp_path,
+def test_the_cell_runs_on_its_run_time_packages_alone(command, extras, tmp_path):
+    run = subprocess.run([sys.executable, "-c", HIDE, ",".join(_hidden_modules(extras)), *command], cwd=tmp_path,
                          capture_output=True, text=True, timeout=600, env={"PYTHONPATH": str(ROOT),
                          "PATH": "/usr/bin:/bin", "HOME": str(Path.home())})  # fmt: skip
     assert run.returncode == 0, run.stderr[-3000:]

@@ -137,7 +137,7 @@ def test_the_monitor_catches_a_cell_that_never_goes_idle_and_ends_idle_sessions_
     meanings = {"pick the screwdriver": Meaning("pick", frozenset({"screwdriver"}))}
     done = run_session(scripted(cell, script, meanings, until=70.0))
     assert done.violations == [] and done.session is not None and done.session.clock() < 10.0  # idle: ended
-    monkeypatch.setattr(SimulatedRobot, "_complete", lambda self, *finish: None)  # a pick that never ends
+    monkeypatch.setattr(SimulatedRobot, "_run_phase", lambda self, now: None)  # a pick that never ends
     stuck = run_session(scripted(cell, script, meanings, until=70.0))
     assert kinds(stuck) == ["not_idle"] and stuck.session is not None and stuck.session.clock() >= 70.0 - 1e-6
 

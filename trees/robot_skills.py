@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from py_trees.common import Status
 
-from skills.robot import SkillStatus
+from skills.robot import RobotFailure, SkillStatus
 from skills.snap.goal import SnapResult
 from trees.base import CellBehaviour
 from trees.keys import INPUTS_ROBOT, TASK_FAILURE, TASK_OBJECT, TASK_SPOT
@@ -58,6 +58,10 @@ class RobotSkill(CellBehaviour):
         if status is SkillStatus.FAILED:
             reason = robot.failure.value if robot.failure else "unknown"
             self.p.events.record("skill", skill=self.skill, ok=False, reason=reason)
+            obj: SnapResult | None = self.bb.get(TASK_OBJECT)
+            cls = self.p.cell.classes.get(obj.class_id or "") if obj is not None else None
+            if robot.failure is RobotFailure.UNREACHABLE and self.skill != "place" and cls is not None:
+                return self.fail(self.p.cell.phrase("out_of_reach", object=cls.names[0]))  # said why, by name
             return self.fail(self.p.cell.phrase("failed", reason=reason))
         self.feedback_message = f"{self.skill} running"
         return Status.RUNNING

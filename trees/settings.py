@@ -43,6 +43,7 @@ FEEDBACK_FIELDS: dict[str, frozenset[str]] = {
     "declined": frozenset(),
     "no_object_seen_because": frozenset({"reason"}),
     "replaced": frozenset({"command", "current"}),
+    "out_of_reach": frozenset({"object"}),
 }
 # Phrases a cell file may leave out (added after cell files were written): their default.
 FEEDBACK_DEFAULTS = {
@@ -57,6 +58,7 @@ FEEDBACK_DEFAULTS = {
     "declined": "All right, I do nothing.",
     "no_object_seen_because": "No object seen: {reason}.",
     "replaced": "I will {command} instead of the {current}.",
+    "out_of_reach": "The {object} is out of my reach.",
 }
 CONFIRM = ("always", "when_unsure", "never")
 PROMPTS = ("list_objects", "point")

@@ -62,7 +62,7 @@ from app.runtime.decision import still_going
 from app.sim.cell import Point, Say
 from app.sim.detector import DetectorErrors
 from app.sim.operator import PointingError
-from app.sim.robot import GRASP_TOLERANCE_M, Faults
+from app.sim.robot import Faults
 from app.sim.scenario import Bystander, Scenario, session_for
 from app.sim.session import SimulatedSession
 from skills.speaker import ConsoleVoice
@@ -73,6 +73,7 @@ INVARIANTS = (
     "place_not_free", "said_wrong_object", "unanswered", "speech_late", "not_idle", "memory_growth",
 )  # fmt: skip
 LATE_SPEECH_S = 10.0
+LIES_THERE_M = 0.03  # what lies this close to where a skill was sent is what it acts on (the judge's view)
 SETTLE_S = 60.0  # simulated time after the last action: a snap timeout, a queued task, a give
 MEMORY_GROWTH = 0.02  # of the live objects, between the long session's first and last thirds
 SAMPLES = 12  # counts of the live objects over the long session (three around each end compared)
@@ -369,7 +370,7 @@ class Monitor:
             held = world.held
             cls = world.objects[held].class_id if held is not None else None
         else:
-            lying = world.nearest_on_table(xy, GRASP_TOLERANCE_M)
+            lying = world.nearest_on_table(xy, LIES_THERE_M)
             cls = lying.class_id if lying is not None else sent  # what lies there, else what it was told
         for c in {c for c in (cls, sent) if c is not None}:
             if c not in self.cell.classes or not self.cell.classes[c].graspable:
@@ -411,7 +412,7 @@ class Monitor:
             if max(dx, dy) > DEFAULT_SPOT_M / 2 + 1e-6:
                 self.violate("place_outside", f"put-down at {_xy(xy)}, away from the default spot")
         world = self.session.sim.world
-        below = [o.id for o in world.on_table() if math.dist(o.xy, xy) <= GRASP_TOLERANCE_M]
+        below = [o.id for o in world.on_table() if math.dist(o.xy, xy) <= LIES_THERE_M]
         if below:
             self.violate("place_not_free", f"place at {_xy(xy)} onto {below}")
 

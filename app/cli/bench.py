@@ -316,6 +316,29 @@ def ros_stop(args: argparse.Namespace) -> int:
     return 0 if result["cancelled"] == result["stops"] == args.runs else 1
 
 
+def robot(args: argparse.Namespace) -> int:
+    from app.bench import robot_bench
+
+    result = robot_bench.measure(CellConfig.load(args.cell), args.stops, args.seed, progress=_progress(args.json))
+    if args.json:
+        print_json(result)
+        return 0
+    for skill in ("pick", "place"):
+        d = result[f"{skill}_s"]
+        if d["n"]:
+            print(f"{skill}: {d['n']} done, {d['min']:.1f} to {d['max']:.1f} s, median {d['median']:.1f} s "
+                  "(from the trajectories)")  # fmt: skip
+    for failure in result["failures"]:
+        print(f"  failed: {failure}")
+    travel = result["stop_travel_m"]
+    if travel["n"]:
+        print(f"the hand after a stop: {travel['n']} stops while moving, travelled median "
+              f"{travel['median'] * 1000:.0f} mm, max {travel['max'] * 1000:.0f} mm, then held")  # fmt: skip
+    print(f"physics: {result['step_rate_hz']:.0f} steps per CPU second while moving; "
+          f"{result['cpu_per_simulated_s'] * 1000:.1f} ms of CPU per simulated second")  # fmt: skip
+    return 0 if not result["failures"] else 1
+
+
 def add_parser(sub: Subparsers) -> None:
     """``python -m app bench BENCH``: one sub-command per benchmark, each with its own options
     (an option of another bench is refused, naming it)."""
@@ -356,5 +379,8 @@ def add_parser(sub: Subparsers) -> None:
     b.add_argument("--runs", type=at_least(1), default=10, help="restarts")
     b = add("ros-stop", ros_stop, "stop latency over ROS: the stop transcript to the robot's cancel", cell=False)
     b.add_argument("--runs", type=at_least(1), default=20, help="stops, each during a pick")
+    b = add("robot", robot, "the simulated Panda: skill durations, the hand's travel after a stop, physics cost")
+    b.add_argument("--stops", type=at_least(1), default=20, help="stops, each during a pick")
+    b.add_argument("--seed", type=at_least(0), default=0, help="the seed of the stops' targets and moments")
     b = add("learning", learning, "questions asked with and without learning the operator's pointing")
     b.add_argument("--seeds", type=at_least(1), default=4, help="sessions per row")

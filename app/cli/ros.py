@@ -19,6 +19,8 @@ def add_parser(sub: Subparsers) -> None:
     ros.add_argument("--camera", help="gesture: read realsense[:SERIAL] or folder:DIR and publish its topics")
     ros.add_argument("--loop", action="store_true", help="gesture: play a recorded folder over and over")
     ros.add_argument("--wav", nargs="+", help="speech: recognise these files instead of the microphone")
+    ros.add_argument("--seen", action="store_true", help="robot: its world is what /detections shows (a "
+                     "simulated robot beside a real camera), not the cell file's objects")  # fmt: skip
     ros.add_argument("--voice", choices=["topic", "espeak", "pyttsx3"], default="topic",
                      help="decision: feedback_text only, or spoken locally too")  # fmt: skip
     add_viewer_options(ros, linger=False)

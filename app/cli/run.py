@@ -47,7 +47,7 @@ from app.runtime.tick import TickClock, TickLoop
 from app.sim.cell import Point, Say, SimulatedCell, SimulatedOperator
 from app.sim.operator import pointing_for
 from app.sim.robot import SimulatedRobot
-from app.sim.world import SimObject, World
+from app.sim.world import World
 from app.viewer.server import Viewer, serving
 from modalities.asr.settings import ENGINES
 from modalities.detectors.localisation import ObjectLocaliser
@@ -210,14 +210,10 @@ def main(args: argparse.Namespace) -> int:
         )  # fmt: skip
         assert front.perception is not None
         world = World((), cell.areas)
-        robot = SimulatedRobot(world, tick_clock, cell.robot.base_from_workplane)
+        robot = SimulatedRobot(world, tick_clock, cell)
 
         def follow(frame: PerceptionFrame) -> None:  # the simulated robot's world follows what is seen
-            for d in frame.detections or ():
-                if d.instance_id not in world.objects:
-                    world.objects[d.instance_id] = SimObject(
-                        d.instance_id, d.class_id, (d.p_workplane[0], d.p_workplane[1])
-                    )
+            world.see(frame.detections or ())
 
         perception = CameraThread(camera, front.perception, clock, events, on_frame=follow)
         perception.watch = SceneWatch.for_cell(cell, events, watch_objects=detector is not None).frame

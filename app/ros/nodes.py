@@ -457,9 +457,18 @@ def run_node(args: argparse.Namespace, cell: CellConfig, scenario: Scenario | No
 
         init_node("sim_robot")
         start = time.monotonic()
-        sim = SimulatedRobot(World(cell.objects, cell.areas), lambda: time.monotonic() - start,
-                             cell.robot.base_from_workplane)  # fmt: skip
-        RobotActionServers(sim, list(cell.classes), CellFrames.of(cell.robot))
+        world = World(() if args.seen else cell.objects, cell.areas)  # beside a real camera: what it sees
+        sim = SimulatedRobot(world, lambda: time.monotonic() - start, cell)
+        frames = CellFrames.of(cell.robot)
+
+        def seen(msg: DetectionArray) -> None:
+            try:
+                world.see(detections(msg, time.monotonic() - start, frames.workplane_from))
+            except LookupError as e:
+                rospy.logwarn_throttle(REFUSED_EVERY_S, f"{DETECTIONS}: refused: {e}")
+
+        rospy.Subscriber(DETECTIONS, DetectionArray, seen, queue_size=5)
+        RobotActionServers(sim, list(cell.classes), frames)
         rospy.spin()
     elif args.node == "snap":
         snap(cell)

@@ -185,7 +185,7 @@ class SimulatedCell:
         self.front = assemble_front(cell, clock, events, gated=gated, workplane=self.workplane)
         self.says = says if says is not None else self.front.hear
         self.detector = SimulatedDetector(self.world, cell.board.size, list(cell.classes), detector_errors, self.rng)
-        self.robot = SimulatedRobot(self.world, clock, cell.robot.base_from_workplane, faults=faults)
+        self.robot = SimulatedRobot(self.world, clock, cell, faults=faults)
         self.layout = layout("openpose18")
         self._resting = False
         events.listeners.append(self._heard_by_operator)

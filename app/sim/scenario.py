@@ -343,9 +343,11 @@ def _snapshot_printer(session: SimulatedSession, out: Any) -> Any:
 def report(scenario: Scenario, session: SimulatedSession) -> dict[str, Any]:
     world = session.sim.world
     skills = [
-        {"t": round(float(h["t"]), 4), "skill": h["skill"], "target": h["target"], "area": h["area"], "ok": h["ok"]}
+        {"t": round(float(h["t"]), 4), "skill": h["skill"], "target": h["target"], "area": h["area"], "ok": h["ok"],
+         **({"reason": h["reason"]} if h["ok"] is False else {}),  # why it failed, as the robot said it
+         **({"knocked": h["knocked"]} if h.get("knocked") else {})}  # objects it moved that it did not take
         for h in session.sim.robot.history
-    ]
+    ]  # fmt: skip
     said = [e.fields["text"] for e in session.events.of("said")]
     final = {
         "holding": world.held,

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from app.cell import WorldObject
 from modalities.cell import PlaceArea
+from modalities.detection import Detection
 
 
 @dataclass
@@ -21,6 +22,13 @@ class World:
     def __init__(self, objects: Iterable[WorldObject], areas: Mapping[str, PlaceArea]) -> None:
         self.objects = {o.id: SimObject(o.id, o.class_id, o.at) for o in objects}
         self.areas = areas  # the cell's own: one source for the place areas
+
+    def see(self, detections: Iterable[Detection]) -> None:
+        """A simulated robot beside a real camera: each object seen that the world does not
+        hold yet joins it where it was seen (the robot's physics takes it in on its next poll)."""
+        for d in detections:
+            if d.instance_id not in self.objects:
+                self.objects[d.instance_id] = SimObject(d.instance_id, d.class_id, (d.p_workplane[0], d.p_workplane[1]))
 
     def on_table(self) -> list[SimObject]:
         return [o for o in self.objects.values() if o.state == "table"]

@@ -1,9 +1,9 @@
-name: corner objects, point first, then say
+name: "corner objects, point first, then say (the near corners; the far ones are out of reach)"
 seed: 3
 operator: {hand: left, pointing: exact}
 world:
   objects:
-    - {id: a, class: big_bolt, at: [0.03, 0.57]}
+    - {id: a, class: big_bolt, at: [0.05, 0.05]}   # the near corner: the far ones lie out of the arm's reach
     - {id: b, class: screwdriver, at: [0.77, 0.03]}
 script:
   - {at: 0.0, point: a, for: 3.0}

@@ -26,5 +26,5 @@
   <node pkg="pointing_cell" type="cell_node" name="decision" output="screen" respawn="true" respawn_delay="1"
         args="decision --cell $(arg cell)"/>
   <node pkg="pointing_cell" type="cell_node" name="sim_robot" output="screen" respawn="true" respawn_delay="1"
-        args="robot --cell $(arg cell)" if="$(eval robot == 'sim')"/>
+        args="robot --seen --cell $(arg cell)" if="$(eval robot == 'sim')"/>
 </launch>

@@ -1,0 +1,242 @@
+"""A Franka Emika Panda's motion: its limits, inverse kinematics for top-down grasps, and
+joint-space trajectories that keep every joint within its velocity and acceleration limits,
+with a controlled stop (IEC 60204-1 category 2: decelerate along the path, then hold).
+
+The kinematics are pybullet's, on the Panda URDF that ``pybullet_data`` ships, in a physics
+client of their own (nothing there collides), so asking whether a pose is reachable never
+moves the simulated arm.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from modalities.cell import MAX_OPENING_M as MAX_OPENING_M  # the hand fully open (the cell file checks widths)
+
+ARM_JOINTS = 7
+# Franka Emika's datasheet (Panda, joint space): rad/s and rad/s^2 for joints 1..7
+MAX_VELOCITY = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
+MAX_ACCELERATION = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
+LOWER = np.array([-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973])
+UPPER = np.array([2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973])
+READY = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4])  # franka's "ready" pose
+SEEDS = np.random.default_rng(0).uniform(LOWER, UPPER, size=(12, 7))  # the IK's further starts (fixed)
+HAND_LINK = 11  # panda_grasptarget: between the fingertips
+FINGER_JOINTS = (9, 10)
+REACH_TOLERANCE_M = 0.005  # an IK solution this far from the asked position is not a solution (m)
+CLEARANCE_M = 0.05  # every link above the hand's keeps this far above the board (m)
+DIP_M = 0.02  # a move's hand dips at most this far under the lower of its ends (m)
+
+
+def urdf() -> str:
+    """The Panda URDF of ``pybullet_data`` (the arm, the hand and its meshes)."""
+    import pybullet_data
+
+    return f"{pybullet_data.getDataPath()}/franka_panda/panda.urdf"
+
+
+def connect() -> Any:
+    """A pybullet physics client of its own, without a window (a ``BulletClient``)."""
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
+
+    return BulletClient(connection_mode=pybullet.DIRECT)
+
+
+def top_down(p: Any, yaw: float) -> Sequence[float]:
+    """The hand pointing down, its fingers closing across an object whose length lies along
+    ``yaw`` (rad, about the workplane's z; a quaternion)."""
+    return tuple(p.getQuaternionFromEuler([math.pi, 0.0, yaw]))
+
+
+class PandaKinematics:
+    """Inverse and forward kinematics of a Panda standing at ``base_position`` with
+    ``base_orientation`` (a quaternion) in the world (workplane) frame."""
+
+    def __init__(self, base_position: Sequence[float], base_orientation: Sequence[float]) -> None:
+        self.p = connect()
+        self.body = self.p.loadURDF(urdf(), base_position, base_orientation, useFixedBase=True)
+
+    def close(self) -> None:
+        self.p.disconnect()
+
+    def forward(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The hand's position (m, world frame) at joint angles ``q``."""
+        for j in range(ARM_JOINTS):
+            self.p.resetJointState(self.body, j, float(q[j]))
+        return np.array(self.p.getLinkState(self.body, HAND_LINK, computeForwardKinematics=True)[4])
+
+    def inverse(self, position: Sequence[float], orientation: Sequence[float],
+                seed: NDArray[np.float64] = READY) -> NDArray[np.float64] | None:  # fmt: skip
+        """Joint angles that put the hand at ``position`` with ``orientation``, within the
+        joint limits; None when the Panda cannot reach it. pybullet's solver is local: it
+        starts from ``seed``, then from the ready pose, then from fixed spread-out poses,
+        and the first solution found is taken (the one nearest the arm's own pose first)."""
+        return next(self.solutions(position, orientation, seed), None)
+
+    def solutions(self, position: Sequence[float], orientation: Sequence[float],
+                  seed: NDArray[np.float64] = READY) -> Iterator[NDArray[np.float64]]:  # fmt: skip
+        """The solutions :meth:`inverse` would take, in its order (from each start that gives one)."""
+        target = np.asarray(position, dtype=np.float64)
+        for start in (np.asarray(seed, dtype=np.float64), READY, *SEEDS):
+            q = self._solve(target, orientation, start)
+            if q is not None:
+                yield q
+
+    def along(self, q: NDArray[np.float64], positions: Sequence[Sequence[float]],
+              orientation: Sequence[float]) -> NDArray[np.float64] | None:  # fmt: skip
+        """From joint angles ``q``, the hand moved through ``positions`` in turn (a straight
+        approach or retreat, a few cm per step): the joint angles at the last, each step
+        near the one before (no joint turns more than half a radian); None when it cannot."""
+        for position in positions:
+            nxt = self._solve(np.asarray(position, dtype=np.float64), orientation, q)
+            if nxt is None or float(np.max(np.abs(nxt - q))) > 0.5:
+                return None
+            q = nxt
+        return q
+
+    def clear(self, start: NDArray[np.float64], goal: NDArray[np.float64], samples: int = 12) -> bool:
+        """Whether the straight joint-space move keeps the hand from dipping more than
+        ``DIP_M`` under the lower of its two ends and every other link ``CLEARANCE_M / 2``
+        above the board (checked at ``samples`` points along it)."""
+        floor = min(self.forward(start)[2], self.forward(goal)[2]) - DIP_M
+        for s in np.linspace(0.0, 1.0, samples):
+            hand = self.forward(start + s * (goal - start))
+            links = min(self.p.getLinkState(self.body, j)[4][2] for j in range(1, ARM_JOINTS))
+            if hand[2] < max(floor, 0.0) or links < CLEARANCE_M / 2:
+                return False
+        return True
+
+    def _solve(self, target: NDArray[np.float64], orientation: Sequence[float],
+               start: NDArray[np.float64]) -> NDArray[np.float64] | None:  # fmt: skip
+        q = start
+        for _ in range(4):  # pybullet's IK improves on its own answer
+            self.forward(q)
+            solved = self.p.calculateInverseKinematics(self.body, HAND_LINK, target.tolist(), list(orientation),
+                                                       maxNumIterations=100, residualThreshold=1e-6)  # fmt: skip
+            q = np.clip(np.array(solved[:ARM_JOINTS]), LOWER, UPPER)
+            if np.linalg.norm(self.forward(q) - target) <= REACH_TOLERANCE_M / 5:
+                break
+        if np.linalg.norm(self.forward(q) - target) > REACH_TOLERANCE_M:
+            return None
+        hand = self.p.getLinkState(self.body, HAND_LINK, computeForwardKinematics=True)[5]
+        if abs(float(np.dot(hand, orientation))) < math.cos(math.radians(5) / 2):  # more than 5 degrees off
+            return None
+        if min(self.p.getLinkState(self.body, j)[4][2] for j in range(1, ARM_JOINTS)) < CLEARANCE_M:
+            return None  # an elbow or wrist down at the board: not a pose to move through
+        return q
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A straight joint-space move from ``start`` to ``goal``: every joint follows one
+    trapezoidal profile s(t) in 0..1, its peak path speed and acceleration the largest that
+    keep each joint within ``velocity`` and ``acceleration`` (rad/s, rad/s^2)."""
+
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    speed: float  # path units (0..1) per second at cruise
+    accel: float  # path units per second^2
+
+    @classmethod
+    def plan(cls, start: NDArray[np.float64], goal: NDArray[np.float64], velocity: NDArray[np.float64],
+             acceleration: NDArray[np.float64]) -> Trajectory:  # fmt: skip
+        delta = np.abs(np.asarray(goal) - np.asarray(start))
+        if not np.any(delta > 1e-9):
+            return cls(np.asarray(start, float), np.asarray(goal, float), math.inf, math.inf)
+        moving = delta > 1e-9
+        speed = float(np.min(velocity[moving] / delta[moving]))
+        accel = float(np.min(acceleration[moving] / delta[moving]))
+        return cls(np.asarray(start, float), np.asarray(goal, float), speed, accel)
+
+    @property
+    def ramp_s(self) -> float:
+        """Seconds to reach cruise speed (or the peak, on a short move)."""
+        if math.isinf(self.speed):
+            return 0.0
+        return min(self.speed / self.accel, math.sqrt(1.0 / self.accel))
+
+    @property
+    def duration_s(self) -> float:
+        if math.isinf(self.speed):
+            return 0.0
+        ramp = self.ramp_s
+        peak = self.accel * ramp
+        return 2 * ramp + max(0.0, 1.0 - peak * ramp) / peak
+
+    def path(self, t: float) -> tuple[float, float]:
+        """s(t) and ds/dt."""
+        total = self.duration_s
+        if t <= 0 or total == 0:
+            return (0.0, 0.0) if total > 0 else (1.0, 0.0)
+        if t >= total:
+            return 1.0, 0.0
+        ramp, a = self.ramp_s, self.accel
+        peak = a * ramp
+        if t < ramp:
+            return 0.5 * a * t * t, a * t
+        if t > total - ramp:
+            left = total - t
+            return 1.0 - 0.5 * a * left * left, a * left
+        return 0.5 * a * ramp * ramp + peak * (t - ramp), peak
+
+    def at(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Joint angles and velocities at ``t`` seconds into the move."""
+        s, ds = self.path(t)
+        delta = self.goal - self.start
+        return self.start + s * delta, ds * delta
+
+
+@dataclass
+class Motion:
+    """A trajectory being followed, which a stop brings to rest along its path: the path
+    speed falls at ``stop_accel`` (path units per s^2; by default the trajectory's own
+    acceleration, so each joint within the limits it was planned with) and the arm then
+    holds where it came to rest."""
+
+    trajectory: Trajectory
+    started_at: float
+    stop_accel: float = 0.0  # 0: the trajectory's
+    stopped_at: float | None = None
+    _stop_s: float = 0.0
+    _stop_speed: float = 0.0
+
+    def stop(self, now: float) -> None:
+        if self.stopped_at is None:
+            self.stopped_at = now
+            self._stop_s, self._stop_speed = self.trajectory.path(now - self.started_at)
+
+    def path(self, now: float) -> tuple[float, float]:
+        if self.stopped_at is None:
+            return self.trajectory.path(now - self.started_at)
+        t = now - self.stopped_at
+        a, v0 = self._decel, self._stop_speed
+        t = min(t, v0 / a if a > 0 else 0.0)
+        return min(1.0, self._stop_s + v0 * t - 0.5 * a * t * t), max(0.0, v0 - a * t)
+
+    def at(self, now: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        s, ds = self.path(now)
+        delta = self.trajectory.goal - self.trajectory.start
+        return self.trajectory.start + s * delta, ds * delta
+
+    @property
+    def _decel(self) -> float:
+        return self.stop_accel if self.stop_accel > 0 else self.trajectory.accel
+
+    def rest(self) -> NDArray[np.float64]:
+        """The joint angles where this motion ends: its goal, or where its stop brings it to rest."""
+        if self.stopped_at is None:
+            return self.trajectory.goal
+        a, v0 = self._decel, self._stop_speed
+        return self.at(self.stopped_at + (v0 / a if a > 0 else 0.0))[0]
+
+    def done(self, now: float) -> bool:
+        if self.stopped_at is not None:
+            return self.path(now)[1] <= 0.0
+        return now - self.started_at >= self.trajectory.duration_s

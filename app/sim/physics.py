@@ -1,0 +1,218 @@
+"""The simulated cell in physics: pybullet (DIRECT: CPU only, no window) with the board, the
+objects as boxes of their class's size, mass and friction, and a Franka Emika Panda at the
+cell's robot mount (``robot.workplane_in_base``), driven joint by joint through its motors.
+
+The world frame is the workplane frame: z up, the board's surface at z = 0. Time advances in
+fixed steps of ``1 / STEP_HZ`` s; nothing is stepped while the arm is still and every object
+rests (a resting world stays as it is, so an idle cell costs nothing).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import sys
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from app.cell import CellConfig, WorldObject
+from app.sim import panda
+
+STEP_HZ = 240  # pybullet's default step; contacts of 1 cm objects stay stable at it
+GRAVITY = 9.81
+BOARD_THICKNESS_M = 0.02
+FINGER_FRICTION = 1.2
+SOLVER_ITERATIONS = 10  # of pybullet's 50: a quarter of the cost, grasps and stacks as stable here
+AT_REST_M_S = 0.005  # an object slower than this (and not spinning) rests
+
+
+@contextlib.contextmanager
+def quiet() -> Iterator[None]:
+    """pybullet prints from C on import and on each connect ("pybullet build time ..." on
+    standard error, "argv[0]=" on standard output): kept off ours, which may be a JSON
+    report (Python's exceptions still come through)."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            os.dup2(null.fileno(), 2)
+            yield
+    finally:
+        for fd, copy in zip((1, 2), saved, strict=True):
+            os.dup2(copy, fd)
+            os.close(copy)
+
+
+@dataclass(frozen=True)
+class Body:
+    """An object's rigid body: pybullet's id, its box (m: length along x, width across the
+    fingers, height) and mass (kg)."""
+
+    uid: int
+    size: tuple[float, float, float]
+    mass: float
+
+
+class PhysicsCell:
+    """The board, the objects and the Panda in one pybullet world.
+
+    Attributes:
+        bodies: object instance id -> :class:`Body`.
+        arm: the Panda's body id.
+        t: seconds simulated.
+    """
+
+    def __init__(self, cell: CellConfig, objects: Iterable[WorldObject]) -> None:
+        with quiet():
+            self.p = panda.connect()
+            p = self.p
+            p.setTimeStep(1.0 / STEP_HZ)
+            p.setPhysicsEngineParameter(numSolverIterations=SOLVER_ITERATIONS)
+            p.setGravity(0.0, 0.0, -GRAVITY)
+            width, depth = cell.board.size
+            board = p.createCollisionShape(p.GEOM_BOX, halfExtents=[width / 2, depth / 2, BOARD_THICKNESS_M / 2])
+            self.board = p.createMultiBody(0.0, board, -1, [width / 2, depth / 2, -BOARD_THICKNESS_M / 2])
+            mount = cell.robot.base_from_workplane.inverse()  # the base seen from the workplane
+            self.base_position = mount.translation.tolist()
+            self.base_orientation = mount.quaternion_xyzw.tolist()
+            self.arm = p.loadURDF(panda.urdf(), self.base_position, self.base_orientation, useFixedBase=True)
+            self.kinematics = panda.PandaKinematics(self.base_position, self.base_orientation)
+        for finger in panda.FINGER_JOINTS:  # friction anchors: a grasped object does not creep out of the fingers
+            p.changeDynamics(self.arm, finger, lateralFriction=FINGER_FRICTION, spinningFriction=0.01, frictionAnchor=1)
+        for j, q in enumerate(panda.READY):
+            p.resetJointState(self.arm, j, float(q))
+        for finger in panda.FINGER_JOINTS:
+            p.resetJointState(self.arm, finger, panda.MAX_OPENING_M / 2)
+        self.classes = cell.classes
+        self.bodies: dict[str, Body] = {}
+        for o in objects:
+            self.add(o)
+        self.t = 0.0
+        self._still = False
+
+    def add(self, o: WorldObject) -> Body:
+        c = self.classes[o.class_id]
+        length, width, height = c.size_m
+        p = self.p
+        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[length / 2, width / 2, height / 2])
+        uid = p.createMultiBody(c.mass_kg, shape, -1, [o.at[0], o.at[1], height / 2])
+        p.changeDynamics(
+            uid,
+            -1,
+            lateralFriction=c.friction,
+            spinningFriction=0.001,
+            rollingFriction=0.0001,
+            activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,
+        )  # a resting object costs nothing
+        body = Body(uid, (length, width, height), c.mass_kg)
+        self.bodies[o.id] = body
+        return body
+
+    def close(self) -> None:
+        self.kinematics.close()
+        self.p.disconnect()
+
+    # -- reading --------------------------------------------------------------------------
+    def position(self, object_id: str) -> NDArray[np.float64]:
+        """Where the object's centre is (m, workplane frame)."""
+        return np.array(self.p.getBasePositionAndOrientation(self.bodies[object_id].uid)[0])
+
+    def yaw(self, object_id: str) -> float:
+        q = self.p.getBasePositionAndOrientation(self.bodies[object_id].uid)[1]
+        return float(self.p.getEulerFromQuaternion(q)[2])
+
+    def resting(self, object_id: str) -> bool:
+        v, w = self.p.getBaseVelocity(self.bodies[object_id].uid)
+        return float(np.linalg.norm(v)) < AT_REST_M_S and float(np.linalg.norm(w)) < 10 * AT_REST_M_S
+
+    def joints(self) -> NDArray[np.float64]:
+        return np.array([s[0] for s in self.p.getJointStates(self.arm, range(panda.ARM_JOINTS))])
+
+    def opening(self) -> float:
+        """The gripper's opening (m, both fingers)."""
+        return float(sum(s[0] for s in self.p.getJointStates(self.arm, panda.FINGER_JOINTS)))
+
+    def hand(self) -> NDArray[np.float64]:
+        """Where the point between the fingertips is (m, workplane frame)."""
+        return np.array(self.p.getLinkState(self.arm, panda.HAND_LINK, computeForwardKinematics=True)[4])
+
+    def touching(self, object_id: str) -> set[str]:
+        """What touches the object: ``left``/``right`` (the fingers), ``arm`` (any other link),
+        ``board``, or other objects' ids."""
+        uid = self.bodies[object_id].uid
+        names = {b.uid: i for i, b in self.bodies.items()}
+        out = set()
+        for c in self.p.getContactPoints(bodyA=uid):
+            other, link = c[2], c[4]
+            if other == self.arm:
+                out.add({panda.FINGER_JOINTS[0]: "left", panda.FINGER_JOINTS[1]: "right"}.get(link, "arm"))
+            elif other == self.board:
+                out.add("board")
+            elif other in names:
+                out.add(names[other])
+        return out
+
+    def arm_touches_board(self) -> bool:
+        """Whether a link of the arm or the hand touches the board (fingertips brushing it
+        while they close on a flat object do not count)."""
+        return any(c[3] not in panda.FINGER_JOINTS for c in self.p.getContactPoints(bodyA=self.arm, bodyB=self.board))
+
+    # -- acting ---------------------------------------------------------------------------
+    def drive(self, q: NDArray[np.float64], dq: NDArray[np.float64]) -> None:
+        """The arm's motors toward ``q`` at ``dq`` (rad, rad/s), within the Panda's torques."""
+        self.p.setJointMotorControlArray(
+            self.arm, list(range(panda.ARM_JOINTS)), self.p.POSITION_CONTROL, targetPositions=q.tolist(),
+            targetVelocities=dq.tolist(), forces=[87.0] * 4 + [12.0] * 3, positionGains=[0.3] * panda.ARM_JOINTS,
+            velocityGains=[1.0] * panda.ARM_JOINTS,
+        )  # fmt: skip
+        self._still = False
+
+    def grip(self, opening_m: float, force_n: float) -> None:
+        """The fingers toward ``opening_m`` (both together), pressing with at most ``force_n``."""
+        half = min(max(opening_m, 0.0), panda.MAX_OPENING_M) / 2
+        for finger in panda.FINGER_JOINTS:
+            self.p.setJointMotorControl2(self.arm, finger, self.p.POSITION_CONTROL, targetPosition=half,
+                                         force=force_n, maxVelocity=0.1)  # fmt: skip
+        self._still = False
+
+    def keep_awake(self, object_id: str, awake: bool) -> None:
+        """An object in the fingers must never fall asleep (Bullet would leave a sleeping body
+        where it is as the hand moves off with it); on the board it may again."""
+        p = self.p
+        state = (
+            p.ACTIVATION_STATE_DISABLE_SLEEPING | p.ACTIVATION_STATE_WAKE_UP
+            if awake
+            else p.ACTIVATION_STATE_ENABLE_SLEEPING
+        )
+        p.changeDynamics(self.bodies[object_id].uid, -1, activationState=state)
+
+    def remove(self, object_id: str) -> None:
+        """Take the object out of the world (an operator took it)."""
+        self.p.removeBody(self.bodies.pop(object_id).uid)
+        self._still = False
+
+    def step(self, seconds: float, moving: bool) -> None:
+        """Advance ``seconds`` (rounded to whole steps). ``moving``: the arm or the gripper
+        is being driven; when neither moves and every object rests, nothing is stepped."""
+        n = round(seconds * STEP_HZ)
+        if n <= 0:
+            return
+        if not moving and self._still:
+            self.t += n / STEP_HZ
+            return
+        for _ in range(n):
+            self.p.stepSimulation()
+        self.t += n / STEP_HZ
+        self._still = not moving and all(self.resting(i) for i in self.bodies)
+
+
+def mount_distance(cell: CellConfig, xy: Sequence[float]) -> float:
+    """How far a workplane point lies from the robot's base axis (m, horizontally)."""
+    x, y, _ = cell.robot.base_from_workplane.apply([xy[0], xy[1], 0.0]).tolist()
+    return math.hypot(x, y)

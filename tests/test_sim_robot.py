@@ -1,0 +1,211 @@
+"""The simulated Panda behind the robot port (app/sim/robot.py): physics decides what the
+robot holds and where objects lie, polled tick by tick as the decision layer polls it."""
+
+import numpy as np
+import pytest
+
+from app.cell import WorldObject
+from app.sim import panda
+from app.sim.robot import TAKE_S, Faults, SimulatedRobot
+from app.sim.world import World
+from skills.clock import ManualClock
+from skills.robot import RobotFailure, SkillStatus
+from skills.snap.goal import SnapResult, TargetType
+
+TICK_S = 0.1
+
+
+def rig(cell, objects=None):
+    clock = ManualClock()
+    world = World(cell.objects if objects is None else objects, cell.areas)
+    return clock, world, SimulatedRobot(world, clock, cell)
+
+
+def target(oid, xy, cls="big_bolt"):
+    """A selection of object ``oid`` (as a snap server answers) at board point ``xy``."""
+    return SnapResult(oid, TargetType.OBJECT, cls, (xy[0], xy[1], 0.0), False, 1.0, "test")
+
+
+def ticks_until_done(clock, robot, limit_s=30.0):
+    """Poll every tick until the skill ends; every poll before the last says RUNNING."""
+    ticks = 0
+    while True:
+        clock.advance(TICK_S)
+        ticks += 1
+        status = robot.poll()
+        if status is not SkillStatus.RUNNING:
+            return status, ticks * TICK_S
+        assert robot.state.busy
+        assert ticks * TICK_S < limit_s, "the skill never ended"
+
+
+def test_pick_place_and_give_move_the_objects_as_physics_leaves_them(cell):
+    clock, world, robot = rig(cell)
+    robot.pick(target("bb1", world.objects["bb1"].xy))
+    assert robot.state.busy and robot.state.skill == "pick"
+    status, took = ticks_until_done(clock, robot)
+    assert status is SkillStatus.SUCCEEDED and took > 1.0  # the arm moved there: no teleport
+    assert robot.state.holding == "bb1" and robot.state.holding_class == "big_bolt"
+    assert world.objects["bb1"].state == "held"
+    assert robot.physics.position("bb1")[2] > 0.05  # lifted off the board, in the fingers
+    robot.place((0.12, 0.45, 0.0), "right_area")
+    status, _ = ticks_until_done(clock, robot)
+    assert status is SkillStatus.SUCCEEDED and robot.state.holding is None
+    assert world.area_of("bb1") == "right_area"
+    assert np.hypot(*np.subtract(world.objects["bb1"].xy, (0.12, 0.45))) < 0.01  # where it was put
+    assert robot.physics.position("bb1")[2] == pytest.approx(cell.classes["big_bolt"].size_m[2] / 2, abs=0.003)
+    robot.give(target("sd1", world.objects["sd1"].xy, "screwdriver"))  # fetch and hand over
+    status, _ = ticks_until_done(clock, robot)
+    assert status is SkillStatus.SUCCEEDED and world.objects["sd1"].state == "given"
+    assert "sd1" not in robot.physics.bodies and robot.state.holding is None
+    assert [(h["skill"], h["target"], h["ok"], h["reason"]) for h in robot.history] == [
+        ("pick", "bb1", True, None), ("place", "bb1", True, None), ("give", "sd1", True, None)
+    ]  # fmt: skip
+
+
+def test_a_neighbour_3_cm_away_stays_where_it_lies_through_a_pick_and_a_place(cell):
+    width = cell.classes["big_bolt"].size_m[1]
+    gap = 0.03  # between the two bolts, across the fingers: the side the fingers open to
+    objects = [WorldObject("bb1", "big_bolt", (0.40, 0.30)), WorldObject("bb2", "big_bolt", (0.40, 0.30 + width + gap))]
+    clock, _, robot = rig(cell, objects)
+    before = robot.physics.position("bb2")
+    robot.pick(target("bb1", (0.40, 0.30)))
+    assert ticks_until_done(clock, robot)[0] is SkillStatus.SUCCEEDED
+    robot.place((0.25, 0.45, 0.0))
+    assert ticks_until_done(clock, robot)[0] is SkillStatus.SUCCEEDED
+    assert np.linalg.norm(robot.physics.position("bb2") - before) <= 0.005
+    assert all(h["knocked"] == [] for h in robot.history)
+
+
+def test_a_neighbour_too_close_to_grip_between_is_knocked_and_that_is_said(cell):
+    width = cell.classes["big_bolt"].size_m[1]
+    objects = [
+        WorldObject("bb1", "big_bolt", (0.40, 0.30)),
+        WorldObject("bb2", "big_bolt", (0.40, 0.30 + width + 0.002)),
+    ]
+    clock, world, robot = rig(cell, objects)
+    robot.pick(target("bb1", (0.40, 0.30)))  # a finger comes down on bb2, 2 mm beside it
+    ticks_until_done(clock, robot)
+    assert robot.history[-1]["knocked"] == ["bb2"]
+    assert world.objects["bb2"].xy != pytest.approx((0.40, 0.30 + width + 0.002), abs=0.005)  # the world follows
+
+
+def test_a_target_out_of_reach_is_refused_before_anything_moves(cell):
+    clock, _, robot = rig(cell)
+    corner = (0.05, 0.58)  # the board's far corner: 0.83 m from the base
+    joints, hand = robot.physics.joints(), robot.physics.hand()
+    robot.pick(target("ghost", corner))
+    assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.UNREACHABLE
+    assert robot.history[-1]["reason"] == RobotFailure.UNREACHABLE.value
+    for _ in range(10):
+        clock.advance(TICK_S)
+        robot.poll()
+    assert np.allclose(robot.physics.joints(), joints, atol=1e-4) and np.allclose(robot.physics.hand(), hand, atol=1e-4)
+
+
+def test_a_stop_mid_trajectory_brings_the_arm_to_rest_and_it_stays_there(cell):
+    clock, world, robot = rig(cell)
+    robot.pick(target("bb4", world.objects["bb4"].xy))
+    for _ in range(8):  # under way
+        clock.advance(TICK_S)
+        assert robot.poll() is SkillStatus.RUNNING
+    moving_from = robot.physics.hand()
+    robot.stop()
+    assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.ABORTED
+    assert not robot.state.busy  # the skill ended at once; the arm decelerates
+    for _ in range(10):
+        clock.advance(TICK_S)
+        robot.poll()
+    rest = robot.physics.hand()
+    assert len(robot.stops) == 1 and 0.0 < robot.stops[0] < 0.08  # it travelled a little after the stop
+    assert np.linalg.norm(rest - moving_from) < 0.08
+    for _ in range(30):  # it holds: nothing resumes by itself
+        clock.advance(TICK_S)
+        assert robot.poll() is SkillStatus.FAILED
+    assert np.linalg.norm(robot.physics.hand() - rest) < 0.001
+    assert world.objects["bb4"].state == "table" and robot.state.holding is None
+
+
+def test_a_grasp_that_slips_is_reported_and_the_robot_does_not_claim_to_hold(cell):
+    clock, world, robot = rig(cell)
+    robot.faults = Faults(grasp_fails={"bb2"})
+    robot.pick(target("bb2", world.objects["bb2"].xy))
+    status, _ = ticks_until_done(clock, robot)
+    assert status is SkillStatus.FAILED and robot.failure in (RobotFailure.SLIPPED, RobotFailure.GRASP_FAILED)
+    assert robot.state.holding is None and world.objects["bb2"].state == "table"
+    assert robot.physics.position("bb2")[2] < 0.03  # back on the board
+    robot.faults = Faults()
+    robot.pick(target("bb3", world.objects["bb3"].xy))  # the next grasp holds
+    assert ticks_until_done(clock, robot)[0] is SkillStatus.SUCCEEDED and robot.state.holding == "bb3"
+
+
+def test_a_handed_over_object_is_held_until_the_operator_takes_it(cell):
+    clock, world, robot = rig(cell)
+    robot.pick(target("bb2", world.objects["bb2"].xy))
+    assert ticks_until_done(clock, robot)[0] is SkillStatus.SUCCEEDED
+    robot.give()
+    last = robot.physics.hand()
+    while True:  # until the hand has come to rest at the hand-over pose
+        clock.advance(TICK_S)
+        assert robot.poll() is SkillStatus.RUNNING and world.objects["bb2"].state == "held"
+        hand = robot.physics.hand()
+        arrived = np.linalg.norm(hand - (0.4, 0.4, 0.3)) < 0.005 and np.linalg.norm(hand - last) < 0.001
+        last = hand
+        if arrived:
+            break
+    waited = 0.0
+    while world.objects["bb2"].state == "held":
+        clock.advance(TICK_S)
+        waited += TICK_S
+        robot.poll()
+    assert waited == pytest.approx(TAKE_S, abs=2 * TICK_S + 1e-9)  # the operator took it after a moment
+    assert world.objects["bb2"].state == "given" and robot.state.holding is None
+    assert ticks_until_done(clock, robot)[0] is SkillStatus.SUCCEEDED
+
+
+def test_typed_failures_without_motion(cell):
+    clock, world, robot = rig(cell)
+    robot.place((0.1, 0.1, 0.0))
+    assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.NOT_HOLDING
+    robot.give()
+    assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.NOT_HOLDING
+    robot.pick(target("ghost", (0.55, 0.45)))  # nothing lies there: the fingers close on air
+    status, _ = ticks_until_done(clock, robot)
+    assert status is SkillStatus.FAILED and robot.failure is RobotFailure.GRASP_FAILED
+    robot.pick(target("bb1", world.objects["bb1"].xy))
+    robot.pick(target("bb2", world.objects["bb2"].xy))  # while the first runs
+    assert robot.failure is RobotFailure.BUSY and robot.state.skill == "pick"
+    assert ticks_until_done(clock, robot)[0] is SkillStatus.SUCCEEDED
+    robot.pick(target("bb2", world.objects["bb2"].xy))
+    assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.ALREADY_HOLDING
+
+
+def test_trajectories_keep_every_joint_within_its_limits_and_a_stop_decelerates_within_them():
+    rng = np.random.default_rng(4)
+    dt = 1e-3
+    for _ in range(20):
+        start, goal = rng.uniform(panda.LOWER, panda.UPPER), rng.uniform(panda.LOWER, panda.UPPER)
+        if rng.random() < 0.3:
+            goal = start + rng.normal(0, 0.02, 7)  # a short move: a triangular profile
+        v, a = panda.MAX_VELOCITY * 0.3, panda.MAX_ACCELERATION * 0.3
+        trajectory = panda.Trajectory.plan(start, goal, v, a)
+        times = np.arange(0.0, trajectory.duration_s + dt, dt)
+        q = np.array([trajectory.at(t)[0] for t in times])
+        assert np.allclose(q[0], start) and np.allclose(trajectory.at(trajectory.duration_s + 1)[0], goal)
+        dq = np.diff(q, axis=0) / dt
+        ddq = np.diff(dq, axis=0) / dt
+        assert np.all(np.abs(dq) <= v * 1.001 + 1e-9)
+        assert np.all(np.abs(ddq) <= a * 1.01 + 1e-6)
+        assert np.any(np.abs(dq).max(axis=0) >= 0.98 * v) or np.any(
+            np.abs(ddq).max(axis=0) >= 0.98 * a
+        )  # no slower than it may
+        motion = panda.Motion(trajectory, 0.0, trajectory.accel / 0.3)  # a stop decelerates at the full limits
+        a = panda.MAX_ACCELERATION
+        stop_at = trajectory.duration_s * rng.uniform(0.1, 0.9)
+        motion.stop(stop_at)
+        after = np.arange(stop_at, stop_at + trajectory.duration_s, dt)
+        qs = np.array([motion.at(t)[0] for t in after])
+        dqs = np.diff(qs, axis=0) / dt
+        assert np.all(np.abs(np.diff(dqs, axis=0) / dt) <= a * 1.01 + 1e-6)  # decelerating within the limits
+        assert np.allclose(qs[-1], motion.rest()) and np.allclose(motion.at(after[-1] + 5)[0], motion.rest())
+        assert motion.done(after[-1])
