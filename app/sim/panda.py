@@ -9,7 +9,9 @@ moves the simulated arm.
 
 from __future__ import annotations
 
+import atexit
 import math
+import threading
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -57,11 +59,21 @@ def top_down(p: Any, yaw: float) -> Sequence[float]:
 
 class PandaKinematics:
     """Inverse and forward kinematics of a Panda standing at ``base_position`` with
-    ``base_orientation`` (a quaternion) in the world (workplane) frame."""
+    ``base_orientation`` (a quaternion) in the world (workplane) frame. :meth:`shared` gives
+    one per mount and thread (loading the URDF is most of a simulated session's start)."""
 
     def __init__(self, base_position: Sequence[float], base_orientation: Sequence[float]) -> None:
         self.p = connect()
         self.body = self.p.loadURDF(urdf(), base_position, base_orientation, useFixedBase=True)
+
+    @staticmethod
+    def shared(base_position: Sequence[float], base_orientation: Sequence[float]) -> PandaKinematics:
+        key = (threading.get_ident(), *(round(float(v), 9) for v in (*base_position, *base_orientation)))
+        if key not in _SHARED:
+            if not _SHARED:
+                atexit.register(_close_shared)  # before the interpreter takes pybullet apart
+            _SHARED[key] = PandaKinematics(base_position, base_orientation)
+        return _SHARED[key]
 
     def close(self) -> None:
         self.p.disconnect()
@@ -131,6 +143,14 @@ class PandaKinematics:
         if min(self.p.getLinkState(self.body, j)[4][2] for j in range(1, ARM_JOINTS)) < CLEARANCE_M:
             return None  # an elbow or wrist down at the board: not a pose to move through
         return q
+
+
+_SHARED: dict[tuple[float, ...], PandaKinematics] = {}
+
+
+def _close_shared() -> None:
+    while _SHARED:
+        _SHARED.popitem()[1].close()
 
 
 @dataclass(frozen=True)

@@ -10,10 +10,11 @@ rests (a resting world stays as it is, so an idle cell costs nothing).
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import os
 import sys
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +28,9 @@ GRAVITY = 9.81
 BOARD_THICKNESS_M = 0.02
 FINGER_FRICTION = 1.2
 SOLVER_ITERATIONS = 10  # of pybullet's 50: a quarter of the cost, grasps and stacks as stable here
-AT_REST_M_S = 0.005  # an object slower than this (and not spinning) rests
+AT_REST_M_S = 0.005
+REST_CHECK_STEPS = 24  # a still world is looked for every 0.1 s, not every step
+_ARM = list(range(panda.ARM_JOINTS))  # an object slower than this (and not spinning) rests
 
 
 @contextlib.contextmanager
@@ -82,19 +85,29 @@ class PhysicsCell:
             self.base_position = mount.translation.tolist()
             self.base_orientation = mount.quaternion_xyzw.tolist()
             self.arm = p.loadURDF(panda.urdf(), self.base_position, self.base_orientation, useFixedBase=True)
-            self.kinematics = panda.PandaKinematics(self.base_position, self.base_orientation)
+            self.kinematics = panda.PandaKinematics.shared(self.base_position, self.base_orientation)
         for finger in panda.FINGER_JOINTS:  # friction anchors: a grasped object does not creep out of the fingers
             p.changeDynamics(self.arm, finger, lateralFriction=FINGER_FRICTION, spinningFriction=0.01, frictionAnchor=1)
         for j, q in enumerate(panda.READY):
             p.resetJointState(self.arm, j, float(q))
         for finger in panda.FINGER_JOINTS:
             p.resetJointState(self.arm, finger, panda.MAX_OPENING_M / 2)
+        import pybullet
+
+        cid = p._client  # the hot calls straight to pybullet (a BulletClient looks each name up per call)
+        self._step = functools.partial(pybullet.stepSimulation, physicsClientId=cid)
+        self._velocity = functools.partial(pybullet.getBaseVelocity, physicsClientId=cid)
+        self._pose = functools.partial(pybullet.getBasePositionAndOrientation, physicsClientId=cid)
+        self._contacts = functools.partial(pybullet.getContactPoints, physicsClientId=cid)
+        self._motors = functools.partial(pybullet.setJointMotorControlArray, physicsClientId=cid)
+        self.drive(panda.READY, np.zeros(panda.ARM_JOINTS))  # the motors hold the arm where it stands
         self.classes = cell.classes
         self.bodies: dict[str, Body] = {}
         for o in objects:
             self.add(o)
         self.t = 0.0
         self._still = False
+        self._since_check = 0
 
     def add(self, o: WorldObject) -> Body:
         c = self.classes[o.class_id]
@@ -108,28 +121,28 @@ class PhysicsCell:
             lateralFriction=c.friction,
             spinningFriction=0.001,
             rollingFriction=0.0001,
-            activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,
-        )  # a resting object costs nothing
+            activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,  # a resting object costs nothing
+            frictionAnchor=1,  # nor creeps out of the fingers
+        )
         body = Body(uid, (length, width, height), c.mass_kg)
         self.bodies[o.id] = body
         return body
 
     def close(self) -> None:
-        self.kinematics.close()
-        self.p.disconnect()
+        self.p.disconnect()  # the kinematics are shared (PandaKinematics.shared): they stay
 
     # -- reading --------------------------------------------------------------------------
     def position(self, object_id: str) -> NDArray[np.float64]:
         """Where the object's centre is (m, workplane frame)."""
-        return np.array(self.p.getBasePositionAndOrientation(self.bodies[object_id].uid)[0])
+        return np.array(self._pose(self.bodies[object_id].uid)[0])
 
     def yaw(self, object_id: str) -> float:
         q = self.p.getBasePositionAndOrientation(self.bodies[object_id].uid)[1]
         return float(self.p.getEulerFromQuaternion(q)[2])
 
     def resting(self, object_id: str) -> bool:
-        v, w = self.p.getBaseVelocity(self.bodies[object_id].uid)
-        return float(np.linalg.norm(v)) < AT_REST_M_S and float(np.linalg.norm(w)) < 10 * AT_REST_M_S
+        v, w = self._velocity(self.bodies[object_id].uid)
+        return math.hypot(*v) < AT_REST_M_S and math.hypot(*w) < 10 * AT_REST_M_S
 
     def joints(self) -> NDArray[np.float64]:
         return np.array([s[0] for s in self.p.getJointStates(self.arm, range(panda.ARM_JOINTS))])
@@ -148,7 +161,7 @@ class PhysicsCell:
         uid = self.bodies[object_id].uid
         names = {b.uid: i for i, b in self.bodies.items()}
         out = set()
-        for c in self.p.getContactPoints(bodyA=uid):
+        for c in self._contacts(bodyA=uid):
             other, link = c[2], c[4]
             if other == self.arm:
                 out.add({panda.FINGER_JOINTS[0]: "left", panda.FINGER_JOINTS[1]: "right"}.get(link, "arm"))
@@ -161,17 +174,16 @@ class PhysicsCell:
     def arm_touches_board(self) -> bool:
         """Whether a link of the arm or the hand touches the board (fingertips brushing it
         while they close on a flat object do not count)."""
-        return any(c[3] not in panda.FINGER_JOINTS for c in self.p.getContactPoints(bodyA=self.arm, bodyB=self.board))
+        return any(c[3] not in panda.FINGER_JOINTS for c in self._contacts(bodyA=self.arm, bodyB=self.board))
 
     # -- acting ---------------------------------------------------------------------------
     def drive(self, q: NDArray[np.float64], dq: NDArray[np.float64]) -> None:
         """The arm's motors toward ``q`` at ``dq`` (rad, rad/s), within the Panda's torques."""
-        self.p.setJointMotorControlArray(
-            self.arm, list(range(panda.ARM_JOINTS)), self.p.POSITION_CONTROL, targetPositions=q.tolist(),
+        self._motors(
+            self.arm, _ARM, self.p.POSITION_CONTROL, targetPositions=q.tolist(),
             targetVelocities=dq.tolist(), forces=[87.0] * 4 + [12.0] * 3, positionGains=[0.3] * panda.ARM_JOINTS,
             velocityGains=[1.0] * panda.ARM_JOINTS,
         )  # fmt: skip
-        self._still = False
 
     def grip(self, opening_m: float, force_n: float) -> None:
         """The fingers toward ``opening_m`` (both together), pressing with at most ``force_n``."""
@@ -197,22 +209,27 @@ class PhysicsCell:
         self.p.removeBody(self.bodies.pop(object_id).uid)
         self._still = False
 
+    @property
+    def still(self) -> bool:
+        """Nothing moves: stepping would change nothing."""
+        return self._still
+
     def step(self, seconds: float, moving: bool) -> None:
         """Advance ``seconds`` (rounded to whole steps). ``moving``: the arm or the gripper
-        is being driven; when neither moves and every object rests, nothing is stepped."""
+        is being driven; when neither moves and every object rests (looked for every
+        ``REST_CHECK_STEPS``), nothing is stepped."""
         n = round(seconds * STEP_HZ)
         if n <= 0:
             return
-        if not moving and self._still:
-            self.t += n / STEP_HZ
+        self.t += n / STEP_HZ
+        if moving:
+            self._still, self._since_check = False, 0
+        elif self._still:
             return
         for _ in range(n):
-            self.p.stepSimulation()
-        self.t += n / STEP_HZ
-        self._still = not moving and all(self.resting(i) for i in self.bodies)
-
-
-def mount_distance(cell: CellConfig, xy: Sequence[float]) -> float:
-    """How far a workplane point lies from the robot's base axis (m, horizontally)."""
-    x, y, _ = cell.robot.base_from_workplane.apply([xy[0], xy[1], 0.0]).tolist()
-    return math.hypot(x, y)
+            self._step()
+        if not moving:
+            self._since_check += n
+            if self._since_check >= REST_CHECK_STEPS:
+                self._since_check = 0
+                self._still = all(self.resting(i) for i in self.bodies)

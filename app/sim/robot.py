@@ -45,6 +45,7 @@ from skills.snap.goal import SnapResult
 MAX_HISTORY = 2000  # skills kept in ``history``: an hour's scenario is about 600
 APPROACH_M = 0.10  # pre-grasp and retreat: this far above the grasp
 SPEED_SCALE = 0.6  # of the Panda's joint velocity and acceleration limits (MoveIt's scaling factors)
+CARRYING_SPEED_SCALE = 0.4  # ... while it holds something (a small bolt stays in the fingers)
 GRIP_S = 0.4  # the fingers closing or opening
 TAKE_S = 1.0  # the simulated operator takes a handed-over object after this long
 HANDOVER_REACH_M = 0.60  # the hand-over pose: this far from the base towards the operator ...
@@ -436,9 +437,10 @@ class SimulatedRobot:
             if phase.kind == "move":
                 assert phase.goal is not None
                 start = self._hold if self._motion is None else self._motion.at(now)[0]
-                trajectory = panda.Trajectory.plan(start, phase.goal, panda.MAX_VELOCITY * SPEED_SCALE,
-                                                   panda.MAX_ACCELERATION * SPEED_SCALE)  # fmt: skip
-                self._motion = panda.Motion(trajectory, now, trajectory.accel / SPEED_SCALE)  # stops: full limits
+                scale = CARRYING_SPEED_SCALE if self._held is not None else SPEED_SCALE
+                trajectory = panda.Trajectory.plan(start, phase.goal, panda.MAX_VELOCITY * scale,
+                                                   panda.MAX_ACCELERATION * scale)  # fmt: skip
+                self._motion = panda.Motion(trajectory, now, trajectory.accel / scale)  # stops: at the full limits
                 return
             if phase.kind == "grip":
                 self.physics.grip(phase.opening, phase.force)
@@ -460,6 +462,11 @@ class SimulatedRobot:
         """Step the physics from the last poll to ``until``, running the phases."""
         dt = 1.0 / STEP_HZ
         while self._t + dt <= until + 1e-9:
+            if self._motion is None and not self._phases and self.physics.still:  # nothing can change: skip ahead
+                steps = int((until + 1e-9 - self._t) / dt)
+                self.physics.step(steps * dt, moving=False)
+                self._t += steps * dt
+                break
             now = self._t + dt
             motion = self._motion
             if motion is not None:
@@ -467,14 +474,13 @@ class SimulatedRobot:
                 self.physics.drive(q, dq)
                 if motion.done(now):
                     self._hold, self._motion = q, None
+                    self.physics.drive(q, np.zeros(panda.ARM_JOINTS))  # held there by the motors from now on
                     if motion.stopped_at is not None and self._stopped_hand is not None:
                         self.physics.step(dt, moving=True)
                         self.stops.append(float(np.linalg.norm(self.physics.hand() - self._stopped_hand)))
                         self._stopped_hand = None
                         self._t = now
                         continue
-            else:
-                self.physics.drive(self._hold, np.zeros(panda.ARM_JOINTS))
             self.physics.step(dt, moving=motion is not None or self._gripping(now))
             self._t = now
             if self._status is SkillStatus.RUNNING and self._phases:
