@@ -68,6 +68,12 @@ class CameraMount:
 class RobotMount:
     base_frame: str
     base_from_workplane: RigidTransform
+    reach_m: float = 0.78  # how far from the base's axis a top-down grasp reaches at the board
+
+    def reaches(self, xy: tuple[float, float]) -> bool:
+        """Whether a board point (workplane x, y) lies within ``reach_m`` of the base's axis."""
+        x, y, _ = self.base_from_workplane.apply([xy[0], xy[1], 0.0]).tolist()
+        return math.hypot(x, y) <= self.reach_m
 
 
 @dataclass(frozen=True)
@@ -198,6 +204,8 @@ ROBOT = Keys(
     Text("base_frame", "panda_link0", "the robot base frame's name"),
     Nested("workplane_in_base", REQUIRED, "the workplane frame seen from the robot base (see "
            "`robot.workplane_in_base`)"),
+    Number("reach", 0.78, "how far from the base's axis the arm reaches down to the board with a top-down grasp "
+           "(a Panda's: 0.78); where the cell puts things down stays within it", "m", min=0.1, max=3.0),
 )  # fmt: skip
 TRANSFORM = Keys(
     "robot.workplane_in_base", "A rigid transform: a translation and exactly one of `rpy` or `quaternion_xyzw`.",
@@ -373,7 +381,8 @@ def check_bounds_meet_board(s: Section, detection: DetectionFilterParams, robot:
 
 def read_robot(s: Section) -> RobotMount:
     s.known(*ROBOT.names())
-    return RobotMount(ROBOT.read(s, "base_frame"), _transform(ROBOT.read(s, "workplane_in_base")))
+    return RobotMount(ROBOT.read(s, "base_frame"), _transform(ROBOT.read(s, "workplane_in_base")),
+                      ROBOT.read(s, "reach"))  # fmt: skip
 
 
 def read_operator(s: Section) -> OperatorBody:

@@ -16,12 +16,19 @@ from app.ros.bench import free_port as _free_port  # one way to find a port: the
 from .conftest import ROOT
 
 
+def _terminate(node):
+    """SIGTERM once, as roslaunch sends it: a second one while rospy shuts down re-enters its
+    signal handler in the middle of a log line and can hang the node (a rospy fault)."""
+    if node.poll() is None and not getattr(node, "signalled", False):
+        node.terminate()
+        node.signalled = True
+
+
 def _end(node, timeout=30.0):
     """Ends a node with SIGTERM, as roslaunch does. One still running after ``timeout`` (its
     own watchdog ends it 10 s after shutdown) fails the test with every thread's stack (the
     nodes print them on SIGUSR1); one that its watchdog had to end is a warning, with them."""
-    if node.poll() is None:
-        node.terminate()
+    _terminate(node)
     try:
         node.wait(timeout=timeout)
     except subprocess.TimeoutExpired:

@@ -272,3 +272,15 @@ def test_a_fitted_pointing_model_is_written_and_taken_by_evaluate_demo_and_scena
     p1 = _evaluate("p1", "--hand", "right", "--pointing", str(model), "--out", str(tmp_path / "ev"), "--json")
     assert p1.returncode == 0, p1.stderr
     assert f"| right | {models['dominant'].bias_m * 100:.1f} |" in (tmp_path / "ev" / "report.md").read_text()
+
+
+@pytest.mark.slow
+def test_p4_counts_the_robots_own_failures_by_the_reason_it_gave(cell):
+    from app.evaluation.protocols import p4
+    from skills.robot import RobotFailure
+
+    result = p4(cell, "right", lambda _: None, runs=1)
+    reasons = {f.value for f in RobotFailure}
+    assert set(result["robot_failures"]) <= reasons
+    assert all(n > 0 for n in result["robot_failures"].values())
+    assert result["pick"] is not None and 0.0 <= result["pick"] <= 1.0

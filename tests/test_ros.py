@@ -12,7 +12,7 @@ import time
 import pytest
 
 from .conftest import ROOT
-from .ros_support import _end, _frames, _free_port, _heard, _scenario, _start
+from .ros_support import _end, _frames, _free_port, _heard, _scenario, _start, _terminate
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -140,8 +140,7 @@ def ros_cell(roscore, tmp_path, request):
     yield nodes, said
     sub.unregister()
     for node in nodes.values():
-        if node.poll() is None:
-            node.terminate()
+        _terminate(node)  # all at once, each once
     for node in nodes.values():
         _end(node)
 

@@ -114,7 +114,7 @@ def _keeps_every_line(self, voice, events, stale_after_s=4.0):
 def test_the_monitor_catches_a_put_down_onto_another_object(cell, monkeypatch):
     import trees.selection
 
-    monkeypatch.setattr(trees.selection, "free_spot", lambda area, occupied: (0.25, 0.30))  # onto bb1
+    monkeypatch.setattr(trees.selection, "free_spot", lambda area, occupied, **_: (0.25, 0.30))  # onto bb1
     script = [Say(0.0, "pick the screwdriver"), Point(0.3, "sd1", 2.0), Say(6.0, "pick the small bolt"),
               Point(6.3, "sb2", 3.0)]  # fmt: skip
     m = run_session(

@@ -204,8 +204,9 @@ class ChooseSpot(CellBehaviour):
         occupied = [d.p_workplane[:2] for d in self.bb.get(INPUTS_OBSTACLES)]
         if self.default:  # a free spot near the configured one: put-downs never pile up
             area_id = None
-            x, y = free_spot(PlaceArea("default_place", ("default place",), cell.dialogue.default_place,
-                                       (DEFAULT_SPOT_M, DEFAULT_SPOT_M)), occupied)  # fmt: skip
+            spot = PlaceArea("default_place", ("default place",), cell.dialogue.default_place,
+                             (DEFAULT_SPOT_M, DEFAULT_SPOT_M))  # fmt: skip
+            x, y = free_spot(spot, occupied, reachable=cell.robot.reaches)
         else:
             place: SnapResult = self.bb.get(TASK_PLACE)
             area_id = place.target_id
@@ -213,7 +214,7 @@ class ChooseSpot(CellBehaviour):
             if area is None:
                 self.bb.set(TASK_SPOT, (place.p_workplane, area_id))
                 return self.done(f"{area_id}: its centre")
-            x, y = free_spot(area, occupied)
+            x, y = free_spot(area, occupied, reachable=cell.robot.reaches)
         self.bb.set(TASK_SPOT, ((x, y, 0.0), area_id))
         return self.done(f"({x:.2f}, {y:.2f}) on the board" + (f" in {area_id}" if area_id else ""))
 

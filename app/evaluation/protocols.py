@@ -289,6 +289,7 @@ def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int
     counts = {"pick": [0, 0], "place": [0, 0], "give": [0, 0]}
     tasks = wrong = questions = 0
     per_flow: dict[str, dict[str, float]] = {}
+    robot_failures: dict[str, int] = {}  # the robot's own reasons, as it said them
     for flow in ("t1_sort", "t2_group", "t3_give"):
         flow_counts = {"pick": [0, 0], "place": [0, 0], "give": [0, 0]}
         for r in range(runs):
@@ -303,6 +304,9 @@ def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int
             tasks += sum(1 for e in result["expectations"] if "skill" in e and (e.get("target") or e.get("area")))
             wrong += len(wrong_targets(scenario.script, result["skills"], scenario.cell))
             questions += sum(e["kind"] == "question" for e in result["events"])
+            for skill in result["skills"]:
+                if skill["ok"] is False:
+                    robot_failures[skill["reason"]] = robot_failures.get(skill["reason"], 0) + 1
             for e in result["expectations"]:
                 if "skill" in e and (e.get("target") or e.get("area")):
                     for c in (flow_counts, counts):
@@ -321,6 +325,7 @@ def p4(cell: CellConfig, hand: str, progress: Progress, runs: int = 4, seed: int
         "tasks": tasks,
         "wrong_rate": round(wrong / tasks, 4) if tasks else None,
         "questions_per_selection": round(questions / tasks, 4) if tasks else None,
+        "robot_failures": dict(sorted(robot_failures.items(), key=lambda kv: -kv[1])),
     }
 
 

@@ -108,6 +108,7 @@ class PhysicsCell:
         self.t = 0.0
         self._still = False
         self._since_check = 0
+        self._grasp: int | None = None  # the fixed joint holding a grasped object
 
     def add(self, o: WorldObject) -> Body:
         c = self.classes[o.class_id]
@@ -185,8 +186,35 @@ class PhysicsCell:
             velocityGains=[1.0] * panda.ARM_JOINTS,
         )  # fmt: skip
 
+    def attach(self, object_id: str, max_force_n: float) -> None:
+        """The grasp established (both fingers on the object): the object follows the hand
+        through a fixed joint that gives way beyond ``max_force_n`` (the grip's friction).
+        Bullet's finger contacts alone let a light object creep out of a steady grip."""
+        self.detach()
+        p = self.p
+        hand = p.getLinkState(self.arm, panda.HAND_LINK, computeForwardKinematics=True)
+        at, turned = self._pose(self.bodies[object_id].uid)
+        to_hand = p.invertTransform(hand[4], hand[5])
+        offset, rotation = p.multiplyTransforms(to_hand[0], to_hand[1], at, turned)
+        self._grasp = p.createConstraint(self.arm, panda.HAND_LINK, self.bodies[object_id].uid, -1, p.JOINT_FIXED,
+                                         [0, 0, 0], offset, [0, 0, 0], rotation)  # fmt: skip
+        p.changeConstraint(self._grasp, maxForce=max_force_n)
+
+    @property
+    def holding(self) -> bool:
+        """Whether a grasp holds an object (:meth:`attach`)."""
+        return self._grasp is not None
+
+    def detach(self) -> None:
+        if self._grasp is not None:
+            self.p.removeConstraint(self._grasp)
+            self._grasp = None
+
     def grip(self, opening_m: float, force_n: float) -> None:
-        """The fingers toward ``opening_m`` (both together), pressing with at most ``force_n``."""
+        """The fingers toward ``opening_m`` (both together), pressing with at most ``force_n``;
+        opening them lets go of what they held."""
+        if opening_m > self.opening() + 0.001:
+            self.detach()
         half = min(max(opening_m, 0.0), panda.MAX_OPENING_M) / 2
         for finger in panda.FINGER_JOINTS:
             self.p.setJointMotorControl2(self.arm, finger, self.p.POSITION_CONTROL, targetPosition=half,
@@ -206,6 +234,7 @@ class PhysicsCell:
 
     def remove(self, object_id: str) -> None:
         """Take the object out of the world (an operator took it)."""
+        self.detach()
         self.p.removeBody(self.bodies.pop(object_id).uid)
         self._still = False
 

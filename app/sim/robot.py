@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.cell import CellConfig, WorldObject
-from app.sim import panda
+from app.sim import panda, physics
 from app.sim.physics import STEP_HZ, PhysicsCell
 from app.sim.world import World
 from skills.clock import Clock
@@ -45,7 +45,7 @@ from skills.snap.goal import SnapResult
 MAX_HISTORY = 2000  # skills kept in ``history``: an hour's scenario is about 600
 APPROACH_M = 0.10  # pre-grasp and retreat: this far above the grasp
 SPEED_SCALE = 0.6  # of the Panda's joint velocity and acceleration limits (MoveIt's scaling factors)
-CARRYING_SPEED_SCALE = 0.4  # ... while it holds something (a small bolt stays in the fingers)
+CARRYING_SPEED_SCALE = 0.6  # ... while it holds something (a small bolt stays in the fingers)
 GRIP_S = 0.4  # the fingers closing or opening
 TAKE_S = 1.0  # the simulated operator takes a handed-over object after this long
 HANDOVER_REACH_M = 0.60  # the hand-over pose: this far from the base towards the operator ...
@@ -164,6 +164,11 @@ class SimulatedRobot:
     def stop(self) -> None:
         if self._status is SkillStatus.RUNNING:
             self._phases = []
+            o = self._grasping
+            if o is not None and self.physics.holding:  # stopped mid-pick with the object in the fingers: held
+                self._grasping, self._held = None, o
+                self.world.objects[o].state = "held"
+                self._restore_friction(o)
             if self._motion is not None:
                 self._motion.stop(self._t)
                 self._stopped_hand = self.physics.hand()
@@ -327,9 +332,14 @@ class SimulatedRobot:
         return None
 
     def _hold_grip(self) -> None:
-        """Force, not position, from now on: the fingers stay where they closed on the object
-        (1 mm in), pressing with the goal's force, rather than squeezing on into it."""
+        """The fingers stay where they closed on the object (1 mm in), pressing with the goal's
+        force, and the grasp holds what both fingers closed on up to its friction: both
+        fingers' friction coefficient times the force, less for an object made to slip."""
         self.physics.grip(max(self.physics.opening() - 0.001, 0.0), self._grip_force)
+        o = self._grasping
+        if o is not None and not self._injected:
+            friction = self.cell.classes[self.world.objects[o].class_id].friction
+            self.physics.attach(o, 2 * friction * physics.FINGER_FRICTION * self._grip_force)
 
     def _lifted(self) -> RobotFailure | None:
         o = self._grasping
@@ -339,6 +349,8 @@ class SimulatedRobot:
         held = {"left", "right"} <= self.physics.touching(o) and self.physics.position(o)[2] > body.size[2] / 2 + 0.03
         if held:
             self._held = o
+        else:
+            self.physics.detach()
         self._restore_friction(o)
         if not held:  # an injected failure is said as the teleporting robot said it
             return RobotFailure.GRASP_FAILED if self._injected else RobotFailure.SLIPPED
@@ -350,6 +362,7 @@ class SimulatedRobot:
     def _dropped(self, o: str) -> None:
         """The held object left the fingers: it is on the board (wherever it fell), the skill
         ends and the arm comes to rest."""
+        self.physics.detach()
         self._phases = []
         if self._motion is not None:
             self._motion.stop(self._t)
