@@ -167,18 +167,17 @@ def test_a_command_heard_while_busy_waits_for_the_task_to_end(cell):
 
 
 def test_a_give_naming_another_class_than_the_held_one_puts_it_down_and_gives_one_of_that_class(cell):
-    """Found by the soak: "give me a bolt" while holding the screwdriver handed the screwdriver over.
-    (A big bolt: a small one carried to the hand-over pose sometimes slips in the simulated fingers.)"""
-    s = session(cell, [Say(0.0, "pick the screwdriver"), Say(9.0, "give me the big bolt"), Point(13.0, "bb2", 3.0)])
+    """Found by the soak: "give me a bolt" while holding the screwdriver handed the screwdriver over."""
+    s = session(cell, [Say(0.0, "pick the screwdriver"), Say(9.0, "give me the small bolt"), Point(13.0, "sb2", 3.0)])
     s.run_until(8.9)
     assert s.sim.world.held == "sd1"
     s.run_until(40.0)
     skills = [(h["skill"], h["sent_class"], h["area"], h["ok"]) for h in s.sim.robot.history]
     assert skills == [("pick", "screwdriver", None, True), ("place", None, None, True),
-                      ("give", "big_bolt", None, True)]  # fmt: skip
-    assert s.sim.world.objects["sd1"].state == "table" and s.sim.world.objects["bb2"].state == "given"
+                      ("give", "small_bolt", None, True)]  # fmt: skip
+    assert s.sim.world.objects["sd1"].state == "table" and s.sim.world.objects["sb2"].state == "given"
     assert cell.phrase("holding_already", object="screwdriver") in said(s)
-    assert cell.phrase("given", object="big bolt") in said(s)
+    assert cell.phrase("given", object="small bolt") in said(s)
 
 
 def test_a_give_naming_the_held_class_hands_over_the_held_object(cell):

@@ -7,7 +7,8 @@ physics up to the clock):
 
 - pick: the gripper opens while the hand goes above the object (10 cm), descends, closes with
   the goal's width and force, lifts; it holds what lies between both fingers when lifted
-  (contacts and finger width decide, not the plan), else "the grasp failed" or "the object
+  (the fingers' contacts decide, not the plan; once both touch, a joint that gives way beyond
+  the grip's friction keeps the object in the hand), else "the grasp failed" or "the object
   slipped";
 - place: above the spot, down until the held object is just above the board, open, up once it
   rests there;
@@ -45,7 +46,7 @@ from skills.snap.goal import SnapResult
 MAX_HISTORY = 2000  # skills kept in ``history``: an hour's scenario is about 600
 APPROACH_M = 0.10  # pre-grasp and retreat: this far above the grasp
 SPEED_SCALE = 0.6  # of the Panda's joint velocity and acceleration limits (MoveIt's scaling factors)
-CARRYING_SPEED_SCALE = 0.6  # ... while it holds something (a small bolt stays in the fingers)
+CARRYING_SPEED_SCALE = 0.6  # ... while it holds something (slower moves once kept small bolts in; the grasp joint does)
 GRIP_S = 0.4  # the fingers closing or opening
 TAKE_S = 1.0  # the simulated operator takes a handed-over object after this long
 HANDOVER_REACH_M = 0.60  # the hand-over pose: this far from the base towards the operator ...
