@@ -46,7 +46,6 @@ from skills.snap.goal import SnapResult
 MAX_HISTORY = 2000  # skills kept in ``history``: an hour's scenario is about 600
 APPROACH_M = 0.10  # pre-grasp and retreat: this far above the grasp
 SPEED_SCALE = 0.6  # of the Panda's joint velocity and acceleration limits (MoveIt's scaling factors)
-CARRYING_SPEED_SCALE = 0.6  # ... while it holds something (slower moves once kept small bolts in; the grasp joint does)
 GRIP_S = 0.4  # the fingers closing or opening
 TAKE_S = 1.0  # the simulated operator takes a handed-over object after this long
 HANDOVER_REACH_M = 0.60  # the hand-over pose: this far from the base towards the operator ...
@@ -451,10 +450,11 @@ class SimulatedRobot:
             if phase.kind == "move":
                 assert phase.goal is not None
                 start = self._hold if self._motion is None else self._motion.at(now)[0]
-                scale = CARRYING_SPEED_SCALE if self._held is not None else SPEED_SCALE
-                trajectory = panda.Trajectory.plan(start, phase.goal, panda.MAX_VELOCITY * scale,
-                                                   panda.MAX_ACCELERATION * scale)  # fmt: skip
-                self._motion = panda.Motion(trajectory, now, trajectory.accel / scale)  # stops: at the full limits
+                trajectory = panda.Trajectory.plan(start, phase.goal, panda.MAX_VELOCITY * SPEED_SCALE,
+                                                   panda.MAX_ACCELERATION * SPEED_SCALE)  # fmt: skip
+                self._motion = panda.Motion(
+                    trajectory, now, trajectory.accel / SPEED_SCALE
+                )  # stops: at the full limits
                 return
             if phase.kind == "grip":
                 self.physics.grip(phase.opening, phase.force)
@@ -495,13 +495,13 @@ class SimulatedRobot:
                         self._stopped_hand = None
                         self._t = now
                         continue
-            self.physics.step(dt, moving=motion is not None or self._gripping(now))
+            self.physics.step(dt, moving=motion is not None or self._gripping())
             self._t = now
             if self._status is SkillStatus.RUNNING and self._phases:
                 self._run_phase(now)
         self._sync_world()
 
-    def _gripping(self, now: float) -> bool:
+    def _gripping(self) -> bool:
         return bool(self._phases) and self._phases[0].kind in ("grip", "wait", "move")
 
     def _run_phase(self, now: float) -> None:

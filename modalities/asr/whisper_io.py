@@ -79,28 +79,15 @@ class WhisperTokens:
             self.tokenizer: Any = tokenizers.Tokenizer.from_file(str(path))
         except Exception as e:  # tokenizers raises its own Exception on a missing or broken file
             raise OSError(f"{path}: not a tokenizer file ({e})") from e
+        self.sot, self.sot_prev, self.eot, self.no_timestamps = (
+            self._id(t) for t in ("<|startoftranscript|>", "<|startofprev|>", "<|endoftext|>", "<|notimestamps|>")
+        )
 
     def _id(self, token: str) -> int:
         found = self.tokenizer.token_to_id(token)
         if found is None:
             raise OSError(f"the tokenizer has no {token} token: not a Whisper tokenizer")
         return int(found)
-
-    @cached_property
-    def sot(self) -> int:
-        return self._id("<|startoftranscript|>")
-
-    @cached_property
-    def sot_prev(self) -> int:
-        return self._id("<|startofprev|>")
-
-    @cached_property
-    def eot(self) -> int:
-        return self._id("<|endoftext|>")
-
-    @cached_property
-    def no_timestamps(self) -> int:
-        return self._id("<|notimestamps|>")
 
     @property
     def sot_sequence(self) -> list[int]:
