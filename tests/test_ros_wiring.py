@@ -257,6 +257,32 @@ def test_a_master_restart_ends_every_node_cleanly_and_the_scenario_is_not_replay
         master.stop()
 
 
+def test_a_callback_that_publishes_as_rospy_shuts_down_ends_quietly_and_any_other_time_it_raises(monkeypatch):
+    # sim_cell's operator answers a question from inside the subscription's callback; a
+    # question that arrives as the master restarts met a closed topic and printed a traceback
+    from app.ros import master
+
+    callbacks = []
+    monkeypatch.setattr(rospy, "Subscriber", lambda topic, msg_type, callback, **kw: callbacks.append(callback))
+
+    def answers(msg):
+        raise rospy.ROSException("publish() to a closed topic")
+
+    master.subscribe("cell/question", object, answers, queue_size=10)
+    (callback,) = callbacks
+    monkeypatch.setattr(rospy.core, "_in_shutdown", True)
+    callback("a question")  # rospy is shutting down: part of ending, nothing raised
+    monkeypatch.setattr(rospy.core, "_in_shutdown", False)
+    with pytest.raises(rospy.ROSException, match="closed topic"):
+        callback("a question")  # while rospy runs the error is raised, and rospy logs it
+
+
+def test_every_subscription_of_the_cells_nodes_goes_through_the_quiet_one():
+    direct = [str(p.relative_to(ROOT)) for p in (ROOT / "app" / "ros").glob("*.py")
+              if p.name not in ("master.py", "bench.py") and "rospy.Subscriber(" in p.read_text()]  # fmt: skip
+    assert not direct, f"these subscribe with rospy.Subscriber directly: {direct}"
+
+
 def test_the_sim_launch_file_without_a_scenario_is_one_line_at_launch(roscore):
     env = {**roscore, "ROS_PACKAGE_PATH": str(ROOT / ".venv" / "ros")}
     result = subprocess.run(["roslaunch", "pointing_cell", "sim_cell.launch"], env=env, capture_output=True,

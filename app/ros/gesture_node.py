@@ -50,7 +50,7 @@ from app.ros.convert import (
     point_stamped,
     transform_stamped,
 )
-from app.ros.master import init_node, quiet_on_shutdown
+from app.ros.master import init_node, quiet_on_shutdown, subscribe
 from app.ros.topics import COLOR, DEPTH, DETECTIONS, INFO, MARKERS, PEOPLE, POINTERS, POSES, PROJECTION
 from app.runtime.annotation import draw_projection
 from app.runtime.assembly import assemble_front
@@ -99,13 +99,13 @@ class GesturingNode:
 
         self.estimator = None if use_pose_topic else build_pose(cell.perception.pose)
         self.detector = build_detector(cell.perception.objects)
-        rospy.Subscriber(INFO, CameraInfo, self.on_info, queue_size=1)
-        rospy.Subscriber(DEPTH, Image, self.on_depth, queue_size=1)
+        subscribe(INFO, CameraInfo, self.on_info, queue_size=1)
+        subscribe(DEPTH, Image, self.on_depth, queue_size=1)
         if use_pose_topic:
-            rospy.Subscriber(POSES, OpenDRPose2D, self.on_pose, queue_size=10)
+            subscribe(POSES, OpenDRPose2D, self.on_pose, queue_size=10)
             self.timer = rospy.Timer(rospy.Duration(POSE_BATCH_S / 2), self.flush_poses)
         if not use_pose_topic or self.detector is not None:  # the colour frames: poses, objects or both
-            rospy.Subscriber(COLOR, Image, self.on_color, queue_size=1, buff_size=2**24)
+            subscribe(COLOR, Image, self.on_color, queue_size=1, buff_size=2**24)
 
     def on_info(self, msg: CameraInfo) -> None:
         if self.pipeline is not None:

@@ -17,8 +17,9 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from typing import Any
 
 import rosgraph
 import rospy
@@ -48,6 +49,20 @@ def quiet_on_shutdown() -> Iterator[None]:
     except rospy.ROSException:
         if not ending():
             raise
+
+
+def subscribe(topic: str, msg_type: Any, callback: Callable[[Any], None], **kwargs: Any) -> rospy.Subscriber:
+    """``rospy.Subscriber(topic, msg_type, callback, **kwargs)`` whose callback ends quietly
+    when it publishes to a topic rospy closed as it shuts down (rospy logs any other error of
+    a callback, with its traceback, as it always does). Every subscription of the cell's nodes
+    goes through here: a callback that answers (the simulated operator speaking, the camera
+    node publishing detections) races the shutdown like any thread."""
+
+    def quietly(msg: Any) -> None:
+        with quiet_on_shutdown():
+            callback(msg)
+
+    return rospy.Subscriber(topic, msg_type, quietly, **kwargs)
 
 
 def _shutdown_races_are_quiet(args: threading.ExceptHookArgs) -> None:

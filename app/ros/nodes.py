@@ -57,7 +57,7 @@ from app.ros.convert import (
     utterance_msg,
 )
 from app.ros.frames import CellFrames
-from app.ros.master import init_node
+from app.ros.master import init_node, subscribe
 from app.ros.robot_client import ActionRobot
 from app.ros.robot_server import RobotActionServers
 from app.ros.snap_actions import ActionSnapServer, SnapActionServers
@@ -115,7 +115,7 @@ def subscribe_inputs(frames: CellFrames, inputs: InputWriter, clock: Callable[[]
 
         return heard
 
-    subs = [rospy.Subscriber(topic, PointStamped, pointer(arm), queue_size=50) for arm, topic in POINTERS.items()]
+    subs = [subscribe(topic, PointStamped, pointer(arm), queue_size=50) for arm, topic in POINTERS.items()]
 
     def detected(msg: DetectionArray) -> None:
         try:
@@ -124,7 +124,7 @@ def subscribe_inputs(frames: CellFrames, inputs: InputWriter, clock: Callable[[]
             return refused(DETECTIONS, e)
         inputs.set_detections(found)
 
-    subs.append(rospy.Subscriber(DETECTIONS, DetectionArray, detected, queue_size=5))
+    subs.append(subscribe(DETECTIONS, DetectionArray, detected, queue_size=5))
     return subs
 
 
@@ -150,7 +150,7 @@ def snap(cell: CellConfig) -> None:
         heard.push(msg.header.stamp.to_sec(), utterance(msg))
         heard.clear()
 
-    subs.append(rospy.Subscriber(UTTERANCES, UtteranceMsg, understood, queue_size=20))
+    subs.append(subscribe(UTTERANCES, UtteranceMsg, understood, queue_size=20))
     SnapActionServers(in_process_servers(front), list(cell.classes), frames)
     ready = say_ready("snap", cell)
     rospy.loginfo("snap servers up")
@@ -165,8 +165,8 @@ def hear_transcripts(front: CellFront) -> list[Any]:
     def typed(msg: Transcript) -> None:
         front.hear(*transcript(msg))
 
-    return [rospy.Subscriber(TRANSCRIPTS, Transcript, typed, queue_size=10),
-            rospy.Subscriber(TRANSCRIPT, String, lambda m: front.hear(m.data), queue_size=10)]  # fmt: skip
+    return [subscribe(TRANSCRIPTS, Transcript, typed, queue_size=10),
+            subscribe(TRANSCRIPT, String, lambda m: front.hear(m.data), queue_size=10)]  # fmt: skip
 
 
 class BothVoices:
@@ -310,7 +310,7 @@ def _wait_for_listeners(publishers: dict[Any, tuple[str, ...]], wait_s: float, m
         role, node, digest = [*msg.data.split(" "), "", ""][:3]
         ready[role], worlds[node] = node, digest
 
-    sub = rospy.Subscriber(READY, String, heard, queue_size=10)
+    sub = subscribe(READY, String, heard, queue_size=10)
 
     def missing() -> list[str]:
         if "decision" not in ready:
@@ -382,7 +382,7 @@ def sim_cell(cell: CellConfig, scenario: Scenario | None, wait_s: float = 60.0) 
             return rospy.logwarn(f"{QUESTIONS}: not a question ({exc}): {msg.text[:80]!r}")
         operator.asked(clock(), kind, options)
 
-    rospy.Subscriber(QUESTIONS, Question, asked, queue_size=10)
+    subscribe(QUESTIONS, Question, asked, queue_size=10)
     sent: dict[tuple[int, str], float] = {}
     rate = rospy.Rate(30)
     robot = cell.robot
@@ -467,7 +467,7 @@ def run_node(args: argparse.Namespace, cell: CellConfig, scenario: Scenario | No
             except LookupError as e:
                 rospy.logwarn_throttle(REFUSED_EVERY_S, f"{DETECTIONS}: refused: {e}")
 
-        rospy.Subscriber(DETECTIONS, DetectionArray, seen, queue_size=5)
+        subscribe(DETECTIONS, DetectionArray, seen, queue_size=5)
         RobotActionServers(sim, list(cell.classes), frames)
         rospy.spin()
     elif args.node == "snap":

@@ -56,10 +56,11 @@ class ActionRobot:
         self._holding: tuple[str, str | None] | None = None
         self._status = SkillStatus.IDLE
         self._failure: RobotFailure | None = None
-        import rospy
         from pointing_cell_msgs.msg import RobotState as RobotStateMsg
 
-        self._state_sub = rospy.Subscriber(ROBOT_STATE, RobotStateMsg, self._robot_says, queue_size=2)
+        from app.ros.master import subscribe
+
+        self._state_sub = subscribe(ROBOT_STATE, RobotStateMsg, self._robot_says, queue_size=2)
 
     def _robot_says(self, msg: Any) -> None:
         """The robot's word on what it holds wins over what the client tracked."""
