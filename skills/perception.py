@@ -122,6 +122,18 @@ class PerceptionPipeline:
         self._colour_frames += 1
         if not due:
             return None
+        return self.locate(stamp, color_rgb, depth)
+
+    def locate(self, stamp: float, color_rgb: Any, depth: DepthImage) -> list[Detection]:
+        """The detector on this colour frame, whatever its number: what it found, localised
+        (workplane frame) and handed to the inputs. A source that counts its own frames (the
+        rendered simulated cell renders only the frames the detector reads) calls it.
+
+        Raises:
+            ValueError: this pipeline has no detector and localiser.
+        """
+        if self.detector is None or self.localiser is None:
+            raise ValueError("this pipeline has no object detector and localiser: give it detections")
         found = self.localiser.locate(self.detector.detect(color_rgb), depth, stamp)
         self.detections(found, stamp)
         return found

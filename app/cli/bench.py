@@ -339,6 +339,26 @@ def robot(args: argparse.Namespace) -> int:
     return 0 if not result["failures"] else 1
 
 
+def render(args: argparse.Namespace) -> int:
+    from app.bench import render_bench
+
+    result = render_bench.measure(CellConfig.load(args.cell), args.frames, progress=_progress(args.json))
+    if args.json:
+        print_json(result)
+        return 0
+    for r in result["rates"]:
+        print(f"rendered camera {r['size'][0]}x{r['size'][1]}: {r['fps']:.1f} frames/s, "
+              f"{r['cpu_ms_per_frame']:.0f} ms of CPU a frame")  # fmt: skip
+    errors = result["calibration_error_mm"]
+    print(f"workplane from 3 rendered frames ({result['calibration_method']}): corners within "
+          f"{max(errors.values()):.1f} mm of the true board (" + ", ".join(f"{k} {v:.1f}" for k, v in errors.items())
+          + ")")  # fmt: skip
+    found = result["objects_found"]
+    print(f"objects found in the pixels by the cell's detector: {found['ready']} of {result['tagged']} tagged with "
+          f"the Panda at rest (READY), {found['parked']} with it parked out of the camera's way (PARKED)")  # fmt: skip
+    return 0
+
+
 def add_parser(sub: Subparsers) -> None:
     """``python -m app bench BENCH``: one sub-command per benchmark, each with its own options
     (an option of another bench is refused, naming it)."""
@@ -382,5 +402,7 @@ def add_parser(sub: Subparsers) -> None:
     b = add("robot", robot, "the simulated Panda: skill durations, the hand's travel after a stop, physics cost")
     b.add_argument("--stops", type=at_least(1), default=20, help="stops, each during a pick")
     b.add_argument("--seed", type=at_least(0), default=0, help="the seed of the stops' targets and moments")
+    b = add("render", render, "the rendered camera: frames per second, calibration error, objects in view")
+    b.add_argument("--frames", type=at_least(1), default=10, help="frames timed per size")
     b = add("learning", learning, "questions asked with and without learning the operator's pointing")
     b.add_argument("--seeds", type=at_least(1), default=4, help="sessions per row")

@@ -12,6 +12,7 @@ from app.errors import InputError
 from app.runtime.images import read_color, read_depth, write_image
 from modalities.calibration import corners_from_aruco, corners_from_pixels
 from modalities.geometry.intrinsics import CameraIntrinsics
+from modalities.schema import load_yaml
 from modalities.workplane import Workplane, WorkplaneError
 
 
@@ -50,6 +51,8 @@ def main(args: argparse.Namespace) -> int:
         args.ids = args.ids or list(board.marker_ids)
         args.marker_size = args.marker_size or board.marker_size_m
     intrinsics = CameraIntrinsics.from_file(args.intrinsics)
+    if args.depth_scale is None:  # a recorded folder's camera.yaml says its depth units
+        args.depth_scale = load_yaml(args.intrinsics).number("depth_scale_m", 0.001, min=0.0, exclusive_min=True)
     extra: dict[str, Any] = {}
     if args.method == "aruco":
         images = [read_color(p, intrinsics) for p in args.image]
@@ -130,7 +133,9 @@ def add_parser(sub: Subparsers) -> None:
         default=[],
         help="aligned 16-bit depth PNG (one, or one per image)",
     )
-    aruco.add_argument("--intrinsics", required=True, help="camera_info or RealSense-style YAML")
+    aruco.add_argument(
+        "--intrinsics", required=True, help="camera_info, RealSense-style YAML, or a recorded folder's camera.yaml"
+    )
     aruco.add_argument(
         "--dictionary", help="the markers' ArUco dictionary (default: the cell's board.markers.dictionary)"
     )
@@ -147,7 +152,9 @@ def add_parser(sub: Subparsers) -> None:
     corners = cal.add_parser("corners", help="corners from 4 clicked pixels on RGB-D")
     corners.add_argument("--color", required=True, help="colour image the pixels were clicked on")
     corners.add_argument("--depth", required=True, help="aligned 16-bit depth PNG")
-    corners.add_argument("--intrinsics", required=True, help="camera_info or RealSense-style YAML")
+    corners.add_argument(
+        "--intrinsics", required=True, help="camera_info, RealSense-style YAML, or a recorded folder's camera.yaml"
+    )
     corners.add_argument(
         "--pixels",
         nargs=4,
@@ -164,7 +171,9 @@ def add_parser(sub: Subparsers) -> None:
 
 
 def _calibration_outputs(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--depth-scale", type=positive_number, default=0.001, help="metres per depth unit (default 0.001)")
+    p.add_argument("--depth-scale", type=positive_number,
+                   help="metres per depth unit (default: --intrinsics' depth_scale_m where it is a recorded folder's "
+                        "camera.yaml, else 0.001)")  # fmt: skip
     p.add_argument("--frame", help="camera frame name (default: the cell's camera.frame)")
     p.add_argument("--out", type=output_file(".yaml", ".yml"), help="write the workplane YAML here")
     p.add_argument("--annotate", type=output_file(".png", ".jpg", ".jpeg"), metavar="OUT.png",

@@ -1,18 +1,27 @@
-"""`python -m app record --camera realsense|folder:DIR --out DIR [--frames N]`: save RGB-D
-frames into a folder that `--camera folder:DIR` plays back."""
+"""`python -m app record --camera realsense|folder:DIR|sim --out DIR [--frames N]`: save RGB-D
+frames into a folder that `--camera folder:DIR` plays back and `calibrate aruco` reads
+(``sim``: the simulated cell of ``--cell`` rendered, :mod:`app.sim.rendering`)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from app.cli.options import Subparsers, at_least, output_folder
+from app.cell import CellConfig
+from app.cli.options import DEFAULT_CELL, Subparsers, at_least, output_folder
 from app.runtime.cameras import open_camera
+from modalities.cameras import Camera
 from modalities.cameras.folder import FolderRecorder
 
 
 def main(args: argparse.Namespace) -> int:
-    camera = open_camera(args.camera, args.width, args.height, args.fps)
+    camera: Camera
+    if args.camera == "sim":  # the simulated cell's camera, rendered
+        from app.sim.rendering import RenderedCamera
+
+        camera = RenderedCamera(CellConfig.load(args.cell), fps=args.fps)
+    else:
+        camera = open_camera(args.camera, args.width, args.height, args.fps)
     depth_scale = getattr(camera, "depth_scale_m", 0.001)
     recorder = FolderRecorder(args.out, camera.intrinsics, depth_scale, camera.frame_id)
     try:
@@ -35,10 +44,12 @@ def main(args: argparse.Namespace) -> int:
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app record --help``)."""
     record = sub.add_parser("record", help="save RGB-D frames into a folder (played back by --camera folder:DIR)")
-    record.add_argument("--camera", required=True, help="realsense[:SERIAL] or folder:DIR")
+    record.add_argument("--camera", required=True,
+                        help="realsense[:SERIAL], folder:DIR or sim (the cell of --cell, rendered)")  # fmt: skip
+    record.add_argument("--cell", default=str(DEFAULT_CELL), help="sim: the cell rendered (default: %(default)s)")
     record.add_argument("--out", type=output_folder, required=True, help="the new recording's folder")
     record.add_argument("--frames", type=at_least(1), help="stop after this many frames (default: Ctrl-C)")
     record.add_argument("--width", type=at_least(1), default=1280, help="realsense: image width")
     record.add_argument("--height", type=at_least(1), default=720, help="realsense: image height")
-    record.add_argument("--fps", type=at_least(1), default=30, help="realsense: frames per second")
+    record.add_argument("--fps", type=at_least(1), default=30, help="realsense, sim: frames per second")
     record.set_defaults(run=main)

@@ -149,12 +149,17 @@ def main(args: argparse.Namespace) -> int:
     if args.camera == "sim" and args.objects:
         raise InputError(f"--objects {args.objects}: for a real camera; the simulated one (--camera sim) "
                          "detects the cell's own objects")  # fmt: skip
+    if args.render and args.camera != "sim":
+        raise InputError(f"--render: renders the simulated cell (--camera sim), not {args.camera}")
     if args.camera != "sim" and not args.workplane:
         raise InputError("--workplane is needed with a real camera (python -m app calibrate ... --out FILE)")
     record = None if args.record == "none" else Path(args.record) if args.record else default_path()
     if record is not None and record.suffix.lower() != ".mcap":
         raise InputError(f"--record {args.record}: expected an .mcap file, or none")
     cell = load_cell(args)
+    if args.render and not isinstance(cell.perception.objects, ArucoObjectsConfig):
+        raise InputError(f"--render: the rendered objects carry ArUco tags; {cell.source}'s perception.objects "
+                         "reads none (its detector: aruco)")  # fmt: skip
     workplane = Workplane.load(args.workplane) if args.workplane else None  # checked, and used
     start = time.monotonic()
 
@@ -179,7 +184,7 @@ def main(args: argparse.Namespace) -> int:
         operator = InteractiveOperator(cell, args.hand, error, script, np.random.default_rng(args.seed))
         # typed lines come from another thread: they wait at the gate for the tick (so do the frames)
         sim = SimulatedCell(cell, tick_clock, events, operator, rng=np.random.default_rng(args.seed),
-                            workplane=workplane, gated=True)  # fmt: skip
+                            workplane=workplane, gated=True, rendered=args.render)  # fmt: skip
         front, robot, step = sim.front, sim.robot, sim.step
         known = {*(o.id for o in cell.objects), *cell.areas}
 
@@ -382,6 +387,9 @@ def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app run --help``)."""
     run = sub.add_parser("run", help="the live pipeline: camera, speech, robot, with the same tree")
     run.add_argument("--camera", default="sim", help="realsense[:SERIAL], folder:DIR or sim (default: %(default)s)")
+    run.add_argument("--render", action="store_true",
+                     help="sim: the camera renders the physics cell and the cell's ArUco detector finds the "
+                          "objects in its pixels (slower; people enter as keypoints)")  # fmt: skip
     run.add_argument("--loop", action="store_true",
                      help="folder:DIR: play the recording over and over (a short one)")  # fmt: skip
     run.add_argument(

@@ -33,6 +33,7 @@ _LIMBS = (
 )
 _TORSO_RADIUS_M = 0.16
 _JOINT_PATCH_M = 0.015
+TABLE_GREY, BOARD_GREY = 200, 235  # the colour image's table and board
 _TABLE_CACHE: dict[tuple[object, bytes, float], NDArray[np.generic]] = {}
 
 
@@ -254,33 +255,12 @@ class SimulatedCamera:
 
         Markers are drawn in the board plane, their top edge towards +y (away from the camera).
         """
-        dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, board.marker_dictionary))
-        margin = board.marker_size_m
-        w, h = board.size
-        tex_w, tex_h = round((w + 2 * margin) * px_per_m), round((h + 2 * margin) * px_per_m)
-        texture = np.full((tex_h, tex_w), 200, np.uint8)  # grey table
-        inner = (round(margin * px_per_m), round(margin * px_per_m))
-        cv2.rectangle(texture, inner, (tex_w - inner[0], tex_h - inner[1]), 235, -1)  # board
-        side = round(board.marker_size_m * px_per_m)
-        quiet = side // 6
-        for marker_id, corner in zip(board.marker_ids, board.corners_workplane, strict=True):
-            marker = cv2.aruco.generateImageMarker(dictionary, marker_id, side)
-            cu = round((corner[0] + margin) * px_per_m)
-            cv = round((h + margin - corner[1]) * px_per_m)  # texture rows grow towards -y
-            top, left = cv - side // 2, cu - side // 2
-            texture[top - quiet : top + side + quiet, left - quiet : left + side + quiet] = 255
-            texture[top : top + side, left : left + side] = marker
-        tag_side = round(tag_size_m * px_per_m)
-        tag_dict = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, tag_dictionary))
+        texture, texture_to_workplane = board_texture(board, px_per_m)
+        margin, h = board.marker_size_m, board.size[1]
+        quiet = round(board.marker_size_m * px_per_m) // 6  # the corner markers' white border, around tags too
         for marker_id, (x, y) in tags:
-            cu, cv = round((x + margin) * px_per_m), round((h + margin - y) * px_per_m)
-            top, left = cv - tag_side // 2, cu - tag_side // 2
-            texture[top - quiet : top + tag_side + quiet, left - quiet : left + tag_side + quiet] = 255
-            texture[top : top + tag_side, left : left + tag_side] = cv2.aruco.generateImageMarker(
-                tag_dict, marker_id, tag_side
-            )
-        # texture pixel (c, r) -> workplane (c/ppm - margin, h + margin - r/ppm, 0)
-        texture_to_workplane = np.array([[1 / px_per_m, 0, -margin], [0, -1 / px_per_m, h + margin], [0, 0, 1]])
+            centre = (round((x + margin) * px_per_m), round((h + margin - y) * px_per_m))
+            draw_marker(texture, tag_dictionary, marker_id, centre, round(tag_size_m * px_per_m), quiet)
         r, t = self.camera_from_workplane.rotation, self.camera_from_workplane.translation
         workplane_to_image = self.intrinsics.camera_matrix @ np.column_stack([r[:, 0], r[:, 1], t])
         # Render at 4x and average down, so that edges are anti-aliased like a real sensor's.
@@ -301,3 +281,35 @@ class SimulatedCamera:
             gen = rng if rng is not None else np.random.default_rng(0)
             image = np.clip(image + gen.normal(0.0, noise, image.shape), 0, 255).astype(np.uint8)
         return np.asarray(cv2.cvtColor(image, cv2.COLOR_GRAY2BGR), dtype=np.uint8)
+
+
+def board_texture(board: Board, px_per_m: float) -> tuple[NDArray[np.uint8], FloatArray]:
+    """The board as a grey texture: the table around it (one marker side wide), the board,
+    and its four ArUco markers centred on the corners, their top edge towards +y (away from
+    the camera); and the (3, 3) homography from texture pixel (column, row, 1) to workplane
+    (x, y, 1). The simulated camera warps it; the rendered one lays it on the board."""
+    margin = board.marker_size_m
+    w, h = board.size
+    tex_w, tex_h = round((w + 2 * margin) * px_per_m), round((h + 2 * margin) * px_per_m)
+    texture = np.full((tex_h, tex_w), TABLE_GREY, np.uint8)
+    inner = (round(margin * px_per_m), round(margin * px_per_m))
+    cv2.rectangle(texture, inner, (tex_w - inner[0], tex_h - inner[1]), BOARD_GREY, -1)
+    side = round(board.marker_size_m * px_per_m)
+    for marker_id, corner in zip(board.marker_ids, board.corners_workplane, strict=True):
+        centre = (round((corner[0] + margin) * px_per_m), round((h + margin - corner[1]) * px_per_m))
+        draw_marker(texture, board.marker_dictionary, marker_id, centre, side, side // 6)
+    # texture pixel (c, r) -> workplane (c/ppm - margin, h + margin - r/ppm)
+    texture_to_workplane = np.array([[1 / px_per_m, 0, -margin], [0, -1 / px_per_m, h + margin], [0, 0, 1]])
+    return texture, texture_to_workplane
+
+
+def draw_marker(texture: NDArray[np.uint8], dictionary: str, marker_id: int, centre_px: tuple[int, int],
+                side_px: int, quiet: int) -> None:  # fmt: skip
+    """ArUco marker ``marker_id`` of ``dictionary``, ``side_px`` wide, centred on ``centre_px``
+    (column, row) of a grey ``texture``, on a white quiet zone ``quiet`` pixels wide."""
+    (cu, cv), half = centre_px, side_px // 2
+    top, left = cv - half, cu - half
+    texture[top - quiet : top + side_px + quiet, left - quiet : left + side_px + quiet] = 255
+    marker = cv2.aruco.generateImageMarker(cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, dictionary)),
+                                           marker_id, side_px)  # fmt: skip
+    texture[top : top + side_px, left : left + side_px] = marker

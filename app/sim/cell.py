@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -164,12 +165,17 @@ class SimulatedCell:
         workplane: Workplane | None = None,
         gated: bool = False,
         says: Callable[[str], None] | None = None,
+        rendered: bool = False,
     ) -> None:
         """``workplane``: a calibrated one (default: the board's true corners). The cell's
         inputs are assembled by the composition root (:func:`~app.runtime.assembly.assemble_front`),
         behind a gate when ``gated`` (a live run whose typed lines come from another thread).
         ``says``: where the operator's words go (default: the cell's hearing; a ROS cell
-        publishes them as a recogniser's transcripts)."""
+        publishes them as a recogniser's transcripts). ``rendered``: the camera renders the
+        physics world (:mod:`app.sim.rendering`) on every ``perception.detect_every``-th
+        frame, and the cell's own detector (``perception.objects``) and the localiser find
+        the objects in those pixels, instead of the modelled detector reporting the world;
+        people still enter as keypoints, their bodies painted into the rendered depth."""
         self.cell, self.clock, self.events, self.operator = cell, clock, events, operator
         self.people = (operator, *bystanders)  # person track i is people[i] (as a tracking pose estimator gives)
         self.rng = rng if rng is not None else np.random.default_rng(0)
@@ -182,10 +188,25 @@ class SimulatedCell:
             source="simulation",
             camera_frame=mount.frame,
         )
-        self.front = assemble_front(cell, clock, events, gated=gated, workplane=self.workplane)
+        stages: dict[str, Any] = {}
+        if rendered:
+            from modalities.detectors.localisation import ObjectLocaliser
+            from modalities.perception import build_detector
+            from skills.perception import workplane_from_camera
+
+            localiser = ObjectLocaliser(mount.intrinsics, workplane_from_camera(cell, workplane))
+            stages = {"detector": build_detector(cell.perception.objects), "localiser": localiser,
+                      "detect_every": cell.perception.detect_every}  # fmt: skip
+        self.front = assemble_front(cell, clock, events, gated=gated, workplane=self.workplane, **stages)
         self.says = says if says is not None else self.front.hear
         self.detector = SimulatedDetector(self.world, cell.board.size, list(cell.classes), detector_errors, self.rng)
         self.robot = SimulatedRobot(self.world, clock, cell, faults=faults)
+        self.renderer = None
+        if rendered:
+            from app.sim.rendering import CellRenderer
+
+            self.renderer = CellRenderer(self.robot.physics, cell, np.random.default_rng(self.rng.integers(2**32)))
+        self._frames = 0
         self.layout = layout("openpose18")
         self._resting = False
         events.listeners.append(self._heard_by_operator)
@@ -207,7 +228,12 @@ class SimulatedCell:
         now = self.clock()
         for text in self.operator.due_utterances(now):
             self.says(text)
-        self.perception.detections(self.detector.detect(now), now)
+        if self.renderer is None:
+            self.perception.detections(self.detector.detect(now), now)
+        elif self._frames % self.cell.perception.detect_every == 0:  # the frames the detector reads, rendered
+            colour, self.depth = self.renderer.render()  # the bodies are painted into this depth from now on
+            self.perception.locate(now, colour, self.depth)
+        self._frames += 1
         targets = [person.pointing_at(now) for person in self.people]
         if all(t is None for t in targets) and self._resting:
             return  # arms at rest give the refinery nothing but dropped samples: skip the camera

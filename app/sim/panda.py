@@ -28,6 +28,11 @@ MAX_ACCELERATION = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
 LOWER = np.array([-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973])
 UPPER = np.array([2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973])
 READY = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4])  # franka's "ready" pose
+# Out of a camera's way behind the robot: turned away from the board, reaching back low (the hand
+# about 0.1 m above the table, 0.7 m behind the base), below the lines of sight onto the board.
+# The rendered recording is made with the arm parked so (as a cell is calibrated): at READY the
+# default cell's Panda, standing between the camera and the board, hides half of it.
+PARKED = np.array([2.85, 1.0, 0.0, -1.0, 0.0, 1.5, math.pi / 4])
 SEEDS = np.random.default_rng(0).uniform(LOWER, UPPER, size=(12, 7))  # the IK's further starts (fixed)
 HAND_LINK = 11  # panda_grasptarget: between the fingertips
 FINGER_JOINTS = (9, 10)

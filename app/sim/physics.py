@@ -178,6 +178,14 @@ class PhysicsCell:
         return any(c[3] not in panda.FINGER_JOINTS for c in self._contacts(bodyA=self.arm, bodyB=self.board))
 
     # -- acting ---------------------------------------------------------------------------
+    def place_arm(self, q: NDArray[np.float64]) -> None:
+        """The arm at joint angles ``q`` (rad) at once, without a motion, its motors holding
+        it there: a scene set up before anything runs."""
+        for j, angle in enumerate(q):
+            self.p.resetJointState(self.arm, j, float(angle))
+        self.drive(q, np.zeros(panda.ARM_JOINTS))
+        self._still = False
+
     def drive(self, q: NDArray[np.float64], dq: NDArray[np.float64]) -> None:
         """The arm's motors toward ``q`` at ``dq`` (rad, rad/s), within the Panda's torques."""
         self._motors(

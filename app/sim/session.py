@@ -79,16 +79,18 @@ def simulated_session(
     keep_events: int | None = None,
     recorder: SessionRecorder | None = None,
     servers: Callable[[CellFront], Mapping[str, SnapServerPort]] | None = None,
+    rendered: bool = False,
 ) -> SimulatedSession:
     """The whole simulated cell with the decision layer set up on it (its event log keeps
     ``keep_events`` events, None: all), recorded by ``recorder`` when given. Its ``observer``
     gives each tick, seen from outside, to its sinks (a viewer). ``servers`` makes the snap
-    servers on the cell's inputs (default: the cell's own, in process)."""
+    servers on the cell's inputs (default: the cell's own, in process). ``rendered``: the
+    objects are found in rendered pixels (see :class:`~app.sim.cell.SimulatedCell`)."""
     clock = ManualClock()
     events = EventLog(clock, keep=keep_events)
     sim = SimulatedCell(
         cell, clock, events, operator, bystanders=bystanders, detector_errors=detector_errors, faults=faults,
-        rng=np.random.default_rng(seed), workplane=workplane,
+        rng=np.random.default_rng(seed), workplane=workplane, rendered=rendered,
     )  # fmt: skip
     chosen = None if servers is None else servers(sim.front)
     assembled = assemble(sim.front, robot=sim.robot, voice=voice or ConsoleVoice(clock), servers=chosen,

@@ -207,12 +207,15 @@ class CameraIntrinsics:
     # -- files ------------------------------------------------------------------------------
     @staticmethod
     def from_file(path: str | Path) -> CameraIntrinsics:
-        """Read a ROS ``camera_info`` YAML (camera_calibration's layout) or a flat
-        RealSense-style YAML (``width, height, fx, fy, ppx, ppy, model, coeffs``)."""
+        """Read a ROS ``camera_info`` YAML (camera_calibration's layout), a flat
+        RealSense-style YAML (``width, height, fx, fy, ppx, ppy, model, coeffs``), or a
+        recorded folder's ``camera.yaml`` (the flat layout under ``intrinsics``)."""
         return CameraIntrinsics.from_section(load_yaml(path))
 
     @staticmethod
     def from_section(section: Section) -> CameraIntrinsics:
+        if "intrinsics" in section:  # a recorded folder's camera.yaml
+            return _from_flat(section.section("intrinsics"))
         if "camera_matrix" in section:
             return _from_camera_info(section)
         return _from_flat(section)
