@@ -11,7 +11,9 @@ APT_PACKAGES=(python3 python3-venv espeak-ng libusb-1.0-0 libportaudio2
   # tf2, roslaunch, the messages, and genmsg/genpy/genaction for the cell's own messages and actions
   ros-core python3-rospy python3-actionlib python3-tf2-ros python3-roslaunch python3-genmsg python3-genpy
   python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-visualization-msgs python3-actionlib-msgs
-  ros-std-msgs ros-geometry-msgs ros-actionlib-msgs ros-sensor-msgs ros-visualization-msgs libactionlib-msgs-dev)
+  ros-std-msgs ros-geometry-msgs ros-actionlib-msgs ros-sensor-msgs ros-visualization-msgs libactionlib-msgs-dev
+  # the simulated Panda's links on tf from its joint_states (beside the simulated robot in the launch files)
+  ros-robot-state-publisher)
 
 # `./bootstrap.sh --cell`: the packages above and pyproject's dependencies, no extra: what a real
 # cell's nodes need (camera, speech, snap, decision), all that docker/Dockerfile's run-time image holds.

@@ -6,7 +6,8 @@
 #   WORKPLANE=/path/to/workplane.yaml docker compose -f docker/compose.yaml --profile hardware up
 #
 # Always: roscore, the snap servers and the decision layer. Profile `sim`: the simulated cell
-# (operator, camera, detector, and the robot's Pick/Place/Give action servers), following
+# (operator, camera, detector, the robot's Pick/Place/Give action servers and, through
+# robot_state_publisher, its links on tf), following
 # SCENARIO (a path inside the image), which every node takes as its world; without it the sim
 # profile's nodes say what they wait for and end. Profile `hardware`: perception (the gesturing
 # node reading CAMERA, the RealSense by default; WORKPLANE must name your calibrated workplane
@@ -98,3 +99,8 @@ services:
     <<: *simulated
     profiles: [robot]
     command: ["sh", "-c", "exec .venv/bin/python -m app ros robot --seen $$REMAPS"]   # its world: what the camera sees
+
+  robot_state_publisher:                # the simulated Panda's links on tf (RViz's RobotModel), from the
+    <<: *simulated                      # joint_states and robot_description of sim_cell or robot
+    profiles: [sim, robot]
+    command: ["sh", "-c", "exec /usr/lib/robot_state_publisher/robot_state_publisher $$REMAPS"]

@@ -52,6 +52,26 @@ class RobotState:
     holding_class: str | None = None
 
 
+@dataclass(frozen=True)
+class ArmPose:
+    """Where a robot's arm is (workplane frame, metres): ``links``, the origins of its links
+    from the base out, the last the point between the fingertips; ``joints`` (name -> angle,
+    rad, or opening, m, for the fingers), ``opening_m`` the gripper's opening, ``holding``
+    the object in it (or None)."""
+
+    links: tuple[tuple[float, float, float], ...]
+    joints: tuple[tuple[str, float], ...]
+    opening_m: float
+    holding: str | None
+
+
+class ShowsArm(Protocol):
+    """A robot port that can tell where its arm is (the simulated Panda; a real robot's
+    adapter may): the viewer's map and the recordings draw it."""
+
+    def arm_pose(self) -> ArmPose: ...
+
+
 class RobotPort(Protocol):
     """A robot, given its targets in the workplane frame: each adapter converts them to its
     base frame once (through the cell's ``robot.workplane_in_base``), where it moves."""

@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from .conftest import ROOT
@@ -123,6 +124,23 @@ def test_the_map_shows_the_selected_target_and_the_step_buttons_move_one_tick(pa
     page.click("#back")
     assert int(page.evaluate("document.body.dataset.tick")) == tick
     page.screenshot(path=str(shots / "viewer-selected.png"))
+
+
+def test_the_map_draws_the_arm_from_above_and_its_hand_moves_to_the_pick(page, shots):
+    page.click("#play") if page.inner_text("#play") == "pause" else None
+    ticks = int(page.get_attribute("#scrub", "max")) + 1
+
+    def at(i):
+        page.eval_on_selector("#scrub", f"(e) => {{ e.value = {i}; e.dispatchEvent(new Event('input')); }}")
+        hand = page.query_selector("#map .hand")
+        assert hand is not None and page.query_selector("#map .arm") is not None, f"tick {i}: no arm drawn"
+        grip = page.eval_on_selector("#map .gripper", "e => e.textContent")
+        return float(hand.get_attribute("cx")), float(hand.get_attribute("cy")), grip
+
+    first, last = at(0), at(ticks - 1)
+    assert first[2].startswith("gripper open"), first
+    assert np.hypot(first[0] - last[0], first[1] - last[1]) > 0.05, (first, last)  # it reached for bb1, then stopped
+    page.screenshot(path=str(shots / "viewer-arm.png"))
 
 
 def test_a_composite_folds_and_unfolds_its_subtree(page):

@@ -257,6 +257,61 @@ def test_a_master_restart_ends_every_node_cleanly_and_the_scenario_is_not_replay
         master.stop()
 
 
+def test_the_simulated_panda_is_on_tf_through_robot_state_publisher_where_pybullet_puts_it(roscore, tmp_path):
+    # robot_state_publisher (KDL) reads the node's robot_description and joint_states; pybullet,
+    # loading the same URDF on its own, places the hand from the same joints: the two agree
+    import re
+    from pathlib import Path
+
+    import numpy as np
+    import pybullet
+    import tf2_ros
+    from sensor_msgs.msg import JointState
+
+    from app.sim import panda
+
+    node = _start(roscore, "robot")
+    launch = tmp_path / "rsp.launch"  # started by roslaunch, as the cell's launch files start it
+    launch.write_text(
+        '<launch><node pkg="robot_state_publisher" type="robot_state_publisher" name="rsp" '
+        'respawn="true" respawn_delay="1"/></launch>'
+    )  # respawned, as the launch files start it
+    publisher = subprocess.Popen(["roslaunch", str(launch)], env=roscore, stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        states: list = []
+        sub = rospy.Subscriber("joint_states", JointState, states.append)
+        tf = tf2_ros.Buffer()
+        tf.listener = tf2_ros.TransformListener(tf)
+        try:
+            hand = tf.lookup_transform("panda_link0", "panda_hand", rospy.Time(0), rospy.Duration(60)).transform
+        except tf2_ros.LookupException:
+            publisher.terminate()
+            pytest.fail(f"no tf from robot_state_publisher: {publisher.communicate(timeout=30)[1][-3000:]}")
+        sub.unregister()
+        description = rospy.get_param("robot_description")
+        meshes = re.findall(r'filename="file://([^"]+)"', description)
+        assert meshes and all(Path(m).is_file() for m in meshes), "RViz finds every mesh"
+        last = states[-1]
+        assert last.name == [*(f"panda_joint{i}" for i in range(1, 8)), "panda_finger_joint1", "panda_finger_joint2"]
+        client = pybullet.connect(pybullet.DIRECT)
+        body = pybullet.loadURDF(panda.urdf(), useFixedBase=True, physicsClientId=client)
+        index = {pybullet.getJointInfo(body, j, physicsClientId=client)[1].decode(): j
+                 for j in range(pybullet.getNumJoints(body, physicsClientId=client))}  # fmt: skip
+        for name, q in zip(last.name, last.position, strict=True):
+            pybullet.resetJointState(body, index[name], q, physicsClientId=client)
+        expected = pybullet.getLinkState(body, index["panda_hand_joint"], computeForwardKinematics=True,
+                                         physicsClientId=client)[4]  # fmt: skip
+        pybullet.disconnect(client)
+        got = (hand.translation.x, hand.translation.y, hand.translation.z)
+        assert np.allclose(got, expected, atol=1e-3), (got, expected)
+        assert np.allclose(last.position[:7], panda.READY, atol=1e-2), "at rest, the ready pose"
+    finally:
+        publisher.terminate()
+        publisher.wait(timeout=30)
+        _end(node)
+
+
 def test_a_callback_that_publishes_as_rospy_shuts_down_ends_quietly_and_any_other_time_it_raises(monkeypatch):
     # sim_cell's operator answers a question from inside the subscription's callback; a
     # question that arrives as the master restarts met a closed topic and printed a traceback

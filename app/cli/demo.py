@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -52,6 +54,8 @@ from modalities.workplane import CORNER_NAMES, Workplane
 from skills.events import Event
 from skills.speaker import ConsoleVoice, EspeakVoice, Voice
 
+HAND_STEP_M = 0.005  # the hand's path in the picture: a point each time it moved this far
+
 
 def main(args: argparse.Namespace) -> int:
     cell = load_cell(args)
@@ -87,6 +91,14 @@ def main(args: argparse.Namespace) -> int:
     session.events.listeners.append(narrator.on_event)
     start = time.perf_counter()
     session.tree.add_post_tick_handler(narrator.on_tick)
+    hand: list[tuple[float, float]] = []  # where the robot's hand went, seen from above, tick by tick
+
+    def follow_the_hand(_: Any) -> None:
+        x, y, _z = session.sim.robot.arm_pose().links[-1]
+        if not hand or math.hypot(x - hand[-1][0], y - hand[-1][1]) > HAND_STEP_M:
+            hand.append((x, y))
+
+    session.tree.add_post_tick_handler(follow_the_hand)
     if args.speed == "realtime":
         session.in_real_time()
     with serving(args.viewer, cell, "demo", linger=args.linger) as shown:
@@ -104,7 +116,7 @@ def main(args: argparse.Namespace) -> int:
 
     print(f"\n4. summary ({until:.0f} s simulated in {wall:.2f} s, {until / wall:.0f}x real time)")
     print_summary(session)
-    write_image(out_dir / "board.png", picture(session, board_image, workplane))
+    write_image(out_dir / "board.png", picture(session, board_image, workplane, hand))
     print(f"\npicture of the board and the selections: {out_dir / 'board.png'}")
     if recorder is not None:
         print(f"recording: {recorder.path} (python -m app replay {recorder.path}; opens in Foxglove)")
@@ -257,10 +269,13 @@ def print_summary(session: SimulatedSession) -> None:
     print(f"  moved: {where or 'nothing'}; holding: {world.held}")
 
 
-def picture(session: SimulatedSession, image: Any, workplane: Workplane) -> Any:
+def picture(
+    session: SimulatedSession, image: Any, workplane: Workplane, hand: Sequence[tuple[float, float]] = ()
+) -> Any:
     """The board as the camera saw it at calibration, cropped and enlarged: the place areas,
     where each object started and where the robot moved it, each selection beside what the
-    operator meant, and which side is the operator's right (they face the camera)."""
+    operator meant, which side is the operator's right (they face the camera), and ``hand``:
+    where the robot's hand went (workplane x, y, seen from above)."""
     cell, world = session.cell, session.sim.world
     k, to_camera = cell.camera.intrinsics, cell.camera.camera_from_workplane
 
@@ -295,7 +310,7 @@ def picture(session: SimulatedSession, image: Any, workplane: Workplane) -> Any:
         u, v = px(xy)
         return round((u - max(u0, 0)) * scale), round((v - max(v0, 0)) * scale)
 
-    return draw_outcome(big, big_px, areas, moves, choices, right)
+    return draw_outcome(big, big_px, areas, moves, choices, right, hand)
 
 
 def add_parser(sub: Subparsers) -> None:

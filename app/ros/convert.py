@@ -40,7 +40,7 @@ from pointing_cell_msgs.msg import RobotState as RobotStateMsg
 from pointing_cell_msgs.msg import SnapGoal as SnapGoalMsg
 from pointing_cell_msgs.msg import SnapResult as SnapResultMsg
 from pointing_cell_msgs.msg import Utterance as UtteranceMsg
-from sensor_msgs.msg import CameraInfo, Image
+from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from modalities.detection import Detection
 from modalities.geometry.intrinsics import CameraIntrinsics
@@ -48,7 +48,7 @@ from modalities.geometry.transform import RigidTransform
 from modalities.keypoints import Pose2D, layout
 from modalities.refinery import GesturePoint
 from modalities.speech import Utterance
-from skills.robot import RobotFailure, RobotState, Vec3
+from skills.robot import ArmPose, RobotFailure, RobotState, Vec3
 from skills.snap.goal import SnapGoal, SnapResult, TargetType
 from skills.snap.posterior import Belief
 
@@ -188,6 +188,15 @@ def opendr_pose(msg: OpenDRPose2D) -> Pose2D:
         if k.kpt_name in OPENDR_NAMES and k.x >= 0 and k.y >= 0:
             kps[OPENDR_NAMES.index(k.kpt_name)] = (k.x, k.y, 1.0)
     return Pose2D(layout("openpose18"), kps, person_id=int(msg.pose_id) if msg.pose_id >= 0 else None)
+
+
+def joint_state_msg(pose: ArmPose, stamp: Any) -> JointState:
+    """Where each joint of the arm is (rad; m for a finger), by the URDF's joint names."""
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.name = [name for name, _ in pose.joints]
+    msg.position = [q for _, q in pose.joints]
+    return msg
 
 
 def failure(text: str) -> RobotFailure:

@@ -59,7 +59,7 @@ from app.ros.convert import (
 from app.ros.frames import CellFrames
 from app.ros.master import init_node, subscribe
 from app.ros.robot_client import ActionRobot
-from app.ros.robot_server import RobotActionServers
+from app.ros.robot_server import ArmStatePublisher, RobotActionServers
 from app.ros.snap_actions import ActionSnapServer, SnapActionServers
 from app.ros.topics import (
     DETECTIONS,
@@ -371,6 +371,7 @@ def sim_cell(cell: CellConfig, scenario: Scenario | None, wait_s: float = 60.0) 
 
     sim = SimulatedCell(cell, clock, EventLog(clock, keep=LIVE_EVENTS), operator, bystanders=bystanders, says=said)
     RobotActionServers(sim.robot, list(cell.classes), CellFrames.of(cell.robot))
+    ArmStatePublisher(sim.robot, cell.robot.base_frame)
     pointers = {arm: rospy.Publisher(topic, PointStamped, queue_size=50) for arm, topic in POINTERS.items()}
     people = rospy.Publisher(PEOPLE, PersonPointerArray, queue_size=10)
     detections_pub = rospy.Publisher(DETECTIONS, DetectionArray, queue_size=5)
@@ -469,6 +470,7 @@ def run_node(args: argparse.Namespace, cell: CellConfig, scenario: Scenario | No
 
         subscribe(DETECTIONS, DetectionArray, seen, queue_size=5)
         RobotActionServers(sim, list(cell.classes), frames)
+        ArmStatePublisher(sim, cell.robot.base_frame)
         rospy.spin()
     elif args.node == "snap":
         snap(cell)

@@ -29,12 +29,14 @@ from pointing_cell_msgs.msg import (
     PlaceResult,
 )
 from pointing_cell_msgs.msg import RobotState as RobotStateMsg
+from sensor_msgs.msg import JointState
 
-from app.ros.convert import in_workplane, robot_state_msg, snap_target, vec3
+from app.ros.convert import in_workplane, joint_state_msg, robot_state_msg, snap_target, transform_stamped, vec3
 from app.ros.frames import CellFrames
 from app.ros.master import ending, quiet_on_shutdown
-from app.ros.topics import ROBOT_STATE
-from skills.robot import RobotFailure, RobotPort, SkillStatus
+from app.ros.topics import JOINT_STATES, ROBOT_DESCRIPTION, ROBOT_STATE
+from modalities.geometry.transform import RigidTransform
+from skills.robot import RobotFailure, RobotPort, ShowsArm, SkillStatus
 
 SERVERS = {"pick": "pick_action_server", "place": "place_action_server", "give": "give_action_server"}
 
@@ -112,3 +114,30 @@ class RobotActionServers:
                 return
 
         return execute
+
+
+class ArmStatePublisher:
+    """The simulated Panda as RViz's RobotModel reads it: the URDF (:func:`~app.sim.panda.urdf_text`)
+    on the ``robot_description`` parameter, set once, and its joints on ``joint_states`` at
+    ``rate_hz``; ``robot_state_publisher`` (started beside the simulated robot by
+    ``cell.launch`` and ``sim_cell.launch``) puts the links on tf from them. The URDF's root is
+    ``panda_link0``: a cell whose base frame has another name gets an identity transform from
+    it, static."""
+
+    def __init__(self, robot: ShowsArm, base_frame: str, rate_hz: float = 20.0) -> None:
+        from app.sim import panda
+
+        self.robot = robot
+        rospy.set_param(ROBOT_DESCRIPTION, panda.urdf_text())
+        self.joints = rospy.Publisher(JOINT_STATES, JointState, queue_size=10)
+        if base_frame != panda.ROOT_LINK:
+            import tf2_ros
+
+            self.static = tf2_ros.StaticTransformBroadcaster()
+            self.static.sendTransform(transform_stamped(RigidTransform.identity(), base_frame, panda.ROOT_LINK,
+                                                        rospy.Time.now()))  # fmt: skip
+        self.timer = rospy.Timer(rospy.Duration(1.0 / rate_hz), self._publish)
+
+    def _publish(self, _: Any) -> None:
+        with quiet_on_shutdown():
+            self.joints.publish(joint_state_msg(self.robot.arm_pose(), rospy.Time.now()))

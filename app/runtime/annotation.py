@@ -45,6 +45,7 @@ BOARD: Colour = (40, 200, 40)
 OPERATOR: Colour = (0, 215, 255)  # amber
 OTHER: Colour = (190, 190, 190)
 WHITE: Colour = (255, 255, 255)
+HAND: Colour = (200, 200, 90)  # BGR: pale teal, the robot's hand
 FONT = cv2.FONT_HERSHEY_SIMPLEX
 MIN_CONFIDENCE = 0.3  # keypoints below this are not drawn (the refinery does not use them either)
 LIMBS = (("right_shoulder", "left_shoulder"), ("right_shoulder", "right_elbow"), ("right_elbow", "right_wrist"),
@@ -290,11 +291,13 @@ def draw_outcome(
     moves: Sequence[tuple[str, tuple[float, float], tuple[float, float] | None]],
     choices: Sequence[Choice],
     operator_right: tuple[tuple[float, float], tuple[float, float]],
+    hand: Sequence[tuple[float, float]] = (),
 ) -> Image:
     """The board after a session. ``workplane_to_pixel``: a function of a board (x, y) to its
     pixel; ``areas``: id -> (centre, size); ``moves``: (object label, start, end or None when
     it left the board); ``choices``: each selection; ``operator_right``: two board points, from
-    the operator's left towards their right, for the arrow that says which side that is."""
+    the operator's left towards their right, for the arrow that says which side that is;
+    ``hand``: the robot's hand's path, board (x, y) seen from above."""
     to_px = workplane_to_pixel
     area_colour, moved, meant_colour, selected_colour, wrong_colour = (255, 170, 70), (0, 140, 255), (
         255, 0, 255), OPERATOR, (0, 0, 255)  # fmt: skip
@@ -304,6 +307,8 @@ def draw_outcome(
              Mark("diamond", selected_colour, "what the cell selected (in the ring: the one meant)")]  # fmt: skip
     if any(c.wrong for c in choices):
         marks.append(Mark("diamond", wrong_colour, "a WRONG selection (not the one meant)"))
+    if len(hand) > 1:
+        marks.append(Mark("line", HAND, "where the robot's hand went (seen from above)"))
     band = legend_height(marks, 0.45) + 16  # the legend goes below the board, covering nothing
     out = np.concatenate([image, np.full((band, image.shape[1], 3), 40, np.uint8)], axis=0)
     for area_id, ((cx, cy), (w, h)) in areas.items():
@@ -311,6 +316,9 @@ def draw_outcome(
         cv2.polylines(out, [np.array(corners, dtype=np.int32)], True, area_colour, 2, cv2.LINE_AA)
         top = min(corners, key=lambda p: (p[1], p[0]))
         label(out, area_id, (top[0] + 4, top[1] + 4), WHITE, 0.45)
+    if len(hand) > 1:  # under everything else: the other marks stay readable over it
+        path = np.array([to_px(p) for p in hand], dtype=np.int32)
+        cv2.polylines(out, [path], False, HAND, 1, cv2.LINE_AA)
     for _, start, end in moves:
         a = to_px(start)
         if end is not None and end != start:

@@ -148,7 +148,8 @@ def assemble(front: CellFront, *, robot: RobotPort, voice: Voice,
         tree_robot = recorder.robot(robot)
     ports = CellPorts(cell, clock, events, front.inputs, servers, tree_robot, speaker, learning)
     tree = build_decision_layer(cell, ports)
-    observer = SessionObserver(cell, clock, front.inputs, front.perception).attach(tree, events)
+    arm = getattr(robot, "arm_pose", None)  # a port that tells where its arm is (ShowsArm): drawn
+    observer = SessionObserver(cell, clock, front.inputs, front.perception, arm).attach(tree, events)
     if recorder is not None:
         recorder.attach(observer, front.inputs, front.hearing)
     return AssembledCell(front, speaker, learning, servers, tree_robot, robot, ports, tree, observer, recorder)

@@ -84,7 +84,8 @@ ARM_COLOURS = {"right": _color(0.85, 0.2, 0.2), "left": _color(0.2, 0.35, 0.9)}
 def scene_update(t: float, scene: dict[str, Any]) -> dict[str, Any]:
     """The workplane map of a tick record (:meth:`SessionObserver.scene`) as a
     ``foxglove.SceneUpdate`` in the ``workplane`` frame: the board, the areas, the detections
-    (with id and class), each person's gesture hits and mean per arm, the selected target."""
+    (with id and class), each person's gesture hits and mean per arm, the selected target,
+    and the robot's arm (its links' origins joined, a sphere at each, the gripper's state)."""
     ts, entities = stamp(t), []
 
     def entity(eid: str, **shapes: Any) -> None:
@@ -118,6 +119,17 @@ def scene_update(t: float, scene: dict[str, Any]) -> dict[str, Any]:
         operator = " (operator)" if g["person"] == scene["operator"] else ""
         entity(f"gesture/{g['person']}/{g['arm']}", spheres=spheres,
                texts=[_text(mx, my - 0.03, f"person {g['person']} {g['arm']}{operator}", colour)])  # fmt: skip
+    arm = scene.get("arm")
+    if arm:  # the robot's links, as a line through their origins with a sphere at each
+        grey = _color(0.55, 0.55, 0.58)
+        points = [{"x": x, "y": y, "z": z} for x, y, z in arm["links"]]
+        grip = f"holding {arm['holding']}" if arm["holding"] else f"gripper open {arm['opening'] * 100:.1f} cm"
+        hx, hy, hz = arm["links"][-1]
+        entity("robot/arm", lines=[{"type": 0, "pose": _pose(0, 0), "thickness": 0.06, "scale_invariant": False,
+                                    "points": points, "color": grey, "colors": [], "indices": []}],
+               spheres=[{"pose": _pose(*p), "size": {"x": 0.08, "y": 0.08, "z": 0.08}, "color": grey}
+                        for p in arm["links"]],
+               texts=[{**_text(hx, hy, grip, _color(0.1, 0.1, 0.1)), "pose": _pose(hx, hy, hz + 0.05)}])  # fmt: skip
     for s in scene["selected"]:
         entity(f"selected/{s['role']}",
                spheres=[{"pose": _pose(s["x"], s["y"], 0.02), "size": {"x": 0.05, "y": 0.05, "z": 0.002},

@@ -26,6 +26,7 @@ from app.cell import CellConfig
 from app.runtime.decision import TreeSnapshot, snapshot
 from skills.clock import Clock
 from skills.events import Event, EventLog
+from skills.robot import ArmPose
 from skills.snap.inputs import SnapInputs
 
 BLACKBOARD_PREFIXES = ("/inputs/", "/task/", "/snap/")
@@ -106,12 +107,14 @@ class TickRecord:
 class SessionObserver:
     """Builds a :class:`TickRecord` after every tick and gives it to each of ``sinks``; every
     event goes to ``event_sinks`` as it is recorded. Attach with :meth:`attach`. ``perception``
-    (a :class:`~skills.perception.PerceptionPipeline`) gives the health counters."""
+    (a :class:`~skills.perception.PerceptionPipeline`) gives the health counters, ``arm`` (a
+    robot port's :meth:`~skills.robot.ShowsArm.arm_pose`) where the arm is."""
 
     cell: CellConfig
     clock: Clock
     inputs: SnapInputs
     perception: Any = None
+    arm: Callable[[], ArmPose] | None = None
     sinks: list[Callable[[TickRecord], None]] = field(default_factory=list)
     event_sinks: list[Callable[[Event], None]] = field(default_factory=list)
     _said: list[str] = field(default_factory=list)
@@ -180,7 +183,9 @@ class SessionObserver:
         """The workplane map at ``now`` (workplane frame, metres): ``board`` (width, height),
         ``areas``, ``detections`` (id, class, x, y, score), ``gestures`` (per person and arm:
         the buffered hits, their mean, the stability radius), ``operator`` (a person id or
-        None) and ``selected`` (the task's object or place: id, x, y)."""
+        None), ``selected`` (the task's object or place: id, x, y) and ``arm`` (where the
+        robot's arm is, when its port tells: ``links`` [x, y, z] from the base out to the point
+        between the fingertips, ``opening`` m, ``holding``; else None)."""
         detections = [{"id": d.instance_id, "class": d.class_id, "x": d.p_workplane[0], "y": d.p_workplane[1],
                        "score": d.score} for d in self.inputs.detections(now)]  # fmt: skip
         gestures = [
@@ -198,7 +203,12 @@ class SessionObserver:
             "gestures": gestures,
             "operator": self.inputs.operator,
             "selected": [s for s in selected if s is not None],
+            "arm": _arm(self.arm()) if self.arm is not None else None,
         })  # fmt: skip
+
+
+def _arm(pose: ArmPose) -> dict[str, Any]:
+    return {"links": [list(p) for p in pose.links], "opening": pose.opening_m, "holding": pose.holding}
 
 
 def _selected(result: Any, role: str) -> dict[str, Any] | None:

@@ -14,6 +14,7 @@ import math
 import threading
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,6 +36,7 @@ READY = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, ma
 PARKED = np.array([2.85, 1.0, 0.0, -1.0, 0.0, 1.5, math.pi / 4])
 SEEDS = np.random.default_rng(0).uniform(LOWER, UPPER, size=(12, 7))  # the IK's further starts (fixed)
 HAND_LINK = 11  # panda_grasptarget: between the fingertips
+HAND_BODY_LINK = 8  # panda_hand: the gripper's body, where the fingers sit
 FINGER_JOINTS = (9, 10)
 REACH_TOLERANCE_M = 0.005  # an IK solution this far from the asked position is not a solution (m)
 CLEARANCE_M = 0.05  # every link above the hand's keeps this far above the board (m)
@@ -46,6 +48,17 @@ def urdf() -> str:
     import pybullet_data
 
     return f"{pybullet_data.getDataPath()}/franka_panda/panda.urdf"
+
+
+ROOT_LINK = "panda_link0"  # the URDF's root: the robot's base
+
+
+def urdf_text() -> str:
+    """The Panda URDF with its meshes named by absolute ``file://`` paths (the URDF names them
+    ``package://meshes/...``, a ROS package nobody has), as RViz and robot_state_publisher
+    read it from ``robot_description``."""
+    path = Path(urdf())
+    return path.read_text().replace("package://meshes/", f"file://{path.parent}/meshes/")
 
 
 def connect() -> Any:

@@ -109,6 +109,7 @@ class PhysicsCell:
         self._still = False
         self._since_check = 0
         self._grasp: int | None = None  # the fixed joint holding a grasped object
+        self._joint_names: list[str] = []
 
     def add(self, o: WorldObject) -> Body:
         c = self.classes[o.class_id]
@@ -155,6 +156,20 @@ class PhysicsCell:
     def hand(self) -> NDArray[np.float64]:
         """Where the point between the fingertips is (m, workplane frame)."""
         return np.array(self.p.getLinkState(self.arm, panda.HAND_LINK, computeForwardKinematics=True)[4])
+
+    def links(self) -> list[tuple[float, float, float]]:
+        """The arm's shape (m, workplane frame): its base, the origins of links 1 to 7, the
+        hand, and the point between the fingertips."""
+        states = self.p.getLinkStates(self.arm, [*range(panda.ARM_JOINTS), panda.HAND_BODY_LINK, panda.HAND_LINK])
+        return [tuple(self.base_position), *(tuple(s[4]) for s in states)]
+
+    def joint_states(self) -> list[tuple[str, float]]:
+        """Each moving joint's name (the URDF's) and position (rad; m for a finger)."""
+        joints = [*range(panda.ARM_JOINTS), *panda.FINGER_JOINTS]
+        if not self._joint_names:
+            self._joint_names = [self.p.getJointInfo(self.arm, j)[1].decode() for j in joints]
+        return [(name, float(s[0])) for name, s in zip(self._joint_names, self.p.getJointStates(self.arm, joints),
+                                                       strict=True)]  # fmt: skip
 
     def touching(self, object_id: str) -> set[str]:
         """What touches the object: ``left``/``right`` (the fingers), ``arm`` (any other link),

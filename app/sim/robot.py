@@ -40,7 +40,7 @@ from app.sim import panda, physics
 from app.sim.physics import STEP_HZ, PhysicsCell
 from app.sim.world import World
 from skills.clock import Clock
-from skills.robot import RobotFailure, RobotState, SkillStatus, Vec3
+from skills.robot import ArmPose, RobotFailure, RobotState, SkillStatus, Vec3
 from skills.snap.goal import SnapResult
 
 MAX_HISTORY = 2000  # skills kept in ``history``: an hour's scenario is about 600
@@ -189,6 +189,13 @@ class SimulatedRobot:
         held = self._held
         held_class = self.world.objects[held].class_id if held is not None else None
         return RobotState(self._status is SkillStatus.RUNNING, held, self._skill, held_class)
+
+    @_locked
+    def arm_pose(self) -> ArmPose:
+        """Where the Panda is now, as physics has it (:class:`~skills.robot.ShowsArm`)."""
+        p = self.physics
+        links = tuple(tuple(round(c, 4) for c in link) for link in p.links())
+        return ArmPose(links, tuple(p.joint_states()), round(p.opening(), 4), self._held)  # type: ignore[arg-type]
 
     # -- planning ---------------------------------------------------------------------------
     def _approach(self, x: float, y: float, z: float, yaw: float,

@@ -27,4 +27,7 @@
         args="decision --cell $(arg cell)"/>
   <node pkg="pointing_cell" type="cell_node" name="sim_robot" output="screen" respawn="true" respawn_delay="1"
         args="robot --seen --cell $(arg cell)" if="$(eval robot == 'sim')"/>
+  <!-- the simulated Panda's links on tf, from its joint_states and robot_description (RViz's RobotModel) -->
+  <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher" respawn="true"
+        respawn_delay="1" if="$(eval robot == 'sim')"/>
 </launch>

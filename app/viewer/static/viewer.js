@@ -57,7 +57,10 @@ function drawTree(r) {
 function drawMap(scene) {
   const [w, h] = scene.board, m = 0.05;
   const svg = $("map");
-  svg.setAttribute("viewBox", `${-m} ${-m} ${w + 2 * m} ${h + 2 * m}`);
+  const arm = scene.arm ? scene.arm.links : [];  // the arm from above, where its port tells
+  const x0 = Math.min(0, ...arm.map((p) => p[0])) - m, x1 = Math.max(w, ...arm.map((p) => p[0])) + m;
+  const y0 = Math.min(0, ...arm.map((p) => p[1])) - m, y1 = Math.max(h, ...arm.map((p) => p[1])) + m;
+  svg.setAttribute("viewBox", `${x0} ${h - y1} ${x1 - x0} ${y1 - y0}`);
   const Y = (y) => h - y; // the workplane's y points away from the operator: up on the screen
   const parts = [`<rect x="0" y="0" width="${w}" height="${h}" fill="#f1f1e8" stroke="#444" stroke-width="0.003"/>`,
     `<text x="${w}" y="${h + 0.03}" font-size="0.018" text-anchor="end" fill="#555">workplane x &#8594; (${w} m)</text>`,
@@ -80,6 +83,16 @@ function drawMap(scene) {
     parts.push(`<circle class="gesture" data-arm="${esc(g.arm)}" cx="${mx}" cy="${Y(my)}" r="${g.radius}" fill="none" stroke="${colour}" stroke-width="0.002" stroke-dasharray="${op ? "none" : "0.006"}"/>`,
       `<circle cx="${mx}" cy="${Y(my)}" r="0.007" fill="${colour}"/>`,
       `<text x="${mx}" y="${Y(my) + 0.03}" font-size="0.016" text-anchor="middle" fill="${colour}">person ${g.person} ${esc(g.arm)}${op ? " (operator)" : ""}</text>`);
+  }
+  if (scene.arm) {
+    const pts = arm.map(([x, y]) => `${x},${Y(y)}`).join(" ");
+    const [bx, by] = arm[0], [hx, hy] = arm[arm.length - 1];
+    const grip = scene.arm.holding ? `holding ${scene.arm.holding}` : `gripper open ${(scene.arm.opening * 100).toFixed(1)} cm`;
+    parts.push(`<rect x="${bx - 0.04}" y="${Y(by) - 0.04}" width="0.08" height="0.08" fill="#bdbdbd"><title>the robot's base</title></rect>`,
+      `<polyline class="arm" points="${pts}" fill="none" stroke="#757575" stroke-width="0.025" stroke-linecap="round" stroke-linejoin="round" opacity="0.45"/>`,
+      ...arm.map(([x, y]) => `<circle cx="${x}" cy="${Y(y)}" r="0.008" fill="#616161" opacity="0.6"/>`),
+      `<circle class="hand" cx="${hx}" cy="${Y(hy)}" r="0.016" fill="none" stroke="#212121" stroke-width="${scene.arm.holding ? 0.006 : 0.002}"/>`,
+      `<text class="gripper" x="${hx + 0.022}" y="${Y(hy) + 0.005}" font-size="0.016" fill="#212121">${esc(grip)}</text>`);
   }
   for (const s of scene.selected) {
     parts.push(`<circle class="selected" data-id="${esc(s.id)}" data-role="${esc(s.role)}" cx="${s.x}" cy="${Y(s.y)}" r="0.025" fill="none" stroke="#ffa000" stroke-width="0.005"/>`,
