@@ -31,7 +31,7 @@ BEHIND_THE_ARM = {"bb3": (0.40, 0.30), "sb1": (0.30, 0.18)}
 
 
 def _renderer(cell, seed=0):
-    physics = PhysicsCell(cell, cell.objects)
+    physics = PhysicsCell(cell, cell.objects, visuals=True)
     return physics, CellRenderer(physics, cell, np.random.default_rng(seed))
 
 

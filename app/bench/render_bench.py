@@ -34,7 +34,7 @@ def measure(cell: CellConfig, frames: int = 10, seed: int = 0,
             s = size[0] / k.width
             k = dataclasses.replace(k, width=size[0], height=size[1], fx=k.fx * s, fy=k.fy * s,
                                     ppx=(size[0] - 1) / 2, ppy=(size[1] - 1) / 2)  # fmt: skip
-        physics = PhysicsCell(cell, cell.objects)  # a world of its own: each renderer adds its pictures
+        physics = PhysicsCell(cell, cell.objects, visuals=True)  # a world of its own: each renderer adds its pictures
         renderer = CellRenderer(physics, cell, np.random.default_rng(seed), intrinsics=k)
         renderer.render()  # the textures loaded
         wall, cpu = time.perf_counter(), time.process_time()
@@ -45,7 +45,7 @@ def measure(cell: CellConfig, frames: int = 10, seed: int = 0,
         progress(f"{k.width}x{k.height}: {frames / wall:.1f} frames/s")
         renderer.close()
         physics.close()
-    physics = PhysicsCell(cell, cell.objects)
+    physics = PhysicsCell(cell, cell.objects, visuals=True)
     renderer = CellRenderer(physics, cell, np.random.default_rng(seed))
     seen = {}
     detector = build_detector(cell.perception.objects)

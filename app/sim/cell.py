@@ -200,7 +200,7 @@ class SimulatedCell:
         self.front = assemble_front(cell, clock, events, gated=gated, workplane=self.workplane, **stages)
         self.says = says if says is not None else self.front.hear
         self.detector = SimulatedDetector(self.world, cell.board.size, list(cell.classes), detector_errors, self.rng)
-        self.robot = SimulatedRobot(self.world, clock, cell, faults=faults)
+        self.robot = SimulatedRobot(self.world, clock, cell, faults=faults, visuals=rendered)
         self.renderer = None
         if rendered:
             from app.sim.rendering import CellRenderer

@@ -10,7 +10,11 @@ moves the simulated arm.
 from __future__ import annotations
 
 import atexit
+import functools
 import math
+import re
+import shutil
+import tempfile
 import threading
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -43,11 +47,25 @@ CLEARANCE_M = 0.05  # every link above the hand's keeps this far above the board
 DIP_M = 0.02  # a move's hand dips at most this far under the lower of its ends (m)
 
 
-def urdf() -> str:
-    """The Panda URDF of ``pybullet_data`` (the arm, the hand and its meshes)."""
+def urdf(visuals: bool = True) -> str:
+    """The Panda URDF of ``pybullet_data`` (the arm, the hand and its meshes); without
+    ``visuals``, a copy without its ``<visual>`` elements (the same links, joints, inertias and
+    collision meshes; a tenth of the time to load, 15 ms: the visual meshes are 9 MB), for a
+    world nobody renders and for the kinematics."""
     import pybullet_data
 
-    return f"{pybullet_data.getDataPath()}/franka_panda/panda.urdf"
+    path = f"{pybullet_data.getDataPath()}/franka_panda/panda.urdf"
+    return path if visuals else _without_visuals(path)
+
+
+@functools.cache
+def _without_visuals(path: str) -> str:
+    folder = Path(tempfile.mkdtemp(prefix="pointing-panda-"))
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)
+    text = re.sub(r"<visual>.*?</visual>", "", Path(path).read_text(), flags=re.DOTALL)
+    stripped = folder / "panda.urdf"
+    stripped.write_text(text.replace("package://meshes/", f"{Path(path).parent}/meshes/"))
+    return str(stripped)
 
 
 ROOT_LINK = "panda_link0"  # the URDF's root: the robot's base
@@ -82,7 +100,7 @@ class PandaKinematics:
 
     def __init__(self, base_position: Sequence[float], base_orientation: Sequence[float]) -> None:
         self.p = connect()
-        self.body = self.p.loadURDF(urdf(), base_position, base_orientation, useFixedBase=True)
+        self.body = self.p.loadURDF(urdf(visuals=False), base_position, base_orientation, useFixedBase=True)
 
     @staticmethod
     def shared(base_position: Sequence[float], base_orientation: Sequence[float]) -> PandaKinematics:

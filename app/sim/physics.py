@@ -23,10 +23,14 @@ from numpy.typing import NDArray
 from app.cell import CellConfig, WorldObject
 from app.sim import panda
 
-STEP_HZ = 240  # pybullet's default step; contacts of 1 cm objects stay stable at it
+# Half pybullet's default 240 Hz: half the cost of a simulated second (12 ms of CPU, bench robot);
+# 1.4 cm bolts are grasped, carried and put down as at 240 Hz (the grasp joint holds what the
+# fingers close on), a neighbour 3 cm away stays put, the arm holds still within 1e-4 rad.
+STEP_HZ = 120
 GRAVITY = 9.81
 BOARD_THICKNESS_M = 0.02
 FINGER_FRICTION = 1.2
+POSITION_GAIN = 1.0  # the motors' position error corrected in one step (at 120 Hz; 0.3 let the arm sag)
 SOLVER_ITERATIONS = 10  # of pybullet's 50: a quarter of the cost, grasps and stacks as stable here
 AT_REST_M_S = 0.005
 REST_CHECK_STEPS = 24  # a still world is looked for every 0.1 s, not every step
@@ -71,7 +75,11 @@ class PhysicsCell:
         t: seconds simulated.
     """
 
-    def __init__(self, cell: CellConfig, objects: Iterable[WorldObject]) -> None:
+    def __init__(self, cell: CellConfig, objects: Iterable[WorldObject], visuals: bool = False) -> None:
+        """``visuals``: the Panda with its visual meshes, for a world that is rendered
+        (:class:`~app.sim.rendering.CellRenderer`); without them it loads ten times faster and
+        moves the same (see :func:`~app.sim.panda.urdf`)."""
+        self.visuals = visuals
         with quiet():
             self.p = panda.connect()
             p = self.p
@@ -84,7 +92,7 @@ class PhysicsCell:
             mount = cell.robot.base_from_workplane.inverse()  # the base seen from the workplane
             self.base_position = mount.translation.tolist()
             self.base_orientation = mount.quaternion_xyzw.tolist()
-            self.arm = p.loadURDF(panda.urdf(), self.base_position, self.base_orientation, useFixedBase=True)
+            self.arm = p.loadURDF(panda.urdf(visuals), self.base_position, self.base_orientation, useFixedBase=True)
             self.kinematics = panda.PandaKinematics.shared(self.base_position, self.base_orientation)
         for finger in panda.FINGER_JOINTS:  # friction anchors: a grasped object does not creep out of the fingers
             p.changeDynamics(self.arm, finger, lateralFriction=FINGER_FRICTION, spinningFriction=0.01, frictionAnchor=1)
@@ -204,8 +212,8 @@ class PhysicsCell:
     def drive(self, q: NDArray[np.float64], dq: NDArray[np.float64]) -> None:
         """The arm's motors toward ``q`` at ``dq`` (rad, rad/s), within the Panda's torques."""
         self._motors(
-            self.arm, _ARM, self.p.POSITION_CONTROL, targetPositions=q.tolist(),
-            targetVelocities=dq.tolist(), forces=[87.0] * 4 + [12.0] * 3, positionGains=[0.3] * panda.ARM_JOINTS,
+            self.arm, _ARM, self.p.POSITION_CONTROL, targetPositions=q.tolist(), targetVelocities=dq.tolist(),
+            forces=[87.0] * 4 + [12.0] * 3, positionGains=[POSITION_GAIN] * panda.ARM_JOINTS,
             velocityGains=[1.0] * panda.ARM_JOINTS,
         )  # fmt: skip
 

@@ -86,6 +86,8 @@ class CellRenderer:
     def __init__(self, physics: PhysicsCell, cell: CellConfig, rng: np.random.Generator, *,
                  camera_from_workplane: RigidTransform | None = None,
                  intrinsics: CameraIntrinsics | None = None) -> None:  # fmt: skip
+        if not physics.visuals:
+            raise ValueError("the physics world was made without the Panda's visual meshes: PhysicsCell(visuals=True)")
         self.physics, self.rng = physics, rng
         self.intrinsics = intrinsics or cell.camera.intrinsics
         self.camera_from_workplane = camera_from_workplane or cell.camera.camera_from_workplane
@@ -182,7 +184,7 @@ class RenderedCamera:
     def __init__(self, cell: CellConfig, fps: float = 30.0, seed: int = 0) -> None:
         from app.sim.physics import PhysicsCell
 
-        self.physics = PhysicsCell(cell, cell.objects)
+        self.physics = PhysicsCell(cell, cell.objects, visuals=True)
         self.physics.place_arm(panda.PARKED)
         self.renderer = CellRenderer(self.physics, cell, np.random.default_rng(seed))
         self.intrinsics, self.frame_id = self.renderer.intrinsics, cell.camera.frame

@@ -99,14 +99,15 @@ class SimulatedRobot:
         stops: per stop of a moving arm, how far the hand travelled after it (m).
     """
 
-    def __init__(self, world: World, clock: Clock, cell: CellConfig, faults: Faults | None = None) -> None:
+    def __init__(self, world: World, clock: Clock, cell: CellConfig, faults: Faults | None = None,
+                 visuals: bool = False) -> None:  # fmt: skip
         self._lock = threading.RLock()
         self.world = world
         self.clock = clock
         self.cell = cell
         self.faults = faults or Faults()
         objects = [WorldObject(o.id, o.class_id, o.xy) for o in world.objects.values() if o.state == "table"]
-        self.physics = PhysicsCell(cell, objects)
+        self.physics = PhysicsCell(cell, objects, visuals)  # with visuals: a world the camera renders
         self.history: list[dict[str, Any]] = []
         self.stops: list[float] = []
         self._t = clock()
