@@ -275,12 +275,15 @@ def test_a_fitted_pointing_model_is_written_and_taken_by_evaluate_demo_and_scena
 
 
 @pytest.mark.slow
-def test_p4_counts_the_robots_own_failures_by_the_reason_it_gave(cell):
-    from app.evaluation.protocols import p4
+def test_p4_counts_the_robots_own_failures_by_the_reason_it_gave(cell, monkeypatch):
+    from app.cli.evaluate import summary
+    from app.evaluation import protocols
     from skills.robot import RobotFailure
 
-    result = p4(cell, "right", lambda _: None, runs=1)
-    reasons = {f.value for f in RobotFailure}
-    assert set(result["robot_failures"]) <= reasons
-    assert all(n > 0 for n in result["robot_failures"].values())
-    assert result["pick"] is not None and 0.0 <= result["pick"] <= 1.0
+    monkeypatch.setattr(protocols, "P4_GRASP_FAIL_RATE", 1.0)  # every grasp slips: the robot says so each time
+    result = protocols.p4(cell, "right", lambda _: None, runs=1)
+    failed = result["robot_failures"]
+    assert set(failed) <= {f.value for f in RobotFailure} and all(n > 0 for n in failed.values())
+    assert failed.get(RobotFailure.GRASP_FAILED.value, 0) >= 3, failed  # T1's two picks and T2's at least
+    assert result["pick"] == 0.0, "a pick whose grasp failed is not a success"
+    assert summary({"p4": {"right": result}})["p4"]["right"]["robot_failures"] == failed

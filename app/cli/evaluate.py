@@ -180,8 +180,9 @@ def summary(results: dict[str, Any], judged: bool | None = None) -> dict[str, An
     features on (or ``judged``), per protocol and hand also ``wrong_rate`` (selections or
     tasks on another target than the one meant) and ``questions_per_selection``, and
     ``selection_latency_s`` (its ``median``) per hand: from a held gesture's first point to a
-    selection made without a question (P2 and P3). With no feature, the layout is the paper
-    reproduction's, as it always was."""
+    selection made without a question (P2 and P3). P4 gives, per hand, ``robot_failures``: the
+    robot's own failures by the reason it gave. With no feature, the layout is otherwise the
+    paper reproduction's, as it always was."""
     out: dict[str, Any] = {}
     for hand, r in results.get("p1", {}).items():
         out.setdefault("p1", {})[hand] = {
@@ -194,7 +195,8 @@ def summary(results: dict[str, Any], judged: bool | None = None) -> dict[str, An
     for hand, r in results.get("p3", {}).items():
         out.setdefault("p3", {})[hand] = dict(r["rates"])
     for hand, r in results.get("p4", {}).items():
-        out.setdefault("p4", {})[hand] = {"pick": r["pick"], "place_and_give": r["place_and_give"], "flows": r["flows"]}
+        out.setdefault("p4", {})[hand] = {"pick": r["pick"], "place_and_give": r["place_and_give"], "flows": r["flows"],
+                                          "robot_failures": r["robot_failures"]}  # fmt: skip
     if not (judged if judged is not None else results.get("features")):
         return out
     latencies: dict[str, list[float]] = {}

@@ -378,6 +378,9 @@ def _p4(p4: dict[str, Any]) -> list[str]:
         )
     errors = next(iter(p4.values()))["detector_errors"]
     first = next(iter(p4.values()))
+    failed = "; ".join(f"{hand}: " + (", ".join(f"{n} {reason}" for reason, n in r["robot_failures"].items()) or "none")
+                       for hand, r in p4.items())  # fmt: skip
+    lines += ["", f"The robot's own failures, by the reason it gave (the physics Panda decides them): {failed}."]
     return [*lines, "", f"Detector errors: {errors}; grasps fail at random at {first['grasp_fail_rate']:.0%}; "
             f"{first['runs']} runs of each flow per hand (the paper: 4 rounds per side). With so few trials a "
             "rate is known to about +-15 points (the interval column); `--runs N` narrows it.",
