@@ -116,18 +116,24 @@ class PerceptionPipeline:
         empty list: it saw nothing); None on the frames between, and without a detector.
         :meth:`frame` calls it; a source whose poses come from elsewhere calls it with its
         colour frames."""
-        if self.detector is None or self.localiser is None:
-            return None
-        due = self._colour_frames % self.detect_every == 0
-        self._colour_frames += 1
-        if not due:
+        if not self.detects_this_frame():
             return None
         return self.locate(stamp, color_rgb, depth)
 
+    def detects_this_frame(self) -> bool:
+        """Counts one colour frame; whether the detector runs on it (every ``detect_every``-th,
+        the first included; never without a detector). :meth:`detect` asks it; a source that
+        makes only the frames the detector reads (the rendered simulated cell) asks it first,
+        then gives such a frame to :meth:`locate`."""
+        if self.detector is None or self.localiser is None:
+            return False
+        due = self._colour_frames % self.detect_every == 0
+        self._colour_frames += 1
+        return due
+
     def locate(self, stamp: float, color_rgb: Any, depth: DepthImage) -> list[Detection]:
-        """The detector on this colour frame, whatever its number: what it found, localised
-        (workplane frame) and handed to the inputs. A source that counts its own frames (the
-        rendered simulated cell renders only the frames the detector reads) calls it.
+        """The detector on this colour frame: what it found, localised (workplane frame) and
+        handed to the inputs.
 
         Raises:
             ValueError: this pipeline has no detector and localiser.

@@ -146,3 +146,38 @@ def test_rendering_asked_where_it_cannot_be_is_one_line_and_exit_2(tmp_path, arg
     done = subprocess.run([sys.executable, "-m", "app", *argv], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert done.returncode == 2 and message in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_run_render_on_a_cell_whose_detector_reads_no_aruco_tags_is_one_line_and_exit_2(tmp_path):
+    text = CELL_PATH.read_text()
+    start, end = text.index("  objects:                      # or {detector: yolo"), text.index("  detect_every: 5")
+    cell_file = tmp_path / "cell.yaml"
+    cell_file.write_text(text[:start] + "  objects: {detector: none}\n" + text[end:])
+    done = subprocess.run([sys.executable, "-m", "app", "run", "--camera", "sim", "--render", "--cell", str(cell_file),
+                           "--record", "none", "--seconds", "1"], cwd=ROOT, capture_output=True, text=True,
+                          timeout=120, stdin=subprocess.DEVNULL)  # fmt: skip
+    assert done.returncode == 2, done.stderr
+    assert "--render" in done.stderr and "ArUco" in done.stderr and len(done.stderr.strip().splitlines()) == 1
+
+
+def test_a_world_loaded_without_the_pandas_visual_meshes_is_not_rendered(cell):
+    physics = PhysicsCell(cell, cell.objects)  # the default: nobody renders it
+    with pytest.raises(ValueError, match="visual meshes"):
+        CellRenderer(physics, cell, np.random.default_rng(0))
+    physics.close()
+
+
+def test_the_pipeline_detects_on_every_nth_colour_frame_and_locates_only_with_a_detector(cell, camera, true_workplane):
+    from app.runtime.assembly import assemble_front
+    from skills.clock import ManualClock
+    from skills.events import EventLog
+
+    clock = ManualClock()
+    localiser = ObjectLocaliser(cell.camera.intrinsics, cell.camera.workplane_from_camera)
+    detecting = assemble_front(cell, clock, EventLog(clock), workplane=true_workplane, localiser=localiser,
+                               detector=build_detector(cell.perception.objects), detect_every=3).perception  # fmt: skip
+    assert [detecting.detects_this_frame() for _ in range(7)] == [True, False, False, True, False, False, True]
+    blind = assemble_front(cell, clock, EventLog(clock), workplane=true_workplane).perception
+    assert not any(blind.detects_this_frame() for _ in range(3))
+    with pytest.raises(ValueError, match="no object detector"):
+        blind.locate(0.0, np.zeros((720, 1280, 3), np.uint8), camera.table_image())

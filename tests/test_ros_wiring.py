@@ -312,6 +312,23 @@ def test_the_simulated_panda_is_on_tf_through_robot_state_publisher_where_pybull
         _end(node)
 
 
+def test_a_cell_whose_base_frame_is_not_the_urdfs_root_ties_the_two_on_tf(roscore, tmp_path):
+    import tf2_ros
+
+    cell_file = tmp_path / "cell.yaml"
+    cell_file.write_text((ROOT / "config" / "cell.yaml").read_text().replace("base_frame: panda_link0",
+                                                                            "base_frame: cell_base"))  # fmt: skip
+    node = _start(roscore, "robot", "--cell", str(cell_file))
+    try:
+        tf = tf2_ros.Buffer()
+        tf.listener = tf2_ros.TransformListener(tf)
+        t = tf.lookup_transform("cell_base", "panda_link0", rospy.Time(0), rospy.Duration(60)).transform
+        assert (t.translation.x, t.translation.y, t.translation.z) == (0.0, 0.0, 0.0)
+        assert (t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w) == (0.0, 0.0, 0.0, 1.0)
+    finally:
+        _end(node)
+
+
 def test_a_callback_that_publishes_as_rospy_shuts_down_ends_quietly_and_any_other_time_it_raises(monkeypatch):
     # sim_cell's operator answers a question from inside the subscription's callback; a
     # question that arrives as the master restarts met a closed topic and printed a traceback

@@ -50,9 +50,10 @@ def main(args: argparse.Namespace) -> int:
         args.dictionary = args.dictionary or board.marker_dictionary
         args.ids = args.ids or list(board.marker_ids)
         args.marker_size = args.marker_size or board.marker_size_m
-    intrinsics = CameraIntrinsics.from_file(args.intrinsics)
+    camera = load_yaml(args.intrinsics)
+    intrinsics = CameraIntrinsics.from_section(camera)
     if args.depth_scale is None:  # a recorded folder's camera.yaml says its depth units
-        args.depth_scale = load_yaml(args.intrinsics).number("depth_scale_m", 0.001, min=0.0, exclusive_min=True)
+        args.depth_scale = camera.number("depth_scale_m", 0.001, min=0.0, exclusive_min=True)
     extra: dict[str, Any] = {}
     if args.method == "aruco":
         images = [read_color(p, intrinsics) for p in args.image]

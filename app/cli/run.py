@@ -159,7 +159,7 @@ def main(args: argparse.Namespace) -> int:
     cell = load_cell(args)
     if args.render and not isinstance(cell.perception.objects, ArucoObjectsConfig):
         raise InputError(f"--render: the rendered objects carry ArUco tags; {cell.source}'s perception.objects "
-                         "reads none (its detector: aruco)")  # fmt: skip
+                         "reads none (expected detector: aruco)")  # fmt: skip
     workplane = Workplane.load(args.workplane) if args.workplane else None  # checked, and used
     start = time.monotonic()
 

@@ -59,7 +59,7 @@ from app.ros.convert import (
 from app.ros.frames import CellFrames
 from app.ros.master import init_node, subscribe
 from app.ros.robot_client import ActionRobot
-from app.ros.robot_server import ArmStatePublisher, RobotActionServers
+from app.ros.robot_server import serve_simulated_robot
 from app.ros.snap_actions import ActionSnapServer, SnapActionServers
 from app.ros.topics import (
     DETECTIONS,
@@ -370,8 +370,7 @@ def sim_cell(cell: CellConfig, scenario: Scenario | None, wait_s: float = 60.0) 
         transcripts.publish(transcript_msg(text, None, False, rospy.Time.now()))
 
     sim = SimulatedCell(cell, clock, EventLog(clock, keep=LIVE_EVENTS), operator, bystanders=bystanders, says=said)
-    RobotActionServers(sim.robot, list(cell.classes), CellFrames.of(cell.robot))
-    ArmStatePublisher(sim.robot, cell.robot.base_frame)
+    serve_simulated_robot(sim.robot, cell, CellFrames.of(cell.robot))
     pointers = {arm: rospy.Publisher(topic, PointStamped, queue_size=50) for arm, topic in POINTERS.items()}
     people = rospy.Publisher(PEOPLE, PersonPointerArray, queue_size=10)
     detections_pub = rospy.Publisher(DETECTIONS, DetectionArray, queue_size=5)
@@ -469,8 +468,7 @@ def run_node(args: argparse.Namespace, cell: CellConfig, scenario: Scenario | No
                 rospy.logwarn_throttle(REFUSED_EVERY_S, f"{DETECTIONS}: refused: {e}")
 
         subscribe(DETECTIONS, DetectionArray, seen, queue_size=5)
-        RobotActionServers(sim, list(cell.classes), frames)
-        ArmStatePublisher(sim, cell.robot.base_frame)
+        serve_simulated_robot(sim, cell, frames)
         rospy.spin()
     elif args.node == "snap":
         snap(cell)

@@ -13,7 +13,7 @@ on it."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import actionlib
 import rospy
@@ -37,6 +37,10 @@ from app.ros.master import ending, quiet_on_shutdown
 from app.ros.topics import JOINT_STATES, ROBOT_DESCRIPTION, ROBOT_STATE
 from modalities.geometry.transform import RigidTransform
 from skills.robot import RobotFailure, RobotPort, ShowsArm, SkillStatus
+
+if TYPE_CHECKING:
+    from app.cell import CellConfig
+    from app.sim.robot import SimulatedRobot
 
 SERVERS = {"pick": "pick_action_server", "place": "place_action_server", "give": "give_action_server"}
 
@@ -141,3 +145,9 @@ class ArmStatePublisher:
     def _publish(self, _: Any) -> None:
         with quiet_on_shutdown():
             self.joints.publish(joint_state_msg(self.robot.arm_pose(), rospy.Time.now()))
+
+
+def serve_simulated_robot(robot: SimulatedRobot, cell: CellConfig, frames: CellFrames) -> None:
+    """The simulated Panda on ROS: its three action servers and its arm (:class:`ArmStatePublisher`)."""
+    RobotActionServers(robot, list(cell.classes), frames)
+    ArmStatePublisher(robot, cell.robot.base_frame)

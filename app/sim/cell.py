@@ -206,7 +206,6 @@ class SimulatedCell:
             from app.sim.rendering import CellRenderer
 
             self.renderer = CellRenderer(self.robot.physics, cell, np.random.default_rng(self.rng.integers(2**32)))
-        self._frames = 0
         self.layout = layout("openpose18")
         self._resting = False
         events.listeners.append(self._heard_by_operator)
@@ -230,10 +229,9 @@ class SimulatedCell:
             self.says(text)
         if self.renderer is None:
             self.perception.detections(self.detector.detect(now), now)
-        elif self._frames % self.cell.perception.detect_every == 0:  # the frames the detector reads, rendered
+        elif self.perception.detects_this_frame():  # only the frames the detector reads are rendered
             colour, self.depth = self.renderer.render()  # the bodies are painted into this depth from now on
             self.perception.locate(now, colour, self.depth)
-        self._frames += 1
         targets = [person.pointing_at(now) for person in self.people]
         if all(t is None for t in targets) and self._resting:
             return  # arms at rest give the refinery nothing but dropped samples: skip the camera

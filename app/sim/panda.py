@@ -156,8 +156,7 @@ class PandaKinematics:
         floor = min(self.forward(start)[2], self.forward(goal)[2]) - DIP_M
         for s in np.linspace(0.0, 1.0, samples):
             hand = self.forward(start + s * (goal - start))
-            links = min(self.p.getLinkState(self.body, j)[4][2] for j in range(1, ARM_JOINTS))
-            if hand[2] < max(floor, 0.0) or links < CLEARANCE_M / 2:
+            if hand[2] < max(floor, 0.0) or self._lowest_link() < CLEARANCE_M / 2:
                 return False
         return True
 
@@ -176,9 +175,13 @@ class PandaKinematics:
         hand = self.p.getLinkState(self.body, HAND_LINK, computeForwardKinematics=True)[5]
         if abs(float(np.dot(hand, orientation))) < math.cos(math.radians(5) / 2):  # more than 5 degrees off
             return None
-        if min(self.p.getLinkState(self.body, j)[4][2] for j in range(1, ARM_JOINTS)) < CLEARANCE_M:
+        if self._lowest_link() < CLEARANCE_M:
             return None  # an elbow or wrist down at the board: not a pose to move through
         return q
+
+    def _lowest_link(self) -> float:
+        """The height of the lowest of links 2 to 7 (m) at the pose :meth:`forward` set last."""
+        return min(self.p.getLinkState(self.body, j)[4][2] for j in range(1, ARM_JOINTS))
 
 
 _SHARED: dict[tuple[float, ...], PandaKinematics] = {}

@@ -32,9 +32,10 @@ BOARD_THICKNESS_M = 0.02
 FINGER_FRICTION = 1.2
 POSITION_GAIN = 1.0  # the motors' position error corrected in one step (at 120 Hz; 0.3 let the arm sag)
 SOLVER_ITERATIONS = 10  # of pybullet's 50: a quarter of the cost, grasps and stacks as stable here
-AT_REST_M_S = 0.005
-REST_CHECK_STEPS = 24  # a still world is looked for every 0.1 s, not every step
-_ARM = list(range(panda.ARM_JOINTS))  # an object slower than this (and not spinning) rests
+AT_REST_M_S = 0.005  # an object slower than this (and not spinning) rests
+REST_CHECK_STEPS = 24  # a still world is looked for every 0.2 s (at 120 Hz), not every step
+_ARM = list(range(panda.ARM_JOINTS))
+_FINGERS = {panda.FINGER_JOINTS[0]: "left", panda.FINGER_JOINTS[1]: "right"}  # link -> what touches
 
 
 @contextlib.contextmanager
@@ -111,6 +112,7 @@ class PhysicsCell:
         self.drive(panda.READY, np.zeros(panda.ARM_JOINTS))  # the motors hold the arm where it stands
         self.classes = cell.classes
         self.bodies: dict[str, Body] = {}
+        self._ids: dict[int, str] = {}  # body id -> object id: what touches what, read every step
         for o in objects:
             self.add(o)
         self.t = 0.0
@@ -136,6 +138,7 @@ class PhysicsCell:
         )
         body = Body(uid, (length, width, height), c.mass_kg)
         self.bodies[o.id] = body
+        self._ids[uid] = o.id
         return body
 
     def close(self) -> None:
@@ -147,7 +150,7 @@ class PhysicsCell:
         return np.array(self._pose(self.bodies[object_id].uid)[0])
 
     def yaw(self, object_id: str) -> float:
-        q = self.p.getBasePositionAndOrientation(self.bodies[object_id].uid)[1]
+        q = self._pose(self.bodies[object_id].uid)[1]
         return float(self.p.getEulerFromQuaternion(q)[2])
 
     def resting(self, object_id: str) -> bool:
@@ -182,17 +185,15 @@ class PhysicsCell:
     def touching(self, object_id: str) -> set[str]:
         """What touches the object: ``left``/``right`` (the fingers), ``arm`` (any other link),
         ``board``, or other objects' ids."""
-        uid = self.bodies[object_id].uid
-        names = {b.uid: i for i, b in self.bodies.items()}
         out = set()
-        for c in self._contacts(bodyA=uid):
+        for c in self._contacts(bodyA=self.bodies[object_id].uid):
             other, link = c[2], c[4]
             if other == self.arm:
-                out.add({panda.FINGER_JOINTS[0]: "left", panda.FINGER_JOINTS[1]: "right"}.get(link, "arm"))
+                out.add(_FINGERS.get(link, "arm"))
             elif other == self.board:
                 out.add("board")
-            elif other in names:
-                out.add(names[other])
+            elif other in self._ids:
+                out.add(self._ids[other])
         return out
 
     def arm_touches_board(self) -> bool:
@@ -266,7 +267,9 @@ class PhysicsCell:
     def remove(self, object_id: str) -> None:
         """Take the object out of the world (an operator took it)."""
         self.detach()
-        self.p.removeBody(self.bodies.pop(object_id).uid)
+        uid = self.bodies.pop(object_id).uid
+        del self._ids[uid]
+        self.p.removeBody(uid)
         self._still = False
 
     @property

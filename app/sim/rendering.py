@@ -103,6 +103,7 @@ class CellRenderer:
         # the table, the plane z = 0 around the board, is not drawn (it would be most of the
         # pixels' cost): where the renderer hits nothing, the table's depth and grey go in
         self._table_m = SimulatedCamera(self.intrinsics, self.camera_from_workplane).table_depth_m()
+        self._table_seen = np.isfinite(self._table_m)  # the pixels that see the table at all
         texture, texture_to_workplane = board_texture(cell.board, TEXTURE_PX_PER_M)
         rows, columns = texture.shape
         x0, y1, _ = texture_to_workplane @ [-0.5, -0.5, 1.0]  # the texture's outer edges (texel centres are whole)
@@ -155,7 +156,7 @@ class CellRenderer:
         z = np.asarray(zbuffer, dtype=np.float64).reshape(k.height, k.width)
         missed = z >= 1.0
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(k.height, k.width, 4)[..., :3].astype(np.float32)
-        rgb[missed & np.isfinite(self._table_m)] = TABLE_GREY
+        rgb[missed & self._table_seen] = TABLE_GREY
         rgb += COLOUR_NOISE * self.rng.standard_normal(rgb.shape, dtype=np.float32)
         colour = np.clip(rgb, 0, 255).astype(np.uint8)
         metres = np.where(missed, self._table_m, FAR_M * NEAR_M / (FAR_M - (FAR_M - NEAR_M) * z))

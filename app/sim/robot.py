@@ -39,6 +39,7 @@ from app.cell import CellConfig, WorldObject
 from app.sim import panda, physics
 from app.sim.physics import STEP_HZ, PhysicsCell
 from app.sim.world import World
+from modalities.cell import ObjectClass
 from skills.clock import Clock
 from skills.robot import ArmPose, RobotFailure, RobotState, SkillStatus, Vec3
 from skills.snap.goal import SnapResult
@@ -236,16 +237,14 @@ class SimulatedRobot:
             self._end(False, RobotFailure.NOT_GRASPABLE)
             return None
         x, y = _xy(target.p_workplane)
-        height = c.size_m[2]
-        grasp_z = max(height / 2, 0.008)  # the fingertips clear of the board
         named = self.world.objects.get(target.target_id)
         yaw = self.physics.yaw(named.id) if named is not None and named.id in self.physics.bodies else 0.0
-        poses = self._approach(x, y, grasp_z, yaw, self._rest())
+        poses = self._approach(x, y, _grasp_z(c), yaw, self._rest())
         if poses is None:
             self._end(False, RobotFailure.UNREACHABLE)
             return None
         at, above = poses
-        opening = min(c.size_m[1] + 0.02, panda.MAX_OPENING_M)
+        opening = _opening(c)
         self._grip_force = c.grasp_force_n
         closing = max(min(c.grasp_width_m, c.size_m[1]) - 0.002, 0.0)  # 2 mm inside: the fingers press
         return [
@@ -262,7 +261,7 @@ class SimulatedRobot:
     def _place_phases(self, xy: tuple[float, float]) -> list[_Phase] | None:
         assert self._held is not None
         c = self.cell.classes[self.world.objects[self._held].class_id]
-        release_z = max(c.size_m[2] / 2, 0.008) + 0.004
+        release_z = _grasp_z(c) + 0.004  # the held object just above the board
         yaw = self.physics.yaw(self._held)
         poses = self._approach(xy[0], xy[1], release_z, yaw, self._rest())
         if poses is None:
@@ -272,7 +271,7 @@ class SimulatedRobot:
         return [
             _Phase("move", goal=above),
             _Phase("move", goal=down),
-            _Phase("grip", opening=min(c.size_m[1] + 0.02, panda.MAX_OPENING_M), force=c.grasp_force_n, seconds=GRIP_S),
+            _Phase("grip", opening=_opening(c), force=c.grasp_force_n, seconds=GRIP_S),
             _Phase("move", goal=above),
             _Phase("check", check=self._released),
         ]
@@ -381,11 +380,12 @@ class SimulatedRobot:
     def _restore_friction(self, o: str | None = None) -> None:
         """The object's own friction back after a grasp (it is asleep again unless held)."""
         o = o or self._grasping
-        if o is not None and o in self.physics.bodies and o != self._held:
+        if o is None or o not in self.physics.bodies:
+            return
+        if o != self._held:
             self.physics.keep_awake(o, False)
-        if o is not None and o in self.physics.bodies:
-            c = self.cell.classes[self.world.objects[o].class_id]
-            self.physics.p.changeDynamics(self.physics.bodies[o].uid, -1, lateralFriction=c.friction)
+        c = self.cell.classes[self.world.objects[o].class_id]
+        self.physics.p.changeDynamics(self.physics.bodies[o].uid, -1, lateralFriction=c.friction)
 
     def _released(self) -> RobotFailure | None:
         """After the hand went up from the open fingers: the object stayed below (on the
@@ -557,6 +557,17 @@ class SimulatedRobot:
                 if oid in self.physics.bodies and oid not in (entry["target"], self._held)
                 and float(np.linalg.norm(self.physics.position(oid)[:2] - p[:2])) > MOVED_M
             )  # fmt: skip
+
+
+def _grasp_z(c: ObjectClass) -> float:
+    """The hand's height over the board (m) where it grasps an object of class ``c``: its
+    middle, the fingertips clear of the board."""
+    return max(c.size_m[2] / 2, 0.008)
+
+
+def _opening(c: ObjectClass) -> float:
+    """The gripper open around an object of class ``c`` (2 cm wider), on the way down and to let go."""
+    return min(c.size_m[1] + 0.02, panda.MAX_OPENING_M)
 
 
 def _xy(p_workplane: Vec3) -> tuple[float, float]:
