@@ -113,6 +113,7 @@ class PhysicsCell:
         self.classes = cell.classes
         self.bodies: dict[str, Body] = {}
         self._ids: dict[int, str] = {}  # body id -> object id: what touches what, read every step
+        self._awake: set[str] = set()  # objects that must not sleep (keep_awake)
         for o in objects:
             self.add(o)
         self.t = 0.0
@@ -132,10 +133,10 @@ class PhysicsCell:
             -1,
             lateralFriction=c.friction,
             spinningFriction=0.001,
-            rollingFriction=0.0001,
             activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,  # a resting object costs nothing
             frictionAnchor=1,  # nor creeps out of the fingers
         )
+        self._sleep(uid)  # it lies still where it was put
         body = Body(uid, (length, width, height), c.mass_kg)
         self.bodies[o.id] = body
         self._ids[uid] = o.id
@@ -263,11 +264,17 @@ class PhysicsCell:
             else p.ACTIVATION_STATE_ENABLE_SLEEPING
         )
         p.changeDynamics(self.bodies[object_id].uid, -1, activationState=state)
+        (self._awake.add if awake else self._awake.discard)(object_id)
+
+    def _sleep(self, uid: int) -> None:
+        """Bullet stops solving the body until something touches it."""
+        self.p.changeDynamics(uid, -1, activationState=self.p.ACTIVATION_STATE_SLEEP)
 
     def remove(self, object_id: str) -> None:
         """Take the object out of the world (an operator took it)."""
         self.detach()
         uid = self.bodies.pop(object_id).uid
+        self._awake.discard(object_id)
         del self._ids[uid]
         self.p.removeBody(uid)
         self._still = False
@@ -279,20 +286,25 @@ class PhysicsCell:
 
     def step(self, seconds: float, moving: bool) -> None:
         """Advance ``seconds`` (rounded to whole steps). ``moving``: the arm or the gripper
-        is being driven; when neither moves and every object rests (looked for every
-        ``REST_CHECK_STEPS``), nothing is stepped."""
+        is being driven. Every ``REST_CHECK_STEPS`` the objects that rest (and are not in
+        the fingers) are put to sleep, so that Bullet solves only what moves (it would wait
+        2 s of stepped rest, and a still world is not stepped); when the arm and the gripper
+        are still and every object rests, nothing is stepped."""
         n = round(seconds * STEP_HZ)
         if n <= 0:
             return
         self.t += n / STEP_HZ
         if moving:
-            self._still, self._since_check = False, 0
+            self._still = False
         elif self._still:
             return
         for _ in range(n):
             self._step()
-        if not moving:
-            self._since_check += n
-            if self._since_check >= REST_CHECK_STEPS:
-                self._since_check = 0
-                self._still = all(self.resting(i) for i in self.bodies)
+        self._since_check += n
+        if self._since_check >= REST_CHECK_STEPS:
+            self._since_check = 0
+            resting = [i for i in self.bodies if self.resting(i)]
+            for i in resting:
+                if i not in self._awake:
+                    self._sleep(self.bodies[i].uid)
+            self._still = not moving and len(resting) == len(self.bodies)
