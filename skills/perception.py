@@ -116,17 +116,16 @@ class PerceptionPipeline:
         empty list: it saw nothing); None on the frames between, and without a detector.
         :meth:`frame` calls it; a source whose poses come from elsewhere calls it with its
         colour frames."""
-        if not self.detects_this_frame():
+        if not self.detects_this_frame() or self.detector is None or self.localiser is None:
             return None
         return self.locate(stamp, color_rgb, depth)
 
     def detects_this_frame(self) -> bool:
         """Counts one colour frame; whether the detector runs on it (every ``detect_every``-th,
-        the first included; never without a detector). :meth:`detect` asks it; a source that
-        makes only the frames the detector reads (the rendered simulated cell) asks it first,
-        then gives such a frame to :meth:`locate`."""
-        if self.detector is None or self.localiser is None:
-            return False
+        the first included). :meth:`detect` asks it; a source that makes only the frames the
+        detector reads (the rendered simulated cell) asks it first, then gives such a frame to
+        :meth:`locate`; a source whose detections come from elsewhere (the simulated cell's
+        modelled detector) asks it first, then gives them to :meth:`detections`."""
         due = self._colour_frames % self.detect_every == 0
         self._colour_frames += 1
         return due

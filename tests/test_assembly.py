@@ -5,6 +5,7 @@ import ast
 
 import numpy as np
 import py_trees
+import pytest
 from py_trees.common import Status
 
 from app.runtime.assembly import assemble, assemble_front
@@ -56,6 +57,23 @@ def test_the_simulated_operators_words_go_where_the_caller_says(cell):
     sim.step()
     assert said == ["pick", "stop"]
     assert len(sim.utterances) == 0
+
+
+def test_the_simulated_cell_detects_on_the_detectors_frames_only(cell):
+    """The modelled detector runs as the cell's does, on every ``perception.detect_every``-th
+    camera frame (the first included); the frames between keep the last list."""
+    clock = ManualClock()
+    sim = SimulatedCell(cell, clock, EventLog(clock), _operator(cell, []))
+    runs = []
+    detect = sim.detector.detect
+    sim.detector.detect = lambda now: runs.append(now) or detect(now)  # type: ignore[method-assign]
+    n = cell.perception.detect_every
+    assert n > 1
+    for _ in range(2 * n + 1):
+        sim.step()
+        clock.advance(1 / 30)
+    assert runs == pytest.approx([0.0, n / 30, 2 * n / 30])
+    assert {d.instance_id for d in sim.inputs.detections(clock())} == {o.id for o in cell.objects}
 
 
 def test_by_default_the_simulated_operator_is_heard_by_the_cell(cell):

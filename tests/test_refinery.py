@@ -16,7 +16,7 @@ TARGETS = [(0.05, 0.05), (0.4, 0.3), (0.75, 0.55), (0.2, 0.5), (0.65, 0.1)]
 
 @pytest.fixture(scope="module")
 def table(camera):
-    return camera.table_depth_m()
+    return camera.table_depth_m(np.float64)
 
 
 def make(cell, workplane, **params):

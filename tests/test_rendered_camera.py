@@ -168,6 +168,8 @@ def test_a_world_loaded_without_the_pandas_visual_meshes_is_not_rendered(cell):
 
 
 def test_the_pipeline_detects_on_every_nth_colour_frame_and_locates_only_with_a_detector(cell, camera, true_workplane):
+    """The schedule is the cell's whatever makes its detections (a detector here, the
+    simulated cell's modelled one elsewhere); only a pipeline with a detector runs one."""
     from app.runtime.assembly import assemble_front
     from skills.clock import ManualClock
     from skills.events import EventLog
@@ -177,7 +179,9 @@ def test_the_pipeline_detects_on_every_nth_colour_frame_and_locates_only_with_a_
     detecting = assemble_front(cell, clock, EventLog(clock), workplane=true_workplane, localiser=localiser,
                                detector=build_detector(cell.perception.objects), detect_every=3).perception  # fmt: skip
     assert [detecting.detects_this_frame() for _ in range(7)] == [True, False, False, True, False, False, True]
-    blind = assemble_front(cell, clock, EventLog(clock), workplane=true_workplane).perception
-    assert not any(blind.detects_this_frame() for _ in range(3))
+    blind = assemble_front(cell, clock, EventLog(clock), workplane=true_workplane, detect_every=2).perception
+    assert [blind.detects_this_frame() for _ in range(3)] == [True, False, True]
+    colour = np.zeros((720, 1280, 3), np.uint8)
+    assert [blind.detect(0.0, colour, camera.table_image()) for _ in range(2)] == [None, None]
     with pytest.raises(ValueError, match="no object detector"):
-        blind.locate(0.0, np.zeros((720, 1280, 3), np.uint8), camera.table_image())
+        blind.locate(0.0, colour, camera.table_image())

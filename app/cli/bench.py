@@ -64,21 +64,26 @@ def scenarios(args: argparse.Namespace) -> int:
     empty = [str(f) for f in folders if not any(f.glob("*.yaml"))]
     if empty:
         raise InputError(f"--folder {', '.join(empty)}: no scenario files (*.yaml) in it")
-    result = run_all(folders)
+    result = run_all(folders, rounds=args.rounds, progress=_progress(args.json))
     if args.json:
         print_json(result)
         return 0
     where = ", ".join(str(f.resolve().relative_to(ROOT)) if f.resolve().is_relative_to(ROOT) else str(f)
                       for f in folders)  # fmt: skip
-    print(f"scenarios of {where}, simulated time vs wall time (goal: {result['goal_speedup']:.0f}x real time):")
+    goals = f"{result['goal_speedup']:.0f}x real time, {result['goal_bystander_speedup']:.0f}x with bystanders"
+    print(f"scenarios of {where}, simulated time vs CPU time (median of {result['rounds']} interleaved rounds; "
+          f"goal: {goals}):")  # fmt: skip
+    width = max((len(r["scenario"]) for r in result["scenarios"]), default=0)
     for r in result["scenarios"]:
         status = "passed" if r["passed"] else "FAILED"
-        print(
-            f"  {r['scenario']:24s} {r['simulated_s']:6.1f} s in {r['wall_s']:6.3f} s  {r['speedup']:6.0f}x  {status}"
-        )
+        people = f"  {r['bystanders']} bystander(s)" if r["bystanders"] else ""
+        print(f"  {r['scenario']:{width}s} {r['simulated_s']:5.1f} s in {r['cpu_s']:6.3f} s CPU  {r['speedup']:5.0f}x"
+              f"  (wall {r['wall_speedup']:4.0f}x)  {status}{people}")  # fmt: skip
+    crowded = result["slowest_bystander_speedup"]
     print(
-        f"  all: {result['simulated_s']:.0f} s in {result['wall_s']:.2f} s, {result['speedup']:.0f}x "
-        f"(slowest {result['slowest_speedup']:.0f}x)"
+        f"  all: {result['simulated_s']:.0f} s in {result['cpu_s']:.2f} s of CPU, {result['speedup']:.0f}x "
+        f"(wall {result['wall_s']:.2f} s, {result['wall_speedup']:.0f}x); slowest {result['slowest_speedup']:.0f}x"
+        + ("" if crowded is None else f", slowest with bystanders {crowded:.0f}x")
     )
     return 0
 
@@ -376,9 +381,10 @@ def add_parser(sub: Subparsers) -> None:
 
     b = add("refinery", refinery, "the refinery's time per frame and accuracy against the reference's")
     b.add_argument("--frames", type=at_least(1), default=3000, help="frames timed")
-    b = add("scenarios", scenarios, "every scenario's simulated time against wall time", cell=False)
+    b = add("scenarios", scenarios, "every scenario's simulated time against CPU time", cell=False)
     b.add_argument("--folder", action="append",
                    help="a folder of scenario files (repeat for several; default: tests/scenarios)")  # fmt: skip
+    b.add_argument("--rounds", type=at_least(1), default=3, help="rounds over all scenarios (medians are printed)")
     b = add("pose", pose, "frames per second of pose estimation plus the refinery")
     b.add_argument("--frames", type=at_least(1), default=100, help="frames timed per run")
     b = add("asr", asr, "the recognisers and the stop detector on voices they were never tuned on")

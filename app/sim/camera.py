@@ -51,18 +51,21 @@ class SimulatedCamera:
     camera_from_workplane: RigidTransform
     depth_scale_m: float = 0.001
 
-    def table_depth_m(self) -> FloatArray:
-        """(H, W) depth in metres of the table plane z = 0 (NaN where a ray misses it)."""
+    def table_depth_m(self, dtype: type[np.floating] = np.float32) -> NDArray[np.floating]:
+        """(H, W) depth in metres of the table plane z = 0 (NaN where a ray misses it), in
+        ``dtype`` (float32 by default: the 16-bit image's millimetres need no more; float64
+        for exact depth). Computed row by column, without a (H, W, 3) array of rays."""
         k = self.intrinsics
-        u, v = np.meshgrid(np.arange(k.width, dtype=np.float64), np.arange(k.height, dtype=np.float64))
-        rays = np.stack([(u - k.ppx) / k.fx, (v - k.ppy) / k.fy, np.ones_like(u)], axis=-1)
         workplane_from_camera = self.camera_from_workplane.inverse()
         origin_z = workplane_from_camera.translation[2]
-        ray_z = rays @ workplane_from_camera.rotation[2]
+        r = workplane_from_camera.rotation[2]  # a ray's z in the workplane: r . ((u - ppx) / fx, (v - ppy) / fy, 1)
+        across = (r[0] * (np.arange(k.width, dtype=dtype) - dtype(k.ppx)) / dtype(k.fx)).astype(dtype)
+        down = (r[1] * (np.arange(k.height, dtype=dtype) - dtype(k.ppy)) / dtype(k.fy) + r[2]).astype(dtype)
+        ray_z = down[:, None] + across[None, :]
         with np.errstate(divide="ignore", invalid="ignore"):
-            depth = -origin_z / ray_z
-        depth[~(depth > 0)] = np.nan
-        return depth
+            np.divide(dtype(-origin_z), ray_z, out=ray_z)
+        ray_z[~(ray_z > 0)] = np.nan
+        return ray_z
 
     def table_image(self) -> DepthImage:
         """A fresh copy of the 16-bit depth image of the empty table (rendered once per camera)."""
@@ -88,9 +91,8 @@ class SimulatedCamera:
         that exact keypoints recover exact joints. ``exact`` gives float64 metres instead
         (no millimetre steps; NaN for no depth).
         """
-        depth: NDArray[np.floating] = (self.table_depth_m() if table is None else table).astype(
-            np.float64 if exact else np.float32
-        )
+        dtype = np.float64 if exact else np.float32
+        depth: NDArray[np.floating] = self.table_depth_m(dtype) if table is None else table.astype(dtype)
         if exact:
             if joints_workplane:
                 self._draw_body(depth, joints_workplane)

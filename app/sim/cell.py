@@ -171,7 +171,8 @@ class SimulatedCell:
         inputs are assembled by the composition root (:func:`~app.runtime.assembly.assemble_front`),
         behind a gate when ``gated`` (a live run whose typed lines come from another thread).
         ``says``: where the operator's words go (default: the cell's hearing; a ROS cell
-        publishes them as a recogniser's transcripts). ``rendered``: the camera renders the
+        publishes them as a recogniser's transcripts). The objects are detected on every
+        ``perception.detect_every``-th frame, as the cell's detector runs. ``rendered``: the camera renders the
         physics world (:mod:`app.sim.rendering`) on every ``perception.detect_every``-th
         frame, and the cell's own detector (``perception.objects``) and the localiser find
         the objects in those pixels, instead of the modelled detector reporting the world;
@@ -188,15 +189,14 @@ class SimulatedCell:
             source="simulation",
             camera_frame=mount.frame,
         )
-        stages: dict[str, Any] = {}
+        stages: dict[str, Any] = {"detect_every": cell.perception.detect_every}
         if rendered:
             from modalities.detectors.localisation import ObjectLocaliser
             from modalities.perception import build_detector
             from skills.perception import workplane_from_camera
 
             localiser = ObjectLocaliser(mount.intrinsics, workplane_from_camera(cell, workplane))
-            stages = {"detector": build_detector(cell.perception.objects), "localiser": localiser,
-                      "detect_every": cell.perception.detect_every}  # fmt: skip
+            stages |= {"detector": build_detector(cell.perception.objects), "localiser": localiser}
         self.front = assemble_front(cell, clock, events, gated=gated, workplane=self.workplane, **stages)
         self.says = says if says is not None else self.front.hear
         self.detector = SimulatedDetector(self.world, cell.board.size, list(cell.classes), detector_errors, self.rng)
@@ -227,11 +227,12 @@ class SimulatedCell:
         now = self.clock()
         for text in self.operator.due_utterances(now):
             self.says(text)
-        if self.renderer is None:
-            self.perception.detections(self.detector.detect(now), now)
-        elif self.perception.detects_this_frame():  # only the frames the detector reads are rendered
-            colour, self.depth = self.renderer.render()  # the bodies are painted into this depth from now on
-            self.perception.locate(now, colour, self.depth)
+        if self.perception.detects_this_frame():  # the frames the cell's detector reads, as at the cell
+            if self.renderer is None:
+                self.perception.detections(self.detector.detect(now), now)
+            else:  # only these frames are rendered
+                colour, self.depth = self.renderer.render()  # the bodies are painted into this depth from now on
+                self.perception.locate(now, colour, self.depth)
         targets = [person.pointing_at(now) for person in self.people]
         if all(t is None for t in targets) and self._resting:
             return  # arms at rest give the refinery nothing but dropped samples: skip the camera

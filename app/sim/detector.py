@@ -1,6 +1,7 @@
 """Simulated object detection from the world state (workplane frame, as the localiser gives
 it): position noise, misses, ghosts and misclassifications at configurable rates (all off by
-default), seeded."""
+default, each per detector run: the cell runs it on every ``perception.detect_every``-th
+frame), seeded."""
 
 from __future__ import annotations
 
@@ -16,8 +17,8 @@ from modalities.detection import Detection
 @dataclass(frozen=True)
 class DetectorErrors:
     noise_m: float = 0.0  # position noise, each axis on the board
-    miss_rate: float = 0.0  # chance an object is not seen in a frame
-    ghost_rate: float = 0.0  # chance per frame of one ghost detection somewhere on the board
+    miss_rate: float = 0.0  # chance an object is not seen in a run
+    ghost_rate: float = 0.0  # chance per run of one ghost detection somewhere on the board
     misclass_rate: float = 0.0  # chance an object is reported as another class
 
 

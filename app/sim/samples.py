@@ -118,7 +118,7 @@ def write_pointing(folder: Path, cell: CellConfig, rng: np.random.Generator) -> 
     body = cell.operator
     bystander = dataclasses.replace(body, position=BYSTANDER_AT)
     people = [skeleton(body, {"right": OPERATOR_AIM}), skeleton(bystander, {"right": BYSTANDER_AIM})]
-    table = camera.table_depth_m()
+    table = camera.table_depth_m(np.float64)
     depth_m = np.fmin.reduce([camera.render_depth(joints, exact=True).data for joints in people])  # nearest wins
     noisy = depth_m + POINTING_DEPTH_NOISE_M * rng.standard_normal(depth_m.shape)
     units = np.clip(np.rint(np.nan_to_num(noisy, nan=0.0) / cell.camera.depth_scale_m), 0, 65535)
