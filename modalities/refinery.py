@@ -297,7 +297,7 @@ class GesturingRefinery:
         self._base = None if base_from_workplane is None else _rows(base_from_workplane)
         self.board_outline = [(float(x), float(y)) for x, y in workplane.outline_workplane]
         self._outline = dilated(self.board_outline, outline_margin_m)
-        self._joint_index: dict[str, tuple[NDArray[np.intp], tuple[bool, ...]]] = {}
+        self._joint_index: dict[str, tuple[NDArray[np.intp], tuple[int | None, ...]]] = {}
         self._buffers: dict[tuple[int, str], _ArmBuffer] = {}
         self._tracks: dict[int, tuple[float, float, float]] = {}  # id -> (stamp, u, v)
         self._wrists: dict[tuple[int, str], tuple[float, Vec3]] = {}  # (id, arm) -> (stamp, wrist): speed
@@ -374,18 +374,20 @@ class GesturingRefinery:
         return ax[0] * dx + ax[1] * dy + ax[2] * dz, ay[0] * dx + ay[1] * dy + ay[2] * dz
 
     def _joints(self, pose: Pose2D, depth: DepthImage) -> tuple[list[Vec3 | DropReason], list[tuple[float, float]]]:
-        """The ray joints (right origin, right through, left origin, left through) in the
-        camera frame, or why each is unknown; and the pixels of those that are present."""
+        """The ray joints (right origin, right through, left origin, left through), then the
+        arms' joints, in the camera frame, or why each is unknown; and the pixels of the
+        distinct joints that are present (each joint's depth is read once, however many
+        roles it has: a shoulder is a ray's origin and an arm's shoulder)."""
         p, k = self.params, self.intrinsics
-        index, absent = self._indices(pose.layout)
+        rows, slots = self._indices(pose.layout)
         umax, vmax, min_conf = k.width - 0.5, k.height - 0.5, p.min_confidence
         present: list[int] = []
         pixels: list[tuple[float, float]] = []
-        for j, (u, v, c) in enumerate(pose.keypoints[index].tolist()):
-            if c >= min_conf and 0 <= u <= umax and 0 <= v <= vmax and not absent[j]:
-                present.append(j)
+        for r, (u, v, c) in enumerate(pose.keypoints[rows].tolist()):
+            if c >= min_conf and 0 <= u <= umax and 0 <= v <= vmax:
+                present.append(r)
                 pixels.append((u, v))
-        out: list[Vec3 | DropReason] = [DropReason.MISSING_KEYPOINT] * len(absent)
+        seen: list[Vec3 | DropReason] = [DropReason.MISSING_KEYPOINT] * len(rows)
         depths = robust_depths_at(depth, pixels, p.depth_window_px, p.depth_min_m, p.depth_max_m)
         if k.distorted:
             uv = np.array(pixels, dtype=np.float64).reshape(-1, 2)
@@ -393,9 +395,9 @@ class GesturingRefinery:
         else:
             xs = [(u - k.ppx) / k.fx for u, _ in pixels]
             ys = [(v - k.ppy) / k.fy for _, v in pixels]
-        for j, x, y, z in zip(present, xs, ys, depths, strict=True):
-            out[j] = (x * z, y * z, z) if z == z else DropReason.NO_DEPTH
-        return out, pixels
+        for r, x, y, z in zip(present, xs, ys, depths, strict=True):
+            seen[r] = (x * z, y * z, z) if z == z else DropReason.NO_DEPTH
+        return [DropReason.MISSING_KEYPOINT if s is None else seen[s] for s in slots], pixels
 
     def _arm(self, arm: str, origin: Vec3 | DropReason, through: Vec3 | DropReason) -> ArmSample:
         if type(origin) is DropReason or type(through) is DropReason:
@@ -476,18 +478,20 @@ class GesturingRefinery:
             out[ghost] = DropReason.GHOST
         return out
 
-    def _indices(self, layout: KeypointLayout) -> tuple[NDArray[np.intp], tuple[bool, ...]]:
-        """Rows of (right origin, right through, left origin, left through), then with
-        activation the arms' joints (right shoulder, elbow, wrist, left ...), and which of
-        them the layout lacks."""
+    def _indices(self, layout: KeypointLayout) -> tuple[NDArray[np.intp], tuple[int | None, ...]]:
+        """The layout's rows of the distinct joints the refinery reads, and per joint of
+        (right origin, right through, left origin, left through), then with activation the
+        arms' joints (right shoulder, elbow, wrist, left ...), its place among those rows
+        (None: the layout lacks it)."""
         cached = self._joint_index.get(layout.name)
         if cached is None:
             names = [j for arm in ARMS for j in self.params.ray.joints(arm)]
             if self.params.activation:
                 names += [f"{arm}_{j}" for arm in ARMS for j in ("shoulder", "elbow", "wrist")]
             found = [layout.index(j) for j in names]
-            index = np.array([0 if f is None else f for f in found], dtype=np.intp)
-            cached = self._joint_index[layout.name] = (index, tuple(f is None for f in found))
+            rows = list(dict.fromkeys(f for f in found if f is not None))
+            slots = tuple(None if f is None else rows.index(f) for f in found)
+            cached = self._joint_index[layout.name] = (np.array(rows, dtype=np.intp), slots)
         return cached
 
     def _track(self, pose: Pose2D, stamp: float, pixels: list[tuple[float, float]]) -> int:

@@ -167,11 +167,14 @@ def test_elbow_wrist_ray_is_selectable(cell, camera, table, true_workplane):
 
 
 def test_matches_the_reference_on_clean_frames(cell, camera, table, true_workplane):
-    """Where none of the reference's faults bites (one person, no holes, every keypoint), the
-    two compute the same point."""
+    """Where none of the reference's faults bites (one person, no holes, every keypoint on a
+    whole pixel, as the reference's OpenDR poses give them), the two compute the same point."""
     for k, target in enumerate(TARGETS):
         ours, base = make(cell, true_workplane), ReferenceRefinery(true_workplane, cell.camera.intrinsics)
         pose, depth = frame(camera, table, skeleton(cell.operator, {"right": target, "left": (0.4, 0.3)}))
+        whole = pose.keypoints.copy()
+        whole[:, :2] = np.floor(whole[:, :2])
+        pose = Pose2D(pose.layout, whole, pose.person_id)
         for i in range(5):
             a = ours.process(k + i / 30, [pose], depth)[0]
             b = base.process(k + i / 30, [pose], depth)

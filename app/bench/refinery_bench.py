@@ -3,18 +3,19 @@ reference's per-frame path (:class:`~app.bench.reference_refinery.ReferenceRefin
 faults included), and what those faults cost in accuracy.
 
 Timing: one person pointing with both arms, 1280 x 720 aligned depth, the default cell; the
-two implementations run interleaved (ours, reference, ours, ...) on the same frames, best of
-``repeats`` rounds each. Accuracy: 300 frames of the operator pointing at a spot with the
-right arm under each condition a cell meets (clean; holes in the depth at the wrist; the
-wrist keypoint missing as (-1, -1); a bystander pointing elsewhere; the arm lowered after the
-gesture), counting the frames whose published point (ours: the gesture point the frame hands to the
-snap inputs) is more than 3 cm from where the arm points, or published at all after the arm
-came down.
+two implementations run interleaved (ours, reference, ours, ...) on the same frames, for
+``repeats`` rounds each; the figure is the median round's CPU time per frame. Accuracy: 300
+frames of the operator pointing at a spot with the right arm under each condition a cell
+meets (clean; holes in the depth at the wrist; the wrist keypoint missing as (-1, -1); a
+bystander pointing elsewhere; the arm lowered after the gesture), counting the frames whose
+published point (ours: the gesture point the frame hands to the snap inputs) is more than
+3 cm from where the arm points, or published at all after the arm came down.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import statistics
 import time
 from typing import Any
 
@@ -39,26 +40,30 @@ def run(cell: CellConfig, frames: int = 3000, repeats: int = 5, accuracy_frames:
     workplane = Workplane.from_corners(cell.camera.camera_from_workplane.apply(cell.board.corners_workplane))
     joints = skeleton(cell.operator, {"right": (0.30, 0.30), "left": (0.50, 0.25)})
     depth = camera.render_depth(joints)
-    poses = [camera.keypoints(joints, layout("openpose18"))]
+    pose = camera.keypoints(joints, layout("openpose18"))
+    whole = pose.keypoints.copy()
+    whole[:, :2] = np.floor(whole[:, :2])  # on whole pixels, as the reference's OpenDR poses give them
+    poses = [Pose2D(pose.layout, whole, pose.person_id)]
 
     def ours() -> GesturingRefinery:
         return GesturingRefinery(workplane, cell.camera.intrinsics, cell.gesture, cell.robot.base_from_workplane)
 
     def reference() -> ReferenceRefinery:
-        return ReferenceRefinery(workplane, cell.camera.intrinsics)
+        return ReferenceRefinery(workplane, cell.camera.intrinsics, depth_scale_m=cell.camera.depth_scale_m)
 
-    times: dict[str, float] = {"ours": np.inf, "reference": np.inf}
+    rounds: dict[str, list[float]] = {"ours": [], "reference": []}
     impls: dict[str, Any] = {"ours": ours(), "reference": reference()}
     stamps = dict.fromkeys(impls, 0.0)
     for _ in range(repeats):  # interleaved: both see the same machine state
         for name, impl in impls.items():
             stamp = stamps[name]
-            start = time.perf_counter()
+            start = time.process_time()
             for _ in range(frames):
                 stamp += 1 / FPS
                 impl.process(stamp, poses, depth)
-            times[name] = min(times[name], (time.perf_counter() - start) / frames * 1e6)
+            rounds[name].append((time.process_time() - start) / frames * 1e6)
             stamps[name] = stamp
+    times = {name: statistics.median(r) for name, r in rounds.items()}
     stamp = stamps["ours"]
     ours_xy = impls["ours"].latest("right", stamp).xy
     ref_xy = workplane.workplane_from_camera(impls["reference"].process(stamps["reference"], poses, depth)["right"])[:2]

@@ -37,7 +37,8 @@ def refinery(args: argparse.Namespace) -> int:
         print_json(result)
         return 0
     w, h = result["image"]
-    print(f"refinery, one person, two arms, {w}x{h} depth, one core:")
+    print(f"refinery, one person, two arms, {w}x{h} depth, one core, CPU time per frame "
+          f"(median of {result['repeats']} interleaved rounds of {result['frames']} frames):")  # fmt: skip
     print(f"  ours                 {result['us_per_frame']:8.1f} us/frame (goal <= {result['goal_us_per_frame']:.0f})")
     print(f"  the reference's path {result['reference_us_per_frame']:8.1f} us/frame")
     print(f"  ratio                {result['speedup']:8.1f} x   (clean frames: the two agree within "
