@@ -6,12 +6,9 @@ was expected, with exit status 2; never a traceback.
 
 from __future__ import annotations
 
-from modalities.asr import AudioError, RecogniserError
-from modalities.calibration import CalibrationError
-from modalities.cameras import CameraError
+from modalities.errors import AudioError, CalibrationError, CameraError, RecogniserError, WorkplaneError
 from modalities.models import ModelError
 from modalities.schema import ConfigError
-from modalities.workplane import WorkplaneError
 
 
 class InputError(ValueError):

@@ -17,16 +17,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from modalities.cell import Board
+from modalities.errors import CalibrationError as CalibrationError
 from modalities.geometry.depth import DepthImage, robust_depth
 from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.workplane import CORNER_NAMES
 
 FloatArray = NDArray[np.float64]
 DEFAULT_IDS = (100, 101, 102, 103)
-
-
-class CalibrationError(ValueError):
-    """The images do not give four corners (a marker missing, a corner without depth...)."""
 
 
 def corners_from_pixels(

@@ -17,6 +17,7 @@ import numpy as np
 import yaml
 from numpy.typing import ArrayLike, NDArray
 
+from modalities.errors import WorkplaneError as WorkplaneError
 from modalities.geometry.intrinsics import CAMERA_FRAME
 from modalities.geometry.plane import Plane
 from modalities.geometry.polygon import points_in_polygon
@@ -25,11 +26,6 @@ from modalities.schema import load_yaml
 
 FloatArray = NDArray[np.float64]
 CORNER_NAMES = ("lower_left", "upper_left", "upper_right", "lower_right")
-
-
-class WorkplaneError(ValueError):
-    """Corners that do not make a usable workplane (behind the camera, not planar, not
-    rectangular, mirrored)."""
 
 
 @dataclass(frozen=True)

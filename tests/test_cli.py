@@ -40,6 +40,37 @@ def test_help_lists_the_subcommands():
         assert command in result.stdout
 
 
+def test_help_and_a_mistyped_command_load_no_command_module():
+    """``--help`` lists every command from the registry; no command's module (nor NumPy,
+    OpenCV, py_trees, onnxruntime ...) is imported for it, nor for a mistyped command."""
+    heavy = ("numpy", "cv2", "py_trees", "onnxruntime", "faster_whisper", "pybullet")
+    probe = ("import json, sys\nfrom app import cli\ntry:\n    cli.main(sys.argv[1:])\nfinally:\n"
+             f"    print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in {heavy!r} "
+             "or m.startswith(('app.sim', 'app.cli.')))))")  # fmt: skip
+    for args, code in ((["--help"], 0), (["dmeo"], 2)):
+        done = subprocess.run([sys.executable, "-c", probe, *args], cwd=ROOT, capture_output=True, text=True,
+                              timeout=60)  # fmt: skip
+        assert done.returncode == code, done.stderr
+        assert json.loads(done.stdout.strip().splitlines()[-1]) == ["app.cli.commands", "app.cli.options"], args
+    assert "invalid choice: 'dmeo'" in done.stderr
+
+
+def test_the_command_registry_is_what_the_commands_modules_build():
+    """Each command's line in ``--help`` and its place in the list come from one registry;
+    the full parser (every module's own) has exactly its commands, in its order."""
+    from app.cli import build_parser
+    from app.cli.commands import COMMANDS
+
+    full = build_parser()
+    sub = next(a for a in full._actions if isinstance(a, argparse._SubParsersAction))
+    assert list(sub.choices) == [c.name for c in COMMANDS]
+    assert [a.help for a in sub._choices_actions] == [c.help for c in COMMANDS]
+    lazy = build_parser(["scenario", "x.yaml"])
+    lazy_sub = next(a for a in lazy._actions if isinstance(a, argparse._SubParsersAction))
+    assert list(lazy_sub.choices) == [c.name for c in COMMANDS]
+    assert lazy_sub.choices["scenario"].format_help() == sub.choices["scenario"].format_help()
+
+
 def test_calibrate_aruco_then_point(files, cell):
     result = app(
         "calibrate",
@@ -439,10 +470,13 @@ def test_help_names_every_options_default():
 def test_each_command_is_run_by_the_module_that_declares_its_options():
     """Every command (and bench, and calibration method) runs a function of the module whose
     ``add_parser`` declared it: the options sit beside the code that reads them."""
-    from app.cli import COMMANDS, build_parser
+    import importlib
+
+    from app.cli import build_parser
+    from app.cli.commands import COMMANDS
 
     declared = {}
-    for module in COMMANDS:
+    for module in dict.fromkeys(importlib.import_module(c.module) for c in COMMANDS):
         sub = argparse.ArgumentParser().add_subparsers()
         module.add_parser(sub)
         for name, parser in sub.choices.items():

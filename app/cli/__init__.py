@@ -5,49 +5,38 @@ is the one error path every command goes through."""
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from app import PACKAGES
-from app.cli import (
-    bench,
-    calibrate,
-    demo,
-    evaluate,
-    keys,
-    listen,
-    models,
-    point,
-    pose,
-    record,
-    replay,
-    ros,
-    ros_msgs,
-    run,
-    samples,
-    scenario,
-    train_stop,
-    tree,
-)
+from app.cli.commands import COMMANDS
 from app.cli.options import OneLineParser, VersionAction
 from app.errors import USER_ERRORS
 
-# in the order --help lists them
-COMMANDS = (demo, calibrate, point, scenario, replay, evaluate, tree, pose, run, listen, train_stop, record, ros,
-            ros_msgs, models, samples, keys, bench)  # fmt: skip
 
-
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The command line's parser. With ``argv``, only the command it names gets its own
+    options (its module imported); the others are listed by their line, which is all that
+    ``--help`` shows of them. Without, every command's options (what documents and tests
+    read)."""
     parser = OneLineParser(
         prog="python -m app",
         description="Voice-and-gesture target selection for a collaborative robot cell.",
     )
     parser.add_argument("--version", action=VersionAction, help="print the version and exit")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    named = None if argv is None else next((a for a in argv if not a.startswith("-")), "")
+    chosen = {c.module for c in COMMANDS if argv is None or c.name == named}
+    added: set[str] = set()
     for command in COMMANDS:
-        command.add_parser(sub)
+        if command.module not in chosen:
+            sub.add_parser(command.name, help=command.help)  # listed; never run (another command was named)
+        elif command.module not in added:
+            importlib.import_module(command.module).add_parser(sub)  # every command it owns
+            added.add(command.module)
     return parser
 
 
@@ -72,7 +61,8 @@ def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
     Raises:
         SystemExit: 2, with one line, on a bad command line.
     """
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args, unknown = parser.parse_known_args(argv)
     remaps = [a for a in unknown if ":=" in a and not a.startswith("-")]
     others = [a for a in unknown if a not in remaps]

@@ -9,8 +9,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from app.bench import refinery_bench
 from app.cell import CellConfig
+from app.cli.commands import help_line
 from app.cli.options import (
     DEFAULT_CELL,
     Subparsers,
@@ -25,6 +25,8 @@ from modalities.asr.settings import ENGINES
 
 
 def refinery(args: argparse.Namespace) -> int:
+    from app.bench import refinery_bench
+
     cell = CellConfig.load(args.cell)
     if not args.json:
         print(
@@ -86,6 +88,24 @@ def scenarios(args: argparse.Namespace) -> int:
         f"(wall {result['wall_s']:.2f} s, {result['wall_speedup']:.0f}x); slowest {result['slowest_speedup']:.0f}x"
         + ("" if crowded is None else f", slowest with bystanders {crowded:.0f}x")
     )
+    return 0
+
+
+def startup(args: argparse.Namespace) -> int:
+    from app.bench import startup_bench
+    from app.cli.options import ROOT
+
+    result = startup_bench.run(ROOT, rounds=args.rounds, progress=_progress(args.json))
+    if args.json:
+        print_json(result)
+        return 0
+    print(f"start-up, each command in a fresh interpreter, median of {result['rounds']} interleaved rounds "
+          f"(goal: under {result['goal_s']} s):")  # fmt: skip
+    width = max(len(r["command"]) for r in result["commands"])
+    for r in result["commands"]:
+        print(f"  python -m app {r['command']:{width}s}  {r['wall_s']:5.2f} s wall, {r['cpu_s']:5.2f} s CPU")
+    met = "met" if result["slowest_wall_s"] < result["goal_s"] else "NOT met"
+    print(f"  slowest {result['slowest_wall_s']:.2f} s: {met}")
     return 0
 
 
@@ -368,7 +388,7 @@ def render(args: argparse.Namespace) -> int:
 def add_parser(sub: Subparsers) -> None:
     """``python -m app bench BENCH``: one sub-command per benchmark, each with its own options
     (an option of another bench is refused, naming it)."""
-    bench = sub.add_parser("bench", help="benchmarks that print figures")
+    bench = sub.add_parser("bench", help=help_line("bench"))
     benches = bench.add_subparsers(dest="what", required=True, metavar="BENCH")
 
     def add(name: str, run: Callable[[argparse.Namespace], int], help: str, cell: bool = True) -> Any:
@@ -411,5 +431,7 @@ def add_parser(sub: Subparsers) -> None:
     b.add_argument("--seed", type=at_least(0), default=0, help="the seed of the stops' targets and moments")
     b = add("render", render, "the rendered camera: frames per second, calibration error, objects in view")
     b.add_argument("--frames", type=at_least(1), default=10, help="frames timed per size")
+    b = add("startup", startup, "how long --help and short commands take to start", cell=False)
+    b.add_argument("--rounds", type=at_least(1), default=5, help="rounds over the commands (medians are printed)")
     b = add("learning", learning, "questions asked with and without learning the operator's pointing")
     b.add_argument("--seeds", type=at_least(1), default=4, help="sessions per row")

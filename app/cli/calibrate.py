@@ -7,6 +7,7 @@ from typing import Any
 
 from app.cell import CellConfig
 from app.cli.calibrate_operator import add_parser as add_operator_parser
+from app.cli.commands import help_line
 from app.cli.options import DEFAULT_CELL, Subparsers, output_file, positive_number, print_json
 from app.errors import InputError
 from app.runtime.images import read_color, read_depth, write_image
@@ -124,7 +125,7 @@ def _annotate(args: argparse.Namespace, image: Any, intrinsics: CameraIntrinsics
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app calibrate --help``)."""
-    calibrate = sub.add_parser("calibrate", help="calibrate the workplane (ArUco markers or clicked corners)")
+    calibrate = sub.add_parser("calibrate", help=help_line("calibrate"))
     cal = calibrate.add_subparsers(dest="method", required=True, metavar="METHOD")
     aruco = cal.add_parser("aruco", help="corners from 4 ArUco markers centred on them")
     aruco.add_argument("--image", action="append", required=True, help="colour image (repeat to average)")

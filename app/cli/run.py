@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from app.cell import CellConfig
+from app.cli.commands import help_line
 from app.cli.narration import print_event
 from app.cli.options import (
     DEFAULT_CELL,
@@ -385,7 +386,7 @@ def _count(n: int, noun: str) -> str:
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app run --help``)."""
-    run = sub.add_parser("run", help="the live pipeline: camera, speech, robot, with the same tree")
+    run = sub.add_parser("run", help=help_line("run"))
     run.add_argument("--camera", default="sim", help="realsense[:SERIAL], folder:DIR or sim (default: %(default)s)")
     run.add_argument("--render", action="store_true",
                      help="sim: the camera renders the physics cell and the cell's ArUco detector finds the "

@@ -16,15 +16,10 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from modalities.errors import AudioError as AudioError
+from modalities.errors import RecogniserError as RecogniserError
+
 SAMPLE_RATE = 16000
-
-
-class AudioError(ValueError):
-    """Audio that cannot be used: unreadable file, wrong format."""
-
-
-class RecogniserError(RuntimeError):
-    """A recogniser cannot start: its package or model missing, or a word it cannot pronounce."""
 
 
 @dataclass(frozen=True)

@@ -13,12 +13,9 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from modalities.errors import CameraError as CameraError
 from modalities.geometry.depth import DepthImage
 from modalities.geometry.intrinsics import CameraIntrinsics
-
-
-class CameraError(RuntimeError):
-    """A camera source is missing, unreadable or not what was expected."""
 
 
 @dataclass(frozen=True)
