@@ -45,7 +45,7 @@ def run(root: Path, rounds: int = 5, commands: Sequence[tuple[str, ...]] = COMMA
             cpu[command].append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
             if done.returncode != 0:
                 raise RuntimeError(f"python -m app {' '.join(command)} exited {done.returncode}: {done.stderr.strip()}")
-    rows = [{"command": " ".join(c), "wall_s": round(statistics.median(wall[c]), 3),
+    rows: list[dict[str, Any]] = [{"command": " ".join(c), "wall_s": round(statistics.median(wall[c]), 3),
              "cpu_s": round(statistics.median(cpu[c]), 3)} for c in commands]  # fmt: skip
     return {"rounds": rounds, "commands": rows, "goal_s": GOAL_S,
             "slowest_wall_s": max(r["wall_s"] for r in rows)}  # fmt: skip
