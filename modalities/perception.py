@@ -30,7 +30,8 @@ from modalities.settings import REQUIRED, Choice, Integer, Keys, Nested, Number,
 
 ESTIMATORS, DETECTORS = ("blazepose", "onnx"), ("none", "aruco", "yolo")
 PERCEPTION = Keys(
-    "perception", "The pose estimator and object detector of a live cell (the simulated cell ignores it).",
+    "perception", "The pose estimator and object detector of a live cell (the simulated cell models them, "
+    "and runs on their schedule: `detect_every` and `pose.bystander_every`).",
     Nested("pose", {}, "the pose estimator (see `perception.pose`, by `estimator`)"),
     Nested("objects", {}, "the object detector (see `perception.objects`, by `detector`)"),
     Integer("detect_every", 5, "camera frames between two detector runs", min=1),
@@ -48,6 +49,8 @@ BLAZEPOSE = Keys(
     Number("min_presence", 0.5, "the landmark model's presence a tracked person keeps", min=0.0, max=1.0),
     Integer("max_people", 3, "people tracked at once (the operator policy chooses among them)", min=1, max=10),
     Integer("redetect_every", 10, "frames between looks for newcomers while fewer are tracked", min=1),
+    Integer("bystander_every", 3, "frames between two landmark passes of a person who is not the operator (the "
+            "operator's run on every frame; 1: everyone's; the simulated cell shows people so too)", min=1),
 )  # fmt: skip
 ONNX_POSE = Keys(
     "perception.pose (estimator: onnx)", "A 2-D pose model of your own, in ONNX.",
@@ -81,13 +84,15 @@ YOLO_OBJECTS = Keys(
 class BlazePoseConfig:
     """``perception.pose`` with ``estimator: blazepose``; ``max_people``: how many people are
     tracked (the operator policy chooses among them), ``redetect_every``: frames between
-    looks for newcomers while fewer are tracked."""
+    looks for newcomers while fewer are tracked, ``bystander_every``: frames between two
+    landmark passes of someone who is not the operator (:mod:`modalities.pose.schedule`)."""
 
     threads: int = BLAZEPOSE.default("threads")
     min_detection: float = BLAZEPOSE.default("min_detection")
     min_presence: float = BLAZEPOSE.default("min_presence")
     max_people: int = BLAZEPOSE.default("max_people")
     redetect_every: int = BLAZEPOSE.default("redetect_every")
+    bystander_every: int = BLAZEPOSE.default("bystander_every")
 
 
 @dataclass(frozen=True)
@@ -122,7 +127,8 @@ def _pose(s: Section, folder: Path) -> BlazePoseConfig | OnnxPoseConfig:
     if _ESTIMATOR.read(s) == "blazepose":
         s.known(*BLAZEPOSE.names())
         pose = BlazePoseConfig(*(BLAZEPOSE.read(s, k) for k in ("threads", "min_detection", "min_presence",
-                                                                 "max_people", "redetect_every")))  # fmt: skip
+                                                                 "max_people", "redetect_every",
+                                                                 "bystander_every")))  # fmt: skip
     else:
         s.known(*ONNX_POSE.names())
         pose = OnnxPoseConfig(
@@ -162,13 +168,19 @@ def _objects(s: Section, classes: Collection[str], folder: Path) -> ArucoObjects
     return objects
 
 
+def bystander_every(config: BlazePoseConfig | OnnxPoseConfig) -> int:
+    """Frames between two landmark passes of a person who is not the operator (an estimator
+    that does not track people runs everyone on every frame)."""
+    return config.bystander_every if isinstance(config, BlazePoseConfig) else 1
+
+
 def build_pose(config: BlazePoseConfig | OnnxPoseConfig, models: Path | None = None) -> PoseEstimator:
     """The configured pose estimator (model files are checked now)."""
     if isinstance(config, BlazePoseConfig):
         from modalities.pose.blazepose import BlazePose
 
         return BlazePose(models, config.threads, config.min_detection, config.min_presence, config.max_people,
-                         config.redetect_every)  # fmt: skip
+                         config.redetect_every, config.bystander_every)  # fmt: skip
     from modalities.pose.onnx_pose import OnnxPose, blazepose_person_boxes
 
     top_down = config.head in ("heatmap", "simcc")

@@ -24,7 +24,7 @@ from modalities.geometry.intrinsics import CameraIntrinsics
 from modalities.keypoints import Pose2D
 from modalities.operator import OperatorPolicy
 from modalities.pointing_calibration import OperatorCalibration
-from modalities.pose import PoseEstimator
+from modalities.pose import FocusesOnOperator, PoseEstimator
 from modalities.refinery import DropReason, GesturingRefinery, PersonFrame, RefineryParams
 from modalities.workplane import Workplane
 from skills.snap.inputs import InputWriter
@@ -108,6 +108,8 @@ class PerceptionPipeline:
             raise ValueError("this pipeline has no pose estimator: give it poses")
         found = self.detect(stamp, color_rgb, depth)
         result = self.poses(stamp, self.pose.estimate(color_rgb), depth)
+        if isinstance(self.pose, FocusesOnOperator):  # the operator's landmarks on every frame
+            self.pose.focus(result.operator)
         return PerceptionFrame(result.stamp, result.people, result.operator, None if found is None else tuple(found))
 
     def detect(self, stamp: float, color_rgb: Any, depth: DepthImage) -> list[Detection] | None:

@@ -9,7 +9,7 @@ import pytest
 from py_trees.common import Status
 
 from app.runtime.assembly import assemble, assemble_front
-from app.sim.cell import Say, SimulatedCell, SimulatedOperator
+from app.sim.cell import Point, Say, SimulatedCell, SimulatedOperator
 from app.sim.operator import PointingError
 from app.sim.robot import SimulatedRobot
 from app.sim.world import World
@@ -74,6 +74,28 @@ def test_the_simulated_cell_detects_on_the_detectors_frames_only(cell):
         clock.advance(1 / 30)
     assert runs == pytest.approx([0.0, n / 30, 2 * n / 30])
     assert {d.instance_id for d in sim.inputs.detections(clock())} == {o.id for o in cell.objects}
+
+
+def test_the_simulated_cell_shows_a_bystander_as_the_pose_estimator_runs_them(cell):
+    """The operator's keypoints on every frame, a bystander's on every
+    ``perception.pose.bystander_every``-th, as the schedule of a live pose estimator."""
+    clock = ManualClock()
+    bystander = SimulatedOperator(cell, "right", PointingError.exact(), [Point(0.0, (0.6, 0.2), 30.0)],
+                                  np.random.default_rng(1), position=(0.9, 1.1))  # fmt: skip
+    operator = SimulatedOperator(cell, "right", PointingError.exact(), [Point(0.0, "bb1", 30.0)],
+                                 np.random.default_rng(0))  # fmt: skip
+    sim = SimulatedCell(cell, clock, EventLog(clock), operator, bystanders=[bystander])
+    shown = []
+    poses = sim.perception.poses
+    sim.perception.poses = lambda now, ps, depth: shown.append([p.person_id for p in ps]) or poses(now, ps, depth)  # type: ignore[method-assign]
+    every = cell.perception.pose.bystander_every
+    assert every > 1
+    for _ in range(4 * every):
+        sim.step()
+        clock.advance(1 / 30)
+    assert all(0 in ids for ids in shown)
+    assert sum(1 in ids for ids in shown) == len(shown) // every
+    assert sim.perception.policy.operator == 0
 
 
 def test_by_default_the_simulated_operator_is_heard_by_the_cell(cell):

@@ -238,9 +238,11 @@ def test_a_ctrl_c_that_a_native_module_turned_into_another_error_while_importing
     """Found by the random Ctrl-C test on a loaded machine (exit 1, a traceback ending in
     ``TypeError: expected a message argument`` from ``_ssl``'s start): a Ctrl-C while the
     command line is still imported, turned into another error by a native module. Here the
-    Ctrl-C comes while a command's module is imported, and becomes a TypeError."""
+    Ctrl-C comes while the named command's module is imported (as its options are read), and
+    becomes a TypeError."""
     (tmp_path / "interrupted_in_import.py").write_text(
         "import importlib.abc, os, runpy, signal, sys\n"
+        "sys.argv = ['app', 'bench', 'scenarios', '--help']\n"
         "class Boom(importlib.abc.MetaPathFinder):\n"
         "    def find_spec(self, name, path, target=None):\n"
         "        if name == 'app.cli.bench':\n"

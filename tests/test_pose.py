@@ -174,8 +174,14 @@ def test_pose_bench_reports_frames_per_second(cell):
     result = run(cell, frames=2)
     assert result["fps_640x480"] > 0 and result["fps_1280x720"] > 0 and result["fps_640x480_1thread"] > 0
     assert all(r["people"] == 1 for r in result["runs"])
-    assert [r["people"] for r in result["people_runs"]] == [1, 2, 3]
-    assert result["people_runs"][1]["tracked"] == 2
+    assert [(r["people"], r["bystander_every"]) for r in result["people_runs"]] == [
+        (1, 1), (2, 1), (3, 1), (1, 3), (2, 3), (3, 3)]  # fmt: skip
+    assert [r["tracked"] for r in result["people_runs"]] == [1, 2, 3, 1, 2, 3]  # three side by side: all tracked
+    everyone, scheduled = result["people_runs"][2], result["people_runs"][5]
+    assert (
+        everyone["poses_per_frame"] == 3 and scheduled["poses_per_frame"] < 2
+    )  # the operator's, a bystander's now and then
+    assert result["policy"]["frames"] > 0 and all(r["passed"] for r in result["policy"]["scenarios"])
 
 
 def test_blazepose_gets_both_people_of_a_picture_with_two_and_keeps_their_ids():
@@ -209,3 +215,46 @@ def test_the_litert_banner_is_caught_and_everything_else_written_meanwhile_kept(
         os.write(2, b"ERROR: a real problem\n")
     err = capfd.readouterr().err
     assert "XNNPACK" not in err and "ERROR: a real problem" in err
+
+
+def test_the_role_schedule_runs_the_operator_every_frame_and_spreads_the_bystanders():
+    from modalities.pose.schedule import RoleSchedule
+
+    schedule = RoleSchedule(3)
+    schedule.focus(7)
+    due = []
+    for _ in range(6):
+        due.append([p for p in (5, 6, 7) if schedule.due(p)])
+        schedule.next_frame()
+    assert all(7 in frame for frame in due)  # the operator on every frame
+    assert [sum(p in frame for frame in due) for p in (5, 6)] == [2, 2]  # each bystander every third
+    assert not any({5, 6} <= set(frame) for frame in due)  # never both on one frame
+    assert all(RoleSchedule(1).due(p) for p in range(4))
+    with pytest.raises(ValueError, match="at least 1, got 0"):
+        RoleSchedule(0)
+
+
+def test_three_people_side_by_side_are_all_tracked_and_the_operators_landmarks_run_every_frame():
+    """Half-body people side by side have regions wider than the gap between them: they were
+    taken for one person, and the third was never tracked."""
+    from app.sim.samples import people_photo
+    from modalities.pose.blazepose import BlazePose
+
+    estimator = BlazePose(threads=1, max_people=3, bystander_every=3)
+    image = people_photo(3)
+    ids: set[int] = set()
+    for _ in range(12):
+        ids |= {p.person_id for p in estimator.estimate(image)}
+    assert len(ids) == 3 and len(estimator._tracks) == 3
+    nose = estimator.layout.index("nose")
+    by_x = {}
+    operator = sorted(ids)[1]
+    estimator.focus(operator)
+    frames = [estimator.estimate(image) for _ in range(6)]
+    for frame in frames:
+        for p in frame:
+            by_x.setdefault(p.person_id, set()).add(round(p.keypoints[nose][0] / 426))
+    assert all(any(p.person_id == operator for p in frame) for frame in frames)
+    others = ids - {operator}
+    assert [sum(any(p.person_id == o for p in frame) for frame in frames) for o in sorted(others)] == [2, 2]
+    assert sorted(len(xs) for xs in by_x.values()) == [1, 1, 1] and len(set().union(*by_x.values())) == 3  # kept ids

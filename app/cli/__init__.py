@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -75,7 +75,6 @@ def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = parse(argv)
     import signal
     import threading
 
@@ -84,8 +83,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         signal.getsignal(signal.SIGINT) is signal.default_int_handler  # fmt: skip
     if installed:
         signal.signal(signal.SIGINT, ctrl_c)
+    args = sys.argv[1:] if argv is None else list(argv)
+    named = next((a for a in args if not a.startswith("-")), "")  # the command, before its module is imported
+
+    def parse_and_run() -> int:
+        parsed = parse(args)
+        code: int = parsed.run(parsed)
+        return code
+
     try:
-        return _command(args, ctrl_c)
+        return _one_error_path(parse_and_run, ctrl_c, named)
     finally:
         if installed:
             signal.signal(signal.SIGINT, signal.default_int_handler)
@@ -93,9 +100,15 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _command(args: argparse.Namespace, ctrl_c: _CtrlC) -> int:
     """The command, through the one error path."""
+    return _one_error_path(lambda: args.run(args), ctrl_c, getattr(args, "command", ""))
+
+
+def _one_error_path(run: Callable[[], int], ctrl_c: _CtrlC, named: str) -> int:
+    """``run`` (reading the command line imports the named command's module, so a Ctrl-C or
+    a missing package can come then too): a user's error in one line, exit 2; Ctrl-C, 130;
+    a bug, one line and the traceback saved, 70."""
     try:
-        code: int = args.run(args)
-        return code
+        return run()
     except KeyboardInterrupt:  # Ctrl-C: one line, the shell's convention (a live run stops its robot first)
         print("interrupted (Ctrl-C)", file=sys.stderr)
         return 130
@@ -108,7 +121,7 @@ def _command(args: argparse.Namespace, ctrl_c: _CtrlC) -> int:
     except ModuleNotFoundError as exc:
         if (exc.name or "").split(".")[0] in PACKAGES:
             return _internal_error(exc, ctrl_c)  # a module of this project missing is a bug
-        print(f"error: python -m app {args.command} needs the Python module {exc.name!r}, which a cell's run-time "
+        print(f"error: python -m app {named} needs the Python module {exc.name!r}, which a cell's run-time "
               "install leaves out: ./bootstrap.sh --test installs the developers' packages (--bench also the bench's)",
               file=sys.stderr)  # fmt: skip
         return 2

@@ -133,13 +133,24 @@ def pose(args: argparse.Namespace) -> int:
         w, h = r["size"]
         print(f"  {w}x{h}, {r['threads']} thread(s): {r['fps']:6.1f} fps ({r['ms_per_frame']:.1f} ms/frame; "
               f"detector {r['detector_ms']:.1f} ms when it runs, landmarks {r['landmark_ms']:.1f} ms)")  # fmt: skip
-    print("several people (copies of the photograph side by side, 1280x720, 2 threads, max_people 3):")
+    print("several people (copies of the photograph side by side, 1280x720, 2 threads, max_people 3; the operator's "
+          "landmarks on every frame, a bystander's every N-th):")  # fmt: skip
     for r in result["people_runs"]:
-        seen = f"{r['people']} in the image, {r['tracked']} tracked"
-        print(f"  {seen}: {r['fps']:6.1f} fps ({r['ms_per_frame']:.1f} ms/frame)")
+        seen = f"{r['people']} in the image, {r['tracked']} tracked, N = {r['bystander_every']}"
+        cost = f"{r['ms_per_frame']:.1f} ms/frame, {r['cpu_ms_per_frame']:.1f} ms of CPU"
+        print(f"  {seen}: {r['fps']:6.1f} fps ({cost}; {r['poses_per_frame']:.2f} landmark passes a frame)")
+    policy = result["policy"]
+    print(f"the operator policy with bystanders every {policy['bystander_every']} frames, against everyone on every "
+          f"frame (the scenarios with bystanders): {policy['mistakes']} of {policy['frames']} frames chose another "
+          "operator")  # fmt: skip
+    for r in policy["scenarios"]:
+        outcome = "passed" if r["passed"] else "FAILED"
+        print(f"  {r['scenario']:34s} {r['mistakes']:3d} of {r['frames']:4d} frames  {outcome}")
     print(
         f"  goal: {result['goal_fps']:.0f} fps at 640x480 on two threads: "
-        f"{'met' if result['fps_640x480'] >= result['goal_fps'] else 'NOT met'}"
+        f"{'met' if result['fps_640x480'] >= result['goal_fps'] else 'NOT met'}; "
+        f"{result['goal_fps']:.0f} fps at 1280x720 with three people, all tracked: "
+        f"{'met' if result['fps_three_people'] >= result['goal_fps'] and result['three_tracked'] else 'NOT met'}"
     )
     return 0
 

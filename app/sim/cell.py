@@ -28,6 +28,8 @@ from app.sim.operator import FloatArray, PointingError, skeleton
 from app.sim.robot import Faults, SimulatedRobot
 from app.sim.world import World
 from modalities.keypoints import Pose2D, layout
+from modalities.perception import bystander_every
+from modalities.pose.schedule import RoleSchedule
 from modalities.speech import HeardUtterances
 from modalities.workplane import Workplane
 from skills.clock import Clock
@@ -207,6 +209,7 @@ class SimulatedCell:
 
             self.renderer = CellRenderer(self.robot.physics, cell, np.random.default_rng(self.rng.integers(2**32)))
         self.layout = layout("openpose18")
+        self.schedule = RoleSchedule(bystander_every(cell.perception.pose))  # whose keypoints a frame gives
         self._resting = False
         events.listeners.append(self._heard_by_operator)
 
@@ -245,7 +248,9 @@ class SimulatedCell:
                 seen.append((pose, joints))
                 saved += patches
             poses = self.camera.hide_occluded(seen) if len(seen) > 1 else [pose for pose, _ in seen]
-            self.perception.poses(now, poses, self.depth)
+            shown = [pose for i, pose in enumerate(poses) if self.schedule.due(i)]  # as the pose estimator runs
+            self.schedule.focus(self.perception.poses(now, shown, self.depth).operator)
+            self.schedule.next_frame()
         finally:
             self.camera.restore(self.depth, saved)
 

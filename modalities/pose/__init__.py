@@ -8,7 +8,7 @@
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,3 +26,11 @@ class PoseEstimator(Protocol):
     def reset(self) -> None:
         """Forget what was tracked between frames (a new camera, a jump in time)."""
         ...
+
+
+@runtime_checkable
+class FocusesOnOperator(Protocol):
+    """A pose estimator that runs the operator's landmarks on every frame and other people's
+    less often (:mod:`modalities.pose.schedule`): told the operator after each frame."""
+
+    def focus(self, operator: int | None) -> None: ...

@@ -14,7 +14,10 @@ Several people: the detector's boxes after NMS, most confident first, up to ``ma
 the landmark model runs once per person on that person's own tracked region, and each person
 keeps a track id (``Pose2D.person_id``) from frame to frame. While fewer than ``max_people``
 are tracked, the detector looks for newcomers every ``redetect_every`` frames (and at once
-when someone is lost); a region that drifts onto a person already tracked is dropped.
+when someone is lost); a region that drifts onto a person already tracked is dropped. The
+operator's landmarks run on every frame, a bystander's on every ``bystander_every``-th
+(:mod:`modalities.pose.schedule`; :meth:`BlazePose.focus` names the operator): a frame
+returns the people whose landmarks ran on it.
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ from modalities.keypoints import Pose2D, layout
 from modalities.models import ModelError, locate
 from modalities.pose.models import BLAZEPOSE_DETECTOR, BLAZEPOSE_LANDMARKS
 from modalities.pose.roi import Roi
+from modalities.pose.schedule import RoleSchedule
 from modalities.pose.ssd import AnchorSpec, Detections, decode, weighted_nms
 
 FloatArray = NDArray[np.float64]
@@ -103,15 +107,19 @@ class BlazePose:
         min_detection: the detector's score threshold.
         min_presence: below this presence score the landmarks are dropped and the person is
             searched for again.
+        bystander_every: frames between two landmark passes of a person who is not the
+            operator (:meth:`focus`); 1: everyone on every frame.
 
     Raises:
         ModelError: a model file is missing or not the expected one.
     """
 
     def __init__(self, models: Path | None = None, threads: int = 2, min_detection: float = 0.5,
-                 min_presence: float = 0.5, max_people: int = 1, redetect_every: int = 10) -> None:  # fmt: skip
+                 min_presence: float = 0.5, max_people: int = 1, redetect_every: int = 10,
+                 bystander_every: int = 1) -> None:  # fmt: skip
         if max_people < 1 or redetect_every < 1:
             raise ValueError(f"max_people and redetect_every must be at least 1, got {max_people}, {redetect_every}")
+        self.schedule = RoleSchedule(bystander_every)
         self.detector = _Model(locate(BLAZEPOSE_DETECTOR, models), threads)
         self.landmarks = _Model(locate(BLAZEPOSE_LANDMARKS, models), threads)
         self.anchors = AnchorSpec().anchors()
@@ -127,6 +135,10 @@ class BlazePose:
         self._tracks = []
         self._since_detect = 0
 
+    def focus(self, operator: int | None) -> None:
+        """The operator's track id (None: nobody): their landmarks run on every frame."""
+        self.schedule.focus(operator)
+
     def estimate(self, image_rgb: NDArray[np.uint8]) -> list[Pose2D]:
         if image_rgb.ndim != 3 or image_rgb.shape[2] != 3 or image_rgb.dtype != np.uint8:
             raise ValueError(f"expected an (H, W, 3) uint8 RGB image, got {image_rgb.shape} {image_rgb.dtype}")
@@ -134,6 +146,9 @@ class BlazePose:
         kept: list[tuple[int, Roi]] = []
         lost = False
         for person_id, roi in self._tracks:
+            if not self.schedule.due(person_id):
+                kept.append((person_id, roi))  # still tracked, their region kept for the frame they run on
+                continue
             found = self._landmarks(image_rgb, roi, person_id)
             if found is None:
                 lost = True
@@ -154,6 +169,7 @@ class BlazePose:
                     kept.append((self._next_id, found[1]))
                     self._next_id += 1
         self._tracks = kept
+        self.schedule.next_frame()
         return poses
 
     def detect(self, image_rgb: NDArray[np.uint8]) -> Roi | None:
@@ -205,6 +221,12 @@ class BlazePose:
         return Pose2D(self.layout, keypoints, person_id), Roi.from_alignment(points[BODY], points[BODY + 1])
 
 
+SAME_PERSON = 0.25  # of a region's side: a half-body person's region reaches down to the hips
+# out of view, so it is about twice as wide as their shoulders; people standing side by side
+# have their regions' centres a shoulder width or more apart, one person's two regions (a
+# track's and the detector's) a tenth of a side or less
+
+
 def _same_person(a: Roi, b: Roi) -> bool:
-    """Two regions centred within half a region of each other frame one person."""
-    return math.dist(a.center, b.center) < 0.5 * max(a.size, b.size)
+    """Two regions centred within a quarter of a region of each other frame one person."""
+    return math.dist(a.center, b.center) < SAME_PERSON * max(a.size, b.size)
