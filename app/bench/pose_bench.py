@@ -157,7 +157,10 @@ def run(cell: CellConfig, frames: int = 60, progress: Callable[[str], None] | No
 
             def track(image: NDArray[np.uint8] = image, estimator: BlazePose = estimator,
                       poses: list[int] = poses) -> None:  # fmt: skip
-                poses.append(len(estimator.estimate(image)))
+                found = estimator.estimate(image)
+                poses.append(len(found))
+                clock[0] += 1 / 30
+                refinery.process(clock[0], found, depth)  # the image is the depth's size: the operator's arms refined
 
             ms, cpu_ms = _best_ms(track, frames), _cpu_ms(track, frames)
             out["people_runs"].append({"people": people, "bystander_every": every, "tracked": len(estimator._tracks),

@@ -133,8 +133,8 @@ def pose(args: argparse.Namespace) -> int:
         w, h = r["size"]
         print(f"  {w}x{h}, {r['threads']} thread(s): {r['fps']:6.1f} fps ({r['ms_per_frame']:.1f} ms/frame; "
               f"detector {r['detector_ms']:.1f} ms when it runs, landmarks {r['landmark_ms']:.1f} ms)")  # fmt: skip
-    print("several people (copies of the photograph side by side, 1280x720, 2 threads, max_people 3; the operator's "
-          "landmarks on every frame, a bystander's every N-th):")  # fmt: skip
+    print("several people + refinery (copies of the photograph side by side, 1280x720, 2 threads, max_people 3; "
+          "the operator's landmarks on every frame, a bystander's every N-th):")  # fmt: skip
     for r in result["people_runs"]:
         seen = f"{r['people']} in the image, {r['tracked']} tracked, N = {r['bystander_every']}"
         cost = f"{r['ms_per_frame']:.1f} ms/frame, {r['cpu_ms_per_frame']:.1f} ms of CPU"

@@ -347,10 +347,23 @@ def _without_markdown(words: list[str]) -> list[str]:
 
 
 class _Tee:
-    """A text stream writing to two others (the terminal and a buffer)."""
+    """A text stream writing to two others (the terminal and a buffer); it reads as the
+    first (its encoding, whether it is a terminal): a module imported while it stands in for
+    stdout may ask (py_trees reads ``sys.stdout.encoding`` as it is imported)."""
 
     def __init__(self, *streams: Any) -> None:
         self.streams = streams
+
+    @property
+    def encoding(self) -> str:
+        return str(getattr(self.streams[0], "encoding", None) or "utf-8")
+
+    @property
+    def errors(self) -> str | None:
+        return getattr(self.streams[0], "errors", None)
+
+    def isatty(self) -> bool:
+        return bool(getattr(self.streams[0], "isatty", lambda: False)())
 
     def write(self, text: str) -> int:
         for s in self.streams:
