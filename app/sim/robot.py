@@ -510,7 +510,9 @@ class SimulatedRobot:
         self._sync_world()
 
     def _gripping(self) -> bool:
-        return bool(self._phases) and self._phases[0].kind in ("grip", "wait", "move")
+        """The fingers or the arm are being driven. A wait (the hand held still at the
+        hand-over, the object in it) is not: physics steps it only until everything rests."""
+        return bool(self._phases) and self._phases[0].kind in ("grip", "move")
 
     def _run_phase(self, now: float) -> None:
         phase = self._phases[0]
