@@ -453,6 +453,25 @@ def _options(parser, name="app"):
             yield name, parser, action
 
 
+def test_every_command_and_sub_command_says_what_it_does_atop_its_help():
+    """``python -m app COMMAND [SUB] --help`` starts with a description line, the same words
+    as the command's line in its parent's ``--help``."""
+    from app.cli import build_parser
+
+    def walk(parser, path):
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                lines = {a.dest: a.help for a in action._choices_actions}
+                for name, child in action.choices.items():
+                    assert child.description, f"{' '.join((*path, name))}: no description"
+                    assert child.description.rstrip(".").lower() == lines[name].lower(), (path, name)
+                    walk(child, (*path, name))
+
+    walk(build_parser(), ())
+    calibrate = app("--help").stdout
+    assert "operator's pointing" in " ".join(calibrate.split())  # the calibrate line names all three
+
+
 def test_help_names_every_options_default():
     """Every option says what it is for, and --help shows the default of each that has one."""
     from app.cli import build_parser

@@ -132,7 +132,7 @@ def test_run_saves_what_it_learned_only_to_a_new_file(tmp_path):
     out = tmp_path / "learned.yaml"
     script = "pick @bb1\nsleep 5\nplace @left_area\nsleep 6\n"
     run = [sys.executable, "-m", "app", "run", "--camera", "sim", "--speech", "text", "--pointing", "exact",
-           "--linger", "0", "--record", "none", "--save-operator", str(out)]  # fmt: skip
+           "--idle", "0", "--record", "none", "--save-operator", str(out)]  # fmt: skip
     result = subprocess.run(run, input=script, cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert "right arm from 1 pick" in result.stderr and OperatorCalibration.load(out).arms["right"].model == "offset"

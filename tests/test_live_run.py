@@ -27,7 +27,7 @@ RUN = [
     "text",
     "--pointing",
     "exact",
-    "--linger",
+    "--idle",
     "0",
     "--record",
     "none",
@@ -139,7 +139,7 @@ def test_a_recorded_cell_with_tagged_objects_runs_through_the_real_perception_pa
     Workplane.from_corners(m.camera_from_workplane.apply(cell.board.corners_workplane)).save(tmp_path / "wp.yaml")
     result = subprocess.run(
         [sys.executable, "-m", "app", "run", "--camera", f"folder:{tmp_path / 'rec'}", "--workplane",
-         str(tmp_path / "wp.yaml"), "--speech", "text", "--linger", "0", "--record", "none"],
+         str(tmp_path / "wp.yaml"), "--speech", "text", "--idle", "0", "--record", "none"],
         input="sleep 1\ngive me the screwdriver\n", cwd=ROOT, capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
@@ -315,3 +315,15 @@ def test_a_run_whose_speech_ends_on_a_command_ends_when_the_command_is_done():
                             timeout=120)  # fmt: skip
     assert result.returncode == 0, result.stderr
     assert "robot   give done" in result.stdout and "1 of 1 skills done" in result.stderr, result.stdout
+
+
+def test_runs_old_linger_is_taken_as_idle_and_said(tmp_path):
+    """``--linger`` keeps a viewer serving on demo, scenario and replay; on run it was the idle
+    time before ending, now ``--idle``: the old name still works, with one line saying so."""
+    from app.cli import parse
+
+    assert parse(["run", "--camera", "sim", "--idle", "2.5"]).idle == 2.5
+    done = subprocess.run([*RUN[:-4], "--linger", "0", "--record", "none", "--seconds", "1"], input="", cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "--linger is now --idle (taken as --idle 0.0)" in done.stderr

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from app.cell import CellConfig
-from app.cli.commands import help_line
+from app.cli.commands import add_command, add_subcommand
 from app.cli.options import (
     DEFAULT_CELL,
     Subparsers,
@@ -399,11 +399,11 @@ def render(args: argparse.Namespace) -> int:
 def add_parser(sub: Subparsers) -> None:
     """``python -m app bench BENCH``: one sub-command per benchmark, each with its own options
     (an option of another bench is refused, naming it)."""
-    bench = sub.add_parser("bench", help=help_line("bench"))
+    bench = add_command(sub, "bench")
     benches = bench.add_subparsers(dest="what", required=True, metavar="BENCH")
 
     def add(name: str, run: Callable[[argparse.Namespace], int], help: str, cell: bool = True) -> Any:
-        b = benches.add_parser(name, help=help)
+        b = add_subcommand(benches, name, help)
         if cell:
             b.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file")
         b.add_argument("--json", action="store_true", help="print JSON")

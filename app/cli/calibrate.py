@@ -7,7 +7,7 @@ from typing import Any
 
 from app.cell import CellConfig
 from app.cli.calibrate_operator import add_parser as add_operator_parser
-from app.cli.commands import help_line
+from app.cli.commands import add_command, add_subcommand
 from app.cli.options import DEFAULT_CELL, Subparsers, output_file, positive_number, print_json
 from app.errors import InputError
 from app.runtime.images import read_color, read_depth, write_image
@@ -125,15 +125,15 @@ def _annotate(args: argparse.Namespace, image: Any, intrinsics: CameraIntrinsics
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app calibrate --help``)."""
-    calibrate = sub.add_parser("calibrate", help=help_line("calibrate"))
+    calibrate = add_command(sub, "calibrate")
     cal = calibrate.add_subparsers(dest="method", required=True, metavar="METHOD")
-    aruco = cal.add_parser("aruco", help="corners from 4 ArUco markers centred on them")
+    aruco = add_subcommand(cal, "aruco", "the workplane's corners from 4 ArUco markers centred on them")
     aruco.add_argument("--image", action="append", required=True, help="colour image (repeat to average)")
     aruco.add_argument(
         "--depth",
         action="append",
         default=[],
-        help="aligned 16-bit depth PNG (one, or one per image)",
+        help="aligned 16-bit depth PNG (one, or one per image; default: none, the corners from the marker poses)",
     )
     aruco.add_argument(
         "--intrinsics", required=True, help="camera_info, RealSense-style YAML, or a recorded folder's camera.yaml"
@@ -151,7 +151,7 @@ def add_parser(sub: Subparsers) -> None:
                        "the defaults (default: %(default)s)")  # fmt: skip
     _calibration_outputs(aruco)
     aruco.set_defaults(run=main)
-    corners = cal.add_parser("corners", help="corners from 4 clicked pixels on RGB-D")
+    corners = add_subcommand(cal, "corners", "the workplane's corners from 4 clicked pixels on RGB-D")
     corners.add_argument("--color", required=True, help="colour image the pixels were clicked on")
     corners.add_argument("--depth", required=True, help="aligned 16-bit depth PNG")
     corners.add_argument(

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from app.cell import CellConfig
+from app.cli.commands import add_subcommand
 from app.cli.options import DEFAULT_CELL, Subparsers, at_least, output_file, pointing_spec, print_json
 from app.errors import InputError
 from app.runtime.operator_calibration import CalibrationDialogue
@@ -147,7 +148,7 @@ def _voice(name: str, clock: Any) -> Any:
 
 def add_parser(cal: Subparsers) -> None:
     """``python -m app calibrate operator``'s options (a method of ``calibrate``)."""
-    operator = cal.add_parser("operator", help="an operator's pointing: they point at 9 printed targets, asked aloud")
+    operator = add_subcommand(cal, "operator", "an operator's pointing: they point at 9 printed targets, asked aloud")
     operator.add_argument("--name", required=True, help="the operator's name (the file's default name)")
     source = operator.add_mutually_exclusive_group(required=True)
     source.add_argument("--sim", action="store_true", help="the simulated operator (the paper's pointing error)")

@@ -7,7 +7,9 @@ that does not need them should not wait for them to load."""
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -18,8 +20,17 @@ class Command:
 
 
 COMMANDS = (
-    Command("demo", "app.cli.demo", "run the main job on the simulated default cell"),
-    Command("calibrate", "app.cli.calibrate", "calibrate the workplane (ArUco markers or clicked corners)"),
+    Command(
+        "demo",
+        "app.cli.demo",
+        "the main job on the simulated default cell, narrated: the workplane and the "
+        "operator's pointing calibrated, then picks, places and hand-overs; pictures in out/demo",
+    ),
+    Command(
+        "calibrate",
+        "app.cli.calibrate",
+        "calibrate the workplane (ArUco markers or clicked corners) or an operator's pointing",
+    ),
     Command("point", "app.cli.point", "where each arm points in one RGB-D frame"),
     Command("scenario", "app.cli.scenario", "run a scenario file on the simulated cell (exit 0/1/2)"),
     Command("replay", "app.cli.replay", "re-run the decision layer on a recording; report what differs (exit 0/1/2)"),
@@ -45,6 +56,14 @@ COMMANDS = (
 _HELP = {c.name: c.help for c in COMMANDS}
 
 
-def help_line(name: str) -> str:
-    """The command's line in ``python -m app --help``."""
-    return _HELP[name]
+def add_command(sub: Any, name: str) -> argparse.ArgumentParser:
+    """The command's parser: its line in ``python -m app --help``, and the same as the
+    description at the top of ``python -m app NAME --help``."""
+    return add_subcommand(sub, name, _HELP[name])
+
+
+def add_subcommand(sub: Any, name: str, line: str) -> argparse.ArgumentParser:
+    """A parser whose ``line`` is both its entry in its parent's ``--help`` and the
+    description at the top of its own (``calibrate aruco``, ``bench refinery``)."""
+    parser: argparse.ArgumentParser = sub.add_parser(name, help=line, description=line[0].upper() + line[1:] + ".")
+    return parser

@@ -25,7 +25,7 @@ import numpy as np
 import py_trees
 
 from app.cell import CellConfig
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.narration import print_event
 from app.cli.options import (
     DEFAULT_CELL,
@@ -316,7 +316,7 @@ def picture(
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app demo --help``)."""
-    demo = sub.add_parser("demo", help=help_line("demo"))
+    demo = add_command(sub, "demo")
     demo.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file (default: %(default)s)")
     demo.add_argument("--seed", type=at_least(0), default=1, help="seed of every random generator")
     demo.add_argument(

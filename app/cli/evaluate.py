@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from app.cell import CellConfig
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.options import (
     DEFAULT_CELL,
     Subparsers,
@@ -250,7 +250,7 @@ def _fit_figures(f: dict[str, Any]) -> str:
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app evaluate --help``)."""
-    evaluate = sub.add_parser("evaluate", help=help_line("evaluate"))
+    evaluate = add_command(sub, "evaluate")
     evaluate.add_argument("protocol", choices=["p1", "p2", "p3", "p4", "all", "fit"])
     evaluate.add_argument("--hand", choices=["right", "left", "both"], default="both", help="the pointing hands")
     evaluate.add_argument("--seed", type=at_least(0), default=0, help="seed of every random generator")

@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 
 from app.cell import REFERENCE
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.options import ROOT, Subparsers
 from app.runtime.generated import read_block, write_block
 from modalities.settings import reference
@@ -33,7 +33,7 @@ def main(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app keys --help``)."""
-    keys = sub.add_parser("keys", help=help_line("keys"))
+    keys = add_command(sub, "keys")
     mode = keys.add_mutually_exclusive_group()
     mode.add_argument("--write", action="store_true", help=f"write it into {README.relative_to(ROOT)}")
     mode.add_argument("--check", action="store_true", help=f"exit 1 when {README.relative_to(ROOT)}'s copy differs")

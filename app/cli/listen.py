@@ -11,7 +11,7 @@ import json
 import sys
 
 from app.cell import CellConfig
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.options import DEFAULT_CELL, Subparsers
 from modalities.asr.audio import read_wav
 from modalities.asr.engines import recogniser
@@ -45,7 +45,7 @@ def main(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app listen --help``)."""
-    listen = sub.add_parser("listen", help=help_line("listen"))
+    listen = add_command(sub, "listen")
     listen.add_argument("--wav", nargs="+", required=True, metavar="F", help="WAV files, one utterance each")
     listen.add_argument("--json", action="store_true", help="one JSON line per file")
     listen.add_argument("--engine", choices=ENGINES, help="the recogniser (default: the cell's speech.engine)")

@@ -12,7 +12,7 @@ import zipfile
 from collections.abc import Callable
 from pathlib import Path
 
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.options import Subparsers
 from modalities.asr.models import SPEECH_MODEL_FILES
 from modalities.models import ModelError, ModelFile, locate, models_dir, sha256
@@ -85,7 +85,7 @@ def main(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app models --help``)."""
-    models = sub.add_parser("models", help=help_line("models"))
+    models = add_command(sub, "models")
     models.add_argument("--dir", help="model folder (default: $POINTING_CELL_MODELS or ~/.cache/pointing-cell/models)")
     models.add_argument("--check", action="store_true", help="only check that every model file is there and intact")
     models.set_defaults(run=main)

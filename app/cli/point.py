@@ -7,7 +7,7 @@ import argparse
 from typing import Any
 
 from app.cell import CellConfig
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.options import DEFAULT_CELL, Subparsers, output_file, positive_number, print_json
 from app.errors import InputError
 from app.runtime.annotation import depth_picture, draw_pointing
@@ -69,7 +69,7 @@ def main(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app point --help``)."""
-    point = sub.add_parser("point", help=help_line("point"))
+    point = add_command(sub, "point")
     point.add_argument("--workplane", required=True, help="workplane YAML (from calibrate)")
     point.add_argument("--intrinsics", required=True, help="camera_info or RealSense-style YAML")
     point.add_argument("--depth", required=True, help="aligned 16-bit depth PNG")

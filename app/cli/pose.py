@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.options import Subparsers, at_least, output_file, print_json
 from app.runtime.annotation import ARM_COLOURS, MIN_CONFIDENCE, OPERATOR, Mark, draw_skeleton, legend
 from app.runtime.images import read_color, write_image
@@ -58,7 +58,7 @@ def main(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app pose --help``)."""
-    pose = sub.add_parser("pose", help=help_line("pose"))
+    pose = add_command(sub, "pose")
     pose.add_argument("--image", required=True, help="colour image (PNG, JPEG...)")
     pose.add_argument("--json", action="store_true", help="print JSON (COCO keypoint names)")
     pose.add_argument(

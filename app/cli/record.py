@@ -8,7 +8,7 @@ import argparse
 import sys
 
 from app.cell import CellConfig
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.options import DEFAULT_CELL, Subparsers, at_least, output_folder
 from app.runtime.cameras import open_camera
 from modalities.cameras import Camera
@@ -44,7 +44,7 @@ def main(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app record --help``)."""
-    record = sub.add_parser("record", help=help_line("record"))
+    record = add_command(sub, "record")
     record.add_argument("--camera", required=True,
                         help="realsense[:SERIAL], folder:DIR or sim (the cell of --cell, rendered)")  # fmt: skip
     record.add_argument("--cell", default=str(DEFAULT_CELL), help="sim: the cell rendered (default: %(default)s)")

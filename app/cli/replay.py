@@ -9,7 +9,7 @@ import argparse
 import sys
 from typing import Any
 
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.options import Subparsers, add_viewer_options
 from app.sim.replay import cell_of, read_recording, replay
 
@@ -81,14 +81,14 @@ def info(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app replay --help``)."""
-    replay = sub.add_parser("replay", help=help_line("replay"))
+    replay = add_command(sub, "replay")
     replay.add_argument("file", help="a session recording (.mcap, from --record)")
     replay.add_argument("--cell", help="replay on this cell file instead of the recorded one")
     replay.add_argument("--json", action="store_true", help='print {"ticks": N, "differences": [...]}')
     add_viewer_options(replay)
     replay.set_defaults(run=main)
 
-    record_info = sub.add_parser("record-info", help=help_line("record-info"))
+    record_info = add_command(sub, "record-info")
     record_info.add_argument("file", help="a session recording (.mcap)")
     record_info.add_argument("--json", action="store_true", help="print JSON")
     record_info.set_defaults(run=info)

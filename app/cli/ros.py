@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import argparse
 
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.options import DEFAULT_CELL, Subparsers, add_viewer_options, positive_number
 
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app ros --help``)."""
-    ros = sub.add_parser("ros", help=help_line("ros"))
+    ros = add_command(sub, "ros")
     ros.add_argument("node", choices=["sim_cell", "robot", "snap", "decision", "gesture", "speech"])
     ros.add_argument("--scenario", help="the session's scenario: sim_cell's operator follows its script, and "
                      "every node works on its world (its cell file, objects and areas; instead of --cell)")  # fmt: skip

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.options import Subparsers
 from app.ros.messages import RosMissingError, generate, install_path, write_launch_package, write_setup
 
@@ -27,7 +27,7 @@ def main(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app ros-msgs --help``)."""
-    ros_msgs = sub.add_parser("ros-msgs", help=help_line("ros-msgs"))
+    ros_msgs = add_command(sub, "ros-msgs")
     ros_msgs.add_argument("--out", default=".venv/ros", help="where the Python package goes (default: %(default)s)")
     ros_msgs.add_argument("--if-installed", action="store_true", help="skip quietly (exit 0) where ROS is missing")
     ros_msgs.set_defaults(run=main)

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from app.cell import CellConfig
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.narration import print_event
 from app.cli.options import (
     DEFAULT_CELL,
@@ -253,7 +253,7 @@ def main(args: argparse.Namespace) -> int:
             idle_since[0] = None
             return False
         since = idle_since[0] = idle_since[0] if idle_since[0] is not None else now
-        return now - since >= args.linger
+        return now - since >= args.idle
 
     print(f"live run: camera {args.camera}, speech {args.speech}, robot {args.robot}, voice {args.voice}; "
           "Ctrl-C stops the robot and ends the run", file=sys.stderr, flush=True)  # fmt: skip
@@ -384,9 +384,19 @@ def _count(n: int, noun: str) -> str:
     return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
+class _RenamedOption(argparse.Action):
+    """``run --linger S``, the old name of ``--idle S``: taken as it, with one line saying so
+    (on ``demo``, ``scenario`` and ``replay`` ``--linger`` keeps the viewer serving)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
+                 option_string: str | None = None) -> None:  # fmt: skip
+        print(f"python -m app run: --linger is now --idle (taken as --idle {values})", file=sys.stderr)
+        setattr(namespace, self.dest, values)
+
+
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app run --help``)."""
-    run = sub.add_parser("run", help=help_line("run"))
+    run = add_command(sub, "run")
     run.add_argument("--camera", default="sim", help="realsense[:SERIAL], folder:DIR or sim (default: %(default)s)")
     run.add_argument("--render", action="store_true",
                      help="sim: the camera renders the physics cell and the cell's ArUco detector finds the "
@@ -412,9 +422,12 @@ def add_parser(sub: Subparsers) -> None:
                      help="sim: the pointing error: exact, paper or a pointing file")  # fmt: skip
     run.add_argument("--seed", type=at_least(0), default=0, help="sim: seed of every random generator")
     run.add_argument("--seconds", type=positive_number, help="end the run after this long")
-    run.add_argument("--linger", type=non_negative_number, default=1.0,
-                     help="idle seconds before ending, once the speech has ended and no task is left (nothing "
+    run.add_argument("--idle", type=non_negative_number, default=1.0, metavar="S",
+                     help="end after S idle seconds, once the speech has ended and no task is left (nothing "
                           "heard and not taken, no question, no motion)")  # fmt: skip
+    run.add_argument(
+        "--linger", type=non_negative_number, dest="idle", action=_RenamedOption, metavar="S", help=argparse.SUPPRESS
+    )  # run's --idle was called --linger, which keeps a viewer serving elsewhere
     run.add_argument("--gap", type=non_negative_number, default=4.0, help="wav: seconds between files")
     run.add_argument("--save-operator", metavar="FILE.yaml", type=new_file(".yaml", ".yml"),
                      help="at the end, what the cell learned of the operator's pointing (snap.learn) as an "

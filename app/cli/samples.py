@@ -8,7 +8,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.options import Subparsers, output_folder
 from app.errors import InputError
 from app.sim import samples
@@ -40,7 +40,7 @@ def main(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app samples --help``)."""
-    samples = sub.add_parser("samples", help=help_line("samples"))
+    samples = add_command(sub, "samples")
     samples.add_argument("--out", type=output_folder, help="write here instead (default: config/samples)")
     samples.add_argument("--check", action="store_true",
                          help="regenerate into a scratch folder and name each file that differs (exit 1)")  # fmt: skip

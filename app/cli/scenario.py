@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.options import Subparsers, add_viewer_options, output_file
 from app.sim.scenario import load_scenario, recorder_for, run
 from app.sim.session import SimulatedSession
@@ -52,7 +52,7 @@ def main(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app scenario --help``)."""
-    scenario = sub.add_parser("scenario", help=help_line("scenario"))
+    scenario = add_command(sub, "scenario")
     scenario.add_argument("file", help="scenario YAML (the format: tests/scenarios/README.md)")
     scenario.add_argument("--json", action="store_true", help="print the JSON report")
     scenario.add_argument("--snapshots", action="store_true", help="print the tree whenever a decision changes")

@@ -8,7 +8,7 @@ import importlib.util
 import sys
 from pathlib import Path
 
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.options import ROOT, Subparsers, print_json
 from app.errors import InputError
 
@@ -50,7 +50,7 @@ def main(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app train-stop --help``)."""
-    train_stop = sub.add_parser("train-stop", help=help_line("train-stop"))
+    train_stop = add_command(sub, "train-stop")
     train_stop.add_argument(
         "--out",
         default=str(ROOT / "modalities" / "asr" / "stop_words.npz"),

@@ -13,7 +13,7 @@ import py_trees
 import pydot
 
 from app.cell import CellConfig
-from app.cli.commands import help_line
+from app.cli.commands import add_command
 from app.cli.options import DEFAULT_CELL, Subparsers, output_file
 from app.errors import InputError
 from skills.clock import ManualClock
@@ -188,7 +188,7 @@ def _write(path: str, text: str) -> None:
 
 def add_parser(sub: Subparsers) -> None:
     """This command's options (``python -m app tree --help``)."""
-    tree = sub.add_parser("tree", help=help_line("tree"))
+    tree = add_command(sub, "tree")
     tree.add_argument("--format", choices=["ascii", "unicode", "dot", "svg", "png"], default="unicode",
                       help="text on the terminal, graphviz dot, or a picture")  # fmt: skip
     tree.add_argument("--out", type=output_file(), help="write to this file (svg/png default: tree.FORMAT)")
