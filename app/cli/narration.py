@@ -23,7 +23,27 @@ def describe(e: Event) -> str | None:
         return "decides stop" if f.get("stop") else None
     if e.kind == "notice":
         return f"notice  {f['text']}"
-    return f"{e.kind:7s} {f}"
+    if e.kind == "cut":  # the voice stopped it for a newer line
+        return f'voice   cut short: "{f["text"]}"'
+    if e.kind == "unsaid":  # dropped from the voice's queue, never spoken
+        return f'voice   dropped, {f["waited_s"]:.1f} s late: "{f["text"]}"'
+    if e.kind == "question":
+        options = ", ".join(f"{said.replace('_', ' ')} -> {meant}" for said, meant in f.get("options", {}).items())
+        return f"waits   for an answer ({f.get('by')}): {options}"
+    if e.kind == "answer":
+        return f'answer  "{f["text"]}" -> {f.get("chosen") or "nothing chosen"}'
+    if e.kind == "error":
+        return f"error   {f.get('message') or f.get('what')}"
+    return f"{e.kind:7s} " + "; ".join(f"{k} {_plain(v)}" for k, v in f.items())
+
+
+def _plain(value: object) -> str:
+    """A field's value as words: a mapping as ``key value`` pairs, a list comma-separated."""
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {_plain(v)}" for k, v in value.items())
+    if isinstance(value, list | tuple):
+        return ", ".join(_plain(v) for v in value)
+    return str(value)
 
 
 def print_event(e: Event) -> None:
