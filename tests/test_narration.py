@@ -1,6 +1,6 @@
 """The demo's and the live run's lines: every event the cell records reads as words."""
 
-from app.cli.narration import describe
+from app.runtime.narration import describe
 from skills.events import Event
 
 

@@ -53,7 +53,7 @@ def test_every_channel_has_its_schema_and_the_messages_the_session_made(recorded
     assert counts["/inputs/heard"] == heard >= sum("say" in a for a in spoken)
     assert counts["/tree/tick"] == round(scenario.until * scenario.cell.dialogue.tick_hz)
     assert counts["/tree/structure"] == 1
-    assert counts["/events"] == len(report["events"])
+    assert counts["/events"] == counts["/events/fields"] == len(report["events"])
     assert counts["/inputs/gesture"] > 0 and counts["/inputs/detections"] > 0 and counts["/inputs/operator"] >= 1
     robot_calls = [m for m in read_recording(path).of("/robot") if m["call"] in ("pick", "place", "give")]
     assert [(m["call"]) for m in robot_calls] == [s["skill"] for s in report["skills"]]
@@ -63,6 +63,44 @@ def test_every_channel_has_its_schema_and_the_messages_the_session_made(recorded
     assert attachments["scenario.yaml"] == SCENARIO.read_bytes()
     assert attachments["cell.yaml"] == (ROOT / "config" / "cell.yaml").read_bytes()
     assert metadata["session"]["kind"] == "scenario"
+
+
+def test_a_simulated_sessions_timeline_starts_at_its_documented_epoch_and_a_live_ones_at_the_wall_clock(
+        recorded, tmp_path):  # fmt: skip
+    """Foxglove shows a recording on its log times: a simulated session's clock 0 is
+    2026-01-01 00:00:00 UTC (not 1970), a live one's the time it started; ``t`` (what a
+    replay reads) is unchanged, and the Foxglove messages' own stamps agree with the log time."""
+    import time
+
+    from app.runtime.recording import SIMULATED_EPOCH_NS, SessionRecorder, live_epoch_ns
+
+    with recorded[0].open("rb") as f:
+        reader = make_reader(f)
+        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+        messages = [(channel.topic, message.log_time, json.loads(message.data))
+                    for _, channel, message in reader.iter_messages()]  # fmt: skip
+    assert int(metadata["session"]["epoch_ns"]) == SIMULATED_EPOCH_NS == 1_767_225_600 * 10**9
+    for topic, log_time, data in messages:
+        assert log_time == SIMULATED_EPOCH_NS + round(data["t"] * 1e9) if "t" in data else True, topic
+        if "timestamp" in data:
+            assert data["timestamp"]["sec"] * 10**9 + data["timestamp"]["nsec"] == log_time, topic
+    start = time.time_ns()
+    live = SessionRecorder(tmp_path / "live.mcap", {"kind": "run"}, {}, clock=lambda: 2.0,
+                           epoch_ns=live_epoch_ns(lambda: 2.0))  # fmt: skip
+    live.write("/inputs/operator", 2.0, {"t": 2.0, "person_id": 0})
+    live.close()
+    with (tmp_path / "live.mcap").open("rb") as f:
+        ((_, _, message),) = make_reader(f).iter_messages()
+    assert start <= message.log_time <= time.time_ns()  # the session clock read 2 s just now
+
+
+def test_the_events_read_as_words_with_their_fields_beside_them(recorded):
+    recording = read_recording(recorded[0])
+    words = [m["message"] for m in recording.of("/events")]
+    fields = list(recording.of("/events/fields"))
+    assert len(words) == len(fields) and all("{" not in w and "=" not in w for w in words)
+    heard = next(i for i, f in enumerate(fields) if f["kind"] == "heard")
+    assert words[heard] == f'heard   "{fields[heard]["fields"]["text"]}"'
 
 
 def test_the_foxglove_messages_have_foxglove_fields(recorded):

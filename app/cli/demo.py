@@ -26,7 +26,6 @@ import py_trees
 
 from app.cell import CellConfig
 from app.cli.commands import add_command
-from app.cli.narration import print_event
 from app.cli.options import (
     DEFAULT_CELL,
     Subparsers,
@@ -42,6 +41,7 @@ from app.errors import InputError
 from app.runtime.annotation import Choice, draw_board, draw_outcome
 from app.runtime.decision import snapshot
 from app.runtime.images import write_image
+from app.runtime.narration import print_event
 from app.runtime.recording import SessionRecorder
 from app.sim.camera import SimulatedCamera
 from app.sim.cell import Point, Say, SimulatedOperator

@@ -22,7 +22,6 @@ import numpy as np
 
 from app.cell import CellConfig
 from app.cli.commands import add_command
-from app.cli.narration import print_event
 from app.cli.options import (
     DEFAULT_CELL,
     Subparsers,
@@ -41,7 +40,8 @@ from app.runtime.assembly import assemble, assemble_front
 from app.runtime.camera_thread import CameraThread
 from app.runtime.cameras import open_camera
 from app.runtime.decision import still_going
-from app.runtime.recording import SessionRecorder, default_path
+from app.runtime.narration import print_event
+from app.runtime.recording import SessionRecorder, default_path, live_epoch_ns
 from app.runtime.scene_watch import SceneWatch
 from app.runtime.speech_sources import Answering, Hear, MicSource, TextSource, WavSource
 from app.runtime.tick import TickClock, TickLoop
@@ -229,7 +229,7 @@ def main(args: argparse.Namespace) -> int:
     if record is not None:  # every check passed: from here on the run is recorded
         session = {"kind": "run", "name": f"run {args.camera} {args.speech}", "cell": cell.source}
         recorder = SessionRecorder(record, session, {"cell.yaml": Path(cell.source)}, images_hz=args.record_images,
-                                   clock=tick_clock)  # fmt: skip
+                                   clock=tick_clock, epoch_ns=live_epoch_ns(tick_clock))  # fmt: skip
         if perception is not None:
             keep = recorder
             perception.on_image = lambda t, rgb: keep.image(t, rgb[..., ::-1], cell.camera.frame)

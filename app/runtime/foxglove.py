@@ -10,6 +10,7 @@ from __future__ import annotations
 import base64
 from typing import Any
 
+from app.runtime.narration import describe
 from skills.events import Event
 
 WORKPLANE_FRAME = "workplane"
@@ -53,21 +54,28 @@ SCHEMAS: dict[str, dict[str, Any]] = {
 LEVELS = {"error": 4, "notice": 3, "said": 2, "heard": 2, "decision": 2, "snap": 2, "skill": 2}
 
 
-def stamp(t: float) -> dict[str, int]:
-    """Seconds as Foxglove's ``{sec, nsec}``."""
-    ns = max(0, round(t * 1e9))
+def stamp(t: float, epoch_ns: int = 0) -> dict[str, int]:
+    """Session seconds as Foxglove's ``{sec, nsec}`` on the wall clock (``epoch_ns``: when the
+    session clock read 0, see :mod:`app.runtime.recording`)."""
+    ns = epoch_ns + max(0, round(t * 1e9))
     return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
 
 
-def log_message(event: Event) -> dict[str, Any]:
-    """An event as a ``foxglove.Log``: the kind names the logger, the fields are the message."""
-    fields = ", ".join(f"{k}={v}" for k, v in event.fields.items())
-    return {"timestamp": stamp(event.t), "level": LEVELS.get(event.kind, 1), "message": fields,
+def log_message(event: Event, epoch_ns: int = 0) -> dict[str, Any]:
+    """An event as a ``foxglove.Log``: the kind names the logger, the message is the event in
+    words (:func:`~app.runtime.narration.describe`; the fields go to their own channel)."""
+    words = describe(event) or f"{event.kind} " + "; ".join(f"{k} {v}" for k, v in event.fields.items())
+    return {"timestamp": stamp(event.t, epoch_ns), "level": LEVELS.get(event.kind, 1), "message": words,
             "name": event.kind, "file": "", "line": 0}  # fmt: skip
 
 
-def image_message(t: float, jpeg: bytes, frame_id: str) -> dict[str, Any]:
-    return {"timestamp": stamp(t), "frame_id": frame_id, "data": base64.b64encode(jpeg).decode(), "format": "jpeg"}
+def image_message(t: float, jpeg: bytes, frame_id: str, epoch_ns: int = 0) -> dict[str, Any]:
+    return {
+        "timestamp": stamp(t, epoch_ns),
+        "frame_id": frame_id,
+        "data": base64.b64encode(jpeg).decode(),
+        "format": "jpeg",
+    }
 
 
 def _pose(x: float, y: float, z: float = 0.0) -> dict[str, Any]:
@@ -81,12 +89,12 @@ def _color(r: float, g: float, b: float, a: float = 1.0) -> dict[str, float]:
 ARM_COLOURS = {"right": _color(0.85, 0.2, 0.2), "left": _color(0.2, 0.35, 0.9)}
 
 
-def scene_update(t: float, scene: dict[str, Any]) -> dict[str, Any]:
+def scene_update(t: float, scene: dict[str, Any], epoch_ns: int = 0) -> dict[str, Any]:
     """The workplane map of a tick record (:meth:`SessionObserver.scene`) as a
     ``foxglove.SceneUpdate`` in the ``workplane`` frame: the board, the areas, the detections
     (with id and class), each person's gesture hits and mean per arm, the selected target,
     and the robot's arm (its links' origins joined, a sphere at each, the gripper's state)."""
-    ts, entities = stamp(t), []
+    ts, entities = stamp(t, epoch_ns), []
 
     def entity(eid: str, **shapes: Any) -> None:
         entities.append({"timestamp": ts, "frame_id": WORKPLANE_FRAME, "id": eid, "lifetime": stamp(0.0),

@@ -17,12 +17,18 @@ Foxglove's, see :mod:`app.runtime.foxglove`):
 - ``/tree/tick`` [pointing_cell.Tick]: each tick: the nodes whose status or feedback changed
   (``changes``: [path, status, feedback]), the paths that ran, the lines said, the blackboard
   keys that changed.
-- ``/events`` [foxglove.Log]: the event log (heard, said, decision, snap, skill, error ...).
+- ``/events`` [foxglove.Log]: the event log (heard, said, decision, snap, skill, error ...),
+  each event in words, as the demo prints it (``heard "pick the big bolt"``).
+- ``/events/fields`` [pointing_cell.Event]: the same events with their fields as JSON.
 - ``/workplane/scene`` [foxglove.SceneUpdate]: the workplane map, whenever it changed.
 - ``/camera/image`` [foxglove.CompressedImage]: camera runs, JPEG at ``--record-images`` Hz.
 
-Every message carries ``t``, the session clock in seconds (log time is the same in
-nanoseconds), and messages are written in the order things happened (one lock), which is the
+Every message carries ``t``, the session clock in seconds; its log time is the same time on
+the wall clock, in nanoseconds: ``epoch_ns + t * 1e9``, where ``epoch_ns`` (in the ``session``
+metadata) is when the session clock read 0: the wall-clock time for a live run, and for a
+simulated session (demo, scenario) the fixed ``SIMULATED_EPOCH`` (2026-01-01 00:00:00 UTC),
+so that Foxglove's timeline shows a date, not 1970, and a replay (which reads ``t``) stays
+exact. Messages are written in the order things happened (one lock), which is the
 order a replay feeds them back. A live cell lets inputs in between ticks
 (:class:`~app.runtime.gate.InputGate`) and ticks at one time (:class:`~app.runtime.tick.TickClock`),
 so each input lies between the tick that did not see it and the one that did, and each
@@ -54,6 +60,8 @@ from skills.snap.inputs import SnapInputs
 
 Vec3 = tuple[float, float, float]
 FORMAT = "pointing-cell-session/2"  # 2: detections and robot targets in the workplane frame
+SIMULATED_EPOCH = "2026-01-01T00:00:00Z"  # a simulated session's clock 0 on the recording's timeline
+SIMULATED_EPOCH_NS = 1_767_225_600_000_000_000
 CHUNK_BYTES = 256 * 1024  # a session killed before it closes its file loses at most its last chunk
 
 _NUM = {"type": "number"}
@@ -71,6 +79,7 @@ _PLAIN: dict[str, dict[str, Any]] = {
     "pointing_cell.TreeStructure": {"t": _NUM, "nodes": {"type": "array"}},
     "pointing_cell.Tick": {"t": _NUM, "tick": {"type": "integer"}, "changes": {"type": "array"},
                            "ran": {"type": "array"}, "said": {"type": "array"}, "blackboard": {"type": "object"}},
+    "pointing_cell.Event": {"t": _NUM, "kind": _STR, "fields": {"type": "object"}},
 }  # fmt: skip
 TOPICS = {
     "/inputs/heard": "pointing_cell.Heard",
@@ -81,6 +90,7 @@ TOPICS = {
     "/tree/structure": "pointing_cell.TreeStructure",
     "/tree/tick": "pointing_cell.Tick",
     "/events": "foxglove.Log",
+    "/events/fields": "pointing_cell.Event",
     "/workplane/scene": "foxglove.SceneUpdate",
     "/camera/image": "foxglove.CompressedImage",
 }
@@ -90,6 +100,11 @@ def schema_of(name: str) -> dict[str, Any]:
     if name in SCHEMAS:
         return SCHEMAS[name]
     return {"title": name, "type": "object", "properties": _PLAIN[name]}
+
+
+def live_epoch_ns(clock: Clock) -> int:
+    """When ``clock`` (a live session's, seconds) read 0, on the wall clock (ns since 1970)."""
+    return time.time_ns() - round(clock() * 1e9)
 
 
 class SessionRecorder:
@@ -104,11 +119,14 @@ class SessionRecorder:
         session: what ran (``kind``: scenario, demo, run; the files' paths), kept as metadata.
         files: attachment name -> path of the files the session was started with.
         images_hz: camera images kept per second (0: none).
+        epoch_ns: the wall-clock time (ns since 1970) at which ``clock`` read 0; default
+            ``SIMULATED_EPOCH`` (a simulated session). A live run gives :func:`live_epoch_ns`.
     """
 
     def __init__(self, path: str | Path, session: dict[str, str], files: dict[str, Path], images_hz: float = 0.0,
-                 clock: Clock = lambda: 0.0) -> None:  # fmt: skip
+                 clock: Clock = lambda: 0.0, epoch_ns: int = SIMULATED_EPOCH_NS) -> None:  # fmt: skip
         self.path, self.clock, self.images_hz = Path(path), clock, images_hz
+        self.epoch_ns = epoch_ns
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file: BinaryIO = self.path.open("wb")
         self._writer = Writer(self._file, chunk_size=CHUNK_BYTES)
@@ -120,7 +138,7 @@ class SessionRecorder:
         self._nodes: dict[str, tuple[str, str]] = {}  # path -> (status, feedback) at the last tick
         self._scene: Any = None
         self.counts: dict[str, int] = {}
-        self._writer.add_metadata("session", {"format": FORMAT, **session})
+        self._writer.add_metadata("session", {"format": FORMAT, **session, "epoch_ns": str(epoch_ns)})
         for name, file in files.items():
             self._writer.add_attachment(0, 0, name, "application/yaml", Path(file).read_bytes())
         self.closed = False
@@ -136,7 +154,7 @@ class SessionRecorder:
         with self._lock:
             if self.closed:
                 return
-            ns = max(0, round(t * 1e9))
+            ns = self.epoch_ns + max(0, round(t * 1e9))
             self._sequence += 1
             data = json.dumps(message, separators=(",", ":")).encode()
             self._writer.add_message(self._channel(topic), ns, data, ns, self._sequence)
@@ -191,10 +209,11 @@ class SessionRecorder:
                                             "said": record.said, "blackboard": record.blackboard})  # fmt: skip
         if record.scene != self._scene:
             self._scene = record.scene
-            self.write("/workplane/scene", record.t, scene_update(record.t, record.scene))
+            self.write("/workplane/scene", record.t, scene_update(record.t, record.scene, self.epoch_ns))
 
     def event(self, event: Event) -> None:
-        self.write("/events", event.t, log_message(event))
+        self.write("/events", event.t, log_message(event, self.epoch_ns))
+        self.write("/events/fields", event.t, {"t": event.t, "kind": event.kind, "fields": jsonable(event.fields)})
 
     def wants_image(self, t: float) -> bool:
         """Whether an image stamped ``t`` would be kept (``images_hz`` allows it)."""
@@ -209,7 +228,7 @@ class SessionRecorder:
         ok, jpeg = cv2.imencode(".jpg", bgr, [cv2.IMWRITE_JPEG_QUALITY, 80])
         if ok:
             self._last_image = t
-            self.write("/camera/image", t, image_message(t, jpeg.tobytes(), frame_id))
+            self.write("/camera/image", t, image_message(t, jpeg.tobytes(), frame_id, self.epoch_ns))
 
     def close(self) -> None:
         with self._lock:
