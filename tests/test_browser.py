@@ -103,7 +103,7 @@ def test_the_race_and_the_stop_guard_change_colour_as_the_scenario_runs(page, sh
     page.eval_on_selector("#scrub", f"(e) => {{ e.value = {stopped[0]}; e.dispatchEvent(new Event('input')); }}")
     colour = page.eval_on_selector(f'[data-path="{STOP_GUARD}"] .st', "e => getComputedStyle(e).backgroundColor")
     assert colour == "rgb(200, 230, 201)"  # the legend's green for success
-    assert "Stop received. Task aborted." in page.inner_text("#events")
+    assert 'says "Stop received. Task aborted."' in page.inner_text("#events")  # in words, as the demo prints it
     page.screenshot(path=str(shots / "viewer-stop-heard.png"))
 
 
@@ -143,11 +143,85 @@ def test_the_map_draws_the_arm_from_above_and_its_hand_moves_to_the_pick(page, s
     page.screenshot(path=str(shots / "viewer-arm.png"))
 
 
+def _at_tick(page, i):
+    page.eval_on_selector("#scrub", f"(e) => {{ e.value = {i}; e.dispatchEvent(new Event('input')); }}")
+
+
+def _pause(page):
+    if page.inner_text("#play") == "pause":
+        page.click("#play")
+
+
+def test_follow_mode_unfolds_the_path_to_what_runs_and_folds_the_rest(page, shots):
+    """The default: while the pick runs, the pick flow is open down to the robot's skill and
+    the other flows are one line each, so the running node is on the first screen."""
+    _pause(page)
+    assert page.is_checked("#follow")
+    ticks = int(page.get_attribute("#scrub", "max")) + 1
+    picking = None
+    for i in range(ticks):
+        _at_tick(page, i)
+        if _status(page, "Pick flow/pick or explain/Pick/Pick as heard/Pick object/Robot pick") == "RUNNING":
+            picking = i
+            break
+    assert picking is not None, "the pick ran at some tick"
+    robot_pick = page.locator('[data-path$="Pick object/Robot pick"]')
+    assert robot_pick.is_visible()
+    assert robot_pick.bounding_box()["y"] < 1000  # on the first screen of a 1600x1000 window
+    assert not page.locator('[data-path="Cell/Priorities/Place flow/Place?"]').is_visible()  # folded: one line
+    assert page.locator('[data-path="Cell/Priorities/Place flow"]').is_visible()
+    height = page.evaluate("document.querySelector('#tree').scrollHeight")
+    page.screenshot(path=str(shots / "viewer-follow.png"))
+    page.uncheck("#follow")  # everything unfolded: the whole tree, as before
+    full = page.evaluate("document.querySelector('#tree').scrollHeight")
+    assert full > 2 * height, (height, full)
+    page.check("#follow")
+
+
+def test_a_false_guard_is_drawn_neutral_and_a_failed_skill_red(page, shots):
+    _pause(page)
+    _at_tick(page, 0)  # nothing commanded yet: every flow's guard is false
+    guard = '[data-path="Cell/Priorities/Pick flow/Pick?"]'
+    assert page.eval_on_selector(guard, "e => [e.dataset.status, e.dataset.outcome]") == ["FAILURE", "false"]
+    grey = page.eval_on_selector(f"{guard} .st", "e => getComputedStyle(e).backgroundColor")
+    assert grey == "rgb(224, 224, 224)" and page.inner_text(f"{guard} .st") == "false"
+    flow = '[data-path="Cell/Priorities/Pick flow"]'  # failed because its guard said no: neutral too
+    assert page.eval_on_selector(flow, "e => e.dataset.outcome") == "false"
+    red = page.eval_on_selector("#legend .st.FAILURE", "e => getComputedStyle(e).backgroundColor")
+    assert red == "rgb(255, 205, 210)" and red != grey
+    page.screenshot(path=str(shots / "viewer-false-guards.png"))
+
+
+def test_the_search_box_finds_a_node_and_unfolds_its_parents(page, shots):
+    _pause(page)
+    _at_tick(page, 0)
+    target = page.locator(
+        '[data-path$="Place flow/place or explain/Place/Place as heard/Place object/Prompt for area"]'
+    )
+    assert not target.is_visible()  # folded away in follow mode
+    page.fill("#search", "Prompt for area")
+    assert target.is_visible() and "match" in target.get_attribute("class")
+    assert page.inner_text("#search-count").endswith("found")
+    page.screenshot(path=str(shots / "viewer-search.png"))
+    page.fill("#search", "")
+
+
+def test_the_perception_rates_are_over_the_last_seconds(page):
+    _pause(page)
+    ticks = int(page.get_attribute("#scrub", "max")) + 1
+    rates = set()
+    for i in range(0, ticks, 10):
+        _at_tick(page, i)
+        rates.add(page.inner_text("#rate"))
+    assert any("frames/s" in r and "over the last" in r for r in rates), rates
+    assert not any(r.startswith("0.0 frames/s") for r in rates), rates
+
+
 def test_a_composite_folds_and_unfolds_its_subtree(page):
     flow = page.locator('[data-path="Cell/Priorities/Pick flow"]')
     child = page.locator('[data-path="Cell/Priorities/Pick flow/Pick?"]')
-    assert child.is_visible()
+    before = child.is_visible()
     flow.click()
-    assert not child.is_visible()
+    assert child.is_visible() != before
     flow.click()
-    assert child.is_visible()
+    assert child.is_visible() == before

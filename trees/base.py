@@ -59,6 +59,7 @@ class CellBehaviour(py_trees.behaviour.Behaviour):
     def __init__(self, name: str) -> None:
         super().__init__(name=name)
         self.ports: CellPorts | None = None
+        self.condition_false = False  # the last FAILURE was a condition's "no" (:meth:`no`), not an error
         self.bb = self.attach_blackboard_client(name=name)
         for key in self.reads:
             self.bb.register_key(key=key, access=Access.READ)
@@ -78,18 +79,19 @@ class CellBehaviour(py_trees.behaviour.Behaviour):
 
     def done(self, message: str) -> Status:
         """SUCCESS, saying why in the feedback message."""
-        self.feedback_message = message
+        self.feedback_message, self.condition_false = message, False
         return Status.SUCCESS
 
     def no(self, message: str) -> Status:
-        """FAILURE of a condition (nothing to say aloud), saying why in the feedback message."""
-        self.feedback_message = message
+        """FAILURE of a condition (nothing to say aloud, nothing went wrong: the answer is no),
+        saying why in the feedback message; a viewer draws it neutral (``condition_false``)."""
+        self.feedback_message, self.condition_false = message, True
         return Status.FAILURE
 
     def fail(self, sentence: str) -> Status:
         """FAILURE, with ``sentence`` to be said (``/task/failure``)."""
         self.bb.set(TASK_FAILURE, sentence)
-        self.feedback_message = sentence
+        self.feedback_message, self.condition_false = sentence, False
         return Status.FAILURE
 
 

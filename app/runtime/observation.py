@@ -24,6 +24,7 @@ import py_trees
 
 from app.cell import CellConfig
 from app.runtime.decision import TreeSnapshot, snapshot
+from app.runtime.narration import describe
 from skills.clock import Clock
 from skills.events import Event, EventLog
 from skills.robot import ArmPose
@@ -131,7 +132,7 @@ class SessionObserver:
     def on_event(self, event: Event) -> None:
         if self.sinks:
             with self._lock:
-                self._events.append(jsonable(event.as_dict()))
+                self._events.append({**jsonable(event.as_dict()), "words": describe(event)})
                 if event.kind == "said":
                     self._said.append(str(event.fields.get("text", "")))
         for sink in self.event_sinks:
@@ -157,7 +158,8 @@ class SessionObserver:
             by_id = {str(node.id): node for node in tree.root.iterate()}
             self._shape = [(by_id[n["id"]], n) for n in with_paths(snapshot(tree, now))]
         ran = next(v for v in tree.visitors if isinstance(v, py_trees.visitors.SnapshotVisitor)).visited
-        return [{**fixed, "status": node.status.value, "feedback": node.feedback_message, "ran": node.id in ran}
+        return [{**fixed, "status": node.status.value, "feedback": node.feedback_message, "ran": node.id in ran,
+                 "false": node.status is py_trees.common.Status.FAILURE and getattr(node, "condition_false", False)}
                 for node, fixed in self._shape]  # fmt: skip
 
     def blackboard_changes(self) -> dict[str, Any]:

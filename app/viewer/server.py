@@ -7,6 +7,7 @@ library, nothing from elsewhere) and the session's data as JSON, from the same s
   name, kind, memory and parent) and whether the session has ended.
 - ``GET /api/ticks?since=I``: the tick records after index ``I`` (each: ``i``, ``t``,
   ``tick``, every node's status, feedback and whether it ran (aligned with the structure),
+  ``false``: the leaves whose FAILURE was a condition's "no" (drawn neutral),
   the lines said, the events, the blackboard keys that changed, the workplane map and
   perception's counters), at most ``BATCH`` at a time.
 - ``GET /api/camera.jpg``: a camera run's latest projection image (404 without a camera).
@@ -64,6 +65,7 @@ class ViewerState:
                 "i": self.first + len(self.records), "t": record.t, "tick": record.tick,
                 "status": [n["status"] for n in record.nodes], "feedback": [n["feedback"] for n in record.nodes],
                 "ran": [i for i, n in enumerate(record.nodes) if n["ran"]], "said": record.said,
+                "false": [i for i, n in enumerate(record.nodes) if n.get("false")],
                 "events": record.events, "blackboard": record.blackboard, "scene": record.scene,
                 "health": record.health,
             }  # fmt: skip

@@ -20,6 +20,8 @@ async function getJSON(url) {
   return r.json();
 }
 
+let userFold = new Map();  // node index -> folded (true) or unfolded (false), as the user clicked it
+
 function buildTree() {
   const root = document.createElement("ul");
   const lists = [];
@@ -33,7 +35,10 @@ function buildTree() {
       const ul = document.createElement("ul");
       li.appendChild(ul);
       lists[i] = ul;
-      label.addEventListener("click", () => li.classList.toggle("folded"));
+      label.addEventListener("click", () => {
+        userFold.set(i, !li.classList.contains("folded"));
+        li.classList.toggle("folded");
+      });
     }
     (n.parent === null ? root : lists[n.parent]).appendChild(li);
     return label;
@@ -41,16 +46,73 @@ function buildTree() {
   $("tree").replaceChildren(root);
 }
 
+// A FAILURE that means "no" (a condition that is false: its feedback says why, nothing went
+// wrong) is drawn neutral; so is a composite's or decorator's whose failing children all
+// failed so, or that failed with no failing child (an inverter of a success). Any other
+// FAILURE (a skill, a snap, a sentence said) is red.
+function neutralFailures(r) {
+  const n = session.structure.length, neutral = new Array(n).fill(false), failingChild = new Array(n).fill(false);
+  const no = new Set(r.false || []);  // the leaves whose FAILURE was a condition's "no"
+  for (let i = n - 1; i >= 0; i--) {  // children come after their parent in the structure
+    if (r.status[i] !== "FAILURE") continue;
+    const leaf = session.structure[i].kind === "behaviour";
+    neutral[i] = leaf ? no.has(i) : !failingChild[i];
+    const parent = session.structure[i].parent;
+    if (parent !== null && !neutral[i]) failingChild[parent] = true;
+  }
+  return neutral;
+}
+
+// Follow mode: the path from the root to what runs now unfolded, everything else folded to
+// one line with its last status (a click unfolds or folds a node until follow is turned off
+// and on again); the root and the composites right under it stay unfolded, so that each
+// flow shows as one line.
+function followFolds(r) {
+  const n = session.structure.length, open = new Array(n).fill(false);
+  for (let i = 0; i < n; i++) {
+    const parent = session.structure[i].parent;
+    if (parent === null || session.structure[parent].parent === null) open[i] = true;
+    if (r.status[i] === "RUNNING") for (let j = i; j !== null; j = session.structure[j].parent) open[j] = true;
+  }
+  return open;
+}
+
+function search() {
+  const q = $("search").value.trim().toLowerCase();
+  const matches = [];
+  session.structure.forEach((n, i) => {
+    const hit = q !== "" && n.name.toLowerCase().includes(q);
+    nodes[i].classList.toggle("match", hit);
+    if (hit) matches.push(i);
+  });
+  for (const i of matches) {
+    for (let j = session.structure[i].parent; j !== null; j = session.structure[j].parent) {
+      nodes[j].parentElement.classList.remove("folded");
+      userFold.set(j, false);
+    }
+  }
+  $("search-count").textContent = q ? `${matches.length} found` : "";
+  if (matches.length) nodes[matches[0]].scrollIntoView({ block: "center" });
+}
+
 function drawTree(r) {
-  const ran = new Set(r.ran);
+  const ran = new Set(r.ran), neutral = neutralFailures(r);
+  const open = $("follow").checked ? followFolds(r) : null;
   session.structure.forEach((n, i) => {
     const status = r.status[i];
+    const shown = neutral[i] ? "false" : status.toLowerCase(), cls = neutral[i] ? "FALSE" : status;
     const fb = r.feedback[i] ? `<span class="fb">${esc(r.feedback[i])}</span>` : "";
-    nodes[i].className = `node ${n.kind === "behaviour" ? "" : "composite"} ${ran.has(i) ? "ran" : ""}`;
+    const found = nodes[i].classList.contains("match") ? " match" : "";
+    nodes[i].className = `node ${n.kind === "behaviour" ? "" : "composite"} ${ran.has(i) ? "ran" : ""}${found}`;
     nodes[i].dataset.status = status;
+    nodes[i].dataset.outcome = neutral[i] ? "false" : status;
     nodes[i].dataset.path = n.path;
     nodes[i].innerHTML = `${KIND[n.kind] || ""} ${esc(n.name)}${n.memory ? " (m)" : ""} `
-      + `<span class="st ${esc(status)}">${esc(status.toLowerCase())}</span>${fb}`;
+      + `<span class="st ${esc(cls)}">${esc(shown)}</span>${fb}`;
+    if (n.kind !== "behaviour" && open !== null) {
+      const folded = userFold.has(i) ? userFold.get(i) : !open[i];
+      nodes[i].parentElement.classList.toggle("folded", folded);
+    }
   });
 }
 
@@ -124,23 +186,28 @@ function drawEvents(i) {
   const out = [];
   for (let j = i; j >= 0 && out.length < 200; j--) {
     for (const e of records[j].events.slice().reverse()) {
-      const { t, kind, ...fields } = e;
-      out.push(`<li class="k-${esc(kind)}">${t.toFixed(2)} s ${esc(kind)} ${esc(JSON.stringify(fields))}</li>`);
+      const { t, kind, words, ...fields } = e;  // in words, as the demo prints it; the fields on hover
+      const text = words || `${kind} ${JSON.stringify(fields)}`;
+      out.push(`<li class="k-${esc(kind)}" title="${esc(JSON.stringify(fields))}">${t.toFixed(2)} s ${esc(text)}</li>`);
       if (out.length >= 200) break;
     }
   }
   $("events").innerHTML = out.join("");
 }
 
-function drawHealth(i) {
+const HEALTH_WINDOW_S = 3.0;
+
+function drawHealth(i) {  // rates over the last seconds of session time: right live and in a replay
   const r = records[i];
   if (!r.health || r.health.frames === undefined) { $("health").textContent = "no perception pipeline in this session"; return; }
   let j = i;
-  while (j > 0 && r.t - records[j - 1].t <= 1.0) j--;
-  const dt = r.t - records[j].t;
-  const fps = dt > 0 ? ((r.health.frames - records[j].health.frames) / dt).toFixed(1) : "-";
+  while (j > 0 && r.t - records[j - 1].t <= HEALTH_WINDOW_S) j--;
+  const dt = r.t - records[j].t, frames = r.health.frames - records[j].health.frames;
+  const hits = r.health.hits - records[j].health.hits;
+  const rate = dt <= 0 ? "no rate yet" : frames === 0 ? `no frame in the last ${dt.toFixed(1)} s`
+    : `${(frames / dt).toFixed(1)} frames/s and ${(hits / dt).toFixed(1)} hits/s over the last ${dt.toFixed(1)} s`;
   const drops = Object.entries(r.health.drops).map(([k, n]) => `${esc(k)} ${n}`).join(", ") || "none";
-  $("health").innerHTML = `camera and pose: ${fps} frames/s (${r.health.frames} frames), ${r.health.hits} hits; dropped samples: ${drops}`;
+  $("health").innerHTML = `camera and pose: <span id="rate">${rate}</span> (${r.health.frames} frames, ${r.health.hits} hits in all); dropped samples: ${drops}`;
 }
 
 function show(i) {
@@ -201,6 +268,12 @@ $("play").addEventListener("click", () => {
 $("back").addEventListener("click", () => { mode = "paused"; show(current - 1); badge(); });
 $("step").addEventListener("click", () => { mode = "paused"; show(current + 1); badge(); });
 $("scrub").addEventListener("input", (e) => { mode = "paused"; show(Number(e.target.value)); badge(); });
+$("follow").addEventListener("change", () => {  // off: the whole tree unfolded (a click still folds a node)
+  userFold = new Map();
+  if (!$("follow").checked) for (const label of nodes) label.parentElement.classList.remove("folded");
+  if (current >= 0) show(current);
+});
+$("search").addEventListener("input", search);
 function camera() {  // a camera run's projection image, refreshed twice a second while live
   const img = $("camera");
   img.onload = () => { $("camera-panel").hidden = false; };
