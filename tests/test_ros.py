@@ -135,8 +135,10 @@ def ros_cell(roscore, tmp_path, request):
     viewer = _free_port()
     nodes = {"sim_cell": _start(roscore, "sim_cell", "--scenario", str(_scenario(tmp_path / "s.yaml", request.param))),
              "snap": _start(roscore, "snap"),
-             "decision": _start(roscore, "decision", "--viewer", f"127.0.0.1:{viewer}")}  # fmt: skip
+             "decision": _start(roscore, "decision", "--viewer", f"127.0.0.1:{viewer}",
+                                "--record", str(tmp_path / "decision.mcap"))}  # fmt: skip
     nodes["decision"].viewer = f"http://127.0.0.1:{viewer}"
+    nodes["decision"].recording = tmp_path / "decision.mcap"
     yield nodes, said
     sub.unregister()
     for node in nodes.values():
@@ -189,6 +191,19 @@ def test_stop_cancels_the_running_pick_action(ros_cell):
         assert time.monotonic() < deadline, "the robot never came to rest after the stop"
         time.sleep(0.2)
     assert not any("Picked the big bolt." in s for s in said), said  # and, at rest with nothing, it never will
+    ended = time.time_ns()
+    _end(nodes["decision"])  # its recording is closed as it shuts down
+    from mcap.reader import make_reader
+
+    from app.sim.replay import read_recording
+
+    recording = read_recording(nodes["decision"].recording)
+    calls = [m["call"] for m in recording.of("/robot")]
+    assert "pick" in calls and "stop" in calls[calls.index("pick") :], calls
+    assert any("Stop received. Task aborted." in m["message"] for m in recording.of("/events"))
+    with nodes["decision"].recording.open("rb") as f:
+        times = [m.log_time for _, _, m in make_reader(f).iter_messages()]
+    assert ended - 600 * 10**9 < min(times) <= max(times) <= ended  # on the wall clock, during this test
 
 
 @pytest.mark.parametrize("ros_cell", [PICK_WITHOUT_POINTING], indirect=True)
@@ -406,6 +421,20 @@ def test_a_node_without_a_master_says_so_in_one_line_and_exits_2():
     lines = result.stderr.strip().splitlines()
     assert "waiting up to 2 s for the ROS master" in lines[0] and "Traceback" not in result.stderr
     assert lines[-1].startswith("error: ROS master http://localhost:") and "is roscore running?" in lines[-1]
+
+
+def test_only_the_decision_node_records_and_a_restarted_one_writes_a_new_file(tmp_path):
+    from app.ros.nodes import _unused
+
+    env = {**os.environ, "ROS_MASTER_URI": f"http://localhost:{_free_port()}"}
+    result = subprocess.run([sys.executable, "-m", "app", "ros", "snap", "--record", str(tmp_path / "s.mcap")],
+                            cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert result.returncode == 2 and result.stderr.strip().splitlines() == [
+        "error: --record: only the decision node records a session, not snap"]  # fmt: skip
+    first = tmp_path / "d.mcap"
+    assert _unused(first) == first
+    first.write_bytes(b"recorded")
+    assert _unused(first) == tmp_path / "d-2.mcap" and first.read_bytes() == b"recorded"
 
 
 def test_a_node_started_before_its_master_waits_for_it_and_one_whose_master_restarts_ends_to_be_restarted(cell):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 
 from app.cli.commands import add_command
-from app.cli.options import DEFAULT_CELL, Subparsers, add_viewer_options, positive_number
+from app.cli.options import DEFAULT_CELL, Subparsers, add_viewer_options, output_file, positive_number
 
 
 def add_parser(sub: Subparsers) -> None:
@@ -25,6 +25,8 @@ def add_parser(sub: Subparsers) -> None:
     ros.add_argument("--voice", choices=["topic", "espeak", "pyttsx3"], default="topic",
                      help="decision: feedback_text only, or spoken locally too")  # fmt: skip
     add_viewer_options(ros, linger=False)
+    ros.add_argument("--record", type=output_file(".mcap"), metavar="OUT.mcap",
+                     help="decision: record the session (MCAP, as run records it; replay it: app replay)")  # fmt: skip
     ros.add_argument("--wait", type=positive_number, default=60.0,
                      help="seconds to wait for the ROS master and the nodes this one needs (default 60)")  # fmt: skip
     ros.add_argument("--cell", default=str(DEFAULT_CELL), help="cell file")

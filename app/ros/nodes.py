@@ -29,6 +29,7 @@ import hashlib
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import py_trees
@@ -205,7 +206,8 @@ class TopicVoice(ConsoleVoice):
 
 
 def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
-             viewer: tuple[str, int] | None = None) -> None:  # fmt: skip
+             viewer: tuple[str, int] | None = None, record: str | None = None) -> None:  # fmt: skip
+    """The decision layer on ROS; ``record``: the session's recording (MCAP), as ``run``'s."""
     init_node("decision")
     clock = TickClock(rospy.get_time)  # one time a tick for the tree; the callbacks stamp with the time now
     events = EventLog(clock, keep=LIVE_EVENTS)
@@ -247,7 +249,14 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
         from skills.speaker import EspeakVoice, Pyttsx3Voice
 
         spoken = BothVoices(spoken, EspeakVoice() if voice == "espeak" else Pyttsx3Voice())
-    assembled = assemble(front, robot=robot, voice=spoken, servers=servers)
+    recorder = None
+    if record is not None:
+        from app.runtime.recording import SessionRecorder, live_epoch_ns
+
+        session = {"kind": "run", "name": f"ROS decision node {rospy.get_name()}", "cell": cell.source}
+        recorder = SessionRecorder(_unused(Path(record)), session, {"cell.yaml": Path(cell.source)}, clock=clock,
+                                   epoch_ns=live_epoch_ns(clock))  # fmt: skip
+    assembled = assemble(front, robot=robot, voice=spoken, servers=servers, recorder=recorder)
     tree, speaker = assembled.tree, assembled.speaker
     tree_pub = rospy.Publisher(TREE, TreeSnapshot, queue_size=2, latch=True)
     shown = [""]
@@ -267,7 +276,11 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
         assert front.gate is not None
         loop = TickLoop(tree, cell.dialogue.tick_hz, speaker.poll, admit=front.gate.admit, clock=clock)
         rospy.on_shutdown(loop.stopping.set)
-        loop.run()
+        try:
+            loop.run()
+        finally:
+            if recorder is not None:
+                recorder.close()
         robot.stop()
         ready.unregister()
         for sub in subs:
@@ -275,6 +288,17 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
 
 
 SETTLE_S = 1.0  # after the last connection: the board's detections reach every node's filter
+
+
+def _unused(path: Path) -> Path:
+    """``path``, or when it exists (a decision node started again after its master
+    restarted, with the same options) ``NAME-2.mcap``, ``NAME-3.mcap`` ...: no recording is
+    written over."""
+    n, fresh = 1, path
+    while fresh.exists():
+        n += 1
+        fresh = path.with_name(f"{path.stem}-{n}{path.suffix}")
+    return fresh
 
 
 def say_ready(role: str, cell: CellConfig) -> Any:
@@ -433,6 +457,8 @@ def main(args: argparse.Namespace) -> int:
     restarted, for its supervisor to start it again; ``sim_cell`` ends with 0 then (a scenario
     is not replayed). A topic closed under a thread that was still publishing as rospy shut
     down is part of that shutdown, not a crash."""
+    if getattr(args, "record", None) and args.node != "decision":
+        raise InputError(f"--record: only the decision node records a session, not {args.node}")
     cell, scenario = session(args)
     master.WAIT_S = args.wait
     try:
@@ -486,6 +512,6 @@ def run_node(args: argparse.Namespace, cell: CellConfig, scenario: Scenario | No
 
         speech_node.run(cell, args.wav)
     elif args.node == "decision":
-        decision(cell, args.voice, wait_s=args.wait, viewer=args.viewer)
+        decision(cell, args.voice, wait_s=args.wait, viewer=args.viewer, record=args.record)
     else:
         sim_cell(cell, scenario, wait_s=args.wait)
