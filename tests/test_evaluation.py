@@ -67,6 +67,21 @@ def test_report_writes_markdown_with_the_papers_figures_and_plots(cell, planes, 
     assert all(f.stat().st_size > 1000 for f in files)
 
 
+def test_the_p1_offsets_legend_covers_no_label_and_no_arrow(cell, planes):
+    """Found looking at p1_offsets.png: the legend covered the "operator's side" label."""
+    from app.evaluation.report import p1_offsets_figure
+
+    hands = {h: protocols.p1(cell, h, PointingError.paper(h), np.random.default_rng(1), planes, quiet, samples=5)
+             for h in ("right", "left")}  # fmt: skip
+    fig = p1_offsets_figure(hands)
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    box = ax.get_legend().get_window_extent()
+    covered = [t.get_text() for t in ax.texts if t.get_text() and t.get_window_extent().overlaps(box)]
+    assert covered == [], covered
+    assert not ax.get_window_extent().overlaps(box)  # below the board's axes: no arrow under it either
+
+
 def test_surrogate_and_fit(cell):
     exact = surrogate(cell, "right", PointingError.exact(), np.random.default_rng(0), n=10)
     assert exact["p1_mean_cm"] < 0.01 and exact["p3"]["5"] == 1.0 and exact["p2_large"] == 1.0

@@ -123,6 +123,8 @@ def test_calibrate_operator_annotate_draws_each_target_and_only_the_calibrated_a
     body = drawn[160:]  # below the legend
     assert np.any(np.all(np.abs(body.astype(int) - ARM_COLOURS["right"]) <= 30, axis=-1))
     assert not np.any(np.all(np.abs(body.astype(int) - ARM_COLOURS["left"]) <= 30, axis=-1))
+    row = 26  # the legend's fourth line: the corrected gesture's dot, in the arm's colour as on the board
+    assert _near(drawn, (8 + 24, 8 + 8 + 3 * row + row // 2), ARM_COLOURS["right"], 3)
 
 
 def test_samples_never_overwrite_a_folder_that_is_not_one(tmp_path):
@@ -132,3 +134,30 @@ def test_samples_never_overwrite_a_folder_that_is_not_one(tmp_path):
     assert (tmp_path / "mine.txt").read_text() == "mine" and len(result.stderr.strip().splitlines()) == 1
     stale = app("samples", "--out", str(tmp_path / "none"), "--check")
     assert stale.returncode == 1 and "voice/stop.wav: missing" in stale.stdout
+
+
+def test_point_pictures_labels_lie_over_every_ray_and_name_the_object_hit(cell):
+    """Found looking at point.png: the bystander's ray crossed the operator's 'left: ...'
+    label, and a hit's label did not say what lies there."""
+    from app.runtime.annotation import FONT, _nearest, draw_pointing, px
+    from modalities.geometry.depth import DepthImage
+    from modalities.keypoints import read_openpose_json
+    from modalities.workplane import Workplane
+
+    image = cv2.imread(str(S / "pointing/color.png"))
+    depth = DepthImage(cv2.imread(str(S / "pointing/depth.png"), cv2.IMREAD_UNCHANGED), cell.camera.depth_scale_m)
+    workplane = Workplane.load(S / "workplane.yaml")
+    poses = read_openpose_json(S / "pointing/keypoints.json", "body25")
+    frame, drawn = draw_pointing(image, cell, workplane, cell.camera.intrinsics, depth, poses)
+    dropped = [(person, arm, s) for person in frame.people for arm, s in person.arms.items() if s.dropped is not None]
+    assert dropped
+    for _, arm, sample in dropped:  # each reason's box: dark, white text, no ray's colour drawn over it
+        at = px(cell.camera.intrinsics, sample.through_camera)
+        (w, h), base = cv2.getTextSize(f"{arm}: {sample.dropped.value}", FONT, 0.45, 1)
+        box = drawn[at[1] + 4 : at[1] + 4 + h + base + 6, at[0] + 8 : at[0] + 8 + w + 6].astype(int)
+        assert not np.any(np.all(np.abs(box - ARM_COLOURS["right"]) <= 40, axis=-1)), (arm, at)
+    objects = [(o.id, o.class_id, o.at) for o in cell.objects]
+    hits = [s.hit_workplane[:2] for person in frame.people for s in person.arms.values() if s.hit_workplane]
+    named = {_nearest(objects, tuple(h), cell.snap.radius_m) for h in hits}
+    assert ": bb1 (big bolt)" in named  # the operator's hit: at the big bolt they aimed at
+    assert _nearest(objects, (5.0, 5.0), cell.snap.radius_m) == ""  # nothing near: no name

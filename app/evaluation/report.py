@@ -405,7 +405,12 @@ def _plot_p1_errors(p1: dict[str, Any], out: Path) -> Path:
 
 
 def _plot_p1_offsets(p1: dict[str, Any], out: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(7, 5.5))
+    return _save(p1_offsets_figure(p1), out / "p1_offsets.png")
+
+
+def p1_offsets_figure(p1: dict[str, Any]) -> Any:
+    """P1's targets and each hand's mean gestured point over the board (the legend below it)."""
+    fig, ax = plt.subplots(figsize=(7, 6.2))
     ax.add_patch(Rectangle((0, 0), *BOARD, fill=False, lw=1.5))
     for hand, r in p1.items():
         for t in r["targets"]:
@@ -422,8 +427,9 @@ def _plot_p1_offsets(p1: dict[str, Any], out: Path) -> Path:
     ax.set_xlabel("workplane x (m)")
     ax.set_ylabel("workplane y (m)")
     ax.set_title("P1: where the gestures land (mostly bias: overshoot, hands mirrored)")
-    ax.legend(fontsize=8, loc="upper right")
-    return _save(fig, out / "p1_offsets.png")
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.11), ncol=3)  # below: it covers no label
+    fig.tight_layout()
+    return fig
 
 
 def _plot_p2(p2: dict[str, Any], out: Path) -> Path:

@@ -18,6 +18,7 @@ read on any background.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -172,14 +173,19 @@ def draw_projection(
     people: Sequence[PersonFrame] = (),
     points: Sequence[GesturePoint] = (),
     operator: int | None = None,
+    objects: Sequence[tuple[str, str, tuple[float, float]]] = (),
+    near_m: float = 0.05,
 ) -> Image:
     """A copy of ``image`` with what perception saw in one frame: the board, each person's
     skeleton (their pose; the ``operator`` in amber, named), each arm's ray origin -> wrist ->
-    hit (an arrow in the arm's colour), the hit (ring), why an arm gave none (at its wrist),
-    and the gesture points (filled dots)."""
+    hit (an arrow in the arm's colour), the hit (ring) with where it lies and, of ``objects``
+    (id, class, workplane x, y), the one nearest it within ``near_m``, why an arm gave none (at
+    its wrist), and the gesture points (filled dots). Every label is drawn after every line,
+    so that no ray crosses one."""
     out = image.copy()
     marks = [Mark("line", BOARD, "board (calibrated corners)")]
     draw_board(out, workplane, intrinsics)
+    labels: list[tuple[str, tuple[int, int], Colour, float]] = []
     dropped_any = False
     for person in people:
         is_operator = person.person_id == operator
@@ -190,7 +196,7 @@ def draw_projection(
         if shoulders:  # between the shoulders, a little below them
             u, v = np.mean(shoulders, axis=0)
             name = f"person {person.person_id}" + (" (operator)" if is_operator else "")
-            label(out, name, (round(u) - 45, round(v) + 24), colour)
+            labels.append((name, (round(u) - 45, round(v) + 24), colour, 0.5))
         for arm, sample in person.arms.items():
             arm_colour = ARM_COLOURS.get(arm, OTHER)
             origin, through = px(intrinsics, sample.origin_camera), px(intrinsics, sample.through_camera)
@@ -202,25 +208,28 @@ def draw_projection(
                     cv2.circle(out, hit, 9, arm_colour, 2, cv2.LINE_AA)
                     if sample.hit_workplane is not None:
                         x, y = sample.hit_workplane[0], sample.hit_workplane[1]
-                        label(out, f"({x:.3f}, {y:.3f}) m", (hit[0] + 12, hit[1] + 6), arm_colour, 0.4)
+                        text = f"({x:.3f}, {y:.3f}) m" + _nearest(objects, (x, y), near_m)
+                        labels.append((text, (hit[0] + 12, hit[1] + 6), WHITE, 0.45))
                 continue
             if sample.dropped is not None:
                 dropped_any = True
                 at = through or origin or _pose_pixel(person.pose, f"{arm}_wrist") or _pose_pixel(
                     person.pose, f"{arm}_shoulder")  # fmt: skip
                 if at is not None:
-                    label(out, f"{arm}: {sample.dropped.value}", (at[0] + 8, at[1] + 4), arm_colour, 0.45)
+                    labels.append((f"{arm}: {sample.dropped.value}", (at[0] + 8, at[1] + 4), WHITE, 0.45))
     for point in points:
         centre = px(intrinsics, point.p_camera)
         if centre:
             cv2.circle(out, centre, 7, ARM_COLOURS.get(point.arm, OTHER), -1, cv2.LINE_AA)
             cv2.circle(out, centre, 7, WHITE, 1, cv2.LINE_AA)
+    for text, at, colour, scale in labels:  # on top of every line
+        label(out, text, at, colour, scale)
     if people:
         marks += [Mark("line", OPERATOR, "operator's skeleton"), Mark("line", OTHER, "another person's")]
         marks += [
             Mark("arrow", ARM_COLOURS["right"], "right arm: shoulder -> wrist -> board"),
             Mark("arrow", ARM_COLOURS["left"], "left arm"),
-            Mark("ring", WHITE, "where the ray meets the board (x, y)"),
+            Mark("ring", WHITE, "where the ray meets the board (x, y), and the object nearest it"),
         ]
     if points:
         marks.append(Mark("dot", WHITE, "gesture point (mean of the last hits)"))
@@ -228,6 +237,14 @@ def draw_projection(
         marks.append(Mark("text", WHITE, "arm: reason = no hit from that arm, and why"))
     legend(out, marks)
     return out
+
+
+def _nearest(objects: Sequence[tuple[str, str, tuple[float, float]]], xy: tuple[float, float], near_m: float) -> str:
+    """``": bb1 (big bolt)"`` for the object nearest ``xy`` (workplane, m) within ``near_m``, else ``""``."""
+    found = min(objects, key=lambda o: math.dist(o[2], xy), default=None)
+    if found is None or math.dist(found[2], xy) > near_m:
+        return ""
+    return f": {found[0]} ({found[1].replace('_', ' ')})"
 
 
 def draw_calibration(
@@ -355,9 +372,12 @@ def draw_operator_calibration(board_size_m: tuple[float, float], gestures: Mappi
         Mark("cross", WHITE, "a printed target"),
         Mark("line", BOARD, "the board from above (camera below, operator above)"),
     ]
-    marks += [Mark("ring", ARM_COLOURS.get(arm, OTHER), f"{arm} arm: a careful gesture, as pointed")
-              for arm in gestures]  # fmt: skip
-    marks += [Mark("dot", WHITE, "the same gesture after the fitted correction")]
+    for arm in gestures:  # each arm's marks in its colour, the legend too
+        marks.append(Mark("ring", ARM_COLOURS.get(arm, OTHER), f"{arm} arm: a careful gesture, as pointed"))
+        if arm in corrected:
+            marks.append(
+                Mark("dot", ARM_COLOURS.get(arm, OTHER), f"{arm} arm: that gesture after the fitted correction")
+            )
     top = legend_height(marks) + 16
     width, height = round(w * px_per_m) + 2 * margin, round(h * px_per_m) + 2 * margin + top
     out = np.full((height, width, 3), 235, np.uint8)
@@ -412,4 +432,6 @@ def draw_pointing(image: Image, cell: CellConfig, workplane: Workplane, intrinsi
     assert front.perception is not None
     frame = front.perception.poses(0.0, poses, depth)
     points = [p for person in frame.people for p in person.points.values()]
-    return frame, draw_projection(image, workplane, intrinsics, frame.people, points, operator=frame.operator)
+    objects = [(o.id, o.class_id, o.at) for o in cell.objects]  # the cell file's: where they lie
+    return frame, draw_projection(image, workplane, intrinsics, frame.people, points, operator=frame.operator,
+                                  objects=objects, near_m=cell.snap.radius_m)  # fmt: skip
