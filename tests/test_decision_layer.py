@@ -117,13 +117,36 @@ def test_the_tree_picture_is_named_laid_out_across_and_explained(tmp_path):
     out = tmp_path / "tree.svg"
     app("--format", "svg", "--split", "--out", str(out))
     flows = sorted(p.name for p in tmp_path.glob("tree-*.svg"))
-    assert flows == ["tree-give-flow.svg", "tree-pick-flow.svg", "tree-place-flow.svg", "tree-repeat-flow.svg",
-                     "tree-stop-guard.svg"]  # fmt: skip
+    assert flows == ["tree-choose-object-2.svg", "tree-choose-object.svg", "tree-give-flow.svg", "tree-pick-flow.svg",
+                     "tree-place-flow.svg", "tree-repeat-flow.svg", "tree-stop-guard.svg"]  # fmt: skip
+
+    def width(svg):
+        return float(re.search(r'<svg width="([0-9.]+)pt"', svg).group(1)) * 96 / 72  # px at 100 %
+
     overview = out.read_text()
-    width = float(re.search(r'<svg width="([0-9.]+)pt"', overview).group(1)) * 96 / 72  # px at 100 %
-    assert width <= 1920 and "Pick flow (+" in overview and "Race for object" not in overview
-    pick = (tmp_path / "tree-pick-flow.svg").read_text()
-    assert "Race for object" in pick and "Ask gesture_object" in pick and "Legend" in pick
+    assert width(overview) <= 1920 and "Pick flow (+" in overview and "Race for object" not in overview
+    pick = (tmp_path / "tree-pick-flow.svg").read_text().replace("&#45;", "-")
+    assert "Legend" in pick and "tree-choose-object.svg" in pick  # the shared subtree folded, named where it is
+    assert width(pick) <= 1920 and width((tmp_path / "tree-give-flow.svg").read_text()) <= 1920
+    chosen = (tmp_path / "tree-choose-object.svg").read_text()
+    assert "Race for object" in chosen and "Ask gesture_object" in chosen
+
+
+def test_tree_labels_break_between_words_and_mark_nothing_unexplained():
+    """Found looking at tree.png: "holding_alr / eady", py_trees' "*" (its way of making dot
+    names unique) and the synchronised parallels' lightning mark without a word in the legend."""
+    from app.cell import CellConfig
+    from app.cli.tree import LEGEND, _wrapped, readable
+    from skills.clock import ManualClock
+    from trees.root import create_root
+
+    assert _wrapped('Say "holding_already"') == '"Say\\n\\"holding_already\\""'
+    graph = readable(py_trees.display.dot_tree(create_root(CellConfig.load(ROOT / "config" / "cell.yaml"),
+                                                           ManualClock())))  # fmt: skip
+    labels = [n.get("label") or "" for n in graph.get_nodes()]
+    assert not any("*" in label for label in labels)
+    assert any("\u26a1" in label for label in labels)  # the synchronised parallels keep py_trees' mark ...
+    assert any("\u26a1" in words for *_, words in LEGEND)  # ... and the legend says what it means
 
 
 def test_the_decision_tree_ticks_as_py_trees_does():

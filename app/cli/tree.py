@@ -47,7 +47,9 @@ def main(args: argparse.Namespace) -> int:
     if args.split:
         _split(root, fmt, out)
     else:
-        _render(readable(py_trees.display.dot_tree(root)), fmt, out)
+        whole = py_trees.display.dot_tree(root)
+        fold_repeats(whole, {}, "the first")
+        _render(readable(whole), fmt, out)
     return 0
 
 
@@ -61,19 +63,67 @@ def _render(graph: Any, fmt: str, out: Path) -> None:
 OVERVIEW_DEPTH = 2  # the overview: the root, its parts, and the flows under the priorities
 
 
+SEPARATE_MIN = 15  # nodes: a subtree in two flows or more with at least this many gets a picture of its own
+
+
 def _split(root: Any, fmt: str, out: Path) -> None:
-    """The overview (down to ``OVERVIEW_DEPTH``) in ``out`` and each flow of the priorities
-    (``Pick flow``, ...) in ``out``'s folder as ``STEM-pick-flow.FMT``."""
+    """The overview (down to ``OVERVIEW_DEPTH``) in ``out``; a subtree that two flows or more
+    share (``Choose object``) in its own picture, ``STEM-choose-object.FMT``; and each flow of
+    the priorities in ``out``'s folder as ``STEM-pick-flow.FMT``, with what is drawn elsewhere
+    folded (:func:`fold_repeats`), so that each fits a screen's width."""
     overview = readable(py_trees.display.dot_tree(root), f"The decision layer, down to its flows ({out.name})")
     _prune(overview, root.name, OVERVIEW_DEPTH)
     _render(overview, fmt, out)
     priorities = next(c for c in root.children if isinstance(c, py_trees.composites.Selector))
-    for flow in priorities.children:
-        if not flow.children:
-            continue
+    flows = [f for f in priorities.children if f.children]
+    seen: dict[tuple[Any, ...], str] = {}  # a subtree drawn once is folded wherever else it is
+    for stem, shared in _shared(flows):
+        graph = py_trees.display.dot_tree(shared)
+        name = f"{out.stem}-{stem}{out.suffix}"
+        fold_repeats(graph, seen, name)  # what it holds is now seen: there
+        users = ", ".join(f.name.lower() for f in flows if any(n is shared or _same(n, shared) for n in f.iterate()))
+        _render(readable(graph, f"{shared.name}, as the {users} run it"), fmt, out.with_name(name))
+    for flow in flows:
         stem = flow.name.lower().replace(" ", "-")
-        graph = readable(py_trees.display.dot_tree(flow), f"{flow.name}, under {root.name} / {priorities.name}")
+        graph = py_trees.display.dot_tree(flow)
+        fold_repeats(graph, seen, f"the {flow.name.lower()}")
+        graph = readable(graph, f"{flow.name}, under {root.name} / {priorities.name}")
         _render(graph, fmt, out.with_name(f"{out.stem}-{stem}{out.suffix}"))
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Two subtrees of one name and shape."""
+    return a.name == b.name and len(a.children) == len(b.children) and all(
+        _same(x, y) for x, y in zip(a.children, b.children, strict=True))  # fmt: skip
+
+
+def _shared(flows: list[Any]) -> list[tuple[str, Any]]:
+    """The largest subtrees (``SEPARATE_MIN`` nodes or more) whose name two flows or more
+    contain (none inside another), each shape of them once: (a file stem, its root). A second
+    shape of one name (``Choose object`` asks for an object outside the areas when placing)
+    gets its own, ``-2``."""
+
+    def shape(node: Any) -> tuple[Any, ...]:
+        return (node.name, tuple(shape(c) for c in node.children))
+
+    flows_of: dict[str, set[int]] = {}
+    shapes: dict[str, dict[tuple[Any, ...], Any]] = {}
+    for i, flow in enumerate(flows):
+        for node in flow.iterate():
+            if node.children and sum(1 for _ in node.iterate()) >= SEPARATE_MIN:
+                flows_of.setdefault(node.name, set()).add(i)
+                shapes.setdefault(node.name, {}).setdefault(shape(node), node)
+    roots = [(name, n) for name, by_shape in shapes.items() if len(flows_of[name]) > 1 for n in by_shape.values()]
+    inside = {id(n) for _, r in roots for n in r.iterate() if n is not r}
+    out: list[tuple[str, Any]] = []
+    count: dict[str, int] = {}
+    for name, node in roots:
+        if id(node) in inside:
+            continue
+        count[name] = count.get(name, 0) + 1
+        stem = name.lower().replace(" ", "-") + (f"-{count[name]}" if count[name] > 1 else "")
+        out.append((stem, node))
+    return out
 
 
 def _prune(graph: Any, root_name: str, depth: int) -> None:
@@ -108,9 +158,84 @@ LEGEND = (  # py_trees' shapes and colours for each kind of node, as dot_tree dr
     ("parallel", "parallelogram", "gold", "parallel: children together (a race of snap servers)"),
     ("decorator", "ellipse", "ghostwhite", "decorator: changes its child's status"),
     ("behaviour", "ellipse", "gray", "behaviour: a check or an action"),
+    (
+        "synchronised",
+        "parallelogram",
+        "gold",
+        "\u26a1 parallel, synchronised: a child that succeeded is not ticked again",
+    ),
+    ("folded", "box", "white", "(as in ...): the same subtree as there, folded"),
 )
+FOLD_MIN = 6  # nodes: a subtree repeated with at least this many is drawn once
 FONT = "DejaVu Sans"
 WRAP = 16  # characters per line of a node's label
+
+
+def _shape(graph: Any) -> tuple[dict[str, list[str]], dict[str, Any], dict[str, str], list[str]]:
+    """py_trees' dot graph as a tree: children by dot name (as pydot gives it, quoted), the
+    nodes, their labels without py_trees' "*" (which only makes names unique), the roots."""
+    children: dict[str, list[str]] = {}
+    targets: set[str] = set()
+    for edge in graph.get_edges():
+        children.setdefault(edge.get_source(), []).append(edge.get_destination())
+        targets.add(edge.get_destination())
+    nodes = {n.get_name(): n for n in graph.get_nodes() if n.get_name() not in ("graph", "node", "edge")}
+    labels = {name: (n.get("label") or name).strip('"').replace("*", "") for name, n in nodes.items()}
+    return children, nodes, labels, [n for n in children if n not in targets]
+
+
+def _signer(children: dict[str, list[str]], labels: dict[str, str]) -> Any:
+    """A subtree's shape, comparable across graphs: its root's label and its children's."""
+    memo: dict[str, tuple[Any, ...]] = {}
+
+    def sign(name: str) -> tuple[Any, ...]:
+        if name not in memo:
+            memo[name] = (labels.get(name, name), tuple(sign(c) for c in children.get(name, [])))
+        return memo[name]
+
+    return sign
+
+
+def fold_repeats(graph: Any, seen: dict[tuple[Any, ...], str], where: str) -> int:
+    """Each subtree of ``graph`` (py_trees' dot graph, before :func:`readable`) that repeats
+    one drawn before (earlier in this graph, or in an earlier graph that shared ``seen``, or
+    drawn on its own: ``seen`` says where) and has ``FOLD_MIN`` nodes or more is drawn as its
+    root alone, "(as in ``where`` ...)"; the nodes folded away, counted."""
+    children, nodes, labels, roots = _shape(graph)
+    sign = _signer(children, labels)
+
+    def below(name: str) -> list[str]:
+        out, stack = [], list(children.get(name, []))
+        while stack:
+            out.append(stack.pop())
+            stack.extend(children.get(out[-1], []))
+        return out
+
+    folded: list[str] = []
+
+    def visit(name: str) -> None:
+        key = sign(name)
+        if key in seen and len(below(name)) + 1 >= FOLD_MIN:
+            folded.append(name)
+            return
+        seen.setdefault(key, where)
+        for c in children.get(name, []):
+            visit(c)
+
+    for root in roots:
+        visit(root)
+    gone = 0
+    for name in folded:
+        under = below(name)
+        for edge in list(graph.get_edges()):
+            if edge.get_source() in (name, *under):
+                graph.del_edge(edge.get_source(), edge.get_destination())
+        for b in under:
+            graph.del_node(b)
+        text = f"{labels[name]} (as in {seen[sign(name)]}: {len(under)} nodes below, folded)"
+        nodes[name].set("label", '"' + text.replace('"', '\\"') + '"')
+        gone += len(under)
+    return gone
 
 
 def readable(graph: Any, title: str = "The decision layer (python -m app tree)") -> Any:
@@ -128,9 +253,9 @@ def readable(graph: Any, title: str = "The decision layer (python -m app tree)")
             node.set("fontname", FONT)
             continue
         label = node.get("label")
-        if label is not None:
+        if label is not None:  # py_trees marks a repeated name with "*" (dot needs unique names): not shown
             text = label[1:-1] if len(label) > 1 and label[0] == label[-1] == '"' else label
-            node.set("label", _wrapped(text.replace("\u24c2", "(m)")))
+            node.set("label", _wrapped(text.replace("\u24c2", "(m)").replace("\\n", " ").replace("*", "")))
         node.set("fontsize", "11")
         node.set("height", "0.3")
     legend = pydot.Cluster("legend", label="Legend", fontname=FONT, fontsize="12", style="rounded", color="gray50")
@@ -147,7 +272,8 @@ def _wrapped(label: str, width: int = WRAP) -> str:
     a deep tree within a screen's width."""
     import textwrap
 
-    return '"' + "\\n".join(textwrap.wrap(label.replace('\\"', '"'), width) or [""]).replace('"', '\\"') + '"'
+    lines = textwrap.wrap(label.replace('\\"', '"'), width, break_long_words=False, break_on_hyphens=False)
+    return '"' + "\\n".join(lines or [""]).replace('"', '\\"') + '"'
 
 
 def box_drawn(text: str, indent: int = 4) -> str:
