@@ -87,6 +87,7 @@ class PerceptionPipeline:
         self.pose, self.detector, self.localiser, self.detect_every = pose, detector, localiser, detect_every
         self.calibration = calibration
         self.frames = 0
+        self.last: PerceptionFrame | None = None  # the latest frame's people and operator (what a map draws)
         self._colour_frames = 0  # what the detector's schedule counts (every n-th of them)
 
     @staticmethod
@@ -157,7 +158,8 @@ class PerceptionPipeline:
             for point in person.points.values():
                 self.inputs.add_gesture(point)
         self.frames += 1
-        return PerceptionFrame(stamp, tuple(people), operator)
+        self.last = PerceptionFrame(stamp, tuple(people), operator)
+        return self.last
 
     def _corrected(self, person: PersonFrame) -> PersonFrame:
         assert self.calibration is not None

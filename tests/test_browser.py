@@ -217,6 +217,36 @@ def test_the_perception_rates_are_over_the_last_seconds(page):
     assert not any(r.startswith("0.0 frames/s") for r in rates), rates
 
 
+def test_the_map_reads_labels_apart_people_where_they_stand_their_rays_and_the_cameras_side(page, shots):
+    """Found at 100 %: two bolts 4 cm apart ran their class labels together, and the people
+    and the camera were not on the map."""
+    page.wait_for_function("session !== null && session.ended", timeout=60_000)
+    _pause(page)
+    ticks = int(page.get_attribute("#scrub", "max")) + 1
+    pointing = None
+    for i in range(ticks):
+        _at_tick(page, i)
+        if page.query_selector("#map .ray") is not None:
+            pointing = i
+            break
+    assert pointing is not None, "a tick where the operator points"
+    boxes = page.eval_on_selector_all("#map text.label", "es => es.map(e => { const b = e.getBBox(); "
+                                      "return [e.textContent, b.x, b.y, b.width, b.height]; })")  # fmt: skip
+    assert len(boxes) >= 9  # every detection, the operator, the gripper
+    for i, (ta, xa, ya, wa, ha) in enumerate(boxes):
+        for tb, xb, yb, wb, hb in boxes[i + 1 :]:
+            apart = xa + wa <= xb or xb + wb <= xa or ya + ha <= yb or yb + hb <= ya
+            assert apart, (ta, tb)
+    assert any(t.startswith("bb1 big bolt") for t, *_ in boxes)
+    operator = page.query_selector('#map .person[data-operator="true"]')
+    assert operator is not None and "operator (person 0)" in page.eval_on_selector("#map", "e => e.textContent")
+    assert page.query_selector('#map .ray[data-person="0"]') is not None
+    assert "camera's side" in page.eval_on_selector("#map", "e => e.textContent")
+    size = page.eval_on_selector("#map text.label", "e => e.getBoundingClientRect().height")
+    assert size >= 10  # px on the page: readable at 100 %
+    page.locator("#map").screenshot(path=str(shots / "viewer-map.png"))
+
+
 def test_a_composite_folds_and_unfolds_its_subtree(page):
     flow = page.locator('[data-path="Cell/Priorities/Pick flow"]')
     child = page.locator('[data-path="Cell/Priorities/Pick flow/Pick?"]')

@@ -32,6 +32,7 @@ from skills.snap.inputs import SnapInputs
 
 BLACKBOARD_PREFIXES = ("/inputs/", "/task/", "/snap/")
 GESTURES_FRESH_S = 1.0  # a gesture point older than this is no longer drawn
+PEOPLE_FRESH_S = 10.0  # a person last seen longer ago is no longer drawn (a simulated camera rests with the arms)
 
 
 def jsonable(value: Any, digits: int = 4) -> Any:
@@ -187,7 +188,9 @@ class SessionObserver:
         the buffered hits, their mean, the stability radius), ``operator`` (a person id or
         None), ``selected`` (the task's object or place: id, x, y) and ``arm`` (where the
         robot's arm is, when its port tells: ``links`` [x, y, z] from the base out to the point
-        between the fingertips, ``opening`` m, ``holding``; else None)."""
+        between the fingertips, ``opening`` m, ``holding``; else None), ``people`` (each person
+        perception last saw: id, where they stand x, y, whether they are the operator) and
+        ``camera`` (the camera's x, y: its side of the board)."""
         detections = [{"id": d.instance_id, "class": d.class_id, "x": d.p_workplane[0], "y": d.p_workplane[1],
                        "score": d.score} for d in self.inputs.detections(now)]  # fmt: skip
         gestures = [
@@ -206,7 +209,18 @@ class SessionObserver:
             "operator": self.inputs.operator,
             "selected": [s for s in selected if s is not None],
             "arm": _arm(self.arm()) if self.arm is not None else None,
+            "people": self.people(now),
+            "camera": self.cell.camera.camera_from_workplane.inverse().translation[:2].tolist(),
         })  # fmt: skip
+
+    def people(self, now: float) -> list[dict[str, Any]]:
+        """Where each person perception saw last stands (workplane x, y), and who is the operator."""
+        last = None if self.perception is None else self.perception.last
+        if last is None or now - last.stamp > PEOPLE_FRESH_S:
+            return []
+        return [{"person": p.person_id, "x": p.xy_workplane[0], "y": p.xy_workplane[1],
+                 "operator": p.person_id == last.operator}
+                for p in last.people if p.xy_workplane is not None]  # fmt: skip
 
 
 def _arm(pose: ArmPose) -> dict[str, Any]:

@@ -116,35 +116,76 @@ function drawTree(r) {
   });
 }
 
+// Labels placed without overlap: each tries spots around its anchor, nearest first, and takes
+// the first free one; one placed away from its anchor gets a leader line back to it.
+function placeLabels(items, size, avoid = []) {  // avoid: boxes {x, y, w, h} no label may cover
+  const placed = [], out = [];
+  const w = (text, fs) => 0.56 * fs * text.length, overlaps = (a, b) =>
+    a.x < b.x + b.w && b.x < a.x + a.w && a.y < b.y + b.h && b.y < a.y + a.h;
+  const spots = [];
+  for (const r of [1, 2, 3, 4]) for (const [dx, dy] of [[0, -1], [0, 1.3], [1, 0.2], [-1, 0.2], [1, -1], [-1, -1], [1, 1.3], [-1, 1.3]]) spots.push([dx * r, dy * r, r]);
+  for (const it of items) {
+    const fs = it.size || size, width = w(it.text, fs), height = fs * 1.15;
+    let best = null;
+    for (const [dx, dy, r] of spots) {
+      const cx = it.x + dx * (width / 2 + 0.012), cy = it.y + dy * (height + 0.006);
+      const box = { x: cx - width / 2, y: cy - height, w: width, h: height };
+      if (!placed.some((p) => overlaps(p, box)) && !avoid.some((p) => overlaps(p, box))) { best = { box, cx, cy, far: r > 1 || dx !== 0 }; break; }
+    }
+    if (!best) { const box = { x: it.x - width / 2, y: it.y - height - 0.012, w: width, h: height }; best = { box, cx: it.x, cy: it.y - 0.012, far: false }; }
+    placed.push(best.box);
+    if (best.far) out.push(`<line class="leader" x1="${it.x}" y1="${it.y}" x2="${best.cx}" y2="${best.cy - height / 2}" stroke="#607d8b" stroke-width="${fs * 0.08}"/>`);
+    out.push(`<text class="${it.cls || "label"}" data-for="${esc(it.id || "")}" x="${best.cx}" y="${best.cy - 0.003}" font-size="${fs}" text-anchor="middle" fill="${it.colour || "#222"}" stroke="#fff" stroke-width="${fs * 0.18}" paint-order="stroke">${esc(it.text)}</text>`);
+  }
+  return out;
+}
+
 function drawMap(scene) {
-  const [w, h] = scene.board, m = 0.05;
+  const [w, h] = scene.board, m = 0.06;
   const svg = $("map");
   const arm = scene.arm ? scene.arm.links : [];  // the arm from above, where its port tells
-  const x0 = Math.min(0, ...arm.map((p) => p[0])) - m, x1 = Math.max(w, ...arm.map((p) => p[0])) + m;
-  const y0 = Math.min(0, ...arm.map((p) => p[1])) - m, y1 = Math.max(h, ...arm.map((p) => p[1])) + m;
+  const people = scene.people || [];
+  const xs = [0, w, ...arm.map((p) => p[0]), ...people.map((p) => p.x)], ys = [0, h, ...arm.map((p) => p[1]), ...people.map((p) => p.y)];
+  const x0 = Math.min(...xs) - m, x1 = Math.max(...xs) + m, y0 = Math.min(...ys) - m - 0.04, y1 = Math.max(...ys) + m + 0.03;
   svg.setAttribute("viewBox", `${x0} ${h - y1} ${x1 - x0} ${y1 - y0}`);
-  const Y = (y) => h - y; // the workplane's y points away from the operator: up on the screen
+  const Y = (y) => h - y; // the workplane's y points away from the camera: up on the screen
+  const box = svg.getBoundingClientRect();  // metres per pixel as drawn: labels 13 px tall whatever the map's size
+  const perPx = Math.max((y1 - y0) / Math.max(box.height, 1), (x1 - x0) / Math.max(box.width, 1));
+  const px = (n) => n * (box.height > 0 ? perPx : 0.0016);
   const parts = [`<rect x="0" y="0" width="${w}" height="${h}" fill="#f1f1e8" stroke="#444" stroke-width="0.003"/>`,
-    `<text x="${w}" y="${h + 0.03}" font-size="0.018" text-anchor="end" fill="#555">workplane x &#8594; (${w} m)</text>`,
-    `<text x="-0.012" y="0" font-size="0.018" text-anchor="end" fill="#555" transform="rotate(-90 -0.012 0)">y &#8594; (${h} m)</text>`,
-    `<text x="0" y="${h + 0.03}" font-size="0.018" fill="#555">origin</text>`];
+    `<text x="${w}" y="${h + 0.03}" font-size="0.02" text-anchor="end" fill="#555">workplane x &#8594; (${w} m)</text>`,
+    `<text x="-0.014" y="0" font-size="0.02" text-anchor="end" fill="#555" transform="rotate(-90 -0.014 0)">y &#8594; (${h} m)</text>`,
+    `<text x="0" y="${h + 0.03}" font-size="0.02" fill="#555">origin</text>`];
+  if (scene.camera) {  // the camera's side: an arrow at the board's edge towards where it stands
+    const [cx, cy] = scene.camera, ex = Math.min(Math.max(cx, 0.05), w - 0.05), ey = cy < 0 ? -0.035 : cy > h ? h + 0.035 : Math.min(Math.max(cy, 0), h);
+    parts.push(`<text class="camera" x="${ex}" y="${Y(ey) + (cy < 0 ? 0.035 : -0.01)}" font-size="0.022" text-anchor="middle" fill="#37474f">&#9660; camera's side</text>`);
+  }
+  const labels = [], obstacles = [];  // what a label may not cover: the objects, the areas' names, the people
   for (const a of scene.areas) {
     const [cx, cy] = a.center, [sx, sy] = a.size;
     parts.push(`<rect class="area" data-id="${esc(a.id)}" x="${cx - sx / 2}" y="${Y(cy + sy / 2)}" width="${sx}" height="${sy}" fill="#e3f2e5" stroke="#2e7d32" stroke-width="0.002"/>`,
-      `<text x="${cx}" y="${Y(cy)}" font-size="0.02" text-anchor="middle" fill="#2e7d32">${esc(a.id)}</text>`);
+      `<text x="${cx}" y="${Y(cy - sy / 2) - 0.008}" font-size="${px(12)}" text-anchor="middle" fill="#2e7d32">${esc(a.id)}</text>`);
+    obstacles.push({ x: cx - 0.3 * px(12) * a.id.length, y: Y(cy - sy / 2) - 0.008 - px(12), w: 0.6 * px(12) * a.id.length, h: px(13) });
   }
   for (const d of scene.detections) {
-    parts.push(`<rect class="detection" data-id="${esc(d.id)}" x="${d.x - 0.01}" y="${Y(d.y) - 0.01}" width="0.02" height="0.02" fill="#607d8b"><title>${esc(d.id)}: ${esc(d.class)}, score ${d.score}</title></rect>`,
-      `<text x="${d.x}" y="${Y(d.y) - 0.014}" font-size="0.014" text-anchor="middle">${esc(d.id)}</text>`,
-      `<text x="${d.x}" y="${Y(d.y) + 0.022}" font-size="0.010" text-anchor="middle" fill="#555">${esc(d.class)}</text>`);
+    parts.push(`<rect class="detection" data-id="${esc(d.id)}" x="${d.x - 0.01}" y="${Y(d.y) - 0.01}" width="0.02" height="0.02" fill="#607d8b"><title>${esc(d.id)}: ${esc(d.class)}, score ${d.score}</title></rect>`);
+    labels.push({ id: d.id, x: d.x, y: Y(d.y) - 0.012, text: `${d.id} ${d.class.replace(/_/g, " ")}`, size: px(11) });
+    obstacles.push({ x: d.x - 0.012, y: Y(d.y) - 0.012, w: 0.024, h: 0.024 });
   }
+  const where = new Map(people.map((p) => [p.person, p]));
   for (const g of scene.gestures) {
     const colour = ARM[g.arm] || "#777", [mx, my] = g.mean;
-    const op = g.person === scene.operator;
+    const op = g.person === scene.operator, p = where.get(g.person);
+    if (p) parts.push(`<line class="ray" data-person="${g.person}" x1="${p.x}" y1="${Y(p.y)}" x2="${mx}" y2="${Y(my)}" stroke="${colour}" stroke-width="0.003" stroke-dasharray="${op ? "none" : "0.01"}" opacity="0.7"/>`);
     for (const [x, y] of g.hits) parts.push(`<circle cx="${x}" cy="${Y(y)}" r="0.003" fill="${colour}" opacity="0.6"/>`);
     parts.push(`<circle class="gesture" data-arm="${esc(g.arm)}" cx="${mx}" cy="${Y(my)}" r="${g.radius}" fill="none" stroke="${colour}" stroke-width="0.002" stroke-dasharray="${op ? "none" : "0.006"}"/>`,
-      `<circle cx="${mx}" cy="${Y(my)}" r="0.007" fill="${colour}"/>`,
-      `<text x="${mx}" y="${Y(my) + 0.03}" font-size="0.016" text-anchor="middle" fill="${colour}">person ${g.person} ${esc(g.arm)}${op ? " (operator)" : ""}</text>`);
+      `<circle cx="${mx}" cy="${Y(my)}" r="0.007" fill="${colour}"/>`);
+  }
+  for (const p of people) {
+    const colour = p.operator ? "#f9a825" : "#9e9e9e";
+    parts.push(`<circle class="person" data-person="${p.person}" data-operator="${p.operator}" cx="${p.x}" cy="${Y(p.y)}" r="0.035" fill="${colour}" stroke="#424242" stroke-width="0.003"/>`);
+    obstacles.push({ x: p.x - 0.037, y: Y(p.y) - 0.037, w: 0.074, h: 0.074 });
+    labels.push({ id: `person ${p.person}`, x: p.x, y: Y(p.y) + 0.035 + px(14), text: p.operator ? `operator (person ${p.person})` : `person ${p.person}`, size: px(14), colour: p.operator ? "#e65100" : "#424242", cls: "label person-label" });
   }
   if (scene.arm) {
     const pts = arm.map(([x, y]) => `${x},${Y(y)}`).join(" ");
@@ -153,14 +194,14 @@ function drawMap(scene) {
     parts.push(`<rect x="${bx - 0.04}" y="${Y(by) - 0.04}" width="0.08" height="0.08" fill="#bdbdbd"><title>the robot's base</title></rect>`,
       `<polyline class="arm" points="${pts}" fill="none" stroke="#757575" stroke-width="0.025" stroke-linecap="round" stroke-linejoin="round" opacity="0.45"/>`,
       ...arm.map(([x, y]) => `<circle cx="${x}" cy="${Y(y)}" r="0.008" fill="#616161" opacity="0.6"/>`),
-      `<circle class="hand" cx="${hx}" cy="${Y(hy)}" r="0.016" fill="none" stroke="#212121" stroke-width="${scene.arm.holding ? 0.006 : 0.002}"/>`,
-      `<text class="gripper" x="${hx + 0.022}" y="${Y(hy) + 0.005}" font-size="0.016" fill="#212121">${esc(grip)}</text>`);
+      `<circle class="hand" cx="${hx}" cy="${Y(hy)}" r="0.016" fill="none" stroke="#212121" stroke-width="${scene.arm.holding ? 0.006 : 0.002}"/>`);
+    labels.push({ id: "gripper", x: hx, y: Y(hy) - 0.02, text: grip, size: px(13), cls: "label gripper" });
   }
   for (const s of scene.selected) {
-    parts.push(`<circle class="selected" data-id="${esc(s.id)}" data-role="${esc(s.role)}" cx="${s.x}" cy="${Y(s.y)}" r="0.025" fill="none" stroke="#ffa000" stroke-width="0.005"/>`,
-      `<text x="${s.x}" y="${Y(s.y) - 0.032}" font-size="0.016" text-anchor="middle" fill="#e65100">${s.role}: ${esc(s.id)}</text>`);
+    parts.push(`<circle class="selected" data-id="${esc(s.id)}" data-role="${esc(s.role)}" cx="${s.x}" cy="${Y(s.y)}" r="0.025" fill="none" stroke="#ffa000" stroke-width="0.005"/>`);
+    labels.push({ id: `selected ${s.id}`, x: s.x, y: Y(s.y) - 0.03, text: `${s.role}: ${s.id}`, size: px(13), colour: "#e65100" });
   }
-  svg.innerHTML = parts.join("");
+  svg.innerHTML = parts.join("") + placeLabels(labels, px(13), obstacles).join("");
 }
 
 function boardAt(i) {
