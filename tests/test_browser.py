@@ -255,3 +255,29 @@ def test_a_composite_folds_and_unfolds_its_subtree(page):
     assert child.is_visible() != before
     flow.click()
     assert child.is_visible() == before
+
+
+def test_a_headless_screenshot_with_a_virtual_time_budget_ends(tmp_path):
+    """Reported: ``chromium --headless --virtual-time-budget=5000 --screenshot`` of a live
+    viewer hung until its 60 s timeout. Not reproduced (a live scenario, an ended one, a
+    camera run); this keeps it so: the screenshot is written and chromium ends by itself."""
+    port = _free_port()
+    cmd = [sys.executable, "-m", "app", "scenario", str(ROOT / "tests" / "scenarios" / "t1_sort_left.yaml"),
+           "--speed", "realtime", "--viewer", f"127.0.0.1:{port}", "--linger", "5"]  # fmt: skip
+    child = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 30
+        while True:
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            assert time.monotonic() < deadline, "the viewer did not come up"
+            time.sleep(0.2)
+        shot = tmp_path / "shot.png"
+        done = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=5000",
+                               "--window-size=1600,1000", f"--screenshot={shot}", f"http://127.0.0.1:{port}/"],
+                              capture_output=True, text=True, timeout=120)  # fmt: skip
+        assert done.returncode == 0 and shot.stat().st_size > 10_000, done.stderr[-500:]
+    finally:
+        child.terminate()
+        child.wait(timeout=30)

@@ -32,3 +32,12 @@ def test_every_kind_of_event_reads_as_words_not_as_a_python_dict():
     assert lines[4] == "waits   for an answer (confirm): yes -> bb2, big bolt -> bb2"
     assert lines[5] == 'answer  "yes" -> bb2' and lines[6] == 'answer  "no" -> nothing chosen'
     assert lines[8] == "calibration took arm right, spot 3, mean 0.1, 0.2"
+
+
+def test_an_event_the_demo_does_not_print_still_reads_as_words_in_the_viewer_and_the_log():
+    from app.runtime.narration import in_words
+
+    done = Event(5.2, "decision", {"done": "pick", "ok": True})
+    assert describe(done) is None  # not a line of the demo's
+    assert in_words(done) == "decision done pick; ok True"
+    assert in_words(Event(1.0, "heard", {"text": "pick"})) == 'heard   "pick"'

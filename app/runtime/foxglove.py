@@ -10,7 +10,7 @@ from __future__ import annotations
 import base64
 from typing import Any
 
-from app.runtime.narration import describe
+from app.runtime.narration import in_words
 from skills.events import Event
 
 WORKPLANE_FRAME = "workplane"
@@ -63,8 +63,8 @@ def stamp(t: float, epoch_ns: int = 0) -> dict[str, int]:
 
 def log_message(event: Event, epoch_ns: int = 0) -> dict[str, Any]:
     """An event as a ``foxglove.Log``: the kind names the logger, the message is the event in
-    words (:func:`~app.runtime.narration.describe`; the fields go to their own channel)."""
-    words = describe(event) or f"{event.kind} " + "; ".join(f"{k} {v}" for k, v in event.fields.items())
+    words (:func:`~app.runtime.narration.in_words`; the fields go to their own channel)."""
+    words = in_words(event)
     return {"timestamp": stamp(event.t, epoch_ns), "level": LEVELS.get(event.kind, 1), "message": words,
             "name": event.kind, "file": "", "line": 0}  # fmt: skip
 

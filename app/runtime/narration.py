@@ -37,6 +37,12 @@ def describe(e: Event) -> str | None:
     return f"{e.kind:7s} " + "; ".join(f"{k} {_plain(v)}" for k, v in f.items())
 
 
+def in_words(e: Event) -> str:
+    """The event as words, always (a viewer's or a recording's log): :func:`describe`'s line,
+    or the kind and its fields as key value pairs for the events the demo does not print."""
+    return describe(e) or f"{e.kind:7s} " + "; ".join(f"{k} {_plain(v)}" for k, v in e.fields.items())
+
+
 def _plain(value: object) -> str:
     """A field's value as words: a mapping as ``key value`` pairs, a list comma-separated."""
     if isinstance(value, dict):

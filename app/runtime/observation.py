@@ -24,7 +24,7 @@ import py_trees
 
 from app.cell import CellConfig
 from app.runtime.decision import TreeSnapshot, snapshot
-from app.runtime.narration import describe
+from app.runtime.narration import in_words
 from skills.clock import Clock
 from skills.events import Event, EventLog
 from skills.robot import ArmPose
@@ -133,7 +133,7 @@ class SessionObserver:
     def on_event(self, event: Event) -> None:
         if self.sinks:
             with self._lock:
-                self._events.append({**jsonable(event.as_dict()), "words": describe(event)})
+                self._events.append({**jsonable(event.as_dict()), "words": in_words(event)})
                 if event.kind == "said":
                     self._said.append(str(event.fields.get("text", "")))
         for sink in self.event_sinks:
