@@ -250,3 +250,52 @@ def test_camera_images_are_kept_at_the_rate_asked_and_open_as_jpeg(tmp_path):
     assert len(images) == 10 and images[0]["format"] == "jpeg"
     jpeg = np.frombuffer(base64.b64decode(images[0]["data"]), np.uint8)
     assert cv2.imdecode(jpeg, cv2.IMREAD_COLOR).shape == (48, 64, 3)
+
+
+def test_a_kept_camera_image_gets_the_projection_as_foxglove_image_annotations(tmp_path, cell):
+    """The camera panel of Foxglove draws what the viewer's projection draws: the same shapes
+    (skeletons, rays, hits, labels), written beside each image the recording keeps."""
+    import dataclasses
+
+    import cv2
+    import numpy as np
+
+    from app.cli.run import annotated
+    from app.runtime.annotation import draw_pointing, projection_shapes
+    from app.runtime.recording import SessionRecorder
+    from modalities.geometry.depth import DepthImage
+    from modalities.keypoints import read_openpose_json
+    from modalities.workplane import Workplane
+
+    samples = ROOT / "config" / "samples"
+    image = cv2.imread(str(samples / "pointing/color.png"))
+    depth = DepthImage(cv2.imread(str(samples / "pointing/depth.png"), cv2.IMREAD_UNCHANGED),
+                       cell.camera.depth_scale_m)  # fmt: skip
+    workplane = Workplane.load(samples / "workplane.yaml")
+    frame, _ = draw_pointing(image, cell, workplane, cell.camera.intrinsics, depth,
+                             read_openpose_json(samples / "pointing/keypoints.json", "body25"))  # fmt: skip
+    path = tmp_path / "annotated.mcap"
+    clock = {"t": 0.0}
+    recorder = SessionRecorder(path, {"kind": "run", "cell": "c"}, {}, images_hz=2.0, clock=lambda: clock["t"])
+    on_frame = annotated(None, recorder, workplane, cell.camera.intrinsics)
+    for t in (0.0, 0.1, 0.6):  # the image of 0.1 is not kept (2 Hz): no annotations for it
+        clock["t"] = t
+        recorder.image(t, np.zeros((720, 1280, 3), np.uint8))
+        on_frame(dataclasses.replace(frame, stamp=t))
+    recorder.close()
+    recording = read_recording(path)
+    notes = list(recording.of("/camera/annotations"))
+    assert [n["circles"][0]["timestamp"] for n in notes] == [list(recording.of("/camera/image"))[i]["timestamp"]
+                                                           for i in (0, 1)]  # fmt: skip
+    points = [p for person in frame.people for p in person.points.values()]
+    shapes = projection_shapes(workplane, cell.camera.intrinsics, list(frame.people), points, frame.operator)
+    first = notes[0]
+    assert len(first["points"]) == sum(s.kind in ("line", "arrow") for s in shapes) > 10  # board, limbs, rays
+    assert len(first["circles"]) == sum(s.kind == "circle" for s in shapes)
+    assert {t["text"] for t in first["texts"]} == {s.text for s in shapes if s.kind == "text"}
+    assert any(t["text"].startswith("person 0 (operator)") for t in first["texts"])
+    board = next(p for p in first["points"] if p["type"] == 2)  # the board's outline: a loop of its 4 corners
+    assert len(board["points"]) == 4
+    with path.open("rb") as f:
+        schemas = {c.topic: s.name for s, c, _ in make_reader(f).iter_messages()}
+    assert schemas["/camera/annotations"] == "foxglove.ImageAnnotations"

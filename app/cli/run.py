@@ -35,7 +35,7 @@ from app.cli.options import (
     positive_number,
 )
 from app.errors import InputError
-from app.runtime.annotation import draw_projection
+from app.runtime.annotation import draw_projection, projection_shapes
 from app.runtime.assembly import assemble, assemble_front
 from app.runtime.camera_thread import CameraThread
 from app.runtime.cameras import open_camera
@@ -100,6 +100,22 @@ def parse_objects(spec: str, cell: CellConfig) -> ArucoObjectsConfig | YoloConfi
         except ValueError as e:
             raise InputError(f"--objects {spec!r}: {e}") from None
     raise InputError(f"--objects {spec!r}: expected none, aruco:DICT:ID=CLASS,... or yolo:MODEL:LAYOUT:LABEL=CLASS,...")
+
+
+def annotated(follow: Callable[[PerceptionFrame], None] | None, recorder: SessionRecorder, workplane: Workplane,
+              intrinsics: Any) -> Callable[[PerceptionFrame], None]:  # fmt: skip
+    """``follow``, and then, for a frame whose image the recording kept, what perception saw
+    in it (the projection picture's shapes) as the image's annotations."""
+
+    def on_frame(frame: PerceptionFrame) -> None:
+        if follow is not None:
+            follow(frame)
+        if recorder.last_image == frame.stamp:
+            everyone = [p for person in frame.people for p in person.points.values()]
+            shapes = projection_shapes(workplane, intrinsics, list(frame.people), everyone, frame.operator)
+            recorder.annotations(frame.stamp, shapes)
+
+    return on_frame
 
 
 def projected(follow: Callable[[PerceptionFrame], None] | None, camera: CameraThread, workplane: Workplane,
@@ -233,6 +249,8 @@ def main(args: argparse.Namespace) -> int:
         if perception is not None:
             keep = recorder
             perception.on_image = lambda t, rgb: keep.image(t, rgb[..., ::-1], cell.camera.frame)
+            if workplane is not None:
+                perception.on_frame = annotated(perception.on_frame, keep, workplane, camera.intrinsics)
     assembled = assemble(front, robot=robot, voice=make_voice(args.voice, clock), recorder=recorder)
     speaker, learning, ports, tree = assembled.speaker, assembled.learning, assembled.ports, assembled.tree
     observer, gate = assembled.observer, front.gate

@@ -135,16 +135,57 @@ def depth_picture(depth: DepthImage) -> Image:
     return np.asarray(cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR), dtype=np.uint8)
 
 
-def draw_board(image: Image, workplane: Workplane, intrinsics: CameraIntrinsics, colour: Colour = BOARD) -> bool:
-    """The board's outline (the calibrated corners); False when a corner is not in view."""
+@dataclass(frozen=True)
+class Shape:
+    """One mark of a picture, in image pixels: what :func:`render` draws with OpenCV and a
+    recording writes as ``foxglove.ImageAnnotations`` (:func:`app.runtime.foxglove.image_annotations`),
+    so the camera panel of Foxglove shows what the picture shows.
+
+    ``kind``: ``line`` (a polyline through ``points``; ``closed``), ``arrow`` (two points),
+    ``circle`` (at ``points[0]``, ``radius`` px; ``filled``), ``text`` (its top-left corner at
+    ``points[0]``, on a dark box; ``scale`` as OpenCV's)."""
+
+    kind: str
+    points: tuple[tuple[int, int], ...]
+    colour: Colour
+    thickness: int = 2
+    radius: float = 0.0
+    filled: bool = False
+    closed: bool = False
+    text: str = ""
+    scale: float = 0.5
+
+
+def render(image: Image, shapes: Sequence[Shape]) -> None:
+    """Draws ``shapes`` on ``image`` in place, in order."""
+    for sh in shapes:
+        if sh.kind == "line":
+            cv2.polylines(image, [np.array(sh.points, dtype=np.int32)], sh.closed, sh.colour, sh.thickness, cv2.LINE_AA)
+        elif sh.kind == "arrow":
+            a, b = sh.points
+            cv2.arrowedLine(image, a, b, sh.colour, sh.thickness, cv2.LINE_AA, tipLength=_tip(a, b))
+        elif sh.kind == "circle":
+            cv2.circle(image, sh.points[0], round(sh.radius), sh.colour, -1 if sh.filled else sh.thickness, cv2.LINE_AA)
+        elif sh.kind == "text":
+            label(image, sh.text, sh.points[0], sh.colour, sh.scale)
+
+
+def board_shapes(workplane: Workplane, intrinsics: CameraIntrinsics, colour: Colour = BOARD) -> list[Shape]:
+    """The board's outline (the calibrated corners); none when a corner is not in view."""
     corners = [px(intrinsics, c) for c in workplane.corners_camera]
     if any(c is None for c in corners):
-        return False
-    cv2.polylines(image, [np.array(corners, dtype=np.int32)], True, colour, 2, cv2.LINE_AA)
-    return True
+        return []
+    return [Shape("line", tuple(c for c in corners if c is not None), colour, closed=True)]
 
 
-def draw_skeleton(image: Image, pose: Pose2D, colour: Colour, min_confidence: float = MIN_CONFIDENCE) -> None:
+def draw_board(image: Image, workplane: Workplane, intrinsics: CameraIntrinsics, colour: Colour = BOARD) -> bool:
+    """The board's outline (the calibrated corners); False when a corner is not in view."""
+    shapes = board_shapes(workplane, intrinsics, colour)
+    render(image, shapes)
+    return bool(shapes)
+
+
+def skeleton_shapes(pose: Pose2D, colour: Colour, min_confidence: float = MIN_CONFIDENCE) -> list[Shape]:
     """A 2-D pose's limbs and joints (the right side's joints red, the left's blue)."""
     k = pose.keypoints
 
@@ -154,16 +195,80 @@ def draw_skeleton(image: Image, pose: Pose2D, colour: Colour, min_confidence: fl
             return None
         return round(float(k[i, 0])), round(float(k[i, 1]))
 
+    out = []
     for a, b in LIMBS:
         pa, pb = seen(a), seen(b)
         if pa and pb:
-            cv2.line(image, pa, pb, colour, 2, cv2.LINE_AA)
-    for name in {n for limb in LIMBS for n in limb}:
+            out.append(Shape("line", (pa, pb), colour))
+    for name in sorted({n for limb in LIMBS for n in limb}):
         p = seen(name)
         if p:
             side = ARM_COLOURS["right"] if name.startswith("right") else ARM_COLOURS["left"] if name.startswith(
                 "left") else colour  # fmt: skip
-            cv2.circle(image, p, 4, side, -1, cv2.LINE_AA)
+            out.append(Shape("circle", (p,), side, radius=4, filled=True))
+    return out
+
+
+def draw_skeleton(image: Image, pose: Pose2D, colour: Colour, min_confidence: float = MIN_CONFIDENCE) -> None:
+    """A 2-D pose's limbs and joints (the right side's joints red, the left's blue)."""
+    render(image, skeleton_shapes(pose, colour, min_confidence))
+
+
+def projection_shapes(
+    workplane: Workplane,
+    intrinsics: CameraIntrinsics,
+    people: Sequence[PersonFrame] = (),
+    points: Sequence[GesturePoint] = (),
+    operator: int | None = None,
+    objects: Sequence[tuple[str, str, tuple[float, float]]] = (),
+    near_m: float = 0.05,
+) -> list[Shape]:
+    """What perception saw in one frame, as shapes in the image's pixels: the board, each
+    person's skeleton (their pose; the ``operator`` in amber, named), each arm's ray origin ->
+    wrist -> hit (an arrow in the arm's colour), the hit (ring) with where it lies and, of
+    ``objects`` (id, class, workplane x, y), the one nearest it within ``near_m``, why an arm
+    gave none (at its wrist), and the gesture points (filled dots). The labels come last, so
+    that no ray crosses one."""
+    shapes = board_shapes(workplane, intrinsics)
+    labels: list[Shape] = []
+    for person in people:
+        is_operator = person.person_id == operator
+        colour = OPERATOR if is_operator else OTHER
+        if person.pose is not None:
+            shapes += skeleton_shapes(person.pose, colour)
+        shoulders = [p for p in (px(intrinsics, s.origin_camera) for s in person.arms.values()) if p]
+        if shoulders:  # between the shoulders, a little below them
+            u, v = np.mean(shoulders, axis=0)
+            name = f"person {person.person_id}" + (" (operator)" if is_operator else "")
+            labels.append(Shape("text", ((round(u) - 45, round(v) + 24),), colour, text=name))
+        for arm, sample in person.arms.items():
+            arm_colour = ARM_COLOURS.get(arm, OTHER)
+            origin, through = px(intrinsics, sample.origin_camera), px(intrinsics, sample.through_camera)
+            if sample.dropped is None and origin and through and sample.hit_camera is not None:
+                hit = px(intrinsics, sample.hit_camera)
+                shapes.append(Shape("line", (origin, through), arm_colour))
+                if hit:
+                    shapes += [
+                        Shape("arrow", (through, hit), arm_colour),
+                        Shape("circle", (hit,), arm_colour, radius=9),
+                    ]
+                    if sample.hit_workplane is not None:
+                        x, y = sample.hit_workplane[0], sample.hit_workplane[1]
+                        text = f"({x:.3f}, {y:.3f}) m" + _nearest(objects, (x, y), near_m)
+                        labels.append(Shape("text", ((hit[0] + 12, hit[1] + 6),), WHITE, text=text, scale=0.45))
+                continue
+            if sample.dropped is not None:
+                at = through or origin or _pose_pixel(person.pose, f"{arm}_wrist") or _pose_pixel(
+                    person.pose, f"{arm}_shoulder")  # fmt: skip
+                if at is not None:
+                    why = f"{arm}: {sample.dropped.value}"
+                    labels.append(Shape("text", ((at[0] + 8, at[1] + 4),), WHITE, text=why, scale=0.45))
+    for point in points:
+        centre = px(intrinsics, point.p_camera)
+        if centre:
+            shapes += [Shape("circle", (centre,), ARM_COLOURS.get(point.arm, OTHER), radius=7, filled=True),
+                       Shape("circle", (centre,), WHITE, thickness=1, radius=7)]  # fmt: skip
+    return shapes + labels
 
 
 def draw_projection(
@@ -176,54 +281,10 @@ def draw_projection(
     objects: Sequence[tuple[str, str, tuple[float, float]]] = (),
     near_m: float = 0.05,
 ) -> Image:
-    """A copy of ``image`` with what perception saw in one frame: the board, each person's
-    skeleton (their pose; the ``operator`` in amber, named), each arm's ray origin -> wrist ->
-    hit (an arrow in the arm's colour), the hit (ring) with where it lies and, of ``objects``
-    (id, class, workplane x, y), the one nearest it within ``near_m``, why an arm gave none (at
-    its wrist), and the gesture points (filled dots). Every label is drawn after every line,
-    so that no ray crosses one."""
+    """A copy of ``image`` with :func:`projection_shapes` drawn, and a legend of them."""
     out = image.copy()
+    render(out, projection_shapes(workplane, intrinsics, people, points, operator, objects, near_m))
     marks = [Mark("line", BOARD, "board (calibrated corners)")]
-    draw_board(out, workplane, intrinsics)
-    labels: list[tuple[str, tuple[int, int], Colour, float]] = []
-    dropped_any = False
-    for person in people:
-        is_operator = person.person_id == operator
-        colour = OPERATOR if is_operator else OTHER
-        if person.pose is not None:
-            draw_skeleton(out, person.pose, colour)
-        shoulders = [p for p in (px(intrinsics, s.origin_camera) for s in person.arms.values()) if p]
-        if shoulders:  # between the shoulders, a little below them
-            u, v = np.mean(shoulders, axis=0)
-            name = f"person {person.person_id}" + (" (operator)" if is_operator else "")
-            labels.append((name, (round(u) - 45, round(v) + 24), colour, 0.5))
-        for arm, sample in person.arms.items():
-            arm_colour = ARM_COLOURS.get(arm, OTHER)
-            origin, through = px(intrinsics, sample.origin_camera), px(intrinsics, sample.through_camera)
-            if sample.dropped is None and origin and through and sample.hit_camera is not None:
-                hit = px(intrinsics, sample.hit_camera)
-                cv2.line(out, origin, through, arm_colour, 2, cv2.LINE_AA)
-                if hit:
-                    cv2.arrowedLine(out, through, hit, arm_colour, 2, cv2.LINE_AA, tipLength=_tip(through, hit))
-                    cv2.circle(out, hit, 9, arm_colour, 2, cv2.LINE_AA)
-                    if sample.hit_workplane is not None:
-                        x, y = sample.hit_workplane[0], sample.hit_workplane[1]
-                        text = f"({x:.3f}, {y:.3f}) m" + _nearest(objects, (x, y), near_m)
-                        labels.append((text, (hit[0] + 12, hit[1] + 6), WHITE, 0.45))
-                continue
-            if sample.dropped is not None:
-                dropped_any = True
-                at = through or origin or _pose_pixel(person.pose, f"{arm}_wrist") or _pose_pixel(
-                    person.pose, f"{arm}_shoulder")  # fmt: skip
-                if at is not None:
-                    labels.append((f"{arm}: {sample.dropped.value}", (at[0] + 8, at[1] + 4), WHITE, 0.45))
-    for point in points:
-        centre = px(intrinsics, point.p_camera)
-        if centre:
-            cv2.circle(out, centre, 7, ARM_COLOURS.get(point.arm, OTHER), -1, cv2.LINE_AA)
-            cv2.circle(out, centre, 7, WHITE, 1, cv2.LINE_AA)
-    for text, at, colour, scale in labels:  # on top of every line
-        label(out, text, at, colour, scale)
     if people:
         marks += [Mark("line", OPERATOR, "operator's skeleton"), Mark("line", OTHER, "another person's")]
         marks += [
@@ -233,7 +294,7 @@ def draw_projection(
         ]
     if points:
         marks.append(Mark("dot", WHITE, "gesture point (mean of the last hits)"))
-    if dropped_any:
+    if any(s.dropped is not None for person in people for s in person.arms.values()):
         marks.append(Mark("text", WHITE, "arm: reason = no hit from that arm, and why"))
     legend(out, marks)
     return out

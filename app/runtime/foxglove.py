@@ -1,6 +1,8 @@
 """Foxglove's well-known message schemas (JSON encoding), so that a recording opens in
 Foxglove with no plug-in: ``foxglove.Log`` for events, ``foxglove.SceneUpdate`` for the
-workplane map (3D panel) and ``foxglove.CompressedImage`` for camera images. The schemas are
+workplane map (3D panel), ``foxglove.CompressedImage`` for camera images and
+``foxglove.ImageAnnotations`` for what perception saw in them (the camera panel draws them
+over the image). The schemas are
 the subsets of https://docs.foxglove.dev/docs/visualization/message-schemas that this project
 writes; field names and types are Foxglove's.
 """
@@ -8,6 +10,7 @@ writes; field names and types are Foxglove's.
 from __future__ import annotations
 
 import base64
+from collections.abc import Sequence
 from typing import Any
 
 from app.runtime.narration import in_words
@@ -39,6 +42,22 @@ _ENTITY = {"type": "object", "properties": {
     "cubes": {"type": "array", "items": _SHAPE}, "spheres": {"type": "array", "items": _SHAPE},
     "lines": {"type": "array", "items": _LINE}, "texts": {"type": "array", "items": _TEXT}}}  # fmt: skip
 
+_POINT2 = {"type": "object", "properties": {k: {"type": "number"} for k in "xy"}}
+_NUMBER = {"type": "number"}
+_ANNOTATIONS = {
+    "circles": {"type": "array", "items": {"type": "object", "properties": {
+        "timestamp": _TIME, "position": _POINT2, "diameter": _NUMBER, "thickness": _NUMBER,
+        "fill_color": _COLOR, "outline_color": _COLOR}}},
+    "points": {"type": "array", "items": {"type": "object", "properties": {
+        "timestamp": _TIME,
+        "type": {"type": "integer", "description": "1 points, 2 line loop, 3 line strip, 4 line list"},
+        "points": {"type": "array", "items": _POINT2}, "outline_color": _COLOR,
+        "outline_colors": {"type": "array", "items": _COLOR}, "fill_color": _COLOR, "thickness": _NUMBER}}},
+    "texts": {"type": "array", "items": {"type": "object", "properties": {
+        "timestamp": _TIME, "position": _POINT2, "text": {"type": "string"}, "font_size": _NUMBER,
+        "text_color": _COLOR, "background_color": _COLOR}}},
+}  # fmt: skip
+
 SCHEMAS: dict[str, dict[str, Any]] = {
     "foxglove.Log": {"title": "foxglove.Log", "type": "object", "properties": {
         "timestamp": _TIME, "level": {"type": "integer", "description": "1 debug, 2 info, 3 warning, 4 error, 5 fatal"},
@@ -49,6 +68,7 @@ SCHEMAS: dict[str, dict[str, Any]] = {
     "foxglove.CompressedImage": {"title": "foxglove.CompressedImage", "type": "object", "properties": {
         "timestamp": _TIME, "frame_id": {"type": "string"},
         "data": {"type": "string", "contentEncoding": "base64"}, "format": {"type": "string"}}},
+    "foxglove.ImageAnnotations": {"title": "foxglove.ImageAnnotations", "type": "object", "properties": _ANNOTATIONS},
 }  # fmt: skip
 
 LEVELS = {"error": 4, "notice": 3, "said": 2, "heard": 2, "decision": 2, "snap": 2, "skill": 2}
@@ -76,6 +96,34 @@ def image_message(t: float, jpeg: bytes, frame_id: str, epoch_ns: int = 0) -> di
         "data": base64.b64encode(jpeg).decode(),
         "format": "jpeg",
     }
+
+
+def image_annotations(t: float, shapes: Sequence[Any], epoch_ns: int = 0) -> dict[str, Any]:
+    """Shapes in an image's pixels (:class:`~app.runtime.annotation.Shape`: the same that
+    draw the picture) as a ``foxglove.ImageAnnotations``: lines and arrows as line strips (a
+    closed line as a loop), circles, and texts at their box's lower left."""
+    ts = stamp(t, epoch_ns)
+    out: dict[str, list[dict[str, Any]]] = {"circles": [], "points": [], "texts": []}
+    clear = {"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.0}
+    for sh in shapes:
+        b, g, r = sh.colour
+        colour = {"r": r / 255, "g": g / 255, "b": b / 255, "a": 1.0}
+        at = [{"x": float(u), "y": float(v)} for u, v in sh.points]
+        if sh.kind in ("line", "arrow"):
+            out["points"].append({"timestamp": ts, "type": 2 if sh.closed else 3, "points": at,
+                                  "outline_color": colour, "outline_colors": [], "fill_color": clear,
+                                  "thickness": float(sh.thickness)})  # fmt: skip
+        elif sh.kind == "circle":
+            out["circles"].append({"timestamp": ts, "position": at[0], "diameter": 2.0 * sh.radius,
+                                   "thickness": float(sh.thickness), "fill_color": colour if sh.filled else clear,
+                                   "outline_color": colour})  # fmt: skip
+        elif sh.kind == "text":
+            size = round(26 * sh.scale)
+            corner = {"x": at[0]["x"] + 3, "y": at[0]["y"] + size + 3}
+            dark = {"r": 0.1, "g": 0.1, "b": 0.1, "a": 0.7}  # the picture's dark box
+            out["texts"].append({"timestamp": ts, "position": corner, "text": sh.text, "font_size": float(size),
+                                 "text_color": colour, "background_color": dark})  # fmt: skip
+    return out
 
 
 def _pose(x: float, y: float, z: float = 0.0) -> dict[str, Any]:

@@ -22,6 +22,8 @@ Foxglove's, see :mod:`app.runtime.foxglove`):
 - ``/events/fields`` [pointing_cell.Event]: the same events with their fields as JSON.
 - ``/workplane/scene`` [foxglove.SceneUpdate]: the workplane map, whenever it changed.
 - ``/camera/image`` [foxglove.CompressedImage]: camera runs, JPEG at ``--record-images`` Hz.
+- ``/camera/annotations`` [foxglove.ImageAnnotations]: on each image kept, what perception saw
+  in it (skeletons, rays, hits and their labels: the projection picture's own shapes).
 
 Every message carries ``t``, the session clock in seconds; its log time is the same time on
 the wall clock, in nanoseconds: ``epoch_ns + t * 1e9``, where ``epoch_ns`` (in the ``session``
@@ -47,7 +49,7 @@ from typing import Any, BinaryIO
 
 from mcap.writer import Writer
 
-from app.runtime.foxglove import SCHEMAS, image_message, log_message, scene_update
+from app.runtime.foxglove import SCHEMAS, image_annotations, image_message, log_message, scene_update
 from app.runtime.observation import SessionObserver, TickRecord, jsonable
 from modalities.detection import Detection
 from modalities.refinery import GesturePoint
@@ -93,6 +95,7 @@ TOPICS = {
     "/events/fields": "pointing_cell.Event",
     "/workplane/scene": "foxglove.SceneUpdate",
     "/camera/image": "foxglove.CompressedImage",
+    "/camera/annotations": "foxglove.ImageAnnotations",
 }
 
 
@@ -229,6 +232,15 @@ class SessionRecorder:
         if ok:
             self._last_image = t
             self.write("/camera/image", t, image_message(t, jpeg.tobytes(), frame_id, self.epoch_ns))
+
+    @property
+    def last_image(self) -> float:
+        """The stamp of the last image kept (-inf: none yet)."""
+        return self._last_image
+
+    def annotations(self, t: float, shapes: Any) -> None:
+        """What perception saw in the image kept at ``t`` (its shapes, in the image's pixels)."""
+        self.write("/camera/annotations", t, image_annotations(t, shapes, self.epoch_ns))
 
     def close(self) -> None:
         with self._lock:
