@@ -116,9 +116,10 @@ def test_the_tree_picture_is_named_laid_out_across_and_explained(tmp_path):
     assert "cluster_legend" in dot and all(f"legend_{k}" in dot for k in ("sequence", "selector", "parallel"))
     out = tmp_path / "tree.svg"
     app("--format", "svg", "--split", "--out", str(out))
-    flows = sorted(p.name for p in tmp_path.glob("tree-*.svg"))
-    assert flows == ["tree-choose-object-2.svg", "tree-choose-object.svg", "tree-give-flow.svg", "tree-pick-flow.svg",
-                     "tree-place-flow.svg", "tree-repeat-flow.svg", "tree-stop-guard.svg"]  # fmt: skip
+    drawn = {p.name for p in tmp_path.glob("tree-*.svg")}
+    flows = ["tree-give-flow.svg", "tree-pick-flow.svg", "tree-place-flow.svg", "tree-repeat-flow.svg",
+             "tree-stop-guard.svg"]  # fmt: skip
+    assert set(flows) | {"tree-choose-object.svg", "tree-choose-object-2.svg", "tree-select-area.svg"} <= drawn
 
     def width(svg):
         return float(re.search(r'<svg width="([0-9.]+)pt"', svg).group(1)) * 96 / 72  # px at 100 %
@@ -127,7 +128,10 @@ def test_the_tree_picture_is_named_laid_out_across_and_explained(tmp_path):
     assert width(overview) <= 1920 and "Pick flow (+" in overview and "Race for object" not in overview
     pick = (tmp_path / "tree-pick-flow.svg").read_text().replace("&#45;", "-")
     assert "Legend" in pick and "tree-choose-object.svg" in pick  # the shared subtree folded, named where it is
-    assert width(pick) <= 1920 and width((tmp_path / "tree-give-flow.svg").read_text()) <= 1920
+    assert all(width((tmp_path / f).read_text()) <= 1920 for f in flows), [(f, width((tmp_path / f).read_text()))
+                                                                             for f in flows]  # fmt: skip
+    every = "".join((tmp_path / f).read_text() for f in drawn).replace("&#45;", "-")
+    assert all(f in every for f in drawn - {"tree-stop-guard.svg", *flows}), drawn  # each picture named where folded
     chosen = (tmp_path / "tree-choose-object.svg").read_text()
     assert "Race for object" in chosen and "Ask gesture_object" in chosen
 

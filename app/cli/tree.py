@@ -66,29 +66,69 @@ OVERVIEW_DEPTH = 2  # the overview: the root, its parts, and the flows under the
 SEPARATE_MIN = 15  # nodes: a subtree in two flows or more with at least this many gets a picture of its own
 
 
+LEVELS = 7  # levels of nodes in one picture, root to leaves: a flow then fits 1920 px laid out across
+
+
 def _split(root: Any, fmt: str, out: Path) -> None:
     """The overview (down to ``OVERVIEW_DEPTH``) in ``out``; a subtree that two flows or more
-    share (``Choose object``) in its own picture, ``STEM-choose-object.FMT``; and each flow of
-    the priorities in ``out``'s folder as ``STEM-pick-flow.FMT``, with what is drawn elsewhere
-    folded (:func:`fold_repeats`), so that each fits a screen's width."""
+    share (``Choose object``) in its own picture, ``STEM-choose-object.FMT``; each flow of the
+    priorities in ``out``'s folder as ``STEM-pick-flow.FMT``; and where a picture would be
+    deeper than ``LEVELS``, its subtrees at the last level in pictures of their own (named
+    for them); what is drawn elsewhere is folded where it repeats (:func:`fold_repeats`), so
+    that each picture fits a screen's width."""
     overview = readable(py_trees.display.dot_tree(root), f"The decision layer, down to its flows ({out.name})")
     _prune(overview, root.name, OVERVIEW_DEPTH)
     _render(overview, fmt, out)
     priorities = next(c for c in root.children if isinstance(c, py_trees.composites.Selector))
     flows = [f for f in priorities.children if f.children]
     seen: dict[tuple[Any, ...], str] = {}  # a subtree drawn once is folded wherever else it is
+    names: set[str] = set()
+
+    def file_for(stem: str) -> str:
+        n, name = 1, f"{out.stem}-{stem}{out.suffix}"
+        while name in names:
+            n += 1
+            name = f"{out.stem}-{stem}-{n}{out.suffix}"
+        names.add(name)
+        return name
+
+    def draw(top: Any, name: str, title: str) -> None:
+        deep = [n for n, level in _levels(top)  # small ones stay: a picture of its own is for what would be folded
+                if level == LEVELS - 1 and sum(1 for _ in n.iterate()) >= FOLD_MIN]  # fmt: skip
+        later = []
+        for node in deep:  # drawn on their own: registered first, so that this picture folds them
+            graph = py_trees.display.dot_tree(node)
+            children, _, labels, roots = _shape(graph)
+            key = _signer(children, labels)(roots[0])
+            if key not in seen:
+                seen[key] = file_for(_stem(node.name))
+                later.append((node, seen[key]))
+        graph = py_trees.display.dot_tree(top)
+        fold_repeats(graph, seen, name)
+        _render(readable(graph, title), fmt, out.with_name(name))
+        for node, file in later:
+            draw(node, file, f"{node.name}, under {top.name} ({name})")
+
     for stem, shared in _shared(flows):
-        graph = py_trees.display.dot_tree(shared)
-        name = f"{out.stem}-{stem}{out.suffix}"
-        fold_repeats(graph, seen, name)  # what it holds is now seen: there
         users = ", ".join(f.name.lower() for f in flows if any(n is shared or _same(n, shared) for n in f.iterate()))
-        _render(readable(graph, f"{shared.name}, as the {users} run it"), fmt, out.with_name(name))
+        draw(shared, file_for(stem), f"{shared.name}, as the {users} run it")
     for flow in flows:
-        stem = flow.name.lower().replace(" ", "-")
-        graph = py_trees.display.dot_tree(flow)
-        fold_repeats(graph, seen, f"the {flow.name.lower()}")
-        graph = readable(graph, f"{flow.name}, under {root.name} / {priorities.name}")
-        _render(graph, fmt, out.with_name(f"{out.stem}-{stem}{out.suffix}"))
+        draw(flow, file_for(_stem(flow.name)), f"{flow.name}, under {root.name} / {priorities.name}")
+
+
+def _stem(name: str) -> str:
+    """A node's name as a file name's part: ``Not holding?`` -> ``not-holding``."""
+    return "-".join("".join(c if c.isalnum() else " " for c in name.lower()).split())
+
+
+def _levels(top: Any) -> list[tuple[Any, int]]:
+    """Every node under ``top`` with its level (``top``: 0)."""
+    out, stack = [], [(top, 0)]
+    while stack:
+        node, level = stack.pop()
+        out.append((node, level))
+        stack.extend((c, level + 1) for c in node.children)
+    return out
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -121,7 +161,7 @@ def _shared(flows: list[Any]) -> list[tuple[str, Any]]:
         if id(node) in inside:
             continue
         count[name] = count.get(name, 0) + 1
-        stem = name.lower().replace(" ", "-") + (f"-{count[name]}" if count[name] > 1 else "")
+        stem = _stem(name) + (f"-{count[name]}" if count[name] > 1 else "")
         out.append((stem, node))
     return out
 
@@ -180,8 +220,13 @@ def _shape(graph: Any) -> tuple[dict[str, list[str]], dict[str, Any], dict[str, 
         children.setdefault(edge.get_source(), []).append(edge.get_destination())
         targets.add(edge.get_destination())
     nodes = {n.get_name(): n for n in graph.get_nodes() if n.get_name() not in ("graph", "node", "edge")}
-    labels = {name: (n.get("label") or name).strip('"').replace("*", "") for name, n in nodes.items()}
+    labels = {name: _unquoted(n.get("label") or name).replace("*", "") for name, n in nodes.items()}
     return children, nodes, labels, [n for n in children if n not in targets]
+
+
+def _unquoted(text: str) -> str:
+    """A dot string without its surrounding quotes (one each side: ``"Say \\"given\\""``)."""
+    return text[1:-1] if len(text) > 1 and text[0] == text[-1] == '"' else text
 
 
 def _signer(children: dict[str, list[str]], labels: dict[str, str]) -> Any:
@@ -222,8 +267,10 @@ def fold_repeats(graph: Any, seen: dict[tuple[Any, ...], str], where: str) -> in
         for c in children.get(name, []):
             visit(c)
 
-    for root in roots:
-        visit(root)
+    for root in roots:  # a graph's own root is never folded (a subtree drawn on its own starts there)
+        seen.setdefault(sign(root), where)
+        for c in children.get(root, []):
+            visit(c)
     gone = 0
     for name in folded:
         under = below(name)
