@@ -63,6 +63,9 @@ class PerceptionFrame:
         return next((p for p in self.people if p.person_id == self.operator), None)
 
 
+SEEN_KEPT_S = 30.0  # a person not seen for this long is forgotten by ``seen``
+
+
 class PerceptionPipeline:
     """Frames in, snap inputs out.
 
@@ -87,7 +90,8 @@ class PerceptionPipeline:
         self.pose, self.detector, self.localiser, self.detect_every = pose, detector, localiser, detect_every
         self.calibration = calibration
         self.frames = 0
-        self.last: PerceptionFrame | None = None  # the latest frame's people and operator (what a map draws)
+        self.last: PerceptionFrame | None = None  # the latest frame's people and operator
+        self.seen: dict[int, tuple[float, PersonFrame]] = {}  # each person's latest frame (not every frame has all)
         self._colour_frames = 0  # what the detector's schedule counts (every n-th of them)
 
     @staticmethod
@@ -158,6 +162,10 @@ class PerceptionPipeline:
             for point in person.points.values():
                 self.inputs.add_gesture(point)
         self.frames += 1
+        for person in people:
+            self.seen[person.person_id] = (stamp, person)
+        for gone in [i for i, (t, _) in self.seen.items() if stamp - t > SEEN_KEPT_S]:
+            del self.seen[gone]
         self.last = PerceptionFrame(stamp, tuple(people), operator)
         return self.last
 

@@ -155,3 +155,18 @@ def test_a_camera_runs_projection_image_is_served_and_none_without_a_camera(serv
     assert status == 200 and kind == "image/jpeg" and len(followed) == 2
     assert cv2.imdecode(np.frombuffer(body, np.uint8), cv2.IMREAD_COLOR).shape == (k.height, k.width, 3)
     assert json.loads(_get(server, "/api/session")[2])["camera"] is True
+
+
+def test_the_map_has_every_person_where_they_stand_though_a_bystander_comes_every_third_frame():
+    """A bystander's keypoints come every ``bystander_every``-th frame, and the ticks every
+    third: the map kept only the last frame's people and never drew the bystander."""
+    from app.sim.scenario import load_scenario, session_for
+
+    scenario = load_scenario(ROOT / "tests" / "scenarios" / "bystander_in_the_zone_points_last.yaml")
+    session = session_for(scenario)
+    session.run_until(3.0)
+    people = session.observer.scene(session.clock())["people"]
+    assert sorted(p["person"] for p in people) == [0, 1]
+    assert [p["person"] for p in people if p["operator"]] == [0]
+    camera = session.observer.scene(session.clock())["camera"]
+    assert camera[1] < 0  # the default cell's camera stands on the board's y < 0 side

@@ -189,7 +189,8 @@ class SessionObserver:
         None), ``selected`` (the task's object or place: id, x, y) and ``arm`` (where the
         robot's arm is, when its port tells: ``links`` [x, y, z] from the base out to the point
         between the fingertips, ``opening`` m, ``holding``; else None), ``people`` (each person
-        perception last saw: id, where they stand x, y, whether they are the operator) and
+        perception saw in the last ``PEOPLE_FRESH_S``: id, where they stood last, whether they are
+        the operator: a bystander's keypoints come only every few frames) and
         ``camera`` (the camera's x, y: its side of the board)."""
         detections = [{"id": d.instance_id, "class": d.class_id, "x": d.p_workplane[0], "y": d.p_workplane[1],
                        "score": d.score} for d in self.inputs.detections(now)]  # fmt: skip
@@ -215,12 +216,12 @@ class SessionObserver:
 
     def people(self, now: float) -> list[dict[str, Any]]:
         """Where each person perception saw last stands (workplane x, y), and who is the operator."""
-        last = None if self.perception is None else self.perception.last
-        if last is None or now - last.stamp > PEOPLE_FRESH_S:
+        if self.perception is None:
             return []
-        return [{"person": p.person_id, "x": p.xy_workplane[0], "y": p.xy_workplane[1],
-                 "operator": p.person_id == last.operator}
-                for p in last.people if p.xy_workplane is not None]  # fmt: skip
+        operator = self.inputs.operator
+        return [{"person": i, "x": p.xy_workplane[0], "y": p.xy_workplane[1], "operator": i == operator}
+                for i, (t, p) in sorted(self.perception.seen.items())
+                if now - t <= PEOPLE_FRESH_S and p.xy_workplane is not None]  # fmt: skip
 
 
 def _arm(pose: ArmPose) -> dict[str, Any]:
