@@ -245,7 +245,7 @@ def test_three_people_side_by_side_are_all_tracked_and_the_operators_landmarks_r
     ids: set[int] = set()
     for _ in range(12):
         ids |= {p.person_id for p in estimator.estimate(image)}
-    assert len(ids) == 3 and len(estimator._tracks) == 3
+    assert len(ids) == 3 and estimator.tracked == 3
     nose = estimator.layout.index("nose")
     by_x = {}
     operator = sorted(ids)[1]

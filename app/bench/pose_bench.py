@@ -163,7 +163,7 @@ def run(cell: CellConfig, frames: int = 60, progress: Callable[[str], None] | No
                 refinery.process(clock[0], found, depth)  # the image is the depth's size: the operator's arms refined
 
             ms, cpu_ms = _best_ms(track, frames), _cpu_ms(track, frames)
-            out["people_runs"].append({"people": people, "bystander_every": every, "tracked": len(estimator._tracks),
+            out["people_runs"].append({"people": people, "bystander_every": every, "tracked": estimator.tracked,
                                        "poses_per_frame": round(sum(poses) / len(poses), 2),
                                        "ms_per_frame": round(ms, 2), "cpu_ms_per_frame": round(cpu_ms, 2),
                                        "fps": round(1000 / ms, 1)})  # fmt: skip

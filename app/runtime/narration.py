@@ -34,13 +34,18 @@ def describe(e: Event) -> str | None:
         return f'answer  "{f["text"]}" -> {f.get("chosen") or "nothing chosen"}'
     if e.kind == "error":
         return f"error   {f.get('message') or f.get('what')}"
-    return f"{e.kind:7s} " + "; ".join(f"{k} {_plain(v)}" for k, v in f.items())
+    return _as_fields(e)
 
 
 def in_words(e: Event) -> str:
     """The event as words, always (a viewer's or a recording's log): :func:`describe`'s line,
     or the kind and its fields as key value pairs for the events the demo does not print."""
-    return describe(e) or f"{e.kind:7s} " + "; ".join(f"{k} {_plain(v)}" for k, v in e.fields.items())
+    return describe(e) or _as_fields(e)
+
+
+def _as_fields(e: Event) -> str:
+    """The kind, then each field as ``key value``."""
+    return f"{e.kind:7s} " + "; ".join(f"{k} {_plain(v)}" for k, v in e.fields.items())
 
 
 def _plain(value: object) -> str:

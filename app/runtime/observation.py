@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import math
 import threading
 from collections.abc import Callable, Mapping
@@ -125,6 +126,12 @@ class SessionObserver:
     _blackboard: dict[str, Any] = field(default_factory=dict)
     _lock: threading.Lock = field(default_factory=threading.Lock)
 
+    @functools.cached_property
+    def _camera_xy(self) -> list[float]:
+        """Where the camera stands over the workplane (x, y): the cell file's, read once."""
+        xy: list[float] = self.cell.camera.camera_from_workplane.inverse().translation[:2].tolist()
+        return xy
+
     def attach(self, tree: py_trees.trees.BehaviourTree, events: EventLog) -> SessionObserver:
         tree.add_post_tick_handler(self.after_tick)
         events.listeners.append(self.on_event)
@@ -211,7 +218,7 @@ class SessionObserver:
             "selected": [s for s in selected if s is not None],
             "arm": _arm(self.arm()) if self.arm is not None else None,
             "people": self.people(now),
-            "camera": self.cell.camera.camera_from_workplane.inverse().translation[:2].tolist(),
+            "camera": self._camera_xy,
         })  # fmt: skip
 
     def people(self, now: float) -> list[dict[str, Any]]:

@@ -135,6 +135,11 @@ class BlazePose:
         self._tracks = []
         self._since_detect = 0
 
+    @property
+    def tracked(self) -> int:
+        """How many people are tracked now (a bystander whose landmarks did not run this frame included)."""
+        return len(self._tracks)
+
     def focus(self, operator: int | None) -> None:
         """The operator's track id (None: nobody): their landmarks run on every frame."""
         self.schedule.focus(operator)
