@@ -48,6 +48,21 @@ def test_report_holds_the_contract_keys_and_is_deterministic():
     json.dumps(a)  # serialisable
 
 
+def test_a_physics_client_given_back_by_one_session_runs_the_next_as_a_new_one_would():
+    """A scenario's physics client is emptied and reused by the next session (connecting
+    costs 16 ms a session): a run on a client that another scenario's world has used reports
+    exactly what a run on a new client reports."""
+    from app.sim import panda
+
+    grasp, sort = (load_scenario(ROOT / f"tests/scenarios/{n}.yaml") for n in ("grasp_fails", "t1_sort_right"))
+    with panda._IDLE_LOCK:
+        panda._IDLE.clear()  # the first run connects a client of its own
+    first = run(grasp)
+    assert len(panda._IDLE) == 1  # given back
+    run(sort)  # on that client
+    assert run(grasp) == first  # and again, after sort's world
+
+
 def app(*args):
     return subprocess.run([sys.executable, "-m", "app", *args], cwd=ROOT, capture_output=True, text=True, timeout=120)
 

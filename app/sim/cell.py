@@ -268,6 +268,12 @@ class SimulatedCell:
                                             noise_m=DEPTH_NOISE_M, rng=self.rng, person_id=person_id)  # fmt: skip
         return pose, used, patches
 
+    def close(self) -> None:
+        """The simulated cell is done with: its renderer's files and its physics world go."""
+        if self.renderer is not None:
+            self.renderer.close()
+        self.robot.close()
+
     @property
     def inputs(self) -> SnapInputs:
         return self.front.inputs

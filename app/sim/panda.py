@@ -79,12 +79,40 @@ def urdf_text() -> str:
     return path.read_text().replace("package://meshes/", f"file://{path.parent}/meshes/")
 
 
+_IDLE: list[Any] = []  # physics clients given back (release), emptied: the next worlds' (connecting takes 16 ms)
+_IDLE_LOCK = threading.Lock()
+MAX_IDLE = 4
+
+
 def connect() -> Any:
-    """A pybullet physics client of its own, without a window (a ``BulletClient``)."""
+    """A pybullet physics client of its own, without a window (a ``BulletClient``): an empty
+    one given back by :func:`release` when there is one, else a new one."""
+    with _IDLE_LOCK:
+        if _IDLE:
+            return _IDLE.pop()
     import pybullet
     from pybullet_utils.bullet_client import BulletClient
 
     return BulletClient(connection_mode=pybullet.DIRECT)
+
+
+def release(p: Any) -> None:
+    """Give back a client from :func:`connect` that its world is done with: emptied
+    (``resetSimulation``: no body, constraint or setting of that world is left), for the next
+    world to use; disconnected when enough are idle."""
+    p.resetSimulation()
+    with _IDLE_LOCK:
+        if len(_IDLE) < MAX_IDLE:
+            _IDLE.append(p)
+            return
+    p.disconnect()
+
+
+@atexit.register  # before the interpreter takes pybullet apart
+def _close_idle() -> None:
+    with _IDLE_LOCK:
+        while _IDLE:
+            _IDLE.pop().disconnect()
 
 
 def top_down(p: Any, yaw: float) -> Sequence[float]:
@@ -99,8 +127,15 @@ class PandaKinematics:
     one per mount and thread (loading the URDF is most of a simulated session's start)."""
 
     def __init__(self, base_position: Sequence[float], base_orientation: Sequence[float]) -> None:
+        import pybullet
+
         self.p = connect()
         self.body = self.p.loadURDF(urdf(visuals=False), base_position, base_orientation, useFixedBase=True)
+        cid = self.p._client  # the hot calls straight to pybullet (a BulletClient looks each name up per call)
+        self._reset = functools.partial(pybullet.resetJointStatesMultiDof, self.body, list(range(ARM_JOINTS)),
+                                        physicsClientId=cid)  # fmt: skip
+        self._link = functools.partial(pybullet.getLinkState, self.body, physicsClientId=cid)
+        self._links = functools.partial(pybullet.getLinkStates, self.body, physicsClientId=cid)
 
     @staticmethod
     def shared(base_position: Sequence[float], base_orientation: Sequence[float]) -> PandaKinematics:
@@ -116,9 +151,8 @@ class PandaKinematics:
 
     def forward(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """The hand's position (m, world frame) at joint angles ``q``."""
-        for j in range(ARM_JOINTS):
-            self.p.resetJointState(self.body, j, float(q[j]))
-        return np.array(self.p.getLinkState(self.body, HAND_LINK, computeForwardKinematics=True)[4])
+        self._reset([[float(a)] for a in q[:ARM_JOINTS]])
+        return np.array(self._link(HAND_LINK, computeForwardKinematics=True)[4])
 
     def inverse(self, position: Sequence[float], orientation: Sequence[float],
                 seed: NDArray[np.float64] = READY) -> NDArray[np.float64] | None:  # fmt: skip
@@ -172,7 +206,7 @@ class PandaKinematics:
                 break
         if np.linalg.norm(self.forward(q) - target) > REACH_TOLERANCE_M:
             return None
-        hand = self.p.getLinkState(self.body, HAND_LINK, computeForwardKinematics=True)[5]
+        hand = self._link(HAND_LINK, computeForwardKinematics=True)[5]
         if abs(float(np.dot(hand, orientation))) < math.cos(math.radians(5) / 2):  # more than 5 degrees off
             return None
         if self._lowest_link() < CLEARANCE_M:
@@ -181,7 +215,7 @@ class PandaKinematics:
 
     def _lowest_link(self) -> float:
         """The height of the lowest of links 2 to 7 (m) at the pose :meth:`forward` set last."""
-        return min(self.p.getLinkState(self.body, j)[4][2] for j in range(1, ARM_JOINTS))
+        return min(s[4][2] for s in self._links(list(range(1, ARM_JOINTS))))
 
 
 _SHARED: dict[tuple[float, ...], PandaKinematics] = {}

@@ -143,7 +143,8 @@ class PhysicsCell:
         return body
 
     def close(self) -> None:
-        self.p.disconnect()  # the kinematics are shared (PandaKinematics.shared): they stay
+        """The world is done with: its client is emptied and given back (:func:`~app.sim.panda.release`)."""
+        panda.release(self.p)  # the kinematics are shared (PandaKinematics.shared): they stay
 
     # -- reading --------------------------------------------------------------------------
     def position(self, object_id: str) -> NDArray[np.float64]:

@@ -193,6 +193,11 @@ class SimulatedRobot:
         return RobotState(self._status is SkillStatus.RUNNING, held, self._skill, held_class)
 
     @_locked
+    def close(self) -> None:
+        """The physics world is done with (its client goes back for the next one to use)."""
+        self.physics.close()
+
+    @_locked
     def arm_pose(self) -> ArmPose:
         """Where the Panda is now, as physics has it (:class:`~skills.robot.ShowsArm`)."""
         p = self.physics

@@ -317,10 +317,11 @@ def run(scenario: Scenario, snapshots: bool = False, out: Any = None, recorder: 
         session.tree.add_post_tick_handler(_snapshot_printer(session, out or sys.stdout))
     try:
         session.run_until(scenario.until)
+        return report(scenario, session)
     finally:
         if recorder is not None:
             recorder.close()
-    return report(scenario, session)
+        session.close()
 
 
 def _snapshot_printer(session: SimulatedSession, out: Any) -> Any:

@@ -53,6 +53,10 @@ class SimulatedSession:
 
         self.tree.add_post_tick_handler(wait)
 
+    def close(self) -> None:
+        """The session is over: the simulated cell's physics world goes (read its report first)."""
+        self.sim.close()
+
     def run_until(self, t_end: float) -> None:
         """Step the cell every frame and tick the tree at its rate until ``t_end`` seconds."""
         frames_per_tick = max(1, round(FPS / self.cell.dialogue.tick_hz))
