@@ -127,7 +127,8 @@ class SimulatedCamera:
         :meth:`restore` after use."""
         k = self.intrinsics
         names = [n for n in joints_workplane if layout.index(n) is not None]
-        kp = np.tile([-1.0, -1.0, 0.0], (layout.size, 1))
+        kp = np.empty((layout.size, 3))
+        kp[:] = (-1.0, -1.0, 0.0)
         saved: list[tuple[slice, slice, NDArray[np.uint16]]] = []
         if not names:
             return Pose2D(layout, kp, person_id), saved
@@ -136,19 +137,24 @@ class SimulatedCamera:
         uv = np.stack([p_cam[:, 0] / z * k.fx + k.ppx, p_cam[:, 1] / z * k.fy + k.ppy], axis=1)  # no distortion
         gen = rng if rng is not None else np.random.default_rng(0)
         seen_uv = uv + gen.normal(0.0, noise_px, uv.shape) if noise_px > 0 else uv
-        data = base.data
-        for name, (u, v), (su, sv), depth_m in zip(names, uv.tolist(), seen_uv.tolist(), z.tolist(), strict=True):
-            if depth_m <= 0.05 or not (0 <= u < k.width and 0 <= v < k.height):
-                continue
-            if 0 <= su < k.width and 0 <= sv < k.height:
-                kp[layout.names.index(name)] = (su, sv, confidence)
-            r = max(3, round(_JOINT_PATCH_M * k.fx / depth_m))
-            rows = slice(max(round(v) - r, 0), min(round(v) + r + 1, k.height))
-            cols = slice(max(round(u) - r, 0), min(round(u) + r + 1, k.width))
-            saved.append((rows, cols, np.asarray(data[rows, cols], dtype=np.uint16).copy()))
-            if noise_m and rng is not None:
-                depth_m += rng.normal(0.0, noise_m)
-            data[rows, cols] = min(max(round(depth_m / base.scale_m), 0), 65535)
+        width, height = k.width, k.height
+        rows_of = zip(names, uv.tolist(), seen_uv.tolist(), z.tolist(), strict=True)
+        shown = [(name, u, v, su, sv, depth_m) for name, (u, v), (su, sv), depth_m in rows_of
+                 if depth_m > 0.05 and 0 <= u < width and 0 <= v < height]  # fmt: skip
+        # one depth draw per joint in view, in order (as many single draws would give)
+        depth_noise = rng.normal(0.0, noise_m, len(shown)).tolist() if noise_m and rng is not None else None
+        data, scale, patch_px = base.data, base.scale_m, _JOINT_PATCH_M * k.fx
+        for i, (name, u, v, su, sv, depth_m) in enumerate(shown):
+            if 0 <= su < width and 0 <= sv < height:
+                kp[layout.index(name)] = (su, sv, confidence)
+            r = max(3, round(patch_px / depth_m))
+            ru, rv = round(u), round(v)
+            rows = slice(max(rv - r, 0), min(rv + r + 1, height))
+            cols = slice(max(ru - r, 0), min(ru + r + 1, width))
+            saved.append((rows, cols, np.array(data[rows, cols], dtype=np.uint16)))
+            if depth_noise is not None:
+                depth_m += depth_noise[i]
+            data[rows, cols] = min(max(round(depth_m / scale), 0), 65535)
         return Pose2D(layout, kp, person_id), saved
 
     def hide_occluded(self, people: Sequence[tuple[Pose2D, Mapping[str, FloatArray]]], confidence: float = 0.05,
