@@ -74,6 +74,7 @@ class PhysicsCell:
         bodies: object instance id -> :class:`Body`.
         arm: the Panda's body id.
         t: seconds simulated.
+        solved: steps solved so far.
     """
 
     def __init__(self, cell: CellConfig, objects: Iterable[WorldObject], visuals: bool = False) -> None:
@@ -117,6 +118,7 @@ class PhysicsCell:
         for o in objects:
             self.add(o)
         self.t = 0.0
+        self.solved = 0  # steps solved (a still world's are skipped): while it stands, nothing moved
         self._still = False
         self._since_check = 0
         self._grasp: int | None = None  # the fixed joint holding a grasped object
@@ -301,6 +303,7 @@ class PhysicsCell:
             return
         for _ in range(n):
             self._step()
+        self.solved += n
         self._since_check += n
         if self._since_check >= REST_CHECK_STEPS:
             self._since_check = 0

@@ -125,6 +125,7 @@ class SimulatedRobot:
         self._injected = False  # the object grasped now was made to slip (Faults)
         self._stopped_hand: NDArray[np.float64] | None = None
         self._lying: dict[str, NDArray[np.float64]] = {}  # where each object lay when the skill began
+        self._synced = -1  # the physics' solved steps when the world last followed it
 
     # -- the port ---------------------------------------------------------------------------
     @_locked
@@ -541,13 +542,16 @@ class SimulatedRobot:
         self._enter(now)
 
     def _sync_world(self) -> None:
-        """The world as physics left it: objects on the board where they lie. An object
-        the world gained (a live camera's robot sees new ones) joins the physics."""
+        """The world as physics left it: objects on the board where they lie (read again
+        only when a step was solved since). An object the world gained (a live camera's
+        robot sees new ones) joins the physics."""
+        moved = self.physics.solved != self._synced
+        self._synced = self.physics.solved
         for o in list(self.world.objects.values()):
             if o.id not in self.physics.bodies:
                 if o.state == "table" and o.class_id in self.cell.classes:
                     self.physics.add(WorldObject(o.id, o.class_id, o.xy))
-            elif o.state == "table" and o.id != self._grasping:
+            elif moved and o.state == "table" and o.id != self._grasping:
                 p = self.physics.position(o.id)
                 o.xy = (float(p[0]), float(p[1]))
 
