@@ -209,3 +209,27 @@ def test_trajectories_keep_every_joint_within_its_limits_and_a_stop_decelerates_
         assert np.all(np.abs(np.diff(dqs, axis=0) / dt) <= a * 1.01 + 1e-6)  # decelerating within the limits
         assert np.allclose(qs[-1], motion.rest()) and np.allclose(motion.at(after[-1] + 5)[0], motion.rest())
         assert motion.done(after[-1])
+
+
+@pytest.mark.parametrize(("cls", "at", "off_mm"), [("small_bolt", (0.25, 0.18), (-2, -1, 0, 1, 2)),
+                                                   ("screwdriver", (0.40, 0.07), (-3, -1.5, 0, 1.5, 3))])  # fmt: skip
+def test_an_object_lying_a_few_mm_off_where_the_robot_aims_is_picked_put_down_and_let_go_of(cell, cls, at, off_mm):
+    """A localisation error of a few mm: the fingers close on the object off its centre, and
+    the place still lets go of it on the board where it was put (a 4 cm bolt let go of with
+    the fingers 3.4 cm apart used to turn, wedge itself across them and go up with the hand,
+    and one pressed into a finger's friction anchor hung there)."""
+    failed = []
+    for dx in off_mm:
+        for dy in off_mm:
+            clock, world, robot = rig(cell, [WorldObject("o1", cls, (at[0] + dx / 1000, at[1] + dy / 1000))])
+            robot.pick(target("o1", at, cls))
+            if ticks_until_done(clock, robot)[0] is not SkillStatus.SUCCEEDED:
+                failed.append((dx, dy, "pick", robot.failure))
+                continue
+            robot.place((0.12, 0.45, 0.0))
+            status, _ = ticks_until_done(clock, robot)
+            if status is not SkillStatus.SUCCEEDED or world.objects["o1"].state != "table":
+                failed.append((dx, dy, "place", robot.failure))
+            elif np.hypot(*np.subtract(world.objects["o1"].xy, (0.12, 0.45))) > 0.01:
+                failed.append((dx, dy, "put down elsewhere", world.objects["o1"].xy))
+    assert failed == []

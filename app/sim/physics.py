@@ -96,8 +96,11 @@ class PhysicsCell:
             self.base_orientation = mount.quaternion_xyzw.tolist()
             self.arm = p.loadURDF(panda.urdf(visuals), self.base_position, self.base_orientation, useFixedBase=True)
             self.kinematics = panda.PandaKinematics.shared(self.base_position, self.base_orientation)
-        for finger in panda.FINGER_JOINTS:  # friction anchors: a grasped object does not creep out of the fingers
-            p.changeDynamics(self.arm, finger, lateralFriction=FINGER_FRICTION, spinningFriction=0.01, frictionAnchor=1)
+        # No friction anchors on the fingers (the URDF gives them; Bullet's contacts then stick): the grasp joint
+        # (attach) keeps a held object from creeping, and an anchored finger held an object let go of, pressed
+        # into it, as if glued (tests/test_sim_robot.py). Objects have none either (pybullet's default).
+        for finger in panda.FINGER_JOINTS:
+            p.changeDynamics(self.arm, finger, lateralFriction=FINGER_FRICTION, spinningFriction=0.01, frictionAnchor=0)
         for j, q in enumerate(panda.READY):
             p.resetJointState(self.arm, j, float(q))
         for finger in panda.FINGER_JOINTS:
@@ -136,7 +139,6 @@ class PhysicsCell:
             lateralFriction=c.friction,
             spinningFriction=0.001,
             activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,  # a resting object costs nothing
-            frictionAnchor=1,  # nor creeps out of the fingers
         )
         self._sleep(uid)  # it lies still where it was put
         body = Body(uid, (length, width, height), c.mass_kg)

@@ -10,8 +10,10 @@ physics up to the clock):
   (the fingers' contacts decide, not the plan; once both touch, a joint that gives way beyond
   the grip's friction keeps the object in the hand), else "the grasp failed" or "the object
   slipped";
-- place: above the spot, down until the held object is just above the board, open, up once it
-  rests there;
+- place: above the spot, down until the held object is just above the board, open wider than
+  its diagonal (so that it cannot wedge itself across the fingers as it drops), up once it
+  rests there (the object let go of may lean on a finger on the way: only the fingers holding
+  it when the hand is up is a failure);
 - give: (a pick first when the object lies on the board) the hand goes to the hand-over
   pose in front of the operator, who takes the object after ``TAKE_S``.
 
@@ -84,6 +86,7 @@ class _Phase:
 
     kind: str  # move | grip | wait | check
     goal: NDArray[np.float64] | None = None
+    carries: bool = True  # a move or wait with an object held carries it (False: it was let go of)
     opening: float = 0.0
     force: float = 0.0
     seconds: float = 0.0
@@ -277,8 +280,8 @@ class SimulatedRobot:
         return [
             _Phase("move", goal=above),
             _Phase("move", goal=down),
-            _Phase("grip", opening=_opening(c), force=c.grasp_force_n, seconds=GRIP_S),
-            _Phase("move", goal=above),
+            _Phase("grip", opening=_letting_go(c), force=c.grasp_force_n, seconds=GRIP_S),
+            _Phase("move", goal=above, carries=False),  # let go of: it may lean on a finger, and falls
             _Phase("check", check=self._released),
         ]
 
@@ -445,7 +448,7 @@ class SimulatedRobot:
             route = self._route(at, phase.goal)
             if route is None:
                 return self._end(False, RobotFailure.UNREACHABLE)
-            routed += [_Phase("move", goal=q) for q in route]
+            routed += [_Phase("move", goal=q, carries=phase.carries) for q in route]
             at = phase.goal
         self._phases = routed
         self._enter(self._t)
@@ -523,7 +526,7 @@ class SimulatedRobot:
     def _run_phase(self, now: float) -> None:
         phase = self._phases[0]
         held = self._held
-        if held is not None and phase.kind in ("move", "wait"):
+        if held is not None and phase.kind in ("move", "wait") and phase.carries:
             touching = self.physics.touching(held)
             if not {"left", "right"} <= touching and "board" not in touching:  # on the board: being set down
                 self._dropped(held)  # it fell out of the fingers on the way
@@ -579,6 +582,15 @@ def _grasp_z(c: ObjectClass) -> float:
 def _opening(c: ObjectClass) -> float:
     """The gripper open around an object of class ``c`` (2 cm wider), on the way down and to let go."""
     return min(c.size_m[1] + 0.02, panda.MAX_OPENING_M)
+
+
+def _letting_go(c: ObjectClass) -> float:
+    """The gripper opened to let go of an object of class ``c``: 1 cm wider than its diagonal
+    (as wide as the hand opens, at most), so that a long object turning as it drops cannot
+    wedge itself across the open fingers (measured: a 4 cm bolt let go at 3.4 cm turned 34
+    degrees, jammed between them and went up with the hand)."""
+    length, width, _ = c.size_m
+    return min(max(math.hypot(length, width) + 0.01, _opening(c)), panda.MAX_OPENING_M)
 
 
 def _xy(p_workplane: Vec3) -> tuple[float, float]:
