@@ -233,3 +233,98 @@ def test_an_object_lying_a_few_mm_off_where_the_robot_aims_is_picked_put_down_an
             elif np.hypot(*np.subtract(world.objects["o1"].xy, (0.12, 0.45))) > 0.01:
                 failed.append((dx, dy, "put down elsewhere", world.objects["o1"].xy))
     assert failed == []
+
+
+def test_an_arm_gliding_where_nothing_can_touch_it_ends_its_skills_as_when_every_step_is_solved(cell):
+    """Gliding (nothing solved while the arm, and what it holds, moves 3 cm or more clear of
+    everything else) changes no outcome: the same skills succeed, the objects lie within 2 mm
+    of where solving every step leaves them, and a third of the arm's moving steps or more
+    were glided over."""
+    runs = []
+    for glide in (False, True):
+        clock = ManualClock()
+        world = World(cell.objects, cell.areas)
+        robot = SimulatedRobot(world, clock, cell, glide=glide)
+        robot.pick(target("bb1", world.objects["bb1"].xy))
+        ticks_until_done(clock, robot)
+        robot.place((0.12, 0.45, 0.0), "right_area")
+        ticks_until_done(clock, robot)
+        robot.give(target("sd1", world.objects["sd1"].xy, "screwdriver"))
+        ticks_until_done(clock, robot)
+        runs.append((robot, {oid: robot.physics.position(oid) for oid in robot.physics.bodies}))
+    (solved, lying), (glided, lying_glided) = runs
+    assert solved.glided_steps == 0 and glided.glided_steps > glided.moving_steps / 3
+    assert [(h["skill"], h["target"], h["ok"], h["knocked"]) for h in glided.history] == [
+        (h["skill"], h["target"], h["ok"], h["knocked"]) for h in solved.history
+    ]
+    assert lying.keys() == lying_glided.keys()
+    for oid, p in lying.items():
+        assert np.linalg.norm(lying_glided[oid] - p) < 0.002, oid
+
+
+@pytest.mark.parametrize("ticks", [2, 5, 9, 13])
+def test_a_stop_of_a_gliding_arm_brings_it_to_rest_where_a_solved_one_comes_to_rest(cell, ticks):
+    hands = []
+    for glide in (False, True):
+        clock, world, robot = rig(cell)
+        robot._glide = glide
+        robot.pick(target("bb4", world.objects["bb4"].xy))
+        for _ in range(ticks):
+            clock.advance(TICK_S)
+            robot.poll()
+        robot.stop()
+        for _ in range(20):
+            clock.advance(TICK_S)
+            robot.poll()
+        hands.append((robot.physics.hand(), robot.stops))
+    (solved, solved_stops), (glided, glided_stops) = hands
+    assert np.linalg.norm(glided - solved) < 0.001
+    assert len(glided_stops) == len(solved_stops) and np.allclose(glided_stops, solved_stops, atol=0.001)
+
+
+def test_no_point_of_the_arm_moves_farther_or_accelerates_harder_than_the_motions_bounds_say():
+    """What gliding rests on (Motion.reach_s, Motion.top_accel_m_s2): within the time the
+    first gives, the arm's lowest point (over every link's bounding box) moves less than the
+    distance asked, and the fingertips accelerate less than the second says, on random moves
+    between random poses, accelerating, cruising and stopped."""
+    k = panda.PandaKinematics.shared([0.5, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0])
+    rng = np.random.default_rng(7)
+    shaped = [j for j in range(k.p.getNumJoints(k.body)) if k.p.getCollisionShapeData(k.body, j)]
+
+    def lowest(q):
+        k.forward(q)
+        return min(k.p.getAABB(k.body, j)[0][2] for j in shaped)
+
+    checked = 0
+    for _ in range(12):
+        start, goal = rng.uniform(panda.LOWER, panda.UPPER), rng.uniform(panda.LOWER, panda.UPPER)
+        motion = panda.Motion(panda.Trajectory.plan(start, goal, panda.MAX_VELOCITY, panda.MAX_ACCELERATION), 0.0)
+        if rng.random() < 0.5:
+            motion.stop(rng.uniform(0.0, motion.ends_at()))
+        for now in rng.uniform(0.0, motion.ends_at(), size=4):
+            distance = float(rng.choice([0.01, 0.05, 0.2]))
+            h = min(motion.reach_s(now, distance), motion.ends_at() - now)
+            z0 = lowest(motion.at(now)[0])
+            for t in np.linspace(now, now + h, 9)[1:]:
+                assert abs(lowest(motion.at(t)[0]) - z0) <= distance
+                checked += 1
+            e = 1e-3  # the fingertips' acceleration by central differences
+            if e < now < motion.ends_at() - e:
+                fingertips = [k.forward(motion.at(t)[0]) for t in (now - e, now, now + e)]
+                accel = np.linalg.norm(fingertips[0] - 2 * fingertips[1] + fingertips[2]) / e**2
+                assert accel <= motion.top_accel_m_s2()
+    assert checked == 12 * 4 * 8
+
+
+def test_a_stopped_motion_is_done_once_it_has_come_to_rest_wherever_the_clock_lands():
+    """Its speed, computed at the moment of rest, can stay a hair above zero (the clock a sum
+    of 1/120 s steps): a stop that never ended kept the physics solving a still arm, and its
+    travel was never recorded."""
+    trajectory = panda.Trajectory.plan(panda.READY, panda.PARKED, panda.MAX_VELOCITY, panda.MAX_ACCELERATION)
+    for stop_at in np.linspace(0.05, trajectory.duration_s - 0.05, 97):
+        motion = panda.Motion(trajectory, 0.0)
+        motion.stop(float(stop_at))
+        rest = motion.ends_at()
+        assert not motion.done(rest - 1e-3)
+        assert motion.done(rest) and motion.done(sum([1 / 120] * int(rest * 120 + 1)))
+        assert motion.path(rest)[1] == pytest.approx(0.0, abs=1e-9)

@@ -45,6 +45,13 @@ FINGER_JOINTS = (9, 10)
 REACH_TOLERANCE_M = 0.005  # an IK solution this far from the asked position is not a solution (m)
 CLEARANCE_M = 0.05  # every link above the hand's keeps this far above the board (m)
 DIP_M = 0.02  # a move's hand dips at most this far under the lower of its ends (m)
+# How far (m) a point of the arm, or of what it holds, can lie from each joint's axis, joints 1
+# to 7, from the Panda's lengths (Franka's DH parameters: 0.333, 0.316, 0.0825, 0.384, 0.088,
+# the flange 0.107; the fingertips 0.103 beyond it, the hand 0.10 to either side of joint 7's
+# axis) plus 0.1 for a held object's half length, rounded up: joint 1 to the fingertips at full
+# stretch 1.17, joint 2 1.26, joint 3 0.95, joint 4 0.86, joints 5 and 6 0.5, joint 7 0.25. No
+# point moves faster than the sum of each joint's speed times its lever.
+JOINT_LEVER_M = np.array([1.3, 1.3, 1.1, 0.9, 0.55, 0.55, 0.3])
 
 
 def urdf(visuals: bool = True) -> str:
@@ -330,6 +337,33 @@ class Motion:
         return self.at(self.stopped_at + (v0 / a if a > 0 else 0.0))[0]
 
     def done(self, now: float) -> bool:
-        if self.stopped_at is not None:
-            return self.path(now)[1] <= 0.0
+        if self.stopped_at is not None:  # by the time it comes to rest: its speed, computed, may stay a hair above 0
+            return now + 1e-9 >= self.ends_at()
         return now - self.started_at >= self.trajectory.duration_s
+
+    def ends_at(self) -> float:
+        """When the motion is over (:meth:`done` from then on; s, the clock's)."""
+        if self.stopped_at is not None:
+            a, v0 = self._decel, self._stop_speed
+            return self.stopped_at + (v0 / a if a > 0 else 0.0)
+        return self.started_at + self.trajectory.duration_s
+
+    def top_accel_m_s2(self) -> float:
+        """A bound on how hard any point of the arm accelerates during this motion (m/s^2): the
+        path's acceleration (a stop's deceleration included) through each joint's lever, plus
+        the turning of every joint at the path's top speed."""
+        travel = np.abs(self.trajectory.goal - self.trajectory.start)
+        lever = float(np.dot(JOINT_LEVER_M, travel))
+        speed = self.trajectory.speed
+        return lever * (max(self._decel, self.trajectory.accel) + speed * speed * float(np.sum(travel)))
+
+    def reach_s(self, now: float, distance_m: float) -> float:
+        """How long from ``now`` (s) no point of the arm can have moved ``distance_m``: each
+        joint's speed times its lever (:data:`JOINT_LEVER_M`) bounds a point's speed, and the
+        path's speed grows at most at the trajectory's acceleration (a stop only slows it)."""
+        lever = float(np.dot(JOINT_LEVER_M, np.abs(self.trajectory.goal - self.trajectory.start)))  # m per path unit
+        v0 = self.path(now)[1] * lever
+        a = 0.0 if self.stopped_at is not None else self.trajectory.accel * lever
+        if a <= 0.0 or math.isinf(a):
+            return distance_m / v0 if v0 > 0 else (math.inf if a <= 0.0 else 0.0)
+        return (math.sqrt(v0 * v0 + 2 * a * distance_m) - v0) / a

@@ -4,7 +4,9 @@ cell's robot mount (``robot.workplane_in_base``), driven joint by joint through 
 
 The world frame is the workplane frame: z up, the board's surface at z = 0. Time advances in
 fixed steps of ``1 / STEP_HZ`` s; nothing is stepped while the arm is still and every object
-rests (a resting world stays as it is, so an idle cell costs nothing).
+rests (a resting world stays as it is, so an idle cell costs nothing), and an arm that moves
+clear of everything else glides (:meth:`PhysicsCell.glide`): stepping it there would give what
+its motors are told, as nothing can touch it.
 """
 
 from __future__ import annotations
@@ -34,6 +36,11 @@ POSITION_GAIN = 1.0  # the motors' position error corrected in one step (at 120 
 SOLVER_ITERATIONS = 10  # of pybullet's 50: a quarter of the cost, grasps and stacks as stable here
 AT_REST_M_S = 0.005  # an object slower than this (and not spinning) rests
 REST_CHECK_STEPS = 24  # a still world is looked for every 0.2 s (at 120 Hz), not every step
+# The arm glides only this far (m) above everything else, bounding box to bounding box: beyond
+# Bullet's contact threshold (pybullet's default contactBreakingThreshold, 0.02 m), so no
+# contact point, not even a speculative one, could have formed while it glided.
+GLIDE_GAP_M = 0.03
+FINGER_SPEED_M_S = 0.1  # the fingers' motors move each finger at most this fast
 _ARM = list(range(panda.ARM_JOINTS))
 _FINGERS = {panda.FINGER_JOINTS[0]: "left", panda.FINGER_JOINTS[1]: "right"}  # link -> what touches
 
@@ -125,7 +132,13 @@ class PhysicsCell:
         self._still = False
         self._since_check = 0
         self._grasp: int | None = None  # the fixed joint holding a grasped object
+        self._grasped: int | None = None  # the body it holds
+        self._grasp_load_m_s2 = 0.0  # the hand's acceleration (m/s^2) beyond which the joint would give way
+        self._finger_target = panda.MAX_OPENING_M / 2  # where the fingers' motors drive each finger (m)
         self._joint_names: list[str] = []
+        self._shaped = [j for j in range(p.getNumJoints(self.arm)) if p.getCollisionShapeData(self.arm, j)]
+        self._aabb = functools.partial(pybullet.getAABB, physicsClientId=cid)
+        self._reset_joints = functools.partial(pybullet.resetJointStatesMultiDof, physicsClientId=cid)
 
     def add(self, o: WorldObject) -> Body:
         c = self.classes[o.class_id]
@@ -237,6 +250,8 @@ class PhysicsCell:
         self._grasp = p.createConstraint(self.arm, panda.HAND_LINK, self.bodies[object_id].uid, -1, p.JOINT_FIXED,
                                          [0, 0, 0], offset, [0, 0, 0], rotation)  # fmt: skip
         p.changeConstraint(self._grasp, maxForce=max_force_n)
+        self._grasped = self.bodies[object_id].uid
+        self._grasp_load_m_s2 = max_force_n / self.bodies[object_id].mass - GRAVITY  # the joint gives way beyond
 
     @property
     def holding(self) -> bool:
@@ -246,7 +261,7 @@ class PhysicsCell:
     def detach(self) -> None:
         if self._grasp is not None:
             self.p.removeConstraint(self._grasp)
-            self._grasp = None
+            self._grasp = self._grasped = None
 
     def grip(self, opening_m: float, force_n: float) -> None:
         """The fingers toward ``opening_m`` (both together), pressing with at most ``force_n``;
@@ -254,9 +269,10 @@ class PhysicsCell:
         if opening_m > self.opening() + 0.001:
             self.detach()
         half = min(max(opening_m, 0.0), panda.MAX_OPENING_M) / 2
+        self._finger_target = half
         for finger in panda.FINGER_JOINTS:
             self.p.setJointMotorControl2(self.arm, finger, self.p.POSITION_CONTROL, targetPosition=half,
-                                         force=force_n, maxVelocity=0.1)  # fmt: skip
+                                         force=force_n, maxVelocity=FINGER_SPEED_M_S)  # fmt: skip
         self._still = False
 
     def keep_awake(self, object_id: str, awake: bool) -> None:
@@ -282,6 +298,63 @@ class PhysicsCell:
         self._awake.discard(object_id)
         del self._ids[uid]
         self.p.removeBody(uid)
+        self._still = False
+
+    @property
+    def grasp_holds_m_s2(self) -> float:
+        """How hard (m/s^2) the hand may accelerate before the grasp joint holding an object
+        gives way (its force over the object's mass, less gravity); infinite holding nothing."""
+        return self._grasp_load_m_s2 if self._grasp is not None else math.inf
+
+    def clearance(self) -> float:
+        """How far (m) the arm, with what the grasp joint holds, is above the board and every
+        other object, bounding box to bounding box (the links that move; the base does not).
+        0 when anything else may move into it: an object not at rest."""
+        top = 0.0  # the board's surface
+        low = min(self._aabb(self.arm, j)[0][2] for j in self._shaped)
+        for oid, body in self.bodies.items():
+            if body.uid == self._grasped:
+                low = min(low, self._aabb(body.uid)[0][2])
+            elif not self.resting(oid):
+                return 0.0
+            else:
+                top = max(top, self._aabb(body.uid)[1][2])
+        return max(low - top, 0.0)
+
+    def glide(self, q: NDArray[np.float64], dq: NDArray[np.float64], seconds: float) -> None:
+        """Advance ``seconds`` (whole steps) with the arm at ``q`` moving at ``dq`` at their end
+        (rad, rad/s), its motors driving it on, and each finger on its way to where its motor
+        drives it at :data:`FINGER_SPEED_M_S`, without solving anything: what stepping gives
+        while the arm moves :meth:`clearance` above everything else (the motors track their
+        command, what the grasp joint holds moves with the hand as the joint holds it, the rest
+        sleeps where it lies, nothing can touch). The caller keeps it there (:data:`GLIDE_GAP_M`,
+        :attr:`grasp_holds_m_s2`); stepping resumes from this state, velocities included."""
+        n = round(seconds * STEP_HZ)
+        if n <= 0:
+            return
+        self.t += n / STEP_HZ
+        p = self.p
+        carried = None
+        if self._grasped is not None:  # where it sits in the hand now, kept as the hand moves
+            hand = p.getLinkState(self.arm, panda.HAND_LINK, computeForwardKinematics=True)
+            to_hand = p.invertTransform(hand[4], hand[5])
+            carried = p.multiplyTransforms(to_hand[0], to_hand[1], *self._pose(self._grasped))
+        self._reset_joints(self.arm, _ARM, [[float(a)] for a in q], targetVelocities=[[float(v)] for v in dq])
+        self.drive(q, dq)
+        if carried is not None and self._grasped is not None:
+            hand = p.getLinkState(self.arm, panda.HAND_LINK, computeLinkVelocity=True, computeForwardKinematics=True)
+            at, turned = p.multiplyTransforms(hand[4], hand[5], *carried)
+            lever = np.subtract(at, hand[4])
+            p.resetBasePositionAndOrientation(self._grasped, at, turned)
+            p.resetBaseVelocity(self._grasped, (np.asarray(hand[6]) + np.cross(hand[7], lever)).tolist(), hand[7])
+        reach = FINGER_SPEED_M_S * n / STEP_HZ
+        for finger in panda.FINGER_JOINTS:
+            way = self._finger_target - p.getJointState(self.arm, finger)[0]
+            if abs(way) <= reach:
+                p.resetJointState(self.arm, finger, self._finger_target, 0.0)
+            else:
+                at = self._finger_target - way + math.copysign(reach, way)  # from where it is
+                p.resetJointState(self.arm, finger, at, math.copysign(FINGER_SPEED_M_S, way))
         self._still = False
 
     @property

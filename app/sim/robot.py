@@ -104,7 +104,10 @@ class SimulatedRobot:
     """
 
     def __init__(self, world: World, clock: Clock, cell: CellConfig, faults: Faults | None = None,
-                 visuals: bool = False) -> None:  # fmt: skip
+                 visuals: bool = False, glide: bool = True) -> None:  # fmt: skip
+        """``visuals``: the Panda with its meshes, for a world that is rendered. ``glide``: the
+        arm's moves clear of everything else skip the physics they do not need
+        (:meth:`~app.sim.physics.PhysicsCell.glide`); False solves every step."""
         self._lock = threading.RLock()
         self.world = world
         self.clock = clock
@@ -129,6 +132,10 @@ class SimulatedRobot:
         self._stopped_hand: NDArray[np.float64] | None = None
         self._lying: dict[str, NDArray[np.float64]] = {}  # where each object lay when the skill began
         self._synced = -1  # the physics' solved steps when the world last followed it
+        self._glide = glide
+        self._glide_from = 0.0  # the clock's time before which the arm cannot be clear enough to glide
+        self.glided_steps = 0  # steps glided over, of ...
+        self.moving_steps = 0  # ... the steps the arm moved
 
     # -- the port ---------------------------------------------------------------------------
     @_locked
@@ -498,8 +505,16 @@ class SimulatedRobot:
                 self.physics.step(steps * dt, moving=False)
                 self._t += steps * dt
                 break
-            now = self._t + dt
             motion = self._motion
+            if motion is not None:
+                n = self._glide_steps(motion, until)
+                self.moving_steps += max(n, 1)
+                if n > 0:  # the motors (the target's velocity fed forward) keep the arm a step ahead of
+                    self._t += n * dt  # its command: where stepping leaves it, to 1 % of a step on every joint
+                    self.physics.glide(*motion.at(self._t + dt), n * dt)
+                    self.glided_steps += n
+                    continue
+            now = self._t + dt
             if motion is not None:
                 q, dq = motion.at(now)
                 self.physics.drive(q, dq)
@@ -517,6 +532,25 @@ class SimulatedRobot:
             if self._status is SkillStatus.RUNNING and self._phases:
                 self._run_phase(now)
         self._sync_world()
+
+    def _glide_steps(self, motion: panda.Motion, until: float) -> int:
+        """How many steps the arm may glide from now (0: step them): as many as it cannot use
+        to close its gap above everything else to ``GLIDE_GAP_M`` (:meth:`Motion.reach_s`),
+        ending at ``until`` at the latest and a step before the motion does (its end is
+        stepped as always). None for a motion that could shake a held object out of the grasp
+        joint, or while something else moves (the clearance is 0 then)."""
+        if not self._glide or self._t < self._glide_from or motion.top_accel_m_s2() > self.physics.grasp_holds_m_s2:
+            return 0
+        dt = 1.0 / STEP_HZ
+        room = min(until + 1e-9 - self._t, motion.ends_at() - self._t - dt)
+        if room < 2 * dt:
+            return 0
+        gap = self.physics.clearance() - physics.GLIDE_GAP_M
+        if gap <= 0:  # not before it could have climbed clear (something else may be moving: a while)
+            self._glide_from = self._t + max(motion.reach_s(self._t, -gap), physics.REST_CHECK_STEPS * dt / 2)
+            return 0
+        n = int(min(room, motion.reach_s(self._t, gap)) * STEP_HZ)
+        return n if n >= 2 else 0
 
     def _gripping(self) -> bool:
         """The fingers or the arm are being driven. A wait (the hand held still at the
