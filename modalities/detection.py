@@ -116,6 +116,9 @@ class DetectionFilter:
         (None: the two frames coincide)."""
         self.params = params or DetectionFilterParams()
         self.base_from_workplane = base_from_workplane or RigidTransform.identity()
+        # the bounds are checked on every detection at every tick: the transform's rows as plain numbers
+        mount = self.base_from_workplane
+        self._rows = [(*row, t) for row, t in zip(mount.rotation.tolist(), mount.translation.tolist(), strict=True)]
         self._sightings: dict[str, deque[tuple[float, str]]] = {}  # instance id -> (stamp, class)
         self._counts: dict[str, Counter[str]] = {}  # instance id -> class -> sightings in the window
         self._runs: deque[float] = deque(maxlen=MAX_SIGHTINGS)  # the detector runs' stamps in the window
@@ -181,7 +184,8 @@ class DetectionFilter:
         presence = self.presence(d)
         if presence is not None and (presence[0] < MIN_SIGHTINGS or presence[0] < presence[1] * p.presence):
             return f"was seen in {presence[0]} of the last {presence[1]} detector runs: not yet an object"
-        x, y, _ = self.base_from_workplane.apply(d.p_workplane).tolist()
+        px, py, pz = d.p_workplane
+        x, y = (r0 * px + r1 * py + r2 * pz + t for r0, r1, r2, t in self._rows[:2])  # base frame
         if p.accepted_classes is not None and d.class_id not in p.accepted_classes:
             return "is not of detection.accepted_classes"
         if not (p.x_range_m[0] <= x <= p.x_range_m[1] and p.y_range_m[0] <= y <= p.y_range_m[1]):

@@ -312,7 +312,7 @@ def test_no_point_of_the_arm_moves_farther_or_accelerates_harder_than_the_motion
             if e < now < motion.ends_at() - e:
                 fingertips = [k.forward(motion.at(t)[0]) for t in (now - e, now, now + e)]
                 accel = np.linalg.norm(fingertips[0] - 2 * fingertips[1] + fingertips[2]) / e**2
-                assert accel <= motion.top_accel_m_s2()
+                assert accel <= motion.top_accel_m_s2
     assert checked == 12 * 4 * 8
 
 

@@ -348,6 +348,7 @@ class Motion:
             return self.stopped_at + (v0 / a if a > 0 else 0.0)
         return self.started_at + self.trajectory.duration_s
 
+    @functools.cached_property
     def top_accel_m_s2(self) -> float:
         """A bound on how hard any point of the arm accelerates during this motion (m/s^2): the
         path's acceleration (a stop's deceleration included) through each joint's lever, plus

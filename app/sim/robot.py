@@ -539,7 +539,7 @@ class SimulatedRobot:
         ending at ``until`` at the latest and a step before the motion does (its end is
         stepped as always). None for a motion that could shake a held object out of the grasp
         joint, or while something else moves (the clearance is 0 then)."""
-        if not self._glide or self._t < self._glide_from or motion.top_accel_m_s2() > self.physics.grasp_holds_m_s2:
+        if not self._glide or self._t < self._glide_from or motion.top_accel_m_s2 > self.physics.grasp_holds_m_s2:
             return 0
         dt = 1.0 / STEP_HZ
         room = min(until + 1e-9 - self._t, motion.ends_at() - self._t - dt)
