@@ -494,3 +494,27 @@ def test_a_workplane_calibrated_in_another_camera_frame_is_refused_in_one_line(t
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "camera_frame" in lines[0] and "'my_camera_frame'" in lines[0], result.stderr
+
+
+def test_asking_a_master_that_takes_the_request_and_never_answers_gives_up():
+    """The watch of a node asks its master for /run_id every second: a master being stopped
+    took a request and never answered it, the watch hung, and the node never ended after the
+    restart (bench ros-restarts, run 5 of 10). It gives up after ASK_MASTER_S: not there."""
+    import socket
+    import threading
+
+    from app.ros import master
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(1)
+    taken = []
+    threading.Thread(target=lambda: taken.append(server.accept()), daemon=True).start()  # accepts, never answers
+    answer = []
+    asking = threading.Thread(target=lambda: answer.append(master._run_id(f"http://127.0.0.1:{server.getsockname()[1]}/")),
+                              daemon=True)  # fmt: skip
+    asking.start()
+    asking.join(timeout=master.ASK_MASTER_S + 30)
+    server.close()
+    assert taken, "the request was not even taken"
+    assert not asking.is_alive() and answer == [None]

@@ -32,8 +32,17 @@ PICK_THEN_PLACE = """script:
 - {at: 7.5, point: right_area, for: 2.0}
 until: 30.0
 """
-CYCLE_S = 6.0  # a stop cycle: "pick the screwdriver", "stop" STOP_AFTER_S later, the next cycle
-STOP_AFTER_S = 1.5
+CYCLE_S = 6.0  # a stop cycle: "pick the screwdriver" (or the cover), "stop" STOP_AFTER_S later, the next cycle
+STOP_AFTER_S = 0.5
+# The stop bench's world: two objects 30 cm apart, picked in turn, so that every pick begins with
+# a long move and every stop comes while the arm moves, never once it holds what it picked (a
+# stopped pick that had closed the fingers holds the object, and the next pick of it would only
+# ask where to put it first).
+STOP_WORLD = """world:
+  objects:
+  - {id: sd1, class: screwdriver, at: [0.25, 0.30]}
+  - {id: cv1, class: cover, at: [0.55, 0.30]}
+"""
 
 
 def free_port() -> int:
@@ -157,9 +166,11 @@ def stop_latency(runs: int, progress: Callable[[str], None] = lambda _: None) ->
     master = Master()
     master.start()
     os.environ.update({"ROS_MASTER_URI": master.env["ROS_MASTER_URI"], "ROS_HOME": master.env["ROS_HOME"]})
-    lines = [f"- {{at: {i * CYCLE_S + dt:.1f}, say: {said}}}\n" for i in range(runs)
-             for dt, said in ((0.0, "pick the screwdriver"), (STOP_AFTER_S, "stop"))]  # fmt: skip
-    script = "script:\n" + "".join(lines) + f"until: {runs * CYCLE_S + 5:.1f}\n"
+    # each stop at another moment of the decision node's 0.1 s tick (a stop just after a tick waits for the next)
+    lines = [f"- {{at: {i * CYCLE_S + dt:.3f}, say: {said}}}\n" for i in range(runs)
+             for dt, said in ((0.0, f"pick the {('screwdriver', 'cover')[i % 2]}"),
+                              (STOP_AFTER_S + (i * 0.037) % 0.1, "stop"))]  # fmt: skip
+    script = STOP_WORLD + "script:\n" + "".join(lines) + f"until: {runs * CYCLE_S + 5:.1f}\n"
     latencies: list[float] = []
     stops: list[float] = []
     with tempfile.TemporaryDirectory() as tmp:

@@ -12,11 +12,13 @@ whatever its threads wait for; it prints every thread's stack on stderr on ``SIG
 from __future__ import annotations
 
 import faulthandler
+import http.client
 import os
 import signal
 import sys
 import threading
 import time
+import xmlrpc.client
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -87,12 +89,30 @@ class MasterUnavailableError(InputError):
     """No ROS master answered in time."""
 
 
-def _run_id() -> str | None:
-    """The master's ``/run_id``, or None when it does not answer."""
+ASK_MASTER_S = 3.0  # a master that has not answered by then is not there
+
+
+class _Bounded(xmlrpc.client.Transport):
+    """XML-RPC over HTTP that gives up after ``ASK_MASTER_S``: rosgraph's proxy waits for ever,
+    and a master being stopped can take a request and never answer it (the watch then hung,
+    and its node never ended)."""
+
+    def make_connection(self, host: Any) -> http.client.HTTPConnection:
+        connection = super().make_connection(host)
+        connection.timeout = ASK_MASTER_S
+        return connection
+
+
+def _run_id(uri: str | None = None) -> str | None:
+    """The master's ``/run_id`` (the one at ``uri``, default ``ROS_MASTER_URI``), or None when
+    it does not answer within ``ASK_MASTER_S``."""
     try:
-        return str(rosgraph.Master("/pointing_cell_watch").getParam("/run_id"))
-    except Exception:  # a refused connection, a master shutting down: not there
+        proxy = xmlrpc.client.ServerProxy(uri or rosgraph.get_master_uri(), transport=_Bounded())
+        reply: Any = proxy.getParam("/pointing_cell_watch", "/run_id")  # [code, message, value]
+        code, _message, value = reply
+    except Exception:  # a refused connection, no answer, a master shutting down: not there
         return None
+    return str(value) if code == 1 else None
 
 
 def init_node(name: str, wait_s: float | None = None, **kwargs: object) -> None:
