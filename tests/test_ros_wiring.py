@@ -518,3 +518,32 @@ def test_asking_a_master_that_takes_the_request_and_never_answers_gives_up():
     server.close()
     assert taken, "the request was not even taken"
     assert not asking.is_alive() and answer == [None]
+
+
+def test_a_node_ends_only_once_the_frame_in_its_models_is_done_and_starts_no_other():
+    """A model's native threads still running when the process exits abort it (-6): the
+    gesturing node's end waits for the frame under way (NativeWork.close), and a frame that
+    comes later is not started."""
+    import threading
+
+    from app.ros.master import NativeWork
+
+    native, done, started = NativeWork(), threading.Event(), threading.Event()
+
+    def frame():
+        with native.work() as go:
+            assert go
+            started.set()
+            time.sleep(0.5)  # the models at work
+            done.set()
+
+    worker = threading.Thread(target=frame)
+    worker.start()
+    assert started.wait(10)
+    assert native.close(within_s=30) and done.is_set()  # it waited for the frame
+    with native.work() as go:
+        assert not go  # and no frame starts after the end
+    worker.join()
+    busy = NativeWork()
+    with busy.work():
+        assert not busy.close(within_s=0.2)  # a frame that does not end in time: said, not waited for ever

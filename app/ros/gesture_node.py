@@ -50,7 +50,7 @@ from app.ros.convert import (
     point_stamped,
     transform_stamped,
 )
-from app.ros.master import init_node, quiet_on_shutdown, subscribe
+from app.ros.master import NativeWork, init_node, quiet_on_shutdown, subscribe
 from app.ros.topics import COLOR, DEPTH, DETECTIONS, INFO, MARKERS, PEOPLE, POINTERS, POSES, PROJECTION
 from app.runtime.annotation import draw_projection
 from app.runtime.assembly import assemble_front
@@ -64,6 +64,7 @@ from skills.events import EventLog
 from skills.perception import PerceptionFrame, PerceptionPipeline
 
 POSE_BATCH_S = 0.05  # OpenDR's messages of one frame arrive within this
+CLOSE_S = 8.0  # how long the node waits, as it ends, for the frame in the models
 
 
 def marker(point: PointStamped, arm: str) -> Marker:
@@ -84,6 +85,7 @@ class GesturingNode:
         self.intrinsics: Any = None
         self.depth: DepthImage | None = None
         self.lock = threading.Lock()
+        self.native = NativeWork()  # a frame in the models: not under way when the node exits
         self.batch_lock = threading.Lock()
         self._batch: Any = ()  # (stamp, poses, first arrival) of the frame being gathered
         self.pointers = {arm: rospy.Publisher(topic, PointStamped, queue_size=10) for arm, topic in POINTERS.items()}
@@ -162,10 +164,13 @@ class GesturingNode:
         if depth is None or pipeline is None:
             return
         rgb, stamp = image_array(msg), msg.header.stamp
-        if self.estimator is None:
-            self.publish_detections(pipeline.detect(stamp.to_sec(), rgb, depth), stamp)
-            return
-        frame = pipeline.frame(stamp.to_sec(), rgb, depth)
+        with self.native.work() as go:
+            if not go:
+                return
+            if self.estimator is None:
+                self.publish_detections(pipeline.detect(stamp.to_sec(), rgb, depth), stamp)
+                return
+            frame = pipeline.frame(stamp.to_sec(), rgb, depth)
         self.publish_detections(None if frame.detections is None else list(frame.detections), stamp)
         self.publish(frame, stamp, rgb)
 
@@ -237,8 +242,9 @@ def run(cell: CellConfig, workplane_path: str, use_pose_topic: bool, camera: str
                          f"file's camera.frame is {cell.camera.frame!r} (one camera, one name: calibrate again, or "
                          "set camera.frame)")  # fmt: skip
     init_node("gesture_pointer")
-    GesturingNode(cell, workplane, use_pose_topic, depth_scale_m)
+    node = GesturingNode(cell, workplane, use_pose_topic, depth_scale_m)
     if camera:
         publish_camera(camera, cell.camera.frame, loop)
     rospy.loginfo("gesturing node up")
     rospy.spin()
+    node.native.close(CLOSE_S)

@@ -36,6 +36,32 @@ restarted = threading.Event()  # set when this node's master restarted
 refused: list[int] = []  # the exit code of a node that ended on bad input after it had started (2)
 
 
+class NativeWork:
+    """What a node's callbacks do in native code (a model's inference on a frame): it must
+    not be under way when the process exits, or the library's threads abort it ("terminate
+    called without an active exception", -6: the gesturing node, once in 25 master restarts).
+    :meth:`work` runs one piece (and says whether to: not once the node ends), :meth:`close`
+    waits for the one under way."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._closed = False
+
+    @contextmanager
+    def work(self) -> Iterator[bool]:
+        with self._lock:
+            yield not self._closed and not ending()
+
+    def close(self, within_s: float) -> bool:
+        """No more work; True once the piece under way (if any) has ended, False when it
+        has not ``within_s`` seconds later."""
+        self._closed = True
+        if self._lock.acquire(timeout=within_s):
+            self._lock.release()
+            return True
+        return False
+
+
 def ending() -> bool:
     """Whether rospy is shutting down (``rospy.is_shutdown()`` turns true only after the
     shutdown hooks ran, while the node's threads still publish)."""
