@@ -328,3 +328,22 @@ def test_a_stopped_motion_is_done_once_it_has_come_to_rest_wherever_the_clock_la
         assert not motion.done(rest - 1e-3)
         assert motion.done(rest) and motion.done(sum([1 / 120] * int(rest * 120 + 1)))
         assert motion.path(rest)[1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_every_class_is_grasped_with_the_fingertips_clear_of_the_board(cell):
+    """At the grasp height the fingertips stand off the board (at 8 mm they stood on it, and
+    an arm a fraction of a millimetre lower pressed them in: their friction held the fingers
+    open and a small bolt's grasp failed)."""
+    from app.sim.robot import _grasp_z
+
+    _, _, robot = rig(cell, [])
+    p, k = robot.physics.p, robot.physics.kinematics
+    for c in (c for c in cell.classes.values() if c.graspable):
+        z = _grasp_z(c)
+        q = k.inverse((0.40, 0.30, z), panda.top_down(k.p, 0.0))
+        assert q is not None, c.id
+        robot.physics.place_arm(q)
+        for finger in panda.FINGER_JOINTS:
+            p.resetJointState(robot.physics.arm, finger, panda.MAX_OPENING_M / 2)
+            gap = min(x[8] for x in p.getClosestPoints(robot.physics.arm, robot.physics.board, 0.05, linkIndexA=finger))
+            assert gap >= 0.0005, (c.id, finger, gap)

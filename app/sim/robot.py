@@ -55,6 +55,11 @@ HANDOVER_REACH_M = 0.60  # the hand-over pose: this far from the base towards th
 HANDOVER_HEIGHT_M = 0.30  # ... this high above the board
 SLIPPED_FRICTION = 0.002  # an injected grasp failure: the object's friction while grasped (bullet multiplies the two)
 MOVED_M = 0.005  # an object not touched by the skill that moved farther than this was knocked
+# The fingertips reach this far below the point between them (the hand's point; measured on the
+# URDF's collision meshes, top-down). Grasped at 8 mm they stood on the board, and an arm a
+# fraction of a millimetre lower pressed them into it: their friction held the fingers open.
+FINGERTIP_DEPTH_M = 0.00825
+FINGERTIP_CLEARANCE_M = 0.001
 
 
 @dataclass
@@ -609,8 +614,9 @@ class SimulatedRobot:
 
 def _grasp_z(c: ObjectClass) -> float:
     """The hand's height over the board (m) where it grasps an object of class ``c``: its
-    middle, the fingertips clear of the board."""
-    return max(c.size_m[2] / 2, 0.008)
+    middle, the fingertips ``FINGERTIP_CLEARANCE_M`` clear of the board (a flat object is
+    grasped higher than its middle)."""
+    return max(c.size_m[2] / 2, FINGERTIP_DEPTH_M + FINGERTIP_CLEARANCE_M)
 
 
 def _opening(c: ObjectClass) -> float:
