@@ -547,3 +547,24 @@ def test_a_node_ends_only_once_the_frame_in_its_models_is_done_and_starts_no_oth
     busy = NativeWork()
     with busy.work():
         assert not busy.close(within_s=0.2)  # a frame that does not end in time: said, not waited for ever
+
+
+@pytest.mark.parametrize(("reply", "run_id"), [([1, "", "a1b2"], "a1b2"),
+                                               ([-1, "Parameter [/run_id] is not set", 0], None)])  # fmt: skip
+def test_a_masters_run_id_is_read_from_its_reply_and_a_master_without_one_is_not_there(reply, run_id):
+    """The watch's own XML-RPC call (bounded, unlike rosgraph's): the master's reply [code,
+    message, value] gives /run_id when the code says so; a master still starting has none."""
+    import threading
+    from xmlrpc.server import SimpleXMLRPCServer
+
+    from app.ros import master
+
+    asked = []
+    server = SimpleXMLRPCServer(("127.0.0.1", 0), logRequests=False)
+    server.register_function(lambda caller, key: asked.append((caller, key)) or reply, "getParam")
+    threading.Thread(target=server.handle_request, daemon=True).start()
+    try:
+        assert master._run_id(f"http://127.0.0.1:{server.server_address[1]}/") == run_id
+    finally:
+        server.server_close()
+    assert asked == [("/pointing_cell_watch", "/run_id")]

@@ -349,22 +349,32 @@ class Motion:
         return self.started_at + self.trajectory.duration_s
 
     @functools.cached_property
+    def _lever_m(self) -> float:
+        """How far (m) a point of the arm moves at most per unit of the path: each joint's
+        travel times its lever (:data:`JOINT_LEVER_M`). 0 for a move of no length."""
+        if math.isinf(self.trajectory.speed):  # nowhere to go (Trajectory.plan)
+            return 0.0
+        return float(np.dot(JOINT_LEVER_M, np.abs(self.trajectory.goal - self.trajectory.start)))
+
+    @functools.cached_property
     def top_accel_m_s2(self) -> float:
         """A bound on how hard any point of the arm accelerates during this motion (m/s^2): the
         path's acceleration (a stop's deceleration included) through each joint's lever, plus
         the turning of every joint at the path's top speed."""
-        travel = np.abs(self.trajectory.goal - self.trajectory.start)
-        lever = float(np.dot(JOINT_LEVER_M, travel))
+        if self._lever_m == 0.0:
+            return 0.0
         speed = self.trajectory.speed
-        return lever * (max(self._decel, self.trajectory.accel) + speed * speed * float(np.sum(travel)))
+        travel = float(np.sum(np.abs(self.trajectory.goal - self.trajectory.start)))
+        return self._lever_m * (max(self._decel, self.trajectory.accel) + speed * speed * travel)
 
     def reach_s(self, now: float, distance_m: float) -> float:
         """How long from ``now`` (s) no point of the arm can have moved ``distance_m``: each
         joint's speed times its lever (:data:`JOINT_LEVER_M`) bounds a point's speed, and the
         path's speed grows at most at the trajectory's acceleration (a stop only slows it)."""
-        lever = float(np.dot(JOINT_LEVER_M, np.abs(self.trajectory.goal - self.trajectory.start)))  # m per path unit
-        v0 = self.path(now)[1] * lever
-        a = 0.0 if self.stopped_at is not None else self.trajectory.accel * lever
-        if a <= 0.0 or math.isinf(a):
-            return distance_m / v0 if v0 > 0 else (math.inf if a <= 0.0 else 0.0)
+        if self._lever_m == 0.0:
+            return math.inf  # no point moves
+        v0 = self.path(now)[1] * self._lever_m
+        a = 0.0 if self.stopped_at is not None else self.trajectory.accel * self._lever_m
+        if a == 0.0:
+            return distance_m / v0 if v0 > 0 else math.inf
         return (math.sqrt(v0 * v0 + 2 * a * distance_m) - v0) / a

@@ -349,12 +349,13 @@ class PhysicsCell:
             p.resetBaseVelocity(self._grasped, (np.asarray(hand[6]) + np.cross(hand[7], lever)).tolist(), hand[7])
         reach = FINGER_SPEED_M_S * n / STEP_HZ
         for finger in panda.FINGER_JOINTS:
-            way = self._finger_target - p.getJointState(self.arm, finger)[0]
+            at = p.getJointState(self.arm, finger)[0]
+            way = self._finger_target - at
             if abs(way) <= reach:
                 p.resetJointState(self.arm, finger, self._finger_target, 0.0)
             else:
-                at = self._finger_target - way + math.copysign(reach, way)  # from where it is
-                p.resetJointState(self.arm, finger, at, math.copysign(FINGER_SPEED_M_S, way))
+                towards = math.copysign(1.0, way)
+                p.resetJointState(self.arm, finger, at + towards * reach, towards * FINGER_SPEED_M_S)
         self._still = False
 
     @property
