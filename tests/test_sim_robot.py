@@ -139,6 +139,30 @@ def test_a_grasp_that_slips_is_reported_and_the_robot_does_not_claim_to_hold(cel
     assert ticks_until_done(clock, robot)[0] is SkillStatus.SUCCEEDED and robot.state.holding == "bb3"
 
 
+@pytest.mark.parametrize("oid", ["sb1", "sb4", "bb1"])
+def test_an_object_held_in_a_still_hand_rests_there_and_nothing_is_stepped(cell, oid):
+    """The grasp joint holds the object up; Bullet's finger contacts against it rattled a
+    small bolt in a still hand for as long as it was held (turning at up to 2 rad/s), and a
+    world with an object not at rest is stepped every step."""
+    clock, world, robot = rig(cell)
+    cls = world.objects[oid].class_id
+    robot.pick(target(oid, world.objects[oid].xy, cls))
+    assert ticks_until_done(clock, robot)[0] is SkillStatus.SUCCEEDED and robot.state.holding == oid
+    for _ in range(5):  # the rest check runs every 0.2 s
+        clock.advance(TICK_S)
+        robot.poll()
+    assert robot.physics.still
+    solved, at = robot.physics.solved, robot.physics.position(oid)
+    for _ in range(30):
+        clock.advance(TICK_S)
+        assert robot.poll() is SkillStatus.SUCCEEDED and robot.state.holding == oid
+    assert robot.physics.solved == solved  # nothing stepped for 3 s
+    assert np.array_equal(robot.physics.position(oid), at)
+    assert {"left", "right"} <= robot.physics.touching(oid)
+    robot.place((0.12, 0.45, 0.0), "right_area")  # and it moves on with the hand when the arm does
+    assert ticks_until_done(clock, robot)[0] is SkillStatus.SUCCEEDED and world.area_of(oid) == "right_area"
+
+
 def test_a_handed_over_object_is_held_until_the_operator_takes_it(cell):
     clock, world, robot = rig(cell)
     robot.pick(target("bb2", world.objects["bb2"].xy))

@@ -368,7 +368,10 @@ class PhysicsCell:
         is being driven. Every ``REST_CHECK_STEPS`` the objects that rest (and are not in
         the fingers) are put to sleep, so that Bullet solves only what moves (it would wait
         2 s of stepped rest, and a still world is not stepped); when the arm and the gripper
-        are still and every object rests, nothing is stepped."""
+        are still and every object rests, nothing is stepped. An object the grasp joint holds
+        up (its force beyond the object's weight) rests with the hand: in a still hand it
+        stays where it is (Bullet's finger contacts against the joint rattle a light one there,
+        a small bolt turning at up to 2 rad/s within a millimetre, for as long as it is held)."""
         n = round(seconds * STEP_HZ)
         if n <= 0:
             return
@@ -383,7 +386,8 @@ class PhysicsCell:
         self._since_check += n
         if self._since_check >= REST_CHECK_STEPS:
             self._since_check = 0
-            resting = [i for i in self.bodies if self.resting(i)]
+            held = self._ids.get(self._grasped) if self._grasped is not None and self._grasp_load_m_s2 > 0 else None
+            resting = [i for i in self.bodies if i == held or self.resting(i)]
             for i in resting:
                 if i not in self._awake:
                     self._sleep(self.bodies[i].uid)
