@@ -371,3 +371,44 @@ def test_every_class_is_grasped_with_the_fingertips_clear_of_the_board(cell):
             p.resetJointState(robot.physics.arm, finger, panda.MAX_OPENING_M / 2)
             gap = min(x[8] for x in p.getClosestPoints(robot.physics.arm, robot.physics.board, 0.05, linkIndexA=finger))
             assert gap >= 0.0005, (c.id, finger, gap)
+
+
+def test_the_panda_without_visuals_collides_with_the_same_shapes_as_pybullet_datas():
+    """Its collision meshes are cut down to their hulls' corners (a third of the time to
+    load): every link's collision shape, as Bullet builds it, is the one it builds from the
+    URDF that pybullet_data ships, and the inertias are the same."""
+    import re
+    from pathlib import Path
+
+    import pybullet
+
+    full = Path(panda.urdf(visuals=True))
+    plain = re.sub(r"<visual>.*?</visual>", "", full.read_text(), flags=re.DOTALL)
+    reference = Path(panda.urdf(visuals=False)).parent / "reference.urdf"
+    reference.write_text(plain.replace("package://meshes/", f"{full.parent}/meshes/"))
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+
+        def shapes(path):
+            body = pybullet.loadURDF(str(path), useFixedBase=True, physicsClientId=client)
+            links = range(-1, pybullet.getNumJoints(body, physicsClientId=client))
+            corners = [pybullet.getMeshData(body, j, physicsClientId=client)[1] for j in links]
+            meshes = [np.array(sorted(map(tuple, np.round(c, 9)))) for c in corners]
+            data = [pybullet.getCollisionShapeData(body, j, physicsClientId=client) for j in links]
+            frames = [[(d[2], d[3], d[5], d[6]) for d in shapes] for shapes in data]  # all but the file's name
+            inertia = [pybullet.getDynamicsInfo(body, j, physicsClientId=client)[:3] for j in links]
+            return meshes, frames, inertia
+
+        cut, cut_frames, cut_inertia = shapes(panda.urdf(visuals=False))
+        ref, ref_frames, ref_inertia = shapes(reference)
+    finally:
+        pybullet.disconnect(client)
+    assert sum(len(m) for m in ref) > 1000  # the hulls' corners: links with hundreds of them
+    assert len(cut) == len(ref) and all(np.array_equal(a, b) for a, b in zip(cut, ref, strict=True))
+    assert cut_frames == ref_frames and cut_inertia == ref_inertia
+
+    def vertices(urdf):
+        meshes = re.findall(r'filename="([^"]+[.]obj)"', Path(urdf).read_text())
+        return sum(line.startswith("v ") for name in meshes for line in Path(name).read_text().splitlines())
+
+    assert vertices(panda.urdf(visuals=False)) < vertices(reference) / 3  # what loading it costs

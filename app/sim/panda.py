@@ -56,9 +56,11 @@ JOINT_LEVER_M = np.array([1.3, 1.3, 1.1, 0.9, 0.55, 0.55, 0.3])
 
 def urdf(visuals: bool = True) -> str:
     """The Panda URDF of ``pybullet_data`` (the arm, the hand and its meshes); without
-    ``visuals``, a copy without its ``<visual>`` elements (the same links, joints, inertias and
-    collision meshes; a tenth of the time to load, 15 ms: the visual meshes are 9 MB), for a
-    world nobody renders and for the kinematics."""
+    ``visuals``, a copy without its ``<visual>`` elements and with each collision mesh cut
+    down to the corners of its convex hull (the same links, joints, inertias and collision
+    shapes: Bullet collides with a mesh's convex hull; loading takes a third of the time,
+    4 ms, and a tenth of the full URDF's: the visual meshes are 9 MB), for a world nobody
+    renders and for the kinematics."""
     import pybullet_data
 
     path = f"{pybullet_data.getDataPath()}/franka_panda/panda.urdf"
@@ -70,9 +72,50 @@ def _without_visuals(path: str) -> str:
     folder = Path(tempfile.mkdtemp(prefix="pointing-panda-"))
     atexit.register(shutil.rmtree, folder, ignore_errors=True)
     text = re.sub(r"<visual>.*?</visual>", "", Path(path).read_text(), flags=re.DOTALL)
+    meshes = Path(path).parent / "meshes"
+    names = sorted(set(re.findall(r'package://meshes/(collision/[^"]+\.obj)', text)))
+    for name, hull in zip(names, hull_corners_obj([meshes / name for name in names]), strict=True):
+        (folder / name).parent.mkdir(parents=True, exist_ok=True)
+        (folder / name).write_text(hull)
+        text = text.replace(f"package://meshes/{name}", str(folder / name))
     stripped = folder / "panda.urdf"
-    stripped.write_text(text.replace("package://meshes/", f"{Path(path).parent}/meshes/"))
+    stripped.write_text(text.replace("package://meshes/", f"{meshes}/"))
     return str(stripped)
+
+
+HULL_MATCH_M = 1e-4  # Bullet's hull corners lie within 2e-5 m of the mesh vertices they come from
+
+
+def hull_corners_obj(meshes: Sequence[Path]) -> list[str]:
+    """For each mesh, a Wavefront OBJ of the vertices at the corners of its convex hull (as
+    Bullet finds them, to within ``HULL_MATCH_M``), each written exactly as the mesh gives it,
+    in a fan of triangles that names every one: Bullet collides with the convex hull of an
+    OBJ's vertices, and the faces do not matter. The mesh itself when a corner is not near
+    one of its vertices."""
+    import pybullet
+
+    out = []
+    client = connect()
+    cid = client._client
+    try:
+        for mesh in meshes:
+            original = mesh.read_text()
+            rows = [line.split()[1:4] for line in original.splitlines() if line.startswith("v ")]
+            vertices = np.array(rows, dtype=np.float64)
+            shape = pybullet.createCollisionShape(pybullet.GEOM_MESH, vertices=vertices.tolist(), physicsClientId=cid)
+            body = pybullet.createMultiBody(0.0, shape, physicsClientId=cid)
+            corners = np.array(pybullet.getMeshData(body, -1, physicsClientId=cid)[1])
+            squared = (corners**2).sum(axis=1)[:, None] + (vertices**2).sum(axis=1)[None, :] - 2 * corners @ vertices.T
+            near = squared <= HULL_MATCH_M**2
+            if len(corners) < 4 or not near.any(axis=1).all():
+                out.append(original)
+                continue
+            kept = dict.fromkeys(" ".join(rows[i]) for i in np.flatnonzero(near.any(axis=0)))  # near-copies too
+            lines = [f"v {row}" for row in kept] + [f"f 1 {i} {i + 1}" for i in range(2, len(kept))]
+            out.append("\n".join(lines) + "\n")
+    finally:
+        release(client)
+    return out
 
 
 ROOT_LINK = "panda_link0"  # the URDF's root: the robot's base
