@@ -215,7 +215,7 @@ def test_the_fast_observation_matches_keypoints_and_patches(cell, camera, true_w
     joints = skeleton(cell.operator, {"right": (0.3, 0.3)})
     ray = {k: v for k, v in joints.items() if k.endswith(("shoulder", "elbow", "wrist"))}
     a = camera.table_image()
-    pose, saved = camera.observe(a, ray, layout("openpose18"))
+    pose, saved, _ = camera.observe(a, ray, layout("openpose18"))
     assert np.allclose(pose.keypoints, camera.keypoints(ray, layout("openpose18")).keypoints)
     full = camera.render_depth(joints)  # the full rendering agrees at the joints
     for u, v, _ in pose.keypoints[pose.keypoints[:, 2] > 0]:

@@ -60,7 +60,7 @@ class Pointer:
             aim = error.aim(self.cell.operator, hand, target, self.rng, offset)
             joints = skeleton(self.cell.operator, {hand: aim})
             used = {k: v for k, v in joints.items() if k in self._joints}
-            pose, saved = self.camera.observe(
+            pose, saved, _ = self.camera.observe(
                 self.depth, used, self.layout, noise_px=KEYPOINT_NOISE_PX, noise_m=DEPTH_NOISE_M, rng=self.rng
             )
             try:

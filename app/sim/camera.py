@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -35,6 +36,19 @@ _TORSO_RADIUS_M = 0.16
 _JOINT_PATCH_M = 0.015
 TABLE_GREY, BOARD_GREY = 200, 235  # the colour image's table and board
 _TABLE_CACHE: dict[tuple[object, bytes, float], NDArray[np.generic]] = {}
+
+
+Projected = tuple[str, float, float, float, float]  # a joint: name, u, v (px), depth (m), its patch's radius (px)
+
+
+class Observation(NamedTuple):
+    """One person in one frame of :meth:`SimulatedCamera.observe`: the keypoints, the depth
+    patches painted (for :meth:`~SimulatedCamera.restore`), and the joints in front of the
+    camera as projected (for :meth:`~SimulatedCamera.hide_occluded`)."""
+
+    pose: Pose2D
+    patches: list[tuple[slice, slice, NDArray[np.uint16]]]
+    joints: list[Projected]
 
 
 @dataclass
@@ -119,35 +133,33 @@ class SimulatedCamera:
         rng: np.random.Generator | None = None,
         confidence: float = 0.9,
         person_id: int | None = None,
-    ) -> tuple[Pose2D, list[tuple[slice, slice, NDArray[np.uint16]]]]:
+    ) -> Observation:
         """The fast path of the simulated cell, one frame: the joints' keypoints (as
         :meth:`keypoints`; ``person_id`` the track id a tracking estimator gives), and each
         joint's surface patch painted into ``base`` in place (the refinery reads depth only
-        around keypoints), projecting the joints once. Give the second value to
-        :meth:`restore` after use."""
+        around keypoints), projecting the joints once. Give its ``patches`` to
+        :meth:`restore` after use, its ``joints`` to :meth:`hide_occluded`."""
         k = self.intrinsics
         names = [n for n in joints_workplane if layout.index(n) is not None]
         kp = np.empty((layout.size, 3))
         kp[:] = (-1.0, -1.0, 0.0)
         saved: list[tuple[slice, slice, NDArray[np.uint16]]] = []
         if not names:
-            return Pose2D(layout, kp, person_id), saved
-        p_cam = self.camera_from_workplane.apply(np.array([joints_workplane[n] for n in names]))
-        z = p_cam[:, 2]
-        uv = np.stack([p_cam[:, 0] / z * k.fx + k.ppx, p_cam[:, 1] / z * k.fy + k.ppy], axis=1)  # no distortion
+            return Observation(Pose2D(layout, kp, person_id), saved, [])
+        uv, z = self._project(joints_workplane, names)
         gen = rng if rng is not None else np.random.default_rng(0)
         seen_uv = uv + gen.normal(0.0, noise_px, uv.shape) if noise_px > 0 else uv
-        width, height = k.width, k.height
-        rows_of = zip(names, uv.tolist(), seen_uv.tolist(), z.tolist(), strict=True)
-        shown = [(name, u, v, su, sv, depth_m) for name, (u, v), (su, sv), depth_m in rows_of
-                 if depth_m > 0.05 and 0 <= u < width and 0 <= v < height]  # fmt: skip
+        width, height, patch_px = k.width, k.height, _JOINT_PATCH_M * k.fx
+        joined = zip(names, uv.tolist(), seen_uv.tolist(), z.tolist(), strict=True)
+        front = [(name, u, v, depth_m, max(3, round(patch_px / depth_m)), su, sv)
+                 for name, (u, v), (su, sv), depth_m in joined if depth_m > 0.05]  # fmt: skip
+        shown = [row for row in front if 0 <= row[1] < width and 0 <= row[2] < height]
         # one depth draw per joint in view, in order (as many single draws would give)
         depth_noise = rng.normal(0.0, noise_m, len(shown)).tolist() if noise_m and rng is not None else None
-        data, scale, patch_px = base.data, base.scale_m, _JOINT_PATCH_M * k.fx
-        for i, (name, u, v, su, sv, depth_m) in enumerate(shown):
+        data, scale = base.data, base.scale_m
+        for i, (name, u, v, depth_m, r, su, sv) in enumerate(shown):
             if 0 <= su < width and 0 <= sv < height:
                 kp[layout.index(name)] = (su, sv, confidence)
-            r = max(3, round(patch_px / depth_m))
             ru, rv = round(u), round(v)
             rows = slice(max(rv - r, 0), min(rv + r + 1, height))
             cols = slice(max(ru - r, 0), min(ru + r + 1, width))
@@ -155,33 +167,42 @@ class SimulatedCamera:
             if depth_noise is not None:
                 depth_m += depth_noise[i]
             data[rows, cols] = min(max(round(depth_m / scale), 0), 65535)
-        return Pose2D(layout, kp, person_id), saved
+        projected = [(name, u, v, depth_m, float(r)) for name, u, v, depth_m, r, _, _ in front]
+        return Observation(Pose2D(layout, kp, person_id), saved, projected)
 
-    def hide_occluded(self, people: Sequence[tuple[Pose2D, Mapping[str, FloatArray]]], confidence: float = 0.05,
-                      margin_m: float = 0.03) -> list[Pose2D]:  # fmt: skip
-        """The poses of several people in one frame (each with the joints it was observed
-        from, workplane frame), with each keypoint that another person's nearer joint covers
-        given a low ``confidence``: a pose estimator reports a joint it cannot see so (a
-        bystander's arm in front of the operator's hand), and the refinery drops it."""
+    def projected(self, joints_workplane: Mapping[str, FloatArray], layout: KeypointLayout) -> list[Projected]:
+        """The joints of ``layout`` in front of the camera, projected (for :meth:`hide_occluded`
+        with poses not made by :meth:`observe`): name, u, v (px), depth (m), patch radius (px)."""
+        names = [n for n in joints_workplane if layout.index(n) is not None]
+        if not names:
+            return []
+        uv, z = self._project(joints_workplane, names)
+        patch_px = _JOINT_PATCH_M * self.intrinsics.fx
+        rows = zip(names, uv.tolist(), z.tolist(), strict=True)
+        return [(name, u, v, depth_m, float(max(3, round(patch_px / depth_m))))
+                for name, (u, v), depth_m in rows if depth_m > 0.05]  # fmt: skip
+
+    def _project(self, joints_workplane: Mapping[str, FloatArray], names: list[str]) -> tuple[FloatArray, FloatArray]:
+        """(n, 2) pixels (no distortion) and (n,) depths (m) of the named joints, projected together."""
         k = self.intrinsics
-        projected: list[list[tuple[str, float, float, float, float]]] = []  # name, u, v, z, patch radius px
-        for pose, joints in people:
-            names = [n for n in joints if pose.layout.index(n) is not None]
-            rows = []
-            if names:
-                p_cam = self.camera_from_workplane.apply(np.array([joints[n] for n in names]))
-                for name, (x, y, z) in zip(names, p_cam.tolist(), strict=True):
-                    if z > 0.05:
-                        r = max(3, round(_JOINT_PATCH_M * k.fx / z))
-                        rows.append((name, x / z * k.fx + k.ppx, y / z * k.fy + k.ppy, z, float(r)))
-            projected.append(rows)
+        p_cam = self.camera_from_workplane.apply(np.array([joints_workplane[n] for n in names]))
+        z = p_cam[:, 2]
+        return np.stack([p_cam[:, 0] / z * k.fx + k.ppx, p_cam[:, 1] / z * k.fy + k.ppy], axis=1), z
+
+    def hide_occluded(self, people: Sequence[tuple[Pose2D, Sequence[Projected]]], confidence: float = 0.05,
+                      margin_m: float = 0.03) -> list[Pose2D]:  # fmt: skip
+        """The poses of several people in one frame (each with its joints as projected: an
+        :class:`Observation`'s ``joints``, or :meth:`projected`), with each keypoint that
+        another person's nearer joint covers given a low ``confidence``: a pose estimator
+        reports a joint it cannot see so (a bystander's arm in front of the operator's
+        hand), and the refinery drops it."""
         out = []
-        for i, (pose, _) in enumerate(people):
+        for i, (pose, joints) in enumerate(people):
             kp = np.array(pose.keypoints, dtype=np.float64)
-            for name, u, v, z, _ in projected[i]:
+            for name, u, v, z, _ in joints:
                 covered = any(
                     abs(u - u2) <= r2 and abs(v - v2) <= r2 and z2 < z - margin_m
-                    for j, others in enumerate(projected) if j != i for _, u2, v2, z2, r2 in others
+                    for j, (_, others) in enumerate(people) if j != i for _, u2, v2, z2, r2 in others
                 )  # fmt: skip
                 if covered:
                     kp[pose.layout.names.index(name), 2] = min(kp[pose.layout.names.index(name), 2], confidence)

@@ -18,16 +18,15 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from app.cell import CellConfig
 from app.runtime.assembly import assemble_front
-from app.sim.camera import SimulatedCamera
+from app.sim.camera import Observation, SimulatedCamera
 from app.sim.detector import DetectorErrors, SimulatedDetector
-from app.sim.operator import FloatArray, PointingError, skeleton
+from app.sim.operator import FloatArray, PointingError, pointing_arm, resting_skeleton
 from app.sim.robot import Faults, SimulatedRobot
 from app.sim.world import World
-from modalities.keypoints import Pose2D, layout
+from modalities.keypoints import layout
 from modalities.perception import bystander_every
 from modalities.pose.schedule import RoleSchedule
 from modalities.speech import HeardUtterances
@@ -98,6 +97,7 @@ class SimulatedOperator:
         self.rng = rng
         self._said = 0
         self._gesture: tuple[Point, np.ndarray, bool] | None = None  # the action, offset, ghost
+        self._centre: tuple[tuple[float, float], FloatArray] | None = None  # the gesture's target, its centre
 
     def due_utterances(self, now: float) -> list[str]:
         says = [a for a in self.script if isinstance(a, Say)]
@@ -137,12 +137,20 @@ class SimulatedOperator:
                     error = self.error.held() if a.careful else self.error
                     ghost = bool(error.ghost_rate) and bool(self.rng.random() < error.ghost_rate)
                     self._gesture = (a, error.gesture_offset(self.rng), ghost)
+                    self._centre = None
                 return a.target
         return None
 
     @property
     def gesture_offset(self) -> np.ndarray | None:
         return None if self._gesture is None else self._gesture[1]
+
+    def aim(self, target_xy: tuple[float, float], rng: np.random.Generator) -> FloatArray:
+        """The board point (3,) this frame of the gesture points at (:meth:`PointingError.aim`);
+        its centre is worked out once for the gesture while its target stays where it is."""
+        if self._centre is None or self._centre[0] != target_xy:
+            self._centre = (target_xy, self.error.centre(self.body, self.hand, target_xy, self.gesture_offset))
+        return self.error.jitter(self._centre[1], rng)
 
     @property
     def ghost(self) -> bool:
@@ -210,6 +218,8 @@ class SimulatedCell:
             self.renderer = CellRenderer(self.robot.physics, cell, np.random.default_rng(self.rng.integers(2**32)))
         self.layout = layout("openpose18")
         self.schedule = RoleSchedule(bystander_every(cell.perception.pose))  # whose keypoints a frame gives
+        self._rest_joints = [{name: p for name, p in resting_skeleton(person.body).items() if name in _RAY_JOINTS}
+                         for person in self.people]  # fmt: skip
         self._resting = False
         events.listeners.append(self._heard_by_operator)
 
@@ -240,33 +250,31 @@ class SimulatedCell:
         if all(t is None for t in targets) and self._resting:
             return  # arms at rest give the refinery nothing but dropped samples: skip the camera
         self._resting = all(t is None for t in targets)
-        seen: list[tuple[Pose2D, dict[str, FloatArray]]] = []
-        saved: list[tuple[slice, slice, NDArray[np.uint16]]] = []
+        seen: list[Observation] = []
         try:
             for person_id, (person, target) in enumerate(zip(self.people, targets, strict=True)):
-                pose, joints, patches = self._observe(person_id, person, target)
-                seen.append((pose, joints))
-                saved += patches
-            poses = self.camera.hide_occluded(seen) if len(seen) > 1 else [pose for pose, _ in seen]
+                seen.append(self._observe(person_id, person, target))
+            poses = self.camera.hide_occluded([(o.pose, o.joints) for o in seen]) if len(seen) > 1 else [seen[0].pose]
             shown = [pose for i, pose in enumerate(poses) if self.schedule.due(i)]  # as the pose estimator runs
             self.schedule.focus(self.perception.poses(now, shown, self.depth).operator)
             self.schedule.next_frame()
         finally:
-            self.camera.restore(self.depth, saved)
+            for o in reversed(seen):
+                self.camera.restore(self.depth, o.patches)
 
-    def _observe(self, person_id: int, person: SimulatedOperator, target: str | tuple[float, float] | None) -> tuple[
-            Pose2D, dict[str, FloatArray], list[tuple[slice, slice, NDArray[np.uint16]]]]:  # fmt: skip
+    def _observe(
+        self, person_id: int, person: SimulatedOperator, target: str | tuple[float, float] | None
+    ) -> Observation:
         """One person's keypoints and the joints they show, painted into the depth image."""
-        aim = None if target is None else person.error.aim(
-            person.body, person.hand, self.position_of(target), self.rng, person.gesture_offset)  # fmt: skip
-        joints = skeleton(person.body, {} if aim is None else {person.hand: aim})
-        if aim is not None and person.ghost:  # overlapping arms: the resting wrist seen on the pointing one
-            other = "left" if person.hand == "right" else "right"
-            joints[f"{other}_wrist"] = joints[f"{person.hand}_wrist"]
-        used = {name: p for name, p in joints.items() if name in _RAY_JOINTS}  # all the refinery reads
-        pose, patches = self.camera.observe(self.depth, used, self.layout, noise_px=KEYPOINT_NOISE_PX,
-                                            noise_m=DEPTH_NOISE_M, rng=self.rng, person_id=person_id)  # fmt: skip
-        return pose, used, patches
+        used = dict(self._rest_joints[person_id])  # the joints the refinery reads, as skeleton() gives them
+        if target is not None:
+            aim = person.aim(self.position_of(target), self.rng)
+            hand = person.hand
+            used[f"{hand}_elbow"], used[f"{hand}_wrist"] = pointing_arm(person.body, hand, aim)
+            if person.ghost:  # overlapping arms: the resting wrist seen on the pointing one
+                used[f"{'left' if hand == 'right' else 'right'}_wrist"] = used[f"{hand}_wrist"]
+        return self.camera.observe(self.depth, used, self.layout, noise_px=KEYPOINT_NOISE_PX, noise_m=DEPTH_NOISE_M,
+                                   rng=self.rng, person_id=person_id)  # fmt: skip
 
     def close(self) -> None:
         """The simulated cell is done with: its renderer's files and its physics world go."""

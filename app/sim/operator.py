@@ -35,10 +35,16 @@ def skeleton(body: OperatorBody, pointing: dict[str, ArrayLike] | None = None) -
         pointing: arm ("right"/"left") -> the (x, y) board point it points at (z = 0), or a
             (3,) point; arms not named hang down.
     """
-    pointing = pointing or {}
+    joints = resting_skeleton(body)
+    for arm, target in (pointing or {}).items():
+        joints[f"{arm}_elbow"], joints[f"{arm}_wrist"] = pointing_arm(body, arm, target)
+    return joints
+
+
+def resting_skeleton(body: OperatorBody) -> dict[str, FloatArray]:
+    """The operator's joints (workplane frame, metres) with both arms hanging down."""
     x0, y0 = body.position
     h = body.shoulder_height
-    shoulders = {arm: np.append(shoulder_xy(body, arm), h) for arm in ("right", "left")}
     joints: dict[str, FloatArray] = {
         "neck": np.array([x0, y0, h + 0.05]),
         "nose": np.array([x0, y0 - 0.09, h + 0.22]),
@@ -47,18 +53,27 @@ def skeleton(body: OperatorBody, pointing: dict[str, ArrayLike] | None = None) -
         "right_hip": np.array([x0 - 0.15, y0 + 0.02, h - 0.50]),
         "left_hip": np.array([x0 + 0.15, y0 + 0.02, h - 0.50]),
     }
-    reach = body.upper_arm + body.forearm
-    for arm, shoulder in shoulders.items():
+    hanging = np.array([0.0, 0.08, -1.0]) / np.hypot(0.08, 1.0)
+    for arm in ("right", "left"):
+        shoulder = _shoulder(body, arm)
         joints[f"{arm}_shoulder"] = shoulder
-        if arm in pointing:
-            target = np.asarray(pointing[arm], dtype=np.float64)
-            target = np.append(target, 0.0) if target.shape == (2,) else target
-            direction = (target - shoulder) / np.linalg.norm(target - shoulder)
-        else:
-            direction = np.array([0.0, 0.08, -1.0]) / np.hypot(0.08, 1.0)
-        joints[f"{arm}_elbow"] = shoulder + body.upper_arm * direction
-        joints[f"{arm}_wrist"] = shoulder + reach * direction
+        joints[f"{arm}_elbow"] = shoulder + body.upper_arm * hanging
+        joints[f"{arm}_wrist"] = shoulder + (body.upper_arm + body.forearm) * hanging
     return joints
+
+
+def pointing_arm(body: OperatorBody, arm: str, target: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """The elbow and wrist (workplane frame, metres) of ``arm`` held straight from its shoulder
+    towards ``target``: a board point (x, y) (z = 0), or a (3,) point."""
+    shoulder = _shoulder(body, arm)
+    t = np.asarray(target, dtype=np.float64)
+    t = np.append(t, 0.0) if t.shape == (2,) else t
+    direction = (t - shoulder) / np.linalg.norm(t - shoulder)
+    return shoulder + body.upper_arm * direction, shoulder + (body.upper_arm + body.forearm) * direction
+
+
+def _shoulder(body: OperatorBody, arm: str) -> FloatArray:
+    return np.append(shoulder_xy(body, arm), body.shoulder_height)
 
 
 @dataclass(frozen=True)
@@ -132,12 +147,20 @@ class PointingError:
         rng: np.random.Generator | None,
         gesture_offset: FloatArray | None = None,
     ) -> FloatArray:
-        """The board point (3,) the arm actually points at, one frame."""
+        """The board point (3,) the arm actually points at, one frame: :meth:`centre` and
+        this frame's noise."""
+        return self.jitter(self.centre(body, arm, target_xy, gesture_offset), rng)
+
+    def centre(self, body: OperatorBody, arm: str, target_xy: tuple[float, float],
+               gesture_offset: FloatArray | None = None) -> FloatArray:  # fmt: skip
+        """The board point (2,) one gesture at ``target_xy`` points at, before the frames'
+        noise: the target, its bias, the gesture's offset."""
         p = np.asarray(target_xy, dtype=np.float64) + self.bias(body, arm, target_xy)
-        if gesture_offset is not None:
-            p = p + gesture_offset
-        if self.noise_m and rng is not None:
-            p = p + rng.normal(0.0, self.noise_m, 2)
+        return p + gesture_offset if gesture_offset is not None else p
+
+    def jitter(self, centre: FloatArray, rng: np.random.Generator | None) -> FloatArray:
+        """The board point (3,) pointed at one frame: ``centre`` (:meth:`centre`) and its noise."""
+        p = centre + rng.normal(0.0, self.noise_m, 2) if self.noise_m and rng is not None else centre
         return np.array([p[0], p[1], 0.0])
 
 

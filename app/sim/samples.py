@@ -125,7 +125,9 @@ def write_pointing(folder: Path, cell: CellConfig, rng: np.random.Generator) -> 
     _write_png(folder / "depth.png", units.astype(np.uint16))
     body25 = layout("body25")
     poses = [camera.keypoints(joints, body25, noise_px=1.0, rng=rng, person_id=i) for i, joints in enumerate(people)]
-    poses = camera.hide_occluded(list(zip(poses, people, strict=True)))
+    poses = camera.hide_occluded(
+        [(pose, camera.projected(joints, body25)) for pose, joints in zip(poses, people, strict=True)]
+    )
     (folder / "keypoints.json").write_text(json.dumps(openpose_json(poses)) + "\n", encoding="utf-8")
     grey = camera.render_board(cell.board, tags=TAGS, blur_px=COLOUR_BLUR_PX)[..., 0]
     _write_png(folder / "color.png", silhouettes(grey, depth_m, table))
