@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import py_trees
+import pytest
 from py_trees.common import Status
 
 import trees.base
@@ -17,7 +18,7 @@ import trees.robot_skills
 import trees.selection
 import trees.snap
 import trees.task
-from app.runtime.decision import DecisionTree, build_decision_layer, snapshot
+from app.runtime.decision import DecisionTree, build_decision_layer, snapshot, watch
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.operator import PointingError
 from app.sim.session import simulated_session
@@ -35,7 +36,11 @@ def session(cell, script):
 def test_the_builder_gives_a_behaviour_tree_set_up_on_the_ports(cell):
     s = session(cell, [])
     assert isinstance(s.tree, py_trees.trees.BehaviourTree)
-    assert any(isinstance(v, py_trees.visitors.SnapshotVisitor) for v in s.tree.visitors)
+    assert not s.tree.visitors  # nobody watches it yet: no visits to record
+    with pytest.raises(RuntimeError, match="nobody watches"):
+        snapshot(s.tree, s.clock())
+    visitor = watch(s.tree)
+    assert s.tree.visitors == [visitor] and watch(s.tree) is visitor  # one, however many watch
     assert all(b.ports is s.ports for b in s.tree.root.iterate() if isinstance(b, CellBehaviour))
     again = build_decision_layer(cell, s.ports)  # a second build starts from a clean blackboard
     assert again.root is not s.tree.root
@@ -44,7 +49,7 @@ def test_the_builder_gives_a_behaviour_tree_set_up_on_the_ports(cell):
 def test_snapshots_show_what_ran_this_tick_only(cell):
     s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.5)])
     shots = []
-    s.tree.add_post_tick_handler(lambda tree: shots.append(snapshot(tree, s.clock())))
+    watch(s.tree, lambda tree: shots.append(snapshot(tree, s.clock())))
     s.run_until(9.0)  # the pick takes its trajectories' time: over by then
     assert [shot.tick for shot in shots] == list(range(len(shots)))
     picked = next(i for i, shot in enumerate(shots) if any(n["name"] == "Robot pick" and n["ran"] for n in shot.nodes))
@@ -60,6 +65,17 @@ def test_snapshots_show_what_ran_this_tick_only(cell):
     assert set(later.as_dict()) == {"t", "tick", "nodes", "text"}
 
 
+def test_a_sink_given_to_the_observer_sees_what_ran_from_its_first_tick(cell):
+    s = session(cell, [Say(0.0, "pick")])
+    s.run_until(0.5)
+    assert not s.tree.visitors  # ticked unwatched
+    records = []
+    s.observer.sinks.append(records.append)
+    s.run_until(0.6)
+    ran = {n["name"] for n in records[0].nodes if n["ran"]}
+    assert {"Inputs", "Accept command"} <= ran and "Idle" not in ran  # the task under way, not idle
+
+
 def test_every_behaviour_that_ran_says_why(cell):
     s = session(cell, [Say(0.0, "pick"), Point(0.3, "bb1", 2.5), Say(5.0, "place"), Point(5.3, "left_area", 2.5)])
     silent: set[str] = set()
@@ -70,7 +86,7 @@ def test_every_behaviour_that_ran_says_why(cell):
             if ran and isinstance(node, CellBehaviour | trees.snap.RequestSnap) and not node.feedback_message:
                 silent.add(node.name)
 
-    s.tree.add_post_tick_handler(check)
+    watch(s.tree, check)
     s.run_until(12.0)
     assert not silent
 

@@ -39,7 +39,7 @@ from app.cli.options import (
 )
 from app.errors import InputError
 from app.runtime.annotation import Choice, draw_board, draw_outcome
-from app.runtime.decision import snapshot
+from app.runtime.decision import snapshot, watch
 from app.runtime.images import write_image
 from app.runtime.narration import print_event
 from app.runtime.recording import SessionRecorder
@@ -91,7 +91,7 @@ def main(args: argparse.Namespace) -> int:
     narrator = Narrator(session, args.snapshots)
     session.events.listeners.append(narrator.on_event)
     start = time.perf_counter()
-    session.tree.add_post_tick_handler(narrator.on_tick)
+    watch(session.tree, narrator.on_tick)
     hand: list[tuple[float, float]] = []  # where the robot's hand went, seen from above, tick by tick
 
     def follow_the_hand(_: Any) -> None:

@@ -75,7 +75,7 @@ from app.ros.topics import (
     UTTERANCES,
 )
 from app.runtime.assembly import CellFront, assemble, assemble_front, in_process_servers
-from app.runtime.decision import snapshot
+from app.runtime.decision import snapshot, watch
 from app.runtime.tick import TickClock, TickLoop
 from app.viewer.server import serving
 from skills.events import LIVE_EVENTS, Event, EventLog
@@ -268,7 +268,7 @@ def decision(cell: CellConfig, voice: str = "topic", wait_s: float = 30.0,
             shown[0] = shot.text
             tree_pub.publish(tree_snapshot_msg(shot, rospy.Time.from_sec(shot.t)))
 
-    tree.add_post_tick_handler(publish_tree)
+    watch(tree, publish_tree)
     with serving(viewer, cell, f"ROS decision node {rospy.get_name()}") as viewing:
         assembled.observer.sinks.extend(viewing.sinks)
         ready = say_ready("decision", cell)  # kept: the latched line lives as long as its publisher

@@ -24,7 +24,7 @@ from typing import Any
 import py_trees
 
 from app.cell import CellConfig
-from app.runtime.decision import TreeSnapshot, snapshot
+from app.runtime.decision import TreeSnapshot, snapshot, watch
 from app.runtime.narration import in_words
 from skills.clock import Clock
 from skills.events import Event, EventLog
@@ -133,6 +133,7 @@ class SessionObserver:
         return xy
 
     def attach(self, tree: py_trees.trees.BehaviourTree, events: EventLog) -> SessionObserver:
+        tree.add_pre_tick_handler(self.before_tick)
         tree.add_post_tick_handler(self.after_tick)
         events.listeners.append(self.on_event)
         return self
@@ -145,6 +146,11 @@ class SessionObserver:
                     self._said.append(str(event.fields.get("text", "")))
         for sink in self.event_sinks:
             sink(event)
+
+    def before_tick(self, tree: py_trees.trees.BehaviourTree) -> None:
+        """With a sink to give ticks to, the tree is watched from this tick on (:func:`watch`)."""
+        if self.sinks:
+            watch(tree)
 
     def after_tick(self, tree: py_trees.trees.BehaviourTree) -> None:
         if not self.sinks:
@@ -165,7 +171,7 @@ class SessionObserver:
         if not self._shape:
             by_id = {str(node.id): node for node in tree.root.iterate()}
             self._shape = [(by_id[n["id"]], n) for n in with_paths(snapshot(tree, now))]
-        ran = next(v for v in tree.visitors if isinstance(v, py_trees.visitors.SnapshotVisitor)).visited
+        ran = watch(tree).visited
         return [{**fixed, "status": node.status.value, "feedback": node.feedback_message, "ran": node.id in ran,
                  "false": node.status is py_trees.common.Status.FAILURE and getattr(node, "condition_false", False)}
                 for node, fixed in self._shape]  # fmt: skip

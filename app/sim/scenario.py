@@ -22,7 +22,7 @@ import numpy as np
 import py_trees
 
 from app.cell import CellConfig, WorldObject, read_object
-from app.runtime.decision import snapshot
+from app.runtime.decision import snapshot, watch
 from app.runtime.recording import SessionRecorder
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.detector import DetectorErrors
@@ -314,7 +314,7 @@ def run(scenario: Scenario, snapshots: bool = False, out: Any = None, recorder: 
     if prepare is not None:
         prepare(session)
     if snapshots:
-        session.tree.add_post_tick_handler(_snapshot_printer(session, out or sys.stdout))
+        watch(session.tree, _snapshot_printer(session, out or sys.stdout))
     try:
         session.run_until(scenario.until)
         return report(scenario, session)
