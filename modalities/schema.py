@@ -9,6 +9,7 @@ typo never silently falls back to a default.
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 import re
 from collections.abc import Iterator, Mapping, Sequence
@@ -80,8 +81,30 @@ _Loader.add_implicit_resolver(
 
 
 def parse_yaml(text: str) -> Any:
-    """Parse YAML text with YAML 1.2 booleans (see :class:`_Loader`)."""
+    """Parse YAML text with YAML 1.2 booleans (see :class:`_Loader`). The same text is parsed
+    once (a process that runs many sessions reads the same cell file for each: 3 ms), each
+    caller given its own copy of what it holds."""
+    return _copy(_parsed(text))
+
+
+@functools.lru_cache(maxsize=32)
+def _parsed(text: str) -> Any:
     return yaml.load(text, Loader=_Loader)
+
+
+def _copy(value: Any) -> Any:
+    """A parsed document's mappings and lists copied, with their marks (scalars are immutable)."""
+    if isinstance(value, MarkedDict):
+        copied = MarkedDict((k, _copy(v)) for k, v in value.items())
+        copied.mark, copied.marks = value.mark, dict(value.marks)
+        return copied
+    if isinstance(value, dict):
+        return {k: _copy(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_copy(v) for v in value]
+    if isinstance(value, set):
+        return set(value)
+    return value
 
 
 class ConfigError(ValueError):

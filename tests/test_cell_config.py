@@ -276,3 +276,19 @@ def test_a_bad_value_is_reported_at_its_line_and_column(tmp_path, old, new, need
         CellConfig.load(path)
     assert err.value.at == (line, column), str(err.value)
     assert str(err.value).startswith(f"{path}:{line}:{column}: key "), str(err.value)
+
+
+def test_a_text_parsed_again_gives_a_document_of_its_own_with_the_same_marks():
+    """parse_yaml keeps what it parsed (the same cell file for every session of a process):
+    each caller still gets its own copy, and a change to one is not in the next."""
+    from modalities.schema import parse_yaml
+
+    text = CELL_PATH.read_text()
+    first = parse_yaml(text)
+    first["name"], first["classes"][0]["id"] = "changed", "changed"
+    first["classes"].append({"id": "extra"})
+    second = parse_yaml(text)
+    assert second["name"] != "changed" and second["classes"][0]["id"] != "changed"
+    assert len(second["classes"]) == len(first["classes"]) - 1
+    assert second.marks == first.marks and second["classes"][0].mark == first["classes"][0].mark
+    assert second == parse_yaml(text + "\n")  # the same document from another text
