@@ -25,6 +25,7 @@ runaway, a 1 MB message on the ROS topic, "pick the screwdriver" a thousand time
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
@@ -252,6 +253,7 @@ _SOUND_RULES = [("ph", "f"), ("ck", "k"), ("sh", "S"), ("ch", "S"), ("th", "T"),
                 ("z", "s"), ("y(?=[aeiou])", "j"), ("[aeiouy]+", "a"), ("(.)\\1+", "\\1")]  # fmt: skip
 
 
+@functools.lru_cache(maxsize=4096)  # every session's parser spells the cell's names again
 def _sounds(word: str) -> str:
     """A coarse sound spelling of an English word: letters that sound alike become one, vowel
     runs one vowel ("bolt" and "boat" differ by one sound)."""

@@ -140,12 +140,12 @@ class SimulatedCamera:
         around keypoints), projecting the joints once. Give its ``patches`` to
         :meth:`restore` after use, its ``joints`` to :meth:`hide_occluded`."""
         k = self.intrinsics
-        names = [n for n in joints_workplane if layout.index(n) is not None]
-        kp = np.empty((layout.size, 3))
-        kp[:] = (-1.0, -1.0, 0.0)
+        slots = {n: i for n in joints_workplane if (i := layout.index(n)) is not None}
+        names = list(slots)
+        kp: list[tuple[float, float, float]] = [(-1.0, -1.0, 0.0)] * layout.size
         saved: list[tuple[slice, slice, NDArray[np.uint16]]] = []
         if not names:
-            return Observation(Pose2D(layout, kp, person_id), saved, [])
+            return Observation(Pose2D(layout, np.array(kp), person_id), saved, [])
         uv, z = self._project(joints_workplane, names)
         gen = rng if rng is not None else np.random.default_rng(0)
         seen_uv = uv + gen.normal(0.0, noise_px, uv.shape) if noise_px > 0 else uv
@@ -159,7 +159,7 @@ class SimulatedCamera:
         data, scale = base.data, base.scale_m
         for i, (name, u, v, depth_m, r, su, sv) in enumerate(shown):
             if 0 <= su < width and 0 <= sv < height:
-                kp[layout.index(name)] = (su, sv, confidence)
+                kp[slots[name]] = (su, sv, confidence)
             ru, rv = round(u), round(v)
             rows = slice(max(rv - r, 0), min(rv + r + 1, height))
             cols = slice(max(ru - r, 0), min(ru + r + 1, width))
@@ -168,7 +168,7 @@ class SimulatedCamera:
                 depth_m += depth_noise[i]
             data[rows, cols] = min(max(round(depth_m / scale), 0), 65535)
         projected = [(name, u, v, depth_m, float(r)) for name, u, v, depth_m, r, _, _ in front]
-        return Observation(Pose2D(layout, kp, person_id), saved, projected)
+        return Observation(Pose2D(layout, np.array(kp), person_id), saved, projected)
 
     def projected(self, joints_workplane: Mapping[str, FloatArray], layout: KeypointLayout) -> list[Projected]:
         """The joints of ``layout`` in front of the camera, projected (for :meth:`hide_occluded`
