@@ -393,7 +393,7 @@ def test_the_compose_files_hardware_profile_runs_on_a_folder_camera_and_wav_spee
     compose runs it (its environment interpolated from the host's, ``/cell`` the checkout), on
     the master ``ROS_MASTER_URI`` names: no device, a recorded camera, recorded speech."""
     import yaml
-    from pointing_cell_msgs.msg import PickActionGoal
+    from pointing_cell_msgs.msg import DetectionArray, PickActionGoal
 
     compose = yaml.safe_load((ROOT / "docker" / "compose.yaml").read_text())
     samples = ROOT / "config" / "samples"
@@ -404,9 +404,16 @@ def test_the_compose_files_hardware_profile_runs_on_a_folder_camera_and_wav_spee
     said, sub = _subscribe_feedback("feedback_text")
     goals: list = []
     goal_sub = rospy.Subscriber("pick_action_server/goal", PickActionGoal, goals.append)
+    seen: list = []
+    seen_sub = rospy.Subscriber("detections", DetectionArray, lambda m: seen.append(len(m.detections)))
     nodes = {}
     try:
-        for name in sorted(wanted):
+        for name in sorted(wanted, key=lambda n: n == "speech"):
+            if name == "speech":  # the operator speaks once the camera node sees the board (on a busy machine its
+                deadline = time.monotonic() + 180  # models took longer to load than the 20 s a selection waits)
+                while not any(seen) and time.monotonic() < deadline and all(p.poll() is None for p in nodes.values()):
+                    time.sleep(0.1)
+                assert any(seen), ("the camera node saw nothing", {n: p.poll() for n, p in nodes.items()})
             service = compose["services"][name]
             assert set(service.get("profiles", [])) <= {"hardware", "robot"}, (name, service.get("profiles"))
             env = {**roscore}
@@ -425,6 +432,7 @@ def test_the_compose_files_hardware_profile_runs_on_a_folder_camera_and_wav_spee
     finally:
         sub.unregister()
         goal_sub.unregister()
+        seen_sub.unregister()
         for node in nodes.values():
             _end(node)
 
