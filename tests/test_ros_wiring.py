@@ -408,7 +408,7 @@ def test_the_compose_files_hardware_profile_runs_on_a_folder_camera_and_wav_spee
     seen_sub = rospy.Subscriber("detections", DetectionArray, lambda m: seen.append(len(m.detections)))
     nodes = {}
     try:
-        for name in sorted(wanted, key=lambda n: n == "speech"):
+        for name in sorted(wanted, key=lambda n: (n == "speech", n)):
             if name == "speech":  # the operator speaks once the camera node sees the board (on a busy machine its
                 deadline = time.monotonic() + 180  # models took longer to load than the 20 s a selection waits)
                 while not any(seen) and time.monotonic() < deadline and all(p.poll() is None for p in nodes.values()):

@@ -373,7 +373,7 @@ def test_every_class_is_grasped_with_the_fingertips_clear_of_the_board(cell):
             assert gap >= 0.0005, (c.id, finger, gap)
 
 
-def test_the_panda_without_visuals_collides_with_the_same_shapes_as_pybullet_datas():
+def test_the_panda_without_visuals_collides_with_the_same_shapes_as_pybullet_datas(tmp_path):
     """Its collision meshes are cut down to their hulls' corners (a third of the time to
     load): every link's collision shape, as Bullet builds it, is the one it builds from the
     URDF that pybullet_data ships, and the inertias are the same."""
@@ -384,7 +384,7 @@ def test_the_panda_without_visuals_collides_with_the_same_shapes_as_pybullet_dat
 
     full = Path(panda.urdf(visuals=True))
     plain = re.sub(r"<visual>.*?</visual>", "", full.read_text(), flags=re.DOTALL)
-    reference = Path(panda.urdf(visuals=False)).parent / "reference.urdf"
+    reference = tmp_path / "reference.urdf"
     reference.write_text(plain.replace("package://meshes/", f"{full.parent}/meshes/"))
     client = pybullet.connect(pybullet.DIRECT)
     try:
