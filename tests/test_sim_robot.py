@@ -15,10 +15,19 @@ from skills.snap.goal import SnapResult, TargetType
 TICK_S = 0.1
 
 
-def rig(cell, objects=None):
+def rig(cell, objects=None, glide=True):
     clock = ManualClock()
     world = World(cell.objects if objects is None else objects, cell.areas)
-    return clock, world, SimulatedRobot(world, clock, cell)
+    return clock, world, SimulatedRobot(world, clock, cell, glide=glide)
+
+
+def poll_for(clock, robot, ticks):
+    """The robot polled every tick for ``ticks`` ticks; the last poll's status."""
+    status = None
+    for _ in range(ticks):
+        clock.advance(TICK_S)
+        status = robot.poll()
+    return status
 
 
 def target(oid, xy, cls="big_bolt"):
@@ -97,9 +106,7 @@ def test_a_target_out_of_reach_is_refused_before_anything_moves(cell):
     robot.pick(target("ghost", corner))
     assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.UNREACHABLE
     assert robot.history[-1]["reason"] == RobotFailure.UNREACHABLE.value
-    for _ in range(10):
-        clock.advance(TICK_S)
-        robot.poll()
+    poll_for(clock, robot, 10)
     assert np.allclose(robot.physics.joints(), joints, atol=1e-4) and np.allclose(robot.physics.hand(), hand, atol=1e-4)
 
 
@@ -113,9 +120,7 @@ def test_a_stop_mid_trajectory_brings_the_arm_to_rest_and_it_stays_there(cell):
     robot.stop()
     assert robot.poll() is SkillStatus.FAILED and robot.failure is RobotFailure.ABORTED
     assert not robot.state.busy  # the skill ended at once; the arm decelerates
-    for _ in range(10):
-        clock.advance(TICK_S)
-        robot.poll()
+    poll_for(clock, robot, 10)
     rest = robot.physics.hand()
     assert len(robot.stops) == 1 and 0.0 < robot.stops[0] < 0.08  # it travelled a little after the stop
     assert np.linalg.norm(rest - moving_from) < 0.08
@@ -148,9 +153,7 @@ def test_an_object_held_in_a_still_hand_rests_there_and_nothing_is_stepped(cell,
     cls = world.objects[oid].class_id
     robot.pick(target(oid, world.objects[oid].xy, cls))
     assert ticks_until_done(clock, robot)[0] is SkillStatus.SUCCEEDED and robot.state.holding == oid
-    for _ in range(5):  # the rest check runs every 0.2 s
-        clock.advance(TICK_S)
-        robot.poll()
+    poll_for(clock, robot, 5)  # the rest check runs every 0.2 s
     assert robot.physics.still
     solved, at = robot.physics.solved, robot.physics.position(oid)
     for _ in range(30):
@@ -266,9 +269,7 @@ def test_an_arm_gliding_where_nothing_can_touch_it_ends_its_skills_as_when_every
     were glided over."""
     runs = []
     for glide in (False, True):
-        clock = ManualClock()
-        world = World(cell.objects, cell.areas)
-        robot = SimulatedRobot(world, clock, cell, glide=glide)
+        clock, world, robot = rig(cell, glide=glide)
         robot.pick(target("bb1", world.objects["bb1"].xy))
         ticks_until_done(clock, robot)
         robot.place((0.12, 0.45, 0.0), "right_area")
@@ -290,16 +291,11 @@ def test_an_arm_gliding_where_nothing_can_touch_it_ends_its_skills_as_when_every
 def test_a_stop_of_a_gliding_arm_brings_it_to_rest_where_a_solved_one_comes_to_rest(cell, ticks):
     hands = []
     for glide in (False, True):
-        clock, world, robot = rig(cell)
-        robot._glide = glide
+        clock, world, robot = rig(cell, glide=glide)
         robot.pick(target("bb4", world.objects["bb4"].xy))
-        for _ in range(ticks):
-            clock.advance(TICK_S)
-            robot.poll()
+        poll_for(clock, robot, ticks)
         robot.stop()
-        for _ in range(20):
-            clock.advance(TICK_S)
-            robot.poll()
+        poll_for(clock, robot, 20)
         hands.append((robot.physics.hand(), robot.stops))
     (solved, solved_stops), (glided, glided_stops) = hands
     assert np.linalg.norm(glided - solved) < 0.001
@@ -412,3 +408,22 @@ def test_the_panda_without_visuals_collides_with_the_same_shapes_as_pybullet_dat
         return sum(line.startswith("v ") for name in meshes for line in Path(name).read_text().splitlines())
 
     assert vertices(panda.urdf(visuals=False)) < vertices(reference) / 3  # what loading it costs
+
+
+def test_a_mesh_is_cut_down_to_its_hulls_corners_and_one_without_a_hull_is_kept_as_it_is(tmp_path):
+    """hull_corners_obj: a cube given with points inside it and a corner twice keeps its eight
+    corners, each as the file writes it; a mesh that has no solid hull (a triangle) is kept."""
+    import itertools
+
+    corners = [f"{x} {y} {z}" for x, y, z in itertools.product(("-0.02", "0.02"), repeat=3)]
+    inside = ["0.0 0.0 0.0", "0.01 -0.005 0.003"]
+    cube = tmp_path / "cube.obj"
+    cube.write_text("".join(f"v {v}\n" for v in [*inside, *corners, corners[3]]) + "f 1 2 3\n")
+    triangle = tmp_path / "triangle.obj"
+    triangle.write_text("# flat\nv 0 0 0\nv 0.01 0 0\nv 0 0.01 0\nv 0 0 0\nf 1 2 3\n")  # cut, it would lose a line
+    cut, kept = panda.hull_corners_obj([cube, triangle])
+    rows = [line[2:] for line in cut.splitlines() if line.startswith("v ")]
+    assert sorted(rows) == sorted(corners)  # no inner point, no copy, written as given
+    faces = [line.split()[1:] for line in cut.splitlines() if line.startswith("f ")]
+    assert {int(i) for face in faces for i in face} == set(range(1, 9))  # every corner in a face
+    assert kept == triangle.read_text()

@@ -374,10 +374,7 @@ class Motion:
 
     def rest(self) -> NDArray[np.float64]:
         """The joint angles where this motion ends: its goal, or where its stop brings it to rest."""
-        if self.stopped_at is None:
-            return self.trajectory.goal
-        a, v0 = self._decel, self._stop_speed
-        return self.at(self.stopped_at + (v0 / a if a > 0 else 0.0))[0]
+        return self.trajectory.goal if self.stopped_at is None else self.at(self.ends_at())[0]
 
     def done(self, now: float) -> bool:
         if self.stopped_at is not None:  # by the time it comes to rest: its speed, computed, may stay a hair above 0

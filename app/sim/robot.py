@@ -542,7 +542,7 @@ class SimulatedRobot:
         """How many steps the arm may glide from now (0: step them): as many as it cannot use
         to close its gap above everything else to ``GLIDE_GAP_M`` (:meth:`Motion.reach_s`),
         ending at ``until`` at the latest and a step before the motion does (its end is
-        stepped as always). None for a motion that could shake a held object out of the grasp
+        stepped as always). 0 for a motion that could shake a held object out of the grasp
         joint, or while something else moves (the clearance is 0 then)."""
         if not self._glide or self._t < self._glide_from or motion.top_accel_m_s2 > self.physics.grasp_holds_m_s2:
             return 0
