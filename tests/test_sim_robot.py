@@ -110,6 +110,27 @@ def test_a_target_out_of_reach_is_refused_before_anything_moves(cell):
     assert np.allclose(robot.physics.joints(), joints, atol=1e-4) and np.allclose(robot.physics.hand(), hand, atol=1e-4)
 
 
+def test_every_point_of_the_board_well_within_the_pandas_reach_is_planned_for(cell):
+    """The Panda reaches 0.855 m; a top-down grasp on the board 0.3 to 0.7 m from its base,
+    from the ready pose, is planned (the skill runs), wherever on the board it lies."""
+    rng = np.random.default_rng(7)
+    base = np.array(cell.robot.base_from_workplane.inverse().translation[:2])
+    width, depth = cell.board.size
+    planned, tried = 0, 0
+    while tried < 30:
+        xy = (float(rng.uniform(0, width)), float(rng.uniform(0, depth)))
+        if not 0.3 <= float(np.hypot(*(np.asarray(xy) - base))) <= 0.7:
+            continue
+        tried += 1
+        _, _, robot = rig(cell, objects=[])
+        robot.pick(target("ghost", xy))
+        status = robot.poll()
+        assert status is SkillStatus.RUNNING, (xy, robot.failure)
+        planned += 1
+        robot.close()
+    assert planned == 30
+
+
 def test_a_stop_mid_trajectory_brings_the_arm_to_rest_and_it_stays_there(cell):
     clock, world, robot = rig(cell)
     robot.pick(target("bb4", world.objects["bb4"].xy))

@@ -43,6 +43,11 @@ HAND_LINK = 11  # panda_grasptarget: between the fingertips
 HAND_BODY_LINK = 8  # panda_hand: the gripper's body, where the fingers sit
 FINGER_JOINTS = (9, 10)
 REACH_TOLERANCE_M = 0.005  # an IK solution this far from the asked position is not a solution (m)
+# pybullet's IK is damped least squares, its damping 0.5 when none is given: from a start 2.5 cm
+# off, 100 iterations leave a centimetre to go, and a solve took four rounds of them. At 0.03
+# they reach a micrometre in fewer (the solver stops there), and the planner plans the same
+# approaches (160 random ones, measured) in a third of the time.
+IK_DAMPING = 0.03
 CLEARANCE_M = 0.05  # every link above the hand's keeps this far above the board (m)
 DIP_M = 0.02  # a move's hand dips at most this far under the lower of its ends (m)
 # How far (m) a point of the arm, or of what it holds, can lie from each joint's axis, joints 1
@@ -186,6 +191,9 @@ class PandaKinematics:
                                         physicsClientId=cid)  # fmt: skip
         self._link = functools.partial(pybullet.getLinkState, self.body, physicsClientId=cid)
         self._links = functools.partial(pybullet.getLinkStates, self.body, physicsClientId=cid)
+        self._damping = [IK_DAMPING] * sum(  # one per moving joint (the fingers too)
+            self.p.getJointInfo(self.body, j)[2] != self.p.JOINT_FIXED for j in range(self.p.getNumJoints(self.body))
+        )
 
     @staticmethod
     def shared(base_position: Sequence[float], base_orientation: Sequence[float]) -> PandaKinematics:
@@ -250,7 +258,8 @@ class PandaKinematics:
         for _ in range(4):  # pybullet's IK improves on its own answer
             self.forward(q)
             solved = self.p.calculateInverseKinematics(self.body, HAND_LINK, target.tolist(), list(orientation),
-                                                       maxNumIterations=100, residualThreshold=1e-6)  # fmt: skip
+                                                       maxNumIterations=100, residualThreshold=1e-6,
+                                                       jointDamping=self._damping)  # fmt: skip
             q = np.clip(np.array(solved[:ARM_JOINTS]), LOWER, UPPER)
             if np.linalg.norm(self.forward(q) - target) <= REACH_TOLERANCE_M / 5:
                 break
