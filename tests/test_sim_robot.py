@@ -448,3 +448,27 @@ def test_a_mesh_is_cut_down_to_its_hulls_corners_and_one_without_a_hull_is_kept_
     faces = [line.split()[1:] for line in cut.splitlines() if line.startswith("f ")]
     assert {int(i) for face in faces for i in face} == set(range(1, 9))  # every corner in a face
     assert kept == triangle.read_text()
+
+
+def test_the_arms_clearance_follows_what_moves_under_it_an_object_added_and_one_taken_away(cell):
+    from app.sim.physics import PhysicsCell
+
+    physics = PhysicsCell(cell, [WorldObject("bb1", "big_bolt", (0.4, 0.3))])
+    p, bolt = physics.p, physics.bodies["bb1"].uid
+    links = [j for j in range(p.getNumJoints(physics.arm)) if p.getCollisionShapeData(physics.arm, j)]  # the base stays
+    lowest_link = min(p.getAABB(physics.arm, j)[0][2] for j in links)
+    assert physics.clearance() == pytest.approx(lowest_link - p.getAABB(bolt)[1][2], abs=1e-9)
+    p.changeDynamics(bolt, -1, activationState=p.ACTIVATION_STATE_WAKE_UP)
+    p.resetBaseVelocity(bolt, [0.0, 0.0, 1.0])  # tossed up
+    physics.step(1 / 120, moving=True)
+    assert physics.clearance() == 0.0  # something moves: nothing may glide
+    physics.step(3.0, moving=True)
+    bolt_top = p.getAABB(bolt)[1][2]
+    assert 0.1 < physics.clearance() == pytest.approx(lowest_link - bolt_top, abs=1e-9)  # landed, at rest
+    physics.add(WorldObject("sd1", "screwdriver", (0.5, 0.3)))
+    sd_top = p.getAABB(physics.bodies["sd1"].uid)[1][2]
+    assert physics.clearance() == pytest.approx(lowest_link - max(bolt_top, sd_top), abs=1e-9)
+    physics.remove("bb1")
+    physics.remove("sd1")
+    assert physics.clearance() == pytest.approx(lowest_link, abs=1e-9)  # the board's surface
+    physics.close()

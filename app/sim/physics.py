@@ -125,6 +125,8 @@ class PhysicsCell:
         self.bodies: dict[str, Body] = {}
         self._ids: dict[int, str] = {}  # body id -> object id: what touches what, read every step
         self._awake: set[str] = set()  # objects that must not sleep (keep_awake)
+        self._bodies_changed = 0  # objects added or taken away
+        self._top: tuple[tuple[int, int | None, int], float | None] | None = None  # _others_top's, and when
         for o in objects:
             self.add(o)
         self.t = 0.0
@@ -157,6 +159,7 @@ class PhysicsCell:
         body = Body(uid, (length, width, height), c.mass_kg)
         self.bodies[o.id] = body
         self._ids[uid] = o.id
+        self._bodies_changed += 1
         return body
 
     def close(self) -> None:
@@ -297,6 +300,7 @@ class PhysicsCell:
         uid = self.bodies.pop(object_id).uid
         self._awake.discard(object_id)
         del self._ids[uid]
+        self._bodies_changed += 1
         self.p.removeBody(uid)
         self._still = False
 
@@ -310,16 +314,32 @@ class PhysicsCell:
         """How far (m) the arm, with what the grasp joint holds, is above the board and every
         other object, bounding box to bounding box (the links that move; the base does not).
         0 when anything else may move into it: an object not at rest."""
-        top = 0.0  # the board's surface
+        top = self._others_top()
+        if top is None:
+            return 0.0
         low = min(self._aabb(self.arm, j)[0][2] for j in self._shaped)
+        if self._grasped is not None:
+            low = min(low, self._aabb(self._grasped)[0][2])
+        return max(low - top, 0.0)
+
+    def _others_top(self) -> float | None:
+        """The highest top (m) of the board's surface and every object the grasp joint does
+        not hold; None while one of them moves. Worked out again only when they may have
+        moved: a step solved, an object added or taken away, a grasp made or let go (a glide
+        moves the arm and what it holds, nothing else)."""
+        key = (self.solved, self._grasped, self._bodies_changed)
+        if self._top is not None and self._top[0] == key:
+            return self._top[1]
+        top = 0.0  # the board's surface
         for oid, body in self.bodies.items():
             if body.uid == self._grasped:
-                low = min(low, self._aabb(body.uid)[0][2])
-            elif not self.resting(oid):
-                return 0.0
-            else:
-                top = max(top, self._aabb(body.uid)[1][2])
-        return max(low - top, 0.0)
+                continue
+            if not self.resting(oid):
+                self._top = (key, None)
+                return None
+            top = max(top, self._aabb(body.uid)[1][2])
+        self._top = (key, top)
+        return top
 
     def glide(self, q: NDArray[np.float64], dq: NDArray[np.float64], seconds: float) -> None:
         """Advance ``seconds`` (whole steps) with the arm at ``q`` moving at ``dq`` at their end
