@@ -228,6 +228,27 @@ def test_the_fast_observation_matches_keypoints_and_patches(cell, camera, true_w
     assert np.array_equal(a.data, camera.table_image().data)
 
 
+def test_a_person_whose_keypoints_a_frame_skips_is_painted_and_covers_who_stands_behind(cell, camera):
+    lay = layout("openpose18")
+    joints = skeleton(cell.operator, {"right": (0.3, 0.3)})
+    ray = {k: v for k, v in joints.items() if k.endswith(("shoulder", "elbow", "wrist"))}
+    to_camera, from_camera = camera.camera_from_workplane, camera.camera_from_workplane.inverse()
+    nearer = {k: from_camera.apply(0.8 * to_camera.apply(np.asarray(v))) for k, v in ray.items()}  # same pixels
+    observed_depth, painted_depth = camera.table_image(), camera.table_image()
+    observed = camera.observe(observed_depth, nearer, lay, person_id=1)
+    patches, projected = camera.paint(painted_depth, nearer, lay)
+    assert np.array_equal(painted_depth.data, observed_depth.data) and projected == observed.joints
+    assert not np.array_equal(painted_depth.data, camera.table_image().data)  # it is in the depth image
+    operator = camera.observe(camera.table_image(), ray, lay, person_id=0)
+    behind = camera.hide_occluded([(operator.pose, operator.joints)], occluders=[projected])[0]
+    both = camera.hide_occluded([(operator.pose, operator.joints), (observed.pose, observed.joints)])[0]
+    assert np.array_equal(behind.keypoints, both.keypoints)
+    shown = operator.pose.keypoints[:, 2] > 0
+    assert shown.sum() == 6 and np.all(behind.keypoints[shown, 2] == 0.05)  # every one covered: dropped
+    camera.restore(painted_depth, patches)
+    assert np.array_equal(painted_depth.data, camera.table_image().data)
+
+
 # -- activation: only an arm that points gives samples ------------------------------------------
 def _held(refinery, camera, table, joints, frames=6, t0=0.0):
     pose, depth = frame(camera, table, joints)

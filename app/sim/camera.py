@@ -41,6 +41,15 @@ _TABLE_CACHE: dict[tuple[object, bytes, float], NDArray[np.generic]] = {}
 Projected = tuple[str, float, float, float, float]  # a joint: name, u, v (px), depth (m), its patch's radius (px)
 
 
+class _Front(NamedTuple):
+    """A person's joints in front of the camera (:meth:`SimulatedCamera._in_front`): each as
+    projected, its place among the names asked, and which of them lie in the image."""
+
+    joints: list[Projected]
+    asked: list[int]
+    shown: list[int]
+
+
 class Observation(NamedTuple):
     """One person in one frame of :meth:`SimulatedCamera.observe`: the keypoints, the depth
     patches painted (for :meth:`~SimulatedCamera.restore`), and the joints in front of the
@@ -139,36 +148,78 @@ class SimulatedCamera:
         joint's surface patch painted into ``base`` in place (the refinery reads depth only
         around keypoints), projecting the joints once. Give its ``patches`` to
         :meth:`restore` after use, its ``joints`` to :meth:`hide_occluded`."""
-        k = self.intrinsics
+        kp: list[tuple[float, float, float]] = [(-1.0, -1.0, 0.0)] * layout.size
         slots = {n: i for n in joints_workplane if (i := layout.index(n)) is not None}
         names = list(slots)
-        kp: list[tuple[float, float, float]] = [(-1.0, -1.0, 0.0)] * layout.size
-        saved: list[tuple[slice, slice, NDArray[np.uint16]]] = []
         if not names:
-            return Observation(Pose2D(layout, np.array(kp), person_id), saved, [])
+            return Observation(Pose2D(layout, np.array(kp), person_id), [], [])
         uv, z = self._project(joints_workplane, names)
         gen = rng if rng is not None else np.random.default_rng(0)
-        seen_uv = uv + gen.normal(0.0, noise_px, uv.shape) if noise_px > 0 else uv
-        width, height, patch_px = k.width, k.height, _JOINT_PATCH_M * k.fx
-        joined = zip(names, uv.tolist(), seen_uv.tolist(), z.tolist(), strict=True)
-        front = [(name, u, v, depth_m, max(3, round(patch_px / depth_m)), su, sv)
-                 for name, (u, v), (su, sv), depth_m in joined if depth_m > 0.05]  # fmt: skip
-        shown = [row for row in front if 0 <= row[1] < width and 0 <= row[2] < height]
-        # one depth draw per joint in view, in order (as many single draws would give)
-        depth_noise = rng.normal(0.0, noise_m, len(shown)).tolist() if noise_m and rng is not None else None
-        data, scale = base.data, base.scale_m
-        for i, (name, u, v, depth_m, r, su, sv) in enumerate(shown):
-            if 0 <= su < width and 0 <= sv < height:
+        seen_uv = (uv + gen.normal(0.0, noise_px, uv.shape) if noise_px > 0 else uv).tolist()
+        width, height = self.intrinsics.width, self.intrinsics.height
+        front = self._in_front(names, uv, z)
+        for i, (name, *_) in enumerate(front.joints):
+            su, sv = seen_uv[front.asked[i]]
+            if i in front.shown and 0 <= su < width and 0 <= sv < height:
                 kp[slots[name]] = (su, sv, confidence)
+        saved = self._paint(base, front, noise_m, rng)
+        return Observation(Pose2D(layout, np.array(kp), person_id), saved, front.joints)
+
+    def paint(
+        self,
+        base: DepthImage,
+        joints_workplane: Mapping[str, FloatArray],
+        layout: KeypointLayout,
+        *,
+        noise_m: float = 0.0,
+        rng: np.random.Generator | None = None,
+    ) -> tuple[list[tuple[slice, slice, NDArray[np.uint16]]], list[Projected]]:
+        """:meth:`observe` less the keypoints: a person whose landmarks this frame does not
+        take (a bystander between its turns), still there in depth and in front of others.
+        The patches painted (for :meth:`restore`) and the joints as projected (occluders
+        for :meth:`hide_occluded`)."""
+        names = [n for n in joints_workplane if layout.index(n) is not None]
+        if not names:
+            return [], []
+        uv, z = self._project(joints_workplane, names)
+        front = self._in_front(names, uv, z)
+        return self._paint(base, front, noise_m, rng), front.joints
+
+    def _in_front(self, names: list[str], uv: FloatArray, z: FloatArray) -> _Front:
+        """The projected joints in front of the camera, and which of them lie in the image."""
+        k = self.intrinsics
+        patch_px = _JOINT_PATCH_M * k.fx
+        joints: list[Projected] = []
+        asked: list[int] = []
+        shown: list[int] = []
+        for i, (name, (u, v), depth_m) in enumerate(zip(names, uv.tolist(), z.tolist(), strict=True)):
+            if depth_m > 0.05:
+                if 0 <= u < k.width and 0 <= v < k.height:
+                    shown.append(len(joints))
+                asked.append(i)
+                joints.append((name, u, v, depth_m, float(max(3, round(patch_px / depth_m)))))
+        return _Front(joints, asked, shown)
+
+    def _paint(self, base: DepthImage, front: _Front, noise_m: float,
+               rng: np.random.Generator | None) -> list[tuple[slice, slice, NDArray[np.uint16]]]:  # fmt: skip
+        """Each joint in the image painted into ``base`` as its surface patch, at its depth
+        (one depth draw per joint, in order, as many single draws would give); what it covered."""
+        shown = front.shown
+        depth_noise = rng.normal(0.0, noise_m, len(shown)).tolist() if noise_m and rng is not None else None
+        width, height = self.intrinsics.width, self.intrinsics.height
+        data, scale = base.data, base.scale_m
+        saved: list[tuple[slice, slice, NDArray[np.uint16]]] = []
+        for n, i in enumerate(shown):
+            _, u, v, depth_m, radius = front.joints[i]
+            r = int(radius)
             ru, rv = round(u), round(v)
             rows = slice(max(rv - r, 0), min(rv + r + 1, height))
             cols = slice(max(ru - r, 0), min(ru + r + 1, width))
             saved.append((rows, cols, np.array(data[rows, cols], dtype=np.uint16)))
             if depth_noise is not None:
-                depth_m += depth_noise[i]
+                depth_m += depth_noise[n]
             data[rows, cols] = min(max(round(depth_m / scale), 0), 65535)
-        projected = [(name, u, v, depth_m, float(r)) for name, u, v, depth_m, r, _, _ in front]
-        return Observation(Pose2D(layout, np.array(kp), person_id), saved, projected)
+        return saved
 
     def projected(self, joints_workplane: Mapping[str, FloatArray], layout: KeypointLayout) -> list[Projected]:
         """The joints of ``layout`` in front of the camera, projected (for :meth:`hide_occluded`
@@ -190,21 +241,21 @@ class SimulatedCamera:
         return np.stack([p_cam[:, 0] / z * k.fx + k.ppx, p_cam[:, 1] / z * k.fy + k.ppy], axis=1), z
 
     def hide_occluded(self, people: Sequence[tuple[Pose2D, Sequence[Projected]]], confidence: float = 0.05,
-                      margin_m: float = 0.03) -> list[Pose2D]:  # fmt: skip
+                      margin_m: float = 0.03,
+                      occluders: Sequence[Sequence[Projected]] = ()) -> list[Pose2D]:  # fmt: skip
         """The poses of several people in one frame (each with its joints as projected: an
         :class:`Observation`'s ``joints``, or :meth:`projected`), with each keypoint that
         another person's nearer joint covers given a low ``confidence``: a pose estimator
         reports a joint it cannot see so (a bystander's arm in front of the operator's
-        hand), and the refinery drops it."""
+        hand), and the refinery drops it. ``occluders``: the joints of people in view whose
+        keypoints are not taken (:meth:`paint`), in front of the others all the same."""
         out = []
         for i, (pose, joints) in enumerate(people):
+            others = [j for n, (_, js) in enumerate(people) if n != i for j in js]
+            others += [j for js in occluders for j in js]
             kp = np.array(pose.keypoints, dtype=np.float64)
             for name, u, v, z, _ in joints:
-                covered = any(
-                    abs(u - u2) <= r2 and abs(v - v2) <= r2 and z2 < z - margin_m
-                    for j, (_, others) in enumerate(people) if j != i for _, u2, v2, z2, r2 in others
-                )  # fmt: skip
-                if covered:
+                if any(abs(u - u2) <= r2 and abs(v - v2) <= r2 and z2 < z - margin_m for _, u2, v2, z2, r2 in others):
                     kp[pose.layout.names.index(name), 2] = min(kp[pose.layout.names.index(name), 2], confidence)
             out.append(Pose2D(pose.layout, kp, pose.person_id))
         return out

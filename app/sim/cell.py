@@ -18,10 +18,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from app.cell import CellConfig
 from app.runtime.assembly import assemble_front
-from app.sim.camera import Observation, SimulatedCamera
+from app.sim.camera import Observation, Projected, SimulatedCamera
 from app.sim.detector import DetectorErrors, SimulatedDetector
 from app.sim.operator import FloatArray, PointingError, pointing_arm, resting_skeleton
 from app.sim.robot import Faults, SimulatedRobot
@@ -250,31 +251,44 @@ class SimulatedCell:
         if all(t is None for t in targets) and self._resting:
             return  # arms at rest give the refinery nothing but dropped samples: skip the camera
         self._resting = all(t is None for t in targets)
-        seen: list[Observation] = []
+        seen: list[Observation] = []  # the people whose keypoints this frame takes, as the pose estimator runs
+        unseen: list[list[Projected]] = []  # the others: in view (in depth, in front of others) all the same
+        painted: list[list[tuple[slice, slice, NDArray[np.uint16]]]] = []
         try:
             for person_id, (person, target) in enumerate(zip(self.people, targets, strict=True)):
-                seen.append(self._observe(person_id, person, target))
-            poses = self.camera.hide_occluded([(o.pose, o.joints) for o in seen]) if len(seen) > 1 else [seen[0].pose]
-            shown = [pose for i, pose in enumerate(poses) if self.schedule.due(i)]  # as the pose estimator runs
-            self.schedule.focus(self.perception.poses(now, shown, self.depth).operator)
+                joints = self._joints(person_id, person, target)
+                if self.schedule.due(person_id):
+                    o = self.camera.observe(self.depth, joints, self.layout, noise_px=KEYPOINT_NOISE_PX,
+                                            noise_m=DEPTH_NOISE_M, rng=self.rng, person_id=person_id)  # fmt: skip
+                    seen.append(o)
+                    painted.append(o.patches)
+                else:
+                    patches, projected = self.camera.paint(self.depth, joints, self.layout, noise_m=DEPTH_NOISE_M,
+                                                           rng=self.rng)  # fmt: skip
+                    unseen.append(projected)
+                    painted.append(patches)
+            if len(self.people) > 1:
+                poses = self.camera.hide_occluded([(o.pose, o.joints) for o in seen], occluders=unseen)
+            else:
+                poses = [o.pose for o in seen]
+            self.schedule.focus(self.perception.poses(now, poses, self.depth).operator)
             self.schedule.next_frame()
         finally:
-            for o in reversed(seen):
-                self.camera.restore(self.depth, o.patches)
+            for patches in reversed(painted):
+                self.camera.restore(self.depth, patches)
 
-    def _observe(
+    def _joints(
         self, person_id: int, person: SimulatedOperator, target: str | tuple[float, float] | None
-    ) -> Observation:
-        """One person's keypoints and the joints they show, painted into the depth image."""
-        used = dict(self._rest_joints[person_id])  # the joints the refinery reads, as skeleton() gives them
+    ) -> dict[str, FloatArray]:
+        """The joints the refinery reads of ``person`` (workplane frame, m), as skeleton() gives them."""
+        used = dict(self._rest_joints[person_id])
         if target is not None:
             aim = person.aim(self.position_of(target), self.rng)
             hand = person.hand
             used[f"{hand}_elbow"], used[f"{hand}_wrist"] = pointing_arm(person.body, hand, aim)
             if person.ghost:  # overlapping arms: the resting wrist seen on the pointing one
                 used[f"{'left' if hand == 'right' else 'right'}_wrist"] = used[f"{hand}_wrist"]
-        return self.camera.observe(self.depth, used, self.layout, noise_px=KEYPOINT_NOISE_PX, noise_m=DEPTH_NOISE_M,
-                                   rng=self.rng, person_id=person_id)  # fmt: skip
+        return used
 
     def close(self) -> None:
         """The simulated cell is done with: its renderer's files and its physics world go."""
