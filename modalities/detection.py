@@ -156,32 +156,44 @@ class DetectionFilter:
         """The share of the instance's recent sightings that gave ``d``'s class (1 when the
         filter has not observed it)."""
         with self._lock:
-            seen = self._sightings.get(d.instance_id)
-            if not seen:
-                return 1.0
-            return self._counts[d.instance_id][d.class_id] / len(seen)
+            return self._agreement(d)
+
+    def _agreement(self, d: Detection) -> float:  # the lock held
+        seen = self._sightings.get(d.instance_id)
+        if not seen:
+            return 1.0
+        return self._counts[d.instance_id][d.class_id] / len(seen)
 
     def presence(self, d: Detection) -> tuple[int, int] | None:
         """(the detector runs that saw ``d``'s instance, the runs since it first did), both
         within ``class_window_s``; None when the filter has not observed it, or has observed
         fewer than ``MIN_SIGHTINGS`` runs in all (a cell just started: what it sees is there)."""
         with self._lock:
-            seen = self._sightings.get(d.instance_id)
-            if not seen or len(self._runs) < MIN_SIGHTINGS:
-                return None
-            since = len(self._runs) - bisect.bisect_left(self._runs, seen[0][0])
-            return len(seen), max(since, len(seen))
+            return self._presence(d)
+
+    def _presence(self, d: Detection) -> tuple[int, int] | None:  # the lock held
+        seen = self._sightings.get(d.instance_id)
+        if not seen or len(self._runs) < MIN_SIGHTINGS:
+            return None
+        since = len(self._runs) - bisect.bisect_left(self._runs, seen[0][0])
+        return len(seen), max(since, len(seen))
 
     def __call__(self, detections: Sequence[Detection], now: float) -> list[Detection]:
         """The detections worth snapping to at time ``now``, merged; in input order."""
-        return _merge([d for d in detections if self.dropped_because(d, now) is None], self.params.merge_radius_m)
+        with self._lock:  # once for them all
+            kept = [d for d in detections if self._dropped_because(d, now) is None]
+        return _merge(kept, self.params.merge_radius_m)
 
     def dropped_because(self, d: Detection, now: float) -> str | None:
         """Why ``d`` is no detection worth snapping to at ``now`` (None: it is one)."""
+        with self._lock:
+            return self._dropped_because(d, now)
+
+    def _dropped_because(self, d: Detection, now: float) -> str | None:  # the lock held
         p = self.params
-        if self.agreement(d) < p.class_agreement:
+        if self._agreement(d) < p.class_agreement:
             return "changes class from frame to frame"
-        presence = self.presence(d)
+        presence = self._presence(d)
         if presence is not None and (presence[0] < MIN_SIGHTINGS or presence[0] < presence[1] * p.presence):
             return f"was seen in {presence[0]} of the last {presence[1]} detector runs: not yet an object"
         px, py, pz = d.p_workplane

@@ -255,15 +255,16 @@ class PandaKinematics:
     def _solve(self, target: NDArray[np.float64], orientation: Sequence[float],
                start: NDArray[np.float64]) -> NDArray[np.float64] | None:  # fmt: skip
         q = start
-        for _ in range(4):  # pybullet's IK improves on its own answer
-            self.forward(q)
+        self.forward(q)  # pybullet's IK starts where the arm stands
+        for _ in range(4):  # and improves on its own answer (from where the check below leaves the arm)
             solved = self.p.calculateInverseKinematics(self.body, HAND_LINK, target.tolist(), list(orientation),
                                                        maxNumIterations=100, residualThreshold=1e-6,
                                                        jointDamping=self._damping)  # fmt: skip
             q = np.clip(np.array(solved[:ARM_JOINTS]), LOWER, UPPER)
-            if np.linalg.norm(self.forward(q) - target) <= REACH_TOLERANCE_M / 5:
+            miss = float(np.linalg.norm(self.forward(q) - target))
+            if miss <= REACH_TOLERANCE_M / 5:
                 break
-        if np.linalg.norm(self.forward(q) - target) > REACH_TOLERANCE_M:
+        if miss > REACH_TOLERANCE_M:
             return None
         hand = self._link(HAND_LINK, computeForwardKinematics=True)[5]
         if abs(float(np.dot(hand, orientation))) < math.cos(math.radians(5) / 2):  # more than 5 degrees off
