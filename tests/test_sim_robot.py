@@ -472,3 +472,16 @@ def test_the_arms_clearance_follows_what_moves_under_it_an_object_added_and_one_
     physics.remove("sd1")
     assert physics.clearance() == pytest.approx(lowest_link, abs=1e-9)  # the board's surface
     physics.close()
+
+
+def test_a_physics_client_binds_each_function_once_and_none_outlives_its_disconnect():
+    import pybullet
+
+    client = panda.connect()
+    assert client.getNumBodies is client.getNumBodies and client.getNumBodies() == 0
+    client.disconnect()
+    other = panda.connect()  # may be given the id the first one had
+    with pytest.raises(pybullet.error):
+        client.getNumBodies()  # not the other's
+    assert other.getNumBodies() == 0
+    panda.release(other)

@@ -148,7 +148,21 @@ def connect() -> Any:
     import pybullet
     from pybullet_utils.bullet_client import BulletClient
 
-    return BulletClient(connection_mode=pybullet.DIRECT)
+    class Client(BulletClient):
+        """A ``BulletClient`` that binds each pybullet function to its client once (the stock
+        one makes a new partial on every call: a tenth of the simulated robot's own time);
+        ``disconnect`` unbinds them all, as the stock one sets its client to none."""
+
+        def __getattr__(self, name: str) -> Any:
+            attribute = super().__getattr__(name)
+            if name == "disconnect":
+                for bound in [k for k, v in vars(self).items() if isinstance(v, functools.partial)]:
+                    del self.__dict__[bound]
+            elif isinstance(attribute, functools.partial):
+                self.__dict__[name] = attribute
+            return attribute
+
+    return Client(connection_mode=pybullet.DIRECT)
 
 
 def release(p: Any) -> None:
@@ -308,14 +322,14 @@ class Trajectory:
         accel = float(np.min(acceleration[moving] / delta[moving]))
         return cls(np.asarray(start, float), np.asarray(goal, float), speed, accel)
 
-    @property
+    @functools.cached_property  # read at every step of the move
     def ramp_s(self) -> float:
         """Seconds to reach cruise speed (or the peak, on a short move)."""
         if math.isinf(self.speed):
             return 0.0
         return min(self.speed / self.accel, math.sqrt(1.0 / self.accel))
 
-    @property
+    @functools.cached_property
     def duration_s(self) -> float:
         if math.isinf(self.speed):
             return 0.0

@@ -364,9 +364,10 @@ class PhysicsCell:
         if carried is not None and self._grasped is not None:
             hand = p.getLinkState(self.arm, panda.HAND_LINK, computeLinkVelocity=True, computeForwardKinematics=True)
             at, turned = p.multiplyTransforms(hand[4], hand[5], *carried)
-            lever = np.subtract(at, hand[4])
-            p.resetBasePositionAndOrientation(self._grasped, at, turned)
-            p.resetBaseVelocity(self._grasped, (np.asarray(hand[6]) + np.cross(hand[7], lever)).tolist(), hand[7])
+            (lx, ly, lz), (wx, wy, wz), (vx, vy, vz) = np.subtract(at, hand[4]).tolist(), hand[7], hand[6]
+            p.resetBasePositionAndOrientation(self._grasped, at, turned)  # moving as the hand: v + w x lever
+            velocity = (vx + (wy * lz - wz * ly), vy + (wz * lx - wx * lz), vz + (wx * ly - wy * lx))
+            p.resetBaseVelocity(self._grasped, velocity, hand[7])
         reach = FINGER_SPEED_M_S * n / STEP_HZ
         for finger in panda.FINGER_JOINTS:
             at = p.getJointState(self.arm, finger)[0]
