@@ -485,3 +485,12 @@ def test_a_physics_client_binds_each_function_once_and_none_outlives_its_disconn
         client.getNumBodies()  # not the other's
     assert other.getNumBodies() == 0
     panda.release(other)
+
+
+def test_a_world_at_rest_when_a_skill_ends_is_not_stepped_from_that_tick_on(cell):
+    clock, world, robot = rig(cell)
+    robot.pick(target("bb1", world.objects["bb1"].xy))
+    status, _ = ticks_until_done(clock, robot)
+    assert status is SkillStatus.SUCCEEDED and robot.physics.still  # the bolt held, the rest asleep: at once
+    solved = robot.physics.solved
+    assert poll_for(clock, robot, 5) is SkillStatus.SUCCEEDED and robot.physics.solved == solved

@@ -133,6 +133,7 @@ class PhysicsCell:
         self.solved = 0  # steps solved (a still world's are skipped): while it stands, nothing moved
         self._still = False
         self._since_check = 0
+        self._driven = False  # the last step's moving
         self._grasp: int | None = None  # the fixed joint holding a grasped object
         self._grasped: int | None = None  # the body it holds
         self._grasp_load_m_s2 = 0.0  # the hand's acceleration (m/s^2) beyond which the joint would give way
@@ -386,10 +387,11 @@ class PhysicsCell:
 
     def step(self, seconds: float, moving: bool) -> None:
         """Advance ``seconds`` (rounded to whole steps). ``moving``: the arm or the gripper
-        is being driven. Every ``REST_CHECK_STEPS`` the objects that rest (and are not in
-        the fingers) are put to sleep, so that Bullet solves only what moves (it would wait
-        2 s of stepped rest, and a still world is not stepped); when the arm and the gripper
-        are still and every object rests, nothing is stepped. An object the grasp joint holds
+        is being driven. Every ``REST_CHECK_STEPS``, and as soon as the arm and the gripper
+        are no longer driven, the objects that rest (and are not in the fingers) are put to
+        sleep, so that Bullet solves only what moves (it would wait 2 s of stepped rest, and
+        a still world is not stepped); when the arm and the gripper are still and every
+        object rests, nothing is stepped. An object the grasp joint holds
         up (its force beyond the object's weight) rests with the hand: in a still hand it
         stays where it is (Bullet's finger contacts against the joint rattle a light one there,
         a small bolt turning at up to 2 rad/s within a millimetre, for as long as it is held)."""
@@ -405,7 +407,8 @@ class PhysicsCell:
             self._step()
         self.solved += n
         self._since_check += n
-        if self._since_check >= REST_CHECK_STEPS:
+        stopped, self._driven = self._driven and not moving, moving
+        if self._since_check >= REST_CHECK_STEPS or stopped:
             self._since_check = 0
             held = self._ids.get(self._grasped) if self._grasped is not None and self._grasp_load_m_s2 > 0 else None
             resting = [i for i in self.bodies if i == held or self.resting(i)]
