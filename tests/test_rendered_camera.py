@@ -107,8 +107,7 @@ def test_a_recorded_rendered_folder_calibrates_within_3_mm_of_a_board_the_render
 
 
 def test_a_rendered_session_picks_the_bolt_its_detector_found_in_the_pixels_and_never_one_the_arm_hides(cell):
-    placed = _with_objects(cell, {"bb1": IN_VIEW["bb1"], "bb3": (0.60, 0.30)})  # behind the arm at rest, not
-    # behind it grasping bb1 (the arm covers most of the board from the camera: where depends on its pose)
+    placed = _with_objects(cell, {"bb1": IN_VIEW["bb1"], "bb3": BEHIND_THE_ARM["bb3"]})
     operator = SimulatedOperator(placed, "right", PointingError.exact(), [Say(0.0, "pick the big bolt")],
                                  np.random.default_rng(0))  # fmt: skip
     session = simulated_session(placed, operator, rendered=True)

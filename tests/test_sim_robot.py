@@ -494,3 +494,21 @@ def test_a_world_at_rest_when_a_skill_ends_is_not_stepped_from_that_tick_on(cell
     assert status is SkillStatus.SUCCEEDED and robot.physics.still  # the bolt held, the rest asleep: at once
     solved = robot.physics.solved
     assert poll_for(clock, robot, 5) is SkillStatus.SUCCEEDED and robot.physics.solved == solved
+
+
+def test_the_ik_takes_the_arm_no_farther_than_pybullets_own_default_damped_solver(cell):
+    """The IK finishes its solves lightly damped (fast), but starts as pybullet's default
+    (0.5, pybullet's own when none is given) does: the solution near the arm's pose."""
+    mount = cell.robot.base_from_workplane.inverse()
+    where = (mount.translation.tolist(), mount.quaternion_xyzw.tolist())
+    ours, pybullets = panda.PandaKinematics(*where), panda.PandaKinematics(*where, damping=(0.5, 0.5))
+    down = panda.top_down(ours.p, 0.0)
+    for o in cell.objects:  # grasp poses, from the ready pose
+        z = cell.classes[o.class_id].size_m[2] / 2
+        q, reference = ours.inverse((*o.at, z), down), pybullets.inverse((*o.at, z), down)
+        assert q is not None and reference is not None
+        travel, reference_travel = np.max(np.abs(q - panda.READY)), np.max(np.abs(reference - panda.READY))
+        assert travel <= reference_travel + 0.05, (o.id, travel, reference_travel)
+        assert np.linalg.norm(ours.forward(q) - (*o.at, z)) < panda.REACH_TOLERANCE_M / 5
+    ours.close()
+    pybullets.close()

@@ -43,10 +43,13 @@ HAND_LINK = 11  # panda_grasptarget: between the fingertips
 HAND_BODY_LINK = 8  # panda_hand: the gripper's body, where the fingers sit
 FINGER_JOINTS = (9, 10)
 REACH_TOLERANCE_M = 0.005  # an IK solution this far from the asked position is not a solution (m)
-# pybullet's IK is damped least squares, its damping 0.5 when none is given: from a start 2.5 cm
-# off, 100 iterations leave a centimetre to go, and a solve took four rounds of them. At 0.03
-# they reach a micrometre in fewer (the solver stops there), and the planner plans the same
-# approaches (160 random ones, measured) in a third of the time.
+# pybullet's IK is damped least squares, its damping 0.5 when none is given. So damped it stays
+# near where it starts (the solution nearest the arm's own pose: the short move), but 100
+# iterations from 2.5 cm off still leave a centimetre, and a solve took four rounds of them.
+# The first round keeps pybullet's damping; the rounds after it finish at 0.03, from there to a
+# micrometre, where the solver stops. (Damped at 0.03 from the start it jumps to solutions
+# farther off: picks of up to 4.9 s instead of 3.0 in ``bench robot``.)
+IK_DAMPING_FIRST = 0.5
 IK_DAMPING = 0.03
 CLEARANCE_M = 0.05  # every link above the hand's keeps this far above the board (m)
 DIP_M = 0.02  # a move's hand dips at most this far under the lower of its ends (m)
@@ -195,7 +198,9 @@ class PandaKinematics:
     ``base_orientation`` (a quaternion) in the world (workplane) frame. :meth:`shared` gives
     one per mount and thread (loading the URDF is most of a simulated session's start)."""
 
-    def __init__(self, base_position: Sequence[float], base_orientation: Sequence[float]) -> None:
+    def __init__(self, base_position: Sequence[float], base_orientation: Sequence[float],
+                 damping: tuple[float, float] = (IK_DAMPING_FIRST, IK_DAMPING)) -> None:  # fmt: skip
+        """``damping``: the IK's, its first round's and the rounds' after it (see :data:`IK_DAMPING`)."""
         import pybullet
 
         self.p = connect()
@@ -205,9 +210,9 @@ class PandaKinematics:
                                         physicsClientId=cid)  # fmt: skip
         self._link = functools.partial(pybullet.getLinkState, self.body, physicsClientId=cid)
         self._links = functools.partial(pybullet.getLinkStates, self.body, physicsClientId=cid)
-        self._damping = [IK_DAMPING] * sum(  # one per moving joint (the fingers too)
-            self.p.getJointInfo(self.body, j)[2] != self.p.JOINT_FIXED for j in range(self.p.getNumJoints(self.body))
-        )
+        joints = range(self.p.getNumJoints(self.body))
+        moving = sum(self.p.getJointInfo(self.body, j)[2] != self.p.JOINT_FIXED for j in joints)  # the fingers too
+        self._first, self._damping = [damping[0]] * moving, [damping[1]] * moving
 
     @staticmethod
     def shared(base_position: Sequence[float], base_orientation: Sequence[float]) -> PandaKinematics:
@@ -269,11 +274,11 @@ class PandaKinematics:
     def _solve(self, target: NDArray[np.float64], orientation: Sequence[float],
                start: NDArray[np.float64]) -> NDArray[np.float64] | None:  # fmt: skip
         q = start
-        self.forward(q)  # pybullet's IK starts where the arm stands
-        for _ in range(4):  # and improves on its own answer (from where the check below leaves the arm)
+        self.forward(q)  # pybullet's IK starts where the arm stands, and improves on its own answer (IK_DAMPING)
+        for damping in (self._first, self._damping, self._damping, self._damping):
             solved = self.p.calculateInverseKinematics(self.body, HAND_LINK, target.tolist(), list(orientation),
                                                        maxNumIterations=100, residualThreshold=1e-6,
-                                                       jointDamping=self._damping)  # fmt: skip
+                                                       jointDamping=damping)  # fmt: skip
             q = np.clip(np.array(solved[:ARM_JOINTS]), LOWER, UPPER)
             miss = float(np.linalg.norm(self.forward(q) - target))
             if miss <= REACH_TOLERANCE_M / 5:
