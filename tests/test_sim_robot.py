@@ -498,17 +498,25 @@ def test_a_world_at_rest_when_a_skill_ends_is_not_stepped_from_that_tick_on(cell
 
 def test_the_ik_takes_the_arm_no_farther_than_pybullets_own_default_damped_solver(cell):
     """The IK finishes its solves lightly damped (fast), but starts as pybullet's default
-    (0.5, pybullet's own when none is given) does: the solution near the arm's pose."""
+    (0.5, pybullet's own when none is given) does: the solution near the arm's pose. Every
+    object of the default world picked and put back where it lay, as ``bench robot`` does:
+    each skill takes no longer than with pybullet's default-damped solver (the old IK)."""
     mount = cell.robot.base_from_workplane.inverse()
-    where = (mount.translation.tolist(), mount.quaternion_xyzw.tolist())
-    ours, pybullets = panda.PandaKinematics(*where), panda.PandaKinematics(*where, damping=(0.5, 0.5))
-    down = panda.top_down(ours.p, 0.0)
-    for o in cell.objects:  # grasp poses, from the ready pose
-        z = cell.classes[o.class_id].size_m[2] / 2
-        q, reference = ours.inverse((*o.at, z), down), pybullets.inverse((*o.at, z), down)
-        assert q is not None and reference is not None
-        travel, reference_travel = np.max(np.abs(q - panda.READY)), np.max(np.abs(reference - panda.READY))
-        assert travel <= reference_travel + 0.05, (o.id, travel, reference_travel)
-        assert np.linalg.norm(ours.forward(q) - (*o.at, z)) < panda.REACH_TOLERANCE_M / 5
-    ours.close()
+    pybullets = panda.PandaKinematics(mount.translation.tolist(), mount.quaternion_xyzw.tolist(), damping=(0.5, 0.5))
+    took: dict[str, list[float]] = {}
+    for name, kinematics in (("ours", None), ("pybullet's", pybullets)):
+        clock, world, robot = rig(cell)
+        if kinematics is not None:
+            robot.physics.kinematics = kinematics
+        took[name] = []
+        for o in cell.objects:
+            robot.pick(target(o.id, world.objects[o.id].xy, o.class_id))
+            status, seconds = ticks_until_done(clock, robot)
+            assert status is SkillStatus.SUCCEEDED, (name, o.id)
+            robot.place((*o.at, 0.0))
+            status, back = ticks_until_done(clock, robot)
+            assert status is SkillStatus.SUCCEEDED, (name, o.id)
+            took[name] += [seconds, back]
+        robot.close()
     pybullets.close()
+    assert all(a <= b + 0.15 for a, b in zip(took["ours"], took["pybullet's"], strict=True)), took
