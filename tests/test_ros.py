@@ -147,7 +147,7 @@ def ros_cell(roscore, tmp_path, request):
         _end(node)
 
 
-def test_a_whole_session_runs_from_the_launch_file_on_its_scenarios_world(roscore):
+def test_a_whole_session_runs_from_the_launch_file_on_its_scenarios_world(roscore, tmp_path):
     """T2 has a world of its own (eight bolts, a big and a small area the default cell does
     not have): the launch file gives the scenario to every node, so "place it in the small
     area" is understood by the decision node and the snap servers."""
@@ -157,10 +157,12 @@ def test_a_whole_session_runs_from_the_launch_file_on_its_scenarios_world(roscor
     sub = rospy.Subscriber("feedback_text", String, lambda m: said.append(m.data))
     env = {**roscore, "ROS_PACKAGE_PATH": str(ROOT / ".venv" / "ros")}
     t2 = ROOT / "tests" / "scenarios" / "t2_group_right.yaml"
-    launch = subprocess.Popen(["roslaunch", "pointing_cell", "sim_cell.launch", f"scenario:={t2}"],
-                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    log = tmp_path / "launch.err"  # a file, not a pipe: a full pipe nobody reads blocks the nodes writing to it
+    with log.open("w") as err:
+        launch = subprocess.Popen(["roslaunch", "pointing_cell", "sim_cell.launch", f"scenario:={t2}"],
+                                  env=env, stdout=subprocess.DEVNULL, stderr=err, text=True)  # fmt: skip
     try:
-        assert _heard(said, "Placed the small bolt in the small area.", 120), (said, launch.poll())
+        assert _heard(said, "Placed the small bolt in the small area.", 120), (said, log.read_text()[-6000:])
         assert any("Placed the big bolt in the big area." in s for s in said), said
     finally:
         sub.unregister()
@@ -298,7 +300,8 @@ def test_the_gesturing_node_turns_opendr_poses_and_depth_into_pointers(cell, ros
         assert p.header.frame_id == "workplane"
         assert math.hypot(p.point.x - target[0], p.point.y - target[1]) < 0.01
     finally:
-        sub.unregister()
+        for topic in (sub, info, depth_pub, poses):  # latched camera topics must not outlive the test
+            topic.unregister()
         node.terminate()
         node.wait(timeout=30)
 
@@ -350,8 +353,8 @@ def test_the_gesturing_node_publishes_only_the_operators_pointers_and_everyone_o
         assert (0, True) in seen and (1, False) in seen and (0, False) not in seen and (1, True) not in seen
         assert math.hypot(seen[(1, False)][0] - theirs[0], seen[(1, False)][1] - theirs[1]) < 0.01
     finally:
-        for sub in subs:
-            sub.unregister()
+        for topic in (*subs, info, depth_pub, poses):  # latched camera topics must not outlive the test
+            topic.unregister()
         node.terminate()
         node.wait(timeout=30)
 
@@ -575,7 +578,7 @@ def test_a_node_takes_ros_remappings_on_its_command_line(roscore):
         _end(node)
 
 
-def test_the_real_cell_launch_sees_objects_through_the_camera_and_picks_the_one_named(roscore, cell):
+def test_the_real_cell_launch_sees_objects_through_the_camera_and_picks_the_one_named(roscore, cell, tmp_path):
     """cell.launch as a real cell runs it (the gesturing node reading the sample session folder
     as its camera, the snap servers, the decision layer, the simulated robot), with the
     transcript on `speech_transcript`: the camera node's detector publishes `/detections`, and
@@ -591,13 +594,18 @@ def test_the_real_cell_launch_sees_objects_through_the_camera_and_picks_the_one_
             rospy.Subscriber("/pick_action_server/goal", PickActionGoal, goals.append)]  # fmt: skip
     env = {**roscore, "ROS_PACKAGE_PATH": str(ROOT / ".venv" / "ros")}
     samples = ROOT / "config" / "samples"
-    launch = subprocess.Popen(["roslaunch", "pointing_cell", "cell.launch", f"workplane:={samples / 'workplane.yaml'}",
-                               f"camera:=folder:{samples / 'session'}", "loop:=true", "speech:=false"],
-                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    log = tmp_path / "launch.err"  # a file, not a pipe: nobody reads a pipe while the cell runs, and a full one blocks
+    with log.open("w") as err:
+        launch = subprocess.Popen(["roslaunch", "pointing_cell", "cell.launch",
+                                   f"workplane:={samples / 'workplane.yaml'}", f"camera:=folder:{samples / 'session'}",
+                                   "loop:=true", "speech:=false"],
+                                  env=env, stdout=subprocess.DEVNULL, stderr=err, text=True)  # fmt: skip
     try:
         deadline = time.monotonic() + 120
         while not any("big_bolt" in s for s in seen):
-            assert time.monotonic() < deadline and launch.poll() is None, "no big bolt on /detections"
+            assert time.monotonic() < deadline and launch.poll() is None, (
+                f"no big bolt on /detections ({len(seen)} messages); the launch said:\n{log.read_text()[-6000:]}"
+            )
             time.sleep(0.2)
         import tf2_ros
 

@@ -276,8 +276,10 @@ def test_the_simulated_panda_is_on_tf_through_robot_state_publisher_where_pybull
         '<launch><node pkg="robot_state_publisher" type="robot_state_publisher" name="rsp" '
         'respawn="true" respawn_delay="1"/></launch>'
     )  # respawned, as the launch files start it
-    publisher = subprocess.Popen(["roslaunch", str(launch)], env=roscore, stdout=subprocess.DEVNULL,
-                                 stderr=subprocess.PIPE, text=True)  # fmt: skip
+    log = tmp_path / "rsp.err"  # a file, not a pipe: a full pipe nobody reads blocks the nodes writing to it
+    with log.open("w") as err:
+        publisher = subprocess.Popen(["roslaunch", str(launch)], env=roscore, stdout=subprocess.DEVNULL, stderr=err,
+                                     text=True)  # fmt: skip
     try:
         states: list = []
         sub = rospy.Subscriber("joint_states", JointState, states.append)
@@ -287,7 +289,8 @@ def test_the_simulated_panda_is_on_tf_through_robot_state_publisher_where_pybull
             hand = tf.lookup_transform("panda_link0", "panda_hand", rospy.Time(0), rospy.Duration(60)).transform
         except tf2_ros.LookupException:
             publisher.terminate()
-            pytest.fail(f"no tf from robot_state_publisher: {publisher.communicate(timeout=30)[1][-3000:]}")
+            publisher.wait(timeout=30)
+            pytest.fail(f"no tf from robot_state_publisher: {log.read_text()[-3000:]}")
         sub.unregister()
         description = rospy.get_param("robot_description")
         meshes = re.findall(r'filename="file://([^"]+)"', description)
