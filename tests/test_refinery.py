@@ -247,6 +247,8 @@ def test_a_person_whose_keypoints_a_frame_skips_is_painted_and_covers_who_stands
     assert shown.sum() == 6 and np.all(behind.keypoints[shown, 2] == 0.05)  # every one covered: dropped
     camera.restore(painted_depth, patches)
     assert np.array_equal(painted_depth.data, camera.table_image().data)
+    assert camera.paint(painted_depth, {"tail": ray["right_wrist"]}, lay) == ([], [])  # no joint of the layout
+    assert projected == camera.projected(nearer, lay)  # the occluders as the other path gives them
 
 
 # -- activation: only an arm that points gives samples ------------------------------------------

@@ -116,7 +116,7 @@ def test_every_point_of_the_board_well_within_the_pandas_reach_is_planned_for(ce
     rng = np.random.default_rng(7)
     base = np.array(cell.robot.base_from_workplane.inverse().translation[:2])
     width, depth = cell.board.size
-    planned, tried = 0, 0
+    tried = 0
     while tried < 30:
         xy = (float(rng.uniform(0, width)), float(rng.uniform(0, depth)))
         if not 0.3 <= float(np.hypot(*(np.asarray(xy) - base))) <= 0.7:
@@ -126,9 +126,7 @@ def test_every_point_of_the_board_well_within_the_pandas_reach_is_planned_for(ce
         robot.pick(target("ghost", xy))
         status = robot.poll()
         assert status is SkillStatus.RUNNING, (xy, robot.failure)
-        planned += 1
         robot.close()
-    assert planned == 30
 
 
 def test_a_stop_mid_trajectory_brings_the_arm_to_rest_and_it_stays_there(cell):

@@ -153,15 +153,14 @@ class SimulatedCamera:
         names = list(slots)
         if not names:
             return Observation(Pose2D(layout, np.array(kp), person_id), [], [])
-        uv, z = self._project(joints_workplane, names)
+        uv, front = self._in_front(joints_workplane, names)
         gen = rng if rng is not None else np.random.default_rng(0)
         seen_uv = (uv + gen.normal(0.0, noise_px, uv.shape) if noise_px > 0 else uv).tolist()
         width, height = self.intrinsics.width, self.intrinsics.height
-        front = self._in_front(names, uv, z)
-        for i, (name, *_) in enumerate(front.joints):
+        for i in front.shown:
             su, sv = seen_uv[front.asked[i]]
-            if i in front.shown and 0 <= su < width and 0 <= sv < height:
-                kp[slots[name]] = (su, sv, confidence)
+            if 0 <= su < width and 0 <= sv < height:
+                kp[slots[front.joints[i][0]]] = (su, sv, confidence)
         saved = self._paint(base, front, noise_m, rng)
         return Observation(Pose2D(layout, np.array(kp), person_id), saved, front.joints)
 
@@ -181,12 +180,13 @@ class SimulatedCamera:
         names = [n for n in joints_workplane if layout.index(n) is not None]
         if not names:
             return [], []
-        uv, z = self._project(joints_workplane, names)
-        front = self._in_front(names, uv, z)
+        _, front = self._in_front(joints_workplane, names)
         return self._paint(base, front, noise_m, rng), front.joints
 
-    def _in_front(self, names: list[str], uv: FloatArray, z: FloatArray) -> _Front:
-        """The projected joints in front of the camera, and which of them lie in the image."""
+    def _in_front(self, joints_workplane: Mapping[str, FloatArray], names: list[str]) -> tuple[FloatArray, _Front]:
+        """The named joints projected together ((n, 2) pixels, as :meth:`_project` gives them),
+        and those in front of the camera, with which of them lie in the image."""
+        uv, z = self._project(joints_workplane, names)
         k = self.intrinsics
         patch_px = _JOINT_PATCH_M * k.fx
         joints: list[Projected] = []
@@ -198,7 +198,7 @@ class SimulatedCamera:
                     shown.append(len(joints))
                 asked.append(i)
                 joints.append((name, u, v, depth_m, float(max(3, round(patch_px / depth_m)))))
-        return _Front(joints, asked, shown)
+        return uv, _Front(joints, asked, shown)
 
     def _paint(self, base: DepthImage, front: _Front, noise_m: float,
                rng: np.random.Generator | None) -> list[tuple[slice, slice, NDArray[np.uint16]]]:  # fmt: skip
@@ -225,13 +225,7 @@ class SimulatedCamera:
         """The joints of ``layout`` in front of the camera, projected (for :meth:`hide_occluded`
         with poses not made by :meth:`observe`): name, u, v (px), depth (m), patch radius (px)."""
         names = [n for n in joints_workplane if layout.index(n) is not None]
-        if not names:
-            return []
-        uv, z = self._project(joints_workplane, names)
-        patch_px = _JOINT_PATCH_M * self.intrinsics.fx
-        rows = zip(names, uv.tolist(), z.tolist(), strict=True)
-        return [(name, u, v, depth_m, float(max(3, round(patch_px / depth_m))))
-                for name, (u, v), depth_m in rows if depth_m > 0.05]  # fmt: skip
+        return self._in_front(joints_workplane, names)[1].joints if names else []
 
     def _project(self, joints_workplane: Mapping[str, FloatArray], names: list[str]) -> tuple[FloatArray, FloatArray]:
         """(n, 2) pixels (no distortion) and (n,) depths (m) of the named joints, projected together."""
