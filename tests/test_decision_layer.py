@@ -22,7 +22,7 @@ from app.runtime.decision import DecisionTree, build_decision_layer, snapshot, w
 from app.sim.cell import Point, Say, SimulatedOperator
 from app.sim.operator import PointingError
 from app.sim.session import simulated_session
-from trees.base import CellBehaviour
+from trees.base import CellBehaviour, init_blackboard
 from trees.root import create_root
 
 from .conftest import ROOT, small_tree_ports
@@ -275,6 +275,34 @@ def test_the_key_tables_list_every_key_a_behaviour_of_the_tree_registers(cell):
     assert not missing, f"registered by behaviours, not in the key tables: {missing}"
     stale = sorted(k for k in tables if k not in registered)
     assert not stale, f"in the key tables, registered by no behaviour: {stale}"
+
+
+def test_a_behaviour_reads_and_writes_only_the_keys_it_registered():
+    """``CellBehaviour.read`` and ``write`` are py_trees' attribute access: the same checks as
+    ``Client.get`` and ``set``, which they equal for a key with no nested attribute (no
+    dot: none of trees.keys has one)."""
+    import trees.keys
+
+    class Reader(CellBehaviour):
+        reads = (trees.keys.TASK_COMMAND,)
+        writes = (trees.keys.TASK_FAILURE,)
+
+        def update(self) -> Status:
+            return Status.SUCCESS
+
+    py_trees.blackboard.Blackboard.clear()
+    init_blackboard()
+    b = Reader("reader")
+    b.write(trees.keys.TASK_FAILURE, "Sorry.")
+    assert b.read(trees.keys.TASK_FAILURE) == b.bb.get(trees.keys.TASK_FAILURE) == "Sorry."
+    assert py_trees.blackboard.Blackboard.storage[trees.keys.TASK_FAILURE] == "Sorry."
+    assert b.read(trees.keys.TASK_COMMAND) is None
+    with pytest.raises(AttributeError, match="does not have write access"):
+        b.write(trees.keys.TASK_COMMAND, "pick")  # registered to read only
+    with pytest.raises(AttributeError, match="does not have read/write access"):
+        b.read(trees.keys.TASK_GROUP)  # not registered
+    keys = [v for k, v in vars(trees.keys).items() if k.isupper() and isinstance(v, str)]
+    assert len(keys) > 25 and not [k for k in keys if "." in k]
 
 
 def test_blackboard_keys_are_named_once_as_constants():

@@ -72,6 +72,21 @@ class CellBehaviour(py_trees.behaviour.Behaviour):
             raise TreeSetupError(f"{self.name}: setup() needs ports=CellPorts(...), got {type(ports).__name__}")
         self.ports = ports
 
+    def read(self, key: str) -> Any:
+        """The value of the blackboard ``key`` (registered in ``reads`` or ``writes``).
+
+        py_trees' attribute access, the check ``Client.get`` ends in: ``get`` first splits
+        the name for a nested attribute, which no key of :mod:`trees.keys` has."""
+        return getattr(self.bb, key)
+
+    def write(self, key: str, value: Any) -> None:
+        """``key`` (registered in ``writes``) set to ``value`` on the blackboard.
+
+        py_trees' attribute access, what ``Client.set`` ends in after checking the same
+        access and splitting the name for a nested attribute (no key of :mod:`trees.keys`
+        has one): a third of its cost, and the inputs write seven keys every tick."""
+        setattr(self.bb, key, value)
+
     @property
     def p(self) -> CellPorts:
         assert self.ports is not None, f"{self.name}: setup() was not called"
@@ -90,7 +105,7 @@ class CellBehaviour(py_trees.behaviour.Behaviour):
 
     def fail(self, sentence: str) -> Status:
         """FAILURE, with ``sentence`` to be said (``/task/failure``)."""
-        self.bb.set(TASK_FAILURE, sentence)
+        self.write(TASK_FAILURE, sentence)
         self.feedback_message, self.condition_false = sentence, False
         return Status.FAILURE
 

@@ -79,14 +79,14 @@ class Prompt(CellBehaviour):
 
     def update(self) -> Status:
         cell = self.p.cell
-        group = self.bb.get(TASK_GROUP)
+        group = self.read(TASK_GROUP)
         if self.target is TargetType.AREA:
-            if self.bb.get(TASK_AREA) is not None:
+            if self.read(TASK_AREA) is not None:
                 return self.done("area named: no prompt")
             text = cell.phrase("point_at_area")
         elif group is not None:
             wanted = classes_of(cell.classes, group)
-            if sum(d.class_id in wanted for d in self.bb.get(INPUTS_DETECTIONS)) == 1:
+            if sum(d.class_id in wanted for d in self.read(INPUTS_DETECTIONS)) == 1:
                 return self.done("one such object: speech decides")
             text = cell.phrase("point_at_object")
         elif cell.dialogue.prompt == "list_objects":
@@ -121,7 +121,7 @@ class RemindToPoint(CellBehaviour):
     def update(self) -> Status:
         after = self.p.cell.dialogue.remind_after_s
         now = self.p.clock()
-        if self.bb.get(INPUTS_GESTURES):
+        if self.read(INPUTS_GESTURES):
             self._since = now
             self.feedback_message = "the operator points"
         elif after <= 0 or self._reminded >= self.MAX_REMINDERS:
@@ -145,7 +145,7 @@ class SayFailure(CellBehaviour):
     reads = (TASK_FAILURE,)
 
     def update(self) -> Status:
-        sentence = self.bb.get(TASK_FAILURE) or self.p.cell.phrase("failed", reason="unknown")
+        sentence = self.read(TASK_FAILURE) or self.p.cell.phrase("failed", reason="unknown")
         self.p.speaker.say(sentence)
         self.p.events.record("error", message=sentence)
         return self.done(sentence)
@@ -177,10 +177,10 @@ class AwaitingAnswer(CellBehaviour):
 
     def initialise(self) -> None:
         self._until = self.p.clock() + self.p.cell.dialogue.confirm_timeout_s
-        self._heard_before = self.bb.get(INPUTS_UTTERANCE)
+        self._heard_before = self.read(INPUTS_UTTERANCE)
 
     def answer_heard(self) -> Utterance | None:
-        u: Utterance | None = self.bb.get(INPUTS_UTTERANCE)
+        u: Utterance | None = self.read(INPUTS_UTTERANCE)
         return None if u is self._heard_before else u
 
     def timed_out(self) -> bool:
@@ -226,7 +226,7 @@ class HeardSure(CellBehaviour):
     reads = (TASK_DOUBT,)
 
     def update(self) -> Status:
-        doubt = self.bb.get(TASK_DOUBT)
+        doubt = self.read(TASK_DOUBT)
         return self.done("heard for sure") if doubt is None else self.no(f"unsure: {doubt}")
 
 
@@ -255,13 +255,13 @@ class RefuseUnsure(CellBehaviour):
     writes = (TASK_FAILURE,)
 
     def update(self) -> Status:
-        doubt = self.bb.get(TASK_DOUBT) or "unsure"
+        doubt = self.read(TASK_DOUBT) or "unsure"
         return self.fail(self.p.cell.phrase("unsure_refused", text=doubt))
 
 
 def command_sentence(b: CellBehaviour) -> str:
     """The task as a sentence: "Pick the big bolt", "Place it in the left area", "Give a tool"."""
-    command, group, area = b.bb.get(TASK_COMMAND), b.bb.get(TASK_GROUP), b.bb.get(TASK_AREA)
+    command, group, area = b.read(TASK_COMMAND), b.read(TASK_GROUP), b.read(TASK_AREA)
     words = [command or "do that"]
     if group in b.p.cell.classes:
         words.append(f"the {spoken_class(b.p, group)}")
@@ -280,36 +280,36 @@ def spoken_class(p: CellPorts, class_id: str | None) -> str:
 
 
 def object_name(b: CellBehaviour) -> dict[str, str]:
-    obj: SnapResult | None = b.bb.get(TASK_OBJECT)
+    obj: SnapResult | None = b.read(TASK_OBJECT)
     return {"object": spoken_class(b.p, obj.class_id if obj else None)}
 
 
 def held_class(b: CellBehaviour) -> str | None:
     """The class of the object in the gripper, as the robot reports it."""
-    state = b.bb.get(INPUTS_ROBOT)
+    state = b.read(INPUTS_ROBOT)
     return state.holding_class if state is not None and state.holding is not None else None
 
 
 def held_name(b: CellBehaviour) -> dict[str, str]:
-    class_id = held_class(b) or b.bb.get(TASK_CARRIED)
+    class_id = held_class(b) or b.read(TASK_CARRIED)
     return {"object": spoken_class(b.p, class_id) if class_id else "object"}
 
 
 def given_name(b: CellBehaviour) -> dict[str, str]:
     """What was handed over: the carried object's class, else the selected object's."""
-    carried = b.bb.get(TASK_CARRIED)
+    carried = b.read(TASK_CARRIED)
     return {"object": spoken_class(b.p, carried)} if carried else object_name(b)
 
 
 def area_name(b: CellBehaviour) -> dict[str, str]:
-    place: SnapResult | None = b.bb.get(TASK_PLACE)
+    place: SnapResult | None = b.read(TASK_PLACE)
     area = b.p.cell.areas.get(place.target_id) if place else None
     name = area.names[0] if area else (place.target_id.replace("_", " ") if place else "area")
     return {"area": name, **held_name(b)}
 
 
 def seen_objects(b: CellBehaviour) -> dict[str, str]:
-    classes = sorted({d.class_id for d in b.bb.get(INPUTS_DETECTIONS)})
+    classes = sorted({d.class_id for d in b.read(INPUTS_DETECTIONS)})
     names = [spoken_class(b.p, c) for c in classes]
     text = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1] if names else "nothing"
     return {"objects": text}

@@ -48,7 +48,7 @@ class IsSure(CellBehaviour):
         super().__init__(f"Sure of the {into}?")
 
     def update(self) -> Status:
-        result: SnapResult | None = self.bb.get(TASK_SELECTED[self.into])
+        result: SnapResult | None = self.read(TASK_SELECTED[self.into])
         if result is not None and not result.unsure:
             return self.done(f"{result.target_id} ({result.confidence:.2f})")
         return self.no("unsure: " + _pair(result))
@@ -68,7 +68,7 @@ class RefuseDoubt(CellBehaviour):
         super().__init__(f"Refuse an unsure {into}")
 
     def update(self) -> Status:
-        return self.fail(self.p.cell.phrase("unsure_target", object=_noun(self, self.bb.get(TASK_SELECTED[self.into]))))
+        return self.fail(self.p.cell.phrase("unsure_target", object=_noun(self, self.read(TASK_SELECTED[self.into]))))
 
 
 class AskWhich(CellBehaviour):
@@ -93,18 +93,18 @@ class AskWhich(CellBehaviour):
 
     def update(self) -> Status:
         cell = self.p.cell
-        result: SnapResult | None = self.bb.get(TASK_SELECTED[self.into])
-        if self.bb.get(TASK_DECLINED):
+        result: SnapResult | None = self.read(TASK_SELECTED[self.into])
+        if self.read(TASK_DECLINED):
             return self.fail(cell.phrase("declined"))
         if result is None or not result.posterior:
             return self.fail(cell.phrase("unsure_target", object=_noun(self, result)))
         question = ask_which(result.posterior, cell.operator.position, _centre(self),
                              lambda c: _kind_noun(self, result, c))  # fmt: skip
-        self.bb.set(TASK_QUESTION, question)
-        self.bb.set(SNAP_TARGET, result.target)
-        self.bb.set(SNAP_GROUP, None)
-        self.bb.set(SNAP_AREA, None)
-        self.bb.set(SNAP_AMONG, question.ids)
+        self.write(TASK_QUESTION, question)
+        self.write(SNAP_TARGET, result.target)
+        self.write(SNAP_GROUP, None)
+        self.write(SNAP_AREA, None)
+        self.write(SNAP_AMONG, question.ids)
         if question.kind == "class":
             text = cell.phrase("which_class", first=question.said[0], second=question.said[1])
         elif question.kind == "confirm":
@@ -133,8 +133,8 @@ class SaidWhich(CellBehaviour):
         super().__init__(f"Said which {into}?")
 
     def update(self) -> Status:
-        direction = self.bb.get(TASK_DIRECTION)
-        result: SnapResult | None = self.bb.get(TASK_SELECTED[self.into])
+        direction = self.read(TASK_DIRECTION)
+        result: SnapResult | None = self.read(TASK_SELECTED[self.into])
         if direction is None:
             return self.no("the command said no direction")
         if result is None or not result.posterior:
@@ -143,7 +143,7 @@ class SaidWhich(CellBehaviour):
         chosen = answer(question, Utterance(direction, direction=direction))
         if chosen is None:
             return self.no(f"{direction!r} tells neither apart ({' or '.join(question.said)})")
-        self.bb.set(
+        self.write(
             TASK_SELECTED[self.into], chosen_result(self, result, chosen, f"said {direction!r} with the command")
         )
         self.p.events.record("answer", text=direction, chosen=chosen)
@@ -167,21 +167,21 @@ class ListenForChoice(AwaitingAnswer):
         super().__init__(f"Listen which {into}")
 
     def update(self) -> Status:
-        question: Question = self.bb.get(TASK_QUESTION)
+        question: Question = self.read(TASK_QUESTION)
         u = self.answer_heard()  # heard before the question: no answer
         chosen = answer(question, u) if u is not None else None
         if chosen is not None and u is not None:
-            previous: SnapResult = self.bb.get(TASK_SELECTED[self.into])
+            previous: SnapResult = self.read(TASK_SELECTED[self.into])
             why = f"answered {u.text!r} to which of {', '.join(question.ids)}"
-            self.bb.set(TASK_SELECTED[self.into], chosen_result(self, previous, chosen, why))
+            self.write(TASK_SELECTED[self.into], chosen_result(self, previous, chosen, why))
             self.p.events.record("answer", text=u.text, chosen=chosen)
             return self.done(f"{chosen}: {u.text!r}")
         if u is not None and declines(u):
-            self.bb.set(TASK_DECLINED, True)
+            self.write(TASK_DECLINED, True)
             self.p.events.record("answer", text=u.text, chosen=None)
             return self.fail(self.p.cell.phrase("declined"))
         if self.timed_out():
-            result = self.bb.get(TASK_SELECTED[self.into])
+            result = self.read(TASK_SELECTED[self.into])
             return self.fail(self.p.cell.phrase("unsure_target", object=_noun(self, result)))
         self.feedback_message = "waiting for " + " or ".join(question.said)
         return Status.RUNNING
@@ -193,7 +193,7 @@ def chosen_result(b: CellBehaviour, previous: SnapResult, chosen: str, why: str)
     belief = next(c for c in previous.posterior if c.id == chosen)
     sure = (Belief(chosen, 1.0, belief.xy, belief.class_id),)
     if previous.target is TargetType.OBJECT:
-        det = next((d for d in b.bb.get(INPUTS_DETECTIONS) if d.instance_id == chosen), None)
+        det = next((d for d in b.read(INPUTS_DETECTIONS) if d.instance_id == chosen), None)
         if det is not None:
             return SnapResult(chosen, TargetType.OBJECT, det.class_id, det.p_workplane, False, 1.0, "question",
                               previous.samples, posterior=sure, reason=why, arm=previous.arm,

@@ -40,18 +40,18 @@ class GatherInputs(CellBehaviour):
     def update(self) -> Status:
         p = self.p
         heard = p.inputs.utterances.pop()
-        self.bb.set(INPUTS_UTTERANCE, None if heard is None else heard[1])
+        self.write(INPUTS_UTTERANCE, None if heard is None else heard[1])
         now = p.clock()
         detections = p.inputs.detections(now)
-        self.bb.set(INPUTS_DETECTIONS, detections)
-        self.bb.set(INPUTS_OBSTACLES, p.inputs.obstacles(now))
-        self.bb.set(INPUTS_UNSEEN_BECAUSE, None if detections else p.inputs.why_none(now))
+        self.write(INPUTS_DETECTIONS, detections)
+        self.write(INPUTS_OBSTACLES, p.inputs.obstacles(now))
+        self.write(INPUTS_UNSEEN_BECAUSE, None if detections else p.inputs.why_none(now))
         stale = p.cell.gesture.stale_after_s
         fresh = {(g.person_id, g.arm): g for g in p.inputs.latest_gestures(since=now - stale)}
-        self.bb.set(INPUTS_GESTURES, fresh)
-        self.bb.set(INPUTS_OPERATOR, p.inputs.operator)
+        self.write(INPUTS_GESTURES, fresh)
+        self.write(INPUTS_OPERATOR, p.inputs.operator)
         p.robot.poll()
-        self.bb.set(INPUTS_ROBOT, p.robot.state)
+        self.write(INPUTS_ROBOT, p.robot.state)
         return self.done(f"heard: {heard[1].text!r}" if heard else "nothing heard")
 
 
@@ -64,7 +64,7 @@ class IsHolding(CellBehaviour):
     reads = (INPUTS_ROBOT,)
 
     def update(self) -> Status:
-        state = self.bb.get(INPUTS_ROBOT)
+        state = self.read(INPUTS_ROBOT)
         if state is not None and state.holding is not None:
             return self.done(f"holding {state.holding}")
         return self.no("holding nothing")
@@ -83,14 +83,14 @@ class ObjectsSeen(CellBehaviour):
     writes = (TASK_FAILURE,)
 
     def update(self) -> Status:
-        detections = self.bb.get(INPUTS_DETECTIONS)
-        group = self.bb.get(TASK_GROUP)
+        detections = self.read(INPUTS_DETECTIONS)
+        group = self.read(TASK_GROUP)
         if group is not None:
             wanted = classes_of(self.p.cell.classes, group)
             detections = [d for d in detections if d.class_id in wanted]
         if detections:
             return self.done(f"{len(detections)} seen")
-        because = self.bb.get(INPUTS_UNSEEN_BECAUSE)
+        because = self.read(INPUTS_UNSEEN_BECAUSE)
         if because is not None and group is None:
             self.p.events.record("notice", text=f"no object kept: {because}")
             return self.fail(self.p.cell.phrase("no_object_seen_because", reason=because))

@@ -36,15 +36,15 @@ class RobotSkill(CellBehaviour):
 
     def initialise(self) -> None:
         robot = self.p.robot
-        obj: SnapResult | None = self.bb.get(TASK_OBJECT)
+        obj: SnapResult | None = self.read(TASK_OBJECT)
         if self.skill == "pick":
             assert obj is not None, "pick without a selected object"
             robot.pick(obj)
         elif self.skill == "place":
-            p_workplane, area_id = self.bb.get(TASK_SPOT)
+            p_workplane, area_id = self.read(TASK_SPOT)
             robot.place(p_workplane, area_id)
         else:
-            state = self.bb.get(INPUTS_ROBOT)
+            state = self.read(INPUTS_ROBOT)
             self._held_before = state is not None and state.holding is not None
             robot.give(None if self._held_before else obj)
 
@@ -58,7 +58,7 @@ class RobotSkill(CellBehaviour):
         if status is SkillStatus.FAILED:
             reason = robot.failure.value if robot.failure else "unknown"
             self.p.events.record("skill", skill=self.skill, ok=False, reason=reason)
-            obj: SnapResult | None = self.bb.get(TASK_OBJECT)
+            obj: SnapResult | None = self.read(TASK_OBJECT)
             cls = self.p.cell.classes.get(obj.class_id or "") if obj is not None else None
             if robot.failure is RobotFailure.UNREACHABLE and self.skill != "place" and cls is not None:
                 return self.fail(self.p.cell.phrase("out_of_reach", object=cls.names[0]))  # said why, by name
@@ -67,7 +67,7 @@ class RobotSkill(CellBehaviour):
         return Status.RUNNING
 
     def _learn(self) -> None:
-        obj: SnapResult | None = self.bb.get(TASK_OBJECT)
+        obj: SnapResult | None = self.read(TASK_OBJECT)
         learning = self.p.learning
         if learning is None or obj is None or obj.arm is None or obj.gestured is None or self.skill == "place":
             return

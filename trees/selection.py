@@ -63,13 +63,13 @@ class PrepareSelection(CellBehaviour):
         super().__init__(f"Ask for {target.value}" + (" outside the areas" if outside_areas else ""))
 
     def update(self) -> Status:
-        group = self.bb.get(TASK_GROUP) if self.target is TargetType.OBJECT else None
-        area = self.bb.get(TASK_AREA) if self.target is TargetType.AREA else None
-        self.bb.set(SNAP_TARGET, self.target)
-        self.bb.set(SNAP_GROUP, group)
-        self.bb.set(SNAP_AREA, area)
-        self.bb.set(SNAP_AMONG, None)
-        self.bb.set(SNAP_OUTSIDE_AREAS, self.outside_areas)
+        group = self.read(TASK_GROUP) if self.target is TargetType.OBJECT else None
+        area = self.read(TASK_AREA) if self.target is TargetType.AREA else None
+        self.write(SNAP_TARGET, self.target)
+        self.write(SNAP_GROUP, group)
+        self.write(SNAP_AREA, area)
+        self.write(SNAP_AMONG, None)
+        self.write(SNAP_OUTSIDE_AREAS, self.outside_areas)
         return self.done(f"{self.target.value}" + (f" of {group}" if group else "") + (f" in {area}" if area else ""))
 
 
@@ -96,19 +96,19 @@ class NoNewerCommand(CellBehaviour):
         self._announced: object = None
 
     def initialise(self) -> None:
-        self._announced = self.bb.get(TASK_NEXT)
-        self.bb.set(TASK_SELECTING, self.target.value)
+        self._announced = self.read(TASK_NEXT)
+        self.write(TASK_SELECTING, self.target.value)
 
     def update(self) -> Status:
-        waiting = self.bb.get(TASK_NEXT)
+        waiting = self.read(TASK_NEXT)
         if waiting is None or waiting is self._announced:
             self.feedback_message = "no other command waits" if waiting is None else "the waiting one comes after"
             return Status.RUNNING
-        current = self.bb.get(TASK_COMMAND) or "task"
+        current = self.read(TASK_COMMAND) or "task"
         return self.fail(self.p.cell.phrase("replaced", command=waiting.command, current=current))
 
     def terminate(self, new_status: Status) -> None:
-        self.bb.set(TASK_SELECTING, None)
+        self.write(TASK_SELECTING, None)
 
 
 class TakeSelection(CellBehaviour):
@@ -130,12 +130,12 @@ class TakeSelection(CellBehaviour):
         super().__init__(f"Take {into}")
 
     def update(self) -> Status:
-        result: SnapResult | None = self.bb.get(SNAP_RESULT)
+        result: SnapResult | None = self.read(SNAP_RESULT)
         if result is None:
-            reason = self.bb.get(SNAP_FAILURE) or "no selection"
+            reason = self.read(SNAP_FAILURE) or "no selection"
             return self.fail(self.p.cell.phrase("failed", reason=reason))
-        self.bb.set(TASK_SELECTED[self.into], result)
-        server = self.bb.get(SNAP_SERVER)
+        self.write(TASK_SELECTED[self.into], result)
+        server = self.read(SNAP_SERVER)
         self.p.events.record(
             "snap", target=result.target_id, target_type=result.target.value, cls=result.class_id,
             server=server, confidence=round(result.confidence, 3), fallback=result.fallback, unsure=result.unsure,
@@ -157,7 +157,7 @@ class CheckGraspable(CellBehaviour):
     writes = (TASK_FAILURE,)
 
     def update(self) -> Status:
-        obj: SnapResult | None = self.bb.get(TASK_OBJECT)
+        obj: SnapResult | None = self.read(TASK_OBJECT)
         if obj is None:
             return self.fail(self.p.cell.phrase("failed", reason="nothing was selected"))
         c = self.p.cell.classes.get(obj.class_id or "")
@@ -178,7 +178,7 @@ class NoteCarried(CellBehaviour):
 
     def update(self) -> Status:
         carried = held_class(self)
-        self.bb.set(TASK_CARRIED, carried)
+        self.write(TASK_CARRIED, carried)
         return self.done(f"carrying {carried}")
 
 
@@ -201,21 +201,21 @@ class ChooseSpot(CellBehaviour):
 
     def update(self) -> Status:
         cell = self.p.cell
-        occupied = [d.p_workplane[:2] for d in self.bb.get(INPUTS_OBSTACLES)]
+        occupied = [d.p_workplane[:2] for d in self.read(INPUTS_OBSTACLES)]
         if self.default:  # a free spot near the configured one: put-downs never pile up
             area_id = None
             spot = PlaceArea("default_place", ("default place",), cell.dialogue.default_place,
                              (DEFAULT_SPOT_M, DEFAULT_SPOT_M))  # fmt: skip
             x, y = free_spot(spot, occupied, reachable=cell.robot.reaches)
         else:
-            place: SnapResult = self.bb.get(TASK_PLACE)
+            place: SnapResult = self.read(TASK_PLACE)
             area_id = place.target_id
             area = cell.areas.get(area_id)
             if area is None:
-                self.bb.set(TASK_SPOT, (place.p_workplane, area_id))
+                self.write(TASK_SPOT, (place.p_workplane, area_id))
                 return self.done(f"{area_id}: its centre")
             x, y = free_spot(area, occupied, reachable=cell.robot.reaches)
-        self.bb.set(TASK_SPOT, ((x, y, 0.0), area_id))
+        self.write(TASK_SPOT, ((x, y, 0.0), area_id))
         return self.done(f"({x:.2f}, {y:.2f}) on the board" + (f" in {area_id}" if area_id else ""))
 
 
@@ -233,9 +233,9 @@ class DecideWhatToGive(CellBehaviour):
 
     def update(self) -> Status:
         held = held_class(self)
-        named = self.bb.get(TASK_GROUP)
+        named = self.read(TASK_GROUP)
         matches = held is not None and (named is None or held in classes_of(self.p.cell.classes, named))
-        self.bb.set(TASK_GIVE_HELD, matches)
+        self.write(TASK_GIVE_HELD, matches)
         if held is None:
             return self.done("one to choose")
         return self.done(f"the held {held}" if matches else f"a {named}, not the held {held}")

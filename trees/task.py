@@ -39,12 +39,12 @@ class AcceptCommand(CellBehaviour):
     writes = (*TASK_KEYS, TASK_NEXT)
 
     def update(self) -> Status:
-        busy_with = self.bb.get(TASK_COMMAND)
-        waiting = self.bb.get(TASK_NEXT)
-        step = CommandQueue.step(self.bb.get(INPUTS_UTTERANCE), busy_with, waiting)
-        self.bb.set(TASK_NEXT, step.pending)
+        busy_with = self.read(TASK_COMMAND)
+        waiting = self.read(TASK_NEXT)
+        step = CommandQueue.step(self.read(INPUTS_UTTERANCE), busy_with, waiting)
+        self.write(TASK_NEXT, step.pending)
         u = step.utterance
-        if step.action is Action.QUEUED and self.bb.get(TASK_SELECTING) is not None:
+        if step.action is Action.QUEUED and self.read(TASK_SELECTING) is not None:
             assert u is not None and u.command is not None
             # the task still waits for its target: the new command ends it, which the
             # selection's NoNewerCommand says this tick ("I will place instead of the pick.")
@@ -63,13 +63,13 @@ class AcceptCommand(CellBehaviour):
         if step.action is Action.START:
             assert u is not None
             for key in TASK_KEYS:
-                self.bb.set(key, None)
-            self.bb.set(TASK_COMMAND, u.command)
-            self.bb.set(TASK_GROUP, u.object_class or u.group)
-            self.bb.set(TASK_AREA, u.area)
-            self.bb.set(TASK_DOUBT, u.doubt)
-            self.bb.set(TASK_THEN, u.then)
-            self.bb.set(TASK_DIRECTION, u.direction)  # "pick the left one": answers a question before it is asked
+                self.write(key, None)
+            self.write(TASK_COMMAND, u.command)
+            self.write(TASK_GROUP, u.object_class or u.group)
+            self.write(TASK_AREA, u.area)
+            self.write(TASK_DOUBT, u.doubt)
+            self.write(TASK_THEN, u.then)
+            self.write(TASK_DIRECTION, u.direction)  # "pick the left one": answers a question before it is asked
             self.p.events.record("decision", command=u.command, group=u.object_class or u.group, area=u.area,
                                  doubt=u.doubt, then=None if u.then is None else u.then.command)  # fmt: skip
             return self.done(f"task: {u.command}")
@@ -91,7 +91,7 @@ class StopRequested(CellBehaviour):
     reads = (INPUTS_UTTERANCE,)
 
     def update(self) -> Status:
-        u = self.bb.get(INPUTS_UTTERANCE)
+        u = self.read(INPUTS_UTTERANCE)
         if u is not None and u.command == "stop":
             return self.done(f"stop heard: {u.text!r}")
         return self.no("no stop")
@@ -110,7 +110,7 @@ class CommandIs(CellBehaviour):
         super().__init__(f"{command.capitalize()}?")
 
     def update(self) -> Status:
-        current = self.bb.get(TASK_COMMAND)
+        current = self.read(TASK_COMMAND)
         if current == self.command:
             return self.done(f"task is {self.command}")
         return self.no(f"task is {current or 'none'}")
@@ -132,12 +132,12 @@ class EndTask(CellBehaviour):
         super().__init__(name)
 
     def update(self) -> Status:
-        command, then = self.bb.get(TASK_COMMAND), self.bb.get(TASK_THEN)
+        command, then = self.read(TASK_COMMAND), self.read(TASK_THEN)
         self.p.events.record("decision", done=command, ok=self.ok)
         for key in TASK_KEYS:
-            self.bb.set(key, None)
-        if self.ok and then is not None and self.bb.get(TASK_NEXT) is None:
-            self.bb.set(TASK_NEXT, then)
+            self.write(key, None)
+        if self.ok and then is not None and self.read(TASK_NEXT) is None:
+            self.write(TASK_NEXT, then)
             return self.done(f"{command} done, {then.command} next")
         return self.done(f"{command} {'done' if self.ok else 'failed'}")
 
@@ -160,7 +160,7 @@ class StopEverything(CellBehaviour):
             server.cancel()
         p.speaker.stop()
         for key in (*TASK_KEYS, TASK_NEXT):
-            self.bb.set(key, None)
+            self.write(key, None)
         p.events.record("decision", stop=True)
         p.speaker.say(p.cell.phrase("stopped"))
         return self.done("robot stopped, selections cancelled")
