@@ -226,9 +226,11 @@ def _merge(detections: list[Detection], radius: float) -> list[Detection]:
     groups: list[tuple[list[Detection], list[float]]] = []  # members, running sum of x, y, z
     for d in detections:
         for members, total in groups:
+            if members[0].class_id != d.class_id:
+                continue
             n = len(members)
             centre = (total[0] / n, total[1] / n, total[2] / n)
-            if members[0].class_id == d.class_id and math.dist(centre, d.p_workplane) <= radius:
+            if math.dist(centre, d.p_workplane) <= radius:
                 members.append(d)
                 total[0] += d.p_workplane[0]
                 total[1] += d.p_workplane[1]

@@ -31,6 +31,7 @@ expect:
 - {said: "Stop received. Task aborted."}
 """  # the pick late enough for the browser to be on the page before it
 STOP_GUARD = "Cell/Priorities/Stop guard"
+FLOWS = "Cell/Priorities/Task flows/Which task"  # the flows of the tasks
 RACE = "Race for object"
 
 
@@ -168,8 +169,8 @@ def test_follow_mode_unfolds_the_path_to_what_runs_and_folds_the_rest(page, shot
     robot_pick = page.locator('[data-path$="Pick object/Robot pick"]')
     assert robot_pick.is_visible()
     assert robot_pick.bounding_box()["y"] < 1000  # on the first screen of a 1600x1000 window
-    assert not page.locator('[data-path="Cell/Priorities/Place flow/Place?"]').is_visible()  # folded: one line
-    assert page.locator('[data-path="Cell/Priorities/Place flow"]').is_visible()
+    assert not page.locator(f'[data-path="{FLOWS}/Place flow/Place?"]').is_visible()  # folded: one line
+    assert page.locator(f'[data-path="{FLOWS}/Place flow"]').is_visible()
     height = page.evaluate("document.querySelector('#tree').scrollHeight")
     page.screenshot(path=str(shots / "viewer-follow.png"))
     page.uncheck("#follow")  # everything unfolded: the whole tree, as before
@@ -180,13 +181,15 @@ def test_follow_mode_unfolds_the_path_to_what_runs_and_folds_the_rest(page, shot
 
 def test_a_false_guard_is_drawn_neutral_and_a_failed_skill_red(page, shots):
     _pause(page)
-    _at_tick(page, 0)  # nothing commanded yet: every flow's guard is false
-    guard = '[data-path="Cell/Priorities/Pick flow/Pick?"]'
+    _at_tick(page, 0)  # nothing commanded yet: the task flows' guard is false, no flow is ticked
+    guard = '[data-path="Cell/Priorities/Task flows/Task?"]'
     assert page.eval_on_selector(guard, "e => [e.dataset.status, e.dataset.outcome]") == ["FAILURE", "false"]
     grey = page.eval_on_selector(f"{guard} .st", "e => getComputedStyle(e).backgroundColor")
     assert grey == "rgb(224, 224, 224)" and page.inner_text(f"{guard} .st") == "false"
-    flow = '[data-path="Cell/Priorities/Pick flow"]'  # failed because its guard said no: neutral too
-    assert page.eval_on_selector(flow, "e => e.dataset.outcome") == "false"
+    flows = '[data-path="Cell/Priorities/Task flows"]'  # failed because its guard said no: neutral too
+    assert page.eval_on_selector(flows, "e => e.dataset.outcome") == "false"
+    assert page.locator(f'[data-path="{FLOWS}/Pick flow"]').is_visible()  # each flow a line, not ticked
+    assert page.eval_on_selector(f'[data-path="{FLOWS}/Pick flow"]', "e => e.dataset.status") == "INVALID"
     red = page.eval_on_selector("#legend .st.FAILURE", "e => getComputedStyle(e).backgroundColor")
     assert red == "rgb(255, 205, 210)" and red != grey
     page.screenshot(path=str(shots / "viewer-false-guards.png"))
@@ -248,8 +251,8 @@ def test_the_map_reads_labels_apart_people_where_they_stand_their_rays_and_the_c
 
 
 def test_a_composite_folds_and_unfolds_its_subtree(page):
-    flow = page.locator('[data-path="Cell/Priorities/Pick flow"]')
-    child = page.locator('[data-path="Cell/Priorities/Pick flow/Pick?"]')
+    flow = page.locator(f'[data-path="{FLOWS}/Pick flow"]')
+    child = page.locator(f'[data-path="{FLOWS}/Pick flow/Pick?"]')
     before = child.is_visible()
     flow.click()
     assert child.is_visible() != before

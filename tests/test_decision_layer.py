@@ -357,3 +357,43 @@ def test_the_stop_guard_pre_empts_a_running_flow_tick_by_tick(cell):
     writer.set(INPUTS_UTTERANCE, parse.heard("the weather is nice", None, 0.0))
     root.tick_once()
     assert (guard.status, stop_heard.status, flow.status) == (Status.FAILURE, Status.FAILURE, Status.RUNNING)
+
+
+def test_only_the_task_s_flow_is_ticked_and_none_while_idle_tick_by_tick(cell):
+    """The task flows of ``create_root`` with stand-in flows, as py_trees tests its own:
+    idle, the guard fails and no flow is ticked; with a task, the flows are tried in order
+    until the one whose command it is; the task ended, every flow is stopped again."""
+    from trees.keys import TASK_COMMAND
+    from trees.root import flow, flows, task_flows
+
+    assert [f.name for f in flows(create_root(cell))] == ["Stop guard", "Pick flow", "Place flow", "Give flow",
+                                                          "Repeat flow"]  # fmt: skip
+    ports, writer = small_tree_ports(cell, TASK_COMMAND)
+    pick, place = (
+        flow("pick", py_trees.behaviours.Running("picking")),
+        flow("place", py_trees.behaviours.Running("placing")),
+    )
+    root = task_flows(pick, place)
+    for node in root.iterate():
+        node.setup(ports=ports)
+    task, which = root.children
+
+    def statuses():
+        return (root.status, task.status, which.status, pick.status, pick.children[0].status, place.status,
+                place.children[0].status)  # fmt: skip
+
+    root.tick_once()
+    assert statuses() == (Status.FAILURE, Status.FAILURE, Status.INVALID, Status.INVALID, Status.INVALID,
+                          Status.INVALID, Status.INVALID)  # fmt: skip
+    assert task.feedback_message == "no task" and task.condition_false
+    writer.set(TASK_COMMAND, "place")
+    root.tick_once()
+    assert statuses() == (Status.RUNNING, Status.SUCCESS, Status.RUNNING, Status.FAILURE, Status.FAILURE,
+                          Status.RUNNING, Status.SUCCESS)  # fmt: skip
+    root.tick_once()  # the same: the place flow runs on, the pick flow's guard said no again
+    assert statuses() == (Status.RUNNING, Status.SUCCESS, Status.RUNNING, Status.FAILURE, Status.FAILURE,
+                          Status.RUNNING, Status.SUCCESS)  # fmt: skip
+    writer.set(TASK_COMMAND, None)  # the task ended
+    root.tick_once()
+    assert statuses() == (Status.FAILURE, Status.FAILURE, Status.INVALID, Status.INVALID, Status.INVALID,
+                          Status.INVALID, Status.INVALID)  # fmt: skip

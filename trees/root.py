@@ -7,9 +7,10 @@ Shape (a tick runs top to bottom)::
     ├── Gather (sequence): inputs -> blackboard; a heard command becomes the task
     └── Priorities (selector, reactive)
         ├── Stop guard: "stop" heard -> robot stop, snaps cancelled, speech cleared, said
-        ├── Pick / Place / Give / Repeat flows, each guarded by the task's command; a
-        │   motion heard unsure is asked back first ("Pick the big bolt?"); a failing step
-        │   is said ("Sorry, that failed: ...") and the task ends
+        ├── Task flows (sequence): a task under way? (idle, no flow is ticked)
+        │   └── Which task (selector): the Pick / Place / Give / Repeat flows, each guarded
+        │       by the task's command; a motion heard unsure is asked back first ("Pick the
+        │       big bolt?"); a failing step is said ("Sorry, that failed: ...") and the task ends
         └── Idle
 
 ``__init__`` of every behaviour is pure: the tree renders with no robot and no ROS;
@@ -58,7 +59,7 @@ from trees.selection import (
     TakeSelection,  # fmt: skip
 )
 from trees.snap import create_snap_selection
-from trees.task import AcceptCommand, CommandIs, EndTask, StopEverything, StopRequested
+from trees.task import AcceptCommand, CommandIs, EndTask, StopEverything, StopRequested, TaskUnderWay
 
 
 def create_root(cell: TreeCell, clock: Clock | None = None) -> Behaviour:
@@ -68,14 +69,31 @@ def create_root(cell: TreeCell, clock: Clock | None = None) -> Behaviour:
         memory=False,
         children=[
             stop_guard(),
-            flow("pick", heard_right(cell, "pick", pick(cell, clock))),
-            flow("place", heard_right(cell, "place", place(cell, clock))),
-            flow("give", heard_right(cell, "give", give(cell, clock))),
-            flow("repeat", RepeatLast("Repeat last")),
+            task_flows(
+                flow("pick", heard_right(cell, "pick", pick(cell, clock))),
+                flow("place", heard_right(cell, "place", place(cell, clock))),
+                flow("give", heard_right(cell, "give", give(cell, clock))),
+                flow("repeat", RepeatLast("Repeat last")),
+            ),
             py_trees.behaviours.Success("Idle"),
         ],
     )
     return Sequence("Cell", memory=False, children=[gather(), priorities])
+
+
+def flows(root: Behaviour) -> list[Behaviour]:
+    """The flows of a tree :func:`create_root` built, in their order of priority: the stop
+    guard, then each task's (what the tree's pictures draw one by one)."""
+    priorities = root.children[1]
+    task = next(c for c in priorities.children if c.name == "Task flows")
+    return [priorities.children[0], *task.children[1].children]
+
+
+def task_flows(*flows: Behaviour) -> Behaviour:
+    """The task's flow, once there is a task: while idle (half the ticks of a session) one
+    condition fails instead of each flow's guard in turn, a third of an idle tick."""
+    which = Selector("Which task", memory=False, children=list(flows))
+    return Sequence("Task flows", memory=False, children=[TaskUnderWay("Task?"), which])
 
 
 def gather() -> Behaviour:

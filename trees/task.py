@@ -97,6 +97,21 @@ class StopRequested(CellBehaviour):
         return self.no("no stop")
 
 
+class TaskUnderWay(CellBehaviour):
+    """SUCCESS while a task is under way, else FAILURE.
+
+    Blackboard: reads ``/task/command``.
+    """
+
+    reads = (TASK_COMMAND,)
+
+    def update(self) -> Status:
+        current = self.read(TASK_COMMAND)
+        if current is not None:
+            return self.done(f"task is {current}")
+        return self.no("no task")
+
+
 class CommandIs(CellBehaviour):
     """SUCCESS while the task is ``command``, else FAILURE.
 

@@ -17,7 +17,7 @@ from app.cli.commands import add_command
 from app.cli.options import DEFAULT_CELL, Subparsers, output_file
 from app.errors import InputError
 from skills.clock import ManualClock
-from trees.root import create_root
+from trees.root import create_root, flows
 
 
 def main(args: argparse.Namespace) -> int:
@@ -60,7 +60,7 @@ def _render(graph: Any, fmt: str, out: Path) -> None:
     print(f"wrote {out}")
 
 
-OVERVIEW_DEPTH = 2  # the overview: the root, its parts, and the flows under the priorities
+OVERVIEW_DEPTH = 4  # the overview: the root, its parts, the priorities and the flows of the tasks
 
 
 SEPARATE_MIN = 15  # nodes: a subtree in two flows or more with at least this many gets a picture of its own
@@ -71,16 +71,16 @@ LEVELS = 7  # levels of nodes in one picture, root to leaves: a flow then fits 1
 
 def _split(root: Any, fmt: str, out: Path) -> None:
     """The overview (down to ``OVERVIEW_DEPTH``) in ``out``; a subtree that two flows or more
-    share (``Choose object``) in its own picture, ``STEM-choose-object.FMT``; each flow of the
-    priorities in ``out``'s folder as ``STEM-pick-flow.FMT``; and where a picture would be
+    share (``Choose object``) in its own picture, ``STEM-choose-object.FMT``; each flow
+    (:func:`trees.root.flows`) in ``out``'s folder as ``STEM-pick-flow.FMT``; and where a picture would be
     deeper than ``LEVELS``, its subtrees at the last level in pictures of their own (named
     for them); what is drawn elsewhere is folded where it repeats (:func:`fold_repeats`), so
     that each picture fits a screen's width."""
     overview = readable(py_trees.display.dot_tree(root), f"The decision layer, down to its flows ({out.name})")
     _prune(overview, root.name, OVERVIEW_DEPTH)
     _render(overview, fmt, out)
-    priorities = next(c for c in root.children if isinstance(c, py_trees.composites.Selector))
-    flows = [f for f in priorities.children if f.children]
+    drawn = flows(root)
+    parents = {id(c): n for n in root.iterate() for c in n.children}
     seen: dict[tuple[Any, ...], str] = {}  # a subtree drawn once is folded wherever else it is
     names: set[str] = set()
 
@@ -109,11 +109,16 @@ def _split(root: Any, fmt: str, out: Path) -> None:
         for node, file in later:
             draw(node, file, f"{node.name}, under {top.name} ({name})")
 
-    for stem, shared in _shared(flows):
-        users = ", ".join(f.name.lower() for f in flows if any(n is shared or _same(n, shared) for n in f.iterate()))
+    for stem, shared in _shared(drawn):
+        users = ", ".join(f.name.lower() for f in drawn if any(n is shared or _same(n, shared) for n in f.iterate()))
         draw(shared, file_for(stem), f"{shared.name}, as the {users} run it")
-    for flow in flows:
-        draw(flow, file_for(_stem(flow.name)), f"{flow.name}, under {root.name} / {priorities.name}")
+    for flow in drawn:
+        above: list[str] = []
+        node = flow
+        while id(node) in parents:
+            node = parents[id(node)]
+            above.insert(0, node.name)
+        draw(flow, file_for(_stem(flow.name)), f"{flow.name}, under {' / '.join(above)}")
 
 
 def _stem(name: str) -> str:

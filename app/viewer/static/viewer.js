@@ -65,13 +65,15 @@ function neutralFailures(r) {
 
 // Follow mode: the path from the root to what runs now unfolded, everything else folded to
 // one line with its last status (a click unfolds or folds a node until follow is turned off
-// and on again); the root and the composites right under it stay unfolded, so that each
-// flow shows as one line.
+// and on again); the composites above the flows stay unfolded (Cell, Gather, Priorities,
+// Stop guard, Task flows, Which task: FLOW_DEPTH levels), so that each flow shows as one line.
+const FLOW_DEPTH = 4;  // Cell / Priorities / Task flows / Which task / Pick flow
 function followFolds(r) {
-  const n = session.structure.length, open = new Array(n).fill(false);
-  for (let i = 0; i < n; i++) {
+  const n = session.structure.length, open = new Array(n).fill(false), depth = new Array(n).fill(0);
+  for (let i = 0; i < n; i++) {  // children come after their parent in the structure
     const parent = session.structure[i].parent;
-    if (parent === null || session.structure[parent].parent === null) open[i] = true;
+    if (parent !== null) depth[i] = depth[parent] + 1;
+    if (depth[i] < FLOW_DEPTH) open[i] = true;
     if (r.status[i] === "RUNNING") for (let j = i; j !== null; j = session.structure[j].parent) open[j] = true;
   }
   return open;
