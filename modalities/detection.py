@@ -197,7 +197,8 @@ class DetectionFilter:
         if presence is not None and (presence[0] < MIN_SIGHTINGS or presence[0] < presence[1] * p.presence):
             return f"was seen in {presence[0]} of the last {presence[1]} detector runs: not yet an object"
         px, py, pz = d.p_workplane
-        x, y = (r0 * px + r1 * py + r2 * pz + t for r0, r1, r2, t in self._rows[:2])  # base frame
+        (a0, a1, a2, at), (b0, b1, b2, bt) = self._rows[0], self._rows[1]
+        x, y = a0 * px + a1 * py + a2 * pz + at, b0 * px + b1 * py + b2 * pz + bt  # base frame
         if p.accepted_classes is not None and d.class_id not in p.accepted_classes:
             return "is not of detection.accepted_classes"
         if not (p.x_range_m[0] <= x <= p.x_range_m[1] and p.y_range_m[0] <= y <= p.y_range_m[1]):

@@ -39,6 +39,7 @@ _TABLE_CACHE: dict[tuple[object, bytes, float], NDArray[np.generic]] = {}
 
 
 Projected = tuple[str, float, float, float, float]  # a joint: name, u, v (px), depth (m), its patch's radius (px)
+Patch = tuple[slice, slice, NDArray[np.generic]]  # what a joint's patch covered: its rows, columns, the depth there
 
 
 class _Front(NamedTuple):
@@ -56,7 +57,7 @@ class Observation(NamedTuple):
     camera as projected (for :meth:`~SimulatedCamera.hide_occluded`)."""
 
     pose: Pose2D
-    patches: list[tuple[slice, slice, NDArray[np.uint16]]]
+    patches: list[Patch]
     joints: list[Projected]
 
 
@@ -172,7 +173,7 @@ class SimulatedCamera:
         *,
         noise_m: float = 0.0,
         rng: np.random.Generator | None = None,
-    ) -> tuple[list[tuple[slice, slice, NDArray[np.uint16]]], list[Projected]]:
+    ) -> tuple[list[Patch], list[Projected]]:
         """:meth:`observe` less the keypoints: a person whose landmarks this frame does not
         take (a bystander between its turns), still there in depth and in front of others.
         The patches painted (for :meth:`restore`) and the joints as projected (occluders
@@ -201,21 +202,21 @@ class SimulatedCamera:
         return uv, _Front(joints, asked, shown)
 
     def _paint(self, base: DepthImage, front: _Front, noise_m: float,
-               rng: np.random.Generator | None) -> list[tuple[slice, slice, NDArray[np.uint16]]]:  # fmt: skip
+               rng: np.random.Generator | None) -> list[Patch]:  # fmt: skip
         """Each joint in the image painted into ``base`` as its surface patch, at its depth
         (one depth draw per joint, in order, as many single draws would give); what it covered."""
         shown = front.shown
         depth_noise = rng.normal(0.0, noise_m, len(shown)).tolist() if noise_m and rng is not None else None
         width, height = self.intrinsics.width, self.intrinsics.height
         data, scale = base.data, base.scale_m
-        saved: list[tuple[slice, slice, NDArray[np.uint16]]] = []
+        saved: list[Patch] = []
         for n, i in enumerate(shown):
             _, u, v, depth_m, radius = front.joints[i]
             r = int(radius)
             ru, rv = round(u), round(v)
             rows = slice(max(rv - r, 0), min(rv + r + 1, height))
             cols = slice(max(ru - r, 0), min(ru + r + 1, width))
-            saved.append((rows, cols, np.array(data[rows, cols], dtype=np.uint16)))
+            saved.append((rows, cols, data[rows, cols].copy()))
             if depth_noise is not None:
                 depth_m += depth_noise[n]
             data[rows, cols] = min(max(round(depth_m / scale), 0), 65535)
@@ -244,18 +245,22 @@ class SimulatedCamera:
         hand), and the refinery drops it. ``occluders``: the joints of people in view whose
         keypoints are not taken (:meth:`paint`), in front of the others all the same."""
         out = []
+        behind = [j for js in occluders for j in js]
         for i, (pose, joints) in enumerate(people):
-            others = [j for n, (_, js) in enumerate(people) if n != i for j in js]
-            others += [j for js in occluders for j in js]
+            others = [j for n, (_, js) in enumerate(people) if n != i for j in js] + behind
             kp = np.array(pose.keypoints, dtype=np.float64)
             for name, u, v, z, _ in joints:
-                if any(abs(u - u2) <= r2 and abs(v - v2) <= r2 and z2 < z - margin_m for _, u2, v2, z2, r2 in others):
-                    kp[pose.layout.names.index(name), 2] = min(kp[pose.layout.names.index(name), 2], confidence)
+                nearer = z - margin_m
+                for _, u2, v2, z2, r2 in others:  # a plain loop: any() over a generator costs twice as much here
+                    if z2 < nearer and abs(u - u2) <= r2 and abs(v - v2) <= r2:
+                        row = pose.layout.names.index(name)
+                        kp[row, 2] = min(kp[row, 2], confidence)
+                        break
             out.append(Pose2D(pose.layout, kp, pose.person_id))
         return out
 
     @staticmethod
-    def restore(base: DepthImage, saved: list[tuple[slice, slice, NDArray[np.uint16]]]) -> None:
+    def restore(base: DepthImage, saved: list[Patch]) -> None:
         for rows, cols, old in reversed(saved):
             base.data[rows, cols] = old
 

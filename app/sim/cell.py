@@ -18,11 +18,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from app.cell import CellConfig
 from app.runtime.assembly import assemble_front
-from app.sim.camera import Observation, Projected, SimulatedCamera
+from app.sim.camera import Observation, Patch, Projected, SimulatedCamera
 from app.sim.detector import DetectorErrors, SimulatedDetector
 from app.sim.operator import FloatArray, PointingError, pointing_arm, resting_skeleton
 from app.sim.robot import Faults, SimulatedRobot
@@ -97,13 +96,19 @@ class SimulatedOperator:
         self.script = sorted(script, key=lambda a: a.at)
         self.rng = rng
         self._said = 0
+        self._says: list[Say] = []  # the script's words, in order (worked out again when the script grows)
+        self._scanned = -1  # the script's length when they were
         self._gesture: tuple[Point, np.ndarray, bool] | None = None  # the action, offset, ghost
         self._centre: tuple[tuple[float, float], FloatArray] | None = None  # the gesture's target, its centre
 
     def due_utterances(self, now: float) -> list[str]:
-        says = [a for a in self.script if isinstance(a, Say)]
-        due = [a.text for a in says[self._said :] if a.at <= now]
+        """The words said by ``now`` and not yet given (asked every frame)."""
+        if len(self.script) != self._scanned:  # the script grew (a gesture added as the run goes)
+            self._says, self._scanned = [a for a in self.script if isinstance(a, Say)], len(self.script)
+        due = [a.text for a in self._says[self._said :] if a.at <= now]
         self._said += len(due)
+        if not self._replies:
+            return due
         replies = [text for at, text in self._replies if at <= now]
         self._replies = [(at, text) for at, text in self._replies if at > now]
         return due + replies
@@ -253,7 +258,7 @@ class SimulatedCell:
         self._resting = all(t is None for t in targets)
         seen: list[Observation] = []  # the people whose keypoints this frame takes, as the pose estimator runs
         unseen: list[list[Projected]] = []  # the others: in view (in depth, in front of others) all the same
-        painted: list[list[tuple[slice, slice, NDArray[np.uint16]]]] = []
+        painted: list[list[Patch]] = []
         try:
             for person_id, (person, target) in enumerate(zip(self.people, targets, strict=True)):
                 joints = self._joints(person_id, person, target)

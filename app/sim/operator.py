@@ -67,13 +67,14 @@ def pointing_arm(body: OperatorBody, arm: str, target: ArrayLike) -> tuple[Float
     towards ``target``: a board point (x, y) (z = 0), or a (3,) point."""
     shoulder = _shoulder(body, arm)
     t = np.asarray(target, dtype=np.float64)
-    t = np.append(t, 0.0) if t.shape == (2,) else t
-    direction = (t - shoulder) / np.linalg.norm(t - shoulder)
+    towards = (np.array((t[0], t[1], 0.0)) if t.shape == (2,) else t) - shoulder  # every frame of a gesture
+    direction = towards / np.linalg.norm(towards)
     return shoulder + body.upper_arm * direction, shoulder + (body.upper_arm + body.forearm) * direction
 
 
 def _shoulder(body: OperatorBody, arm: str) -> FloatArray:
-    return np.append(shoulder_xy(body, arm), body.shoulder_height)
+    x, y = shoulder_xy(body, arm).tolist()
+    return np.array((x, y, body.shoulder_height))
 
 
 @dataclass(frozen=True)
