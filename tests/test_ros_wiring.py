@@ -5,6 +5,7 @@ restart, a scenario's world on every node."""
 
 import subprocess
 import time
+import warnings
 
 import pytest
 
@@ -391,7 +392,7 @@ def _interpolated(value, host):
     return out.replace("$$", "$")
 
 
-def test_the_compose_files_hardware_profile_runs_on_a_folder_camera_and_wav_speech_and_picks(roscore):
+def test_the_compose_files_hardware_profile_runs_on_a_folder_camera_and_wav_speech_and_picks(roscore, tmp_path):
     """The services of the default, ``hardware`` and ``robot`` profiles, each command run as
     compose runs it (its environment interpolated from the host's, ``/cell`` the checkout), on
     the master ``ROS_MASTER_URI`` names: no device, a recorded camera, recorded speech."""
@@ -410,13 +411,18 @@ def test_the_compose_files_hardware_profile_runs_on_a_folder_camera_and_wav_spee
     seen: list = []
     seen_sub = rospy.Subscriber("detections", DetectionArray, lambda m: seen.append(len(m.detections)))
     nodes = {}
+    logs = {name: tmp_path / f"{name}.err" for name in wanted}  # files, not pipes: nobody reads a pipe while they run
+
+    def said_so():
+        return {n: (p.poll(), logs[n].read_text()[-2000:]) for n, p in nodes.items()}
+
     try:
         for name in sorted(wanted, key=lambda n: (n == "speech", n)):
             if name == "speech":  # the operator speaks once the camera node sees the board (on a busy machine its
                 deadline = time.monotonic() + 180  # models took longer to load than the 20 s a selection waits)
                 while not any(seen) and time.monotonic() < deadline and all(p.poll() is None for p in nodes.values()):
                     time.sleep(0.1)
-                assert any(seen), ("the camera node saw nothing", {n: p.poll() for n, p in nodes.items()})
+                assert any(seen), ("the camera node saw nothing", said_so())
             service = compose["services"][name]
             assert set(service.get("profiles", [])) <= {"hardware", "robot"}, (name, service.get("profiles"))
             env = {**roscore}
@@ -428,16 +434,20 @@ def test_the_compose_files_hardware_profile_runs_on_a_folder_camera_and_wav_spee
             env.pop("ROS_PACKAGE_PATH", None)
             shell, flag, command = service["command"]
             command = _interpolated(command, host).replace("/cell/workplane.yaml", str(samples / "workplane.yaml"))
-            nodes[name] = subprocess.Popen([shell, flag, command], cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
-                                           stderr=subprocess.PIPE, text=True)  # fmt: skip
-        assert _heard(said, "Picked the big bolt.", 180), (said, {n: p.poll() for n, p in nodes.items()})
+            with logs[name].open("w") as err:
+                nodes[name] = subprocess.Popen([shell, flag, command], cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                                               stderr=err, text=True)  # fmt: skip
+        assert _heard(said, "Picked the big bolt.", 180), (said, said_so())
         assert [g.goal.target_class for g in goals] == ["big_bolt"]
     finally:
         sub.unregister()
         goal_sub.unregister()
         seen_sub.unregister()
-        for node in nodes.values():
+        for name, node in nodes.items():
             _end(node)
+            if "after shutdown; ending now" in logs[name].read_text():  # as _end says of a node whose stderr it reads
+                warnings.warn(f"{name} hung in its shutdown and was ended by its watchdog:\n"
+                              f"{logs[name].read_text()[-8000:]}", stacklevel=1)  # fmt: skip
 
 
 def test_a_question_whose_answers_and_ids_do_not_pair_is_not_a_question():
