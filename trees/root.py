@@ -89,10 +89,11 @@ def flows(root: Behaviour) -> list[Behaviour]:
     return [priorities.children[0], *task.children[1].children]
 
 
-def task_flows(*flows: Behaviour) -> Behaviour:
-    """The task's flow, once there is a task: while idle (half the ticks of a session) one
-    condition fails instead of each flow's guard in turn, a third of an idle tick."""
-    which = Selector("Which task", memory=False, children=list(flows))
+def task_flows(*each: Behaviour) -> Behaviour:
+    """The flows of the tasks, ticked once there is a task: idle (half the ticks of a
+    session), one condition fails where each flow's guard would in turn (a third of an idle
+    tick: py_trees restarts every sequence it ticks again, stopping its children twice)."""
+    which = Selector("Which task", memory=False, children=list(each))
     return Sequence("Task flows", memory=False, children=[TaskUnderWay("Task?"), which])
 
 
