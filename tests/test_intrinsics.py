@@ -186,3 +186,22 @@ def test_a_point_beyond_where_the_lens_model_turns_projects_to_nan_without_a_war
     assert np.all(np.isfinite(uv[0])) and np.all(np.isnan(uv[1:]))
     none = CameraIntrinsics(640, 480, 600.0, 600.0, 320.0, 240.0)
     assert np.all(np.isfinite(none.project(beyond)))  # a pinhole reaches everything in front of it
+
+
+def test_coefficients_no_lens_has_are_refused_and_a_strong_barrel_lens_is_not():
+    """Found by the cell-file fuzzer: a k3 of 1e100 passes the radial check (the polynomial
+    grows) and then every projection overflows; so does a tangential coefficient of 1e30, and
+    a k1 of 5 whose inverse diverges. Each is refused, naming the coefficients and a pixel;
+    a strong barrel lens, whose inverse ends 1 px off at the corners, is a lens."""
+    import warnings
+
+    for model in (DistortionModel.BROWN_CONRADY, DistortionModel.INVERSE_BROWN_CONRADY,
+                  DistortionModel.MODIFIED_BROWN_CONRADY):  # fmt: skip
+        for coeffs in ((0.0, 0.0, 0.0, 0.0, 1e100), (0.1, 0.0, 0.0, 1e30, 0.0), (5.0, 0.0, 0.0, 0.0, 0.0)):
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")  # refused without a numpy warning on the way
+                refused = r"coeffs \[.*\] describe no lens over the 1280x720 image: its pixel \(0, 0\), undistorted"
+                with pytest.raises(ValueError, match=refused):
+                    CameraIntrinsics(1280, 720, 900.0, 900.0, 640.0, 360.0, model, coeffs)
+        barrel = CameraIntrinsics(1280, 720, 900.0, 900.0, 640.0, 360.0, model, (-0.4, 0.2, 0.0, 0.0, -0.05))
+        assert np.all(np.isfinite(barrel.project([0.3, 0.2, 1.0])))

@@ -31,6 +31,10 @@ CAMERA_FRAME = "st_cam_color_optical_frame"  # the colour optical frame when not
 
 FloatArray = NDArray[np.float64]
 _ITERATIONS = 10  # librealsense's empirically chosen count
+# How far a pixel of the image may land from itself, undistorted and distorted again: a strong
+# barrel lens (k1 -0.4, k2 0.2, k3 -0.05 at 1280x720) lands 1 px off at the corners after the
+# inverse's iterations; coefficients no lens has land at NaN, infinity or 1e252 px.
+ROUND_TRIP_PX = 5.0
 IMAGE_SIDE_PX = (16, 16384)  # what a camera gives; 100000 x 100000 is a typo (and 74 GiB of depth)
 FOCAL_PX = (1.0, 1e6)  # below 1 pixel the field of view is all but 180 degrees
 
@@ -98,6 +102,7 @@ class CameraIntrinsics:
         object.__setattr__(self, "reach", math.inf)
         if distorted:
             self._check_radial_one_to_one()
+            self._check_maps_the_image_back()
 
     def _check_radial_one_to_one(self) -> None:
         """The radial distortion must map the image one to one: the polynomial's radius
@@ -134,6 +139,29 @@ class CameraIntrinsics:
         last = turns[0] if len(turns) else len(r) - 1
         inverse = self.model is DistortionModel.INVERSE_BROWN_CONRADY  # its polynomial gives the undistorted radius
         object.__setattr__(self, "reach", float(mapped[last] if inverse else r[last]))
+
+    def _check_maps_the_image_back(self) -> None:
+        """Every pixel of the image's border and its centre, undistorted and projected again,
+        must come back to itself (within ``ROUND_TRIP_PX``): coefficients no lens has (a k3 of
+        1e100, a tangential 1e30: they pass the radial check and overflow) give no finite
+        pixel or one far off, and so does a model whose iterative inverse does not converge.
+
+        Raises:
+            ValueError: naming the coefficients and the first pixel that does not come back.
+        """
+        us, vs = (0.0, self.width / 2, float(self.width)), (0.0, self.height / 2, float(self.height))
+        pixels = np.array([(u, v) for u in us for v in vs])
+        with np.errstate(all="ignore"):  # what overflows is what this finds
+            x, y = self.normalised(pixels)
+            back = self.project(np.stack([x, y, np.ones_like(x)], axis=-1))
+            off = np.hypot(*(back - pixels).T)
+        bad = np.flatnonzero(~(off <= ROUND_TRIP_PX))  # NaN counts as off
+        if len(bad):
+            (u, v), (bu, bv) = pixels[bad[0]], back[bad[0]]
+            raise ValueError(
+                f"coeffs {list(self.coeffs)} describe no lens over the {self.width}x{self.height} image: its pixel "
+                f"({u:g}, {v:g}), undistorted and projected again, lands at ({bu:.4g}, {bv:.4g})"
+            )
 
     @property
     def camera_matrix(self) -> FloatArray:
