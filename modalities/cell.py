@@ -189,7 +189,8 @@ CAMERA = Keys(
     Text("frame", CAMERA_FRAME, "the colour optical frame's name"),
     Nested("intrinsics", REQUIRED, "a flat RealSense-style mapping (`width`, `height`, `fx`, `fy`, `ppx`, `ppy`, "
            "`model`: `none`, `brown_conrady` / `plumb_bob`, `inverse_brown_conrady` or `modified_brown_conrady`, "
-           "`coeffs`) or ROS `camera_info` YAML"),
+           "`coeffs`) or ROS `camera_info` YAML; a distortion must map the image one to one and give back each "
+           "pixel of its border, undistorted and projected again, within 5 px (a k3 of 1e100 describes no lens)"),
     Number("depth_scale", 0.001, "metres per unit of the aligned 16-bit depth image", "m", min=1e-5, max=0.01),
     Nested("pose", REQUIRED, "where the simulated camera stands (see `camera.pose`; a real cell is calibrated "
            "instead, `python -m app calibrate`)"),
