@@ -218,9 +218,10 @@ class Workplane:
                 )
         if "size_m" in s and not np.allclose(s.numbers("size_m", 2, min=0.0), wp.size_m, atol=1e-3):
             raise s.error("size_m", f"the size of the corners {_rounded(np.array(wp.size_m))}", s.raw("size_m"))
-        for informational in ("planarity_rms_m", "planarity_max_m"):  # derived: checked as numbers
-            if informational in s:
-                s.number(informational, min=0.0)
+        derived = {"planarity_rms_m": wp.rms_residual_m, "planarity_max_m": wp.max_residual_m}
+        for key, value in derived.items():  # derived from the corners: a file saying otherwise was edited
+            if key in s and not math.isclose(s.number(key, min=0.0), value, abs_tol=1e-4):
+                raise s.error(key, f"the corners' {value:.6f} m", s.raw(key))
         s.done()
         return wp
 

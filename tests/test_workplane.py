@@ -139,6 +139,8 @@ def test_camera_workplane_base_chain(true_workplane, cell):
         (lambda w: w["camera_from_workplane"].update(quaternion_xyzw=[0, 0, 0, 0]),
          "workplane.camera_from_workplane.quaternion_xyzw"),
         (lambda w: w.update(planarity_rms_m=float("nan")), "workplane.planarity_rms_m"),
+        (lambda w: w.update(planarity_max_m=1e200), "workplane.planarity_max_m"),  # not what the corners give
+        (lambda w: w.update(planarity_rms_m=0.05), "workplane.planarity_rms_m"),
         (lambda w: w["camera_from_workplane"].update(quaternion_xyzw=[1e300, 0, 0, 1]),
          "workplane.camera_from_workplane.quaternion_xyzw"),  # no numpy overflow warning before the error
         (lambda w: w["camera_from_workplane"].update(quaternion_xyzw=[0.5, 0, 0, 0.5]),
