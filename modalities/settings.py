@@ -147,14 +147,19 @@ class Text(Key):
 class Numbers(Key):
     n: int | None = None
     min: float | None = None
+    within: float | None = None  # each number's magnitude at most this
 
     def read(self, s: Section, default: Any = _AS_DECLARED) -> tuple[float, ...]:
         value = self._default(default)
-        return s.numbers(self.name, self.n, list(value) if isinstance(value, tuple) else value, min=self.min)
+        numbers = s.numbers(self.name, self.n, list(value) if isinstance(value, tuple) else value, min=self.min)
+        if self.within is not None and any(abs(v) > self.within for v in numbers):
+            raise s.error(self.name, self.accepts(), s.raw(self.name))
+        return tuple(numbers)
 
     def accepts(self) -> str:
         count = f"{self.n} numbers" if self.n is not None else "numbers"
-        return f"[{count}]" + ("" if self.min is None else f", each at least {_shown(self.min)}")
+        return (f"[{count}]" + ("" if self.min is None else f", each at least {_shown(self.min)}")
+                + ("" if self.within is None else f", each within +-{_shown(self.within)}"))  # fmt: skip
 
 
 @dataclass(frozen=True)

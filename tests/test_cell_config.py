@@ -84,6 +84,12 @@ def load_edited(tmp_path, old, new):
             "robot.workplane_in_base",
             "transform",
         ),
+        (
+            "    translation: [0.20, 0.40, 0.0]",
+            "    translation: [0.0, 1.0e+201, 0.0]",
+            "robot.workplane_in_base.translation",
+            "each within +-10",
+        ),  # found by the fuzzer: accepted, then a 600-character error about the detection bounds
         ("  handedness: right", "  handedness: both", "operator.handedness", "one of right, left"),
         ("  samples: 15 ", "  samples: 0 ", "snap.samples", "integer in [1, 1000]"),
         ("  policy: first_valid ", "  policy: fastest ", "snap.policy", "one of first_valid, best_within_window"),
