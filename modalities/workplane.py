@@ -28,6 +28,9 @@ FloatArray = NDArray[np.float64]
 CORNER_NAMES = ("lower_left", "upper_left", "upper_right", "lower_right")
 
 
+CORNER_RANGE_M = 20.0  # a board's corners as a depth camera sees them: metres away, not kilometres
+
+
 @dataclass(frozen=True)
 class ShapeTolerance:
     """How far four corners may be from a flat rectangle before they are refused."""
@@ -79,6 +82,8 @@ class Workplane:
         c = np.asarray(corners_camera, dtype=np.float64)
         if c.shape != (4, 3) or not np.all(np.isfinite(c)):
             raise WorkplaneError(f"need 4 finite corners [x, y, z] in metres, got {c.tolist()}")
+        if np.abs(c).max() > CORNER_RANGE_M:
+            raise WorkplaneError(f"the corners must lie within {CORNER_RANGE_M:g} m of the camera, got {c.tolist()}")
         if np.any(c[:, 2] <= 0.0):
             behind = CORNER_NAMES[int(np.argmin(c[:, 2]))]
             raise WorkplaneError(

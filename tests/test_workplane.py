@@ -65,6 +65,19 @@ def test_mirrored_corner_order_is_refused(true_workplane):
         Workplane.from_corners(c[[3, 2, 1, 0]])
 
 
+def test_a_corner_kilometres_away_is_refused_without_a_numpy_warning(true_workplane):
+    """Found by the workplane fuzzer: a corner at 1e200 m overflowed numpy's norm (a warning on
+    standard error) before the plane fit refused it."""
+    c = true_workplane.corners_camera.copy()
+    c[0, 1] = 1e200
+    with warnings.catch_warnings(), pytest.raises(WorkplaneError, match="corners must lie within 20 m of the camera"):
+        warnings.simplefilter("error")
+        Workplane.from_corners(c)
+    c[0, 1] = 19.0  # far, but what a camera sees: the plane's own checks answer
+    with pytest.raises(WorkplaneError, match="not planar|not rectangular|do not span"):
+        Workplane.from_corners(c)
+
+
 def test_a_board_reaching_behind_the_camera_is_refused(true_workplane):
     c = true_workplane.corners_camera.copy()
     nearest = int(np.argmin(c[:, 2]))

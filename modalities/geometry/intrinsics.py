@@ -122,8 +122,9 @@ class CameraIntrinsics:
                      for u in (0, self.width) for v in (0, self.height))  # fmt: skip
         r = np.linspace(0.0, corner * 4.0, 4001)
         r2 = r * r
-        mapped = r * (1 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2)
-        slope = 1 + 3 * k1 * r2 + 5 * k2 * r2 * r2 + 7 * k3 * r2 * r2 * r2
+        with np.errstate(over="ignore", invalid="ignore"):  # huge coefficients: _check_maps_the_image_back names them
+            mapped = r * (1 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2)
+            slope = 1 + 3 * k1 * r2 + 5 * k2 * r2 * r2 + 7 * k3 * r2 * r2 * r2
         if self.model is DistortionModel.INVERSE_BROWN_CONRADY:
             needed = r <= corner  # the image's own radii
         else:  # the undistorted radii up to the one that reaches the corners
