@@ -74,7 +74,7 @@ def test_a_corner_kilometres_away_is_refused_without_a_numpy_warning(true_workpl
         warnings.simplefilter("error")
         Workplane.from_corners(c)
     c[0, 1] = 19.0  # far, but what a camera sees: the plane's own checks answer
-    with pytest.raises(WorkplaneError, match="not planar|not rectangular|do not span"):
+    with pytest.raises(WorkplaneError, match="corners are not planar"):
         Workplane.from_corners(c)
 
 
