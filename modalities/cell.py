@@ -211,7 +211,7 @@ ROBOT = Keys(
 TRANSFORM = Keys(
     "robot.workplane_in_base", "A rigid transform: a translation and exactly one of `rpy` or `quaternion_xyzw`.",
     Numbers("translation", REQUIRED, "[x, y, z]; the robot stands by the board, within 10 m of its origin", "m",
-            n=3, within=10.0),
+            n=3, min=-10.0, max=10.0),
     Numbers("rpy", None, "roll, pitch, yaw, radians", n=3, shown="(or `quaternion_xyzw`)"),
     Numbers("quaternion_xyzw", None, "a unit quaternion", n=4, shown="(or `rpy`)"),
 )  # fmt: skip

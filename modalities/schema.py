@@ -300,12 +300,18 @@ class Section:
         return list(value)
 
     def numbers(
-        self, name: str, n: int | None = None, default: Any = _MISSING, *, min: float | None = None
+        self,
+        name: str,
+        n: int | None = None,
+        default: Any = _MISSING,
+        *,
+        min: float | None = None,
+        max: float | None = None,
     ) -> tuple[float, ...]:
         value = self.raw(name, default)
         if not isinstance(value, list | tuple) or (n is not None and len(value) != n):
             raise self.error(name, f"a list of {n if n is not None else 'some'} numbers", value)
-        return tuple(check_float(v, self.error, name, min=min) for v in value)
+        return tuple(check_float(v, self.error, name, min=min, max=max) for v in value)
 
     def items(self) -> Iterator[tuple[str, Any]]:
         for k, v in self.data.items():

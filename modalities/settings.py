@@ -147,19 +147,20 @@ class Text(Key):
 class Numbers(Key):
     n: int | None = None
     min: float | None = None
-    within: float | None = None  # each number's magnitude at most this
+    max: float | None = None
 
     def read(self, s: Section, default: Any = _AS_DECLARED) -> tuple[float, ...]:
         value = self._default(default)
-        numbers = s.numbers(self.name, self.n, list(value) if isinstance(value, tuple) else value, min=self.min)
-        if self.within is not None and any(abs(v) > self.within for v in numbers):
-            raise s.error(self.name, self.accepts(), s.raw(self.name))
-        return tuple(numbers)
+        return s.numbers(self.name, self.n, list(value) if isinstance(value, tuple) else value, min=self.min,
+                         max=self.max)  # fmt: skip
 
     def accepts(self) -> str:
         count = f"{self.n} numbers" if self.n is not None else "numbers"
-        return (f"[{count}]" + ("" if self.min is None else f", each at least {_shown(self.min)}")
-                + ("" if self.within is None else f", each within +-{_shown(self.within)}"))  # fmt: skip
+        if self.min is not None and self.max is not None:
+            return f"[{count}], each in [{_shown(self.min)}, {_shown(self.max)}]"
+        if self.max is not None:
+            return f"[{count}], each at most {_shown(self.max)}"
+        return f"[{count}]" + ("" if self.min is None else f", each at least {_shown(self.min)}")
 
 
 @dataclass(frozen=True)

@@ -88,7 +88,7 @@ def load_edited(tmp_path, old, new):
             "    translation: [0.20, 0.40, 0.0]",
             "    translation: [0.0, 1.0e+201, 0.0]",
             "robot.workplane_in_base.translation",
-            "each within +-10",
+            "a number in [-10.0, 10.0]",
         ),  # found by the fuzzer: accepted, then a 600-character error about the detection bounds
         ("  handedness: right", "  handedness: both", "operator.handedness", "one of right, left"),
         ("  samples: 15 ", "  samples: 0 ", "snap.samples", "integer in [1, 1000]"),

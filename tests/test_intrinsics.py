@@ -197,7 +197,9 @@ def test_coefficients_no_lens_has_are_refused_and_a_strong_barrel_lens_is_not():
 
     for model in (DistortionModel.BROWN_CONRADY, DistortionModel.INVERSE_BROWN_CONRADY,
                   DistortionModel.MODIFIED_BROWN_CONRADY):  # fmt: skip
-        for coeffs in ((0.0, 0.0, 0.0, 0.0, 1e100), (0.1, 0.0, 0.0, 1e30, 0.0), (5.0, 0.0, 0.0, 0.0, 0.0)):
+        # 1e307 overflows already in the radial check's polynomial: refused without a warning all the same
+        for coeffs in ((0.0, 0.0, 0.0, 0.0, 1e100), (0.0, 0.0, 0.0, 0.0, 1e307), (0.1, 0.0, 0.0, 1e30, 0.0),
+                       (5.0, 0.0, 0.0, 0.0, 0.0)):  # fmt: skip
             with warnings.catch_warnings():
                 warnings.simplefilter("error")  # refused without a numpy warning on the way
                 refused = r"coeffs \[.*\] describe no lens over the 1280x720 image: its pixel \(0, 0\), undistorted"

@@ -178,11 +178,13 @@ class SimulatedCamera:
         take (a bystander between its turns), still there in depth and in front of others.
         The patches painted (for :meth:`restore`) and the joints as projected (occluders
         for :meth:`hide_occluded`)."""
+        front = self._front_of(joints_workplane, layout)
+        return (self._paint(base, front, noise_m, rng), front.joints) if front is not None else ([], [])
+
+    def _front_of(self, joints_workplane: Mapping[str, FloatArray], layout: KeypointLayout) -> _Front | None:
+        """:meth:`_in_front` of the joints ``layout`` has (None: it has none of them)."""
         names = [n for n in joints_workplane if layout.index(n) is not None]
-        if not names:
-            return [], []
-        _, front = self._in_front(joints_workplane, names)
-        return self._paint(base, front, noise_m, rng), front.joints
+        return self._in_front(joints_workplane, names)[1] if names else None
 
     def _in_front(self, joints_workplane: Mapping[str, FloatArray], names: list[str]) -> tuple[FloatArray, _Front]:
         """The named joints projected together ((n, 2) pixels, as :meth:`_project` gives them),
@@ -225,8 +227,8 @@ class SimulatedCamera:
     def projected(self, joints_workplane: Mapping[str, FloatArray], layout: KeypointLayout) -> list[Projected]:
         """The joints of ``layout`` in front of the camera, projected (for :meth:`hide_occluded`
         with poses not made by :meth:`observe`): name, u, v (px), depth (m), patch radius (px)."""
-        names = [n for n in joints_workplane if layout.index(n) is not None]
-        return self._in_front(joints_workplane, names)[1].joints if names else []
+        front = self._front_of(joints_workplane, layout)
+        return front.joints if front is not None else []
 
     def _project(self, joints_workplane: Mapping[str, FloatArray], names: list[str]) -> tuple[FloatArray, FloatArray]:
         """(n, 2) pixels (no distortion) and (n,) depths (m) of the named joints, projected together."""
